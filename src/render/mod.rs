@@ -1,0 +1,1 @@
+//! The raycaster: camera, marching, integrators, transfer function, shading, tiles, film. Being written.

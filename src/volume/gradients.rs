@@ -1,0 +1,1 @@
+//! Gradients precomputed on the lattice. Being written.

@@ -1,0 +1,1 @@
+//! Readers for volume files (NRRD, NIfTI-1). Being written.

@@ -1,0 +1,538 @@
+//! Volumes: lattice geometry, sample storage and value range.
+//!
+//! A [`Volume`] holds the samples of one lattice (CC, BCC or FCC) as `f32` values normalised to
+//! `[0, 1]`, in one of the two storage schemes compared in Morén's thesis (RECONSTRUCTION.md §1.4):
+//!
+//! * [`Layout::Separate`]: one x-fastest array per coset, the arrays one after another.
+//! * [`Layout::Interleaved`]: the cosets of one index adjacent (`[c0, c1]` for BCC,
+//!   `[c0, c1, c2, c3]` for FCC), so a filter that reads several cosets at nearby indices touches
+//!   fewer cache lines.
+//!
+//! Sample `j = (i, j, k)` of coset `c` sits at world position
+//! `origin + spacing ⊙ (j + o_c)` with `o_c` the coset offset of [`Lattice::offsets`].
+//! CC volumes may be anisotropic (`spacing` per axis); BCC and FCC volumes are isotropic.
+//!
+//! Normalisation ([`Normalize`]): integer and float samples are mapped linearly to `[0, 1]`,
+//! by default from the data's own `[min, max]`; with [`Normalize::TypeRange`] integer types map
+//! their full type range (`u8` 0..255, `u16` 0..65535, `i16` −32768..32767, …). The mapping is
+//! kept in [`Volume::raw_range`] so values can be converted back with [`Volume::to_raw`].
+//! Reads outside the stored index range clamp to the nearest edge sample of the coset
+//! (OpenGL's `CLAMP_TO_EDGE`).
+
+pub mod gradients;
+pub mod io;
+pub mod synth;
+
+use std::fmt;
+
+use serde::Serialize;
+
+use crate::lattice::Lattice;
+
+/// How the cosets are stored (thesis terms, RECONSTRUCTION.md §1.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Layout {
+    /// One contiguous x-fastest array per coset.
+    #[default]
+    Separate,
+    /// The coset samples of one index adjacent.
+    Interleaved,
+}
+
+impl std::str::FromStr for Layout {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "separate" => Ok(Layout::Separate),
+            "interleaved" => Ok(Layout::Interleaved),
+            _ => Err(format!("unknown layout '{s}' (expected separate or interleaved)")),
+        }
+    }
+}
+
+/// The element type the samples had in their source (file or synthetic signal).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VoxelType {
+    U8,
+    I8,
+    U16,
+    I16,
+    U32,
+    I32,
+    F32,
+    F64,
+}
+
+impl VoxelType {
+    /// Size of one sample in bytes.
+    pub fn size(self) -> usize {
+        match self {
+            VoxelType::U8 | VoxelType::I8 => 1,
+            VoxelType::U16 | VoxelType::I16 => 2,
+            VoxelType::U32 | VoxelType::I32 | VoxelType::F32 => 4,
+            VoxelType::F64 => 8,
+        }
+    }
+
+    /// The representable range of an integer type; `None` for floats.
+    pub fn type_range(self) -> Option<(f64, f64)> {
+        match self {
+            VoxelType::U8 => Some((0.0, u8::MAX as f64)),
+            VoxelType::I8 => Some((i8::MIN as f64, i8::MAX as f64)),
+            VoxelType::U16 => Some((0.0, u16::MAX as f64)),
+            VoxelType::I16 => Some((i16::MIN as f64, i16::MAX as f64)),
+            VoxelType::U32 => Some((0.0, u32::MAX as f64)),
+            VoxelType::I32 => Some((i32::MIN as f64, i32::MAX as f64)),
+            VoxelType::F32 | VoxelType::F64 => None,
+        }
+    }
+
+    /// Lowercase name (`u8`, `i16`, `f32`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            VoxelType::U8 => "u8",
+            VoxelType::I8 => "i8",
+            VoxelType::U16 => "u16",
+            VoxelType::I16 => "i16",
+            VoxelType::U32 => "u32",
+            VoxelType::I32 => "i32",
+            VoxelType::F32 => "f32",
+            VoxelType::F64 => "f64",
+        }
+    }
+}
+
+impl fmt::Display for VoxelType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Samples as read from a source, before normalisation, coset-major and x-fastest
+/// (coset 0 first, the [`Layout::Separate`] order).
+#[derive(Clone, Debug)]
+pub enum RawSamples {
+    U8(Vec<u8>),
+    I8(Vec<i8>),
+    U16(Vec<u16>),
+    I16(Vec<i16>),
+    U32(Vec<u32>),
+    I32(Vec<i32>),
+    F32(Vec<f32>),
+    F64(Vec<f64>),
+}
+
+macro_rules! each_raw {
+    ($raw:expr, $v:ident => $body:expr) => {
+        match $raw {
+            RawSamples::U8($v) => $body,
+            RawSamples::I8($v) => $body,
+            RawSamples::U16($v) => $body,
+            RawSamples::I16($v) => $body,
+            RawSamples::U32($v) => $body,
+            RawSamples::I32($v) => $body,
+            RawSamples::F32($v) => $body,
+            RawSamples::F64($v) => $body,
+        }
+    };
+}
+
+impl RawSamples {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        each_raw!(self, v => v.len())
+    }
+
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The element type.
+    pub fn voxel_type(&self) -> VoxelType {
+        match self {
+            RawSamples::U8(_) => VoxelType::U8,
+            RawSamples::I8(_) => VoxelType::I8,
+            RawSamples::U16(_) => VoxelType::U16,
+            RawSamples::I16(_) => VoxelType::I16,
+            RawSamples::U32(_) => VoxelType::U32,
+            RawSamples::I32(_) => VoxelType::I32,
+            RawSamples::F32(_) => VoxelType::F32,
+            RawSamples::F64(_) => VoxelType::F64,
+        }
+    }
+
+    /// Sample `i` as `f64`.
+    pub fn get(&self, i: usize) -> f64 {
+        each_raw!(self, v => v[i] as f64)
+    }
+
+    /// Applies a linear rescale `slope·v + inter` (NIfTI `scl_slope`/`scl_inter`), turning the
+    /// samples into `f64`.
+    pub fn rescaled(self, slope: f64, inter: f64) -> RawSamples {
+        RawSamples::F64(each_raw!(self, v => v.into_iter().map(|x| x as f64 * slope + inter).collect()))
+    }
+}
+
+/// How stored values are mapped to `[0, 1]`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Normalize {
+    /// The data's own `[min, max]` maps to `[0, 1]` (a constant volume maps to 0).
+    #[default]
+    DataRange,
+    /// An integer type's full range maps to `[0, 1]`; floats fall back to the data range.
+    TypeRange,
+    /// The given raw range maps to `[0, 1]`; values outside are not clamped.
+    Fixed(f64, f64),
+}
+
+/// Errors constructing a volume.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum VolumeError {
+    #[error("volume dims {dims:?} hold {expected} samples per coset × {cosets} cosets, but {got} samples were given")]
+    SampleCount {
+        dims: [usize; 3],
+        cosets: usize,
+        expected: usize,
+        got: usize,
+    },
+    #[error("volume dims {0:?} must be at least 1 along every axis")]
+    EmptyDims([usize; 3]),
+    #[error("volume has {0} samples, more than bravais can index (2^31)")]
+    TooLarge(usize),
+    #[error("spacing {0:?} must be finite and positive along every axis")]
+    BadSpacing([f64; 3]),
+    #[error("origin {0:?} must be finite")]
+    BadOrigin([f64; 3]),
+    #[error("{lattice} volumes need isotropic spacing, got {spacing:?}")]
+    Anisotropic { lattice: Lattice, spacing: [f64; 3] },
+    #[error("volume holds {count} non-finite samples (NaN or infinity), the first at index {first}")]
+    NonFinite { count: usize, first: usize },
+}
+
+/// Samples of one lattice with their geometry and value range.
+#[derive(Clone, Debug)]
+pub struct Volume {
+    lattice: Lattice,
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    origin: [f64; 3],
+    layout: Layout,
+    voxel_type: VoxelType,
+    /// Raw value mapped to 0 and to 1.
+    raw_range: (f64, f64),
+    /// Smallest and largest raw sample value.
+    data_range: (f64, f64),
+    /// Normalised samples in `layout` order.
+    data: Vec<f32>,
+}
+
+impl Volume {
+    /// Builds a volume from raw samples given coset-major, x-fastest (coset 0 first).
+    pub fn new(
+        lattice: Lattice,
+        dims: [usize; 3],
+        spacing: [f64; 3],
+        origin: [f64; 3],
+        layout: Layout,
+        raw: &RawSamples,
+        normalize: Normalize,
+    ) -> Result<Volume, VolumeError> {
+        if dims.contains(&0) {
+            return Err(VolumeError::EmptyDims(dims));
+        }
+        if spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+            return Err(VolumeError::BadSpacing(spacing));
+        }
+        if origin.iter().any(|o| !o.is_finite()) {
+            return Err(VolumeError::BadOrigin(origin));
+        }
+        if lattice != Lattice::Cc
+            && ((spacing[0] - spacing[1]).abs() > 1e-9 * spacing[0]
+                || (spacing[0] - spacing[2]).abs() > 1e-9 * spacing[0])
+        {
+            return Err(VolumeError::Anisotropic { lattice, spacing });
+        }
+        let per = dims
+            .iter()
+            .try_fold(1usize, |a, &d| a.checked_mul(d))
+            .ok_or(VolumeError::TooLarge(usize::MAX))?;
+        let cosets = lattice.cosets();
+        let total = per.checked_mul(cosets).ok_or(VolumeError::TooLarge(usize::MAX))?;
+        if total > i32::MAX as usize {
+            return Err(VolumeError::TooLarge(total));
+        }
+        if raw.len() != total {
+            return Err(VolumeError::SampleCount {
+                dims,
+                cosets,
+                expected: per,
+                got: raw.len(),
+            });
+        }
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        let mut bad = 0usize;
+        let mut first_bad = 0usize;
+        for i in 0..total {
+            let v = raw.get(i);
+            if !v.is_finite() {
+                if bad == 0 {
+                    first_bad = i;
+                }
+                bad += 1;
+                continue;
+            }
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        if bad > 0 {
+            return Err(VolumeError::NonFinite {
+                count: bad,
+                first: first_bad,
+            });
+        }
+        let voxel_type = raw.voxel_type();
+        let raw_range = match normalize {
+            Normalize::DataRange => (lo, hi),
+            Normalize::TypeRange => voxel_type.type_range().unwrap_or((lo, hi)),
+            Normalize::Fixed(a, b) => (a, b),
+        };
+        let (a, b) = raw_range;
+        let scale = if b > a { 1.0 / (b - a) } else { 0.0 };
+        let norm = |i: usize| ((raw.get(i) - a) * scale) as f32;
+        let data: Vec<f32> = match layout {
+            Layout::Separate => (0..total).map(norm).collect(),
+            Layout::Interleaved => (0..total)
+                .map(|s| norm((s % cosets) * per + s / cosets))
+                .collect(),
+        };
+        Ok(Volume {
+            lattice,
+            dims,
+            spacing,
+            origin,
+            layout,
+            voxel_type,
+            raw_range,
+            data_range: (lo, hi),
+            data,
+        })
+    }
+
+    /// The lattice.
+    pub fn lattice(&self) -> Lattice {
+        self.lattice
+    }
+    /// Samples per axis of one coset.
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+    /// Coset spacing per axis (world units).
+    pub fn spacing(&self) -> [f64; 3] {
+        self.spacing
+    }
+    /// World position of coset-0 sample (0,0,0).
+    pub fn origin(&self) -> [f64; 3] {
+        self.origin
+    }
+    /// Storage scheme.
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+    /// Element type of the source.
+    pub fn voxel_type(&self) -> VoxelType {
+        self.voxel_type
+    }
+    /// Raw values that map to 0 and 1.
+    pub fn raw_range(&self) -> (f64, f64) {
+        self.raw_range
+    }
+    /// Smallest and largest raw value present.
+    pub fn data_range(&self) -> (f64, f64) {
+        self.data_range
+    }
+    /// Total number of samples over all cosets.
+    pub fn sample_count(&self) -> usize {
+        self.data.len()
+    }
+    /// Bytes the source samples occupy (`sample_count × voxel size`).
+    pub fn source_bytes(&self) -> usize {
+        self.data.len() * self.voxel_type.size()
+    }
+    /// Samples per coset.
+    pub fn coset_len(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
+    }
+
+    /// Normalised value → raw value.
+    pub fn to_raw(&self, v: f64) -> f64 {
+        self.raw_range.0 + v * (self.raw_range.1 - self.raw_range.0)
+    }
+    /// Raw value → normalised value (0 for a constant volume).
+    pub fn to_normalized(&self, raw: f64) -> f64 {
+        let (a, b) = self.raw_range;
+        if b > a { (raw - a) / (b - a) } else { 0.0 }
+    }
+
+    /// CC-equivalent spacing `(volume per sample)^(1/3)` (§1.3).
+    pub fn cc_equivalent_spacing(&self) -> f64 {
+        (self.spacing[0] * self.spacing[1] * self.spacing[2] / self.lattice.cosets() as f64).cbrt()
+    }
+
+    /// World-space box spanned by coset 0: `[origin, origin + spacing ⊙ (dims − 1)]`.
+    /// Rays are clipped to this box.
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        let hi = [0, 1, 2].map(|k| self.origin[k] + self.spacing[k] * (self.dims[k] - 1) as f64);
+        (self.origin, hi)
+    }
+
+    /// Normalised samples in storage order.
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    /// Storage index of sample `(i, j, k)` of `coset`, each index already inside `0..dims`.
+    #[inline(always)]
+    pub fn index(&self, coset: usize, i: usize, j: usize, k: usize) -> usize {
+        let lin = i + self.dims[0] * (j + self.dims[1] * k);
+        match self.layout {
+            Layout::Separate => coset * self.coset_len() + lin,
+            Layout::Interleaved => lin * self.lattice.cosets() + coset,
+        }
+    }
+
+    /// Sample `(i, j, k)` of `coset`, clamping each index to `0..dims` (clamp-to-edge).
+    #[inline(always)]
+    pub fn at(&self, coset: usize, i: i64, j: i64, k: i64) -> f32 {
+        let c = |v: i64, n: usize| v.clamp(0, n as i64 - 1) as usize;
+        self.data[self.index(
+            coset,
+            c(i, self.dims[0]),
+            c(j, self.dims[1]),
+            c(k, self.dims[2]),
+        )]
+    }
+
+    /// The same volume stored in `layout`.
+    pub fn with_layout(&self, layout: Layout) -> Volume {
+        if layout == self.layout {
+            return self.clone();
+        }
+        let mut out = self.clone();
+        out.layout = layout;
+        let per = self.coset_len();
+        for c in 0..self.lattice.cosets() {
+            for lin in 0..per {
+                let (i, j, k) = (
+                    lin % self.dims[0],
+                    (lin / self.dims[0]) % self.dims[1],
+                    lin / (self.dims[0] * self.dims[1]),
+                );
+                let v = self.data[self.index(c, i, j, k)];
+                let dst = out.index(c, i, j, k);
+                out.data[dst] = v;
+            }
+        }
+        out
+    }
+
+    /// A volume with the same geometry and layout whose samples are `f(coset, i, j, k)`,
+    /// stored as-is (no normalisation). Used for precomputed gradient components.
+    pub fn map_samples(&self, f: impl Fn(usize, i64, i64, i64) -> f32 + Sync) -> Volume {
+        let mut out = self.clone();
+        out.voxel_type = VoxelType::F32;
+        let per = self.coset_len();
+        for c in 0..self.lattice.cosets() {
+            for lin in 0..per {
+                let (i, j, k) = (
+                    lin % self.dims[0],
+                    (lin / self.dims[0]) % self.dims[1],
+                    lin / (self.dims[0] * self.dims[1]),
+                );
+                let dst = self.index(c, i, j, k);
+                out.data[dst] = f(c, i as i64, j as i64, k as i64);
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layouts_hold_the_same_samples() {
+        let raw = RawSamples::U16((0..2 * 3 * 4 * 5).map(|v| v as u16).collect());
+        let sep = Volume::new(
+            Lattice::Bcc,
+            [3, 4, 5],
+            [1.0; 3],
+            [0.0; 3],
+            Layout::Separate,
+            &raw,
+            Normalize::Fixed(0.0, 1.0),
+        )
+        .unwrap();
+        let int = sep.with_layout(Layout::Interleaved);
+        for c in 0..2 {
+            for k in 0..5 {
+                for j in 0..4 {
+                    for i in 0..3 {
+                        let want = (c * 60 + i + 3 * (j + 4 * k)) as f32;
+                        assert_eq!(sep.at(c, i as i64, j as i64, k as i64), want);
+                        assert_eq!(int.at(c, i as i64, j as i64, k as i64), want);
+                    }
+                }
+            }
+        }
+        assert_eq!(int.data()[1], 60.0);
+        // clamp-to-edge
+        assert_eq!(sep.at(1, -4, 9, 2), sep.at(1, 0, 3, 2));
+    }
+
+    #[test]
+    fn normalisation_modes() {
+        let raw = RawSamples::U8(vec![10, 20, 30, 40]);
+        let v = Volume::new(
+            Lattice::Cc,
+            [4, 1, 1],
+            [1.0; 3],
+            [0.0; 3],
+            Layout::Separate,
+            &raw,
+            Normalize::DataRange,
+        )
+        .unwrap();
+        assert_eq!(v.data(), &[0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]);
+        assert_eq!(v.to_raw(1.0), 40.0);
+        let t = Volume::new(
+            Lattice::Cc,
+            [4, 1, 1],
+            [1.0; 3],
+            [0.0; 3],
+            Layout::Separate,
+            &raw,
+            Normalize::TypeRange,
+        )
+        .unwrap();
+        assert!((t.data()[3] - 40.0 / 255.0).abs() < 1e-7);
+    }
+
+    #[test]
+    fn rejects_bad_geometry() {
+        let raw = RawSamples::F32(vec![0.0; 8]);
+        let mk = |l, d, s: [f64; 3]| {
+            Volume::new(l, d, s, [0.0; 3], Layout::Separate, &raw, Normalize::DataRange)
+        };
+        assert!(matches!(mk(Lattice::Cc, [2, 2, 3], [1.0; 3]), Err(VolumeError::SampleCount { .. })));
+        assert!(matches!(mk(Lattice::Cc, [2, 2, 2], [1.0, 0.0, 1.0]), Err(VolumeError::BadSpacing(_))));
+        assert!(matches!(mk(Lattice::Bcc, [2, 2, 1], [1.0, 2.0, 1.0]), Err(VolumeError::Anisotropic { .. })));
+        let nan = RawSamples::F32(vec![0.0, f32::NAN, 1.0, 2.0]);
+        let e = Volume::new(Lattice::Cc, [4, 1, 1], [1.0; 3], [0.0; 3], Layout::Separate, &nan, Normalize::DataRange);
+        assert_eq!(e.unwrap_err(), VolumeError::NonFinite { count: 1, first: 1 });
+    }
+}
