@@ -15,8 +15,10 @@
 
 pub mod analytic;
 pub mod box_spline;
+pub mod build;
 pub mod cubic;
 pub mod dc_spline;
+pub mod grid;
 pub mod nearest;
 pub mod trilinear;
 

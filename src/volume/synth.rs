@@ -133,18 +133,29 @@ pub fn sample_box(
     dims: [usize; 3],
     layout: Layout,
 ) -> Result<Volume, VolumeError> {
+    sample_fn(lattice, h, origin, dims, layout, |p| signal.value(p))
+}
+
+/// Samples any function `f(world point)` on `lattice` (values stored as `f32`, unnormalised).
+pub fn sample_fn(
+    lattice: Lattice,
+    h: f64,
+    origin: [f64; 3],
+    dims: [usize; 3],
+    layout: Layout,
+    f: impl Fn([f64; 3]) -> f64,
+) -> Result<Volume, VolumeError> {
     let per = dims[0] * dims[1] * dims[2];
     let mut values = Vec::with_capacity(per * lattice.cosets());
     for off in lattice.offsets() {
         for k in 0..dims[2] {
             for j in 0..dims[1] {
                 for i in 0..dims[0] {
-                    let p = [
+                    values.push(f([
                         origin[0] + h * (i as f64 + off[0] as f64),
                         origin[1] + h * (j as f64 + off[1] as f64),
                         origin[2] + h * (k as f64 + off[2] as f64),
-                    ];
-                    values.push(signal.value(p) as f32);
+                    ]) as f32);
                 }
             }
         }
