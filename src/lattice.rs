@@ -219,11 +219,18 @@ mod tests {
         };
         for l in Lattice::ALL {
             for _ in 0..20000 {
-                let u = [rnd() * 20.0 - 10.0, rnd() * 20.0 - 10.0, rnd() * 20.0 - 10.0];
+                let u = [
+                    rnd() * 20.0 - 10.0,
+                    rnd() * 20.0 - 10.0,
+                    rnd() * 20.0 - 10.0,
+                ];
                 let (r, _) = nearest_point_half_units(l, u);
                 let b = brute_nearest(l, u);
                 let d = |r: [i64; 3]| -> f64 { (0..3).map(|k| (u[k] - r[k] as f64).powi(2)).sum() };
-                assert!((d(r) - d(b)).abs() < 1e-12, "{l} at {u:?}: got {r:?}, want {b:?}");
+                assert!(
+                    (d(r) - d(b)).abs() < 1e-12,
+                    "{l} at {u:?}: got {r:?}, want {b:?}"
+                );
             }
         }
     }

@@ -1,7 +1,24 @@
 //! bravais: a volume raycaster for the Cartesian (CC), body-centred (BCC) and face-centred (FCC)
 //! cubic lattices.
+//!
+//! The pipeline, one module per stage:
+//!
+//! ```text
+//! volume file / synthetic signal      volume::{io, synth}
+//!    -> Volume     lattice geometry, separate or interleaved storage, value range   (volume)
+//!    -> Sampler    reconstruction filter + gradient method                           (recon)
+//!    -> render     camera rays, box clip, march, integrate, shade, tiles, film      (render)
+//!    -> PNG
+//! ```
+//!
+//! A [`scene::Scene`] (TOML) compiles to a [`scene::Plan`] that names only the effects the scene
+//! needs; [`pipeline::render_plan`] runs it. [`accuracy::measure`] compares a filter with the
+//! exact signal.
 
+pub mod accuracy;
 pub mod lattice;
+pub mod pipeline;
 pub mod recon;
 pub mod render;
+pub mod scene;
 pub mod volume;

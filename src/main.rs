@@ -1,1 +1,359 @@
-fn main(){}
+//! The `bravais` command line: parse, call the library, print. No rendering logic lives here.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use serde_json::json;
+
+use bravais::accuracy;
+use bravais::lattice::Lattice;
+use bravais::pipeline;
+use bravais::recon::FilterKind;
+use bravais::scene::Scene;
+use bravais::volume::io::{self, LoadOptions};
+use bravais::volume::synth::Signal;
+
+#[derive(Parser)]
+#[command(
+    name = "bravais",
+    version,
+    about = "Volume raycaster for CC, BCC and FCC lattices"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (or the embedded default: Marschner–Lobb on BCC, DC-spline, shaded iso).
+    Render(RenderArgs),
+    /// Measure a filter's error against the exact signal, and its cost per evaluation.
+    Accuracy(AccuracyArgs),
+    /// Describe a volume file.
+    Info(InfoArgs),
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// Scene file (TOML); without it the embedded default scene renders.
+    scene: Option<PathBuf>,
+    /// Volume file (NRRD .nrrd/.nhdr, NIfTI .nii/.nii.gz); replaces the scene's volume.
+    #[arg(long)]
+    volume: Option<PathBuf>,
+    /// Synthetic signal: ml, sphere or ramp; replaces the scene's volume.
+    #[arg(long)]
+    signal: Option<String>,
+    /// Lattice of a synthetic signal: cc, bcc or fcc.
+    #[arg(long)]
+    lattice: Option<String>,
+    /// Approximate sample count of a synthetic signal.
+    #[arg(long)]
+    samples: Option<usize>,
+    /// Storage scheme: separate or interleaved.
+    #[arg(long)]
+    layout: Option<String>,
+    /// Filter: nearest, trilinear, tricubic, dc-spline, box-spline, analytic.
+    #[arg(long)]
+    filter: Option<String>,
+    /// Gradient method: filter, central or precomputed.
+    #[arg(long)]
+    gradient: Option<String>,
+    /// Mode: dvr, mip, minip, average or iso.
+    #[arg(long)]
+    mode: Option<String>,
+    /// Isovalue (in the scene's value units).
+    #[arg(long)]
+    iso: Option<f64>,
+    /// Image size, WxH.
+    #[arg(long, value_parser = parse_size)]
+    size: Option<[u32; 2]>,
+    /// Step length as a fraction of the CC-equivalent spacing.
+    #[arg(long)]
+    step: Option<f32>,
+    /// Camera azimuth, degrees.
+    #[arg(long, allow_hyphen_values = true)]
+    azimuth: Option<f32>,
+    /// Camera elevation, degrees.
+    #[arg(long, allow_hyphen_values = true)]
+    elevation: Option<f32>,
+    /// Camera distance in bounding-sphere radii.
+    #[arg(long)]
+    distance: Option<f32>,
+    /// Field of view, degrees.
+    #[arg(long)]
+    fov: Option<f32>,
+    /// Projection: perspective or orthographic.
+    #[arg(long)]
+    projection: Option<String>,
+    /// Image rotation about the view direction, degrees (180: -z up).
+    #[arg(long, allow_hyphen_values = true)]
+    roll: Option<f32>,
+    /// Shading: none or phong.
+    #[arg(long)]
+    shading: Option<String>,
+    /// Jitter ray starts by a hash of the pixel.
+    #[arg(long)]
+    jitter: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output PNG.
+    #[arg(short, long, default_value = "bravais.png")]
+    output: PathBuf,
+    /// Print one JSON object with the render's settings and counters.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct AccuracyArgs {
+    /// Signal: ml or sphere (ramp too).
+    #[arg(long, default_value = "ml")]
+    signal: String,
+    /// Lattice: cc, bcc or fcc.
+    #[arg(long)]
+    lattice: String,
+    /// Filter.
+    #[arg(long)]
+    filter: String,
+    /// Approximate sample count over [-1,1]^3.
+    #[arg(long)]
+    samples: usize,
+    /// Random probe points in [-0.9,0.9]^3.
+    #[arg(long, default_value_t = 200_000)]
+    points: usize,
+    /// Seed of the probe points.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct InfoArgs {
+    /// Volume file.
+    file: PathBuf,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("size '{s}' must be WxH, e.g. 512x512"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("size '{s}' must be WxH with positive integers"))
+    };
+    Ok([p(w)?, p(h)?])
+}
+
+type CliResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let r = match cli.command {
+        Command::Render(a) => render(a),
+        Command::Accuracy(a) => accuracy_cmd(a),
+        Command::Info(a) => info(a),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("bravais: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn render(a: RenderArgs) -> CliResult<()> {
+    let mut scene = match &a.scene {
+        Some(p) => Scene::read(p)?,
+        None => Scene::default_scene(),
+    };
+    if a.volume.is_some() && a.signal.is_some() {
+        return Err("give either --volume or --signal, not both".into());
+    }
+    if let Some(v) = a.volume {
+        scene.volume.path = Some(v);
+        scene.volume.signal = None;
+        scene.volume.lattice = None;
+        scene.volume.samples = None;
+    }
+    if let Some(s) = a.signal {
+        scene.volume.signal = Some(s);
+        scene.volume.path = None;
+    }
+    if a.lattice.is_some() || a.samples.is_some() {
+        if scene.volume.path.is_some() {
+            return Err(
+                "--lattice and --samples apply to synthetic signals; a file brings its own lattice"
+                    .into(),
+            );
+        }
+        scene.volume.lattice = a.lattice.or(scene.volume.lattice);
+        scene.volume.samples = a.samples.or(scene.volume.samples);
+    }
+    let r = &mut scene.render;
+    macro_rules! set {
+        ($dst:expr, $src:expr) => {
+            if let Some(v) = $src {
+                $dst = Some(v);
+            }
+        };
+    }
+    set!(scene.volume.layout, a.layout);
+    set!(r.filter, a.filter);
+    set!(r.gradient, a.gradient);
+    set!(r.mode, a.mode);
+    set!(r.iso, a.iso);
+    set!(r.size, a.size);
+    set!(r.step, a.step);
+    if a.jitter {
+        r.jitter = Some(true);
+    }
+    let c = &mut scene.camera;
+    set!(c.azimuth, a.azimuth);
+    set!(c.elevation, a.elevation);
+    set!(c.distance, a.distance);
+    set!(c.fov, a.fov);
+    set!(c.projection, a.projection);
+    set!(c.roll, a.roll);
+    set!(scene.lighting.shading, a.shading);
+
+    let threads = a.threads.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start {threads} worker threads: {e}"))?;
+    let plan = pool.install(|| scene.plan())?;
+    let frame = pool.install(|| pipeline::render_plan(&plan));
+    frame
+        .image
+        .write_png(&a.output)
+        .map_err(|e| format!("{}: cannot write PNG: {e}", a.output.display()))?;
+    let s = &plan.settings;
+    if a.json {
+        let v = json!({
+            "width": s.width,
+            "height": s.height,
+            "lattice": plan.volume.lattice(),
+            "filter": plan.filter.name(),
+            "gradient": plan.gradient.name(),
+            "mode": s.mode.name(),
+            "layout": plan.volume.layout(),
+            "ms": frame.ms,
+            "threads": pool.current_num_threads(),
+            "rays": frame.stats.rays,
+            "samples": frame.stats.samples,
+            "gradient_evals": frame.stats.gradient_evals,
+            "early_terminated": frame.stats.early_terminated,
+            "iso_hits": frame.stats.iso_hits,
+            "volume_samples": plan.volume.sample_count(),
+            "step": s.step,
+            "effects": plan.effects,
+            "output": a.output,
+        });
+        println!("{v}");
+    } else {
+        println!(
+            "{}: {}x{} {} {} on {} in {:.1} ms ({} rays, {} samples, {} gradients)",
+            a.output.display(),
+            s.width,
+            s.height,
+            s.mode.name(),
+            plan.filter,
+            plan.volume.lattice(),
+            frame.ms,
+            frame.stats.rays,
+            frame.stats.samples,
+            frame.stats.gradient_evals
+        );
+    }
+    Ok(())
+}
+
+fn accuracy_cmd(a: AccuracyArgs) -> CliResult<()> {
+    let signal = Signal::parse(&a.signal)?;
+    let lattice: Lattice = a.lattice.parse()?;
+    let filter: FilterKind = a.filter.parse()?;
+    if !(64..=200_000_000).contains(&a.samples) {
+        return Err(format!("--samples {} is out of range (64 to 200000000)", a.samples).into());
+    }
+    if a.points == 0 || a.points > 100_000_000 {
+        return Err(format!("--points {} is out of range (1 to 100000000)", a.points).into());
+    }
+    let rep = accuracy::measure(signal, lattice, filter, a.samples, a.points, a.seed)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&rep)?);
+    } else {
+        println!(
+            "{} on {} ({} samples, h = {:.6}, h_cc = {:.6}): RMSE {:.6e}, max error {:.6e}, {:.1} ns/sample ({} points, seed {})",
+            rep.filter,
+            rep.lattice,
+            rep.samples,
+            rep.spacing,
+            rep.cc_spacing,
+            rep.rmse,
+            rep.max_error,
+            rep.ns_per_sample,
+            rep.points,
+            rep.seed
+        );
+    }
+    Ok(())
+}
+
+fn info(a: InfoArgs) -> CliResult<()> {
+    let vol = io::load(&a.file, &LoadOptions::default())?;
+    let (lo, hi) = vol.data_range();
+    if a.json {
+        let v = json!({
+            "file": a.file,
+            "lattice": vol.lattice(),
+            "dims": vol.dims(),
+            "cosets": vol.lattice().cosets(),
+            "voxel_type": vol.voxel_type(),
+            "spacing": vol.spacing(),
+            "origin": vol.origin(),
+            "min": lo,
+            "max": hi,
+            "bytes": vol.source_bytes(),
+            "samples": vol.sample_count(),
+        });
+        println!("{v}");
+    } else {
+        let d = vol.dims();
+        let s = vol.spacing();
+        let o = vol.origin();
+        println!("{}", a.file.display());
+        println!(
+            "  lattice     {} ({} coset{})",
+            vol.lattice(),
+            vol.lattice().cosets(),
+            if vol.lattice().cosets() > 1 { "s" } else { "" }
+        );
+        println!(
+            "  dims        {} x {} x {}{}",
+            d[0],
+            d[1],
+            d[2],
+            if vol.lattice().cosets() > 1 {
+                " per coset"
+            } else {
+                ""
+            }
+        );
+        println!("  voxel type  {}", vol.voxel_type());
+        println!("  spacing     {} {} {}", s[0], s[1], s[2]);
+        println!("  origin      {} {} {}", o[0], o[1], o[2]);
+        println!("  value range {lo} .. {hi}");
+        println!("  bytes       {}", vol.source_bytes());
+    }
+    Ok(())
+}

@@ -37,7 +37,10 @@ struct Eval<'a>(&'a [Vec3]);
 impl SamplerVisitor for Eval<'_> {
     type Output = Vec<(f32, Vec3)>;
     fn visit<S: Sampler>(self, s: &S) -> Self::Output {
-        self.0.iter().map(|&p| (s.value(p), s.gradient(p))).collect()
+        self.0
+            .iter()
+            .map(|&p| (s.value(p), s.gradient(p)))
+            .collect()
     }
 }
 
@@ -66,7 +69,9 @@ fn lattice_filters() -> Vec<(Lattice, FilterKind)> {
 /// A volume of random values in [0,1] with unit coset spacing, origin (0.25, −0.5, 0.125).
 fn random_volume(lattice: Lattice, n: usize, layout: Layout, seed: u64) -> Volume {
     let mut rng = Rng(seed);
-    let vals: Vec<f64> = (0..lattice.cosets() * n * n * n).map(|_| rng.next()).collect();
+    let vals: Vec<f64> = (0..lattice.cosets() * n * n * n)
+        .map(|_| rng.next())
+        .collect();
     let idx = std::cell::Cell::new(0usize);
     sample_fn(lattice, 1.0, [0.25, -0.5, 0.125], [n; 3], layout, |_| {
         let i = idx.get();
@@ -107,7 +112,11 @@ fn filters_of_order_two_or_more_reproduce_linear_functions() {
             continue;
         }
         for trial in 0..3 {
-            let a = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
+            let a = [
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            ];
             let b = rng.range(-0.5, 0.5);
             let lin = |p: [f64; 3]| b + 0.05 * (a[0] * p[0] + a[1] * p[1] + a[2] * p[2]);
             let h = 0.1;
@@ -120,7 +129,10 @@ fn filters_of_order_two_or_more_reproduce_linear_functions() {
                     "{l} {f} trial {trial} at {p}: {v} vs {want}"
                 );
                 let gw = Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32) * 0.05;
-                assert!((g - gw).abs().max_element() < 1e-4, "{l} {f}: gradient {g} vs {gw}");
+                assert!(
+                    (g - gw).abs().max_element() < 1e-4,
+                    "{l} {f}: gradient {g} vs {gw}"
+                );
             }
         }
     }
@@ -173,7 +185,8 @@ fn nearest_returns_the_voronoi_closest_sample() {
                 for k in 0..8 {
                     for j in 0..8 {
                         for i in 0..8 {
-                            let q = origin + Vec3::new(i as f32, j as f32, k as f32) + Vec3::from(*off);
+                            let q =
+                                origin + Vec3::new(i as f32, j as f32, k as f32) + Vec3::from(*off);
                             let d = q.distance_squared(*p);
                             if d < best.0 {
                                 second = best.0;
@@ -234,7 +247,15 @@ fn analytic_gradients_are_the_derivative_of_the_filter() {
         if f == FilterKind::Nearest {
             continue;
         }
-        let vol = sample_box(Signal::ML, l, l.coset_spacing_for(0.05), [-1.0; 3], [41; 3], Layout::Separate).unwrap();
+        let vol = sample_box(
+            Signal::ML,
+            l,
+            l.coset_spacing_for(0.05),
+            [-1.0; 3],
+            [41; 3],
+            Layout::Separate,
+        )
+        .unwrap();
         let pts: Vec<Vec3> = (0..2000).map(|_| rng.point(-0.7, 0.7)).collect();
         let eps = 2e-5f32; // probes straddle a piece boundary for ~0.1 % of points at this spacing
         let mut probe = Vec::new();
@@ -259,14 +280,27 @@ fn analytic_gradients_are_the_derivative_of_the_filter() {
                 bad += 1; // the probe straddled a piece boundary, where the derivative jumps
             }
         }
-        assert!(bad * 100 < pts.len(), "{l} {f}: {bad} of {} gradients disagree", pts.len());
+        assert!(
+            bad * 100 < pts.len(),
+            "{l} {f}: {bad} of {} gradients disagree",
+            pts.len()
+        );
     }
 }
 
 #[test]
 fn precomputed_lattice_gradients_are_exact_on_quadratics() {
-    let q = |p: [f64; 3]| 0.3 + 0.1 * p[0] * p[0] - 0.2 * p[1] * p[1] + 0.05 * p[2] * p[2] + 0.1 * p[0] * p[1] - 0.07 * p[2];
-    let dq = |p: [f64; 3]| [0.2 * p[0] + 0.1 * p[1], -0.4 * p[1] + 0.1 * p[0], 0.1 * p[2] - 0.07];
+    let q = |p: [f64; 3]| {
+        0.3 + 0.1 * p[0] * p[0] - 0.2 * p[1] * p[1] + 0.05 * p[2] * p[2] + 0.1 * p[0] * p[1]
+            - 0.07 * p[2]
+    };
+    let dq = |p: [f64; 3]| {
+        [
+            0.2 * p[0] + 0.1 * p[1],
+            -0.4 * p[1] + 0.1 * p[0],
+            0.1 * p[2] - 0.07,
+        ]
+    };
     for l in Lattice::ALL {
         let h = 0.1;
         let vol = sample_fn(l, h, [-1.0; 3], [21; 3], Layout::Interleaved, q).unwrap();
@@ -280,7 +314,11 @@ fn precomputed_lattice_gradients_are_exact_on_quadratics() {
                         let want = dq(p);
                         for a in 0..3 {
                             let got = g[a].at(c, i, j, k) as f64;
-                            assert!((got - want[a]).abs() < 2e-5, "{l} axis {a} at {p:?}: {got} vs {}", want[a]);
+                            assert!(
+                                (got - want[a]).abs() < 2e-5,
+                                "{l} axis {a} at {p:?}: {got} vs {}",
+                                want[a]
+                            );
                         }
                     }
                 }
@@ -292,7 +330,9 @@ fn precomputed_lattice_gradients_are_exact_on_quadratics() {
 #[test]
 fn separate_and_interleaved_storage_reconstruct_identically() {
     let mut rng = Rng(8);
-    let pts: Vec<Vec3> = (0..2000).map(|_| Vec3::new(0.25, -0.5, 0.125) + rng.point(0.0, 9.0)).collect();
+    let pts: Vec<Vec3> = (0..2000)
+        .map(|_| Vec3::new(0.25, -0.5, 0.125) + rng.point(0.0, 9.0))
+        .collect();
     for (l, f) in lattice_filters() {
         let sep = random_volume(l, 9, Layout::Separate, 1);
         let int = sep.with_layout(Layout::Interleaved);

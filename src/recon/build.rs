@@ -28,8 +28,13 @@ pub trait SamplerVisitor {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ReconError {
     #[error("filter '{filter}' does not exist on the {lattice} lattice; available on {lattice}: {}", FilterKind::names_for(*.lattice).join(", "))]
-    NotOnLattice { filter: FilterKind, lattice: Lattice },
-    #[error("filter 'analytic' needs a synthetic signal (--signal ml|sphere|ramp), not a volume file")]
+    NotOnLattice {
+        filter: FilterKind,
+        lattice: Lattice,
+    },
+    #[error(
+        "filter 'analytic' needs a synthetic signal (--signal ml|sphere|ramp), not a volume file"
+    )]
     AnalyticNeedsSignal,
 }
 

@@ -74,7 +74,9 @@ impl<'a> Tricubic<'a> {
                 let mut row = 0.0f32;
                 let mut drow = 0.0f32;
                 for a in 0..4 {
-                    let v = self.vol.at(0, x0 - 1 + a as i64, y0 - 1 + b as i64, z0 - 1 + c as i64);
+                    let v = self
+                        .vol
+                        .at(0, x0 - 1 + a as i64, y0 - 1 + b as i64, z0 - 1 + c as i64);
                     row += wx[a] * v;
                     if GRAD {
                         drow += dwx[a] * v;

@@ -1,1 +1,387 @@
-//! The raycaster: camera, marching, integrators, transfer function, shading, tiles, film. Being written.
+//! The raycaster: for each pixel, a camera ray is clipped to the domain, marched, integrated and
+//! resolved onto the film.
+//!
+//! ```text
+//! Camera ─ray→ clip_box ─[t_near, t_far]→ Segment (step, jitter) ─samples→ Integrator ─(C, T)→ Film
+//! ```
+//!
+//! | stage       | module                    | what it does                                      |
+//! |-------------|---------------------------|---------------------------------------------------|
+//! | camera      | [`camera`]                | orbit camera, pixel rays (perspective / ortho)    |
+//! | ray         | [`ray`]                   | rays, slab clipping against the domain box        |
+//! | march       | [`march`]                 | sample positions along a ray, per-pixel jitter    |
+//! | transfer    | [`transfer`]              | piecewise-linear value → RGBA                     |
+//! | integrators | [`integrate`], [`iso`]    | DVR, MIP/MinIP/average, first isosurface hit      |
+//! | shading     | [`shade`]                 | Blinn–Phong headlight                             |
+//! | tiles       | [`tiles`]                 | 16×16 tiles in parallel, deterministic assembly   |
+//! | film        | [`film`]                  | compositing over the background, sRGB, PNG        |
+//!
+//! The renderer never sees the lattice: it samples a [`Sampler`] in world coordinates inside a
+//! [`Domain`] box whose CC-equivalent spacing `h_cc` sets the step length, so CC, BCC and FCC
+//! volumes of equal sample count are marched alike. [`render`] picks one monomorphised kernel per
+//! (mode, shading) pair: effects the settings do not ask for cost nothing per sample, and the work
+//! done is counted in [`Stats`].
+//!
+//! ```
+//! use bravais::recon::Sampler;
+//! use bravais::render::{Domain, Mode, RenderSettings, TransferFunction, render};
+//! use glam::Vec3;
+//!
+//! /// The radial ramp `max(0, 1 − |p|)`.
+//! struct Ball;
+//! impl Sampler for Ball {
+//!     fn value(&self, p: Vec3) -> f32 {
+//!         (1.0 - p.length()).max(0.0)
+//!     }
+//!     fn gradient(&self, p: Vec3) -> Vec3 {
+//!         -p.normalize_or_zero()
+//!     }
+//! }
+//!
+//! let domain = Domain::new(Vec3::splat(-1.0), Vec3::splat(1.0), 2.0 / 64.0);
+//! let mut settings = RenderSettings::new(64, 48, TransferFunction::ramp(0.0, 1.0)?);
+//! settings.mode = Mode::Mip;
+//! let (image, stats) = render(&Ball, &domain, &settings);
+//! assert_eq!(stats.rays, 64 * 48);
+//! assert_eq!(stats.gradient_evals, 0);
+//! assert_eq!(image.to_srgb8().len(), 3 * 64 * 48);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod camera;
+pub mod film;
+pub mod integrate;
+pub mod iso;
+pub mod march;
+pub mod ray;
+pub mod shade;
+pub mod tiles;
+pub mod transfer;
+
+#[cfg(test)]
+mod tests;
+
+use std::ops::{Add, AddAssign};
+
+use glam::Vec3;
+use thiserror::Error;
+
+pub use camera::{Camera, Projection, View};
+pub use film::Framebuffer;
+pub use integrate::{Mode, Radiance};
+pub use iso::Hit;
+pub use march::Segment;
+pub use ray::Ray;
+pub use shade::Phong;
+pub use transfer::{ControlPoint, TfError, TransferFunction};
+
+use crate::recon::Sampler;
+use integrate::{Dvr, Integrator, Max, Mean, Min, OpacityCorrection, Project};
+use iso::Iso;
+
+/// The box rays are clipped to, and the CC-equivalent sample spacing `h_cc` (world units: the cube
+/// root of the volume per sample) that sets the step length and the default opacity unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Domain {
+    pub min: Vec3,
+    pub max: Vec3,
+    pub h_cc: f32,
+}
+
+impl Domain {
+    /// The box `[min, max]` with spacing `h_cc`.
+    pub fn new(min: Vec3, max: Vec3, h_cc: f32) -> Self {
+        Domain { min, max, h_cc }
+    }
+
+    /// The box centre `(min + max)/2`, the camera's orbit centre.
+    pub fn center(&self) -> Vec3 {
+        0.5 * (self.min + self.max)
+    }
+
+    /// The bounding-sphere radius `R = |max − min|/2`, the camera's distance unit.
+    pub fn radius(&self) -> f32 {
+        0.5 * (self.max - self.min).length()
+    }
+
+    /// Checks that the box is finite and not inverted, has a positive diagonal, and `h_cc > 0`.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let ok = self.min.is_finite()
+            && self.max.is_finite()
+            && self.min.cmple(self.max).all()
+            && self.radius() > 0.0
+            && self.h_cc.is_finite()
+            && self.h_cc > 0.0;
+        if ok {
+            Ok(())
+        } else {
+            Err(SettingsError::Domain(*self))
+        }
+    }
+}
+
+/// Everything a frame needs besides the field and the domain.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub camera: Camera,
+    pub mode: Mode,
+    /// Isovalue ([`Mode::Iso`]).
+    pub iso: f32,
+    /// Ray step as a fraction of [`Domain::h_cc`]: `Δs = step · h_cc`.
+    pub step: f32,
+    pub transfer: TransferFunction,
+    /// Headlight shading (DVR and iso); `None` evaluates no gradients at all.
+    pub shading: Option<Phong>,
+    /// Per-pixel jitter of the first sample (hash of pixel and frame); off = midpoints.
+    pub jitter: bool,
+    /// Frame number, an input of the jitter hash.
+    pub frame: u32,
+    /// Linear RGB the image is composited over.
+    pub background: [f32; 3],
+    /// World length whose slab has the transfer function's opacity; `None` = `h_cc`.
+    pub opacity_unit: Option<f32>,
+    /// Linear RGB of the isosurface.
+    pub iso_color: [f32; 3],
+}
+
+impl RenderSettings {
+    /// Defaults around `transfer`: default [`Camera`], DVR, step ½, no shading, no jitter, frame 0,
+    /// black background, opacity unit `h_cc`, iso 0.5 in light grey.
+    pub fn new(width: u32, height: u32, transfer: TransferFunction) -> Self {
+        RenderSettings {
+            width,
+            height,
+            camera: Camera::default(),
+            mode: Mode::Dvr,
+            iso: 0.5,
+            step: 0.5,
+            transfer,
+            shading: None,
+            jitter: false,
+            frame: 0,
+            background: [0.0; 3],
+            opacity_unit: None,
+            iso_color: [0.85; 3],
+        }
+    }
+
+    /// The world step `Δs = step · h_cc`.
+    pub fn world_step(&self, domain: &Domain) -> f32 {
+        self.step * domain.h_cc
+    }
+
+    /// The opacity unit: [`RenderSettings::opacity_unit`] or `h_cc`.
+    pub fn opacity_unit(&self, domain: &Domain) -> f32 {
+        self.opacity_unit.unwrap_or(domain.h_cc)
+    }
+
+    /// Checks every number the renderer relies on (a bad step would never end a ray).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let bad = |what: &'static str, value: f32| Err(SettingsError::Value { what, value });
+        let c = &self.camera;
+        if self.width == 0 || self.height == 0 {
+            return Err(SettingsError::Size(self.width, self.height));
+        }
+        if !(self.step.is_finite() && self.step > 0.0) {
+            return bad("step", self.step);
+        }
+        if !(c.azimuth_deg.is_finite() && c.elevation_deg.is_finite()) {
+            return bad("camera angle", c.azimuth_deg + c.elevation_deg);
+        }
+        if !(c.distance.is_finite() && c.distance > 0.0) {
+            return bad("camera distance", c.distance);
+        }
+        if !(c.fov_deg > 0.0 && c.fov_deg < 180.0) {
+            return bad("field of view", c.fov_deg);
+        }
+        if !self.iso.is_finite() {
+            return bad("isovalue", self.iso);
+        }
+        if let Some(u) = self.opacity_unit
+            && !(u.is_finite() && u > 0.0)
+        {
+            return bad("opacity unit", u);
+        }
+        for v in self.background.iter().chain(&self.iso_color) {
+            if !(v.is_finite() && *v >= 0.0) {
+                return bad("background or iso colour", *v);
+            }
+        }
+        if let Some(p) = self.shading {
+            for v in [p.ambient, p.diffuse, p.specular, p.shininess] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return bad("shading coefficient", v);
+                }
+            }
+        }
+        self.transfer.validate()?;
+        Ok(())
+    }
+}
+
+/// Why a frame cannot be rendered.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SettingsError {
+    #[error("image size {0}×{1} is empty (width and height must be at least 1)")]
+    Size(u32, u32),
+    #[error("{what} {value} is out of range (it must be finite and positive)")]
+    Value { what: &'static str, value: f32 },
+    #[error("domain {0:?} is not a finite box with a positive spacing")]
+    Domain(Domain),
+    #[error(transparent)]
+    Transfer(#[from] TfError),
+}
+
+/// Work counted during a frame (integer sums, identical for any thread count).
+#[derive(Default, Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Stats {
+    /// Pixel rays cast (including those that miss the domain).
+    pub rays: u64,
+    /// Field value evaluations (march samples and bisection steps).
+    pub samples: u64,
+    /// Gradient evaluations.
+    pub gradient_evals: u64,
+    /// DVR rays stopped early at opacity ≥ 0.99.
+    pub early_terminated: u64,
+    /// Rays that found the isosurface.
+    pub iso_hits: u64,
+}
+
+impl AddAssign for Stats {
+    fn add_assign(&mut self, o: Stats) {
+        self.rays += o.rays;
+        self.samples += o.samples;
+        self.gradient_evals += o.gradient_evals;
+        self.early_terminated += o.early_terminated;
+        self.iso_hits += o.iso_hits;
+    }
+}
+
+impl Add for Stats {
+    type Output = Stats;
+    fn add(mut self, o: Stats) -> Stats {
+        self += o;
+        self
+    }
+}
+
+/// Renders one frame of `sampler` inside `domain`.
+///
+/// # Panics
+///
+/// If `settings` or `domain` fail validation; use [`try_render`] for a `Result`.
+pub fn render<S: Sampler>(
+    sampler: &S,
+    domain: &Domain,
+    settings: &RenderSettings,
+) -> (Framebuffer, Stats) {
+    try_render(sampler, domain, settings).unwrap_or_else(|e| panic!("render: {e}"))
+}
+
+/// [`render`], returning an error for invalid settings or domain instead of panicking.
+pub fn try_render<S: Sampler>(
+    sampler: &S,
+    domain: &Domain,
+    settings: &RenderSettings,
+) -> Result<(Framebuffer, Stats), SettingsError> {
+    domain.validate()?;
+    settings.validate()?;
+    let transfer = &settings.transfer;
+    let phong = settings.shading.unwrap_or_default();
+    let opacity =
+        OpacityCorrection::new(settings.world_step(domain), settings.opacity_unit(domain));
+    let iso_color = Vec3::from(settings.iso_color);
+    let iso = settings.iso;
+    let dvr_off = Dvr::<false> {
+        transfer,
+        opacity,
+        phong,
+    };
+    let dvr_on = Dvr::<true> {
+        transfer,
+        opacity,
+        phong,
+    };
+    let iso_off = Iso::<false> {
+        iso,
+        color: iso_color,
+        phong,
+    };
+    let iso_on = Iso::<true> {
+        iso,
+        color: iso_color,
+        phong,
+    };
+    Ok(match (settings.mode, settings.shading.is_some()) {
+        (Mode::Dvr, false) => frame(sampler, domain, settings, &dvr_off),
+        (Mode::Dvr, true) => frame(sampler, domain, settings, &dvr_on),
+        (Mode::Iso, false) => frame(sampler, domain, settings, &iso_off),
+        (Mode::Iso, true) => frame(sampler, domain, settings, &iso_on),
+        (Mode::Mip, _) => frame(sampler, domain, settings, &Project::<Max>::new(transfer)),
+        (Mode::Minip, _) => frame(sampler, domain, settings, &Project::<Min>::new(transfer)),
+        (Mode::Average, _) => frame(sampler, domain, settings, &Project::<Mean>::new(transfer)),
+    })
+}
+
+/// The marched segment of pixel `(x, y)`'s ray, or `None` if it misses the domain.
+pub fn pixel_segment(
+    view: &View,
+    domain: &Domain,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+) -> Option<Segment> {
+    let ray = view.pixel_ray(x, y);
+    let (t_near, t_far) = ray::clip_box(&ray, domain.min, domain.max)?;
+    let offset = if settings.jitter {
+        march::jitter(x, y, settings.frame)
+    } else {
+        march::UNJITTERED_OFFSET
+    };
+    Some(Segment {
+        ray,
+        t_near,
+        t_far,
+        step: settings.world_step(domain),
+        offset,
+    })
+}
+
+/// The first isosurface hit (at `settings.iso`) of pixel `(x, y)`'s ray, exactly as
+/// [`Mode::Iso`] finds it (same camera, step and jitter), e.g. for depth or picking.
+pub fn first_hit<S: Sampler>(
+    sampler: &S,
+    domain: &Domain,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+) -> Option<Hit> {
+    let view = settings
+        .camera
+        .view(domain, settings.width, settings.height);
+    let seg = pixel_segment(&view, domain, settings, x, y)?;
+    iso::first_crossing(sampler, &seg, settings.iso, &mut Stats::default())
+}
+
+/// One frame with one integrator: every pixel's ray is clipped, integrated and resolved.
+fn frame<S: Sampler, I: Integrator>(
+    sampler: &S,
+    domain: &Domain,
+    settings: &RenderSettings,
+    integrator: &I,
+) -> (Framebuffer, Stats) {
+    let view = settings
+        .camera
+        .view(domain, settings.width, settings.height);
+    let background = Vec3::from(settings.background);
+    tiles::render_tiles(settings.width, settings.height, |x, y, stats| {
+        stats.rays += 1;
+        let radiance = match pixel_segment(&view, domain, settings, x, y) {
+            Some(seg) => integrator.integrate(sampler, &seg, stats),
+            None => Radiance::EMPTY,
+        };
+        film::resolve(radiance, background)
+    })
+}

@@ -46,7 +46,9 @@ impl std::str::FromStr for Layout {
         match s {
             "separate" => Ok(Layout::Separate),
             "interleaved" => Ok(Layout::Interleaved),
-            _ => Err(format!("unknown layout '{s}' (expected separate or interleaved)")),
+            _ => Err(format!(
+                "unknown layout '{s}' (expected separate or interleaved)"
+            )),
         }
     }
 }
@@ -172,7 +174,9 @@ impl RawSamples {
     /// Applies a linear rescale `slope·v + inter` (NIfTI `scl_slope`/`scl_inter`), turning the
     /// samples into `f64`.
     pub fn rescaled(self, slope: f64, inter: f64) -> RawSamples {
-        RawSamples::F64(each_raw!(self, v => v.into_iter().map(|x| x as f64 * slope + inter).collect()))
+        RawSamples::F64(
+            each_raw!(self, v => v.into_iter().map(|x| x as f64 * slope + inter).collect()),
+        )
     }
 }
 
@@ -191,7 +195,9 @@ pub enum Normalize {
 /// Errors constructing a volume.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum VolumeError {
-    #[error("volume dims {dims:?} hold {expected} samples per coset × {cosets} cosets, but {got} samples were given")]
+    #[error(
+        "volume dims {dims:?} hold {expected} samples per coset × {cosets} cosets, but {got} samples were given"
+    )]
     SampleCount {
         dims: [usize; 3],
         cosets: usize,
@@ -208,7 +214,9 @@ pub enum VolumeError {
     BadOrigin([f64; 3]),
     #[error("{lattice} volumes need isotropic spacing, got {spacing:?}")]
     Anisotropic { lattice: Lattice, spacing: [f64; 3] },
-    #[error("volume holds {count} non-finite samples (NaN or infinity), the first at index {first}")]
+    #[error(
+        "volume holds {count} non-finite samples (NaN or infinity), the first at index {first}"
+    )]
     NonFinite { count: usize, first: usize },
 }
 
@@ -260,7 +268,9 @@ impl Volume {
             .try_fold(1usize, |a, &d| a.checked_mul(d))
             .ok_or(VolumeError::TooLarge(usize::MAX))?;
         let cosets = lattice.cosets();
-        let total = per.checked_mul(cosets).ok_or(VolumeError::TooLarge(usize::MAX))?;
+        let total = per
+            .checked_mul(cosets)
+            .ok_or(VolumeError::TooLarge(usize::MAX))?;
         if total > i32::MAX as usize {
             return Err(VolumeError::TooLarge(total));
         }
@@ -526,13 +536,41 @@ mod tests {
     fn rejects_bad_geometry() {
         let raw = RawSamples::F32(vec![0.0; 8]);
         let mk = |l, d, s: [f64; 3]| {
-            Volume::new(l, d, s, [0.0; 3], Layout::Separate, &raw, Normalize::DataRange)
+            Volume::new(
+                l,
+                d,
+                s,
+                [0.0; 3],
+                Layout::Separate,
+                &raw,
+                Normalize::DataRange,
+            )
         };
-        assert!(matches!(mk(Lattice::Cc, [2, 2, 3], [1.0; 3]), Err(VolumeError::SampleCount { .. })));
-        assert!(matches!(mk(Lattice::Cc, [2, 2, 2], [1.0, 0.0, 1.0]), Err(VolumeError::BadSpacing(_))));
-        assert!(matches!(mk(Lattice::Bcc, [2, 2, 1], [1.0, 2.0, 1.0]), Err(VolumeError::Anisotropic { .. })));
+        assert!(matches!(
+            mk(Lattice::Cc, [2, 2, 3], [1.0; 3]),
+            Err(VolumeError::SampleCount { .. })
+        ));
+        assert!(matches!(
+            mk(Lattice::Cc, [2, 2, 2], [1.0, 0.0, 1.0]),
+            Err(VolumeError::BadSpacing(_))
+        ));
+        assert!(matches!(
+            mk(Lattice::Bcc, [2, 2, 1], [1.0, 2.0, 1.0]),
+            Err(VolumeError::Anisotropic { .. })
+        ));
         let nan = RawSamples::F32(vec![0.0, f32::NAN, 1.0, 2.0]);
-        let e = Volume::new(Lattice::Cc, [4, 1, 1], [1.0; 3], [0.0; 3], Layout::Separate, &nan, Normalize::DataRange);
-        assert_eq!(e.unwrap_err(), VolumeError::NonFinite { count: 1, first: 1 });
+        let e = Volume::new(
+            Lattice::Cc,
+            [4, 1, 1],
+            [1.0; 3],
+            [0.0; 3],
+            Layout::Separate,
+            &nan,
+            Normalize::DataRange,
+        );
+        assert_eq!(
+            e.unwrap_err(),
+            VolumeError::NonFinite { count: 1, first: 1 }
+        );
     }
 }

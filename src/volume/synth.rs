@@ -38,7 +38,9 @@ impl Signal {
             "ml" | "marschner-lobb" => Ok(Signal::ML),
             "sphere" => Ok(Signal::Sphere),
             "ramp" => Ok(Signal::Ramp),
-            _ => Err(format!("unknown signal '{s}' (expected ml, sphere or ramp)")),
+            _ => Err(format!(
+                "unknown signal '{s}' (expected ml, sphere or ramp)"
+            )),
         }
     }
 
@@ -75,7 +77,12 @@ impl Signal {
                 // dρ/dr = K π² f_M sin(πr/2) sin(2π f_M cos(πr/2)); then dr/dx = x/r.
                 // The limit r → 0 is 0 (sin(πr/2)/r stays finite, times x or y → 0).
                 let drho_dr_over_r = if r > 1e-12 {
-                    k * PI * PI * f_m * (PI * r / 2.0).sin() * (2.0 * PI * f_m * (PI * r / 2.0).cos()).sin() / r
+                    k * PI
+                        * PI
+                        * f_m
+                        * (PI * r / 2.0).sin()
+                        * (2.0 * PI * f_m * (PI * r / 2.0).cos()).sin()
+                        / r
                 } else {
                     0.0
                 };
@@ -181,7 +188,11 @@ mod tests {
         for s in [Signal::ML, Signal::Sphere, Signal::Ramp] {
             for i in 0..500 {
                 let t = i as f64 * 0.618_033_988_7;
-                let p = [(t * 1.3).sin() * 0.9, (t * 2.1).cos() * 0.9, (t * 0.7).sin() * 0.9];
+                let p = [
+                    (t * 1.3).sin() * 0.9,
+                    (t * 2.1).cos() * 0.9,
+                    (t * 0.7).sin() * 0.9,
+                ];
                 let g = s.gradient(p);
                 let e = 1e-6;
                 for k in 0..3 {

@@ -1,0 +1,53 @@
+//! Runs a compiled [`Plan`]: builds the sampler its filter and gradient method name, and renders.
+
+use std::time::Instant;
+
+use crate::recon::Sampler;
+use crate::recon::build::{Inputs, SamplerVisitor, dispatch};
+use crate::render::{self, Domain, Framebuffer, RenderSettings, Stats};
+use crate::scene::Plan;
+
+/// A rendered frame with its counters and wall time.
+pub struct Frame {
+    pub image: Framebuffer,
+    pub stats: Stats,
+    /// Wall time of the render itself (not of loading the volume), milliseconds.
+    pub ms: f64,
+}
+
+struct Render<'a> {
+    domain: &'a Domain,
+    settings: &'a RenderSettings,
+}
+
+impl SamplerVisitor for Render<'_> {
+    type Output = Frame;
+    fn visit<S: Sampler>(self, s: &S) -> Frame {
+        let t = Instant::now();
+        let (image, stats) = render::render(s, self.domain, self.settings);
+        Frame {
+            image,
+            stats,
+            ms: t.elapsed().as_secs_f64() * 1e3,
+        }
+    }
+}
+
+/// Renders `plan` on the current rayon pool.
+pub fn render_plan(plan: &Plan) -> Frame {
+    let inputs = Inputs {
+        volume: &plan.volume,
+        signal: plan.signal,
+        gradients: plan.gradients.as_ref(),
+    };
+    dispatch(
+        &inputs,
+        plan.filter,
+        plan.gradient,
+        Render {
+            domain: &plan.domain,
+            settings: &plan.settings,
+        },
+    )
+    .expect("the plan checked the filter against the lattice")
+}

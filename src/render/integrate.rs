@@ -1,0 +1,300 @@
+//! Integrators: what a ray computes from its samples (DVR, MIP, MinIP, average).
+//! The isosurface integrator lives in [`super::iso`].
+//!
+//! Every integrator returns a [`Radiance`]: the premultiplied colour `C` gathered along the ray
+//! and the transmittance `T` left over; the film composites it over the background
+//! (`C + T·bg`, alpha `1 − T`).
+//!
+//! Integrators are generic over the effects they simulate (`Dvr<SHADE>`, `Project<Max>`, …):
+//! each scene runs one monomorphised loop, and an effect the scene does not name (a gradient,
+//! shading) is not in that loop at all — no per-sample test of the settings.
+
+use std::fmt;
+use std::str::FromStr;
+
+use glam::Vec3;
+
+use super::Stats;
+use super::march::Segment;
+use super::shade::Phong;
+use super::transfer::TransferFunction;
+use crate::recon::Sampler;
+
+/// Accumulated opacity at which a DVR ray stops (early ray termination).
+pub const EARLY_TERMINATION_OPACITY: f32 = 0.99;
+
+/// The rendering mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Mode {
+    /// Direct volume rendering: front-to-back emission–absorption compositing.
+    #[default]
+    Dvr,
+    /// Maximum intensity projection.
+    Mip,
+    /// Minimum intensity projection.
+    Minip,
+    /// Mean value along the ray.
+    Average,
+    /// First isosurface hit.
+    Iso,
+}
+
+impl Mode {
+    /// Every mode.
+    pub const ALL: [Mode; 5] = [Mode::Dvr, Mode::Mip, Mode::Minip, Mode::Average, Mode::Iso];
+
+    /// Name in scenes and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Dvr => "dvr",
+            Mode::Mip => "mip",
+            Mode::Minip => "minip",
+            Mode::Average => "average",
+            Mode::Iso => "iso",
+        }
+    }
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Mode::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown mode '{s}' (expected one of: {})",
+                    Mode::ALL.map(|m| m.name()).join(", ")
+                )
+            })
+    }
+}
+
+/// What a ray gathered: premultiplied colour `C` and remaining transmittance `T`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Radiance {
+    pub color: Vec3,
+    pub transmittance: f32,
+}
+
+impl Radiance {
+    /// Nothing gathered: the background shows through unchanged.
+    pub const EMPTY: Radiance = Radiance {
+        color: Vec3::ZERO,
+        transmittance: 1.0,
+    };
+
+    /// A straight colour `rgb` with opacity `a`, as premultiplied radiance `(a·rgb, 1 − a)`.
+    #[inline]
+    pub fn straight(rgb: Vec3, a: f32) -> Radiance {
+        Radiance {
+            color: rgb * a,
+            transmittance: 1.0 - a,
+        }
+    }
+}
+
+/// An integrator: turns the samples of one clipped ray into [`Radiance`], counting its work.
+pub trait Integrator: Sync {
+    /// Integrates `seg`, adding its samples, gradient evaluations, … to `stats`
+    /// (but not the ray itself; the caller counts rays).
+    fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance;
+}
+
+/// Opacity correction for the actual step length.
+///
+/// A transfer-function alpha `a` is the opacity of a slab of thickness `unit`. By Beer–Lambert the
+/// transmittance of a homogeneous slab is `(1 − a)^(length/unit)`, so one step of length `Δs`
+/// has opacity
+///
+/// ```text
+/// a' = 1 − (1 − a)^(Δs/unit) = −expm1((Δs/unit) · ln1p(−a))
+/// ```
+///
+/// evaluated in the `expm1`/`ln1p` form, which keeps full relative precision for the small
+/// opacities of fine steps. Rendering the same field with any step then converges to the same
+/// picture.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OpacityCorrection {
+    /// `Δs / unit`.
+    pub exponent: f32,
+}
+
+impl OpacityCorrection {
+    /// The correction for world step `step` and opacity unit `unit`.
+    pub fn new(step: f32, unit: f32) -> Self {
+        OpacityCorrection {
+            exponent: step / unit,
+        }
+    }
+
+    /// `a'` for transfer-function alpha `a` (clamped to `[0, 1]`).
+    #[inline]
+    pub fn apply(&self, a: f32) -> f32 {
+        if a.is_nan() || a <= 0.0 {
+            0.0
+        } else if a >= 1.0 {
+            1.0
+        } else {
+            -(self.exponent * (-a).ln_1p()).exp_m1()
+        }
+    }
+}
+
+/// Direct volume rendering, front to back:
+///
+/// ```text
+/// C ← C + T·a'·rgb,   T ← T·(1 − a'),   C₀ = 0, T₀ = 1
+/// ```
+///
+/// with `(rgb, a) = tf(f(t_i))` and `a'` the [`OpacityCorrection`]. The ray stops early once
+/// `1 − T ≥ 0.99` ([`EARLY_TERMINATION_OPACITY`]), counted in `stats.early_terminated`.
+///
+/// With `SHADE`, `rgb` is replaced by its [`Phong`] headlight colour; the gradient is evaluated
+/// only for samples with `a' > 0` (the others contribute nothing). Without `SHADE` no gradient is
+/// ever evaluated.
+pub struct Dvr<'a, const SHADE: bool> {
+    pub transfer: &'a TransferFunction,
+    pub opacity: OpacityCorrection,
+    /// Used only when `SHADE`.
+    pub phong: Phong,
+}
+
+impl<const SHADE: bool> Integrator for Dvr<'_, SHADE> {
+    #[inline]
+    fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
+        let to_eye = seg.to_eye();
+        let mut color = Vec3::ZERO;
+        let mut transmittance = 1.0f32;
+        for (_, p) in seg.samples() {
+            stats.samples += 1;
+            let rgba = self.transfer.eval_vec(sampler.value(p));
+            let a = self.opacity.apply(rgba.w);
+            if a > 0.0 {
+                let mut rgb = rgba.truncate();
+                if SHADE {
+                    stats.gradient_evals += 1;
+                    rgb = self.phong.headlight(rgb, sampler.gradient(p), to_eye);
+                }
+                color += rgb * (transmittance * a);
+                transmittance *= 1.0 - a;
+                if 1.0 - transmittance >= EARLY_TERMINATION_OPACITY {
+                    stats.early_terminated += 1;
+                    break;
+                }
+            }
+        }
+        Radiance {
+            color,
+            transmittance,
+        }
+    }
+}
+
+/// A reduction of the sampled values along a ray, for the projection modes.
+pub trait Reduction: Sync {
+    /// The reduced value of `values`, as `f32` (meaningless for no values; callers check).
+    fn reduce(values: impl Iterator<Item = f32>) -> f32;
+}
+
+/// Maximum: `max_i f(t_i)`.
+pub struct Max;
+/// Minimum: `min_i f(t_i)`.
+pub struct Min;
+/// Mean: `(1/n) Σ_i f(t_i)`, summed in `f64`.
+pub struct Mean;
+
+impl Reduction for Max {
+    #[inline]
+    fn reduce(values: impl Iterator<Item = f32>) -> f32 {
+        values.fold(f32::NEG_INFINITY, f32::max)
+    }
+}
+
+impl Reduction for Min {
+    #[inline]
+    fn reduce(values: impl Iterator<Item = f32>) -> f32 {
+        values.fold(f32::INFINITY, f32::min)
+    }
+}
+
+impl Reduction for Mean {
+    #[inline]
+    fn reduce(values: impl Iterator<Item = f32>) -> f32 {
+        let (sum, n) = values.fold((0.0f64, 0u64), |(s, n), v| (s + v as f64, n + 1));
+        (sum / n as f64) as f32
+    }
+}
+
+/// A projection mode (MIP, MinIP, average): the reduction `R` of the sampled values, mapped
+/// through the transfer function, `(rgb, a) = tf(R_i f(t_i))`, as straight colour with opacity
+/// `a` (no opacity correction: the value is one number per ray, not a slab). A ray with no
+/// samples gathers nothing. No gradients.
+pub struct Project<'a, R> {
+    pub transfer: &'a TransferFunction,
+    pub reduction: std::marker::PhantomData<R>,
+}
+
+impl<'a, R> Project<'a, R> {
+    pub fn new(transfer: &'a TransferFunction) -> Self {
+        Project {
+            transfer,
+            reduction: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<R: Reduction> Integrator for Project<'_, R> {
+    #[inline]
+    fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
+        let mut n = 0u64;
+        let v = R::reduce(seg.samples().map(|(_, p)| {
+            n += 1;
+            sampler.value(p)
+        }));
+        stats.samples += n;
+        if n == 0 {
+            return Radiance::EMPTY;
+        }
+        let rgba = self.transfer.eval_vec(v);
+        Radiance::straight(rgba.truncate(), rgba.w)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mode_names_round_trip() {
+        for m in Mode::ALL {
+            assert_eq!(m.name().parse::<Mode>(), Ok(m));
+        }
+        assert!("volume".parse::<Mode>().unwrap_err().contains("dvr, mip"));
+    }
+
+    #[test]
+    fn opacity_correction_composes_like_beer_lambert() {
+        // Two half steps equal one full step: 1 − (1 − a'_½)² = a'_1.
+        for a in [0.001f32, 0.1, 0.5, 0.9, 0.999] {
+            let half = OpacityCorrection::new(0.5, 1.0).apply(a);
+            let full = OpacityCorrection::new(1.0, 1.0).apply(a);
+            assert!((1.0 - (1.0 - half) * (1.0 - half) - full).abs() < 1e-6);
+            assert!((full - a).abs() < 1e-6);
+        }
+        let c = OpacityCorrection::new(0.25, 1.0);
+        assert_eq!(
+            (c.apply(0.0), c.apply(-1.0), c.apply(1.0), c.apply(f32::NAN)),
+            (0.0, 0.0, 1.0, 0.0)
+        );
+        // Small opacities keep their precision: a' ≈ a·Δs for a ≪ 1.
+        let tiny = OpacityCorrection::new(0.01, 1.0).apply(1e-6);
+        assert!((tiny / 1e-8 - 1.0).abs() < 1e-4);
+    }
+}

@@ -1,0 +1,180 @@
+//! Ray marching: where along a clipped ray the field is sampled, and the per-pixel jitter.
+//!
+//! A ray clipped to the domain covers `[t_near, t_far]`. With the world step
+//! `Δs = step · h_cc` and a per-ray offset `j ∈ [0, 1)`, the samples are
+//!
+//! ```text
+//! t_i = t_near + (i + j)·Δs,   i = 0, 1, …   while t_i ≤ t_far
+//! ```
+//!
+//! Sample `i` stands for the interval `[t_near + iΔs, t_near + (i + 1)Δs)`; with `j = ½`
+//! (jitter off) it sits at the interval's midpoint (the midpoint rule), and the jittered offsets,
+//! uniform on `[0, 1)`, average to the same. `t_i` is computed from `i`, never accumulated, so
+//! there is no drift along long rays.
+//!
+//! The jitter is a pure function of `(pixel x, pixel y, frame)` — the `pcg3d` hash of Jarzynski &
+//! Olano, "Hash Functions for GPU Rendering" (JCGT 2020) — so every run, thread count and the WGSL
+//! twin produce the same offsets.
+
+use std::cmp::Ordering;
+
+use glam::Vec3;
+
+use super::ray::Ray;
+
+/// The jitter offset used when jitter is off: sample at interval midpoints.
+pub const UNJITTERED_OFFSET: f32 = 0.5;
+
+/// `pcg3d`: a 3D → 3D integer hash with full avalanche (Jarzynski & Olano 2020):
+///
+/// ```text
+/// v = v·1664525 + 1013904223
+/// v.x += v.y·v.z;  v.y += v.z·v.x;  v.z += v.x·v.y
+/// v ^= v >> 16
+/// v.x += v.y·v.z;  v.y += v.z·v.x;  v.z += v.x·v.y
+/// ```
+///
+/// (all arithmetic wrapping mod 2³²).
+#[inline]
+pub fn pcg3d(x: u32, y: u32, z: u32) -> [u32; 3] {
+    let lcg = |v: u32| v.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+    let (mut a, mut b, mut c) = (lcg(x), lcg(y), lcg(z));
+    a = a.wrapping_add(b.wrapping_mul(c));
+    b = b.wrapping_add(c.wrapping_mul(a));
+    c = c.wrapping_add(a.wrapping_mul(b));
+    a ^= a >> 16;
+    b ^= b >> 16;
+    c ^= c >> 16;
+    a = a.wrapping_add(b.wrapping_mul(c));
+    b = b.wrapping_add(c.wrapping_mul(a));
+    c = c.wrapping_add(a.wrapping_mul(b));
+    [a, b, c]
+}
+
+/// The jitter offset `j ∈ [0, 1)` for pixel `(x, y)` of frame `frame`: the top 24 bits of
+/// `pcg3d(x, y, frame).x`, divided by `2²⁴` (exact in `f32`).
+#[inline]
+pub fn jitter(x: u32, y: u32, frame: u32) -> f32 {
+    (pcg3d(x, y, frame)[0] >> 8) as f32 * (1.0 / 16_777_216.0)
+}
+
+/// A clipped ray with its sampling rule (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    pub ray: Ray,
+    pub t_near: f32,
+    pub t_far: f32,
+    /// World step `Δs > 0`.
+    pub step: f32,
+    /// Offset `j ∈ [0, 1)` in steps.
+    pub offset: f32,
+}
+
+impl Segment {
+    /// The parameter of sample `i`: `t_near + (i + j)·Δs`.
+    #[inline]
+    pub fn t(&self, i: u32) -> f32 {
+        self.t_near + (i as f32 + self.offset) * self.step
+    }
+
+    /// The samples `(t_i, r(t_i))` in front-to-back order.
+    #[inline]
+    pub fn samples(&self) -> Samples {
+        Samples { seg: *self, i: 0 }
+    }
+
+    /// The unit vector from a sample toward the eye, `−dir` (the headlight's `L = V`).
+    #[inline]
+    pub fn to_eye(&self) -> Vec3 {
+        -self.ray.dir
+    }
+}
+
+/// Iterator over the samples of a [`Segment`].
+#[derive(Clone, Debug)]
+pub struct Samples {
+    seg: Segment,
+    i: u32,
+}
+
+impl Iterator for Samples {
+    type Item = (f32, Vec3);
+
+    #[inline]
+    fn next(&mut self) -> Option<(f32, Vec3)> {
+        let t = self.seg.t(self.i);
+        // Stops on NaN as well.
+        if !matches!(
+            t.partial_cmp(&self.seg.t_far),
+            Some(Ordering::Less | Ordering::Equal)
+        ) {
+            return None;
+        }
+        self.i += 1;
+        Some((t, self.seg.ray.at(t)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seg(t_near: f32, t_far: f32, step: f32, offset: f32) -> Segment {
+        Segment {
+            ray: Ray {
+                origin: Vec3::ZERO,
+                dir: Vec3::X,
+            },
+            t_near,
+            t_far,
+            step,
+            offset,
+        }
+    }
+
+    #[test]
+    fn samples_follow_the_rule_and_stay_inside() {
+        let ts: Vec<f32> = seg(1.0, 2.0, 0.25, 0.5).samples().map(|s| s.0).collect();
+        assert_eq!(ts, vec![1.125, 1.375, 1.625, 1.875]);
+        let ts: Vec<f32> = seg(1.0, 2.0, 0.25, 0.0).samples().map(|s| s.0).collect();
+        assert_eq!(ts, vec![1.0, 1.25, 1.5, 1.75, 2.0]);
+        // A degenerate (grazing) interval keeps only a sample exactly on it.
+        assert_eq!(seg(1.0, 1.0, 0.25, 0.5).samples().count(), 0);
+        assert_eq!(seg(1.0, 1.0, 0.25, 0.0).samples().count(), 1);
+        for (t, p) in seg(0.3, 5.0, 0.07, 0.93).samples() {
+            assert!((0.3..=5.0).contains(&t) && p.x == t);
+        }
+    }
+
+    #[test]
+    fn jitter_is_deterministic_in_range_and_varies() {
+        let mut seen = std::collections::HashSet::new();
+        let mut sum = 0.0f64;
+        let n = 64 * 64;
+        for y in 0..64 {
+            for x in 0..64 {
+                let j = jitter(x, y, 3);
+                assert!((0.0..1.0).contains(&j));
+                assert_eq!(j, jitter(x, y, 3));
+                seen.insert(j.to_bits());
+                sum += j as f64;
+            }
+        }
+        assert!(seen.len() > n * 99 / 100, "offsets repeat: {}", seen.len());
+        assert!((sum / n as f64 - 0.5).abs() < 0.02);
+        assert_ne!(jitter(5, 7, 0), jitter(5, 7, 1));
+        // Reference values (computed independently) pin the hash for the WGSL twin.
+        assert_eq!(
+            pcg3d(0, 0, 0),
+            [2_611_992_518, 2_833_812_075, 1_058_359_340]
+        );
+        assert_eq!(
+            pcg3d(1, 2, 3),
+            [4_204_755_366, 1_223_881_804, 1_500_469_937]
+        );
+        assert_eq!(
+            jitter(1, 2, 3),
+            (4_204_755_366u32 >> 8) as f32 / 16_777_216.0
+        );
+    }
+}

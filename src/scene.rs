@@ -1,0 +1,511 @@
+//! Scene files (TOML) and the plan they compile to.
+//!
+//! A scene names a volume (a file, or a synthetic signal on a lattice), a filter and gradient
+//! method, an integration mode, a camera, a transfer function and lighting. Every table and key
+//! is optional except that a volume must be named somewhere (scene or command line); unknown keys
+//! are errors, so a typo never silently falls back to a default. See `docs/scene-format.md`.
+//!
+//! [`Scene::plan`] turns a scene into a [`Plan`]: the loaded volume, the render settings, and the
+//! list of effects that will actually run. "Simulate only the effects a scene calls for":
+//! gradients are computed only when shading is on in a mode that shades (DVR, iso); lattice
+//! gradients are precomputed only when the scene asks for `precomputed` *and* gradients are
+//! needed.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::lattice::Lattice;
+use crate::recon::build::{self, ReconError};
+use crate::recon::{FilterKind, GradientMethod};
+use crate::render::{
+    Camera, ControlPoint, Domain, Mode, Phong, Projection, RenderSettings, TransferFunction,
+};
+use crate::volume::io::{self, IoError, LoadOptions};
+use crate::volume::synth::{self, Signal};
+use crate::volume::{Layout, Normalize, Volume, VolumeError, gradients};
+
+/// The embedded default scene: Marschner–Lobb on BCC, DC-spline, shaded isosurface.
+pub const DEFAULT_SCENE: &str = include_str!("../assets/scenes/ml-bcc-iso.toml");
+
+/// Errors reading or planning a scene.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{path}: cannot read scene: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: invalid scene: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}: {message}")]
+    Invalid { path: String, message: String },
+    #[error(transparent)]
+    Io(#[from] IoError),
+    #[error(transparent)]
+    Recon(#[from] ReconError),
+    #[error("synthetic volume: {0}")]
+    Volume(#[from] VolumeError),
+}
+
+/// `[volume]`: what to render.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VolumeSpec {
+    /// A volume file (relative paths are relative to the scene file).
+    pub path: Option<PathBuf>,
+    /// A synthetic signal: `ml`, `sphere` or `ramp`.
+    pub signal: Option<String>,
+    /// Lattice for a synthetic signal (default `bcc`).
+    pub lattice: Option<String>,
+    /// Approximate sample count for a synthetic signal (default 2 000 000).
+    pub samples: Option<usize>,
+    /// Storage scheme: `separate` (default) or `interleaved`.
+    pub layout: Option<String>,
+    /// Normalisation of file values: `data` (default: data min..max → 0..1) or `type`.
+    pub normalize: Option<String>,
+}
+
+/// `[render]`: how to reconstruct and integrate.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderSpec {
+    pub filter: Option<String>,
+    pub gradient: Option<String>,
+    pub mode: Option<String>,
+    pub iso: Option<f64>,
+    /// Step length as a fraction of the CC-equivalent spacing.
+    pub step: Option<f32>,
+    /// `[width, height]`.
+    pub size: Option<[u32; 2]>,
+    pub jitter: Option<bool>,
+    pub background: Option<[f32; 3]>,
+    /// World length over which a transfer-function alpha applies (default: CC-equivalent spacing).
+    pub opacity_unit: Option<f32>,
+    pub iso_color: Option<[f32; 3]>,
+    /// Units of `iso` and of transfer-function values: `normalized` (default) or `raw`.
+    pub values: Option<String>,
+}
+
+/// `[camera]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    pub azimuth: Option<f32>,
+    pub elevation: Option<f32>,
+    /// Distance from the volume centre in bounding-sphere radii.
+    pub distance: Option<f32>,
+    pub fov: Option<f32>,
+    /// `perspective` (default) or `orthographic`.
+    pub projection: Option<String>,
+    /// Image rotation about the view direction, degrees (180: `−z` up).
+    pub roll: Option<f32>,
+}
+
+/// `[transfer]`: piecewise-linear RGBA control points `[value, r, g, b, a]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransferSpec {
+    pub points: Option<Vec<[f32; 5]>>,
+}
+
+/// `[lighting]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightingSpec {
+    /// `phong` or `none`.
+    pub shading: Option<String>,
+    pub ambient: Option<f32>,
+    pub diffuse: Option<f32>,
+    pub specular: Option<f32>,
+    pub shininess: Option<f32>,
+}
+
+/// A whole scene file.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    #[serde(default)]
+    pub volume: VolumeSpec,
+    #[serde(default)]
+    pub render: RenderSpec,
+    #[serde(default)]
+    pub camera: CameraSpec,
+    #[serde(default)]
+    pub transfer: TransferSpec,
+    #[serde(default)]
+    pub lighting: LightingSpec,
+    /// Where the scene came from (for messages and relative paths); not a TOML key.
+    #[serde(skip)]
+    pub origin: SceneOrigin,
+}
+
+/// Where a scene was read from.
+#[derive(Clone, Debug, Default)]
+pub enum SceneOrigin {
+    /// The embedded default.
+    #[default]
+    Default,
+    /// A file.
+    File(PathBuf),
+}
+
+impl SceneOrigin {
+    fn label(&self) -> String {
+        match self {
+            SceneOrigin::Default => "default scene".into(),
+            SceneOrigin::File(p) => p.display().to_string(),
+        }
+    }
+}
+
+/// A scene compiled to the work it does.
+pub struct Plan {
+    pub volume: Volume,
+    pub signal: Option<Signal>,
+    pub filter: FilterKind,
+    pub gradient: GradientMethod,
+    pub gradients: Option<[Volume; 3]>,
+    pub domain: Domain,
+    pub settings: RenderSettings,
+    /// The effects that run, by name (`gradients`, `shading`, `jitter`, `early-termination`, …).
+    pub effects: Vec<&'static str>,
+}
+
+fn parse_with<T>(
+    label: &str,
+    key: &str,
+    v: Option<&str>,
+    default: T,
+    f: impl Fn(&str) -> Result<T, String>,
+) -> Result<T, SceneError> {
+    match v {
+        None => Ok(default),
+        Some(s) => f(s).map_err(|m| SceneError::Invalid {
+            path: label.to_string(),
+            message: format!("{key}: {m}"),
+        }),
+    }
+}
+
+impl Scene {
+    /// The embedded default scene.
+    pub fn default_scene() -> Scene {
+        let mut s: Scene = toml::from_str(DEFAULT_SCENE).expect("embedded default scene parses");
+        s.origin = SceneOrigin::Default;
+        s
+    }
+
+    /// Reads a scene file.
+    pub fn read(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let mut s = Scene::parse(&text).map_err(|message| SceneError::Parse {
+            path: path.display().to_string(),
+            message,
+        })?;
+        s.origin = SceneOrigin::File(path.to_path_buf());
+        Ok(s)
+    }
+
+    /// Parses scene text.
+    pub fn parse(text: &str) -> Result<Scene, String> {
+        toml::from_str(text).map_err(|e| e.to_string().trim().replace('\n', " "))
+    }
+
+    fn base_dir(&self) -> PathBuf {
+        match &self.origin {
+            SceneOrigin::File(p) => p.parent().map(Path::to_path_buf).unwrap_or_default(),
+            SceneOrigin::Default => PathBuf::new(),
+        }
+    }
+
+    /// Resolves the volume path against the scene file's directory.
+    pub fn volume_path(&self) -> Option<PathBuf> {
+        self.volume.path.as_ref().map(|p| {
+            if p.is_absolute() || matches!(self.origin, SceneOrigin::Default) {
+                p.clone()
+            } else {
+                self.base_dir().join(p)
+            }
+        })
+    }
+
+    /// Loads the volume and compiles the scene into a [`Plan`].
+    pub fn plan(&self) -> Result<Plan, SceneError> {
+        let label = self.origin.label();
+        let l = label.as_str();
+        let v = &self.volume;
+        let r = &self.render;
+        let layout = parse_with(
+            l,
+            "volume.layout",
+            v.layout.as_deref(),
+            Layout::Separate,
+            str::parse,
+        )?;
+        let normalize = parse_with(
+            l,
+            "volume.normalize",
+            v.normalize.as_deref(),
+            Normalize::DataRange,
+            |s| match s {
+                "data" => Ok(Normalize::DataRange),
+                "type" => Ok(Normalize::TypeRange),
+                _ => Err(format!(
+                    "unknown normalisation '{s}' (expected data or type)"
+                )),
+            },
+        )?;
+        let filter = parse_with(
+            l,
+            "render.filter",
+            r.filter.as_deref(),
+            FilterKind::DcSpline,
+            str::parse,
+        )?;
+        let gradient = parse_with(
+            l,
+            "render.gradient",
+            r.gradient.as_deref(),
+            GradientMethod::Filter,
+            str::parse,
+        )?;
+        let mode = parse_with(l, "render.mode", r.mode.as_deref(), Mode::Iso, str::parse)?;
+        let raw_values = parse_with(
+            l,
+            "render.values",
+            r.values.as_deref(),
+            false,
+            |s| match s {
+                "normalized" | "normalised" => Ok(false),
+                "raw" => Ok(true),
+                _ => Err(format!(
+                    "unknown value units '{s}' (expected normalized or raw)"
+                )),
+            },
+        )?;
+        let invalid = |message: String| SceneError::Invalid {
+            path: label.clone(),
+            message,
+        };
+
+        let (volume, signal) = match (self.volume_path(), &v.signal) {
+            (Some(_), Some(_)) => {
+                return Err(invalid(
+                    "volume: give either path or signal, not both".into(),
+                ));
+            }
+            (None, None) => {
+                return Err(invalid("volume: no volume given (set volume.path or volume.signal, or --volume / --signal)".into()));
+            }
+            (Some(path), None) => {
+                if v.lattice.is_some() || v.samples.is_some() {
+                    return Err(invalid("volume: lattice and samples apply to synthetic signals; a file brings its own lattice".into()));
+                }
+                let vol = io::load(&path, &LoadOptions { normalize, layout })?;
+                (vol, None)
+            }
+            (None, Some(name)) => {
+                let signal = parse_with(l, "volume.signal", Some(name), Signal::ML, Signal::parse)?;
+                let lattice = parse_with(
+                    l,
+                    "volume.lattice",
+                    v.lattice.as_deref(),
+                    Lattice::Bcc,
+                    str::parse,
+                )?;
+                let samples = v.samples.unwrap_or(2_000_000);
+                if !(64..=200_000_000).contains(&samples) {
+                    return Err(invalid(format!(
+                        "volume.samples: {samples} is out of range (64 to 200000000)"
+                    )));
+                }
+                (
+                    synth::sample_cube(signal, lattice, samples, layout)?,
+                    Some(signal),
+                )
+            }
+        };
+        build::check(filter, volume.lattice(), signal.is_some())?;
+
+        let to_norm = |x: f64| if raw_values { volume.to_normalized(x) } else { x } as f32;
+        let iso = to_norm(
+            r.iso
+                .unwrap_or(if raw_values { volume.to_raw(0.5) } else { 0.5 }),
+        );
+        let step = r.step.unwrap_or(0.5);
+        if !(step.is_finite() && (0.01..=16.0).contains(&step)) {
+            return Err(invalid(format!(
+                "render.step: {step} is out of range (0.01 to 16, a fraction of the CC-equivalent spacing)"
+            )));
+        }
+        let [width, height] = r.size.unwrap_or([512, 512]);
+        if !(1..=16384).contains(&width) || !(1..=16384).contains(&height) {
+            return Err(invalid(format!(
+                "render.size: {width}x{height} is out of range (1 to 16384 per side)"
+            )));
+        }
+        if let Some(u) = r.opacity_unit
+            && !(u.is_finite() && u > 0.0)
+        {
+            return Err(invalid(format!(
+                "render.opacity_unit: {u} must be a positive length"
+            )));
+        }
+
+        let c = &self.camera;
+        let projection = parse_with(
+            l,
+            "camera.projection",
+            c.projection.as_deref(),
+            Projection::Perspective,
+            |s| match s {
+                "perspective" => Ok(Projection::Perspective),
+                "orthographic" | "ortho" => Ok(Projection::Orthographic),
+                _ => Err(format!(
+                    "unknown projection '{s}' (expected perspective or orthographic)"
+                )),
+            },
+        )?;
+        let camera = Camera {
+            azimuth_deg: c.azimuth.unwrap_or(30.0),
+            elevation_deg: c.elevation.unwrap_or(20.0),
+            distance: c.distance.unwrap_or(3.0),
+            fov_deg: c.fov.unwrap_or(40.0),
+            projection,
+            roll_deg: c.roll.unwrap_or(0.0),
+        };
+        if !(camera.distance.is_finite() && camera.distance > 0.0) {
+            return Err(invalid(format!(
+                "camera.distance: {} must be positive",
+                camera.distance
+            )));
+        }
+        if !(camera.fov_deg > 0.0 && camera.fov_deg < 179.0) {
+            return Err(invalid(format!(
+                "camera.fov: {} must be between 0 and 179 degrees",
+                camera.fov_deg
+            )));
+        }
+        if !(camera.azimuth_deg.is_finite()
+            && camera.elevation_deg.is_finite()
+            && camera.roll_deg.is_finite())
+        {
+            return Err(invalid(
+                "camera: azimuth, elevation and roll must be finite".into(),
+            ));
+        }
+
+        let points = match &self.transfer.points {
+            Some(p) => p
+                .iter()
+                .map(|q| ControlPoint {
+                    value: to_norm(q[0] as f64),
+                    rgba: [q[1], q[2], q[3], q[4]],
+                })
+                .collect(),
+            None => default_transfer(mode),
+        };
+        let transfer =
+            TransferFunction::new(points).map_err(|e| invalid(format!("transfer.points: {e}")))?;
+
+        let lt = &self.lighting;
+        let shading_on = parse_with(
+            l,
+            "lighting.shading",
+            lt.shading.as_deref(),
+            mode == Mode::Iso,
+            |s| match s {
+                "phong" | "blinn-phong" => Ok(true),
+                "none" => Ok(false),
+                _ => Err(format!("unknown shading '{s}' (expected phong or none)")),
+            },
+        )?;
+        let shading = shading_on.then(|| Phong {
+            ambient: lt.ambient.unwrap_or(0.15),
+            diffuse: lt.diffuse.unwrap_or(0.75),
+            specular: lt.specular.unwrap_or(0.25),
+            shininess: lt.shininess.unwrap_or(32.0),
+        });
+        let jitter = r.jitter.unwrap_or(false);
+
+        let (lo, hi) = volume.bounds();
+        let domain = Domain {
+            min: glam::DVec3::from(lo).as_vec3(),
+            max: glam::DVec3::from(hi).as_vec3(),
+            h_cc: volume.cc_equivalent_spacing() as f32,
+        };
+        let needs_gradient = shading.is_some() && matches!(mode, Mode::Dvr | Mode::Iso);
+        let gradients = (needs_gradient
+            && gradient == GradientMethod::Precomputed
+            && filter != FilterKind::Analytic)
+            .then(|| gradients::precompute(&volume));
+        let mut effects = Vec::new();
+        if needs_gradient {
+            effects.push("gradients");
+            effects.push("shading");
+        }
+        if gradients.is_some() {
+            effects.push("precomputed-gradients");
+        }
+        if jitter {
+            effects.push("jitter");
+        }
+        match mode {
+            Mode::Dvr => {
+                effects.push("opacity-correction");
+                effects.push("early-termination");
+            }
+            Mode::Iso => effects.push("bisection"),
+            _ => {}
+        }
+        let settings = RenderSettings {
+            width,
+            height,
+            camera,
+            mode,
+            iso,
+            step,
+            transfer,
+            shading,
+            jitter,
+            frame: 0,
+            background: r.background.unwrap_or([0.0; 3]),
+            opacity_unit: r.opacity_unit,
+            iso_color: r.iso_color.unwrap_or([0.92, 0.85, 0.72]),
+        };
+        Ok(Plan {
+            volume,
+            signal,
+            filter,
+            gradient: if needs_gradient {
+                gradient
+            } else {
+                GradientMethod::Filter
+            },
+            gradients,
+            domain,
+            settings,
+            effects,
+        })
+    }
+}
+
+/// A default transfer function per mode: a grey ramp for MIP/MinIP/average, a warm
+/// semi-transparent ramp for DVR (transparent below 0.2), unused by iso.
+fn default_transfer(mode: Mode) -> Vec<ControlPoint> {
+    let cp = |value: f32, rgba: [f32; 4]| ControlPoint { value, rgba };
+    match mode {
+        Mode::Dvr => vec![
+            cp(0.0, [0.0, 0.0, 0.0, 0.0]),
+            cp(0.2, [0.0, 0.0, 0.0, 0.0]),
+            cp(0.4, [0.9, 0.5, 0.3, 0.05]),
+            cp(0.7, [1.0, 0.9, 0.7, 0.3]),
+            cp(1.0, [1.0, 1.0, 1.0, 0.8]),
+        ],
+        _ => vec![cp(0.0, [0.0, 0.0, 0.0, 1.0]), cp(1.0, [1.0, 1.0, 1.0, 1.0])],
+    }
+}

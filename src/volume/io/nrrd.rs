@@ -1,0 +1,1862 @@
+//! NRRD reader (Teem's "nearly raw raster data", format versions `NRRD0001`..`NRRD0005`).
+//!
+//! What is read, and how (field names are matched case-insensitively, with spaces and
+//! underscores ignored, so `data file`, `datafile` and `byte_skip` are accepted):
+//!
+//! * Header: the magic line, then `field: value` lines up to the first empty line (attached data
+//!   follows it) or the end of the file (detached header). `#` comments, `key:=value` pairs and
+//!   fields bravais does not use (`content`, `kinds`, `units`, `centers`, `labels`, …) are
+//!   skipped. A field given twice is an error.
+//! * `type`: every NRRD spelling of the 8-, 16-, 32- and 64-bit integers and `float`/`double`.
+//!   `int64`/`uint64` (`long long`, …) are converted to `f64`; `block` is refused.
+//! * `dimension` must be 3, or 4 when the first or the last axis has size 1 (a single scalar
+//!   component or time point); that axis is dropped.
+//! * `encoding`: `raw`, `gzip`/`gz`, `ascii`/`text`/`txt`. `bzip2` and `hex` are refused with a
+//!   conversion hint. `endian` is required for raw and gzip data wider than one byte.
+//! * Geometry: spacing is `spacings` (a `nan` entry means unknown, i.e. 1; a negative spacing is
+//!   taken by magnitude), or the length of each `space directions` vector (a `none` entry means
+//!   spacing 1). Rotations and axis flips in `space directions` are **ignored**: bravais volumes
+//!   are axis-aligned, so the axes stay in file order and only their lengths are kept. The origin
+//!   is `space origin` (its first three components; `nan` components count as 0), default 0.
+//!   `spacings` together with `space directions` is refused, as Teem does. Units are ignored.
+//! * Data location: attached after the header, or `data file` in its three forms: one file name
+//!   (relative names are relative to the header's folder), `LIST [subdim]` with one name per
+//!   following header line, and the printf form `fmt min max step [subdim]` (e.g.
+//!   `quarter.%d 1 93 1`). Each file holds `sizes[0]·…·sizes[subdim−1]` samples; `subdim`
+//!   defaults to `dimension − 1` (one slice per file).
+//! * `line skip` lines and then `byte skip` bytes are skipped in each data file; `byte skip: -1`
+//!   (raw only) means the data are the last bytes of the file. For gzip, the line skip applies to
+//!   the compressed file and the byte skip to the decompressed stream, as in Teem.
+
+use std::fs::File;
+use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+
+use flate2::read::MultiGzDecoder;
+
+use super::{
+    Elem, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, decode, describe, read_exact_stream,
+    sample_count,
+};
+use crate::volume::RawSamples;
+
+/// Longest header bravais reads (a `LIST` of many file names stays far below this).
+const MAX_HEADER_BYTES: u64 = 16 << 20;
+
+/// The hint for features that `unu` can convert away.
+const CONVERT_HINT: &str = "convert the file, e.g. `unu save -f nrrd -e gzip -i IN -o OUT.nrrd`";
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Encoding {
+    Raw,
+    Gzip,
+    Ascii,
+}
+
+/// Where the data bytes are.
+#[derive(Debug)]
+enum DataFiles {
+    /// After the header's empty line, at this byte offset of the header file (`None`: the
+    /// header ran to the end of the file, so there are no data).
+    Attached(Option<u64>),
+    /// Separate files, each holding `sizes[0..subdim]` samples.
+    Files { paths: Vec<PathBuf>, subdim: usize },
+}
+
+/// One `field: value` line.
+struct Field {
+    line: usize,
+    key: String,
+    /// The name as written, for messages.
+    name: String,
+    value: String,
+}
+
+/// Reads a NRRD file (`.nrrd` with attached or detached data, or a `.nhdr` detached header).
+pub fn read(path: &Path) -> Result<RawVolume, IoError> {
+    let hfile = path.display().to_string();
+    let f = File::open(path).map_err(|source| IoError::Open {
+        file: hfile.clone(),
+        source,
+    })?;
+    let mut r = BufReader::new(f);
+    let (fields, list, data_offset) = read_header(&mut r, &hfile)?;
+    drop(r);
+    let p = Parser {
+        path,
+        file: &hfile,
+        fields,
+    };
+    p.finish(list, data_offset)
+}
+
+fn malformed(file: &str, place: impl Into<String>, reason: impl Into<String>) -> IoError {
+    IoError::Malformed {
+        file: file.to_string(),
+        place: place.into(),
+        reason: reason.into(),
+    }
+}
+
+fn unsupported(file: &str, feature: impl Into<String>, hint: impl Into<String>) -> IoError {
+    IoError::Unsupported {
+        file: file.to_string(),
+        feature: feature.into(),
+        hint: hint.into(),
+    }
+}
+
+/// A short, printable excerpt of a header line for messages.
+fn excerpt(s: &str) -> String {
+    let t: String = s.chars().take(60).collect();
+    if t.len() < s.len() {
+        format!("{t:?}…")
+    } else {
+        format!("{t:?}")
+    }
+}
+
+/// Lower-case, spaces and underscores removed: the key fields are matched on.
+fn field_key(name: &str) -> String {
+    name.chars()
+        .filter(|c| !c.is_whitespace() && *c != '_')
+        .flat_map(char::to_lowercase)
+        .collect()
+}
+
+/// The LIST form's file names with the line they came from, when present.
+type ListNames = Option<(usize, Vec<String>)>;
+
+/// Reads the magic and the header lines. Returns the fields, the `LIST` file names (when the
+/// `data file` field is a `LIST`) and the byte offset just after the header's empty line
+/// (`None` when the header ran to the end of the file).
+fn read_header<R: BufRead>(
+    r: &mut R,
+    file: &str,
+) -> Result<(Vec<Field>, ListNames, Option<u64>), IoError> {
+    let read_err = |source: io::Error| IoError::Read {
+        file: file.to_string(),
+        source,
+    };
+    let mut consumed = 0u64;
+    let mut raw = Vec::new();
+    let mut next_line = |raw: &mut Vec<u8>,
+                         consumed: &mut u64|
+     -> Result<Option<String>, IoError> {
+        raw.clear();
+        let left = MAX_HEADER_BYTES.saturating_sub(*consumed);
+        let n = r
+            .by_ref()
+            .take(left)
+            .read_until(b'\n', raw)
+            .map_err(read_err)?;
+        if n == 0 {
+            if left == 0 {
+                return Err(malformed(
+                    file,
+                    "header",
+                    format!(
+                        "no empty line ends the header within its first {MAX_HEADER_BYTES} bytes"
+                    ),
+                ));
+            }
+            return Ok(None);
+        }
+        *consumed += n as u64;
+        let mut s = &raw[..];
+        if s.last() == Some(&b'\n') {
+            s = &s[..s.len() - 1];
+        }
+        if s.last() == Some(&b'\r') {
+            s = &s[..s.len() - 1];
+        }
+        Ok(Some(String::from_utf8_lossy(s).into_owned()))
+    };
+
+    let magic = next_line(&mut raw, &mut consumed)?.unwrap_or_default();
+    let version = magic
+        .strip_prefix("NRRD000")
+        .and_then(|v| v.parse::<u8>().ok());
+    match version {
+        Some(1..=5) if magic.len() == 8 => {}
+        Some(_) if magic.len() == 8 => {
+            return Err(unsupported(
+                file,
+                format!("NRRD format version {magic:?} (bravais reads NRRD0001 to NRRD0005)"),
+                "save the file with a current Teem (`unu save`)",
+            ));
+        }
+        _ => {
+            return Err(malformed(
+                file,
+                "line 1",
+                format!(
+                    "not a NRRD file: it must start with the magic 'NRRD0001'..'NRRD0005', found {}",
+                    excerpt(&magic)
+                ),
+            ));
+        }
+    }
+
+    let mut fields: Vec<Field> = Vec::new();
+    let mut list: Option<(usize, Vec<String>)> = None;
+    let mut line_no = 1usize;
+    loop {
+        let Some(line) = next_line(&mut raw, &mut consumed)? else {
+            return Ok((fields, list, None));
+        };
+        line_no += 1;
+        if line.is_empty() {
+            return Ok((fields, list, Some(consumed)));
+        }
+        if let Some((_, names)) = list.as_mut() {
+            // After `data file: LIST`, every line up to the end of the header is a file name.
+            let name = line.trim();
+            if !name.is_empty() {
+                names.push(name.to_string());
+            }
+            continue;
+        }
+        if line.starts_with('#') {
+            continue;
+        }
+        let Some(colon) = line.find(':') else {
+            return Err(malformed(
+                file,
+                format!("line {line_no}"),
+                format!("expected 'field: value', found {}", excerpt(&line)),
+            ));
+        };
+        let (name, rest) = line.split_at(colon);
+        let rest = &rest[1..];
+        if rest.starts_with('=') {
+            continue; // key:=value pair
+        }
+        let key = field_key(name);
+        let value = rest.trim().to_string();
+        if let Some(prev) = fields.iter().find(|f| f.key == key) {
+            return Err(malformed(
+                file,
+                format!("line {line_no}"),
+                format!(
+                    "'{}' is given twice (first on line {})",
+                    name.trim(),
+                    prev.line
+                ),
+            ));
+        }
+        if key == "datafile" {
+            let mut toks = value.split_whitespace();
+            if toks.next() == Some("LIST") {
+                list = Some((line_no, Vec::new()));
+            }
+        }
+        fields.push(Field {
+            line: line_no,
+            key,
+            name: name.trim().to_string(),
+            value,
+        });
+    }
+}
+
+/// The element type for a NRRD `type` value.
+fn parse_type(v: &str) -> Option<Elem> {
+    let norm = v
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+        .to_ascii_lowercase();
+    Some(match norm.as_str() {
+        "signed char" | "int8" | "int8_t" => Elem::I8,
+        "uchar" | "unsigned char" | "uint8" | "uint8_t" => Elem::U8,
+        "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => {
+            Elem::I16
+        }
+        "ushort" | "unsigned short" | "unsigned short int" | "uint16" | "uint16_t" => Elem::U16,
+        "int" | "signed int" | "int32" | "int32_t" => Elem::I32,
+        "uint" | "unsigned int" | "uint32" | "uint32_t" => Elem::U32,
+        "longlong"
+        | "long long"
+        | "long long int"
+        | "signed long long"
+        | "signed long long int"
+        | "int64"
+        | "int64_t" => Elem::I64,
+        "ulonglong" | "unsigned long long" | "unsigned long long int" | "uint64" | "uint64_t" => {
+            Elem::U64
+        }
+        "float" => Elem::F32,
+        "double" => Elem::F64,
+        _ => return None,
+    })
+}
+
+/// Space names and their dimension.
+const SPACES: [(&str, usize); 16] = [
+    ("right-anterior-superior", 3),
+    ("ras", 3),
+    ("left-anterior-superior", 3),
+    ("las", 3),
+    ("left-posterior-superior", 3),
+    ("lps", 3),
+    ("right-anterior-superior-time", 4),
+    ("rast", 4),
+    ("left-anterior-superior-time", 4),
+    ("last", 4),
+    ("left-posterior-superior-time", 4),
+    ("lpst", 4),
+    ("scanner-xyz", 3),
+    ("scanner-xyz-time", 4),
+    ("3d-right-handed", 3),
+    ("3d-left-handed", 3),
+];
+
+fn space_dim(name: &str) -> Option<usize> {
+    let n = name.trim().to_ascii_lowercase();
+    match n.as_str() {
+        "3d-right-handed-time" | "3d-left-handed-time" => Some(4),
+        _ => SPACES.iter().find(|(s, _)| *s == n).map(|&(_, d)| d),
+    }
+}
+
+/// Parses `(x,y,z) none (a,b,c)`: vectors in parentheses or the word `none`.
+fn parse_vectors(v: &str) -> Result<Vec<Option<Vec<f64>>>, String> {
+    let mut out = Vec::new();
+    let mut s = v.trim_start();
+    while !s.is_empty() {
+        if let Some(rest) = s.strip_prefix("none") {
+            out.push(None);
+            s = rest.trim_start();
+        } else if let Some(rest) = s.strip_prefix('(') {
+            let Some(close) = rest.find(')') else {
+                return Err("a vector has no closing ')'".to_string());
+            };
+            let comps = rest[..close]
+                .split(',')
+                .map(|c| {
+                    let c = c.trim();
+                    c.parse::<f64>()
+                        .map_err(|_| format!("'{c}' is not a number"))
+                })
+                .collect::<Result<Vec<f64>, String>>()?;
+            out.push(Some(comps));
+            s = rest[close + 1..].trim_start();
+        } else {
+            return Err(format!(
+                "expected '(x,y,z)' or 'none', found {}",
+                excerpt(s)
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// Expands a printf-style file name with one integer conversion (`%d`, `%03d`, `%i`, `%u`).
+fn printf_name(fmt: &str, n: i64) -> Result<String, String> {
+    let mut out = String::new();
+    let mut chars = fmt.chars().peekable();
+    let mut conversions = 0;
+    while let Some(c) = chars.next() {
+        if c != '%' {
+            out.push(c);
+            continue;
+        }
+        if chars.peek() == Some(&'%') {
+            chars.next();
+            out.push('%');
+            continue;
+        }
+        let (mut zero, mut left) = (false, false);
+        while let Some(&f) = chars.peek() {
+            match f {
+                '0' => zero = true,
+                '-' => left = true,
+                '+' | ' ' => {}
+                _ => break,
+            }
+            chars.next();
+        }
+        let mut width = 0usize;
+        while let Some(d) = chars.peek().and_then(|c| c.to_digit(10)) {
+            width = width.saturating_mul(10).saturating_add(d as usize).min(64);
+            chars.next();
+        }
+        while matches!(chars.peek(), Some('l' | 'h')) {
+            chars.next();
+        }
+        match chars.next() {
+            Some('d' | 'i' | 'u') => {}
+            other => {
+                return Err(format!(
+                    "the file name format has an unsupported conversion '%{}' (use %d, e.g. %03d)",
+                    other.map(String::from).unwrap_or_default()
+                ));
+            }
+        }
+        conversions += 1;
+        let digits = n.unsigned_abs().to_string();
+        let sign = if n < 0 { "-" } else { "" };
+        let len = sign.len() + digits.len();
+        let pad = width.saturating_sub(len);
+        if left {
+            out.push_str(sign);
+            out.push_str(&digits);
+            out.extend(std::iter::repeat_n(' ', pad));
+        } else if zero {
+            out.push_str(sign);
+            out.extend(std::iter::repeat_n('0', pad));
+            out.push_str(&digits);
+        } else {
+            out.extend(std::iter::repeat_n(' ', pad));
+            out.push_str(sign);
+            out.push_str(&digits);
+        }
+    }
+    if conversions != 1 {
+        return Err(format!(
+            "the file name format must hold exactly one integer conversion like %d, it holds {conversions}"
+        ));
+    }
+    Ok(out)
+}
+
+struct Parser<'a> {
+    path: &'a Path,
+    file: &'a str,
+    fields: Vec<Field>,
+}
+
+impl Parser<'_> {
+    fn get(&self, key: &str) -> Option<&Field> {
+        self.fields.iter().find(|f| f.key == key)
+    }
+
+    fn bad(&self, f: &Field, reason: impl Into<String>) -> IoError {
+        malformed(
+            self.file,
+            format!("line {}", f.line),
+            format!("'{}' {}", f.name, reason.into()),
+        )
+    }
+
+    /// Splits a per-axis field and checks it has `dim` entries.
+    fn per_axis<'f>(&self, f: &'f Field, dim: usize) -> Result<Vec<&'f str>, IoError> {
+        let toks: Vec<&str> = f.value.split_whitespace().collect();
+        if toks.len() != dim {
+            return Err(self.bad(
+                f,
+                format!("has {} entries but 'dimension' is {dim}", toks.len()),
+            ));
+        }
+        Ok(toks)
+    }
+
+    fn int_field(&self, key: &str, default: i64) -> Result<(i64, Option<&Field>), IoError> {
+        match self.get(key) {
+            None => Ok((default, None)),
+            Some(f) => f
+                .value
+                .parse::<i64>()
+                .map(|v| (v, Some(f)))
+                .map_err(|_| self.bad(f, format!("is '{}', not an integer", f.value))),
+        }
+    }
+
+    fn finish(&self, list: ListNames, data_offset: Option<u64>) -> Result<RawVolume, IoError> {
+        let file = self.file;
+        let missing = |what: &str| malformed(file, "header", format!("'{what}' is missing"));
+
+        // type
+        let tf = self.get("type").ok_or_else(|| missing("type"))?;
+        let elem = match parse_type(&tf.value) {
+            Some(e) => e,
+            None if tf.value.trim().eq_ignore_ascii_case("block") => {
+                return Err(unsupported(
+                    file,
+                    "'type: block' (opaque blocks of bytes)",
+                    "bravais needs scalar samples; convert the data to a scalar type",
+                ));
+            }
+            None => {
+                return Err(self.bad(
+                    tf,
+                    format!(
+                        "names an unknown type '{}' (expected e.g. uchar, short, ushort, int, uint, float, double)",
+                        tf.value
+                    ),
+                ));
+            }
+        };
+
+        // dimension and sizes
+        let df = self.get("dimension").ok_or_else(|| missing("dimension"))?;
+        let dim: usize = df
+            .value
+            .parse()
+            .map_err(|_| self.bad(df, format!("is '{}', not a positive integer", df.value)))?;
+        if dim == 0 {
+            return Err(self.bad(df, "must be at least 1"));
+        }
+        if dim < 3 {
+            return Err(unsupported(
+                file,
+                format!("a {dim}D array ('dimension: {dim}')"),
+                "bravais renders 3D volumes; give a NRRD with 'dimension: 3'",
+            ));
+        }
+        if dim > 4 {
+            return Err(unsupported(
+                file,
+                format!("a {dim}D array ('dimension: {dim}')"),
+                "bravais reads 3D scalar volumes; extract one 3D volume, e.g. with `unu slice`",
+            ));
+        }
+        let sf = self.get("sizes").ok_or_else(|| missing("sizes"))?;
+        let sizes = self
+            .per_axis(sf, dim)?
+            .iter()
+            .enumerate()
+            .map(|(i, t)| match t.parse::<u64>() {
+                Ok(0) => Err(self.bad(
+                    sf,
+                    format!("entry {} is 0; every axis needs at least one sample", i + 1),
+                )),
+                Ok(v) => Ok(v),
+                Err(_) => Err(self.bad(
+                    sf,
+                    format!("entry {} ('{t}') is not a positive integer", i + 1),
+                )),
+            })
+            .collect::<Result<Vec<u64>, IoError>>()?;
+        // The three axes kept (a 4D array drops a first or last axis of size 1).
+        let kept: [usize; 3] = if dim == 3 {
+            [0, 1, 2]
+        } else if sizes[0] == 1 {
+            [1, 2, 3]
+        } else if sizes[3] == 1 {
+            [0, 1, 2]
+        } else {
+            return Err(unsupported(
+                file,
+                format!(
+                    "a 4D array with sizes {} (several values per voxel or several volumes)",
+                    sf.value
+                ),
+                "bravais reads one scalar 3D volume; the first or last axis must have size 1 \
+                 (extract one with `unu slice -a 0 -p 0`)",
+            ));
+        };
+        let total = sample_count(
+            self.path,
+            &sizes,
+            "crop or downsample the volume (e.g. `unu resample`)",
+        )?;
+
+        // encoding and endian
+        let encoding = match self.get("encoding") {
+            None => return Err(missing("encoding")),
+            Some(f) => match f.value.to_ascii_lowercase().as_str() {
+                "raw" => Encoding::Raw,
+                "gzip" | "gz" => Encoding::Gzip,
+                "ascii" | "text" | "txt" => Encoding::Ascii,
+                e @ ("bzip2" | "bz2" | "hex" | "zrl") => {
+                    return Err(unsupported(file, format!("'encoding: {e}'"), CONVERT_HINT));
+                }
+                e => {
+                    return Err(self.bad(
+                        f,
+                        format!("names an unknown encoding '{e}' (expected raw, gzip or ascii)"),
+                    ));
+                }
+            },
+        };
+        let big_endian = match self.get("endian") {
+            Some(f) => match f.value.to_ascii_lowercase().as_str() {
+                "little" => false,
+                "big" => true,
+                e => return Err(self.bad(f, format!("is '{e}', neither 'little' nor 'big'"))),
+            },
+            None if elem.size() > 1 && encoding != Encoding::Ascii => {
+                return Err(malformed(
+                    file,
+                    "header",
+                    format!(
+                        "'endian' is missing, but {}-byte samples in {} encoding need it",
+                        elem.size(),
+                        if encoding == Encoding::Raw {
+                            "raw"
+                        } else {
+                            "gzip"
+                        }
+                    ),
+                ));
+            }
+            None => false,
+        };
+
+        let (spacing, origin) = self.geometry(dim, &kept)?;
+
+        // skips
+        let (line_skip, lsf) = self.int_field("lineskip", 0)?;
+        if line_skip < 0 {
+            return Err(self.bad(lsf.unwrap_or(tf), "must be 0 or more"));
+        }
+        let (byte_skip, bsf) = self.int_field("byteskip", 0)?;
+        if byte_skip < -1 {
+            return Err(self.bad(bsf.unwrap_or(tf), "must be -1 or more"));
+        }
+        if byte_skip == -1 && encoding != Encoding::Raw {
+            return Err(unsupported(
+                file,
+                "'byte skip: -1' with gzip or ascii encoding",
+                "give the actual number of bytes to skip",
+            ));
+        }
+
+        // data location
+        let data = self.data_files(list, data_offset, dim, &sizes)?;
+        let dims_kept = kept.map(|a| sizes[a]);
+        let what = describe(&dims_kept, elem);
+        let src = Source {
+            header: self.file,
+            elem,
+            encoding,
+            line_skip: line_skip as u64,
+            byte_skip,
+            what: &what,
+        };
+        let samples = match &data {
+            DataFiles::Attached(off) => {
+                let Some(off) = *off else {
+                    return Err(IoError::TooShort {
+                        file: file.to_string(),
+                        what,
+                        expected: total * elem.size() as u64,
+                        got: 0,
+                    });
+                };
+                src.read(self.path, file, off, total)?
+            }
+            DataFiles::Files { paths, subdim } => {
+                let per: u64 = sizes[..*subdim].iter().product();
+                let mut parts = Vec::with_capacity(paths.len());
+                for p in paths {
+                    let shown = format!("{} (data file of {})", p.display(), file);
+                    parts.push(src.read(p, &shown, 0, per)?);
+                }
+                concat(parts)
+            }
+        };
+        let samples = match samples {
+            Payload::Bytes(b) => decode(&b, elem, big_endian),
+            Payload::Samples(s) => s,
+        };
+        let dims = dims_kept.map(|d| d as usize);
+        Ok(RawVolume {
+            dims,
+            spacing,
+            origin,
+            samples,
+        })
+    }
+
+    /// Spacing and origin of the kept axes.
+    fn geometry(&self, dim: usize, kept: &[usize; 3]) -> Result<([f64; 3], [f64; 3]), IoError> {
+        let spacings = self.get("spacings");
+        let dirs = self.get("spacedirections");
+        if let (Some(_), Some(d)) = (spacings, dirs) {
+            return Err(malformed(
+                self.file,
+                format!("line {}", d.line),
+                "'spacings' and 'space directions' are both given; NRRD allows only one, remove one",
+            ));
+        }
+        // Space dimension from `space` or `space dimension`.
+        let mut sdim = None;
+        if let Some(f) = self.get("space") {
+            sdim = Some(space_dim(&f.value).ok_or_else(|| {
+                self.bad(
+                    f,
+                    format!(
+                        "names an unknown space '{}' (expected e.g. right-anterior-superior, \
+                         left-posterior-superior, scanner-xyz, 3D-right-handed)",
+                        f.value
+                    ),
+                )
+            })?);
+        }
+        if let Some(f) = self.get("spacedimension") {
+            let d: usize =
+                f.value.parse().ok().filter(|&d| d > 0).ok_or_else(|| {
+                    self.bad(f, format!("is '{}', not a positive integer", f.value))
+                })?;
+            if let Some(s) = sdim
+                && s != d
+            {
+                return Err(self.bad(f, format!("is {d} but 'space' implies {s}")));
+            }
+            sdim = Some(d);
+        }
+
+        let mut spacing = [1.0f64; 3];
+        if let Some(f) = spacings {
+            let toks = self.per_axis(f, dim)?;
+            for (k, &a) in kept.iter().enumerate() {
+                let t = toks[a];
+                let v: f64 = t
+                    .parse()
+                    .map_err(|_| self.bad(f, format!("entry {} ('{t}') is not a number", a + 1)))?;
+                if v.is_nan() {
+                    continue; // unknown: default 1
+                }
+                if v == 0.0 || !v.is_finite() {
+                    return Err(self.bad(
+                        f,
+                        format!(
+                            "entry {} is {t}; a spacing must be finite and non-zero",
+                            a + 1
+                        ),
+                    ));
+                }
+                spacing[k] = v.abs();
+            }
+        }
+        if let Some(f) = dirs {
+            let vecs =
+                parse_vectors(&f.value).map_err(|e| self.bad(f, format!("is not valid: {e}")))?;
+            if vecs.len() != dim {
+                return Err(self.bad(
+                    f,
+                    format!("has {} entries but 'dimension' is {dim}", vecs.len()),
+                ));
+            }
+            let want = sdim.or_else(|| vecs.iter().flatten().next().map(Vec::len));
+            for (i, v) in vecs.iter().enumerate() {
+                if let (Some(v), Some(w)) = (v, want)
+                    && v.len() != w
+                {
+                    return Err(self.bad(
+                        f,
+                        format!(
+                            "vector {} has {} components but the space dimension is {w}",
+                            i + 1,
+                            v.len()
+                        ),
+                    ));
+                }
+            }
+            for (k, &a) in kept.iter().enumerate() {
+                if let Some(v) = &vecs[a] {
+                    let n = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+                    if n == 0.0 || !n.is_finite() {
+                        return Err(self.bad(
+                            f,
+                            format!(
+                                "vector {} has length {n}; it must be finite and non-zero",
+                                a + 1
+                            ),
+                        ));
+                    }
+                    spacing[k] = n;
+                }
+            }
+        }
+        let mut origin = [0.0f64; 3];
+        if let Some(f) = self.get("spaceorigin") {
+            let vecs =
+                parse_vectors(&f.value).map_err(|e| self.bad(f, format!("is not valid: {e}")))?;
+            let v = match vecs.as_slice() {
+                [Some(v)] => v,
+                _ => return Err(self.bad(f, "must be one vector '(x,y,z)'")),
+            };
+            if let Some(w) = sdim
+                && v.len() != w
+            {
+                return Err(self.bad(
+                    f,
+                    format!("has {} components but the space dimension is {w}", v.len()),
+                ));
+            }
+            for (k, c) in v.iter().take(3).enumerate() {
+                if c.is_infinite() {
+                    return Err(self.bad(f, "must have finite components (or nan for unknown)"));
+                }
+                origin[k] = if c.is_nan() { 0.0 } else { *c };
+            }
+        }
+        Ok((spacing, origin))
+    }
+
+    /// Resolves `data file` (or attached data).
+    fn data_files(
+        &self,
+        list: ListNames,
+        data_offset: Option<u64>,
+        dim: usize,
+        sizes: &[u64],
+    ) -> Result<DataFiles, IoError> {
+        let Some(f) = self.get("datafile") else {
+            return Ok(DataFiles::Attached(data_offset));
+        };
+        let dir = self.path.parent().unwrap_or(Path::new(""));
+        let resolve = |name: &str| dir.join(name);
+        let toks: Vec<&str> = f.value.split_whitespace().collect();
+        let parse_subdim = |t: Option<&&str>| -> Result<usize, IoError> {
+            match t {
+                None => Ok(dim - 1),
+                Some(t) => t
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|s| (1..=dim).contains(s))
+                    .ok_or_else(|| {
+                        self.bad(
+                            f,
+                            format!("has subdim '{t}'; it must be an integer from 1 to {dim}"),
+                        )
+                    }),
+            }
+        };
+        let count_for = |subdim: usize| -> u64 { sizes[subdim..].iter().product() };
+        if let Some((_, names)) = list {
+            if toks.len() > 2 {
+                return Err(self.bad(f, "must be 'LIST' or 'LIST <subdim>'"));
+            }
+            let subdim = parse_subdim(toks.get(1))?;
+            let want = count_for(subdim);
+            if names.len() as u64 != want {
+                return Err(self.bad(
+                    f,
+                    format!(
+                        "lists {} file names, but the sizes need {want} files of {subdim}D data",
+                        names.len()
+                    ),
+                ));
+            }
+            return Ok(DataFiles::Files {
+                paths: names.iter().map(|n| resolve(n)).collect(),
+                subdim,
+            });
+        }
+        let ints: Vec<Option<i64>> = toks
+            .iter()
+            .skip(1)
+            .take(3)
+            .map(|t| t.parse().ok())
+            .collect();
+        if (4..=5).contains(&toks.len()) && ints.iter().all(Option::is_some) {
+            let (min, max, step) = match ints.as_slice() {
+                [Some(a), Some(b), Some(c)] => (*a, *b, *c),
+                _ => return Err(self.bad(f, "must be 'format min max step [subdim]'")),
+            };
+            let subdim = parse_subdim(toks.get(4))?;
+            if step == 0 {
+                return Err(self.bad(f, "has step 0"));
+            }
+            let span = max as i128 - min as i128;
+            if span != 0 && (span < 0) != (step < 0) {
+                return Err(self.bad(
+                    f,
+                    format!("gives no file: counting from {min} to {max} in steps of {step}"),
+                ));
+            }
+            let count = span / step as i128 + 1;
+            let want = count_for(subdim);
+            if count != want as i128 {
+                return Err(self.bad(
+                    f,
+                    format!(
+                        "names {count} files, but the sizes need {want} files of {subdim}D data"
+                    ),
+                ));
+            }
+            let mut paths = Vec::with_capacity(usize::try_from(count).unwrap_or(0));
+            for i in 0..count {
+                let n = min as i128 + i * step as i128;
+                let name = printf_name(toks[0], n as i64).map_err(|e| self.bad(f, e))?;
+                paths.push(resolve(&name));
+            }
+            return Ok(DataFiles::Files { paths, subdim });
+        }
+        if f.value.is_empty() {
+            return Err(self.bad(f, "gives no file name"));
+        }
+        Ok(DataFiles::Files {
+            paths: vec![resolve(&f.value)],
+            subdim: dim,
+        })
+    }
+}
+
+/// The bytes (raw, gzip) or already parsed samples (ascii) of one data file.
+enum Payload {
+    Bytes(Vec<u8>),
+    Samples(RawSamples),
+}
+
+fn concat(parts: Vec<Payload>) -> Payload {
+    let mut it = parts.into_iter();
+    let Some(first) = it.next() else {
+        return Payload::Bytes(Vec::new());
+    };
+    match first {
+        Payload::Bytes(mut b) => {
+            for p in it {
+                if let Payload::Bytes(x) = p {
+                    b.extend_from_slice(&x);
+                }
+            }
+            Payload::Bytes(b)
+        }
+        Payload::Samples(mut s) => {
+            for p in it {
+                if let Payload::Samples(x) = p {
+                    append(&mut s, x);
+                }
+            }
+            Payload::Samples(s)
+        }
+    }
+}
+
+fn append(a: &mut RawSamples, b: RawSamples) {
+    match (a, b) {
+        (RawSamples::U8(a), RawSamples::U8(b)) => a.extend(b),
+        (RawSamples::I8(a), RawSamples::I8(b)) => a.extend(b),
+        (RawSamples::U16(a), RawSamples::U16(b)) => a.extend(b),
+        (RawSamples::I16(a), RawSamples::I16(b)) => a.extend(b),
+        (RawSamples::U32(a), RawSamples::U32(b)) => a.extend(b),
+        (RawSamples::I32(a), RawSamples::I32(b)) => a.extend(b),
+        (RawSamples::F32(a), RawSamples::F32(b)) => a.extend(b),
+        (RawSamples::F64(a), RawSamples::F64(b)) => a.extend(b),
+        _ => {}
+    }
+}
+
+/// How to read each data file.
+struct Source<'a> {
+    header: &'a str,
+    elem: Elem,
+    encoding: Encoding,
+    line_skip: u64,
+    byte_skip: i64,
+    what: &'a str,
+}
+
+impl Source<'_> {
+    /// Reads `count` samples from `path` starting at byte `start` (then line skip, byte skip).
+    fn read(&self, path: &Path, shown: &str, start: u64, count: u64) -> Result<Payload, IoError> {
+        let read_err = |source: io::Error| IoError::Read {
+            file: shown.to_string(),
+            source,
+        };
+        let f = File::open(path).map_err(|source| IoError::Open {
+            file: shown.to_string(),
+            source,
+        })?;
+        let len = f.metadata().map_err(read_err)?.len();
+        let mut r = BufReader::with_capacity(1 << 16, f);
+        r.seek(SeekFrom::Start(start)).map_err(read_err)?;
+        for i in 0..self.line_skip {
+            if r.skip_until(b'\n').map_err(read_err)? == 0 {
+                return Err(malformed(
+                    self.header,
+                    "'line skip'",
+                    format!(
+                        "{shown} ends after {i} of the {} lines to skip",
+                        self.line_skip
+                    ),
+                ));
+            }
+        }
+        let pos = r.stream_position().map_err(read_err)?;
+        let avail = len.saturating_sub(pos);
+        let need = count * self.elem.size() as u64; // count ≤ 2^31, no overflow
+        match self.encoding {
+            Encoding::Raw => {
+                let skip = if self.byte_skip < 0 {
+                    if avail < need {
+                        return Err(IoError::TooShort {
+                            file: shown.to_string(),
+                            what: self.what.to_string(),
+                            expected: need,
+                            got: avail,
+                        });
+                    }
+                    avail - need
+                } else {
+                    let bs = self.byte_skip as u64;
+                    let total = bs.saturating_add(need);
+                    let what = if bs > 0 {
+                        format!("{} after a byte skip of {bs}", self.what)
+                    } else {
+                        self.what.to_string()
+                    };
+                    if avail < total {
+                        return Err(IoError::TooShort {
+                            file: shown.to_string(),
+                            what,
+                            expected: total,
+                            got: avail,
+                        });
+                    }
+                    if avail > total {
+                        return Err(IoError::TooLong {
+                            file: shown.to_string(),
+                            what,
+                            expected: total,
+                            got: avail,
+                        });
+                    }
+                    bs
+                };
+                r.seek(SeekFrom::Current(skip as i64)).map_err(read_err)?;
+                // need ≤ avail: the allocation is bounded by the file's size.
+                let mut buf = vec![0u8; need as usize];
+                r.read_exact(&mut buf).map_err(read_err)?;
+                Ok(Payload::Bytes(buf))
+            }
+            Encoding::Gzip => {
+                let mut dec = MultiGzDecoder::new(r);
+                let bs = self.byte_skip.max(0) as u64;
+                let skipped =
+                    io::copy(&mut (&mut dec).take(bs), &mut io::sink()).map_err(|source| {
+                        IoError::Gzip {
+                            file: shown.to_string(),
+                            source,
+                        }
+                    })?;
+                if skipped < bs {
+                    return Err(IoError::TooShort {
+                        file: shown.to_string(),
+                        what: format!("a byte skip of {bs} before {}", self.what),
+                        expected: bs.saturating_add(need),
+                        got: skipped,
+                    });
+                }
+                let buf = read_exact_stream(
+                    dec,
+                    need,
+                    avail.saturating_mul(MAX_DEFLATE_RATIO),
+                    shown,
+                    self.what,
+                    true,
+                )?;
+                Ok(Payload::Bytes(buf))
+            }
+            Encoding::Ascii => {
+                let bs = self.byte_skip.max(0) as u64;
+                if avail < bs {
+                    return Err(IoError::TooShort {
+                        file: shown.to_string(),
+                        what: "the byte skip".to_string(),
+                        expected: bs,
+                        got: avail,
+                    });
+                }
+                r.seek(SeekFrom::Current(bs as i64)).map_err(read_err)?;
+                let mut text = Vec::new();
+                r.read_to_end(&mut text).map_err(read_err)?;
+                let text = String::from_utf8_lossy(&text);
+                let s = parse_ascii(&text, self.elem, count)
+                    .map_err(|reason| malformed(shown, "ascii data", reason))?;
+                Ok(Payload::Samples(s))
+            }
+        }
+    }
+}
+
+/// Parses `count` whitespace- or comma-separated numbers of type `elem`.
+fn parse_ascii(text: &str, elem: Elem, count: u64) -> Result<RawSamples, String> {
+    let toks = text
+        .split(|c: char| c.is_whitespace() || c == ',')
+        .filter(|t| !t.is_empty());
+    let cap = usize::try_from(count.min(MAX_SAMPLES))
+        .unwrap_or(0)
+        .min(text.len() / 2 + 1);
+    let mut ints: Vec<i128> = Vec::new();
+    let mut floats: Vec<f64> = Vec::new();
+    let float = matches!(elem, Elem::F32 | Elem::F64);
+    if float {
+        floats.reserve(cap);
+    } else {
+        ints.reserve(cap);
+    }
+    let (lo, hi): (i128, i128) = match elem {
+        Elem::U8 => (0, u8::MAX as i128),
+        Elem::I8 => (i8::MIN as i128, i8::MAX as i128),
+        Elem::U16 => (0, u16::MAX as i128),
+        Elem::I16 => (i16::MIN as i128, i16::MAX as i128),
+        Elem::U32 => (0, u32::MAX as i128),
+        Elem::I32 => (i32::MIN as i128, i32::MAX as i128),
+        Elem::U64 => (0, u64::MAX as i128),
+        Elem::I64 => (i64::MIN as i128, i64::MAX as i128),
+        Elem::F32 | Elem::F64 => (0, 0),
+    };
+    let mut n = 0u64;
+    for t in toks {
+        if n == count {
+            return Err(format!(
+                "holds more than the {count} values the header's sizes need"
+            ));
+        }
+        if float {
+            let v: f64 = t
+                .parse()
+                .map_err(|_| format!("value {} ('{t}') is not a number", n + 1))?;
+            floats.push(v);
+        } else {
+            let v: i128 = t
+                .parse()
+                .map_err(|_| format!("value {} ('{t}') is not an integer", n + 1))?;
+            if v < lo || v > hi {
+                return Err(format!(
+                    "value {} ({v}) is out of range for {}",
+                    n + 1,
+                    elem.name()
+                ));
+            }
+            ints.push(v);
+        }
+        n += 1;
+    }
+    if n < count {
+        return Err(format!(
+            "holds {n} values, but the header's sizes need {count}"
+        ));
+    }
+    Ok(match elem {
+        Elem::U8 => RawSamples::U8(ints.into_iter().map(|v| v as u8).collect()),
+        Elem::I8 => RawSamples::I8(ints.into_iter().map(|v| v as i8).collect()),
+        Elem::U16 => RawSamples::U16(ints.into_iter().map(|v| v as u16).collect()),
+        Elem::I16 => RawSamples::I16(ints.into_iter().map(|v| v as i16).collect()),
+        Elem::U32 => RawSamples::U32(ints.into_iter().map(|v| v as u32).collect()),
+        Elem::I32 => RawSamples::I32(ints.into_iter().map(|v| v as i32).collect()),
+        Elem::U64 | Elem::I64 => RawSamples::F64(ints.into_iter().map(|v| v as f64).collect()),
+        Elem::F32 => RawSamples::F32(floats.into_iter().map(|v| v as f32).collect()),
+        Elem::F64 => RawSamples::F64(floats),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::io::Write;
+
+    use flate2::Compression;
+    use flate2::write::GzEncoder;
+    use proptest::prelude::*;
+
+    use super::*;
+    use crate::volume::io::{LoadOptions, load};
+
+    fn gz(b: &[u8]) -> Vec<u8> {
+        let mut e = GzEncoder::new(Vec::new(), Compression::fast());
+        e.write_all(b).unwrap();
+        e.finish().unwrap()
+    }
+
+    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p
+    }
+
+    /// An attached NRRD: `fields` (one per line) then the data.
+    fn attached(dir: &Path, name: &str, fields: &str, data: &[u8]) -> PathBuf {
+        let mut b = format!("NRRD0004\n# a comment\nkey:=value\n{fields}\n\n").into_bytes();
+        b.extend_from_slice(data);
+        write(dir, name, &b)
+    }
+
+    fn err(p: &Path) -> String {
+        match read(p) {
+            Ok(_) => panic!("{} read without error", p.display()),
+            Err(e) => {
+                let m = e.to_string();
+                assert!(!m.contains('\n'), "multi-line message: {m}");
+                let name = p.file_name().unwrap().to_string_lossy().into_owned();
+                assert!(m.contains(&name), "message does not name {name}: {m}");
+                m
+            }
+        }
+    }
+
+    fn values(s: &RawSamples) -> Vec<f64> {
+        (0..s.len()).map(|i| s.get(i)).collect()
+    }
+
+    /// Values and their encoding for each type name.
+    fn typed(ty: &str, big: bool) -> (Vec<f64>, Vec<u8>) {
+        macro_rules! enc {
+            ($t:ty, $vals:expr) => {{
+                let v: Vec<$t> = $vals;
+                let b = v
+                    .iter()
+                    .flat_map(|x| {
+                        if big {
+                            x.to_be_bytes().to_vec()
+                        } else {
+                            x.to_le_bytes().to_vec()
+                        }
+                    })
+                    .collect();
+                (v.iter().map(|&x| x as f64).collect(), b)
+            }};
+        }
+        match ty {
+            "uchar" | "unsigned char" | "uint8" | "uint8_t" => {
+                enc!(u8, vec![0, 1, 128, 255, 7, 9, 3, 2])
+            }
+            "signed char" | "int8" | "int8_t" => enc!(i8, vec![0, -1, -128, 127, 7, 9, 3, 2]),
+            "short" | "short int" | "signed short" | "int16" => {
+                enc!(i16, vec![0, -1, i16::MIN, i16::MAX, 700, 9, 3, 258])
+            }
+            "ushort" | "unsigned short" | "uint16" => {
+                enc!(u16, vec![0, 1, 65535, 256, 700, 9, 3, 258])
+            }
+            "int" | "int32" => enc!(i32, vec![0, -1, i32::MIN, i32::MAX, 70000, 9, 3, 258]),
+            "uint" | "uint32" => enc!(u32, vec![0, 1, u32::MAX, 1 << 24, 70000, 9, 3, 258]),
+            "int64" | "long long" => enc!(i64, vec![0, -1, -(1 << 40), 1 << 50, 70000, 9, 3, 258]),
+            "uint64" | "unsigned long long" => {
+                enc!(u64, vec![0, 1, 1 << 40, 1 << 50, 70000, 9, 3, 258])
+            }
+            "float" => enc!(f32, vec![0.0, -1.5, 1e30, 3.25, 7.0, 9.0, 3.0, 2.0]),
+            "double" => enc!(f64, vec![0.0, -1.5, 1e300, 3.25, 7.0, 9.0, 3.0, 2.0]),
+            _ => unreachable!(),
+        }
+    }
+
+    const TYPES: [&str; 26] = [
+        "uchar",
+        "unsigned char",
+        "uint8",
+        "uint8_t",
+        "signed char",
+        "int8",
+        "int8_t",
+        "short",
+        "short int",
+        "signed short",
+        "int16",
+        "ushort",
+        "unsigned short",
+        "uint16",
+        "int",
+        "int32",
+        "uint",
+        "uint32",
+        "int64",
+        "long long",
+        "uint64",
+        "unsigned long long",
+        "float",
+        "double",
+        "float",
+        "double",
+    ];
+
+    #[test]
+    fn every_type_endianness_and_encoding() {
+        let d = tempfile::tempdir().unwrap();
+        for ty in TYPES {
+            for big in [false, true] {
+                for enc in ["raw", "gzip", "gz"] {
+                    let (want, bytes) = typed(ty, big);
+                    let data = if enc == "raw" {
+                        bytes.clone()
+                    } else {
+                        gz(&bytes)
+                    };
+                    let endian = if big { "big" } else { "little" };
+                    let fields = format!(
+                        "type: {ty}\ndimension: 3\nsizes: 2 2 2\nendian: {endian}\nencoding: {enc}"
+                    );
+                    let p = attached(d.path(), "t.nrrd", &fields, &data);
+                    let v = read(&p).unwrap_or_else(|e| panic!("{ty} {enc} {endian}: {e}"));
+                    assert_eq!(v.dims, [2, 2, 2]);
+                    assert_eq!(v.spacing, [1.0; 3]);
+                    assert_eq!(v.origin, [0.0; 3]);
+                    assert_eq!(values(&v.samples), want, "{ty} {enc} {endian}");
+                    // Detached: the same data in a separate file.
+                    write(d.path(), "t.data", &data);
+                    let h = write(
+                        d.path(),
+                        "t.nhdr",
+                        format!("NRRD0005\n{fields}\ndata file: t.data\n").as_bytes(),
+                    );
+                    assert_eq!(
+                        values(&read(&h).unwrap().samples),
+                        want,
+                        "{ty} {enc} detached"
+                    );
+                }
+            }
+        }
+        // The volume keeps the voxel type (64-bit integers become f64).
+        let (_, bytes) = typed("ushort", true);
+        let p = attached(
+            d.path(),
+            "u.nrrd",
+            "type: ushort\ndimension: 3\nsizes: 2 2 2\nendian: big\nencoding: raw",
+            &bytes,
+        );
+        let v = load(&p, &LoadOptions::default()).unwrap();
+        assert_eq!(v.voxel_type(), crate::volume::VoxelType::U16);
+        assert_eq!(v.data_range(), (0.0, 65535.0));
+    }
+
+    #[test]
+    fn ascii_encoding() {
+        let d = tempfile::tempdir().unwrap();
+        let p = attached(
+            d.path(),
+            "a.nrrd",
+            "type: short\ndimension: 3\nsizes: 2 2 1\nencoding: ascii",
+            b"1 -2\n3,  4\n",
+        );
+        assert_eq!(
+            values(&read(&p).unwrap().samples),
+            vec![1.0, -2.0, 3.0, 4.0]
+        );
+        let p = attached(
+            d.path(),
+            "f.nrrd",
+            "type: float\ndimension: 3\nsizes: 3 1 1\nencoding: text",
+            b"1.5 2e3 -0.25",
+        );
+        assert_eq!(values(&read(&p).unwrap().samples), vec![1.5, 2000.0, -0.25]);
+        let p = attached(
+            d.path(),
+            "s.nrrd",
+            "type: uchar\ndimension: 3\nsizes: 3 1 1\nencoding: txt",
+            b"1 2",
+        );
+        assert!(err(&p).contains("holds 2 values"));
+        let p = attached(
+            d.path(),
+            "l.nrrd",
+            "type: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: ascii",
+            b"1 2",
+        );
+        assert!(err(&p).contains("more than the 1 values"));
+        let p = attached(
+            d.path(),
+            "r.nrrd",
+            "type: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: ascii",
+            b"256",
+        );
+        assert!(err(&p).contains("out of range for u8"));
+        let p = attached(
+            d.path(),
+            "x.nrrd",
+            "type: int\ndimension: 3\nsizes: 1 1 1\nencoding: ascii",
+            b"1.5",
+        );
+        assert!(err(&p).contains("not an integer"));
+    }
+
+    #[test]
+    fn multi_file_list_and_printf() {
+        let d = tempfile::tempdir().unwrap();
+        let sub = d.path().join("slices");
+        std::fs::create_dir(&sub).unwrap();
+        // 2×2×3 u16 LE, one slice per file, slice k holds 10k..10k+3.
+        let slice =
+            |k: u16| -> Vec<u8> { (0..4u16).flat_map(|i| (10 * k + i).to_le_bytes()).collect() };
+        let want: Vec<f64> = (0..3u16)
+            .flat_map(|k| (0..4u16).map(move |i| (10 * k + i) as f64))
+            .collect();
+        for k in 0..3u16 {
+            write(&sub, &format!("s{:03}.raw", k + 1), &slice(k));
+            write(
+                &sub,
+                &format!("g{}.raw.gz", 5 - 2 * k as i32),
+                &gz(&slice(k)),
+            );
+        }
+        let base = "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 2 2 3\nendian: little\n";
+        let h = write(
+            d.path(),
+            "p.nhdr",
+            format!("{base}encoding: raw\ndata file: slices/s%03d.raw 1 3 1\n").as_bytes(),
+        );
+        assert_eq!(values(&read(&h).unwrap().samples), want);
+        // Counting down, gzip, explicit subdim 2.
+        let h = write(
+            d.path(),
+            "q.nhdr",
+            format!("{base}encoding: gzip\ndatafile: slices/g%d.raw.gz 5 1 -2 2\n").as_bytes(),
+        );
+        assert_eq!(values(&read(&h).unwrap().samples), want);
+        // LIST form, names on the following lines; an absolute name too.
+        let abs = sub.join("s003.raw");
+        let h = write(
+            d.path(),
+            "l.nhdr",
+            format!(
+                "{base}encoding: raw\ndata file: LIST\nslices/s001.raw\nslices/s002.raw\n{}\n",
+                abs.display()
+            )
+            .as_bytes(),
+        );
+        assert_eq!(values(&read(&h).unwrap().samples), want);
+        // LIST with subdim 3: one file holding everything.
+        let all: Vec<u8> = (0..3).flat_map(slice).collect();
+        write(&sub, "all.raw", &all);
+        let h = write(
+            d.path(),
+            "l3.nhdr",
+            format!("{base}encoding: raw\ndata file: LIST 3\nslices/all.raw\n").as_bytes(),
+        );
+        assert_eq!(values(&read(&h).unwrap().samples), want);
+        // Wrong counts and missing files are errors naming the file.
+        let h = write(
+            d.path(),
+            "bad1.nhdr",
+            format!("{base}encoding: raw\ndata file: slices/s%03d.raw 1 2 1\n").as_bytes(),
+        );
+        assert!(err(&h).contains("names 2 files, but the sizes need 3"));
+        let h = write(
+            d.path(),
+            "bad2.nhdr",
+            format!("{base}encoding: raw\ndata file: slices/s%03d.raw 1 4 1 3\n").as_bytes(),
+        );
+        assert!(err(&h).contains("need 1 files"));
+        let h = write(
+            d.path(),
+            "bad3.nhdr",
+            format!("{base}encoding: raw\ndata file: slices/x%d.raw 1 3 1\n").as_bytes(),
+        );
+        let m = err(&h);
+        assert!(
+            m.contains("x1.raw (data file of") && m.contains("cannot open"),
+            "{m}"
+        );
+        let h = write(
+            d.path(),
+            "bad4.nhdr",
+            format!("{base}encoding: raw\ndata file: LIST\nslices/s001.raw\n").as_bytes(),
+        );
+        assert!(err(&h).contains("lists 1 file names"));
+        let h = write(
+            d.path(),
+            "bad5.nhdr",
+            format!("{base}encoding: raw\ndata file: s%s 1 3 1\n").as_bytes(),
+        );
+        assert!(err(&h).contains("unsupported conversion '%s'"));
+        let h = write(
+            d.path(),
+            "bad6.nhdr",
+            format!("{base}encoding: raw\ndata file: s%d 1 3 0\n").as_bytes(),
+        );
+        assert!(err(&h).contains("has step 0"));
+    }
+
+    #[test]
+    fn printf_names() {
+        assert_eq!(printf_name("q.%d", 7).unwrap(), "q.7");
+        assert_eq!(printf_name("q%03d.raw", 7).unwrap(), "q007.raw");
+        assert_eq!(printf_name("q%3d", -7).unwrap(), "q -7");
+        assert_eq!(printf_name("q%-3d|", 7).unwrap(), "q7  |");
+        assert_eq!(printf_name("100%%_%i", 2).unwrap(), "100%_2");
+        assert!(printf_name("none", 2).is_err());
+        assert!(printf_name("%d%d", 2).is_err());
+        assert!(printf_name("%", 2).is_err());
+    }
+
+    #[test]
+    fn skips() {
+        let d = tempfile::tempdir().unwrap();
+        let base = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 1 2\n";
+        // line skip then byte skip in the raw file
+        write(d.path(), "a.raw", b"junk line\nsecond\nXY\x01\x02\x03\x04");
+        let h = write(
+            d.path(),
+            "a.nhdr",
+            format!("{base}encoding: raw\nline skip: 2\nbyte skip: 2\ndata file: a.raw\n")
+                .as_bytes(),
+        );
+        assert_eq!(values(&read(&h).unwrap().samples), vec![1.0, 2.0, 3.0, 4.0]);
+        // byte skip -1: the data are the last bytes
+        write(
+            d.path(),
+            "b.raw",
+            b"some preamble of any length\x01\x02\x03\x04",
+        );
+        let h = write(
+            d.path(),
+            "b.nhdr",
+            format!("{base}encoding: raw\nbyte skip: -1\ndata file: b.raw\n").as_bytes(),
+        );
+        assert_eq!(values(&read(&h).unwrap().samples), vec![1.0, 2.0, 3.0, 4.0]);
+        // gzip: the line skip is in the file, the byte skip in the decompressed stream
+        let mut c = b"text line\n".to_vec();
+        c.extend(gz(b"SKIP\x01\x02\x03\x04"));
+        write(d.path(), "c.raw.gz", &c);
+        let h = write(
+            d.path(),
+            "c.nhdr",
+            format!("{base}encoding: gzip\nlineskip: 1\nbyteskip: 4\ndatafile: c.raw.gz\n")
+                .as_bytes(),
+        );
+        assert_eq!(values(&read(&h).unwrap().samples), vec![1.0, 2.0, 3.0, 4.0]);
+        // attached with byte skip
+        let p = attached(
+            d.path(),
+            "d.nrrd",
+            &format!("{}encoding: raw\nbyte skip: 3", &base[9..]),
+            b"abc\x01\x02\x03\x04",
+        );
+        assert_eq!(values(&read(&p).unwrap().samples), vec![1.0, 2.0, 3.0, 4.0]);
+        // errors
+        let h = write(
+            d.path(),
+            "e.nhdr",
+            format!("{base}encoding: raw\nline skip: 5\ndata file: a.raw\n").as_bytes(),
+        );
+        assert!(err(&h).contains("ends after 3 of the 5 lines"));
+        let h = write(
+            d.path(),
+            "f.nhdr",
+            format!("{base}encoding: gzip\nbyte skip: -1\ndata file: c.raw.gz\n").as_bytes(),
+        );
+        assert!(err(&h).contains("byte skip: -1"));
+        let h = write(
+            d.path(),
+            "g.nhdr",
+            format!("{base}encoding: raw\nbyte skip: -2\ndata file: a.raw\n").as_bytes(),
+        );
+        assert!(err(&h).contains("must be -1 or more"));
+        let h = write(
+            d.path(),
+            "h.nhdr",
+            format!("{base}encoding: raw\nbyte skip: 100\ndata file: a.raw\n").as_bytes(),
+        );
+        assert!(err(&h).contains("data too short"));
+    }
+
+    #[test]
+    fn geometry_fields() {
+        let d = tempfile::tempdir().unwrap();
+        let data = [0u8; 8];
+        let with = |name: &str, f: &str| {
+            attached(
+                d.path(),
+                name,
+                &format!("type: uchar\nsizes: 2 2 2\nencoding: raw\n{f}"),
+                &data,
+            )
+        };
+        let v = read(&with("s.nrrd", "dimension: 3\nspacings: 0.5 -2 nan")).unwrap();
+        assert_eq!(v.spacing, [0.5, 2.0, 1.0]);
+        // Rotated directions: spacing is each vector's length, the rotation is ignored.
+        let v = read(&with(
+            "r.nrrd",
+            "dimension: 3\nspace: right-anterior-superior\nspace directions: (0,0.6,0.8) ( -3 , 0 , 0 ) (0,0,1.5)\nspace origin: (1.5,-2,nan)",
+        ))
+        .unwrap();
+        assert!((v.spacing[0] - 1.0).abs() < 1e-12);
+        assert_eq!(&v.spacing[1..], &[3.0, 1.5]);
+        assert_eq!(v.origin, [1.5, -2.0, 0.0]);
+        // 4D with a first axis of size 1 ('none' direction), space dimension given as a number.
+        let p = attached(
+            d.path(),
+            "four.nrrd",
+            "type: uchar\ndimension: 4\nsizes: 1 2 2 2\nencoding: raw\nspace dimension: 3\nspace directions: none (2,0,0) (0,2,0) (0,0,2)\nspace origin: (10,20,30)",
+            &data,
+        );
+        let v = read(&p).unwrap();
+        assert_eq!(
+            (v.dims, v.spacing, v.origin),
+            ([2, 2, 2], [2.0; 3], [10.0, 20.0, 30.0])
+        );
+        // 4D with a last axis of size 1, spacings.
+        let p = attached(
+            d.path(),
+            "four2.nrrd",
+            "type: uchar\ndimension: 4\nsizes: 2 2 2 1\nencoding: raw\nspacings: 3 4 5 nan",
+            &data,
+        );
+        assert_eq!(read(&p).unwrap().spacing, [3.0, 4.0, 5.0]);
+        // Errors.
+        assert!(
+            err(&with("b1.nrrd", "dimension: 3\nspacings: 1 0 1")).contains("finite and non-zero")
+        );
+        assert!(err(&with("b2.nrrd", "dimension: 3\nspacings: 1 1 1\nspace dimension: 3\nspace directions: (1,0,0) (0,1,0) (0,0,1)")).contains("both given"));
+        assert!(
+            err(&with(
+                "b3.nrrd",
+                "dimension: 3\nspace: LPS\nspace directions: (1,0) (0,1,0) (0,0,1)"
+            ))
+            .contains("vector 1 has 2 components")
+        );
+        assert!(
+            err(&with(
+                "b4.nrrd",
+                "dimension: 3\nspace: mars\nspace origin: (0,0,0)"
+            ))
+            .contains("unknown space 'mars'")
+        );
+        assert!(
+            err(&with(
+                "b5.nrrd",
+                "dimension: 3\nspace directions: (1,0,0) (0,1,0)"
+            ))
+            .contains("has 2 entries but 'dimension' is 3")
+        );
+        assert!(
+            err(&with(
+                "b6.nrrd",
+                "dimension: 3\nspace directions: (1,0,0) (0,0,0) (0,0,1)"
+            ))
+            .contains("length 0")
+        );
+        assert!(err(&with("b7.nrrd", "dimension: 3\nspace origin: (0,0,inf)")).contains("finite"));
+        assert!(
+            err(&with(
+                "b8.nrrd",
+                "dimension: 3\nspace directions: (1,0,0 (0,1,0) (0,0,1)"
+            ))
+            .contains("not a number")
+        );
+        assert!(
+            err(&with(
+                "b9.nrrd",
+                "dimension: 3\nspace: RAS\nspace dimension: 2"
+            ))
+            .contains("'space' implies 3")
+        );
+        let p = attached(
+            d.path(),
+            "four3.nrrd",
+            "type: uchar\ndimension: 4\nsizes: 3 2 2 2\nencoding: raw",
+            &[0u8; 24],
+        );
+        assert!(err(&p).contains("4D array with sizes 3 2 2 2"));
+    }
+
+    #[test]
+    fn bad_inputs_are_clear_errors() {
+        let d = tempfile::tempdir().unwrap();
+        let good = "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw";
+        let cases: [(&str, &str, &[u8], &str); 17] = [
+            ("trunc.nrrd", good, &[0u8; 7], "need 8 bytes, got 7"),
+            ("long.nrrd", good, &[0u8; 9], "data too long"),
+            (
+                "nosizes.nrrd",
+                "type: uchar\ndimension: 3\nencoding: raw",
+                &[0u8; 8],
+                "'sizes' is missing",
+            ),
+            (
+                "zero.nrrd",
+                "type: uchar\ndimension: 3\nsizes: 2 0 2\nencoding: raw",
+                &[],
+                "entry 2 is 0",
+            ),
+            (
+                "neg.nrrd",
+                "type: uchar\ndimension: 3\nsizes: 2 -2 2\nencoding: raw",
+                &[],
+                "entry 2 ('-2') is not a positive integer",
+            ),
+            (
+                "huge.nrrd",
+                "type: uchar\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw",
+                &[0u8; 8],
+                "more than the 2147483647",
+            ),
+            (
+                "overflow.nrrd",
+                "type: uchar\ndimension: 3\nsizes: 18446744073709551615 3 3\nencoding: raw",
+                &[0u8; 8],
+                "over 2^64",
+            ),
+            (
+                "entries.nrrd",
+                "type: uchar\ndimension: 3\nsizes: 2 2\nencoding: raw",
+                &[0u8; 4],
+                "'sizes' has 2 entries but 'dimension' is 3; fix the header",
+            ),
+            (
+                "twod.nrrd",
+                "type: uchar\ndimension: 2\nsizes: 2 2\nencoding: raw",
+                &[0u8; 4],
+                "a 2D array",
+            ),
+            (
+                "bz.nrrd",
+                "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: bzip2",
+                &[0u8; 8],
+                "unsupported: 'encoding: bzip2'",
+            ),
+            (
+                "hex.nrrd",
+                "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: hex",
+                &[0u8; 8],
+                "unsupported: 'encoding: hex'",
+            ),
+            (
+                "block.nrrd",
+                "type: block\ndimension: 3\nsizes: 2 2 2\nencoding: raw",
+                &[0u8; 8],
+                "type: block",
+            ),
+            (
+                "type.nrrd",
+                "type: quaternion\ndimension: 3\nsizes: 2 2 2\nencoding: raw",
+                &[0u8; 8],
+                "unknown type 'quaternion'",
+            ),
+            (
+                "endian.nrrd",
+                "type: short\ndimension: 3\nsizes: 2 2 2\nencoding: raw",
+                &[0u8; 16],
+                "'endian' is missing",
+            ),
+            (
+                "twice.nrrd",
+                "type: uchar\ndimension: 3\ndimension: 3\nsizes: 2 2 2\nencoding: raw",
+                &[0u8; 8],
+                "given twice (first on line 5)",
+            ),
+            (
+                "noenc.nrrd",
+                "type: uchar\ndimension: 3\nsizes: 2 2 2",
+                &[0u8; 8],
+                "'encoding' is missing",
+            ),
+            (
+                "gzbad.nrrd",
+                "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip",
+                b"not gzip at all",
+                "gzip data is corrupt",
+            ),
+        ];
+        for (name, fields, data, want) in cases {
+            let p = attached(d.path(), name, fields, data);
+            let m = err(&p);
+            assert!(m.contains(want), "{name}: {m}");
+        }
+        // A truncated gzip stream.
+        let z = gz(&[5u8; 8]);
+        let p = attached(
+            d.path(),
+            "gztrunc.nrrd",
+            "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip",
+            &z[..z.len() - 6],
+        );
+        err(&p);
+        // A gzip stream holding too few bytes.
+        let p = attached(
+            d.path(),
+            "gzshort.nrrd",
+            "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip",
+            &gz(&[1u8; 5]),
+        );
+        assert!(err(&p).contains("need 8 bytes, got 5"));
+        // Bad magic, an empty file, a header without data, a line without colon.
+        let p = write(d.path(), "magic.nrrd", b"NRRX0004\ntype: uchar\n");
+        assert!(err(&p).contains("not a NRRD file"));
+        let p = write(d.path(), "v9.nrrd", b"NRRD0009\n");
+        assert!(err(&p).contains("NRRD format version"));
+        let p = write(d.path(), "empty.nhdr", b"");
+        assert!(err(&p).contains("not a NRRD file"));
+        let p = write(
+            d.path(),
+            "nodata.nhdr",
+            format!("NRRD0004\n{good}\n").as_bytes(),
+        );
+        assert!(err(&p).contains("need 8 bytes, got 0"));
+        let p = write(d.path(), "colon.nhdr", b"NRRD0004\ntype uchar\n");
+        assert!(err(&p).contains("line 2: expected 'field: value'"));
+        // A missing detached data file names the data file and the header.
+        let p = write(
+            d.path(),
+            "missing.nhdr",
+            format!("NRRD0004\n{good}\ndata file: nowhere.raw\n").as_bytes(),
+        );
+        let m = err(&p);
+        assert!(
+            m.contains("nowhere.raw (data file of") && m.contains("cannot open"),
+            "{m}"
+        );
+        // A data file shorter than the header needs.
+        write(d.path(), "short.raw", &[1, 2, 3]);
+        let p = write(
+            d.path(),
+            "short.nhdr",
+            format!("NRRD0004\n{good}\ndata file: short.raw\n").as_bytes(),
+        );
+        let m = err(&p);
+        assert!(
+            m.contains("short.raw (data file of")
+                && m.contains("2×2×2 u8 samples need 8 bytes, got 3"),
+            "{m}"
+        );
+        // A directory as data file.
+        std::fs::create_dir(d.path().join("adir")).unwrap();
+        let p = write(
+            d.path(),
+            "dir.nhdr",
+            format!("NRRD0004\n{good}\ndata file: adir\n").as_bytes(),
+        );
+        err(&p);
+        // Non-finite samples are a volume error naming the file.
+        let p = attached(
+            d.path(),
+            "nan.nrrd",
+            "type: float\ndimension: 3\nsizes: 1 1 2\nendian: little\nencoding: raw",
+            &[0, 0, 0xc0, 0x7f, 0, 0, 0, 0],
+        );
+        let m = load(&p, &LoadOptions::default()).unwrap_err().to_string();
+        assert!(m.contains("nan.nrrd") && m.contains("non-finite"), "{m}");
+    }
+
+    #[test]
+    fn crlf_headers() {
+        let d = tempfile::tempdir().unwrap();
+        let p = write(
+            d.path(),
+            "crlf.nrrd",
+            b"NRRD0004\r\ntype: uchar\r\ndimension: 3\r\nsizes: 1 1 2\r\nencoding: raw\r\n\r\n\x05\x06",
+        );
+        assert_eq!(values(&read(&p).unwrap().samples), vec![5.0, 6.0]);
+    }
+
+    const VALID: &str = "NRRD0004\ntype: short\ndimension: 3\nsizes: 2 3 2\nspace: RAS\nspace directions: (1,0,0) (0,2,0) (0,0,3)\nspace origin: (1,2,3)\nendian: big\nencoding: raw\nbyte skip: 0\n\n";
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+        #[test]
+        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400), magic in any::<bool>()) {
+            let d = tempfile::tempdir().unwrap();
+            let mut b = if magic { b"NRRD0004\n".to_vec() } else { Vec::new() };
+            b.extend(bytes);
+            let p = write(d.path(), "r.nrrd", &b);
+            let _ = read(&p);
+        }
+
+        #[test]
+        fn mutated_headers_never_panic(
+            edits in proptest::collection::vec((0usize..400, any::<u8>(), 0u8..3), 1..6),
+            extra in 0usize..30,
+        ) {
+            let d = tempfile::tempdir().unwrap();
+            let mut h = VALID.as_bytes().to_vec();
+            for (pos, byte, kind) in edits {
+                let pos = pos % (h.len() + 1);
+                match kind {
+                    0 if pos < h.len() => h[pos] = byte,
+                    1 if pos < h.len() => { h.remove(pos); }
+                    _ => h.insert(pos, byte),
+                }
+            }
+            h.extend(std::iter::repeat_n(7u8, 24 + extra));
+            let p = write(d.path(), "m.nrrd", &h);
+            let _ = read(&p);
+            let _ = load(&p, &LoadOptions::default());
+        }
+    }
+}

@@ -1,0 +1,357 @@
+//! The `bravais` command line as a user meets it: the default render, every bundled scene, the
+//! real volumes, JSON output, determinism across thread counts, and clear exit-code-2 errors
+//! that leave no output file behind.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bravais(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .args(args)
+        .output()
+        .expect("run bravais")
+}
+
+fn repo(rel: &str) -> String {
+    format!("{}/{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `../shared/data`, or `None` (with a message) when this checkout has none. Under `CI=true` the
+/// data must be there, so its absence fails the test instead.
+fn shared_data() -> Option<PathBuf> {
+    let p = PathBuf::from(repo("../shared/data"));
+    if p.is_dir() {
+        return Some(p);
+    }
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!(
+            "{} is missing, and CI=true requires the shared test data",
+            p.display()
+        );
+    }
+    eprintln!(
+        "skipped: {} is absent (a fresh clone has no shared data)",
+        p.display()
+    );
+    None
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "bravais failed ({:?}): {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout.clone()).unwrap()
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    serde_json::from_str(ok(out).trim()).expect("one JSON object on stdout")
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let r = dec.read_info().unwrap();
+    (r.info().width, r.info().height)
+}
+
+/// A failing run: exit code 2, one line on stderr naming the problem, no output file.
+fn fails(args: &[&str], out_png: &Path, needle: &str) {
+    let out = bravais(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: stderr {err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: '{err}' should mention '{needle}'"
+    );
+    assert_eq!(
+        err.trim().lines().count(),
+        1,
+        "{args:?}: one-line error, got '{err}'"
+    );
+    assert!(!out_png.exists(), "{args:?} left {}", out_png.display());
+}
+
+#[test]
+fn default_render_needs_no_file_and_reports_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("default.png");
+    let v = json(&bravais(&["render", "-o", png.to_str().unwrap(), "--json"]));
+    assert_eq!(png_size(&png), (512, 512));
+    assert_eq!(v["width"], 512);
+    assert_eq!(v["height"], 512);
+    assert_eq!(v["lattice"], "bcc");
+    assert_eq!(v["filter"], "dc-spline");
+    assert_eq!(v["mode"], "iso");
+    assert_eq!(v["rays"], 512 * 512);
+    for k in ["ms", "samples", "gradient_evals"] {
+        assert!(v[k].as_f64().unwrap() > 0.0, "{k} = {}", v[k]);
+    }
+    // Shaded iso: one gradient per hit, never one per sample.
+    assert!(v["gradient_evals"].as_u64() <= v["rays"].as_u64());
+}
+
+#[test]
+fn every_bundled_scene_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let have_data = shared_data().is_some();
+    let mut n = 0;
+    for e in std::fs::read_dir(repo("assets/scenes")).unwrap() {
+        let scene = e.unwrap().path();
+        let text = std::fs::read_to_string(&scene).unwrap();
+        if text.contains("shared/data") && !have_data {
+            continue;
+        }
+        let png = dir.path().join(format!("{n}.png"));
+        let v = json(&bravais(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--size",
+            "96x80",
+            "-o",
+            png.to_str().unwrap(),
+            "--json",
+        ]));
+        assert_eq!(png_size(&png), (96, 80), "{}", scene.display());
+        assert!(v["samples"].as_u64().unwrap() > 0, "{}", scene.display());
+        n += 1;
+    }
+    assert!(n >= 4, "only {n} scenes rendered");
+}
+
+#[test]
+fn real_volumes_render_in_every_mode() {
+    let Some(data) = shared_data() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let files = [
+        "tooth/tooth.nhdr",
+        "headsq/quarter.nhdr",
+        "mri_t1/T1.nii.gz",
+        "avg152t1/avg152T1_RL_nifti.nii.gz",
+        "engine/engine.nii.gz",
+    ];
+    for (i, f) in files.iter().enumerate() {
+        let mode = ["dvr", "mip", "iso", "average", "minip"][i];
+        let png = dir.path().join(format!("{i}.png"));
+        let path = data.join(f);
+        let v = json(&bravais(&[
+            "render",
+            "--volume",
+            path.to_str().unwrap(),
+            "--filter",
+            "trilinear",
+            "--mode",
+            mode,
+            "--size",
+            "64x64",
+            "-o",
+            png.to_str().unwrap(),
+            "--json",
+        ]));
+        assert_eq!(v["lattice"], "cc");
+        assert_eq!(png_size(&png), (64, 64));
+    }
+}
+
+#[test]
+fn output_is_bit_identical_on_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: Vec<Vec<String>> = vec![
+        vec!["--size".into(), "160x120".into()],
+        vec![
+            "--signal".into(),
+            "ml".into(),
+            "--lattice".into(),
+            "fcc".into(),
+            "--samples".into(),
+            "200000".into(),
+            "--mode".into(),
+            "dvr".into(),
+            "--shading".into(),
+            "phong".into(),
+            "--jitter".into(),
+            "--size".into(),
+            "150x100".into(),
+        ],
+        vec![
+            "--signal".into(),
+            "sphere".into(),
+            "--lattice".into(),
+            "cc".into(),
+            "--filter".into(),
+            "tricubic".into(),
+            "--mode".into(),
+            "mip".into(),
+            "--samples".into(),
+            "100000".into(),
+            "--size".into(),
+            "100x100".into(),
+        ],
+    ];
+    for (i, case) in cases.iter().enumerate() {
+        let mut bytes = Vec::new();
+        for threads in ["1", "2"] {
+            let png = dir.path().join(format!("{i}-{threads}.png"));
+            let mut args: Vec<&str> =
+                vec!["render", "--threads", threads, "-o", png.to_str().unwrap()];
+            args.extend(case.iter().map(String::as_str));
+            ok(&bravais(&args));
+            bytes.push(std::fs::read(&png).unwrap());
+        }
+        assert!(bytes[0] == bytes[1], "case {i}: 1 and 2 threads differ");
+    }
+}
+
+#[test]
+fn bad_input_exits_2_with_one_clear_line_and_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("never.png");
+    let o = png.to_str().unwrap();
+    fails(
+        &[
+            "render",
+            "--lattice",
+            "cc",
+            "--filter",
+            "dc-spline",
+            "-o",
+            o,
+        ],
+        &png,
+        "dc-spline",
+    );
+    fails(
+        &[
+            "render",
+            "--lattice",
+            "fcc",
+            "--filter",
+            "box-spline",
+            "-o",
+            o,
+        ],
+        &png,
+        "fcc",
+    );
+    fails(&["render", "--filter", "sinc", "-o", o], &png, "sinc");
+    fails(
+        &["render", "--volume", "/no/such/file.nhdr", "-o", o],
+        &png,
+        "/no/such/file.nhdr",
+    );
+    fails(
+        &["render", "--volume", "/tmp/x.vol", "-o", o],
+        &png,
+        "x.vol",
+    );
+    fails(&["render", "--step", "0", "-o", o], &png, "step");
+    fails(&["render", "--samples", "3", "-o", o], &png, "samples");
+    fails(&["render", "--mode", "xray", "-o", o], &png, "xray");
+    let bad = dir.path().join("bad.nhdr");
+    std::fs::write(
+        &bad,
+        "NRRD0004\ntype: float\ndimension: 3\nsizes: 4 4\nencoding: raw\ndata file: x.raw\n\n",
+    )
+    .unwrap();
+    fails(
+        &["render", "--volume", bad.to_str().unwrap(), "-o", o],
+        &png,
+        "bad.nhdr",
+    );
+    let scene = dir.path().join("typo.toml");
+    std::fs::write(&scene, "[render]\nmdoe = \"dvr\"\n").unwrap();
+    fails(&["render", scene.to_str().unwrap(), "-o", o], &png, "mdoe");
+    fails(&["info", bad.to_str().unwrap()], &png, "bad.nhdr");
+    // A failing render never replaces an existing image.
+    std::fs::write(&png, b"keep").unwrap();
+    let out = bravais(&["render", "--filter", "sinc", "-o", o]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(std::fs::read(&png).unwrap(), b"keep");
+}
+
+#[test]
+fn analytic_filter_needs_a_synthetic_signal() {
+    let Some(data) = shared_data() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("a.png");
+    let tooth = data.join("tooth/tooth.nhdr");
+    fails(
+        &[
+            "render",
+            "--volume",
+            tooth.to_str().unwrap(),
+            "--filter",
+            "analytic",
+            "-o",
+            png.to_str().unwrap(),
+        ],
+        &png,
+        "analytic",
+    );
+}
+
+#[test]
+fn accuracy_reports_the_protocol_and_ranks_filters() {
+    let run = |lattice: &str, filter: &str| {
+        json(&bravais(&[
+            "accuracy",
+            "--signal",
+            "ml",
+            "--lattice",
+            lattice,
+            "--filter",
+            filter,
+            "--samples",
+            "250000",
+            "--points",
+            "20000",
+            "--json",
+        ]))
+    };
+    let dc = run("bcc", "dc-spline");
+    for k in ["rmse", "max_error", "ns_per_sample", "samples", "spacing"] {
+        assert!(dc[k].is_number(), "{k}");
+    }
+    // h_cc = 2 / 250000^(1/3) = 0.031748; BCC h = 2^(1/3) h_cc = 0.04; n = 51 per axis and coset.
+    assert!((dc["spacing"].as_f64().unwrap() - 0.04).abs() < 1e-9);
+    assert_eq!(dc["samples"], 2 * 51 * 51 * 51);
+    let nn = run("bcc", "nearest");
+    assert!(dc["rmse"].as_f64() < nn["rmse"].as_f64());
+    assert!(dc["max_error"].as_f64() >= dc["rmse"].as_f64());
+    let exact = run("fcc", "analytic");
+    assert!(exact["rmse"].as_f64().unwrap() < 1e-6);
+    let out = bravais(&[
+        "accuracy",
+        "--lattice",
+        "cc",
+        "--filter",
+        "box-spline",
+        "--samples",
+        "1000",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn info_describes_a_volume() {
+    let Some(data) = shared_data() else { return };
+    let v = json(&bravais(&[
+        "info",
+        data.join("tooth/tooth.nhdr").to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(v["lattice"], "cc");
+    assert_eq!(v["dims"], serde_json::json!([103, 94, 161]));
+    assert_eq!(v["cosets"], 1);
+    assert_eq!(v["voxel_type"], "u16");
+    assert_eq!(v["spacing"], serde_json::json!([1.0, 1.0, 1.0]));
+    assert_eq!(v["min"], 0.0);
+    assert_eq!(v["max"], 1300.0);
+    assert_eq!(v["bytes"], 103 * 94 * 161 * 2);
+    let text = ok(&bravais(&[
+        "info",
+        data.join("headsq/quarter.nhdr").to_str().unwrap(),
+    ]));
+    assert!(text.contains("64 x 64 x 93"), "{text}");
+}

@@ -1,0 +1,529 @@
+//! Cross-checks of the readers against independent peers, sample by sample:
+//!
+//! * Teem (`unu`, Debian package `teem-apps`, where the binary may be called `teem-unu`): every
+//!   NRRD is converted with `unu convert -t double | unu save -f nrrd -e raw -en little` and
+//!   compared with what bravais reads, together with `unu minmax`.
+//! * nibabel: `tests/peers/nibabel_dump.py` writes synthetic NIfTI-1 files with nibabel and dumps
+//!   `get_fdata()` (scaling applied), shape, zooms and origin of each file for comparison.
+//!
+//! A missing peer skips the test with a message, except under `CI=true`, where it fails.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use bravais::volume::io::{LoadOptions, RawVolume, load, load_raw};
+use bravais::volume::{Normalize, RawSamples, Volume, VoxelType};
+
+/// Returns `true` when `ok`; otherwise prints why the test is skipped and returns `false`, or
+/// panics under `CI=true` (CI must have every peer and the shared data).
+fn available(test: &str, ok: bool, why: &str) -> bool {
+    if ok {
+        return true;
+    }
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("{test}: {why}, and CI=true requires it");
+    }
+    println!("{test}: skipped, {why}");
+    false
+}
+
+fn shared_data() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data"))
+}
+
+fn load_both(path: &Path) -> (RawVolume, Volume) {
+    let raw = load_raw(path).unwrap_or_else(|e| panic!("{e}"));
+    let opts = LoadOptions {
+        normalize: Normalize::Fixed(0.0, 1.0),
+        ..LoadOptions::default()
+    };
+    let vol = load(path, &opts).unwrap_or_else(|e| panic!("{e}"));
+    (raw, vol)
+}
+
+fn samples(s: &RawSamples) -> Vec<f64> {
+    (0..s.len()).map(|i| s.get(i)).collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Teem
+
+/// The `unu` binary, if installed under either name.
+fn unu() -> Option<&'static str> {
+    ["unu", "teem-unu"].into_iter().find(|b| {
+        Command::new(b)
+            .arg("minmax")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .is_ok()
+    })
+}
+
+struct TeemDump {
+    sizes: Vec<usize>,
+    spacing: Vec<f64>,
+    data: Vec<f64>,
+    min: f64,
+    max: f64,
+}
+
+fn run(cmd: &mut Command) -> Vec<u8> {
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+/// What Teem reads from `input`: converted to double, saved raw little-endian to `out`.
+fn teem_dump(unu: &str, input: &Path, out: &Path) -> TeemDump {
+    let mut convert = Command::new(unu)
+        .args(["convert", "-t", "double", "-i"])
+        .arg(input)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let piped = convert.stdout.take().unwrap();
+    let save = Command::new(unu)
+        .args(["save", "-f", "nrrd", "-e", "raw", "-en", "little", "-o"])
+        .arg(out)
+        .stdin(piped)
+        .output()
+        .unwrap();
+    let conv = convert.wait_with_output().unwrap();
+    assert!(
+        conv.status.success() && save.status.success(),
+        "unu failed on {}: {}{}",
+        input.display(),
+        String::from_utf8_lossy(&conv.stderr),
+        String::from_utf8_lossy(&save.stderr)
+    );
+    let bytes = std::fs::read(out).unwrap();
+    let end = bytes
+        .windows(2)
+        .position(|w| w == b"\n\n")
+        .expect("unu output has a header")
+        + 2;
+    let header = String::from_utf8_lossy(&bytes[..end]).into_owned();
+    let field = |name: &str| {
+        header
+            .lines()
+            .find_map(|l| l.strip_prefix(name).map(|v| v.trim().to_string()))
+    };
+    let sizes: Vec<usize> = field("sizes:")
+        .expect("sizes")
+        .split_whitespace()
+        .map(|t| t.parse().unwrap())
+        .collect();
+    let spacing: Vec<f64> = if let Some(s) = field("spacings:") {
+        s.split_whitespace()
+            .map(|t| t.parse::<f64>().unwrap())
+            .map(|v| if v.is_nan() { 1.0 } else { v.abs() })
+            .collect()
+    } else if let Some(d) = field("space directions:") {
+        d.split_whitespace()
+            .map(|t| {
+                if t == "none" {
+                    return 1.0;
+                }
+                let inner = t.trim_start_matches('(').trim_end_matches(')');
+                inner
+                    .split(',')
+                    .map(|c| c.parse::<f64>().unwrap().powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect()
+    } else {
+        vec![1.0; sizes.len()]
+    };
+    let data: Vec<f64> = bytes[end..]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert_eq!(data.len() * 8, bytes.len() - end, "unu output size");
+    let mm = String::from_utf8(run(Command::new(unu).arg("minmax").arg(input))).unwrap();
+    let get = |k: &str| -> f64 {
+        mm.lines()
+            .find_map(|l| l.strip_prefix(k))
+            .unwrap_or_else(|| panic!("unu minmax printed {mm}"))
+            .trim()
+            .parse()
+            .unwrap()
+    };
+    TeemDump {
+        sizes,
+        spacing,
+        min: get("min:"),
+        max: get("max:"),
+        data,
+    }
+}
+
+/// Compares bravais with Teem on one NRRD file.
+fn compare_with_teem(unu: &str, input: &Path, scratch: &Path) {
+    let name = input.display().to_string();
+    let t = teem_dump(unu, input, &scratch.join("teem_out.nrrd"));
+    let (raw, vol) = load_both(input);
+    // A 4D array with a first or last axis of size 1 is the 3D volume bravais keeps.
+    let (mut sizes, mut spacing) = (t.sizes.clone(), t.spacing.clone());
+    if sizes.len() == 4 {
+        let drop = if sizes[0] == 1 { 0 } else { 3 };
+        sizes.remove(drop);
+        spacing.remove(drop);
+    }
+    assert_eq!(sizes, raw.dims.to_vec(), "{name}: dims");
+    for k in 0..3 {
+        assert!(
+            (spacing[k] - raw.spacing[k]).abs() <= 1e-12 * spacing[k],
+            "{name}: spacing {:?} (Teem) vs {:?}",
+            spacing,
+            raw.spacing
+        );
+    }
+    let ours = samples(&raw.samples);
+    assert_eq!(ours.len(), t.data.len(), "{name}: sample count");
+    let mismatch = ours.iter().zip(&t.data).position(|(a, b)| a != b);
+    assert_eq!(mismatch, None, "{name}: first differing sample");
+    for (i, (&v, &b)) in vol.data().iter().zip(&t.data).enumerate() {
+        assert_eq!(v, b as f32, "{name}: normalised sample {i}");
+    }
+    let (lo, hi) = vol.data_range();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * a.abs().max(b.abs()).max(1.0);
+    assert!(
+        close(lo, t.min) && close(hi, t.max),
+        "{name}: range {lo}..{hi}, unu minmax {}..{}",
+        t.min,
+        t.max
+    );
+}
+
+#[test]
+fn teem_reads_the_shared_nrrds_like_bravais() {
+    let test = "teem_reads_the_shared_nrrds_like_bravais";
+    let unu = unu();
+    if !available(
+        test,
+        unu.is_some(),
+        "Teem's unu is not installed (apt-get install teem-apps)",
+    ) {
+        return;
+    }
+    let dir = shared_data();
+    if !available(test, dir.is_dir(), &format!("{} is absent", dir.display())) {
+        return;
+    }
+    let scratch = tempfile::tempdir().unwrap();
+    for f in ["tooth/tooth.nhdr", "headsq/quarter.nhdr"] {
+        compare_with_teem(unu.unwrap(), &dir.join(f), scratch.path());
+    }
+}
+
+fn gz(b: &[u8]) -> Vec<u8> {
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    e.write_all(b).unwrap();
+    e.finish().unwrap()
+}
+
+/// A deterministic pseudo-random sequence (no rand dependency).
+fn noise(n: usize, seed: u64) -> Vec<u64> {
+    let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    (0..n)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        })
+        .collect()
+}
+
+/// Synthetic NRRDs in the forms bravais reads; returns the header paths.
+fn synthetic_nrrds(dir: &Path) -> Vec<PathBuf> {
+    let w = |name: &str, b: &[u8]| {
+        let p = dir.join(name);
+        if let Some(parent) = p.parent() {
+            std::fs::create_dir_all(parent).unwrap();
+        }
+        std::fs::write(&p, b).unwrap();
+        p
+    };
+    let mut out = Vec::new();
+
+    // Big-endian int16, gzip, attached, rotated space directions and an origin.
+    let v: Vec<u8> = noise(7 * 5 * 6, 1)
+        .iter()
+        .flat_map(|&x| (x as i16).to_be_bytes())
+        .collect();
+    let mut b = b"NRRD0004\n# synthetic\ntype: short\ndimension: 3\nsizes: 7 5 6\nspace: right-anterior-superior\nspace directions: (0,0.6,0.8) (-3,0,0) (0,0,1.5)\nspace origin: (1.5,-2,7)\nendian: big\nencoding: gzip\ncomment:=kept as key/value\n\n".to_vec();
+    b.extend(gz(&v));
+    out.push(w("be_gzip_attached.nrrd", &b));
+
+    // float32 LE, LIST of three slice files in a subfolder, spacings.
+    let mut h = "NRRD0005\ntype: float\ndimension: 3\nsizes: 4 3 3\nspacings: 0.5 1 2\nendian: little\nencoding: raw\ndata file: LIST\n".to_string();
+    for k in 0..3 {
+        let s: Vec<u8> = noise(12, 10 + k)
+            .iter()
+            .flat_map(|&x| ((x >> 40) as f32 / 7.0 - 1e5).to_le_bytes())
+            .collect();
+        w(&format!("slices/f{k}.raw"), &s);
+        h.push_str(&format!("slices/f{k}.raw\n"));
+    }
+    out.push(w("list.nhdr", h.as_bytes()));
+
+    // uint16 BE, printf form counting in steps of 2, each file gzip.
+    for k in [0, 2, 4] {
+        let s: Vec<u8> = noise(20, 20 + k)
+            .iter()
+            .flat_map(|&x| (x as u16).to_be_bytes())
+            .collect();
+        w(&format!("p/s{k:03}.raw.gz"), &gz(&s));
+    }
+    out.push(w(
+        "printf.nhdr",
+        b"NRRD0004\ntype: unsigned short\ndimension: 3\nsizes: 5 4 3\nendian: big\nencoding: gzip\ndata file: p/s%03d.raw.gz 0 4 2\n",
+    ));
+
+    // int32 LE, raw with a line skip and a byte skip.
+    let mut s = b"first line\nsecond line\n12345".to_vec();
+    s.extend(noise(60, 3).iter().flat_map(|&x| (x as i32).to_le_bytes()));
+    w("skips.raw", &s);
+    out.push(w(
+        "skips.nhdr",
+        b"NRRD0004\ntype: int\ndimension: 3\nsizes: 3 4 5\nendian: little\nencoding: raw\nline skip: 2\nbyte skip: 5\ndata file: skips.raw\n",
+    ));
+
+    // signed char, byte skip -1 (the data are the file's last bytes).
+    let mut s = b"any preamble".to_vec();
+    s.extend(noise(27, 4).iter().map(|&x| x as u8));
+    w("tail.raw", &s);
+    out.push(w(
+        "tail.nhdr",
+        b"NRRD0004\ntype: signed char\ndimension: 3\nsizes: 3 3 3\nencoding: raw\nbyte skip: -1\ndata file: tail.raw\n",
+    ));
+
+    // double LE, attached, 4D with a first axis of size 1.
+    let mut b = b"NRRD0004\ntype: double\ndimension: 4\nsizes: 1 3 4 5\nspace dimension: 3\nspace directions: none (2,0,0) (0,2,0) (0,0,2)\nendian: little\nencoding: raw\n\n".to_vec();
+    b.extend(
+        noise(60, 5)
+            .iter()
+            .flat_map(|&x| ((x >> 11) as f64 * 1e-9 - 4e6).to_le_bytes()),
+    );
+    out.push(w("fourd.nrrd", &b));
+
+    // uint32, ascii.
+    let text: Vec<String> = noise(24, 6)
+        .iter()
+        .map(|&x| (x as u32).to_string())
+        .collect();
+    let b = format!(
+        "NRRD0004\ntype: uint\ndimension: 3\nsizes: 2 3 4\nencoding: ascii\n\n{}\n",
+        text.join(" ")
+    );
+    out.push(w("ascii.nrrd", b.as_bytes()));
+
+    // unsigned char, gzip, detached single file.
+    w(
+        "u8.raw.gz",
+        &gz(&noise(64, 7).iter().map(|&x| x as u8).collect::<Vec<_>>()),
+    );
+    out.push(w(
+        "u8.nhdr",
+        b"NRRD0001\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: gz\ndata file: ./u8.raw.gz\n",
+    ));
+    out
+}
+
+#[test]
+fn teem_reads_synthetic_nrrds_like_bravais() {
+    let test = "teem_reads_synthetic_nrrds_like_bravais";
+    let unu = unu();
+    if !available(
+        test,
+        unu.is_some(),
+        "Teem's unu is not installed (apt-get install teem-apps)",
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for p in synthetic_nrrds(dir.path()) {
+        compare_with_teem(unu.unwrap(), &p, dir.path());
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// nibabel
+
+const NIB_SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peers/nibabel_dump.py");
+
+fn nibabel_available() -> bool {
+    Command::new("python3")
+        .args(["-c", "import nibabel, numpy"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// Dumps every file with nibabel (one Python run) and compares each with bravais.
+fn compare_with_nibabel(files: &[PathBuf], scratch: &Path) {
+    let mut cmd = Command::new("python3");
+    cmd.arg(NIB_SCRIPT).arg("dump");
+    let outs: Vec<PathBuf> = (0..files.len())
+        .map(|i| scratch.join(format!("nib{i}")))
+        .collect();
+    for (f, o) in files.iter().zip(&outs) {
+        cmd.arg(f).arg(o);
+    }
+    run(&mut cmd);
+    for (f, o) in files.iter().zip(&outs) {
+        let name = f.display().to_string();
+        let meta: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(o.with_extension("json")).unwrap()).unwrap();
+        let nums = |k: &str| -> Vec<f64> {
+            meta[k]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
+        };
+        let bytes = std::fs::read(o.with_extension("f64")).unwrap();
+        let want: Vec<f64> = bytes
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        let (raw, vol) = load_both(f);
+        let shape: Vec<usize> = nums("shape").iter().map(|&v| v as usize).collect();
+        assert_eq!(shape, raw.dims.to_vec(), "{name}: dims");
+        // (JSON number parsing may be off by one ulp, hence the tolerance)
+        let near = |a: &[f64], b: &[f64]| {
+            a.len() == b.len()
+                && a.iter()
+                    .zip(b)
+                    .all(|(x, y)| (x - y).abs() <= 1e-12 * x.abs().max(1.0))
+        };
+        assert!(
+            near(&nums("zooms"), &raw.spacing),
+            "{name}: spacing {:?} vs {:?}",
+            raw.spacing,
+            meta["zooms"]
+        );
+        assert!(
+            near(&nums("origin"), &raw.origin),
+            "{name}: origin {:?} vs {:?}",
+            raw.origin,
+            meta["origin"]
+        );
+        let ours = samples(&raw.samples);
+        assert_eq!(ours.len(), want.len(), "{name}: sample count");
+        let worst = ours
+            .iter()
+            .zip(&want)
+            .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+            .fold(0.0f64, f64::max);
+        assert!(
+            worst <= 1e-12,
+            "{name}: samples differ from nibabel by up to {worst:e} (relative)"
+        );
+        // Scaled samples become f64; unscaled ones keep the stored type.
+        let scaled = meta["slope"].as_f64() != Some(1.0) || meta["inter"].as_f64() != Some(0.0);
+        let want_type = if scaled {
+            VoxelType::F64
+        } else {
+            match (
+                meta["kind"].as_str().unwrap(),
+                meta["itemsize"].as_u64().unwrap(),
+            ) {
+                ("u", 1) => VoxelType::U8,
+                ("i", 1) => VoxelType::I8,
+                ("u", 2) => VoxelType::U16,
+                ("i", 2) => VoxelType::I16,
+                ("u", 4) => VoxelType::U32,
+                ("i", 4) => VoxelType::I32,
+                ("f", 4) => VoxelType::F32,
+                _ => VoxelType::F64,
+            }
+        };
+        assert_eq!(
+            raw.samples.voxel_type(),
+            want_type,
+            "{name}: voxel type ({})",
+            meta["dtype"]
+        );
+        assert_eq!(vol.voxel_type(), want_type, "{name}: volume voxel type");
+        let (lo, hi) = vol.data_range();
+        assert!(
+            (lo - meta["min"].as_f64().unwrap()).abs() <= 1e-9 * lo.abs().max(1.0)
+                && (hi - meta["max"].as_f64().unwrap()).abs() <= 1e-9 * hi.abs().max(1.0),
+            "{name}: range {lo}..{hi}, nibabel {}..{}",
+            meta["min"],
+            meta["max"]
+        );
+        for (i, (&v, &b)) in vol.data().iter().zip(&want).enumerate() {
+            assert!(
+                (v as f64 - b).abs() <= 1e-6 * b.abs().max(1.0),
+                "{name}: normalised sample {i}: {v} vs {b}"
+            );
+        }
+    }
+}
+
+#[test]
+fn nibabel_reads_the_shared_niftis_like_bravais() {
+    let test = "nibabel_reads_the_shared_niftis_like_bravais";
+    if !available(
+        test,
+        nibabel_available(),
+        "python3 with nibabel and numpy is not available (pip install nibabel numpy)",
+    ) {
+        return;
+    }
+    let dir = shared_data();
+    if !available(test, dir.is_dir(), &format!("{} is absent", dir.display())) {
+        return;
+    }
+    let files: Vec<PathBuf> = [
+        "mri_t1/T1.nii.gz",
+        "avg152t1/avg152T1_RL_nifti.nii.gz",
+        "engine/engine.nii.gz",
+    ]
+    .iter()
+    .map(|f| dir.join(f))
+    .collect();
+    let scratch = tempfile::tempdir().unwrap();
+    compare_with_nibabel(&files, scratch.path());
+}
+
+#[test]
+fn nibabel_written_niftis_read_like_nibabel() {
+    let test = "nibabel_written_niftis_read_like_nibabel";
+    if !available(
+        test,
+        nibabel_available(),
+        "python3 with nibabel and numpy is not available (pip install nibabel numpy)",
+    ) {
+        return;
+    }
+    let scratch = tempfile::tempdir().unwrap();
+    let made = scratch.path().join("made");
+    std::fs::create_dir(&made).unwrap();
+    let listing = run(Command::new("python3")
+        .arg(NIB_SCRIPT)
+        .arg("make")
+        .arg(&made));
+    let files: Vec<PathBuf> = String::from_utf8(listing)
+        .unwrap()
+        .lines()
+        .map(PathBuf::from)
+        .collect();
+    assert!(files.len() >= 8, "the script made {files:?}");
+    compare_with_nibabel(&files, scratch.path());
+}
