@@ -28,7 +28,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene (or the embedded default: Marschner–Lobb on BCC, DC-spline, shaded iso).
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Measure a filter's error against the exact signal, and its cost per evaluation.
     Accuracy(AccuracyArgs),
     /// Describe a volume file.
@@ -158,7 +158,7 @@ type CliResult<T> = Result<T, Box<dyn std::error::Error>>;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let r = match cli.command {
-        Command::Render(a) => render(a),
+        Command::Render(a) => render(*a),
         Command::Accuracy(a) => accuracy_cmd(a),
         Command::Info(a) => info(a),
     };

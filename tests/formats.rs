@@ -54,9 +54,9 @@ fn check(dir: &Path, e: &Expect) {
     }
     assert_eq!(v.data_range(), e.range, "{}", e.file);
     if let Some(o) = e.origin {
-        for k in 0..3 {
+        for (k, want) in o.iter().enumerate() {
             assert!(
-                (v.origin()[k] - o[k]).abs() < 1e-4,
+                (v.origin()[k] - want).abs() < 1e-4,
                 "{}: origin {:?}",
                 e.file,
                 v.origin()

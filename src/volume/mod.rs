@@ -167,12 +167,14 @@ impl RawSamples {
     }
 
     /// Sample `i` as `f64`.
+    #[allow(clippy::unnecessary_cast)] // the F64 arm casts f64 to f64
     pub fn get(&self, i: usize) -> f64 {
         each_raw!(self, v => v[i] as f64)
     }
 
     /// Applies a linear rescale `slope·v + inter` (NIfTI `scl_slope`/`scl_inter`), turning the
     /// samples into `f64`.
+    #[allow(clippy::unnecessary_cast)] // the F64 arm casts f64 to f64
     pub fn rescaled(self, slope: f64, inter: f64) -> RawSamples {
         RawSamples::F64(
             each_raw!(self, v => v.into_iter().map(|x| x as f64 * slope + inter).collect()),

@@ -94,7 +94,7 @@ impl Signal {
             }
             Signal::Sphere => {
                 let r = (x * x + y * y + z * z).sqrt();
-                if r >= 1.0 || r < 1e-12 {
+                if !(1e-12..1.0).contains(&r) {
                     [0.0; 3]
                 } else {
                     [-x / r, -y / r, -z / r]

@@ -153,7 +153,7 @@ fn read_from<R: Read>(mut r: R, file: &str, max_len: u64, gz: bool) -> Result<Ra
     if got < HEADER_BYTES {
         return Err(IoError::TooShort {
             file: file.to_string(),
-            what: "the NIfTI-1 header".to_string(),
+            what: "NIfTI-1 header fields".to_string(),
             expected: HEADER_BYTES as u64,
             got: got as u64,
         });
@@ -204,16 +204,17 @@ fn read_from<R: Read>(mut r: R, file: &str, max_len: u64, gz: bool) -> Result<Ra
             "bravais renders 3D volumes; give a 3D NIfTI file",
         ));
     }
-    for i in 1..=nd {
-        if dim[i] < 1 {
-            return Err(bad(
-                "dim",
-                format!(
-                    "dim[{i}] is {}; every dimension needs at least 1 sample",
-                    dim[i]
-                ),
-            ));
-        }
+    if let Some((i, d)) = dim
+        .iter()
+        .enumerate()
+        .take(nd + 1)
+        .skip(1)
+        .find(|(_, d)| **d < 1)
+    {
+        return Err(bad(
+            "dim",
+            format!("dim[{i}] is {d}; every dimension needs at least 1 sample"),
+        ));
     }
     if nd >= 4 && dim[4] > 1 {
         return Err(unsupported(
@@ -811,7 +812,7 @@ mod tests {
         // Short files, a corrupt gzip stream.
         let p = d.path().join("short.nii");
         std::fs::write(&p, [0u8; 100]).unwrap();
-        assert!(err(&p).contains("the NIfTI-1 header need 348 bytes, got 100"));
+        assert!(err(&p).contains("NIfTI-1 header fields need 348 bytes, got 100"));
         let p = d.path().join("corrupt.nii.gz");
         std::fs::write(&p, b"\x1f\x8b\x08\x00garbage garbage").unwrap();
         assert!(err(&p).contains("gzip data is corrupt"));

@@ -43,6 +43,9 @@ use crate::volume::RawSamples;
 /// Longest header bravais reads (a `LIST` of many file names stays far below this).
 const MAX_HEADER_BYTES: u64 = 16 << 20;
 
+/// Most data files one header may name in the printf form.
+const MAX_FILES: u64 = 1 << 20;
+
 /// The hint for features that `unu` can convert away.
 const CONVERT_HINT: &str = "convert the file, e.g. `unu save -f nrrd -e gzip -i IN -o OUT.nrrd`";
 
@@ -618,13 +621,13 @@ impl Parser<'_> {
         let data = self.data_files(list, data_offset, dim, &sizes)?;
         let dims_kept = kept.map(|a| sizes[a]);
         let what = describe(&dims_kept, elem);
-        let src = Source {
+        let mut src = Source {
             header: self.file,
             elem,
             encoding,
             line_skip: line_skip as u64,
             byte_skip,
-            what: &what,
+            what: what.clone(),
         };
         let samples = match &data {
             DataFiles::Attached(off) => {
@@ -640,6 +643,13 @@ impl Parser<'_> {
             }
             DataFiles::Files { paths, subdim } => {
                 let per: u64 = sizes[..*subdim].iter().product();
+                if paths.len() > 1 {
+                    src.what = format!(
+                        "one of {} files, each of {}",
+                        paths.len(),
+                        describe(&sizes[..*subdim], elem)
+                    );
+                }
                 let mut parts = Vec::with_capacity(paths.len());
                 for p in paths {
                     let shown = format!("{} (data file of {})", p.display(), file);
@@ -870,6 +880,13 @@ impl Parser<'_> {
                     ),
                 ));
             }
+            if count > MAX_FILES as i128 {
+                return Err(unsupported(
+                    self.file,
+                    format!("{count} data files (bravais reads at most {MAX_FILES})"),
+                    "join the files into fewer, larger ones",
+                ));
+            }
             let mut paths = Vec::with_capacity(usize::try_from(count).unwrap_or(0));
             for i in 0..count {
                 let n = min as i128 + i * step as i128;
@@ -940,7 +957,7 @@ struct Source<'a> {
     encoding: Encoding,
     line_skip: u64,
     byte_skip: i64,
-    what: &'a str,
+    what: String,
 }
 
 impl Source<'_> {
@@ -1039,7 +1056,7 @@ impl Source<'_> {
                     need,
                     avail.saturating_mul(MAX_DEFLATE_RATIO),
                     shown,
-                    self.what,
+                    &self.what,
                     true,
                 )?;
                 Ok(Payload::Bytes(buf))
@@ -1453,6 +1470,29 @@ mod tests {
     }
 
     #[test]
+    fn short_slice_file_is_named() {
+        let d = tempfile::tempdir().unwrap();
+        for k in 1..=3 {
+            write(
+                d.path(),
+                &format!("q.{k}"),
+                &[0u8; 8][..if k == 2 { 6 } else { 8 }],
+            );
+        }
+        let h = write(
+            d.path(),
+            "q.nhdr",
+            b"NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 3\nendian: little\nencoding: raw\ndata file: q.%d 1 3 1\n",
+        );
+        let m = err(&h);
+        assert!(
+            m.contains("q.2 (data file of")
+                && m.contains("one of 3 files, each of 2×2 i16 samples need 8 bytes, got 6"),
+            "{m}"
+        );
+    }
+
+    #[test]
     fn printf_names() {
         assert_eq!(printf_name("q.%d", 7).unwrap(), "q.7");
         assert_eq!(printf_name("q%03d.raw", 7).unwrap(), "q007.raw");
@@ -1740,6 +1780,13 @@ mod tests {
         }
         // A truncated gzip stream.
         let z = gz(&[5u8; 8]);
+        let p = attached(
+            d.path(),
+            "manyfiles.nrrd",
+            "type: uchar\ndimension: 3\nsizes: 1 1 2000000000\nencoding: raw\ndata file: f%d 1 2000000000 1",
+            &[],
+        );
+        assert!(err(&p).contains("2000000000 data files"));
         let p = attached(
             d.path(),
             "gztrunc.nrrd",
