@@ -259,13 +259,10 @@ impl Scene {
                 )),
             },
         )?;
-        let filter = parse_with(
-            l,
-            "render.filter",
-            r.filter.as_deref(),
-            FilterKind::DcSpline,
-            str::parse,
-        )?;
+        let filter: Option<FilterKind> =
+            parse_with(l, "render.filter", r.filter.as_deref(), None, |s| {
+                s.parse().map(Some)
+            })?;
         let gradient = parse_with(
             l,
             "render.gradient",
@@ -329,6 +326,7 @@ impl Scene {
                 )
             }
         };
+        let filter = filter.unwrap_or(FilterKind::default_for(volume.lattice()));
         build::check(filter, volume.lattice(), signal.is_some())?;
 
         let to_norm = |x: f64| if raw_values { volume.to_normalized(x) } else { x } as f32;

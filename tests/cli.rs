@@ -139,8 +139,6 @@ fn real_volumes_render_in_every_mode() {
             "render",
             "--volume",
             path.to_str().unwrap(),
-            "--filter",
-            "trilinear",
             "--mode",
             mode,
             "--size",
@@ -150,6 +148,8 @@ fn real_volumes_render_in_every_mode() {
             "--json",
         ]));
         assert_eq!(v["lattice"], "cc");
+        // The default scene names no filter, so a CC file gets the CC default.
+        assert_eq!(v["filter"], "trilinear");
         assert_eq!(png_size(&png), (64, 64));
     }
 }

@@ -164,6 +164,14 @@ impl FilterKind {
             .collect()
     }
 
+    /// The filter a scene gets when it names none: trilinear on CC, the DC-spline on BCC and FCC.
+    pub fn default_for(lattice: Lattice) -> FilterKind {
+        match lattice {
+            Lattice::Cc => FilterKind::Trilinear,
+            Lattice::Bcc | Lattice::Fcc => FilterKind::DcSpline,
+        }
+    }
+
     /// Approximation order (how fast the error falls with the spacing), for tests and reports.
     pub fn order(self) -> u32 {
         match self {
