@@ -2,7 +2,7 @@
 //! real volumes, JSON output, determinism across thread counts, and clear exit-code-2 errors
 //! that leave no output file behind.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn bravais(args: &[&str]) -> Output {
@@ -16,25 +16,8 @@ fn repo(rel: &str) -> String {
     format!("{}/{rel}", env!("CARGO_MANIFEST_DIR"))
 }
 
-/// `../shared/data`, or `None` (with a message) when this checkout has none. Under `CI=true` the
-/// data must be there, so its absence fails the test instead.
-fn shared_data() -> Option<PathBuf> {
-    let p = PathBuf::from(repo("../shared/data"));
-    if p.is_dir() {
-        return Some(p);
-    }
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!(
-            "{} is missing, and CI=true requires the shared test data",
-            p.display()
-        );
-    }
-    eprintln!(
-        "skipped: {} is absent (a fresh clone has no shared data)",
-        p.display()
-    );
-    None
-}
+mod common;
+use common::shared_data;
 
 fn ok(out: &Output) -> String {
     assert!(
@@ -95,7 +78,7 @@ fn default_render_needs_no_file_and_reports_json() {
 #[test]
 fn every_bundled_scene_renders() {
     let dir = tempfile::tempdir().unwrap();
-    let have_data = shared_data().is_some();
+    let have_data = shared_data("cli").is_some();
     let mut n = 0;
     for e in std::fs::read_dir(repo("assets/scenes")).unwrap() {
         let scene = e.unwrap().path();
@@ -122,7 +105,9 @@ fn every_bundled_scene_renders() {
 
 #[test]
 fn real_volumes_render_in_every_mode() {
-    let Some(data) = shared_data() else { return };
+    let Some(data) = shared_data("cli") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let files = [
         "tooth/tooth.nhdr",
@@ -272,7 +257,9 @@ fn bad_input_exits_2_with_one_clear_line_and_no_file() {
 
 #[test]
 fn analytic_filter_needs_a_synthetic_signal() {
-    let Some(data) = shared_data() else { return };
+    let Some(data) = shared_data("cli") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("a.png");
     let tooth = data.join("tooth/tooth.nhdr");
@@ -335,7 +322,9 @@ fn accuracy_reports_the_protocol_and_ranks_filters() {
 
 #[test]
 fn info_describes_a_volume() {
-    let Some(data) = shared_data() else { return };
+    let Some(data) = shared_data("cli") else {
+        return;
+    };
     let v = json(&bravais(&[
         "info",
         data.join("tooth/tooth.nhdr").to_str().unwrap(),

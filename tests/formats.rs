@@ -1,29 +1,12 @@
 //! The real volumes in `../shared/data` load with their documented geometry, type and range.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use bravais::volume::io::{self, LoadOptions, load_raw};
 use bravais::volume::{Normalize, VoxelType};
 
-/// The shared data folder, or `None` (after printing why) when it is absent. Under `CI=true`
-/// a missing folder is a failure: CI must have the data.
-fn shared_data(test: &str) -> Option<PathBuf> {
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data"));
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!(
-            "{test}: {} is missing, and CI=true requires the test data",
-            dir.display()
-        );
-    }
-    println!(
-        "{test}: skipped, {} is absent (set up shared/data to run it)",
-        dir.display()
-    );
-    None
-}
+mod common;
+use common::shared_data;
 
 struct Expect {
     file: &'static str,

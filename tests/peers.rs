@@ -15,22 +15,8 @@ use std::process::{Command, Stdio};
 use bravais::volume::io::{LoadOptions, RawVolume, load, load_raw};
 use bravais::volume::{Normalize, RawSamples, Volume, VoxelType};
 
-/// Returns `true` when `ok`; otherwise prints why the test is skipped and returns `false`, or
-/// panics under `CI=true` (CI must have every peer and the shared data).
-fn available(test: &str, ok: bool, why: &str) -> bool {
-    if ok {
-        return true;
-    }
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("{test}: {why}, and CI=true requires it");
-    }
-    println!("{test}: skipped, {why}");
-    false
-}
-
-fn shared_data() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data"))
-}
+mod common;
+use common::{available, shared_data};
 
 fn load_both(path: &Path) -> (RawVolume, Volume) {
     let raw = load_raw(path).unwrap_or_else(|e| panic!("{e}"));
@@ -216,10 +202,9 @@ fn teem_reads_the_shared_nrrds_like_bravais() {
     ) {
         return;
     }
-    let dir = shared_data();
-    if !available(test, dir.is_dir(), &format!("{} is absent", dir.display())) {
+    let Some(dir) = shared_data(test) else {
         return;
-    }
+    };
     let scratch = tempfile::tempdir().unwrap();
     for f in ["tooth/tooth.nhdr", "headsq/quarter.nhdr"] {
         compare_with_teem(unu.unwrap(), &dir.join(f), scratch.path());
@@ -486,10 +471,9 @@ fn nibabel_reads_the_shared_niftis_like_bravais() {
     ) {
         return;
     }
-    let dir = shared_data();
-    if !available(test, dir.is_dir(), &format!("{} is absent", dir.display())) {
+    let Some(dir) = shared_data(test) else {
         return;
-    }
+    };
     let files: Vec<PathBuf> = [
         "mri_t1/T1.nii.gz",
         "avg152t1/avg152T1_RL_nifti.nii.gz",

@@ -428,46 +428,39 @@ impl Volume {
         )]
     }
 
-    /// The same volume stored in `layout`.
-    pub fn with_layout(&self, layout: Layout) -> Volume {
-        if layout == self.layout {
-            return self.clone();
-        }
-        let mut out = self.clone();
-        out.layout = layout;
-        let per = self.coset_len();
+    /// Calls `f(coset, i, j, k)` for every sample, coset-major and x-fastest.
+    fn for_each_index(&self, mut f: impl FnMut(usize, usize, usize, usize)) {
+        let [nx, ny, nz] = self.dims;
         for c in 0..self.lattice.cosets() {
-            for lin in 0..per {
-                let (i, j, k) = (
-                    lin % self.dims[0],
-                    (lin / self.dims[0]) % self.dims[1],
-                    lin / (self.dims[0] * self.dims[1]),
-                );
-                let v = self.data[self.index(c, i, j, k)];
-                let dst = out.index(c, i, j, k);
-                out.data[dst] = v;
+            for k in 0..nz {
+                for j in 0..ny {
+                    for i in 0..nx {
+                        f(c, i, j, k);
+                    }
+                }
             }
         }
+    }
+
+    /// The same volume stored in `layout`.
+    pub fn with_layout(&self, layout: Layout) -> Volume {
+        let mut out = self.clone();
+        out.layout = layout;
+        self.for_each_index(|c, i, j, k| {
+            let dst = out.index(c, i, j, k);
+            out.data[dst] = self.data[self.index(c, i, j, k)];
+        });
         out
     }
 
     /// A volume with the same geometry and layout whose samples are `f(coset, i, j, k)`,
     /// stored as-is (no normalisation). Used for precomputed gradient components.
-    pub fn map_samples(&self, f: impl Fn(usize, i64, i64, i64) -> f32 + Sync) -> Volume {
+    pub fn map_samples(&self, f: impl Fn(usize, i64, i64, i64) -> f32) -> Volume {
         let mut out = self.clone();
         out.voxel_type = VoxelType::F32;
-        let per = self.coset_len();
-        for c in 0..self.lattice.cosets() {
-            for lin in 0..per {
-                let (i, j, k) = (
-                    lin % self.dims[0],
-                    (lin / self.dims[0]) % self.dims[1],
-                    lin / (self.dims[0] * self.dims[1]),
-                );
-                let dst = self.index(c, i, j, k);
-                out.data[dst] = f(c, i as i64, j as i64, k as i64);
-            }
-        }
+        self.for_each_index(|c, i, j, k| {
+            out.data[self.index(c, i, j, k)] = f(c, i as i64, j as i64, k as i64);
+        });
         out
     }
 }

@@ -1,0 +1,26 @@
+//! Shared by the integration tests: what to do when a prerequisite (the shared test data, a peer
+//! tool) is absent. A fresh clone has no `../shared`, so such tests skip with a message; under
+//! `CI=true` they fail instead, since CI must have everything.
+
+#![allow(dead_code)] // each test crate uses its own subset
+
+use std::path::PathBuf;
+
+/// Returns `true` when `ok`; otherwise prints why `test` is skipped and returns `false`, or
+/// panics under `CI=true`.
+pub fn available(test: &str, ok: bool, why: &str) -> bool {
+    if ok {
+        return true;
+    }
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("{test}: {why}, and CI=true requires it");
+    }
+    println!("{test}: skipped, {why}");
+    false
+}
+
+/// `../shared/data` beside the checkout, when present (see [`available`]).
+pub fn shared_data(test: &str) -> Option<PathBuf> {
+    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data"));
+    available(test, dir.is_dir(), &format!("{} is absent", dir.display())).then_some(dir)
+}
