@@ -118,7 +118,8 @@ impl<'a> FccDcSpline<'a> {
                 f(pt)
             } else {
                 let (ex, ey, ez) = (glam::I64Vec3::X, glam::I64Vec3::Y, glam::I64Vec3::Z);
-                (f(pt + ex) + f(pt - ex) + f(pt + ey) + f(pt - ey) + f(pt + ez) + f(pt - ez))
+                // summed pairwise, so the result does not depend on the octant's orientation
+                ((f(pt + ex) + f(pt - ex)) + (f(pt + ey) + f(pt - ey)) + (f(pt + ez) + f(pt - ez)))
                     * (1.0 / 6.0)
             };
         }

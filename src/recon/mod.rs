@@ -20,6 +20,7 @@ pub mod cubic;
 pub mod dc_spline;
 pub mod grid;
 pub mod nearest;
+pub mod simd;
 pub mod trilinear;
 
 use std::fmt;
@@ -28,6 +29,7 @@ use std::str::FromStr;
 use glam::Vec3;
 
 use crate::lattice::Lattice;
+use simd::{F8, P8};
 
 /// A reconstructed scalar field.
 pub trait Field: Sync {
@@ -35,6 +37,17 @@ pub trait Field: Sync {
     fn value(&self, p: Vec3) -> f32;
     /// Value and the filter's analytic gradient at `p` (zero for nearest neighbour).
     fn value_gradient(&self, p: Vec3) -> (f32, Vec3);
+    /// Values at 8 points (SIMD kernels override the lane-by-lane default).
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        simd::lanewise(p, |q| self.value(q))
+    }
+    /// Values and analytic gradients at 8 points.
+    #[inline]
+    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
+        let r = p.points().map(|q| self.value_gradient(q));
+        (F8::new(r.map(|v| v.0)), P8::from_points(&r.map(|v| v.1)))
+    }
 }
 
 /// What the renderer samples: a value, and a gradient by whichever method the scene chose.
@@ -43,6 +56,16 @@ pub trait Sampler: Sync {
     fn value(&self, p: Vec3) -> f32;
     /// Gradient at `p`.
     fn gradient(&self, p: Vec3) -> Vec3;
+    /// Values at 8 points.
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        simd::lanewise(p, |q| self.value(q))
+    }
+    /// Gradients at 8 points.
+    #[inline]
+    fn gradient8(&self, p: &P8) -> P8 {
+        simd::lanewise3(p, |q| self.gradient(q))
+    }
 }
 
 /// A field whose gradient is the filter's analytic derivative.
@@ -56,6 +79,14 @@ impl<F: Field> Sampler for FilterGradient<F> {
     #[inline]
     fn gradient(&self, p: Vec3) -> Vec3 {
         self.0.value_gradient(p).1
+    }
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        self.0.value8(p)
+    }
+    #[inline]
+    fn gradient8(&self, p: &P8) -> P8 {
+        self.0.value_gradient8(p).1
     }
 }
 
@@ -81,6 +112,22 @@ impl<F: Field> Sampler for CentralDifferences<F> {
             f(p + Vec3::Z * d) - f(p - Vec3::Z * d),
         ) / (2.0 * d)
     }
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        self.field.value8(p)
+    }
+    #[inline]
+    fn gradient8(&self, p: &P8) -> P8 {
+        let d = F8::splat(self.delta);
+        let f = |q: P8| self.field.value8(&q);
+        // The same operation order as the scalar path: (f(+) − f(−)) / 2δ.
+        let two_d = F8::splat(2.0 * self.delta);
+        P8 {
+            x: (f(P8 { x: p.x + d, ..*p }) - f(P8 { x: p.x - d, ..*p })) / two_d,
+            y: (f(P8 { y: p.y + d, ..*p }) - f(P8 { y: p.y - d, ..*p })) / two_d,
+            z: (f(P8 { z: p.z + d, ..*p }) - f(P8 { z: p.z - d, ..*p })) / two_d,
+        }
+    }
 }
 
 /// A field whose gradient components are three further fields: a gradient precomputed on the
@@ -102,6 +149,18 @@ impl<F: Field> Sampler for Precomputed<F> {
             self.components[1].value(p),
             self.components[2].value(p),
         )
+    }
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        self.value.value8(p)
+    }
+    #[inline]
+    fn gradient8(&self, p: &P8) -> P8 {
+        P8 {
+            x: self.components[0].value8(p),
+            y: self.components[1].value8(p),
+            z: self.components[2].value8(p),
+        }
     }
 }
 
