@@ -2,6 +2,18 @@
 //! Marschner–Lobb sampled at about 2 million samples on each lattice, at 4096 random points of
 //! `[-0.9, 0.9]³` per iteration (the `bravais accuracy` protocol, timed by divan).
 //!
+//! `value8` / `gradient8`: the same, through the 8-lane packet paths (`Sampler::value8`,
+//! `Sampler::gradient8`), 8 consecutive points per packet; items are samples in both.
+//!
+//! `scalar` / `simd` (args `scenario/lattice/filter`, value only, and `scalar_grad` /
+//! `simd_grad` for value + analytic gradient) measure the scalar and packet paths per sample in
+//! two settings, each with points fully random or in 8-point packets along random rays at step
+//! ½ h_cc (how the renderer calls them):
+//! * `cache`: a volume of about 64³ samples in all (1 MiB), points inside it;
+//! * `large`: 256³ samples per coset (64 MiB per coset), built from a cheap function; the points
+//!   come from a pool of 2²⁰ (4 MiB of points, touching far more volume than the L2 holds) and
+//!   each iteration takes the next 4096.
+//!
 //! Run: `cargo bench --bench filters`.
 
 use std::sync::OnceLock;
@@ -9,8 +21,9 @@ use std::sync::OnceLock;
 use bravais::accuracy::SplitMix64;
 use bravais::lattice::Lattice;
 use bravais::recon::build::{Inputs, SamplerVisitor, dispatch};
+use bravais::recon::simd::{F8, P8};
 use bravais::recon::{FilterKind, GradientMethod, Sampler};
-use bravais::volume::synth::{Signal, sample_cube};
+use bravais::volume::synth::{Signal, cube_geometry, sample_cube, sample_fn};
 use bravais::volume::{Layout, Volume};
 use glam::Vec3;
 
@@ -47,55 +60,227 @@ fn points() -> &'static [Vec3] {
     })
 }
 
-struct Run<'a, 'b> {
+/// Points per iteration.
+const BATCH: usize = 4096;
+
+struct Run<'a, 'b, 'p> {
     bencher: divan::Bencher<'a, 'b>,
     gradient: bool,
+    packets: bool,
+    /// A pool of points; each iteration takes the next `BATCH` (cycling).
+    pool: &'p [Vec3],
 }
 
-impl SamplerVisitor for Run<'_, '_> {
+impl SamplerVisitor for Run<'_, '_, '_> {
     type Output = ();
     fn visit<S: Sampler>(self, s: &S) {
-        let pts = points();
-        let grad = self.gradient;
+        let pool = self.pool;
+        let (grad, packets) = (self.gradient, self.packets);
+        let packed: Vec<P8> = pool
+            .chunks_exact(8)
+            .map(|c| P8::from_points(c.try_into().unwrap()))
+            .collect();
+        let mut at = 0usize;
         self.bencher
-            .counter(divan::counter::ItemsCount::new(pts.len()))
+            .counter(divan::counter::ItemsCount::new(BATCH))
             .bench_local(|| {
-                let mut acc = 0.0f32;
-                for &p in pts {
-                    acc += if grad {
-                        s.gradient(divan::black_box(p)).x
-                    } else {
-                        s.value(divan::black_box(p))
-                    };
+                let start = at;
+                at = (at + BATCH) % pool.len();
+                if packets {
+                    let mut acc = F8::ZERO;
+                    for p in &packed[start / 8..(start + BATCH) / 8] {
+                        acc += if grad {
+                            s.gradient8(divan::black_box(p)).x
+                        } else {
+                            s.value8(divan::black_box(p))
+                        };
+                    }
+                    acc.reduce_add()
+                } else {
+                    let mut acc = 0.0f32;
+                    for &p in &pool[start..start + BATCH] {
+                        acc += if grad {
+                            s.gradient(divan::black_box(p)).x
+                        } else {
+                            s.value(divan::black_box(p))
+                        };
+                    }
+                    acc
                 }
-                acc
             });
     }
 }
 
-fn run(bencher: divan::Bencher, case: &str, gradient: bool) {
-    let (l, f) = case.split_once('/').unwrap();
-    let (l, f): (Lattice, FilterKind) = (l.parse().unwrap(), f.parse().unwrap());
+fn run_on(
+    bencher: divan::Bencher,
+    vol: &Volume,
+    f: FilterKind,
+    pool: &[Vec3],
+    gradient: bool,
+    packets: bool,
+) {
     let inputs = Inputs {
-        volume: volume(l),
+        volume: vol,
         signal: None,
         gradients: None,
     };
-    dispatch(
-        &inputs,
-        f,
-        GradientMethod::Filter,
-        Run { bencher, gradient },
-    )
-    .unwrap();
+    let run = Run {
+        bencher,
+        gradient,
+        packets,
+        pool,
+    };
+    dispatch(&inputs, f, GradientMethod::Filter, run).unwrap();
+}
+
+fn parse_case(case: &str) -> (Lattice, FilterKind) {
+    let (l, f) = case.split_once('/').unwrap();
+    (l.parse().unwrap(), f.parse().unwrap())
+}
+
+fn run(bencher: divan::Bencher, case: &str, gradient: bool, packets: bool) {
+    let (l, f) = parse_case(case);
+    run_on(bencher, volume(l), f, points(), gradient, packets);
+}
+
+/// Scenario × case, for the scalar-vs-SIMD benches.
+const SCENARIOS: [&str; 32] = [
+    "cache/rays/cc/nearest",
+    "cache/rays/cc/trilinear",
+    "cache/rays/cc/tricubic",
+    "cache/rays/bcc/nearest",
+    "cache/rays/bcc/dc-spline",
+    "cache/rays/bcc/box-spline",
+    "cache/rays/fcc/nearest",
+    "cache/rays/fcc/dc-spline",
+    "cache/random/cc/nearest",
+    "cache/random/cc/trilinear",
+    "cache/random/cc/tricubic",
+    "cache/random/bcc/nearest",
+    "cache/random/bcc/dc-spline",
+    "cache/random/bcc/box-spline",
+    "cache/random/fcc/nearest",
+    "cache/random/fcc/dc-spline",
+    "large/rays/cc/nearest",
+    "large/rays/cc/trilinear",
+    "large/rays/cc/tricubic",
+    "large/rays/bcc/nearest",
+    "large/rays/bcc/dc-spline",
+    "large/rays/bcc/box-spline",
+    "large/rays/fcc/nearest",
+    "large/rays/fcc/dc-spline",
+    "large/random/cc/nearest",
+    "large/random/cc/trilinear",
+    "large/random/cc/tricubic",
+    "large/random/bcc/nearest",
+    "large/random/bcc/dc-spline",
+    "large/random/bcc/box-spline",
+    "large/random/fcc/nearest",
+    "large/random/fcc/dc-spline",
+];
+
+/// In-cache volumes: about 64³ samples in all, on [−1, 1]³.
+fn cache_volume(l: Lattice) -> &'static Volume {
+    static V: [OnceLock<Volume>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+    V[l as usize]
+        .get_or_init(|| sample_cube(Signal::ML, l, 64 * 64 * 64, Layout::Separate).unwrap())
+}
+
+/// Large volumes: 256³ samples per coset of a cheap function, coset spacing 2/255.
+fn large_volume(l: Lattice) -> &'static Volume {
+    static V: [OnceLock<Volume>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+    V[l as usize].get_or_init(|| {
+        let h = 2.0 / 255.0;
+        sample_fn(l, h, [-1.0; 3], [256; 3], Layout::Separate, |p| {
+            let s = 3.1 * p[0] + 1.7 * p[1] - 2.3 * p[2];
+            s - s.floor()
+        })
+        .unwrap()
+    })
+}
+
+/// Pools of points in `vol`'s box: fully random, or 8-point packets along random rays at step
+/// ½ h_cc (rays of 512 samples from random points in random directions, clipped to the box by
+/// reflection so every sample stays inside).
+fn pool(vol: &Volume, rays: bool, count: usize, seed: u64) -> Vec<Vec3> {
+    let (lo, hi) = vol.bounds();
+    let (lo, hi) = (
+        Vec3::from_array(lo.map(|v| v as f32)),
+        Vec3::from_array(hi.map(|v| v as f32)),
+    );
+    let mut r = SplitMix64(seed);
+    let mut rnd = |a: f32, b: f32| a + (b - a) * r.next_f64() as f32;
+    let mut out = Vec::with_capacity(count);
+    let step = 0.5 * vol.cc_equivalent_spacing() as f32;
+    while out.len() < count {
+        let p = Vec3::new(rnd(lo.x, hi.x), rnd(lo.y, hi.y), rnd(lo.z, hi.z));
+        if !rays {
+            out.push(p);
+            continue;
+        }
+        let d = Vec3::new(rnd(-1.0, 1.0), rnd(-1.0, 1.0), rnd(-1.0, 1.0)).normalize_or(Vec3::X);
+        for k in 0..512 {
+            let q = p + d * (k as f32 * step);
+            // reflect into the box
+            let w = hi - lo;
+            let m = (q - lo).rem_euclid(2.0 * w);
+            let m = Vec3::select(m.cmpgt(w), 2.0 * w - m, m);
+            out.push(lo + m);
+        }
+    }
+    out.truncate(count);
+    out
+}
+
+fn scenario(bencher: divan::Bencher, arg: &str, gradient: bool, packets: bool) {
+    let mut it = arg.splitn(3, '/');
+    let (where_, kind, case) = (it.next().unwrap(), it.next().unwrap(), it.next().unwrap());
+    let (l, f) = parse_case(case);
+    let rays = kind == "rays";
+    let (vol, count) = match where_ {
+        "cache" => (cache_volume(l), BATCH),
+        _ => (large_volume(l), 1 << 20),
+    };
+    let pts = pool(vol, rays, count, 7);
+    run_on(bencher, vol, f, &pts, gradient, packets);
+}
+
+#[divan::bench(args = SCENARIOS)]
+fn scalar(bencher: divan::Bencher, arg: &str) {
+    scenario(bencher, arg, false, false);
+}
+
+#[divan::bench(args = SCENARIOS)]
+fn simd(bencher: divan::Bencher, arg: &str) {
+    scenario(bencher, arg, false, true);
+}
+
+#[divan::bench(args = SCENARIOS)]
+fn scalar_grad(bencher: divan::Bencher, arg: &str) {
+    scenario(bencher, arg, true, false);
+}
+
+#[divan::bench(args = SCENARIOS)]
+fn simd_grad(bencher: divan::Bencher, arg: &str) {
+    scenario(bencher, arg, true, true);
+}
+
+#[divan::bench(args = CASES)]
+fn value8(bencher: divan::Bencher, case: &str) {
+    run(bencher, case, false, true);
+}
+
+#[divan::bench(args = CASES)]
+fn gradient8(bencher: divan::Bencher, case: &str) {
+    run(bencher, case, true, true);
 }
 
 #[divan::bench(args = CASES)]
 fn value(bencher: divan::Bencher, case: &str) {
-    run(bencher, case, false);
+    run(bencher, case, false, false);
 }
 
 #[divan::bench(args = CASES)]
 fn gradient(bencher: divan::Bencher, case: &str) {
-    run(bencher, case, true);
+    run(bencher, case, true, false);
 }

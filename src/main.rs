@@ -96,6 +96,15 @@ struct RenderArgs {
     /// Jitter ray starts by a hash of the pixel.
     #[arg(long)]
     jitter: bool,
+    /// DVR early ray termination opacity (default 0.99; 1 turns it off).
+    #[arg(long)]
+    termination: Option<f32>,
+    /// Turn empty-space skipping off.
+    #[arg(long)]
+    no_skip: bool,
+    /// Render with the scalar reference integrators (one sample at a time).
+    #[arg(long)]
+    reference: bool,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -217,6 +226,13 @@ fn render(a: RenderArgs) -> CliResult<()> {
     if a.jitter {
         r.jitter = Some(true);
     }
+    set!(r.termination, a.termination);
+    if a.no_skip {
+        r.skip = Some(false);
+    }
+    if a.reference {
+        r.reference = Some(true);
+    }
     let c = &mut scene.camera;
     set!(c.azimuth, a.azimuth);
     set!(c.elevation, a.elevation);
@@ -252,7 +268,8 @@ fn render(a: RenderArgs) -> CliResult<()> {
             "rays": frame.stats.rays,
             "samples": frame.stats.samples,
             "gradient_evals": frame.stats.gradient_evals,
-            "early_terminated": frame.stats.early_terminated,
+            "early_terminated_rays": frame.stats.early_terminated,
+            "skipped_samples": frame.stats.skipped_samples,
             "iso_hits": frame.stats.iso_hits,
             "volume_samples": plan.volume.sample_count(),
             "step": s.step,

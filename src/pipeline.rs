@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use crate::recon::Sampler;
 use crate::recon::build::{Inputs, SamplerVisitor, dispatch};
-use crate::render::{self, Domain, Framebuffer, RenderSettings, Stats};
+use crate::render::{self, Domain, Framebuffer, RenderSettings, SkipGrid, Stats};
 use crate::scene::Plan;
 
 /// A rendered frame with its counters and wall time.
@@ -18,13 +18,15 @@ pub struct Frame {
 struct Render<'a> {
     domain: &'a Domain,
     settings: &'a RenderSettings,
+    skip: Option<&'a SkipGrid>,
 }
 
 impl SamplerVisitor for Render<'_> {
     type Output = Frame;
     fn visit<S: Sampler>(self, s: &S) -> Frame {
         let t = Instant::now();
-        let (image, stats) = render::render(s, self.domain, self.settings);
+        let (image, stats) = render::try_render_with(s, self.domain, self.settings, self.skip)
+            .unwrap_or_else(|e| panic!("the plan validated its settings: {e}"));
         Frame {
             image,
             stats,
@@ -47,6 +49,7 @@ pub fn render_plan(plan: &Plan) -> Frame {
         Render {
             domain: &plan.domain,
             settings: &plan.settings,
+            skip: plan.skip.as_ref(),
         },
     )
     .expect("the plan checked the filter against the lattice")

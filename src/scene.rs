@@ -18,10 +18,12 @@ use serde::Deserialize;
 use crate::lattice::Lattice;
 use crate::recon::build::{self, ReconError};
 use crate::recon::{FilterKind, GradientMethod};
+use crate::render::skip::{self, SkipGrid};
 use crate::render::{
     Camera, ControlPoint, Domain, Mode, Phong, Projection, RenderSettings, TransferFunction,
 };
 use crate::volume::io::{self, IoError, LoadOptions};
+use crate::volume::macrocell::MacrocellGrid;
 use crate::volume::synth::{self, Signal};
 use crate::volume::{Layout, Normalize, Volume, VolumeError, gradients};
 
@@ -85,6 +87,12 @@ pub struct RenderSpec {
     pub iso_color: Option<[f32; 3]>,
     /// Units of `iso` and of transfer-function values: `normalized` (default) or `raw`.
     pub values: Option<String>,
+    /// DVR early ray termination opacity (default 0.99; 1.0 turns it off).
+    pub termination: Option<f32>,
+    /// Empty-space skipping over macrocells (default true).
+    pub skip: Option<bool>,
+    /// Render with the scalar reference integrators (default false).
+    pub reference: Option<bool>,
 }
 
 /// `[camera]`.
@@ -170,6 +178,47 @@ pub struct Plan {
     pub settings: RenderSettings,
     /// The effects that run, by name (`gradients`, `shading`, `jitter`, `early-termination`, …).
     pub effects: Vec<&'static str>,
+    /// Macrocell value ranges, when a skip grid is worth having for this scene.
+    pub macrocells: Option<MacrocellGrid>,
+    /// The skip grid derived from the macrocells and the transfer function or isovalue.
+    pub skip: Option<SkipGrid>,
+}
+
+impl Plan {
+    /// Re-derives the skip grid after the transfer function or isovalue changed (no pass over
+    /// the volume: the macrocell ranges stay).
+    pub fn refresh_skip(&mut self) {
+        self.skip = self
+            .macrocells
+            .as_ref()
+            .and_then(|m| skip_grid(m, self.filter, &self.settings));
+    }
+}
+
+/// The skip grid for `settings`: iso classes for iso; empty cells for DVR when the transfer
+/// function has a transparent range over the data; none for the projection modes.
+fn skip_grid(m: &MacrocellGrid, filter: FilterKind, settings: &RenderSettings) -> Option<SkipGrid> {
+    let ranges = m.ranges_for(filter);
+    match settings.mode {
+        Mode::Iso => Some(SkipGrid::for_iso(
+            m.origin,
+            m.cell,
+            m.dims,
+            &ranges,
+            settings.iso,
+        )),
+        Mode::Dvr => {
+            let lo = ranges.iter().map(|r| r[0]).fold(f32::INFINITY, f32::min);
+            let hi = ranges
+                .iter()
+                .map(|r| r[1])
+                .fold(f32::NEG_INFINITY, f32::max);
+            skip::has_transparent_range(&settings.transfer, lo, hi).then(|| {
+                SkipGrid::for_transfer(m.origin, m.cell, m.dims, &ranges, &settings.transfer)
+            })
+        }
+        _ => None,
+    }
 }
 
 fn parse_with<T>(
@@ -429,6 +478,12 @@ impl Scene {
             shininess: lt.shininess.unwrap_or(32.0),
         });
         let jitter = r.jitter.unwrap_or(false);
+        let termination = r.termination.unwrap_or(0.99);
+        if !(termination > 0.0 && termination <= 1.0) {
+            return Err(invalid(format!(
+                "render.termination: {termination} must be in (0, 1] (1 turns early ray termination off)"
+            )));
+        }
 
         let (lo, hi) = volume.bounds();
         let domain = Domain {
@@ -455,7 +510,9 @@ impl Scene {
         match mode {
             Mode::Dvr => {
                 effects.push("opacity-correction");
-                effects.push("early-termination");
+                if termination < 1.0 {
+                    effects.push("early-termination");
+                }
             }
             Mode::Iso => effects.push("bisection"),
             _ => {}
@@ -474,7 +531,22 @@ impl Scene {
             background: r.background.unwrap_or([0.0; 3]),
             opacity_unit: r.opacity_unit,
             iso_color: r.iso_color.unwrap_or([0.92, 0.85, 0.72]),
+            termination,
+            reference: r.reference.unwrap_or(false),
         };
+        // Empty-space skipping needs the samples to bound the field: not for `analytic`, and
+        // not for modes that read every sample.
+        let macrocells = (r.skip.unwrap_or(true)
+            && !settings.reference
+            && filter != FilterKind::Analytic
+            && matches!(mode, Mode::Dvr | Mode::Iso))
+        .then(|| MacrocellGrid::build(&volume));
+        let skip = macrocells
+            .as_ref()
+            .and_then(|m| skip_grid(m, filter, &settings));
+        if skip.is_some() {
+            effects.push("empty-space-skipping");
+        }
         Ok(Plan {
             volume,
             signal,
@@ -488,6 +560,8 @@ impl Scene {
             domain,
             settings,
             effects,
+            macrocells,
+            skip,
         })
     }
 }

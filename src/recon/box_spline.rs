@@ -20,11 +20,19 @@
 //! The gradient is constant in each tetrahedron: `∂f/∂t_max = F(P₃) − F(P₁)`,
 //! `∂f/∂t_mid = F(P₄) − F(P₃)`, `∂f/∂t_min = F(P₂) − F(P₄)`, mapped back to `(f_a, f_b, f_c)`;
 //! then `∂f/∂U = ((f_a+f_b)/2, (f_a+f_c)/2, (f_b+f_c)/2)` and `∇_p f = (2/h) ∇_U f`.
+//!
+//! The packet kernel ([`Field::value8`]) sorts the fractions without branches: three compares
+//! give each fraction's rank (ties broken by the scalar's stable order a, b, c), `t_max`, `t_mid`,
+//! `t_min` come from min/max, and the generator of rank `r` has the component `−1` exactly where
+//! the generator is `g_c`, `g_b`, `g_a` for x, y, z. Then `P₃ = P₁ + g_max`, `P₄ = P₂ − g_min`,
+//! four loads per point (coset `P_x & 1`, index `P >> 1`), the same operation order as the scalar
+//! reference, and the constant gradient of the tetrahedron.
 
 use glam::Vec3;
 
 use super::Field;
-use super::grid::{Grid, at_half_units};
+use super::grid::{Grid, Grid8, at_half_units};
+use super::simd::{F8, I8, P8, mask_i};
 use crate::volume::Volume;
 
 const GEN: [[i64; 3]; 3] = [[1, 1, -1], [1, -1, 1], [-1, 1, 1]];
@@ -33,6 +41,7 @@ const GEN: [[i64; 3]; 3] = [[1, 1, -1], [1, -1, 1], [-1, 1, 1]];
 pub struct BccBoxSpline<'a> {
     vol: &'a Volume,
     grid: Grid,
+    g8: Grid8<'a>,
 }
 
 impl<'a> BccBoxSpline<'a> {
@@ -41,7 +50,78 @@ impl<'a> BccBoxSpline<'a> {
         BccBoxSpline {
             vol,
             grid: Grid::of(vol),
+            g8: Grid8::of(vol),
         }
+    }
+
+    /// The sample at half-unit BCC points `P` (all coordinates of one parity) of each lane.
+    #[inline(always)]
+    fn at8(&self, p: &[I8; 3]) -> F8 {
+        let g = &self.g8;
+        g.load(
+            g.coset(p[0] & I8::ONE),
+            g.ax::<0>(p[0] >> 1),
+            g.ax::<1>(p[1] >> 1),
+            g.ax::<2>(p[2] >> 1),
+        )
+    }
+
+    /// Packet kernel (see the module documentation).
+    #[inline(always)]
+    fn eval8<const GRAD: bool>(&self, p: &P8) -> (F8, P8) {
+        let g = &self.g8;
+        let u = g.to_index(p);
+        let two = F8::splat(2.0);
+        let half = F8::splat(0.5);
+        let uu = [u.x * two, u.y * two, u.z * two];
+        let abc = [
+            half * (uu[0] + uu[1]),
+            half * (uu[0] + uu[2]),
+            half * (uu[1] + uu[2]),
+        ];
+        let fl = abc.map(|v| v.floor());
+        let [ta, tb, tc] = [abc[0] - fl[0], abc[1] - fl[1], abc[2] - fl[2]];
+        let [fa, fb, fc] = fl.map(Grid8::int);
+        let p1 = [fa + fb - fc, fa - fb + fc, -fa + fb + fc];
+        // stable descending order of (a, b, c): `ab` = a before b, etc.
+        let ab = mask_i(ta.simd_ge(tb));
+        let ac = mask_i(ta.simd_ge(tc));
+        let bc = mask_i(tb.simd_ge(tc));
+        let a_max = ab & ac;
+        let b_max = !ab & bc;
+        let c_max = !(ac | bc);
+        let c_min = ac & bc;
+        let b_min = ab & !bc;
+        let a_min = !(ab | ac);
+        let tmax = ta.max(tb).max(tc);
+        let tmin = ta.min(tb).min(tc);
+        let tmid = ta.min(tb).max(ta.max(tb).min(tc));
+        // g_a = (1,1,−1), g_b = (1,−1,1), g_c = (−1,1,1): −1 in x for c, in y for b, in z for a;
+        // with a mask m (−1/0) the component is 1 + 2m.
+        let generator =
+            |ma: I8, mb: I8, mc: I8| [I8::ONE + mc + mc, I8::ONE + mb + mb, I8::ONE + ma + ma];
+        let gmax = generator(a_max, b_max, c_max);
+        let gmin = generator(a_min, b_min, c_min);
+        let p3 = [p1[0] + gmax[0], p1[1] + gmax[1], p1[2] + gmax[2]];
+        let p2 = p1.map(|v| v + I8::ONE);
+        let p4 = [p2[0] - gmin[0], p2[1] - gmin[1], p2[2] - gmin[2]];
+        let (f1, f3, f4, f2) = (self.at8(&p1), self.at8(&p3), self.at8(&p4), self.at8(&p2));
+        let f = (F8::ONE - tmax) * f1 + (tmax - tmid) * f3 + (tmid - tmin) * f4 + tmin * f2;
+        if !GRAD {
+            return (f, P8::splat(Vec3::ZERO));
+        }
+        let (dmax, dmid, dmin) = (f3 - f1, f4 - f3, f2 - f4);
+        let pick = |is_max: I8, is_min: I8| is_max.select(dmax, is_min.select(dmin, dmid));
+        let (da, db, dc) = (pick(a_max, a_min), pick(b_max, b_min), pick(c_max, c_min));
+        let s = g.inv_h();
+        (
+            f,
+            P8 {
+                x: half * (da + db) * two * s.x,
+                y: half * (da + dc) * two * s.y,
+                z: half * (db + dc) * two * s.z,
+            },
+        )
     }
 
     #[inline(always)]
@@ -91,5 +171,13 @@ impl Field for BccBoxSpline<'_> {
     #[inline]
     fn value_gradient(&self, p: Vec3) -> (f32, Vec3) {
         self.eval(p)
+    }
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        self.eval8::<false>(p).0
+    }
+    #[inline]
+    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
+        self.eval8::<true>(p)
     }
 }

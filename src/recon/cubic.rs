@@ -12,11 +12,20 @@
 //! They sum to 1 and reproduce `t` and `t²`, so polynomials up to degree 2 are reproduced and the
 //! error falls as `h³`. The gradient uses the weight derivatives `w′ₖ`, scaled by `1/h`; it is
 //! continuous (the kernel is C¹).
+//!
+//! The packet kernel ([`Field::value8`]) computes the weights in `F8` with the same formulas and
+//! sums in the same order as the scalar reference. Each of the 16 rows `(y, z)` reads its four
+//! x-samples with one 128-bit load per lane ([`Grid8::load_x_quad`]) starting at
+//! `s = clamp(i − 1, 0, n_x − 4)`. Where the row is clamped at an edge, sample `i − 1 + a` is
+//! element `clamp(i − 1 + a) − s` of the quad, so the weights are folded onto the four loaded
+//! elements once per packet instead of shuffling the samples in every row: bit-identical inside
+//! the volume, a few ulps off at the clamped edges (the folded weights are summed first).
 
 use glam::Vec3;
 
 use super::Field;
-use super::grid::Grid;
+use super::grid::{Grid, Grid8};
+use super::simd::{F8, I8, P8, mask_f};
 use crate::volume::Volume;
 
 /// Catmull-Rom weights and their derivatives at `t ∈ [0,1)`.
@@ -40,10 +49,33 @@ pub fn catmull_rom(t: f32) -> ([f32; 4], [f32; 4]) {
     )
 }
 
+/// Packet form of [`catmull_rom`] (the same operation order).
+#[inline(always)]
+pub fn catmull_rom8(t: F8) -> ([F8; 4], [F8; 4]) {
+    let k = F8::splat;
+    let t2 = t * t;
+    let t3 = t2 * t;
+    (
+        [
+            k(0.5) * (-t3 + k(2.0) * t2 - t),
+            k(0.5) * (k(3.0) * t3 - k(5.0) * t2 + k(2.0)),
+            k(0.5) * (k(-3.0) * t3 + k(4.0) * t2 + t),
+            k(0.5) * (t3 - t2),
+        ],
+        [
+            k(0.5) * (k(-3.0) * t2 + k(4.0) * t - k(1.0)),
+            k(0.5) * (k(9.0) * t2 - k(10.0) * t),
+            k(0.5) * (k(-9.0) * t2 + k(8.0) * t + k(1.0)),
+            k(0.5) * (k(3.0) * t2 - k(2.0) * t),
+        ],
+    )
+}
+
 /// Tricubic Catmull-Rom on a CC volume.
 pub struct Tricubic<'a> {
     vol: &'a Volume,
     grid: Grid,
+    g8: Grid8<'a>,
 }
 
 impl<'a> Tricubic<'a> {
@@ -52,7 +84,87 @@ impl<'a> Tricubic<'a> {
         Tricubic {
             vol,
             grid: Grid::of(vol),
+            g8: Grid8::of(vol),
         }
+    }
+
+    /// Packet kernel (see the module documentation).
+    #[inline(always)]
+    fn eval8<const GRAD: bool>(&self, p: &P8) -> (F8, P8) {
+        let g = &self.g8;
+        let u = g.to_index(p);
+        let i = [u.x.floor(), u.y.floor(), u.z.floor()];
+        let (wx, dwx) = catmull_rom8(u.x - i[0]);
+        let (wy, dwy) = catmull_rom8(u.y - i[1]);
+        let (wz, dwz) = catmull_rom8(u.z - i[2]);
+        let [x0, y0, z0] = i.map(Grid8::int);
+        let off = [-1, 0, 1, 2].map(I8::splat);
+        let ys = off.map(|o| g.ax::<1>(y0 + o));
+        let zs = off.map(|o| g.ax::<2>(z0 + o));
+        // One row: Σ_a w_a v_a and Σ_a w′_a v_a, either from a quad load with folded weights
+        // or from 4 scalar loads per lane.
+        let quads = g.has_quads();
+        let (qw, qdw) = if quads {
+            let start = g.quad_start(x0 + off[0]);
+            let rel = off.map(|o| g.clamp::<0>(x0 + o) - start);
+            let fold = |w: &[F8; 4]| {
+                [0, 1, 2, 3].map(|j| {
+                    let j = I8::splat(j);
+                    (0..4).fold(F8::ZERO, |acc, a| acc + (mask_f(rel[a].simd_eq(j)) & w[a]))
+                })
+            };
+            (fold(&wx), if GRAD { fold(&dwx) } else { dwx })
+        } else {
+            (wx, dwx)
+        };
+        let xs = off.map(|o| g.ax::<0>(x0 + o));
+        let c0 = g.coset_const(0);
+        let row = |y, z| {
+            let v = if quads {
+                g.load_x_quad(x0 + off[0], y, z)
+            } else {
+                xs.map(|x| g.load(c0, x, y, z))
+            };
+            let mut r = F8::ZERO;
+            let mut dr = F8::ZERO;
+            for a in 0..4 {
+                r += qw[a] * v[a];
+                if GRAD {
+                    dr += qdw[a] * v[a];
+                }
+            }
+            (r, dr)
+        };
+        let mut f = F8::ZERO;
+        let mut gr = [F8::ZERO; 3];
+        for c in 0..4 {
+            let mut fz = F8::ZERO;
+            let mut gx = F8::ZERO;
+            let mut gy = F8::ZERO;
+            for b in 0..4 {
+                let (r, dr) = row(ys[b], zs[c]);
+                fz += wy[b] * r;
+                if GRAD {
+                    gx += wy[b] * dr;
+                    gy += dwy[b] * r;
+                }
+            }
+            f += wz[c] * fz;
+            if GRAD {
+                gr[0] += wz[c] * gx;
+                gr[1] += wz[c] * gy;
+                gr[2] += dwz[c] * fz;
+            }
+        }
+        let s = g.inv_h();
+        (
+            f,
+            P8 {
+                x: gr[0] * s.x,
+                y: gr[1] * s.y,
+                z: gr[2] * s.z,
+            },
+        )
     }
 
     #[inline(always)]
@@ -105,5 +217,13 @@ impl Field for Tricubic<'_> {
     #[inline]
     fn value_gradient(&self, p: Vec3) -> (f32, Vec3) {
         self.eval::<true>(p)
+    }
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        self.eval8::<false>(p).0
+    }
+    #[inline]
+    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
+        self.eval8::<true>(p)
     }
 }

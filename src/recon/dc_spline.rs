@@ -8,12 +8,46 @@
 //!
 //! The analytic gradient is the trilinear derivative in the octant, `∂f/∂p_k = s_k (2/h) ∂f/∂t_k`:
 //! piecewise bilinear, discontinuous across octant faces (as for CC trilinear).
+//!
+//! The packet kernels ([`Field::value8`]) are the scalar computations on 8 points with the same
+//! operation order (bit-identical results): the octant from [`simd::round`] (half away from zero,
+//! as `f32::round`), per-axis clamped integer indices, and only the distinct samples loaded — 8
+//! per point on BCC, 16 on FCC.
 
 use glam::Vec3;
 
 use super::Field;
-use super::grid::{Grid, at_half_units, trilinear_corners};
+use super::grid::{Grid, Grid8, at_half_units, trilinear_corners, trilinear_corners8};
+use super::simd::{self, F8, I8, P8, mask_i};
 use crate::volume::Volume;
+
+/// Packet form of [`octant`]: `v₀`, the orientation `s` as `±1` and as an integer mask
+/// (all ones where `s = −1`), and `t`.
+#[inline(always)]
+fn octant8(u: &P8) -> ([F8; 3], [F8; 3], [I8; 3], P8) {
+    let v0 = [simd::round(u.x), simd::round(u.y), simd::round(u.z)];
+    let d = [u.x - v0[0], u.y - v0[1], u.z - v0[2]];
+    let neg = d.map(|d| d.simd_lt(F8::ZERO));
+    let s = neg.map(|n| n.select(-F8::ONE, F8::ONE));
+    let two = F8::splat(2.0);
+    let t = P8 {
+        x: (d[0] * two).abs(),
+        y: (d[1] * two).abs(),
+        z: (d[2] * two).abs(),
+    };
+    (v0, s, neg.map(mask_i), t)
+}
+
+/// The DC-spline gradient `dt ⊙ s · 2 ⊙ (1/h)` (the scalar operation order).
+#[inline(always)]
+fn scale_gradient(dt: &P8, s: &[F8; 3], inv_h: &P8) -> P8 {
+    let two = F8::splat(2.0);
+    P8 {
+        x: dt.x * s[0] * two * inv_h.x,
+        y: dt.y * s[1] * two * inv_h.y,
+        z: dt.z * s[2] * two * inv_h.z,
+    }
+}
 
 /// Octant of the half-spacing lattice containing `u` (coset-0 index units), around the nearest
 /// coset-0 sample `v₀ = round(u)`: the orientation `s = sign(u − v₀)` (+1 at 0) and local
@@ -36,6 +70,7 @@ fn octant(u: Vec3) -> (Vec3, Vec3, Vec3) {
 pub struct BccDcSpline<'a> {
     vol: &'a Volume,
     grid: Grid,
+    g8: Grid8<'a>,
 }
 
 impl<'a> BccDcSpline<'a> {
@@ -44,7 +79,50 @@ impl<'a> BccDcSpline<'a> {
         BccDcSpline {
             vol,
             grid: Grid::of(vol),
+            g8: Grid8::of(vol),
         }
+    }
+
+    /// Packet kernel: the 8 loads of [`BccDcSpline::eval`] per lane, then the same trilinear
+    /// blend. Coset-0 indices are `v₀` and `v₀ + s_k e_k`, coset-1 indices `i₁ = v₀ + (s − 1)/2`
+    /// (`v₀` plus the `s < 0` mask) and `i₁ − s_k e_k`.
+    #[inline(always)]
+    fn eval8<const GRAD: bool>(&self, p: &P8) -> (F8, P8) {
+        let g = &self.g8;
+        let u = g.to_index(p);
+        let (v0f, sf, neg, t) = octant8(&u);
+        let v0 = v0f.map(Grid8::int);
+        // s as ±1 in I8: 1 + 2·neg (neg = −1 where s < 0)
+        let s = neg.map(|n| I8::ONE + n + n);
+        let i1 = [v0[0] + neg[0], v0[1] + neg[1], v0[2] + neg[2]];
+        let (ax0, ay0, az0) = (g.ax::<0>(v0[0]), g.ax::<1>(v0[1]), g.ax::<2>(v0[2]));
+        let (ax1, ay1, az1) = (
+            g.ax::<0>(v0[0] + s[0]),
+            g.ax::<1>(v0[1] + s[1]),
+            g.ax::<2>(v0[2] + s[2]),
+        );
+        let (bx0, by0, bz0) = (g.ax::<0>(i1[0]), g.ax::<1>(i1[1]), g.ax::<2>(i1[2]));
+        let (bx1, by1, bz1) = (
+            g.ax::<0>(i1[0] - s[0]),
+            g.ax::<1>(i1[1] - s[1]),
+            g.ax::<2>(i1[2] - s[2]),
+        );
+        let (c0, c1) = (g.coset_const(0), g.coset_const(1));
+        let a = g.load(c0, ax0, ay0, az0);
+        let b = g.load(c1, bx0, by0, bz0);
+        let half = F8::splat(0.5);
+        let xx = half * (a + g.load(c0, ax1, ay0, az0));
+        let xy = half * (a + g.load(c0, ax0, ay1, az0));
+        let xz = half * (a + g.load(c0, ax0, ay0, az1));
+        let yx = half * (b + g.load(c1, bx1, by0, bz0));
+        let yy = half * (b + g.load(c1, bx0, by1, bz0));
+        let yz = half * (b + g.load(c1, bx0, by0, bz1));
+        let c = [a, xx, xy, yz, xz, yy, yx, b];
+        let (f, dt) = trilinear_corners8::<GRAD>(&c, &t);
+        if !GRAD {
+            return (f, dt);
+        }
+        (f, scale_gradient(&dt, &sf, g.inv_h()))
     }
 
     #[inline(always)]
@@ -81,6 +159,14 @@ impl Field for BccDcSpline<'_> {
     fn value_gradient(&self, p: Vec3) -> (f32, Vec3) {
         self.eval(p)
     }
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        self.eval8::<false>(p).0
+    }
+    #[inline]
+    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
+        self.eval8::<true>(p)
+    }
 }
 
 /// FCC DC-spline (§2.3).
@@ -92,6 +178,7 @@ impl Field for BccDcSpline<'_> {
 pub struct FccDcSpline<'a> {
     vol: &'a Volume,
     grid: Grid,
+    g8: Grid8<'a>,
 }
 
 impl<'a> FccDcSpline<'a> {
@@ -100,7 +187,67 @@ impl<'a> FccDcSpline<'a> {
         FccDcSpline {
             vol,
             grid: Grid::of(vol),
+            g8: Grid8::of(vol),
         }
+    }
+
+    /// Packet kernel: the 16 distinct samples of [`FccDcSpline::eval`] per lane (4 per coset;
+    /// RECONSTRUCTION.md §2.3), the holes as the same pairwise sums, then the same trilinear
+    /// blend.
+    ///
+    /// With `v₀ = 2m` (half-units) and `q ∈ {−1, 0, 1, 2}` per axis in s-scaled half-units, the
+    /// point `P = 2m + s·q` has coset index `⌊P/2⌋` (an arithmetic shift) and a coset fixed by
+    /// the parity pattern of `q`, so every load has a constant coset.
+    #[inline(always)]
+    fn eval8<const GRAD: bool>(&self, p: &P8) -> (F8, P8) {
+        let g = &self.g8;
+        let u = g.to_index(p);
+        let (v0f, sf, neg, t) = octant8(&u);
+        let m = v0f.map(Grid8::int);
+        let s = neg.map(|n| I8::ONE + n + n);
+        // coset index of 2m + s·q along each axis, for q = -1, 0, 1, 2
+        let at = |k: usize, q: i32| {
+            let pk = m[k] + m[k] + s[k] * I8::splat(q);
+            pk >> 1
+        };
+        let qs = [-1, 0, 1, 2];
+        let xs = qs.map(|q| g.ax::<0>(at(0, q)));
+        let ys = qs.map(|q| g.ax::<1>(at(1, q)));
+        let zs = qs.map(|q| g.ax::<2>(at(2, q)));
+        let cs = [0, 1, 2, 3].map(|c| g.coset_const(c));
+        // F(q) for an FCC point q (s-scaled half-units relative to v₀)
+        let f = |c: usize, q: [i32; 3]| {
+            let ix = |q: i32| (q + 1) as usize;
+            g.load(cs[c], xs[ix(q[0])], ys[ix(q[1])], zs[ix(q[2])])
+        };
+        let c000 = f(0, [0, 0, 0]);
+        let c200 = f(0, [2, 0, 0]);
+        let c020 = f(0, [0, 2, 0]);
+        let c002 = f(0, [0, 0, 2]);
+        let c011 = f(1, [0, 1, 1]);
+        let c01m = f(1, [0, 1, -1]);
+        let c0m1 = f(1, [0, -1, 1]);
+        let c211 = f(1, [2, 1, 1]);
+        let c101 = f(2, [1, 0, 1]);
+        let c10m = f(2, [1, 0, -1]);
+        let cm01 = f(2, [-1, 0, 1]);
+        let c121 = f(2, [1, 2, 1]);
+        let c110 = f(3, [1, 1, 0]);
+        let c1m0 = f(3, [1, -1, 0]);
+        let cm10 = f(3, [-1, 1, 0]);
+        let c112 = f(3, [1, 1, 2]);
+        let sixth = F8::splat(1.0 / 6.0);
+        // holes: (x pair + y pair + z pair) / 6, as in the scalar code
+        let h100 = ((c200 + c000) + (c110 + c1m0) + (c101 + c10m)) * sixth;
+        let h010 = ((c110 + cm10) + (c020 + c000) + (c011 + c01m)) * sixth;
+        let h001 = ((c101 + cm01) + (c011 + c0m1) + (c002 + c000)) * sixth;
+        let h111 = ((c211 + c011) + (c121 + c101) + (c112 + c110)) * sixth;
+        let c = [c000, h100, h010, c110, h001, c101, c011, h111];
+        let (val, dt) = trilinear_corners8::<GRAD>(&c, &t);
+        if !GRAD {
+            return (val, dt);
+        }
+        (val, scale_gradient(&dt, &sf, g.inv_h()))
     }
 
     #[inline(always)]
@@ -136,5 +283,13 @@ impl Field for FccDcSpline<'_> {
     #[inline]
     fn value_gradient(&self, p: Vec3) -> (f32, Vec3) {
         self.eval(p)
+    }
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        self.eval8::<false>(p).0
+    }
+    #[inline]
+    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
+        self.eval8::<true>(p)
     }
 }

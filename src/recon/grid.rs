@@ -4,11 +4,15 @@
 //! sample `j` sits at `u = j + o_c`. Lattice points in *half-units* `U = 2u` are integer vectors;
 //! for BCC and FCC a half-unit point `P` belongs to the coset given by its parity pattern and has
 //! coset index `⌊P/2⌋` per axis (RECONSTRUCTION.md §1.1).
+//!
+//! [`Grid8`] is the packet form for the SIMD kernels: the same world → index map on 8 points,
+//! and the storage address of clamped integer indices in either [`Layout`].
 
 use glam::Vec3;
 
+use super::simd::{F8, I8, P8, gather, gather_pairs, gather_quads, mask_f};
 use crate::lattice::{Lattice, fcc_coset_of};
-use crate::volume::Volume;
+use crate::volume::{Layout, Volume};
 
 /// Origin and spacing of a volume, in `f32` for the hot path.
 #[derive(Clone, Copy, Debug)]
@@ -78,4 +82,224 @@ pub fn trilinear_corners(c: &[f32; 8], t: Vec3) -> (f32, Vec3) {
     let dy = lerp(x10 - x00, x11 - x01, t.z);
     let dz = y1 - y0;
     (f, Vec3::new(dx, dy, dz))
+}
+
+/// Packet form of [`trilinear_corners`], with the same operation order (so the results are
+/// bit-identical lane by lane). The gradient is only computed when `GRAD` is set.
+#[inline(always)]
+pub fn trilinear_corners8<const GRAD: bool>(c: &[F8; 8], t: &P8) -> (F8, P8) {
+    let lerp = |a: F8, b: F8, s: F8| a + (b - a) * s;
+    let x00 = lerp(c[0], c[1], t.x);
+    let x10 = lerp(c[2], c[3], t.x);
+    let x01 = lerp(c[4], c[5], t.x);
+    let x11 = lerp(c[6], c[7], t.x);
+    let y0 = lerp(x00, x10, t.y);
+    let y1 = lerp(x01, x11, t.y);
+    let f = lerp(y0, y1, t.z);
+    if !GRAD {
+        return (f, P8::splat(Vec3::ZERO));
+    }
+    let dx00 = c[1] - c[0];
+    let dx10 = c[3] - c[2];
+    let dx01 = c[5] - c[4];
+    let dx11 = c[7] - c[6];
+    let dx = lerp(lerp(dx00, dx10, t.y), lerp(dx01, dx11, t.y), t.z);
+    let dy = lerp(x10 - x00, x11 - x01, t.z);
+    let dz = y1 - y0;
+    (
+        f,
+        P8 {
+            x: dx,
+            y: dy,
+            z: dz,
+        },
+    )
+}
+
+/// Largest magnitude an integer lattice coordinate is given before conversion to `i32`.
+///
+/// Points farther out than this (2²⁸ coset spacings) would overflow `i32` index arithmetic; a
+/// coordinate beyond it is clamped first. Per axis that changes nothing (any index below 0 or
+/// above `dims − 1` reads the edge sample either way), so the kernels equal the scalar references
+/// for every point closer than 2²⁸ spacings, and stay in bounds for every input, NaN included.
+pub const INDEX_LIMIT: f32 = (1 << 28) as f32;
+
+/// The storage offset contributed by an index along axis `A` (0 = x, 1 = y, 2 = z), already
+/// clamped to `0..dims` by [`Grid8::ax`]; only `Grid8` makes one, so loads built from them stay
+/// in bounds.
+#[derive(Clone, Copy, Debug)]
+pub struct Ax<const A: usize>(I8);
+
+/// The storage offset of a coset (per lane), from [`Grid8::coset`] or [`Grid8::coset_const`].
+#[derive(Clone, Copy, Debug)]
+pub struct CosetOff(I8);
+
+/// World ↔ index mapping and storage addressing of a volume, for 8-lane packets.
+///
+/// The storage index of sample `(i, j, k)` of coset `c`, each index clamped to `0..dims`, is
+/// `c·coset_stride + (i << x_shift) + j·y_stride + k·z_stride`:
+/// * [`Layout::Separate`]: `coset_stride = n_x n_y n_z`, `x_shift = 0`, `y_stride = n_x`,
+///   `z_stride = n_x n_y`;
+/// * [`Layout::Interleaved`]: `coset_stride = 1`, and the spatial strides are multiplied by the
+///   coset count (1, 2 or 4, hence a shift for x).
+///
+/// This is [`Volume::index`] with [`Volume::at`]'s per-axis clamp-to-edge.
+#[derive(Clone, Copy, Debug)]
+pub struct Grid8<'a> {
+    data: &'a [f32],
+    origin: P8,
+    inv_h: P8,
+    /// `dims − 1` per axis.
+    max: [I8; 3],
+    x_shift: u32,
+    y_stride: I8,
+    z_stride: I8,
+    coset_stride: I8,
+    coset_mask: I8,
+    nx: i32,
+    /// x-neighbours adjacent in memory (one coset, or separate storage) and at least 2 per row.
+    pairs: bool,
+    /// As `pairs`, with at least 4 samples per row.
+    quads: bool,
+}
+
+impl<'a> Grid8<'a> {
+    /// The packet grid of `vol`.
+    pub fn of(vol: &'a Volume) -> Grid8<'a> {
+        let g = Grid::of(vol);
+        let [nx, ny, nz] = vol.dims().map(|n| n as i32);
+        let cosets = vol.lattice().cosets() as i32;
+        let (unit, coset_stride) = match vol.layout() {
+            Layout::Separate => (1, nx * ny * nz),
+            Layout::Interleaved => (cosets, 1),
+        };
+        Grid8 {
+            data: vol.data(),
+            origin: P8::splat(g.origin),
+            inv_h: P8::splat(g.inv_h),
+            max: [nx - 1, ny - 1, nz - 1].map(I8::splat),
+            x_shift: unit.trailing_zeros(),
+            y_stride: I8::splat(unit * nx),
+            z_stride: I8::splat(unit * nx * ny),
+            coset_stride: I8::splat(coset_stride),
+            coset_mask: I8::splat(cosets - 1),
+            nx,
+            pairs: unit == 1 && nx >= 2,
+            quads: unit == 1 && nx >= 4,
+        }
+    }
+
+    /// Whether [`Grid8::load_x_pair`] may be used.
+    #[inline(always)]
+    pub fn has_pairs(&self) -> bool {
+        self.pairs
+    }
+
+    /// Whether [`Grid8::load_x_quad`] may be used.
+    #[inline(always)]
+    pub fn has_quads(&self) -> bool {
+        self.quads
+    }
+
+    /// Coset-0 index coordinates `(p − o)/h` of the 8 points (the scalar operation order).
+    #[inline(always)]
+    pub fn to_index(&self, p: &P8) -> P8 {
+        P8 {
+            x: (p.x - self.origin.x) * self.inv_h.x,
+            y: (p.y - self.origin.y) * self.inv_h.y,
+            z: (p.z - self.origin.z) * self.inv_h.z,
+        }
+    }
+
+    /// The world-space scale `1/h` per axis.
+    #[inline(always)]
+    pub fn inv_h(&self) -> &P8 {
+        &self.inv_h
+    }
+
+    /// An integral float coordinate as `i32`, limited to `±`[`INDEX_LIMIT`] first.
+    #[inline(always)]
+    pub fn int(v: F8) -> I8 {
+        v.fast_max(F8::splat(-INDEX_LIMIT))
+            .fast_min(F8::splat(INDEX_LIMIT))
+            .fast_round_int()
+    }
+
+    /// Index `v` along axis `A` clamped to `0..dims` (clamp-to-edge).
+    #[inline(always)]
+    pub fn clamp<const A: usize>(&self, v: I8) -> I8 {
+        v.max(I8::ZERO).min(self.max[A])
+    }
+
+    /// The storage offset of index `v` along axis `A`, after clamping it to `0..dims`.
+    #[inline(always)]
+    pub fn ax<const A: usize>(&self, v: I8) -> Ax<A> {
+        let v = self.clamp::<A>(v);
+        Ax(match A {
+            0 => v << self.x_shift,
+            1 => v * self.y_stride,
+            _ => v * self.z_stride,
+        })
+    }
+
+    /// The storage offset of coset `c` per lane (`c` is taken modulo the coset count, which is
+    /// 1, 2 or 4).
+    #[inline(always)]
+    pub fn coset(&self, c: I8) -> CosetOff {
+        CosetOff((c & self.coset_mask) * self.coset_stride)
+    }
+
+    /// The storage offset of coset `c` in every lane (modulo the coset count).
+    #[inline(always)]
+    pub fn coset_const(&self, c: i32) -> CosetOff {
+        self.coset(I8::splat(c))
+    }
+
+    /// The 8 samples at the given coset and clamped indices (scalar loads, [`gather`]).
+    #[inline(always)]
+    pub fn load(&self, c: CosetOff, x: Ax<0>, y: Ax<1>, z: Ax<2>) -> F8 {
+        // SAFETY: every term is a clamped index times its stride, or a coset below the coset
+        // count times the coset stride, so the sum is `Volume::index` of an in-range sample.
+        unsafe { gather(self.data, (y.0 + z.0) + (c.0 + x.0)) }
+    }
+
+    /// Coset-0 samples at x-indices `x` and `x + 1` (each clamped to `0..n_x`, as `Volume::at`
+    /// does) of the rows `y`, `z`, read as one 64-bit pair per lane ([`gather_pairs`]).
+    ///
+    /// The pair starts at `clamp(x, 0, n_x − 2)`; at the edges, where the two clamped indices
+    /// coincide, the lane takes the one element of the pair both of them name.
+    ///
+    /// # Panics
+    /// Unless [`Grid8::has_pairs`].
+    #[inline(always)]
+    pub fn load_x_pair(&self, x: I8, y: Ax<1>, z: Ax<2>) -> (F8, F8) {
+        assert!(self.pairs);
+        let start = x.max(I8::ZERO).min(I8::splat(self.nx - 2));
+        // SAFETY: `start + 1 ≤ n_x − 1` and x is contiguous (`pairs`), so both elements are
+        // in-range samples of the row.
+        let (lo, hi) = unsafe { gather_pairs(self.data, (y.0 + z.0) + start) };
+        let below = mask_f(x.simd_lt(I8::ZERO));
+        let above = mask_f(x.simd_ge(I8::splat(self.nx - 1)));
+        (above.select(hi, lo), below.select(lo, hi))
+    }
+
+    /// Coset-0 samples at x-indices `s .. s + 4` of the rows `y`, `z`, with
+    /// `s = clamp(x, 0, n_x − 4)`, read as one 128-bit load per lane ([`gather_quads`]).
+    /// The caller maps clamped indices onto these four (see the tricubic kernel).
+    ///
+    /// # Panics
+    /// Unless [`Grid8::has_quads`].
+    #[inline(always)]
+    pub fn load_x_quad(&self, x: I8, y: Ax<1>, z: Ax<2>) -> [F8; 4] {
+        assert!(self.quads);
+        let start = self.quad_start(x);
+        // SAFETY: `start + 3 ≤ n_x − 1` and x is contiguous (`quads`).
+        unsafe { gather_quads(self.data, (y.0 + z.0) + start) }
+    }
+
+    /// The first x-index [`Grid8::load_x_quad`] reads for `x`.
+    #[inline(always)]
+    pub fn quad_start(&self, x: I8) -> I8 {
+        x.max(I8::ZERO).min(I8::splat(self.nx - 4))
+    }
 }

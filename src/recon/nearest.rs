@@ -11,11 +11,16 @@
 //!
 //! The reconstruction is piecewise constant, so its gradient is zero almost everywhere; scenes
 //! that shade a nearest-neighbour volume pick `central` or `precomputed` gradients.
+//!
+//! The packet kernel ([`Field::value8`]) makes the same choices with masks instead of branches
+//! and the same operation order (rounding half away from zero, [`simd::round`]), so it picks the
+//! same sample as the scalar reference, ties included: one load per point.
 
 use glam::Vec3;
 
 use super::Field;
-use super::grid::Grid;
+use super::grid::{Grid, Grid8};
+use super::simd::{self, F8, I8, P8, mask_i};
 use crate::lattice::{Lattice, fcc_coset_of};
 use crate::volume::Volume;
 
@@ -23,6 +28,7 @@ use crate::volume::Volume;
 pub struct Nearest<'a> {
     vol: &'a Volume,
     grid: Grid,
+    g8: Grid8<'a>,
 }
 
 impl<'a> Nearest<'a> {
@@ -31,7 +37,75 @@ impl<'a> Nearest<'a> {
         Nearest {
             vol,
             grid: Grid::of(vol),
+            g8: Grid8::of(vol),
         }
+    }
+
+    /// The nearest samples of 8 points (the packet form of [`Nearest::nearest_sample`]).
+    #[inline(always)]
+    fn value8_kernel(&self, p: &P8) -> F8 {
+        let g = &self.g8;
+        let u = g.to_index(p);
+        let (c, r) = match self.vol.lattice() {
+            Lattice::Cc => (
+                I8::ZERO,
+                [simd::round(u.x), simd::round(u.y), simd::round(u.z)],
+            ),
+            Lattice::Bcc => {
+                let half = F8::splat(0.5);
+                let v0 = [simd::round(u.x), simd::round(u.y), simd::round(u.z)];
+                let v1 = [
+                    simd::round(u.x - half) + half,
+                    simd::round(u.y - half) + half,
+                    simd::round(u.z - half) + half,
+                ];
+                let d2 = |v: &[F8; 3]| {
+                    let (dx, dy, dz) = (u.x - v[0], u.y - v[1], u.z - v[2]);
+                    dx * dx + dy * dy + dz * dz
+                };
+                let one = d2(&v1).simd_lt(d2(&v0));
+                (
+                    mask_i(one) & I8::ONE,
+                    [0, 1, 2].map(|k| one.select(v1[k] - half, v0[k])),
+                )
+            }
+            Lattice::Fcc => {
+                let two = F8::splat(2.0);
+                let uu = [u.x * two, u.y * two, u.z * two];
+                let mut r = uu.map(simd::round);
+                // rem_euclid(sum, 2) == 1, exactly as the scalar code computes it
+                let sum = r[0] + r[1] + r[2];
+                let half_sum = sum * F8::splat(0.5);
+                let odd = (sum - half_sum.floor() * two).simd_eq(F8::ONE);
+                let e = [uu[0] - r[0], uu[1] - r[1], uu[2] - r[2]];
+                let a = e.map(|v| v.abs());
+                // the first axis with the largest |e| (the scalar tie order)
+                let kx = a[0].simd_ge(a[1]) & a[0].simd_ge(a[2]);
+                let ky = !kx & a[1].simd_ge(a[2]);
+                let kz = !(kx | ky);
+                for (k, pick) in [kx, ky, kz].into_iter().enumerate() {
+                    let step = e[k].simd_gt(F8::ZERO).select(F8::ONE, -F8::ONE);
+                    r[k] += (odd & pick).select(step, F8::ZERO);
+                }
+                // index ⌊r/2⌋ and parity r − 2⌊r/2⌋ per axis, in float (exact for integers)
+                let idx = r.map(|v| (v * F8::splat(0.5)).floor());
+                let par = [0, 1, 2].map(|k| mask_i((r[k] - idx[k] * two).simd_eq(F8::ONE)));
+                // (even,even,even) → 0, (even,odd,odd) → 1, (odd,even,odd) → 2, (odd,odd,even) → 3
+                let c = (par[1] & I8::ONE) + (par[0] & I8::splat(2));
+                return g.load(
+                    g.coset(c),
+                    g.ax::<0>(Grid8::int(idx[0])),
+                    g.ax::<1>(Grid8::int(idx[1])),
+                    g.ax::<2>(Grid8::int(idx[2])),
+                );
+            }
+        };
+        g.load(
+            g.coset(c),
+            g.ax::<0>(Grid8::int(r[0])),
+            g.ax::<1>(Grid8::int(r[1])),
+            g.ax::<2>(Grid8::int(r[2])),
+        )
     }
 
     /// The coset and index of the sample nearest to `p`.
@@ -79,5 +153,13 @@ impl Field for Nearest<'_> {
     #[inline]
     fn value_gradient(&self, p: Vec3) -> (f32, Vec3) {
         (self.value(p), Vec3::ZERO)
+    }
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        self.value8_kernel(p)
+    }
+    #[inline]
+    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
+        (self.value8_kernel(p), P8::splat(Vec3::ZERO))
     }
 }

@@ -104,3 +104,117 @@ pub fn lanewise(p: &P8, f: impl Fn(Vec3) -> f32) -> F8 {
 pub fn lanewise3(p: &P8, f: impl Fn(Vec3) -> Vec3) -> P8 {
     P8::from_points(&p.points().map(f))
 }
+
+/// Round half away from zero, lane by lane: exactly [`f32::round`] (the scalar references' rule,
+/// via glam), not the ties-to-even of the hardware rounding mode.
+///
+/// `trunc(x + copysign(½⁻, x))` with `½⁻ = 0.49999997`, the largest `f32` below ½: for
+/// `|x| < 2²²` the sum is exact or rounds up across an integer only when `x` itself is at least
+/// `n + ½`; from `2²²` on the spacing is ≥ ½ and the sum rounds to `x + ½` or `x`, which truncate
+/// correctly. Four instructions, against eight for `wide`'s general `round`.
+#[inline(always)]
+pub fn round(x: F8) -> F8 {
+    let half = F8::splat(0.5f32.next_down()) | (x & F8::splat(-0.0));
+    (x + half).trunc()
+}
+
+/// An `I8` lane mask (all ones / all zeros) as an `F8` mask, for `F8::blend`.
+#[inline(always)]
+pub fn mask_f(m: I8) -> F8 {
+    wide::bytemuck::cast(m)
+}
+
+/// An `F8` lane mask as an `I8` mask.
+#[inline(always)]
+pub fn mask_i(m: F8) -> I8 {
+    wide::bytemuck::cast(m)
+}
+
+/// `(data[idx[i]], data[idx[i] + 1])` for each lane: the two x-neighbours of a CC row, read with
+/// one unaligned 64-bit load per lane and split into two vectors (ANCHORS.md §5: about twice as
+/// fast as eight 32-bit loads per lane).
+///
+/// # Safety
+/// Every lane of `idx` must satisfy `idx + 1 < data.len()`.
+#[inline(always)]
+pub unsafe fn gather_pairs(data: &[f32], idx: I8) -> (F8, F8) {
+    let i = idx.to_array();
+    debug_assert!(i.iter().all(|&k| (k as usize) + 1 < data.len()));
+    let p = data.as_ptr();
+    // SAFETY: the caller guarantees both elements of every pair are in bounds; the reads are
+    // unaligned-tolerant.
+    let ld = |k: usize| unsafe { (p.add(i[k] as usize) as *const u64).read_unaligned() };
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    {
+        use std::arch::x86_64::{_mm256_castsi256_ps, _mm256_set_epi64x, _mm256_shuffle_ps};
+        // a = [p0 p1 | p4 p5], b = [p2 p3 | p6 p7] (64-bit pairs), so the in-lane shuffle below
+        // yields the lanes in order 0..8.
+        let (a, b) = (
+            [ld(0), ld(1), ld(4), ld(5)].map(|v| v as i64),
+            [ld(2), ld(3), ld(6), ld(7)].map(|v| v as i64),
+        );
+        // SAFETY: register-only intrinsics; AVX2 is enabled at compile time (the `cfg` above).
+        let (lo, hi) = unsafe {
+            let a = _mm256_castsi256_ps(_mm256_set_epi64x(a[3], a[2], a[1], a[0]));
+            let b = _mm256_castsi256_ps(_mm256_set_epi64x(b[3], b[2], b[1], b[0]));
+            (
+                _mm256_shuffle_ps::<0b10_00_10_00>(a, b),
+                _mm256_shuffle_ps::<0b11_01_11_01>(a, b),
+            )
+        };
+        (wide::bytemuck::cast(lo), wide::bytemuck::cast(hi))
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    {
+        let q: [u64; LANES] = std::array::from_fn(ld);
+        (
+            F8::new(q.map(|v| f32::from_bits(v as u32))),
+            F8::new(q.map(|v| f32::from_bits((v >> 32) as u32))),
+        )
+    }
+}
+
+/// `data[idx[i] + j]` for `j = 0..4` and each lane: four consecutive samples of a CC row, read
+/// with one unaligned 128-bit load per lane and transposed into four vectors.
+///
+/// # Safety
+/// Every lane of `idx` must satisfy `idx + 3 < data.len()`.
+#[inline(always)]
+pub unsafe fn gather_quads(data: &[f32], idx: I8) -> [F8; 4] {
+    let i = idx.to_array();
+    debug_assert!(i.iter().all(|&k| (k as usize) + 3 < data.len()));
+    let p = data.as_ptr();
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: the caller guarantees all four elements of every lane are in bounds; the other
+        // intrinsics only touch registers, and AVX2 is enabled at compile time (the `cfg` above).
+        unsafe {
+            let ld = |k: usize| _mm_loadu_ps(p.add(i[k] as usize));
+            // r_k = lane k | lane k+4, then a 4×4 transpose inside each 128-bit half.
+            let r0 = _mm256_set_m128(ld(4), ld(0));
+            let r1 = _mm256_set_m128(ld(5), ld(1));
+            let r2 = _mm256_set_m128(ld(6), ld(2));
+            let r3 = _mm256_set_m128(ld(7), ld(3));
+            let t0 = _mm256_unpacklo_ps(r0, r1); // a0 b0 a1 b1
+            let t1 = _mm256_unpackhi_ps(r0, r1); // a2 b2 a3 b3
+            let t2 = _mm256_unpacklo_ps(r2, r3); // c0 d0 c1 d1
+            let t3 = _mm256_unpackhi_ps(r2, r3); // c2 d2 c3 d3
+            [
+                _mm256_shuffle_ps::<0b01_00_01_00>(t0, t2),
+                _mm256_shuffle_ps::<0b11_10_11_10>(t0, t2),
+                _mm256_shuffle_ps::<0b01_00_01_00>(t1, t3),
+                _mm256_shuffle_ps::<0b11_10_11_10>(t1, t3),
+            ]
+            .map(wide::bytemuck::cast)
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    {
+        // SAFETY: as above.
+        let q: [[f32; 4]; LANES] = std::array::from_fn(|k| unsafe {
+            (p.add(i[k] as usize) as *const [f32; 4]).read_unaligned()
+        });
+        std::array::from_fn(|j| F8::new(q.map(|v| v[j])))
+    }
+}

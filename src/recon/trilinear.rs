@@ -4,17 +4,24 @@
 //! With `u = (p − o)/h`, `i = ⌊u⌋` and `t = u − i`, the value is the trilinear blend of the 8
 //! samples of the cell `i + {0,1}³`; its gradient is `(1/h) ⊙ ∂f/∂t`, piecewise bilinear and
 //! discontinuous across cell faces.
+//!
+//! The packet kernel ([`Field::value8`]) is the same computation on 8 points with the same
+//! operation order, so it is bit-identical to the scalar reference: floor in `F8`, per-axis
+//! clamped indices in `I8`, and the two x-neighbours of each of the 4 rows read as one 64-bit pair
+//! per lane ([`Grid8::load_x_pair`]; 4 loads per point instead of 8).
 
 use glam::Vec3;
 
 use super::Field;
-use super::grid::{Grid, trilinear_corners};
+use super::grid::{Grid, Grid8, trilinear_corners, trilinear_corners8};
+use super::simd::{F8, I8, P8};
 use crate::volume::Volume;
 
 /// Trilinear on a CC volume.
 pub struct Trilinear<'a> {
     vol: &'a Volume,
     grid: Grid,
+    g8: Grid8<'a>,
 }
 
 impl<'a> Trilinear<'a> {
@@ -23,7 +30,46 @@ impl<'a> Trilinear<'a> {
         Trilinear {
             vol,
             grid: Grid::of(vol),
+            g8: Grid8::of(vol),
         }
+    }
+
+    /// The 8 cell corners `c[x + 2y + 4z]` and local coordinates of each lane.
+    #[inline(always)]
+    fn corners8(&self, p: &P8) -> ([F8; 8], P8) {
+        let g = &self.g8;
+        let u = g.to_index(p);
+        let i = P8 {
+            x: u.x.floor(),
+            y: u.y.floor(),
+            z: u.z.floor(),
+        };
+        let t = P8 {
+            x: u.x - i.x,
+            y: u.y - i.y,
+            z: u.z - i.z,
+        };
+        let (x, y, z) = (Grid8::int(i.x), Grid8::int(i.y), Grid8::int(i.z));
+        let one = I8::ONE;
+        let (y0, y1) = (g.ax::<1>(y), g.ax::<1>(y + one));
+        let (z0, z1) = (g.ax::<2>(z), g.ax::<2>(z + one));
+        let mut c = [F8::ZERO; 8];
+        if g.has_pairs() {
+            (c[0], c[1]) = g.load_x_pair(x, y0, z0);
+            (c[2], c[3]) = g.load_x_pair(x, y1, z0);
+            (c[4], c[5]) = g.load_x_pair(x, y0, z1);
+            (c[6], c[7]) = g.load_x_pair(x, y1, z1);
+        } else {
+            let c0 = g.coset_const(0);
+            let (x0, x1) = (g.ax::<0>(x), g.ax::<0>(x + one));
+            for (n, cn) in c.iter_mut().enumerate() {
+                let xs = if n & 1 == 0 { x0 } else { x1 };
+                let ys = if n & 2 == 0 { y0 } else { y1 };
+                let zs = if n & 4 == 0 { z0 } else { z1 };
+                *cn = g.load(c0, xs, ys, zs);
+            }
+        }
+        (c, t)
     }
 
     #[inline(always)]
@@ -50,5 +96,24 @@ impl Field for Trilinear<'_> {
     #[inline]
     fn value_gradient(&self, p: Vec3) -> (f32, Vec3) {
         self.eval(p)
+    }
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        let (c, t) = self.corners8(p);
+        trilinear_corners8::<false>(&c, &t).0
+    }
+    #[inline]
+    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
+        let (c, t) = self.corners8(p);
+        let (f, d) = trilinear_corners8::<true>(&c, &t);
+        let s = self.g8.inv_h();
+        (
+            f,
+            P8 {
+                x: d.x * s.x,
+                y: d.y * s.y,
+                z: d.z * s.z,
+            },
+        )
     }
 }

@@ -23,6 +23,8 @@ use crate::recon::Sampler;
 /// Accumulated opacity at which a DVR ray stops (early ray termination).
 pub const EARLY_TERMINATION_OPACITY: f32 = 0.99;
 
+use crate::recon::simd::F8;
+
 /// The rendering mode.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Mode {
@@ -145,6 +147,16 @@ impl OpacityCorrection {
             -(self.exponent * (-a).ln_1p()).exp_m1()
         }
     }
+
+    /// [`OpacityCorrection::apply`] on 8 lanes (`wide`'s `ln_1p`/`exp_m1`, within a few ulp of
+    /// the scalar ones).
+    #[inline(always)]
+    pub fn apply8(&self, a: F8) -> F8 {
+        let inside = -(F8::splat(self.exponent) * (-a).ln_1p()).exp_m1();
+        let zero = !a.simd_gt(F8::ZERO); // also NaN
+        let one = a.simd_ge(F8::ONE);
+        zero.select(F8::ZERO, one.select(F8::ONE, inside))
+    }
 }
 
 /// Direct volume rendering, front to back:
@@ -154,7 +166,8 @@ impl OpacityCorrection {
 /// ```
 ///
 /// with `(rgb, a) = tf(f(t_i))` and `a'` the [`OpacityCorrection`]. The ray stops early once
-/// `1 − T ≥ 0.99` ([`EARLY_TERMINATION_OPACITY`]), counted in `stats.early_terminated`.
+/// `1 − T ≥ termination` (default 0.99, [`EARLY_TERMINATION_OPACITY`]), counted in
+/// `stats.early_terminated`.
 ///
 /// With `SHADE`, `rgb` is replaced by its [`Phong`] headlight colour; the gradient is evaluated
 /// only for samples with `a' > 0` (the others contribute nothing). Without `SHADE` no gradient is
@@ -162,6 +175,8 @@ impl OpacityCorrection {
 pub struct Dvr<'a, const SHADE: bool> {
     pub transfer: &'a TransferFunction,
     pub opacity: OpacityCorrection,
+    /// Accumulated opacity at which a ray stops ([`EARLY_TERMINATION_OPACITY`] by default).
+    pub termination: f32,
     /// Used only when `SHADE`.
     pub phong: Phong,
 }
@@ -184,7 +199,7 @@ impl<const SHADE: bool> Integrator for Dvr<'_, SHADE> {
                 }
                 color += rgb * (transmittance * a);
                 transmittance *= 1.0 - a;
-                if 1.0 - transmittance >= EARLY_TERMINATION_OPACITY {
+                if 1.0 - transmittance >= self.termination {
                     stats.early_terminated += 1;
                     break;
                 }

@@ -57,7 +57,7 @@ pub fn first_crossing<S: Sampler>(
 }
 
 /// Bisection on `[a, b]` where `f(r(a)) − iso` has sign `below_a` and `f(r(b)) − iso` the other.
-fn bisect<S: Sampler>(
+pub(crate) fn bisect<S: Sampler>(
     sampler: &S,
     seg: &Segment,
     iso: f32,

@@ -21,6 +21,7 @@ use std::cmp::Ordering;
 use glam::Vec3;
 
 use super::ray::Ray;
+use crate::recon::simd::{F8, P8};
 
 /// The jitter offset used when jitter is off: sample at interval midpoints.
 pub const UNJITTERED_OFFSET: f32 = 0.5;
@@ -84,6 +85,38 @@ impl Segment {
     }
 
     /// The unit vector from a sample toward the eye, `−dir` (the headlight's `L = V`).
+    /// Number of samples: the `i ≥ 0` with `t(i) ≤ t_far` (what [`Segment::samples`] yields).
+    pub fn count(&self) -> u32 {
+        let inside = |i: u32| {
+            matches!(
+                self.t(i).partial_cmp(&self.t_far),
+                Some(Ordering::Less | Ordering::Equal)
+            )
+        };
+        let guess = ((self.t_far - self.t_near) / self.step - self.offset).floor();
+        let mut n = if guess.is_finite() && guess >= 0.0 {
+            (guess as u32).saturating_add(1)
+        } else {
+            0
+        };
+        while n > 0 && !inside(n - 1) {
+            n -= 1;
+        }
+        while inside(n) {
+            n += 1;
+        }
+        n
+    }
+
+    /// Samples `i0 … i0 + 7`: their ray parameters and positions, computed exactly as
+    /// [`Segment::t`] and [`Ray::at`] do (lanes past [`Segment::count`] lie beyond `t_far`).
+    #[inline(always)]
+    pub fn packet(&self, i0: u32) -> (F8, P8) {
+        let i = F8::new(std::array::from_fn(|k| (i0 + k as u32) as f32));
+        let t = F8::splat(self.t_near) + (i + F8::splat(self.offset)) * F8::splat(self.step);
+        (t, P8::along(self.ray.origin, self.ray.dir, t))
+    }
+
     #[inline]
     pub fn to_eye(&self) -> Vec3 {
         -self.ray.dir

@@ -53,8 +53,10 @@ pub mod film;
 pub mod integrate;
 pub mod iso;
 pub mod march;
+pub mod packet;
 pub mod ray;
 pub mod shade;
+pub mod skip;
 pub mod tiles;
 pub mod transfer;
 
@@ -78,6 +80,8 @@ pub use transfer::{ControlPoint, TfError, TransferFunction};
 use crate::recon::Sampler;
 use integrate::{Dvr, Integrator, Max, Mean, Min, OpacityCorrection, Project};
 use iso::Iso;
+use packet::{DvrPacket, IsoPacket, ProjectPacket};
+pub use skip::SkipGrid;
 
 /// The box rays are clipped to, and the CC-equivalent sample spacing `h_cc` (world units: the cube
 /// root of the volume per sample) that sets the step length and the default opacity unit.
@@ -144,6 +148,11 @@ pub struct RenderSettings {
     pub opacity_unit: Option<f32>,
     /// Linear RGB of the isosurface.
     pub iso_color: [f32; 3],
+    /// DVR stops a ray once its accumulated opacity reaches this (default 0.99; 1.0 = never
+    /// early, except at full opacity).
+    pub termination: f32,
+    /// Use the scalar reference integrators (one sample at a time) instead of the packet kernels.
+    pub reference: bool,
 }
 
 impl RenderSettings {
@@ -164,6 +173,8 @@ impl RenderSettings {
             background: [0.0; 3],
             opacity_unit: None,
             iso_color: [0.85; 3],
+            termination: integrate::EARLY_TERMINATION_OPACITY,
+            reference: false,
         }
     }
 
@@ -195,6 +206,9 @@ impl RenderSettings {
         }
         if !(c.fov_deg > 0.0 && c.fov_deg < 180.0) {
             return bad("field of view", c.fov_deg);
+        }
+        if !(self.termination > 0.0 && self.termination <= 1.0) {
+            return bad("termination opacity", self.termination);
         }
         if !self.iso.is_finite() {
             return bad("isovalue", self.iso);
@@ -243,8 +257,10 @@ pub struct Stats {
     pub samples: u64,
     /// Gradient evaluations.
     pub gradient_evals: u64,
-    /// DVR rays stopped early at opacity ≥ 0.99.
+    /// DVR rays stopped early at the termination opacity.
     pub early_terminated: u64,
+    /// March samples not reconstructed because empty-space skipping decided them.
+    pub skipped_samples: u64,
     /// Rays that found the isosurface.
     pub iso_hits: u64,
 }
@@ -255,6 +271,7 @@ impl AddAssign for Stats {
         self.samples += o.samples;
         self.gradient_evals += o.gradient_evals;
         self.early_terminated += o.early_terminated;
+        self.skipped_samples += o.skipped_samples;
         self.iso_hits += o.iso_hits;
     }
 }
@@ -286,43 +303,159 @@ pub fn try_render<S: Sampler>(
     domain: &Domain,
     settings: &RenderSettings,
 ) -> Result<(Framebuffer, Stats), SettingsError> {
+    try_render_with(sampler, domain, settings, None)
+}
+
+/// Renders with empty-space skipping from `skip` (DVR and iso; ignored by the other modes and
+/// by the scalar reference path).
+pub fn try_render_with<S: Sampler>(
+    sampler: &S,
+    domain: &Domain,
+    settings: &RenderSettings,
+    skip: Option<&SkipGrid>,
+) -> Result<(Framebuffer, Stats), SettingsError> {
     domain.validate()?;
     settings.validate()?;
+    if settings.reference {
+        return Ok(reference_frame(sampler, domain, settings));
+    }
     let transfer = &settings.transfer;
     let phong = settings.shading.unwrap_or_default();
     let opacity =
         OpacityCorrection::new(settings.world_step(domain), settings.opacity_unit(domain));
-    let iso_color = Vec3::from(settings.iso_color);
+    let termination = settings.termination;
+    let color = Vec3::from(settings.iso_color);
     let iso = settings.iso;
-    let dvr_off = Dvr::<false> {
-        transfer,
-        opacity,
-        phong,
+    let shade = settings.shading.is_some();
+    // One monomorphised kernel per (mode, shading, skipping): no per-sample branch on any of them.
+    macro_rules! dvr {
+        ($shade:literal, $skip:literal) => {
+            frame(
+                sampler,
+                domain,
+                settings,
+                &DvrPacket::<$shade, $skip> {
+                    transfer,
+                    opacity,
+                    termination,
+                    phong,
+                    skip,
+                },
+            )
+        };
+    }
+    macro_rules! iso {
+        ($shade:literal, $skip:literal) => {
+            frame(
+                sampler,
+                domain,
+                settings,
+                &IsoPacket::<$shade, $skip> {
+                    iso,
+                    color,
+                    phong,
+                    skip,
+                },
+            )
+        };
+    }
+    let project = |m: Mode| {
+        let t = transfer;
+        match m {
+            Mode::Mip => frame(
+                sampler,
+                domain,
+                settings,
+                &ProjectPacket::<Max> {
+                    transfer: t,
+                    reduction: std::marker::PhantomData,
+                },
+            ),
+            Mode::Minip => frame(
+                sampler,
+                domain,
+                settings,
+                &ProjectPacket::<Min> {
+                    transfer: t,
+                    reduction: std::marker::PhantomData,
+                },
+            ),
+            _ => frame(
+                sampler,
+                domain,
+                settings,
+                &ProjectPacket::<Mean> {
+                    transfer: t,
+                    reduction: std::marker::PhantomData,
+                },
+            ),
+        }
     };
-    let dvr_on = Dvr::<true> {
-        transfer,
-        opacity,
-        phong,
-    };
-    let iso_off = Iso::<false> {
-        iso,
-        color: iso_color,
-        phong,
-    };
-    let iso_on = Iso::<true> {
-        iso,
-        color: iso_color,
-        phong,
-    };
-    Ok(match (settings.mode, settings.shading.is_some()) {
-        (Mode::Dvr, false) => frame(sampler, domain, settings, &dvr_off),
-        (Mode::Dvr, true) => frame(sampler, domain, settings, &dvr_on),
-        (Mode::Iso, false) => frame(sampler, domain, settings, &iso_off),
-        (Mode::Iso, true) => frame(sampler, domain, settings, &iso_on),
+    Ok(match (settings.mode, shade, skip.is_some()) {
+        (Mode::Dvr, false, false) => dvr!(false, false),
+        (Mode::Dvr, false, true) => dvr!(false, true),
+        (Mode::Dvr, true, false) => dvr!(true, false),
+        (Mode::Dvr, true, true) => dvr!(true, true),
+        (Mode::Iso, false, false) => iso!(false, false),
+        (Mode::Iso, false, true) => iso!(false, true),
+        (Mode::Iso, true, false) => iso!(true, false),
+        (Mode::Iso, true, true) => iso!(true, true),
+        (m, _, _) => project(m),
+    })
+}
+
+/// The scalar reference integrators: one sample at a time, no skipping.
+fn reference_frame<S: Sampler>(
+    sampler: &S,
+    domain: &Domain,
+    settings: &RenderSettings,
+) -> (Framebuffer, Stats) {
+    let transfer = &settings.transfer;
+    let phong = settings.shading.unwrap_or_default();
+    let opacity =
+        OpacityCorrection::new(settings.world_step(domain), settings.opacity_unit(domain));
+    let termination = settings.termination;
+    let color = Vec3::from(settings.iso_color);
+    let iso = settings.iso;
+    match (settings.mode, settings.shading.is_some()) {
+        (Mode::Dvr, false) => frame(
+            sampler,
+            domain,
+            settings,
+            &Dvr::<false> {
+                transfer,
+                opacity,
+                termination,
+                phong,
+            },
+        ),
+        (Mode::Dvr, true) => frame(
+            sampler,
+            domain,
+            settings,
+            &Dvr::<true> {
+                transfer,
+                opacity,
+                termination,
+                phong,
+            },
+        ),
+        (Mode::Iso, false) => frame(
+            sampler,
+            domain,
+            settings,
+            &Iso::<false> { iso, color, phong },
+        ),
+        (Mode::Iso, true) => frame(
+            sampler,
+            domain,
+            settings,
+            &Iso::<true> { iso, color, phong },
+        ),
         (Mode::Mip, _) => frame(sampler, domain, settings, &Project::<Max>::new(transfer)),
         (Mode::Minip, _) => frame(sampler, domain, settings, &Project::<Min>::new(transfer)),
         (Mode::Average, _) => frame(sampler, domain, settings, &Project::<Mean>::new(transfer)),
-    })
+    }
 }
 
 /// The marched segment of pixel `(x, y)`'s ray, or `None` if it misses the domain.

@@ -16,6 +16,8 @@
 
 use glam::Vec3;
 
+use crate::recon::simd::{F8, P8};
+
 /// Blinn–Phong coefficients for a headlight (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Phong {
@@ -55,6 +57,23 @@ impl Phong {
         let n_dot_l = (gradient.dot(to_eye) / len).abs().min(1.0);
         base * (self.ambient + self.diffuse * n_dot_l)
             + Vec3::splat(self.specular * n_dot_l.powf(self.shininess))
+    }
+
+    /// [`Phong::headlight`] on 8 lanes (`wide`'s `pow`, within a few ulp of `powf`).
+    #[inline]
+    pub fn headlight8(&self, base: [F8; 3], g: &P8, to_eye: Vec3) -> [F8; 3] {
+        let len = (g.x * g.x + g.y * g.y + g.z * g.z).sqrt();
+        let dot = g.x * F8::splat(to_eye.x) + g.y * F8::splat(to_eye.y) + g.z * F8::splat(to_eye.z);
+        let n_dot_l = (dot / len).abs().min(F8::ONE);
+        let degenerate = !(len.simd_gt(F8::ZERO) & len.is_finite());
+        let n_dot_l = degenerate.select(F8::ZERO, n_dot_l);
+        let spec = F8::splat(self.specular) * n_dot_l.powf_simd(F8::splat(self.shininess));
+        let spec = degenerate.select(F8::ZERO, spec);
+        let lit = degenerate.select(
+            F8::splat(self.ambient + self.diffuse),
+            F8::splat(self.ambient) + F8::splat(self.diffuse) * n_dot_l,
+        );
+        base.map(|b| b * lit + spec)
     }
 }
 

@@ -9,6 +9,8 @@
 //! (see [`super::integrate::OpacityCorrection`]), not of one ray step.
 
 use glam::Vec4;
+
+use crate::recon::simd::F8;
 use thiserror::Error;
 
 /// One control point: at `value` the colour is `rgba` (linear, straight — not premultiplied).
@@ -121,6 +123,40 @@ impl TransferFunction {
         // a.value ≤ v < b.value, so the width is positive.
         let s = (v - a.value) / (b.value - a.value);
         Vec4::from(a.rgba).lerp(Vec4::from(b.rgba), s)
+    }
+}
+
+impl TransferFunction {
+    /// [`TransferFunction::eval`] on 8 values, as `[r, g, b, a]` lanes, with exactly the scalar
+    /// arithmetic: segment `k` is taken where `x_k ≤ v` (later segments override earlier ones,
+    /// so a zero-width step is never interpolated), then `c_k (1 − s) + c_{k+1} s`.
+    #[inline]
+    pub fn eval8(&self, v: F8) -> [F8; 4] {
+        let pts = &self.points;
+        let Some(first) = pts.first() else {
+            return [F8::ZERO; 4];
+        };
+        let mut out = first.rgba.map(F8::splat);
+        for (k, a) in pts.iter().enumerate() {
+            let take = v.simd_ge(F8::splat(a.value));
+            if !take.any() {
+                break; // values are sorted: no later point is ≤ v either
+            }
+            let c = match pts.get(k + 1) {
+                None => a.rgba.map(F8::splat),
+                Some(b) => {
+                    let s = (v - F8::splat(a.value)) / F8::splat(b.value - a.value);
+                    let one_minus = F8::ONE - s;
+                    std::array::from_fn(|i| {
+                        F8::splat(a.rgba[i]) * one_minus + F8::splat(b.rgba[i]) * s
+                    })
+                }
+            };
+            for i in 0..4 {
+                out[i] = take.select(c[i], out[i]);
+            }
+        }
+        out
     }
 }
 

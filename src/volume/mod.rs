@@ -21,6 +21,7 @@
 
 pub mod gradients;
 pub mod io;
+pub mod macrocell;
 pub mod synth;
 
 use std::fmt;

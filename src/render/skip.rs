@@ -1,0 +1,188 @@
+//! Empty-space skipping: which macrocells a ray may pass without sampling.
+//!
+//! A [`SkipGrid`] classifies each macrocell by the value range `[lo, hi]` that any reconstruction
+//! inside it can take (`volume::macrocell`):
+//!
+//! * for DVR, a cell is [`EMPTY`] when the transfer function's opacity is zero on all of
+//!   `[lo, hi]` — a piecewise-linear opacity is zero on an interval exactly when it is zero at
+//!   both ends and at every control point inside, so the test is exact;
+//! * for iso, a cell is [`BELOW`] (`hi < iso`) or [`ABOVE`] (`lo ≥ iso`) when the isosurface
+//!   cannot pass through it; the sign of `f − iso` is then known without sampling.
+//!
+//! The marcher looks up the cell of every sample of a packet and skips the packet when the
+//! class decides it: skipped DVR samples would contribute `a' = 0`, and skipped iso samples have
+//! a known sign, so the image is exactly the one without skipping. The classes depend only on
+//! the ranges and the transfer function (or isovalue): a new transfer function re-derives them
+//! from the same ranges without touching the volume.
+
+use glam::Vec3;
+
+use super::transfer::TransferFunction;
+use crate::recon::simd::{F8, I8, P8};
+
+/// The cell's samples matter (or the class is not known).
+pub const MIXED: u8 = 0;
+/// DVR: zero opacity everywhere in the cell.
+pub const EMPTY: u8 = 1;
+/// Iso: every value in the cell is below the isovalue.
+pub const BELOW: u8 = 2;
+/// Iso: every value in the cell is at or above the isovalue.
+pub const ABOVE: u8 = 3;
+
+/// Macrocell classes in world geometry.
+#[derive(Clone, Debug)]
+pub struct SkipGrid {
+    origin: Vec3,
+    inv_cell: Vec3,
+    dims: [i32; 3],
+    class: Vec<u8>,
+}
+
+impl SkipGrid {
+    fn with(origin: Vec3, cell: Vec3, dims: [u32; 3], class: Vec<u8>) -> SkipGrid {
+        SkipGrid {
+            origin,
+            inv_cell: cell.recip(),
+            dims: dims.map(|d| d as i32),
+            class,
+        }
+    }
+
+    /// DVR classes: [`EMPTY`] where `transfer` has zero opacity over the cell's range.
+    pub fn for_transfer(
+        origin: Vec3,
+        cell: Vec3,
+        dims: [u32; 3],
+        ranges: &[[f32; 2]],
+        transfer: &TransferFunction,
+    ) -> SkipGrid {
+        let class = ranges
+            .iter()
+            .map(|&[lo, hi]| {
+                if transparent_on(transfer, lo, hi) {
+                    EMPTY
+                } else {
+                    MIXED
+                }
+            })
+            .collect();
+        SkipGrid::with(origin, cell, dims, class)
+    }
+
+    /// Iso classes: [`BELOW`] / [`ABOVE`] where the isosurface cannot cross the cell.
+    pub fn for_iso(
+        origin: Vec3,
+        cell: Vec3,
+        dims: [u32; 3],
+        ranges: &[[f32; 2]],
+        iso: f32,
+    ) -> SkipGrid {
+        let class = ranges
+            .iter()
+            .map(|&[lo, hi]| {
+                if hi < iso {
+                    BELOW
+                } else if lo >= iso {
+                    ABOVE
+                } else {
+                    MIXED
+                }
+            })
+            .collect();
+        SkipGrid::with(origin, cell, dims, class)
+    }
+
+    /// Fraction of cells with a class other than [`MIXED`].
+    pub fn decided_fraction(&self) -> f64 {
+        self.class.iter().filter(|&&c| c != MIXED).count() as f64 / self.class.len().max(1) as f64
+    }
+
+    /// The class of the cell containing each lane of `p` (lanes outside the grid clamp to it).
+    #[inline(always)]
+    pub fn classes(&self, p: &P8) -> [u8; 8] {
+        let cell = |v: F8, o: f32, inv: f32, n: i32| {
+            ((v - F8::splat(o)) * F8::splat(inv))
+                .floor()
+                .trunc_int()
+                .max(I8::splat(0))
+                .min(I8::splat(n - 1))
+        };
+        let cx = cell(p.x, self.origin.x, self.inv_cell.x, self.dims[0]);
+        let cy = cell(p.y, self.origin.y, self.inv_cell.y, self.dims[1]);
+        let cz = cell(p.z, self.origin.z, self.inv_cell.z, self.dims[2]);
+        let lin = cx + I8::splat(self.dims[0]) * (cy + I8::splat(self.dims[1]) * cz);
+        lin.to_array().map(|i| self.class[i as usize])
+    }
+
+    /// The class of the cell containing `p`.
+    pub fn class_at(&self, p: Vec3) -> u8 {
+        self.classes(&P8::splat(p))[0]
+    }
+}
+
+/// Whether the piecewise-linear opacity of `tf` is zero on all of `[lo, hi]`.
+pub fn transparent_on(tf: &TransferFunction, lo: f32, hi: f32) -> bool {
+    if !(lo <= hi) {
+        return false;
+    }
+    tf.eval(lo)[3] == 0.0
+        && tf.eval(hi)[3] == 0.0
+        && tf
+            .points
+            .iter()
+            .filter(|p| p.value > lo && p.value < hi)
+            .all(|p| p.rgba[3] == 0.0)
+}
+
+/// Whether `tf` has any interval of zero opacity within `[lo, hi]` worth a skip grid.
+pub fn has_transparent_range(tf: &TransferFunction, lo: f32, hi: f32) -> bool {
+    // Zero at an end of the data range, or at any control point inside it.
+    tf.eval(lo)[3] == 0.0
+        || tf.eval(hi)[3] == 0.0
+        || tf
+            .points
+            .iter()
+            .any(|p| p.value > lo && p.value < hi && p.rgba[3] == 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::transfer::ControlPoint;
+
+    fn tf(points: &[(f32, f32)]) -> TransferFunction {
+        TransferFunction::new(
+            points
+                .iter()
+                .map(|&(value, a)| ControlPoint {
+                    value,
+                    rgba: [1.0, 1.0, 1.0, a],
+                })
+                .collect(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn transparency_test_is_exact_for_piecewise_linear_opacity() {
+        let t = tf(&[(0.0, 0.0), (0.3, 0.0), (0.5, 0.4), (0.7, 0.0), (1.0, 0.0)]);
+        assert!(transparent_on(&t, 0.0, 0.3));
+        assert!(transparent_on(&t, 0.7, 1.0));
+        assert!(!transparent_on(&t, 0.29, 0.31));
+        assert!(!transparent_on(&t, 0.2, 0.8)); // endpoints transparent, the peak inside is not
+        assert!(has_transparent_range(&t, 0.0, 1.0));
+        let opaque = tf(&[(0.0, 0.1), (1.0, 0.5)]);
+        assert!(!has_transparent_range(&opaque, 0.0, 1.0));
+    }
+
+    #[test]
+    fn classes_follow_the_cells() {
+        let ranges = [[0.0, 0.1], [0.2, 0.9], [0.6, 0.8], [0.0, 1.0]];
+        let g = SkipGrid::for_iso(Vec3::ZERO, Vec3::splat(2.0), [2, 2, 1], &ranges, 0.5);
+        assert_eq!(g.class_at(Vec3::new(1.0, 1.0, 0.5)), BELOW);
+        assert_eq!(g.class_at(Vec3::new(3.0, 1.0, 0.5)), MIXED);
+        assert_eq!(g.class_at(Vec3::new(1.0, 3.0, 0.5)), ABOVE);
+        assert_eq!(g.class_at(Vec3::new(9.0, 9.0, 9.0)), MIXED); // clamped to the last cell
+        assert_eq!(g.decided_fraction(), 0.5);
+    }
+}

@@ -1,0 +1,305 @@
+//! The fast render path against the generic one: the packet kernels (8 samples at a time, SIMD
+//! samplers, empty-space skipping, early termination) must draw the image the scalar reference
+//! integrators draw, and must do only the work the scene calls for.
+
+mod common;
+
+use bravais::pipeline::{Frame, render_plan};
+use bravais::scene::Scene;
+
+fn scene(text: &str) -> Scene {
+    Scene::parse(text).unwrap()
+}
+
+fn render(text: &str) -> Frame {
+    render_plan(&scene(text).plan().unwrap())
+}
+
+/// Largest per-channel difference of the two 8-bit images.
+fn max_diff(a: &Frame, b: &Frame) -> u8 {
+    let (a, b) = (a.image.to_srgb8(), b.image.to_srgb8());
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(&b)
+        .map(|(x, y)| x.abs_diff(*y))
+        .max()
+        .unwrap_or(0)
+}
+
+const MODES: [&str; 5] = ["dvr", "mip", "minip", "average", "iso"];
+
+fn synthetic(lattice: &str, filter: &str, signal: &str, mode: &str, extra: &str) -> String {
+    sized(lattice, filter, signal, mode, extra, 40_000)
+}
+
+fn sized(
+    lattice: &str,
+    filter: &str,
+    signal: &str,
+    mode: &str,
+    extra: &str,
+    samples: usize,
+) -> String {
+    format!(
+        "[volume]\nsignal = \"{signal}\"\nlattice = \"{lattice}\"\nsamples = {samples}\n\
+         [render]\nfilter = \"{filter}\"\nmode = \"{mode}\"\nsize = [48, 40]\niso = 0.5\n{extra}\n\
+         [transfer]\npoints = [[0.0, 0.0, 0.0, 0.0, 0.0], [0.3, 0.0, 0.0, 0.0, 0.0], [0.6, 0.9, 0.6, 0.3, 0.3], [1.0, 1.0, 1.0, 1.0, 0.9]]\n"
+    )
+}
+
+const FILTERS: [(&str, &str); 8] = [
+    ("cc", "nearest"),
+    ("cc", "trilinear"),
+    ("cc", "tricubic"),
+    ("bcc", "nearest"),
+    ("bcc", "dc-spline"),
+    ("bcc", "box-spline"),
+    ("fcc", "nearest"),
+    ("fcc", "dc-spline"),
+];
+
+#[test]
+fn packet_kernels_draw_the_reference_image() {
+    for (lattice, filter) in FILTERS {
+        for mode in MODES {
+            for (shading, gradient) in [
+                ("none", "filter"),
+                ("phong", "filter"),
+                ("phong", "central"),
+                ("phong", "precomputed"),
+            ] {
+                if shading == "none" && gradient != "filter" {
+                    continue;
+                }
+                let base = synthetic(
+                    lattice,
+                    filter,
+                    "ml",
+                    mode,
+                    &format!("gradient = \"{gradient}\""),
+                );
+                let fast_text = format!("{base}[lighting]\nshading = \"{shading}\"\n");
+                let reference_text =
+                    fast_text.replace("[render]\n", "[render]\nreference = true\n");
+                let fast = render(&fast_text);
+                let reference = render(&reference_text);
+                let d = max_diff(&fast, &reference);
+                assert!(
+                    d <= 1,
+                    "{lattice} {filter} {mode} {shading}/{gradient}: images differ by {d}/255"
+                );
+                assert_eq!(fast.stats.rays, reference.stats.rays);
+                assert_eq!(
+                    fast.stats.iso_hits, reference.stats.iso_hits,
+                    "{lattice} {filter} {mode}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn skipping_and_termination_do_not_change_the_image() {
+    for (lattice, filter) in FILTERS {
+        for mode in ["dvr", "iso"] {
+            for signal in ["ml", "sphere"] {
+                // enough samples for several macrocells per axis on every lattice
+                let n = 200_000;
+                let plain = sized(
+                    lattice,
+                    filter,
+                    signal,
+                    mode,
+                    "skip = false\ntermination = 1.0",
+                    n,
+                );
+                let fast = sized(
+                    lattice,
+                    filter,
+                    signal,
+                    mode,
+                    "skip = true\ntermination = 1.0",
+                    n,
+                );
+                let (a, b) = (render(&plain), render(&fast));
+                let d = max_diff(&a, &b);
+                assert!(
+                    d <= 1,
+                    "{lattice} {filter} {mode} {signal}: skipping changes the image by {d}/255"
+                );
+                // Skipping replaces samples, never adds any: together they are the plain count
+                // (DVR, where every sample of every ray is visited without termination).
+                if mode == "dvr" {
+                    assert_eq!(
+                        a.stats.samples,
+                        b.stats.samples + b.stats.skipped_samples,
+                        "{lattice} {filter} {signal}"
+                    );
+                    if signal == "sphere" {
+                        assert!(
+                            b.stats.skipped_samples > 0,
+                            "{lattice} {filter}: nothing skipped"
+                        );
+                    }
+                }
+                assert_eq!(a.stats.skipped_samples, 0);
+            }
+        }
+    }
+}
+
+#[test]
+fn skipping_on_a_real_ct_scan_keeps_the_image() {
+    let Some(data) = common::shared_data("skipping_on_a_real_ct_scan_keeps_the_image") else {
+        return;
+    };
+    let path = data.join("engine/engine.nii.gz");
+    let text = |skip: bool| {
+        format!(
+            "[volume]\npath = \"{}\"\n[render]\nfilter = \"trilinear\"\nmode = \"dvr\"\nsize = [64, 64]\nskip = {skip}\ntermination = 1.0\n\
+             [transfer]\npoints = [[0.0, 0.0, 0.0, 0.0, 0.0], [0.25, 0.0, 0.0, 0.0, 0.0], [0.5, 0.4, 0.5, 0.7, 0.05], [1.0, 1.0, 0.6, 0.2, 0.8]]\n\
+             [lighting]\nshading = \"phong\"\n",
+            path.display()
+        )
+    };
+    let (a, b) = (render(&text(false)), render(&text(true)));
+    assert!(max_diff(&a, &b) <= 1);
+    assert!(
+        b.stats.skipped_samples * 2 > a.stats.samples,
+        "the engine is mostly empty: {:?}",
+        b.stats
+    );
+}
+
+#[test]
+fn only_the_effects_a_scene_calls_for_do_work() {
+    for (lattice, filter) in FILTERS {
+        for mode in MODES {
+            let f = render(
+                &synthetic(lattice, filter, "ml", mode, "")
+                    .replace("[transfer]", "[lighting]\nshading = \"none\"\n[transfer]"),
+            );
+            assert_eq!(
+                f.stats.gradient_evals, 0,
+                "{lattice} {filter} {mode} unshaded"
+            );
+            assert!(f.stats.samples > 0);
+            if mode != "dvr" && mode != "iso" {
+                // projections never skip and never terminate early
+                assert_eq!(f.stats.skipped_samples + f.stats.early_terminated, 0);
+            }
+        }
+        // Shading asked for but in MIP: still no gradients.
+        let mip = render(
+            &synthetic(lattice, filter, "ml", "mip", "")
+                .replace("[transfer]", "[lighting]\nshading = \"phong\"\n[transfer]"),
+        );
+        assert_eq!(mip.stats.gradient_evals, 0);
+        // Shaded iso: one gradient per hit.
+        let iso = render(&synthetic(lattice, filter, "ml", "iso", ""));
+        assert_eq!(iso.stats.gradient_evals, iso.stats.iso_hits);
+    }
+    // A transfer function with no transparent range builds no skip grid.
+    let opaque = scene(
+        "[volume]\nsignal = \"ml\"\nsamples = 20000\n[render]\nmode = \"dvr\"\n\
+         [transfer]\npoints = [[0.0, 0.1, 0.1, 0.1, 0.01], [1.0, 1.0, 1.0, 1.0, 0.2]]\n",
+    )
+    .plan()
+    .unwrap();
+    assert!(opaque.skip.is_none() && !opaque.effects.contains(&"empty-space-skipping"));
+    let mip = scene("[volume]\nsignal = \"ml\"\nsamples = 20000\n[render]\nmode = \"mip\"\n")
+        .plan()
+        .unwrap();
+    assert!(mip.macrocells.is_none());
+}
+
+#[test]
+fn early_termination_threshold_is_honoured() {
+    let text = |t: f32| {
+        synthetic(
+            "bcc",
+            "dc-spline",
+            "sphere",
+            "dvr",
+            &format!("termination = {t}"),
+        )
+        .replace("0.9]]", "1.0]]")
+    };
+    let loose = render(&text(0.5));
+    let strict = render(&text(1.0));
+    assert!(loose.stats.early_terminated > 0);
+    assert!(loose.stats.samples < strict.stats.samples);
+    assert!(Scene::parse(&text(1.5)).unwrap().plan().is_err());
+}
+
+/// The property empty-space skipping rests on: wherever a filter reconstructs, the value lies in
+/// the range of the macrocell containing the point (checked on random samples, where every
+/// footprint matters, including the volume's edges).
+#[test]
+fn macrocell_ranges_bound_every_filter() {
+    use bravais::lattice::Lattice;
+    use bravais::recon::build::{Inputs, SamplerVisitor, dispatch};
+    use bravais::recon::{FilterKind, GradientMethod, Sampler};
+    use bravais::volume::Layout;
+    use bravais::volume::macrocell::MacrocellGrid;
+    use bravais::volume::synth::sample_fn;
+    use glam::Vec3;
+
+    struct Values<'a>(&'a [Vec3]);
+    impl SamplerVisitor for Values<'_> {
+        type Output = Vec<f32>;
+        fn visit<S: Sampler>(self, s: &S) -> Vec<f32> {
+            self.0.iter().map(|&p| s.value(p)).collect()
+        }
+    }
+    let mut state = 0x9e37_79b9_u64;
+    let mut rnd = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for (lattice, filter) in FILTERS {
+        let (l, f): (Lattice, FilterKind) = (lattice.parse().unwrap(), filter.parse().unwrap());
+        let vals: Vec<f64> = (0..l.cosets() * 30 * 30 * 30)
+            .map(|_| rnd().powi(4))
+            .collect();
+        let k = std::cell::Cell::new(0);
+        let vol = sample_fn(l, 0.1, [0.0; 3], [30; 3], Layout::Separate, |_| {
+            k.set(k.get() + 1);
+            vals[k.get() - 1]
+        })
+        .unwrap();
+        let grid = MacrocellGrid::build(&vol);
+        let ranges = grid.ranges_for(f);
+        let (lo, hi) = vol.bounds();
+        let pts: Vec<Vec3> = (0..200_000)
+            .map(|_| {
+                Vec3::new(
+                    (lo[0] + rnd() * (hi[0] - lo[0])) as f32,
+                    (lo[1] + rnd() * (hi[1] - lo[1])) as f32,
+                    (lo[2] + rnd() * (hi[2] - lo[2])) as f32,
+                )
+            })
+            .collect();
+        let inputs = Inputs {
+            volume: &vol,
+            signal: None,
+            gradients: None,
+        };
+        let values = dispatch(&inputs, f, GradientMethod::Filter, Values(&pts)).unwrap();
+        for (p, v) in pts.iter().zip(values) {
+            let c = ((*p - grid.origin) / grid.cell).floor().as_ivec3();
+            let c = c.clamp(
+                glam::IVec3::ZERO,
+                glam::UVec3::from(grid.dims).as_ivec3() - 1,
+            );
+            let r =
+                ranges[(c.x + grid.dims[0] as i32 * (c.y + grid.dims[1] as i32 * c.z)) as usize];
+            assert!(
+                r[0] <= v && v <= r[1],
+                "{lattice} {filter} at {p}: {v} outside {r:?}"
+            );
+        }
+    }
+}

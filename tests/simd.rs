@@ -1,0 +1,397 @@
+//! The SIMD packet kernels (`Field::value8`, `Field::value_gradient8`) against the scalar
+//! references (`value`, `value_gradient`), for every filter on every lattice it exists on, in both
+//! storage layouts: random points inside the volume, points exactly on cell / octant /
+//! tetrahedron boundaries, and points at the edges and outside (clamp-to-edge), on random-valued
+//! volumes and on Marschner–Lobb. Also the samplers built by `recon::build::dispatch` with each
+//! gradient method, and the SIMD helpers themselves (rounding rule, pair and quad loads).
+//!
+//! Tolerances: values 1e-5 absolute; gradients 1e-5 relative to max(1, |g|). On boundaries only
+//! values are compared, since the analytic gradients of C⁰ filters jump there.
+
+use bravais::lattice::Lattice;
+use bravais::recon::box_spline::BccBoxSpline;
+use bravais::recon::build::{Inputs, SamplerVisitor, dispatch};
+use bravais::recon::cubic::Tricubic;
+use bravais::recon::dc_spline::{BccDcSpline, FccDcSpline};
+use bravais::recon::nearest::Nearest;
+use bravais::recon::simd::{self, F8, I8, P8};
+use bravais::recon::trilinear::Trilinear;
+use bravais::recon::{Field, FilterKind, GradientMethod, Sampler};
+use bravais::volume::synth::{Signal, sample_box, sample_fn};
+use bravais::volume::{Layout, Volume, gradients};
+use glam::Vec3;
+
+/// Small deterministic RNG (xorshift64*), so failures reproduce.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.next()
+    }
+    fn below(&mut self, n: usize) -> usize {
+        ((self.next() * n as f64) as usize).min(n - 1)
+    }
+}
+
+const LAYOUTS: [Layout; 2] = [Layout::Separate, Layout::Interleaved];
+
+/// A volume of random values in [0,1], unit coset spacing, origin (0.25, −0.5, 0.125),
+/// non-cubic dims so that the axes' strides differ.
+fn random_volume(lattice: Lattice, dims: [usize; 3], layout: Layout, seed: u64) -> Volume {
+    let mut rng = Rng(seed);
+    let n = lattice.cosets() * dims[0] * dims[1] * dims[2];
+    let vals: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+    let idx = std::cell::Cell::new(0usize);
+    sample_fn(lattice, 1.0, [0.25, -0.5, 0.125], dims, layout, |_| {
+        let i = idx.get();
+        idx.set(i + 1);
+        vals[i]
+    })
+    .unwrap()
+}
+
+/// Marschner–Lobb on `lattice` over a box slightly inside [−1, 1]³.
+fn ml_volume(lattice: Lattice, layout: Layout) -> Volume {
+    let h = lattice.coset_spacing_for(2.0 / 24.0);
+    let n = (1.9 / h) as usize + 1;
+    sample_box(
+        Signal::ML,
+        lattice,
+        h,
+        [-0.95; 3],
+        [n, n + 1, n - 1],
+        layout,
+    )
+    .unwrap()
+}
+
+/// Every lattice filter of `vol`, by name.
+fn fields(vol: &Volume) -> Vec<(&'static str, Box<dyn Field + '_>)> {
+    let mut v: Vec<(&'static str, Box<dyn Field + '_>)> =
+        vec![("nearest", Box::new(Nearest::new(vol)))];
+    match vol.lattice() {
+        Lattice::Cc => {
+            v.push(("trilinear", Box::new(Trilinear::new(vol))));
+            v.push(("tricubic", Box::new(Tricubic::new(vol))));
+        }
+        Lattice::Bcc => {
+            v.push(("dc-spline", Box::new(BccDcSpline::new(vol))));
+            v.push(("box-spline", Box::new(BccBoxSpline::new(vol))));
+        }
+        Lattice::Fcc => v.push(("dc-spline", Box::new(FccDcSpline::new(vol)))),
+    }
+    v
+}
+
+/// World point of coset-0 index coordinates `u`.
+fn world(vol: &Volume, u: [f64; 3]) -> Vec3 {
+    let (o, h) = (vol.origin(), vol.spacing());
+    Vec3::new(
+        (o[0] + h[0] * u[0]) as f32,
+        (o[1] + h[1] * u[1]) as f32,
+        (o[2] + h[2] * u[2]) as f32,
+    )
+}
+
+/// Random points with index coordinates in `[lo, hi]` per axis (`hi` relative to `dims − 1`).
+fn random_points(vol: &Volume, rng: &mut Rng, count: usize, lo: f64, hi: f64) -> Vec<Vec3> {
+    let d = vol.dims();
+    (0..count)
+        .map(|_| {
+            world(
+                vol,
+                [0, 1, 2].map(|k| rng.range(lo, (d[k] - 1) as f64 + hi)),
+            )
+        })
+        .collect()
+}
+
+/// Points on the boundaries of every filter's pieces: half-unit coordinates `U = 2u` snapped to
+/// integers (cell faces, octant faces, Voronoi ties), to the box-spline knot planes
+/// `U_x ± U_y`, `U_x ± U_z`, `U_y ± U_z` even, and to the planes where two fractions of the box
+/// spline tie, in every combination, plus points on lattice edges and corners.
+fn boundary_points(vol: &Volume, rng: &mut Rng, count: usize) -> Vec<Vec3> {
+    let d = vol.dims();
+    let mut out = Vec::with_capacity(count);
+    while out.len() < count {
+        let mut uu = [0, 1, 2].map(|k| rng.range(-2.0, 2.0 * (d[k] - 1) as f64 + 2.0));
+        for _ in 0..1 + rng.below(3) {
+            let (k, l) = (rng.below(3), rng.below(3));
+            match rng.below(5) {
+                // a coordinate on the half-unit grid (integer or half-integer index)
+                0 | 1 => uu[k] = uu[k].round(),
+                // a quarter-unit (Voronoi faces of nearest neighbour)
+                2 => uu[k] = (uu[k] * 2.0).round() / 2.0,
+                // U_k ± U_l even (box-spline knot planes; fraction ties)
+                _ if k != l => {
+                    let sign = if rng.below(2) == 0 { 1.0 } else { -1.0 };
+                    let s = uu[k] + sign * uu[l];
+                    uu[l] += sign * (2.0 * (s / 2.0).round() - s);
+                }
+                _ => uu[k] = uu[k].round(),
+            }
+        }
+        out.push(world(vol, uu.map(|v| v / 2.0)));
+    }
+    // lattice corners, edges and faces of the volume, exactly
+    for &x in &[0.0, 0.5, (d[0] - 1) as f64 - 0.5, (d[0] - 1) as f64] {
+        for &y in &[0.0, (d[1] - 1) as f64] {
+            for &z in &[0.0, 0.5, (d[2] - 1) as f64] {
+                out.push(world(vol, [x, y, z]));
+            }
+        }
+    }
+    while out.len() % 8 != 0 {
+        out.push(world(vol, [0.0; 3]));
+    }
+    out
+}
+
+/// Far-away points (clamping far outside, huge index coordinates; within 2.8e6 spacings, where
+/// the scalar FCC nearest-neighbour parity sum is still exact in `f32`).
+fn far_points(vol: &Volume, rng: &mut Rng) -> Vec<Vec3> {
+    let mut v = random_points(vol, rng, 64, -1.0e6, 1.0e6);
+    for s in [-1.0e5f32, 1.0e5, 2.0e6] {
+        v.push(Vec3::splat(s));
+        v.push(Vec3::new(s, 0.0, -s));
+    }
+    while v.len() % 8 != 0 {
+        v.push(Vec3::ZERO);
+    }
+    v
+}
+
+fn close(a: f32, b: f32, tol: f32) -> bool {
+    (a - b).abs() <= tol
+}
+
+/// Compares one filter's packet paths with its scalar paths on `pts` (a multiple of 8).
+fn check_field(what: &str, f: &dyn Field, pts: &[Vec3], gradients: bool) {
+    assert_eq!(pts.len() % 8, 0);
+    let mut worst_v = 0.0f32;
+    let mut worst_g = 0.0f32;
+    for chunk in pts.chunks_exact(8) {
+        let pk = P8::from_points(chunk.try_into().unwrap());
+        let v8 = f.value8(&pk).to_array();
+        let (vg8, g8) = f.value_gradient8(&pk);
+        let vg8 = vg8.to_array();
+        for (i, &p) in chunk.iter().enumerate() {
+            let v = f.value(p);
+            assert!(
+                close(v8[i], v, 1e-5),
+                "{what}: value8 {} != value {v} at {p:?} (lane {i})",
+                v8[i]
+            );
+            assert!(
+                close(vg8[i], v, 1e-5),
+                "{what}: value_gradient8 value {} != value {v} at {p:?}",
+                vg8[i]
+            );
+            worst_v = worst_v.max((v8[i] - v).abs());
+            if gradients {
+                let (_, g) = f.value_gradient(p);
+                let gs = g8.lane(i);
+                let tol = 1e-5 * g.length().max(1.0);
+                assert!(
+                    (gs - g).abs().max_element() <= tol,
+                    "{what}: gradient8 {gs:?} != gradient {g:?} at {p:?} (lane {i})"
+                );
+                worst_g = worst_g.max((gs - g).abs().max_element() / g.length().max(1.0));
+            }
+        }
+    }
+    assert!(worst_v.is_finite() && worst_g.is_finite());
+}
+
+/// All point sets on one volume, every filter.
+fn check_volume(vol: &Volume, seed: u64) {
+    let mut rng = Rng(seed);
+    let inside = random_points(vol, &mut rng, 4000, 0.0, 0.0);
+    let boundary = boundary_points(vol, &mut rng, 2000);
+    let outside = random_points(vol, &mut rng, 2000, -6.0, 6.0);
+    let far = far_points(vol, &mut rng);
+    for (name, f) in fields(vol) {
+        let what = format!("{}/{name} {:?}", vol.lattice(), vol.layout());
+        check_field(&format!("{what} inside"), f.as_ref(), &inside, true);
+        check_field(&format!("{what} boundary"), f.as_ref(), &boundary, false);
+        check_field(&format!("{what} outside"), f.as_ref(), &outside, true);
+        check_field(&format!("{what} far"), f.as_ref(), &far, false);
+    }
+}
+
+#[test]
+fn packets_equal_scalar_on_random_volumes() {
+    for l in Lattice::ALL {
+        for layout in LAYOUTS {
+            check_volume(&random_volume(l, [7, 9, 8], layout, 11 + l as u64), 5);
+            // thin volumes: rows too short for the pair / quad loads, and single samples
+            for dims in [[1, 3, 2], [2, 1, 3], [3, 4, 1], [1, 1, 1]] {
+                check_volume(&random_volume(l, dims, layout, 3), 7);
+            }
+        }
+    }
+}
+
+#[test]
+fn packets_equal_scalar_on_marschner_lobb() {
+    for l in Lattice::ALL {
+        for layout in LAYOUTS {
+            check_volume(&ml_volume(l, layout), 9);
+        }
+    }
+}
+
+/// Packets built like the renderer's: 8 consecutive samples along a ray.
+#[test]
+fn packets_along_rays_equal_scalar() {
+    for l in Lattice::ALL {
+        let vol = random_volume(l, [10, 8, 9], Layout::Interleaved, 2);
+        let mut rng = Rng(4);
+        let mut pts = Vec::new();
+        for _ in 0..200 {
+            let o = random_points(&vol, &mut rng, 1, -2.0, 2.0)[0];
+            let d = Vec3::new(
+                rng.range(-1.0, 1.0) as f32,
+                rng.range(-1.0, 1.0) as f32,
+                rng.range(-1.0, 1.0) as f32,
+            )
+            .normalize_or(Vec3::X);
+            let t = F8::new(std::array::from_fn(|i| i as f32 * 0.5));
+            pts.extend(P8::along(o, d, t).points());
+        }
+        for (name, f) in fields(&vol) {
+            check_field(&format!("{l}/{name} rays"), f.as_ref(), &pts, true);
+        }
+    }
+}
+
+/// Value and gradient of the samplers `dispatch` builds, packet and scalar.
+struct Compare<'a>(&'a [Vec3], String);
+impl SamplerVisitor for Compare<'_> {
+    type Output = ();
+    fn visit<S: Sampler>(self, s: &S) {
+        for chunk in self.0.chunks_exact(8) {
+            let pk = P8::from_points(chunk.try_into().unwrap());
+            let v8 = s.value8(&pk).to_array();
+            let g8 = s.gradient8(&pk);
+            for (i, &p) in chunk.iter().enumerate() {
+                let (v, g) = (s.value(p), s.gradient(p));
+                assert!(close(v8[i], v, 1e-5), "{}: value8 at {p:?}", self.1);
+                let gs = g8.lane(i);
+                // central differences divide value differences by 2δ: allow for that
+                let tol = 1e-5 * g.length().max(1.0) * 4.0;
+                assert!(
+                    (gs - g).abs().max_element() <= tol,
+                    "{}: gradient8 {gs:?} != gradient {g:?} at {p:?}",
+                    self.1
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn dispatched_samplers_match_scalar() {
+    for l in Lattice::ALL {
+        for layout in LAYOUTS {
+            let vol = ml_volume(l, layout);
+            let grads = gradients::precompute(&vol);
+            let mut rng = Rng(21);
+            let pts = random_points(&vol, &mut rng, 800, -1.0, 1.0);
+            for f in FilterKind::ALL {
+                if !f.supports(l) {
+                    continue;
+                }
+                let inputs = Inputs {
+                    volume: &vol,
+                    signal: Some(Signal::ML),
+                    gradients: Some(&grads),
+                };
+                for m in [
+                    GradientMethod::Filter,
+                    GradientMethod::Central,
+                    GradientMethod::Precomputed,
+                ] {
+                    let what = format!("{l}/{f} {layout:?} {}", m.name());
+                    dispatch(&inputs, f, m, Compare(&pts, what)).unwrap();
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn round_is_half_away_from_zero() {
+    let mut xs: Vec<f32> = vec![
+        0.5,
+        -0.5,
+        1.5,
+        -1.5,
+        2.5,
+        -2.5,
+        0.5f32.next_down(),
+        -0.5f32.next_down(),
+        0.5f32.next_up(),
+        1.5f32.next_down(),
+        2.5f32.next_up(),
+        0.0,
+        -0.0,
+        4194304.5,
+        8388607.5,
+        8388608.0,
+        8388609.0,
+        16777217.0,
+        1e30,
+        -1e30,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+    ];
+    // every half-integer up to 2^12 and its neighbours, and a sweep of bit patterns
+    for k in 0..8192 {
+        let h = k as f32 * 0.5;
+        xs.extend([
+            h,
+            h.next_up(),
+            h.next_down(),
+            -h,
+            -h.next_up(),
+            -h.next_down(),
+        ]);
+    }
+    let mut bits = 0u32;
+    while let Some(b) = bits.checked_add(40_009) {
+        xs.push(f32::from_bits(b));
+        bits = b;
+    }
+    xs.retain(|x| !x.is_nan());
+    while xs.len() % 8 != 0 {
+        xs.push(0.0);
+    }
+    for c in xs.chunks_exact(8) {
+        let r = simd::round(F8::new(c.try_into().unwrap())).to_array();
+        for (x, r) in c.iter().zip(r) {
+            assert_eq!(r.to_bits(), x.round().to_bits(), "round({x:e}) = {r:e}");
+        }
+    }
+}
+
+#[test]
+fn pair_and_quad_loads() {
+    let data: Vec<f32> = (0..40).map(|v| v as f32).collect();
+    let idx = I8::new([0, 5, 36, 17, 2, 9, 30, 1]);
+    // SAFETY: every index + 3 < 40.
+    let (lo, hi) = unsafe { simd::gather_pairs(&data, idx) };
+    let q = unsafe { simd::gather_quads(&data, idx) };
+    for (l, &i) in idx.to_array().iter().enumerate() {
+        assert_eq!(lo.to_array()[l], i as f32);
+        assert_eq!(hi.to_array()[l], (i + 1) as f32);
+        for (j, qj) in q.iter().enumerate() {
+            assert_eq!(qj.to_array()[l], (i as usize + j) as f32);
+        }
+    }
+}
