@@ -23,7 +23,7 @@ use bravais::lattice::Lattice;
 use bravais::recon::build::{Inputs, SamplerVisitor, dispatch};
 use bravais::recon::simd::{F8, P8};
 use bravais::recon::{FilterKind, GradientMethod, Sampler};
-use bravais::volume::synth::{Signal, cube_geometry, sample_cube, sample_fn};
+use bravais::volume::synth::{Signal, sample_cube, sample_fn};
 use bravais::volume::{Layout, Volume};
 use glam::Vec3;
 

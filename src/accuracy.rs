@@ -5,7 +5,9 @@
 //! `h_cc = 2/N^(1/3)`, coset-0 origin at `(−1,−1,−1)`), evaluate the filter at `M` uniform random
 //! points of `[−0.9, 0.9]³` (a margin that keeps boundary clamping out of the error), and report
 //! `RMSE = √(mean (f − g)²)`, the maximum error, and the mean time of one evaluation on one
-//! thread (the timed loop evaluates the filter only, never the exact signal).
+//! thread (the timed loop evaluates the filter only, never the exact signal): by default through
+//! the 8-lane SIMD kernel on packets of 8 consecutive probe points, or the scalar reference.
+//! The error is measured on whichever path was timed.
 
 use std::time::Instant;
 
@@ -14,6 +16,7 @@ use serde::Serialize;
 
 use crate::lattice::Lattice;
 use crate::recon::build::{Inputs, ReconError, SamplerVisitor, dispatch};
+use crate::recon::simd::{LANES, P8};
 use crate::recon::{FilterKind, GradientMethod, Sampler};
 use crate::volume::Layout;
 use crate::volume::synth::{self, Signal};
@@ -35,6 +38,8 @@ pub struct AccuracyReport {
     pub rmse: f64,
     pub max_error: f64,
     pub ns_per_sample: f64,
+    /// `simd` (8-lane packets, the renderer's path) or `scalar` (the reference).
+    pub path: &'static str,
 }
 
 /// SplitMix64: a small, well-mixed deterministic generator for reproducible probe points.
@@ -56,21 +61,34 @@ impl SplitMix64 {
     }
 }
 
-struct Timed<'a>(&'a [Vec3]);
+struct Timed<'a> {
+    points: &'a [Vec3],
+    scalar: bool,
+}
 
 impl SamplerVisitor for Timed<'_> {
     type Output = (Vec<f32>, f64);
     fn visit<S: Sampler>(self, s: &S) -> Self::Output {
-        let mut out = vec![0.0f32; self.0.len()];
+        let pts = self.points;
+        let mut out = vec![0.0f32; pts.len()];
         // one warm-up pass over a slice, so page faults are not timed
-        for (o, p) in out.iter_mut().zip(self.0).take(1000) {
+        for (o, p) in out.iter_mut().zip(pts).take(1000) {
             *o = s.value(*p);
         }
         let t = Instant::now();
-        for (o, p) in out.iter_mut().zip(self.0) {
-            *o = std::hint::black_box(s.value(std::hint::black_box(*p)));
+        if self.scalar {
+            for (o, p) in out.iter_mut().zip(pts) {
+                *o = std::hint::black_box(s.value(std::hint::black_box(*p)));
+            }
+        } else {
+            // 8-lane packets of consecutive probe points; a short tail is padded with its last point
+            for (o, p) in out.chunks_mut(LANES).zip(pts.chunks(LANES)) {
+                let lanes: [Vec3; LANES] = std::array::from_fn(|i| p[i.min(p.len() - 1)]);
+                let v = s.value8(std::hint::black_box(&P8::from_points(&lanes)));
+                o.copy_from_slice(&v.to_array()[..o.len()]);
+            }
         }
-        let ns = t.elapsed().as_nanos() as f64 / self.0.len().max(1) as f64;
+        let ns = t.elapsed().as_nanos() as f64 / pts.len().max(1) as f64;
         (out, ns)
     }
 }
@@ -83,6 +101,7 @@ pub fn measure(
     samples: usize,
     points: usize,
     seed: u64,
+    scalar: bool,
 ) -> Result<AccuracyReport, ReconError> {
     crate::recon::build::check(filter, lattice, true)?;
     let vol = synth::sample_cube(signal, lattice, samples, Layout::Separate)
@@ -99,7 +118,15 @@ pub fn measure(
         signal: Some(signal),
         gradients: None,
     };
-    let (vals, ns) = dispatch(&inputs, filter, GradientMethod::Filter, Timed(&pts))?;
+    let (vals, ns) = dispatch(
+        &inputs,
+        filter,
+        GradientMethod::Filter,
+        Timed {
+            points: &pts,
+            scalar,
+        },
+    )?;
     let mut se = 0.0f64;
     let mut max_error = 0.0f64;
     for (p, v) in pts.iter().zip(&vals) {
@@ -120,5 +147,6 @@ pub fn measure(
         rmse: (se / points.max(1) as f64).sqrt(),
         max_error,
         ns_per_sample: ns,
+        path: if scalar { "scalar" } else { "simd" },
     })
 }

@@ -18,6 +18,7 @@
 pub mod accuracy;
 pub mod lattice;
 pub mod pipeline;
+pub mod profile;
 pub mod recon;
 pub mod render;
 pub mod scene;

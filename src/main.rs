@@ -33,9 +33,20 @@ enum Command {
     Accuracy(AccuracyArgs),
     /// Describe a volume file.
     Info(InfoArgs),
+    /// Where a scene's frame time goes: per-sample costs, stage shares, skipping, threads.
+    Profile(Box<ProfileArgs>),
 }
 
 #[derive(Args)]
+struct ProfileArgs {
+    #[command(flatten)]
+    render: RenderArgs,
+    /// Timed frames per thread count (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    runs: usize,
+}
+
+#[derive(Args, Clone)]
 struct RenderArgs {
     /// Scene file (TOML); without it the embedded default scene renders.
     scene: Option<PathBuf>,
@@ -136,6 +147,9 @@ struct AccuracyArgs {
     /// Seed of the probe points.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Time (and measure) the scalar reference instead of the SIMD path.
+    #[arg(long)]
+    scalar: bool,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -164,12 +178,31 @@ fn parse_size(s: &str) -> Result<[u32; 2], String> {
 
 type CliResult<T> = Result<T, Box<dyn std::error::Error>>;
 
+/// bravais is built for x86-64-v3 (AVX2 + FMA, `.cargo/config.toml`); say so instead of dying on
+/// an illegal instruction on an older CPU.
+fn check_cpu() -> Result<(), String> {
+    #[cfg(target_arch = "x86_64")]
+    if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
+        return Err(
+            "this CPU lacks AVX2/FMA, which this build of bravais requires (x86-64-v3); \
+             rebuild with RUSTFLAGS=\"-C target-cpu=native\" cargo build --release"
+                .into(),
+        );
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
+    if let Err(e) = check_cpu() {
+        eprintln!("bravais: error: {e}");
+        return ExitCode::from(2);
+    }
     let cli = Cli::parse();
     let r = match cli.command {
         Command::Render(a) => render(*a),
         Command::Accuracy(a) => accuracy_cmd(a),
         Command::Info(a) => info(a),
+        Command::Profile(a) => profile_cmd(*a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -181,6 +214,13 @@ fn main() -> ExitCode {
 }
 
 fn render(a: RenderArgs) -> CliResult<()> {
+    let scene = build_scene(&a)?;
+    render_scene(scene, &a)
+}
+
+/// The scene file (or the default) with the command line's overrides applied.
+fn build_scene(a: &RenderArgs) -> CliResult<Scene> {
+    let a = a.clone();
     let mut scene = match &a.scene {
         Some(p) => Scene::read(p)?,
         None => Scene::default_scene(),
@@ -241,7 +281,10 @@ fn render(a: RenderArgs) -> CliResult<()> {
     set!(c.projection, a.projection);
     set!(c.roll, a.roll);
     set!(scene.lighting.shading, a.shading);
+    Ok(scene)
+}
 
+fn render_scene(scene: Scene, a: &RenderArgs) -> CliResult<()> {
     let threads = a.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -295,6 +338,62 @@ fn render(a: RenderArgs) -> CliResult<()> {
     Ok(())
 }
 
+fn profile_cmd(a: ProfileArgs) -> CliResult<()> {
+    if !(1..=100).contains(&a.runs) {
+        return Err(format!("--runs {} is out of range (1 to 100)", a.runs).into());
+    }
+    let scene = build_scene(&a.render)?;
+    let mut plan = scene.plan()?;
+    let p = bravais::profile::profile(&mut plan, a.runs);
+    if a.render.json {
+        println!("{}", serde_json::to_string(&p)?);
+        return Ok(());
+    }
+    println!(
+        "{}x{} {} {} ({} gradients) on {}; effects: {}",
+        p.width,
+        p.height,
+        p.mode,
+        p.filter,
+        p.gradient,
+        p.lattice,
+        p.effects.join(", ")
+    );
+    println!(
+        "  frame        {:.2} ms on 1 thread, {:.2} ms on 2 threads ({:.2}x)",
+        p.ms_1_thread, p.ms_2_threads, p.speedup_2_threads
+    );
+    println!(
+        "  rays         {} ({:.1} samples per ray)",
+        p.rays, p.samples_per_ray
+    );
+    println!(
+        "  samples      {} reconstructed, {} skipped by empty-space skipping ({:.1} %)",
+        p.samples,
+        p.skipped_samples,
+        100.0 * p.skipped_fraction
+    );
+    println!(
+        "  termination  {} rays stopped early, saving {} samples ({:.1} %)",
+        p.early_terminated_rays,
+        p.ert_saved_samples,
+        100.0 * p.ert_saved_fraction
+    );
+    println!("  gradients    {}", p.gradient_evals);
+    println!(
+        "  cost         {:.2} ns/sample, {:.2} ns/gradient, {:.2} ns/shade (8-lane packets along rays)",
+        p.ns_per_sample, p.ns_per_gradient, p.ns_per_shade
+    );
+    println!(
+        "  1-thread time: sampling {:.0} %, gradients {:.0} %, shading {:.0} %, marching/transfer/compositing {:.0} %",
+        100.0 * p.share_sampling,
+        100.0 * p.share_gradients,
+        100.0 * p.share_shading,
+        100.0 * p.share_other
+    );
+    Ok(())
+}
+
 fn accuracy_cmd(a: AccuracyArgs) -> CliResult<()> {
     let signal = Signal::parse(&a.signal)?;
     let lattice: Lattice = a.lattice.parse()?;
@@ -305,7 +404,9 @@ fn accuracy_cmd(a: AccuracyArgs) -> CliResult<()> {
     if a.points == 0 || a.points > 100_000_000 {
         return Err(format!("--points {} is out of range (1 to 100000000)", a.points).into());
     }
-    let rep = accuracy::measure(signal, lattice, filter, a.samples, a.points, a.seed)?;
+    let rep = accuracy::measure(
+        signal, lattice, filter, a.samples, a.points, a.seed, a.scalar,
+    )?;
     if a.json {
         println!("{}", serde_json::to_string(&rep)?);
     } else {

@@ -288,13 +288,10 @@ impl Scene {
         let l = label.as_str();
         let v = &self.volume;
         let r = &self.render;
-        let layout = parse_with(
-            l,
-            "volume.layout",
-            v.layout.as_deref(),
-            Layout::Separate,
-            str::parse,
-        )?;
+        let layout: Option<Layout> =
+            parse_with(l, "volume.layout", v.layout.as_deref(), None, |s| {
+                s.parse().map(Some)
+            })?;
         let normalize = parse_with(
             l,
             "volume.normalize",
@@ -351,6 +348,7 @@ impl Scene {
                 if v.lattice.is_some() || v.samples.is_some() {
                     return Err(invalid("volume: lattice and samples apply to synthetic signals; a file brings its own lattice".into()));
                 }
+                let layout = layout.unwrap_or(Layout::default_for(Lattice::Cc));
                 let vol = io::load(&path, &LoadOptions { normalize, layout })?;
                 (vol, None)
             }
@@ -370,7 +368,12 @@ impl Scene {
                     )));
                 }
                 (
-                    synth::sample_cube(signal, lattice, samples, layout)?,
+                    synth::sample_cube(
+                        signal,
+                        lattice,
+                        samples,
+                        layout.unwrap_or(Layout::default_for(lattice)),
+                    )?,
                     Some(signal),
                 )
             }

@@ -128,12 +128,16 @@ fn skipping_and_termination_do_not_change_the_image() {
                     "{lattice} {filter} {mode} {signal}: skipping changes the image by {d}/255"
                 );
                 // Skipping replaces samples, never adds any: together they are the plain count
-                // (DVR, where every sample of every ray is visited without termination).
+                // (DVR visits every sample of every ray; a ray that reaches full opacity stops
+                // inside a packet, whose 8 evaluated lanes are counted, and packets start at
+                // other samples when skipping, so each such ray may differ by up to 7).
                 if mode == "dvr" {
-                    assert_eq!(
-                        a.stats.samples,
-                        b.stats.samples + b.stats.skipped_samples,
-                        "{lattice} {filter} {signal}"
+                    let with_skip = b.stats.samples + b.stats.skipped_samples;
+                    let slack = 7 * a.stats.early_terminated.max(b.stats.early_terminated);
+                    assert!(
+                        a.stats.samples.abs_diff(with_skip) <= slack,
+                        "{lattice} {filter} {signal}: {} plain vs {with_skip} with skipping",
+                        a.stats.samples
                     );
                     if signal == "sphere" {
                         assert!(

@@ -146,7 +146,7 @@ fn boundary_points(vol: &Volume, rng: &mut Rng, count: usize) -> Vec<Vec3> {
             }
         }
     }
-    while out.len() % 8 != 0 {
+    while !out.len().is_multiple_of(8) {
         out.push(world(vol, [0.0; 3]));
     }
     out
@@ -160,7 +160,7 @@ fn far_points(vol: &Volume, rng: &mut Rng) -> Vec<Vec3> {
         v.push(Vec3::splat(s));
         v.push(Vec3::new(s, 0.0, -s));
     }
-    while v.len() % 8 != 0 {
+    while !v.len().is_multiple_of(8) {
         v.push(Vec3::ZERO);
     }
     v
@@ -172,7 +172,7 @@ fn close(a: f32, b: f32, tol: f32) -> bool {
 
 /// Compares one filter's packet paths with its scalar paths on `pts` (a multiple of 8).
 fn check_field(what: &str, f: &dyn Field, pts: &[Vec3], gradients: bool) {
-    assert_eq!(pts.len() % 8, 0);
+    assert!(pts.len().is_multiple_of(8));
     let mut worst_v = 0.0f32;
     let mut worst_g = 0.0f32;
     for chunk in pts.chunks_exact(8) {
@@ -369,7 +369,7 @@ fn round_is_half_away_from_zero() {
         bits = b;
     }
     xs.retain(|x| !x.is_nan());
-    while xs.len() % 8 != 0 {
+    while !xs.len().is_multiple_of(8) {
         xs.push(0.0);
     }
     for c in xs.chunks_exact(8) {

@@ -216,6 +216,34 @@ impl<const SHADE: bool> Integrator for Dvr<'_, SHADE> {
 pub trait Reduction: Sync {
     /// The reduced value of `values`, as `f32` (meaningless for no values; callers check).
     fn reduce(values: impl Iterator<Item = f32>) -> f32;
+    /// The reduction of 8-lane packets (`lanes` live lanes in the last one): by default the
+    /// lanes in ray order through [`Reduction::reduce`].
+    #[inline]
+    fn reduce_packets(packets: impl Iterator<Item = (F8, usize)>) -> f32 {
+        Self::reduce(packets.flat_map(|(v, lanes)| v.to_array().into_iter().take(lanes)))
+    }
+}
+
+/// Max and min are exact in any order (the samples are finite), so they reduce lane-wise in
+/// registers, with dead lanes set to the identity, and once across lanes at the end.
+macro_rules! lanewise_extremum {
+    ($ty:ty, $identity:expr, $op:ident) => {
+        impl Reduction for $ty {
+            #[inline]
+            fn reduce(values: impl Iterator<Item = f32>) -> f32 {
+                values.fold($identity, f32::$op)
+            }
+            #[inline]
+            fn reduce_packets(packets: impl Iterator<Item = (F8, usize)>) -> f32 {
+                let lane = F8::new([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+                let acc = packets.fold(F8::splat($identity), |acc, (v, lanes)| {
+                    let live = lane.simd_lt(F8::splat(lanes as f32));
+                    acc.$op(live.select(v, F8::splat($identity)))
+                });
+                acc.to_array().into_iter().fold($identity, f32::$op)
+            }
+        }
+    };
 }
 
 /// Maximum: `max_i f(t_i)`.
@@ -225,19 +253,8 @@ pub struct Min;
 /// Mean: `(1/n) Σ_i f(t_i)`, summed in `f64`.
 pub struct Mean;
 
-impl Reduction for Max {
-    #[inline]
-    fn reduce(values: impl Iterator<Item = f32>) -> f32 {
-        values.fold(f32::NEG_INFINITY, f32::max)
-    }
-}
-
-impl Reduction for Min {
-    #[inline]
-    fn reduce(values: impl Iterator<Item = f32>) -> f32 {
-        values.fold(f32::INFINITY, f32::min)
-    }
-}
+lanewise_extremum!(Max, f32::NEG_INFINITY, max);
+lanewise_extremum!(Min, f32::INFINITY, min);
 
 impl Reduction for Mean {
     #[inline]

@@ -23,7 +23,7 @@ use super::shade::Phong;
 use super::skip::{ABOVE, BELOW, EMPTY, SkipGrid};
 use super::transfer::TransferFunction;
 use crate::recon::Sampler;
-use crate::recon::simd::LANES;
+use crate::recon::simd::{F8, LANES};
 
 /// Lanes of a packet at `i0` that are real samples of a segment with `n` samples.
 #[inline(always)]
@@ -47,56 +47,103 @@ pub struct DvrPacket<'a, const SHADE: bool, const SKIP: bool> {
     pub skip: Option<&'a SkipGrid>,
 }
 
-impl<const SHADE: bool, const SKIP: bool> Integrator for DvrPacket<'_, SHADE, SKIP> {
-    #[inline]
-    fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
-        let n = seg.count();
-        let to_eye = seg.to_eye();
-        let mut color = Vec3::ZERO;
-        let mut transmittance = 1.0f32;
-        let mut i0 = 0;
-        while i0 < n {
-            let lanes = live(n, i0);
-            let (_, p) = seg.packet(i0);
-            i0 += LANES as u32;
-            if SKIP && all_in(self.skip.expect("SKIP needs a grid"), &p, lanes, EMPTY) {
-                stats.skipped_samples += lanes as u64;
-                continue;
-            }
-            stats.samples += lanes as u64;
-            let [r, g, b, a] = self.transfer.eval8(sampler.value8(&p));
-            let a = self.opacity.apply8(a);
-            let alpha = a.to_array();
-            if !alpha[..lanes].iter().any(|&x| x > 0.0) {
-                continue;
-            }
-            let [r, g, b] = if SHADE {
-                stats.gradient_evals += lanes as u64;
-                self.phong
-                    .headlight8([r, g, b], &sampler.gradient8(&p), to_eye)
-            } else {
-                [r, g, b]
-            };
-            let (r, g, b) = (r.to_array(), g.to_array(), b.to_array());
-            for l in 0..lanes {
-                let a = alpha[l];
-                if a > 0.0 {
-                    color += Vec3::new(r[l], g[l], b[l]) * (transmittance * a);
-                    transmittance *= 1.0 - a;
-                    if 1.0 - transmittance >= self.termination {
-                        stats.early_terminated += 1;
-                        return Radiance {
-                            color,
-                            transmittance,
-                        };
-                    }
+impl<const SHADE: bool, const SKIP: bool> DvrPacket<'_, SHADE, SKIP> {
+    /// Composites the packet at `i0`; `true` when the ray terminated.
+    #[inline(always)]
+    fn packet<S: Sampler>(
+        &self,
+        sampler: &S,
+        seg: &Segment,
+        i0: u32,
+        lanes: usize,
+        acc: &mut Radiance,
+        stats: &mut Stats,
+    ) -> bool {
+        let (_, p) = seg.packet(i0);
+        stats.samples += lanes as u64;
+        let v = sampler.value8(&p);
+        // Opacity first: a packet with no opaque lane needs no colour, correction or gradient.
+        if !self.transfer.alpha8(v).simd_gt(F8::ZERO).any() {
+            return false;
+        }
+        let [r, g, b, a] = self.transfer.eval8(v);
+        let alpha = self.opacity.apply8(a).to_array();
+        if !alpha[..lanes].iter().any(|&x| x > 0.0) {
+            return false;
+        }
+        let [r, g, b] = if SHADE {
+            stats.gradient_evals += lanes as u64;
+            self.phong
+                .headlight8([r, g, b], &sampler.gradient8(&p), seg.to_eye())
+        } else {
+            [r, g, b]
+        };
+        let (r, g, b) = (r.to_array(), g.to_array(), b.to_array());
+        for l in 0..lanes {
+            let a = alpha[l];
+            if a > 0.0 {
+                acc.color += Vec3::new(r[l], g[l], b[l]) * (acc.transmittance * a);
+                acc.transmittance *= 1.0 - a;
+                if 1.0 - acc.transmittance >= self.termination {
+                    stats.early_terminated += 1;
+                    return true;
                 }
             }
         }
-        Radiance {
-            color,
-            transmittance,
+        false
+    }
+}
+
+impl<const SHADE: bool, const SKIP: bool> Integrator for DvrPacket<'_, SHADE, SKIP> {
+    /// Without skipping, every packet in ray order. With skipping, the ray walks the macrocells
+    /// it crosses: from sample `i`, the cell containing it and the parameter where the ray leaves
+    /// that cell give the run of samples inside; an empty cell's run is skipped whole, any other
+    /// run is composited packet by packet (a packet that runs past the cell is simply evaluated).
+    #[inline]
+    fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
+        let n = seg.count();
+        let mut acc = Radiance {
+            color: Vec3::ZERO,
+            transmittance: 1.0,
+        };
+        let mut i0 = 0;
+        if !SKIP {
+            while i0 < n {
+                if self.packet(sampler, seg, i0, live(n, i0), &mut acc, stats) {
+                    break;
+                }
+                i0 += LANES as u32;
+            }
+            return acc;
         }
+        let grid = self.skip.expect("SKIP needs a grid");
+        let inv_dir = seg.ray.dir.recip();
+        let inv_step = 1.0 / seg.step;
+        while i0 < n {
+            let (class, t_exit) = grid.cell_exit(&seg.ray, inv_dir, seg.t(i0));
+            // first sample index at or past the exit, rounded down so that no sample beyond
+            // the cell (bar rounding, which the margin covers) is counted inside; at least one
+            let run = ((t_exit - seg.t_near) * inv_step - seg.offset).floor();
+            let end = if run.is_finite() && run > i0 as f32 {
+                (run as u32).min(n)
+            } else {
+                i0 + 1
+            }
+            .max(i0 + 1)
+            .min(n);
+            if class == EMPTY {
+                stats.skipped_samples += (end - i0) as u64;
+                i0 = end;
+                continue;
+            }
+            while i0 < end {
+                if self.packet(sampler, seg, i0, live(n, i0), &mut acc, stats) {
+                    return acc;
+                }
+                i0 += LANES as u32;
+            }
+        }
+        acc
     }
 }
 
@@ -206,18 +253,10 @@ impl<R: Reduction> Integrator for ProjectPacket<'_, R> {
             return Radiance::EMPTY;
         }
         stats.samples += n as u64;
-        let mut i0 = 0;
-        let values = std::iter::from_fn(|| {
-            if i0 >= n {
-                return None;
-            }
-            let lanes = live(n, i0);
-            let v = sampler.value8(&seg.packet(i0).1).to_array();
-            i0 += LANES as u32;
-            Some(v.into_iter().take(lanes))
-        })
-        .flatten();
-        let v = R::reduce(values);
+        let packets = (0..n)
+            .step_by(LANES)
+            .map(|i0| (sampler.value8(&seg.packet(i0).1), live(n, i0)));
+        let v = R::reduce_packets(packets);
         let rgba = self.transfer.eval_vec(v);
         Radiance::straight(rgba.truncate(), rgba.w)
     }

@@ -33,6 +33,7 @@ pub const ABOVE: u8 = 3;
 #[derive(Clone, Debug)]
 pub struct SkipGrid {
     origin: Vec3,
+    cell: Vec3,
     inv_cell: Vec3,
     dims: [i32; 3],
     class: Vec<u8>,
@@ -42,6 +43,7 @@ impl SkipGrid {
     fn with(origin: Vec3, cell: Vec3, dims: [u32; 3], class: Vec<u8>) -> SkipGrid {
         SkipGrid {
             origin,
+            cell,
             inv_cell: cell.recip(),
             dims: dims.map(|d| d as i32),
             class,
@@ -118,12 +120,36 @@ impl SkipGrid {
     pub fn class_at(&self, p: Vec3) -> u8 {
         self.classes(&P8::splat(p))[0]
     }
+
+    /// The class of the cell containing `ray.at(t)`, and the ray parameter at which the ray
+    /// leaves that cell (the nearest far face of the cell's slabs; `+∞` along an axis the ray
+    /// does not move on). Points rounded just past the exit are still covered by the cell's
+    /// range: the ranges include a margin of 2 index units around every cell.
+    #[inline]
+    pub fn cell_exit(&self, ray: &super::Ray, inv_dir: Vec3, t: f32) -> (u8, f32) {
+        let p = ray.at(t);
+        let c = ((p - self.origin) * self.inv_cell)
+            .floor()
+            .as_ivec3()
+            .clamp(glam::IVec3::ZERO, glam::IVec3::from(self.dims) - 1);
+        let lin = c.x + self.dims[0] * (c.y + self.dims[1] * c.z);
+        let lo = self.origin + c.as_vec3() * self.cell;
+        let far = Vec3::select(ray.dir.cmpgt(Vec3::ZERO), lo + self.cell, lo);
+        // an axis the ray does not move along never ends the cell
+        let t_axis = Vec3::select(
+            ray.dir.cmpne(Vec3::ZERO),
+            (far - ray.origin) * inv_dir,
+            Vec3::INFINITY,
+        );
+        let exit = t_axis.x.min(t_axis.y).min(t_axis.z);
+        (self.class[lin as usize], exit)
+    }
 }
 
 /// Whether the piecewise-linear opacity of `tf` is zero on all of `[lo, hi]`.
 pub fn transparent_on(tf: &TransferFunction, lo: f32, hi: f32) -> bool {
-    if !(lo <= hi) {
-        return false;
+    if lo.partial_cmp(&hi).is_none_or(|o| o.is_gt()) {
+        return false; // empty or NaN range
     }
     tf.eval(lo)[3] == 0.0
         && tf.eval(hi)[3] == 0.0

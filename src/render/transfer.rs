@@ -127,32 +127,48 @@ impl TransferFunction {
 }
 
 impl TransferFunction {
-    /// [`TransferFunction::eval`] on 8 values, as `[r, g, b, a]` lanes, with exactly the scalar
-    /// arithmetic: segment `k` is taken where `x_k ≤ v` (later segments override earlier ones,
-    /// so a zero-width step is never interpolated), then `c_k (1 − s) + c_{k+1} s`.
+    /// [`TransferFunction::eval`] on 8 values, as `[r, g, b, a]` lanes: segment `k` is taken
+    /// where `x_k ≤ v` (later segments override earlier ones, so a zero-width step is never
+    /// interpolated), then `c_k (1 − s) + c_{k+1} s` with `s = (v − x_k)·(1/(x_{k+1} − x_k))`
+    /// (a reciprocal instead of the scalar division: within an ulp of it).
     #[inline]
     pub fn eval8(&self, v: F8) -> [F8; 4] {
+        self.eval8_channels::<4>(v)
+    }
+
+    /// The opacity channel alone of [`TransferFunction::eval8`].
+    #[inline]
+    pub fn alpha8(&self, v: F8) -> F8 {
+        self.eval8_channels::<1>(v)[0]
+    }
+
+    /// The first `N` of the channels `a, r, g, b`… in `[r, g, b, a]` order when `N = 4`, or
+    /// just alpha when `N = 1`.
+    #[inline(always)]
+    fn eval8_channels<const N: usize>(&self, v: F8) -> [F8; N] {
+        let channel = |c: usize| if N == 1 { 3 } else { c };
         let pts = &self.points;
         let Some(first) = pts.first() else {
-            return [F8::ZERO; 4];
+            return [F8::ZERO; N];
         };
-        let mut out = first.rgba.map(F8::splat);
+        let mut out: [F8; N] = std::array::from_fn(|c| F8::splat(first.rgba[channel(c)]));
         for (k, a) in pts.iter().enumerate() {
             let take = v.simd_ge(F8::splat(a.value));
             if !take.any() {
                 break; // values are sorted: no later point is ≤ v either
             }
-            let c = match pts.get(k + 1) {
-                None => a.rgba.map(F8::splat),
+            let c: [F8; N] = match pts.get(k + 1) {
+                None => std::array::from_fn(|c| F8::splat(a.rgba[channel(c)])),
                 Some(b) => {
-                    let s = (v - F8::splat(a.value)) / F8::splat(b.value - a.value);
+                    let s = (v - F8::splat(a.value)) * F8::splat(1.0 / (b.value - a.value));
                     let one_minus = F8::ONE - s;
-                    std::array::from_fn(|i| {
-                        F8::splat(a.rgba[i]) * one_minus + F8::splat(b.rgba[i]) * s
+                    std::array::from_fn(|c| {
+                        F8::splat(a.rgba[channel(c)]) * one_minus
+                            + F8::splat(b.rgba[channel(c)]) * s
                     })
                 }
             };
-            for i in 0..4 {
+            for i in 0..N {
                 out[i] = take.select(c[i], out[i]);
             }
         }

@@ -41,6 +41,18 @@ pub enum Layout {
     Interleaved,
 }
 
+impl Layout {
+    /// The storage a scene gets when it names none, by measurement (`benches/layouts.sh`,
+    /// BENCHMARKS.md): interleaved for FCC, whose DC-spline reads all four cosets at nearby
+    /// indices; separate otherwise (no difference beyond noise on BCC; CC has one coset).
+    pub fn default_for(lattice: Lattice) -> Layout {
+        match lattice {
+            Lattice::Fcc => Layout::Interleaved,
+            Lattice::Cc | Lattice::Bcc => Layout::Separate,
+        }
+    }
+}
+
 impl std::str::FromStr for Layout {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {

@@ -1,0 +1,239 @@
+//! `bravais profile`: where one scene's frame time goes.
+//!
+//! Method (all on this machine, in one run):
+//! 1. The frame is rendered on a 1-thread and a 2-thread pool (median of `runs` each), giving
+//!    ms per frame and the 2-thread speed-up, and the work counters: samples reconstructed,
+//!    samples skipped by empty-space skipping, gradients, rays stopped early.
+//! 2. The same frame with early termination off (threshold 1.0) counts the samples that early
+//!    termination saved.
+//! 3. The scene's own sampler is timed in isolation on the 8-sample packets of the scene's own
+//!    camera rays (a grid of pixels spread over the image, each ray's packets in order, as the
+//!    renderer visits them, skipped or not): ns per value, ns per gradient. Blinn–Phong on 8
+//!    lanes is timed on a fixed packet.
+//! 4. The frame is rendered once more without shading: the same samples (termination and
+//!    skipping depend on opacity only), no gradients. The 1-thread frame time is split into
+//!    gradients + shading (the shaded minus the unshaded frame, divided in the ratio of their
+//!    isolated costs), sampling (`samples × ns/value`, at most the unshaded frame), and the rest
+//!    (marching, skipping tests, transfer function, compositing, tiles, film).
+
+use std::time::Instant;
+
+use glam::Vec3;
+use serde::Serialize;
+
+use crate::pipeline::{self, Frame};
+use crate::recon::Sampler;
+use crate::recon::build::{Inputs, SamplerVisitor, dispatch};
+use crate::recon::simd::{F8, P8};
+use crate::render::{self, Domain, RenderSettings, Stats};
+use crate::scene::Plan;
+
+/// The measured profile of one scene.
+#[derive(Clone, Debug, Serialize)]
+pub struct Profile {
+    pub lattice: String,
+    pub filter: String,
+    pub gradient: String,
+    pub mode: String,
+    pub width: u32,
+    pub height: u32,
+    pub effects: Vec<&'static str>,
+    pub ms_1_thread: f64,
+    pub ms_2_threads: f64,
+    pub speedup_2_threads: f64,
+    pub rays: u64,
+    pub samples: u64,
+    pub samples_per_ray: f64,
+    pub skipped_samples: u64,
+    /// Skipped / (reconstructed + skipped).
+    pub skipped_fraction: f64,
+    pub gradient_evals: u64,
+    pub early_terminated_rays: u64,
+    /// Samples early termination saved (reconstructed or skipped without it, minus with it).
+    pub ert_saved_samples: u64,
+    /// Saved / march samples without early termination.
+    pub ert_saved_fraction: f64,
+    pub ns_per_sample: f64,
+    pub ns_per_gradient: f64,
+    pub ns_per_shade: f64,
+    /// Shares of the 1-thread frame time.
+    pub share_sampling: f64,
+    pub share_gradients: f64,
+    pub share_shading: f64,
+    pub share_other: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn frames(plan: &Plan, threads: usize, runs: usize) -> (f64, Stats) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a rayon pool");
+    let mut ms = Vec::new();
+    let mut stats = Stats::default();
+    pool.install(|| {
+        let _warm: Frame = pipeline::render_plan(plan);
+        for _ in 0..runs.max(1) {
+            let f = pipeline::render_plan(plan);
+            ms.push(f.ms);
+            stats = f.stats;
+        }
+    });
+    (median(ms), stats)
+}
+
+/// Times the sampler on the packets of the scene's own camera rays.
+struct Probe<'a> {
+    domain: &'a Domain,
+    settings: &'a RenderSettings,
+}
+
+impl SamplerVisitor for Probe<'_> {
+    type Output = (f64, f64);
+    fn visit<S: Sampler>(self, s: &S) -> (f64, f64) {
+        let packets = camera_packets(self.domain, self.settings, 100_000);
+        let time = |f: &dyn Fn(&P8) -> f32| {
+            let mut best = f64::INFINITY;
+            for _ in 0..3 {
+                let t = Instant::now();
+                let mut acc = 0.0f32;
+                for p in &packets {
+                    acc += f(std::hint::black_box(p));
+                }
+                std::hint::black_box(acc);
+                best = best.min(t.elapsed().as_nanos() as f64 / (packets.len() * 8) as f64);
+            }
+            best
+        };
+        let value = time(&|p| s.value8(p).reduce_add());
+        let grad = time(&|p| s.gradient8(p).x.reduce_add());
+        (value, grad)
+    }
+}
+
+/// Up to `n` packets of 8 consecutive samples along the scene's camera rays, ray after ray, for
+/// the pixels of a grid spread over the image (every pixel of small images), so the probe sees
+/// the renderer's access pattern and the same parts of the volume.
+pub fn camera_packets(domain: &Domain, settings: &RenderSettings, n: usize) -> Vec<P8> {
+    let view = settings
+        .camera
+        .view(domain, settings.width, settings.height);
+    let pixels = settings.width as u64 * settings.height as u64;
+    let stride = ((pixels / (n as u64 / 16).max(1)) as f64).sqrt().max(1.0) as u32;
+    let mut out = Vec::with_capacity(n);
+    for y in (0..settings.height).step_by(stride as usize) {
+        for x in (0..settings.width).step_by(stride as usize) {
+            let Some(seg) = render::pixel_segment(&view, domain, settings, x, y) else {
+                continue;
+            };
+            for i0 in (0..seg.count()).step_by(8) {
+                if out.len() == n {
+                    return out;
+                }
+                out.push(seg.packet(i0).1);
+            }
+        }
+    }
+    if out.is_empty() {
+        out.push(P8::splat(domain.center()));
+    }
+    out
+}
+
+/// Profiles `plan` (`runs` timed frames per thread count).
+pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
+    let (ms1, stats) = frames(plan, 1, runs);
+    let (ms2, _) = frames(plan, 2, runs);
+    let termination = plan.settings.termination;
+    plan.settings.termination = 1.0;
+    let (_, no_ert) = frames(plan, 1, 1);
+    plan.settings.termination = termination;
+    // The same samples without gradients and shading (early termination and skipping depend
+    // on opacity alone, so the sample set is unchanged).
+    let shading = plan.settings.shading.take();
+    let (ms_unshaded, _) = frames(plan, 1, runs);
+    plan.settings.shading = shading;
+
+    let inputs = Inputs {
+        volume: &plan.volume,
+        signal: plan.signal,
+        gradients: plan.gradients.as_ref(),
+    };
+    let (ns_value, ns_grad) = dispatch(
+        &inputs,
+        plan.filter,
+        plan.gradient,
+        Probe {
+            domain: &plan.domain,
+            settings: &plan.settings,
+        },
+    )
+    .expect("the plan checked the filter");
+    let ns_shade = {
+        let phong = plan.settings.shading.unwrap_or_default();
+        let g = P8::splat(Vec3::new(0.3, -0.5, 0.8));
+        let base = [F8::splat(0.8), F8::splat(0.6), F8::splat(0.4)];
+        let n = 200_000;
+        let t = Instant::now();
+        let mut acc = F8::ZERO;
+        for i in 0..n {
+            let eye = Vec3::new(1.0, (i & 7) as f32 * 0.1, 0.2);
+            acc += phong.headlight8(base, std::hint::black_box(&g), eye)[0];
+        }
+        std::hint::black_box(acc);
+        t.elapsed().as_nanos() as f64 / (n * 8) as f64
+    };
+
+    let visited = |s: &Stats| s.samples + s.skipped_samples;
+    let saved = visited(&no_ert).saturating_sub(visited(&stats));
+    let ns_frame = ms1 * 1e6;
+    // Gradients + shading: the measured difference between the shaded and unshaded frames,
+    // split in the ratio of their isolated costs. Sampling: samples × isolated cost, at most
+    // the unshaded frame. The rest is marching, transfer function and compositing.
+    let lit = ((ms1 - ms_unshaded) * 1e6).max(0.0);
+    let (g, sh) = (
+        stats.gradient_evals as f64 * ns_grad,
+        stats.gradient_evals as f64 * ns_shade,
+    );
+    let gradients = if g + sh > 0.0 {
+        lit * g / (g + sh)
+    } else {
+        0.0
+    };
+    let shading = lit - gradients;
+    let sampling = (stats.samples as f64 * ns_value).min(ms_unshaded * 1e6);
+    let share = |x: f64| (x / ns_frame).clamp(0.0, 1.0);
+    let (s_samp, s_grad, s_shade) = (share(sampling), share(gradients), share(shading));
+    Profile {
+        lattice: plan.volume.lattice().to_string(),
+        filter: plan.filter.name().into(),
+        gradient: plan.gradient.name().into(),
+        mode: plan.settings.mode.name().into(),
+        width: plan.settings.width,
+        height: plan.settings.height,
+        effects: plan.effects.clone(),
+        ms_1_thread: ms1,
+        ms_2_threads: ms2,
+        speedup_2_threads: ms1 / ms2,
+        rays: stats.rays,
+        samples: stats.samples,
+        samples_per_ray: stats.samples as f64 / stats.rays.max(1) as f64,
+        skipped_samples: stats.skipped_samples,
+        skipped_fraction: stats.skipped_samples as f64 / visited(&stats).max(1) as f64,
+        gradient_evals: stats.gradient_evals,
+        early_terminated_rays: stats.early_terminated,
+        ert_saved_samples: saved,
+        ert_saved_fraction: saved as f64 / visited(&no_ert).max(1) as f64,
+        ns_per_sample: ns_value,
+        ns_per_gradient: ns_grad,
+        ns_per_shade: ns_shade,
+        share_sampling: s_samp,
+        share_gradients: s_grad,
+        share_shading: s_shade,
+        share_other: (1.0 - s_samp - s_grad - s_shade).max(0.0),
+    }
+}
