@@ -30,7 +30,6 @@
 
 use glam::Vec3;
 
-use super::Field;
 use super::grid::{Grid, Grid8, at_half_units};
 use super::simd::{F8, I8, P8, mask_i};
 use crate::volume::Volume;
@@ -163,21 +162,4 @@ impl<'a> BccBoxSpline<'a> {
     }
 }
 
-impl Field for BccBoxSpline<'_> {
-    #[inline]
-    fn value(&self, p: Vec3) -> f32 {
-        self.eval(p).0
-    }
-    #[inline]
-    fn value_gradient(&self, p: Vec3) -> (f32, Vec3) {
-        self.eval(p)
-    }
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        self.eval8::<false>(p).0
-    }
-    #[inline]
-    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
-        self.eval8::<true>(p)
-    }
-}
+super::field_from_eval!(BccBoxSpline);

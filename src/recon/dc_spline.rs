@@ -16,7 +16,6 @@
 
 use glam::Vec3;
 
-use super::Field;
 use super::grid::{Grid, Grid8, at_half_units, trilinear_corners, trilinear_corners8};
 use super::simd::{self, F8, I8, P8, mask_i};
 use crate::volume::Volume;
@@ -150,24 +149,7 @@ impl<'a> BccDcSpline<'a> {
     }
 }
 
-impl Field for BccDcSpline<'_> {
-    #[inline]
-    fn value(&self, p: Vec3) -> f32 {
-        self.eval(p).0
-    }
-    #[inline]
-    fn value_gradient(&self, p: Vec3) -> (f32, Vec3) {
-        self.eval(p)
-    }
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        self.eval8::<false>(p).0
-    }
-    #[inline]
-    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
-        self.eval8::<true>(p)
-    }
-}
+super::field_from_eval!(BccDcSpline);
 
 /// FCC DC-spline (§2.3).
 ///
@@ -275,21 +257,4 @@ impl<'a> FccDcSpline<'a> {
     }
 }
 
-impl Field for FccDcSpline<'_> {
-    #[inline]
-    fn value(&self, p: Vec3) -> f32 {
-        self.eval(p).0
-    }
-    #[inline]
-    fn value_gradient(&self, p: Vec3) -> (f32, Vec3) {
-        self.eval(p)
-    }
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        self.eval8::<false>(p).0
-    }
-    #[inline]
-    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
-        self.eval8::<true>(p)
-    }
-}
+super::field_from_eval!(FccDcSpline);

@@ -13,6 +13,35 @@
 //! * [`GradientMethod::Precomputed`] — a gradient estimated on the lattice itself (CC central
 //!   differences, BCC 8-neighbour, FCC 12-neighbour, §5.2) and reconstructed with the same filter.
 
+/// Implements [`Field`] for a filter type with `eval(p) -> (f32, Vec3)` (scalar value and
+/// gradient) and `eval8::<GRAD>(p) -> (F8, P8)` (the 8-lane kernel).
+macro_rules! field_from_eval {
+    ($t:ident) => {
+        impl $crate::recon::Field for $t<'_> {
+            #[inline]
+            fn value(&self, p: glam::Vec3) -> f32 {
+                self.eval(p).0
+            }
+            #[inline]
+            fn value_gradient(&self, p: glam::Vec3) -> (f32, glam::Vec3) {
+                self.eval(p)
+            }
+            #[inline]
+            fn value8(&self, p: &$crate::recon::simd::P8) -> $crate::recon::simd::F8 {
+                self.eval8::<false>(p).0
+            }
+            #[inline]
+            fn value_gradient8(
+                &self,
+                p: &$crate::recon::simd::P8,
+            ) -> ($crate::recon::simd::F8, $crate::recon::simd::P8) {
+                self.eval8::<true>(p)
+            }
+        }
+    };
+}
+pub(crate) use field_from_eval;
+
 pub mod analytic;
 pub mod box_spline;
 pub mod build;
