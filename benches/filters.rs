@@ -10,9 +10,9 @@
 //! two settings, each with points fully random or in 8-point packets along random rays at step
 //! ½ h_cc (how the renderer calls them):
 //! * `cache`: a volume of about 64³ samples in all (1 MiB), points inside it;
-//! * `large`: 256³ samples per coset (64 MiB per coset), built from a cheap function; the points
-//!   come from a pool of 2²⁰ (4 MiB of points, touching far more volume than the L2 holds) and
-//!   each iteration takes the next 4096.
+//! * `large`: 512³ = 134 M samples on every lattice (512 MiB of `f32`), built from a cheap
+//!   function; the points come from a pool of 2²⁰ (4 MiB of points, touching far more volume
+//!   than the L2 holds) and each iteration takes the next 4096.
 //!
 //! Run: `cargo bench --bench filters`.
 
@@ -186,12 +186,14 @@ fn cache_volume(l: Lattice) -> &'static Volume {
         .get_or_init(|| sample_cube(Signal::ML, l, 64 * 64 * 64, Layout::Separate).unwrap())
 }
 
-/// Large volumes: 256³ samples per coset of a cheap function, coset spacing 2/255.
+/// Large volumes: 512³ = 134 M samples on every lattice (CC 512³, BCC 2 × 406³, FCC 4 × 323³ at
+/// the equal-density spacing) of a cheap function over [−1, 1]³.
 fn large_volume(l: Lattice) -> &'static Volume {
     static V: [OnceLock<Volume>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
     V[l as usize].get_or_init(|| {
-        let h = 2.0 / 255.0;
-        sample_fn(l, h, [-1.0; 3], [256; 3], Layout::Separate, |p| {
+        let per_coset = (512.0f64.powi(3) / l.cosets() as f64).cbrt().round() as usize;
+        let h = 2.0 / (per_coset - 1) as f64;
+        sample_fn(l, h, [-1.0; 3], [per_coset; 3], Layout::Separate, |p| {
             let s = 3.1 * p[0] + 1.7 * p[1] - 2.3 * p[2];
             s - s.floor()
         })
