@@ -88,17 +88,30 @@ pub struct Iso<const SHADE: bool> {
 impl<const SHADE: bool> Integrator for Iso<SHADE> {
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
-        let Some(hit) = first_crossing(sampler, seg, self.iso, stats) else {
-            return Radiance::EMPTY;
-        };
-        stats.iso_hits += 1;
-        let rgb = if SHADE {
-            stats.gradient_evals += 1;
-            self.phong
-                .headlight(self.color, sampler.gradient(hit.point), seg.to_eye())
-        } else {
-            self.color
-        };
-        Radiance::straight(rgb, 1.0)
+        match first_crossing(sampler, seg, self.iso, stats) {
+            Some(hit) => shade_hit::<SHADE, S>(sampler, &hit, seg, self.color, &self.phong, stats),
+            None => Radiance::EMPTY,
+        }
     }
+}
+
+/// The colour of an isosurface hit: Phong-lit `color` with one gradient evaluation when
+/// `SHADE`, flat `color` otherwise; opaque. Counts the hit (and the gradient).
+#[inline]
+pub(crate) fn shade_hit<const SHADE: bool, S: Sampler>(
+    sampler: &S,
+    hit: &Hit,
+    seg: &Segment,
+    color: Vec3,
+    phong: &Phong,
+    stats: &mut Stats,
+) -> Radiance {
+    stats.iso_hits += 1;
+    let rgb = if SHADE {
+        stats.gradient_evals += 1;
+        phong.headlight(color, sampler.gradient(hit.point), seg.to_eye())
+    } else {
+        color
+    };
+    Radiance::straight(rgb, 1.0)
 }

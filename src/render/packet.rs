@@ -17,7 +17,7 @@ use glam::Vec3;
 
 use super::Stats;
 use super::integrate::{Integrator, OpacityCorrection, Radiance, Reduction};
-use super::iso::{Hit, bisect};
+use super::iso::{Hit, bisect, shade_hit};
 use super::march::Segment;
 use super::shade::Phong;
 use super::skip::{ABOVE, BELOW, EMPTY, SkipGrid};
@@ -224,18 +224,10 @@ impl<const SHADE: bool, const SKIP: bool> IsoPacket<'_, SHADE, SKIP> {
 impl<const SHADE: bool, const SKIP: bool> Integrator for IsoPacket<'_, SHADE, SKIP> {
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
-        let Some(hit) = self.first_crossing(sampler, seg, stats) else {
-            return Radiance::EMPTY;
-        };
-        stats.iso_hits += 1;
-        let rgb = if SHADE {
-            stats.gradient_evals += 1;
-            self.phong
-                .headlight(self.color, sampler.gradient(hit.point), seg.to_eye())
-        } else {
-            self.color
-        };
-        Radiance::straight(rgb, 1.0)
+        match self.first_crossing(sampler, seg, stats) {
+            Some(hit) => shade_hit::<SHADE, S>(sampler, &hit, seg, self.color, &self.phong, stats),
+            None => Radiance::EMPTY,
+        }
     }
 }
 
