@@ -319,13 +319,14 @@ pub fn try_render_with<S: Sampler>(
     if settings.reference {
         return Ok(reference_frame(sampler, domain, settings));
     }
-    let transfer = &settings.transfer;
-    let phong = settings.shading.unwrap_or_default();
-    let opacity =
-        OpacityCorrection::new(settings.world_step(domain), settings.opacity_unit(domain));
-    let termination = settings.termination;
-    let color = Vec3::from(settings.iso_color);
-    let iso = settings.iso;
+    let Params {
+        transfer,
+        phong,
+        opacity,
+        termination,
+        color,
+        iso,
+    } = Params::of(domain, settings);
     let shade = settings.shading.is_some();
     // One monomorphised kernel per (mode, shading, skipping): no per-sample branch on any of them.
     macro_rules! dvr {
@@ -404,19 +405,46 @@ pub fn try_render_with<S: Sampler>(
     })
 }
 
+/// What every integrator is built from, derived once per frame from the settings.
+struct Params<'a> {
+    transfer: &'a TransferFunction,
+    phong: Phong,
+    opacity: OpacityCorrection,
+    termination: f32,
+    color: Vec3,
+    iso: f32,
+}
+
+impl<'a> Params<'a> {
+    fn of(domain: &Domain, settings: &'a RenderSettings) -> Params<'a> {
+        Params {
+            transfer: &settings.transfer,
+            phong: settings.shading.unwrap_or_default(),
+            opacity: OpacityCorrection::new(
+                settings.world_step(domain),
+                settings.opacity_unit(domain),
+            ),
+            termination: settings.termination,
+            color: Vec3::from(settings.iso_color),
+            iso: settings.iso,
+        }
+    }
+}
+
 /// The scalar reference integrators: one sample at a time, no skipping.
 fn reference_frame<S: Sampler>(
     sampler: &S,
     domain: &Domain,
     settings: &RenderSettings,
 ) -> (Framebuffer, Stats) {
-    let transfer = &settings.transfer;
-    let phong = settings.shading.unwrap_or_default();
-    let opacity =
-        OpacityCorrection::new(settings.world_step(domain), settings.opacity_unit(domain));
-    let termination = settings.termination;
-    let color = Vec3::from(settings.iso_color);
-    let iso = settings.iso;
+    let Params {
+        transfer,
+        phong,
+        opacity,
+        termination,
+        color,
+        iso,
+    } = Params::of(domain, settings);
     match (settings.mode, settings.shading.is_some()) {
         (Mode::Dvr, false) => frame(
             sampler,

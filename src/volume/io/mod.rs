@@ -109,6 +109,19 @@ pub enum IoError {
     },
 }
 
+impl IoError {
+    /// A failed read of `file`'s byte stream: a gzip error when the stream is compressed, a
+    /// plain read error otherwise.
+    pub(crate) fn stream(file: &str, gzip: bool, source: io::Error) -> IoError {
+        let file = file.to_string();
+        if gzip {
+            IoError::Gzip { file, source }
+        } else {
+            IoError::Read { file, source }
+        }
+    }
+}
+
 /// How [`load`] turns samples into a [`Volume`].
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct LoadOptions {
@@ -321,19 +334,7 @@ pub(crate) fn read_exact_stream<R: Read>(
     what: &str,
     gzip: bool,
 ) -> Result<Vec<u8>, IoError> {
-    let err = |source: io::Error| {
-        if gzip {
-            IoError::Gzip {
-                file: file.to_string(),
-                source,
-            }
-        } else {
-            IoError::Read {
-                file: file.to_string(),
-                source,
-            }
-        }
-    };
+    let err = |source| IoError::stream(file, gzip, source);
     let cap = need.min(cap_hint).min(MAX_SAMPLES * 8);
     let mut buf = Vec::with_capacity(usize::try_from(cap).unwrap_or(0));
     (&mut r).take(need).read_to_end(&mut buf).map_err(err)?;

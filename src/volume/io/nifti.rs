@@ -102,19 +102,7 @@ impl Hdr<'_> {
 /// Reads header and data from a stream. `max_len` bounds what the stream can hold (the file
 /// size, or the gzip expansion limit) and so the first allocation.
 fn read_from<R: Read>(mut r: R, file: &str, max_len: u64, gz: bool) -> Result<RawVolume, IoError> {
-    let stream_err = |source: io::Error| {
-        if gz {
-            IoError::Gzip {
-                file: file.to_string(),
-                source,
-            }
-        } else {
-            IoError::Read {
-                file: file.to_string(),
-                source,
-            }
-        }
-    };
+    let stream_err = |source| IoError::stream(file, gz, source);
     let bad = |field: &str, reason: String| IoError::Malformed {
         file: file.to_string(),
         place: format!("header field '{field}'"),

@@ -1036,13 +1036,8 @@ impl Source<'_> {
             Encoding::Gzip => {
                 let mut dec = MultiGzDecoder::new(r);
                 let bs = self.byte_skip.max(0) as u64;
-                let skipped =
-                    io::copy(&mut (&mut dec).take(bs), &mut io::sink()).map_err(|source| {
-                        IoError::Gzip {
-                            file: shown.to_string(),
-                            source,
-                        }
-                    })?;
+                let skipped = io::copy(&mut (&mut dec).take(bs), &mut io::sink())
+                    .map_err(|source| IoError::stream(shown, true, source))?;
                 if skipped < bs {
                     return Err(IoError::TooShort {
                         file: shown.to_string(),
