@@ -65,6 +65,9 @@ struct RenderArgs {
     /// Storage scheme: separate or interleaved.
     #[arg(long)]
     layout: Option<String>,
+    /// Brick edge in samples (power of two up to 64; 1 = linear storage).
+    #[arg(long)]
+    bricks: Option<usize>,
     /// Filter: nearest, trilinear, tricubic, dc-spline, box-spline, analytic.
     #[arg(long)]
     filter: Option<String>,
@@ -257,6 +260,7 @@ fn build_scene(a: &RenderArgs) -> CliResult<Scene> {
         };
     }
     set!(scene.volume.layout, a.layout);
+    set!(scene.volume.bricks, a.bricks);
     set!(r.filter, a.filter);
     set!(r.gradient, a.gradient);
     set!(r.mode, a.mode);
@@ -306,6 +310,7 @@ fn render_scene(scene: Scene, a: &RenderArgs) -> CliResult<()> {
             "gradient": plan.gradient.name(),
             "mode": s.mode.name(),
             "layout": plan.volume.layout(),
+            "bricks": plan.volume.brick(),
             "ms": frame.ms,
             "threads": pool.current_num_threads(),
             "rays": frame.stats.rays,
@@ -442,6 +447,7 @@ fn info(a: InfoArgs) -> CliResult<()> {
             "min": lo,
             "max": hi,
             "bytes": vol.source_bytes(),
+            "stored_bytes": vol.storage_bytes(),
             "samples": vol.sample_count(),
         });
         println!("{v}");
@@ -471,7 +477,11 @@ fn info(a: InfoArgs) -> CliResult<()> {
         println!("  spacing     {} {} {}", s[0], s[1], s[2]);
         println!("  origin      {} {} {}", o[0], o[1], o[2]);
         println!("  value range {lo} .. {hi}");
-        println!("  bytes       {}", vol.source_bytes());
+        println!(
+            "  bytes       {} ({} in memory)",
+            vol.source_bytes(),
+            vol.storage_bytes()
+        );
     }
     Ok(())
 }

@@ -64,6 +64,8 @@ pub struct VolumeSpec {
     pub samples: Option<usize>,
     /// Storage scheme: `separate` (default) or `interleaved`.
     pub layout: Option<String>,
+    /// Brick edge in samples (a power of two up to 64; 1 = linear storage, the default).
+    pub bricks: Option<usize>,
     /// Normalisation of file values: `data` (default: data min..max → 0..1) or `type`.
     pub normalize: Option<String>,
 }
@@ -376,6 +378,15 @@ impl Scene {
                     )?,
                     Some(signal),
                 )
+            }
+        };
+        let volume = match v.bricks {
+            None | Some(1) => volume,
+            Some(b) if b.is_power_of_two() && b <= 64 => volume.with_bricks(b),
+            Some(b) => {
+                return Err(invalid(format!(
+                    "volume.bricks: {b} is not a power of two from 1 to 64 (the brick edge in samples)"
+                )));
             }
         };
         let filter = filter.unwrap_or(FilterKind::default_for(volume.lattice()));

@@ -188,6 +188,48 @@ fn output_is_bit_identical_on_one_and_two_threads() {
     }
 }
 
+/// Bricked storage reads the same samples, so the image is the same bits as linear storage's,
+/// on a `u8` CT (compact samples) and on an FCC signal in interleaved storage.
+#[test]
+fn bricked_storage_draws_the_same_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cases = vec![vec![
+        "--signal",
+        "ml",
+        "--lattice",
+        "fcc",
+        "--samples",
+        "150000",
+        "--layout",
+        "interleaved",
+        "--mode",
+        "dvr",
+        "--shading",
+        "phong",
+        "--size",
+        "96x80",
+    ]];
+    let engine = repo("assets/scenes/engine-dvr.toml");
+    if shared_data("bricked_storage_draws_the_same_image").is_some() {
+        cases.push(vec![engine.as_str(), "--size", "96x96"]);
+    }
+    for (i, case) in cases.iter().enumerate() {
+        let mut bytes = Vec::new();
+        for bricks in ["1", "8"] {
+            let png = dir.path().join(format!("{i}-{bricks}.png"));
+            let mut args = vec!["render", "--bricks", bricks, "-o", png.to_str().unwrap()];
+            args.extend(case.iter().copied());
+            let out = json(&bravais(&[args.as_slice(), &["--json"]].concat()));
+            assert_eq!(out["bricks"], bricks.parse::<u32>().unwrap());
+            bytes.push(std::fs::read(&png).unwrap());
+        }
+        assert!(
+            bytes[0] == bytes[1],
+            "case {i}: bricked and linear storage differ"
+        );
+    }
+}
+
 #[test]
 fn bad_input_exits_2_with_one_clear_line_and_no_file() {
     let dir = tempfile::tempdir().unwrap();
@@ -233,6 +275,7 @@ fn bad_input_exits_2_with_one_clear_line_and_no_file() {
     fails(&["render", "--step", "0", "-o", o], &png, "step");
     fails(&["render", "--samples", "3", "-o", o], &png, "samples");
     fails(&["render", "--mode", "xray", "-o", o], &png, "xray");
+    fails(&["render", "--bricks", "6", "-o", o], &png, "bricks");
     let bad = dir.path().join("bad.nhdr");
     std::fs::write(
         &bad,

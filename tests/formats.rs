@@ -49,7 +49,7 @@ fn check(dir: &Path, e: &Expect) {
     // The default load normalises the data range to [0, 1].
     let n = io::load(&path, &LoadOptions::default()).unwrap();
     let (lo, hi) = n
-        .data()
+        .values()
         .iter()
         .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
     assert_eq!((lo, hi), (0.0, 1.0), "{}", e.file);

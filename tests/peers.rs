@@ -178,7 +178,7 @@ fn compare_with_teem(unu: &str, input: &Path, scratch: &Path) {
     assert_eq!(ours.len(), t.data.len(), "{name}: sample count");
     let mismatch = ours.iter().zip(&t.data).position(|(a, b)| a != b);
     assert_eq!(mismatch, None, "{name}: first differing sample");
-    for (i, (&v, &b)) in vol.data().iter().zip(&t.data).enumerate() {
+    for (i, (&v, &b)) in vol.values().iter().zip(&t.data).enumerate() {
         assert_eq!(v, b as f32, "{name}: normalised sample {i}");
     }
     let (lo, hi) = vol.data_range();
@@ -452,7 +452,7 @@ fn compare_with_nibabel(files: &[PathBuf], scratch: &Path) {
             meta["min"],
             meta["max"]
         );
-        for (i, (&v, &b)) in vol.data().iter().zip(&want).enumerate() {
+        for (i, (&v, &b)) in vol.values().iter().zip(&want).enumerate() {
             assert!(
                 (v as f64 - b).abs() <= 1e-6 * b.abs().max(1.0),
                 "{name}: normalised sample {i}: {v} vs {b}"

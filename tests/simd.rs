@@ -18,7 +18,7 @@ use bravais::recon::simd::{self, F8, I8, P8};
 use bravais::recon::trilinear::Trilinear;
 use bravais::recon::{Field, FilterKind, GradientMethod, Sampler};
 use bravais::volume::synth::{Signal, sample_box, sample_fn};
-use bravais::volume::{Layout, Volume, gradients};
+use bravais::volume::{Layout, Normalize, RawSamples, Volume, gradients};
 use glam::Vec3;
 
 /// Small deterministic RNG (xorshift64*), so failures reproduce.
@@ -237,6 +237,64 @@ fn packets_equal_scalar_on_random_volumes() {
     }
 }
 
+/// A volume of random 8- or 16-bit samples (stored compactly, decoded in registers), the full
+/// type range present so that the loads' masks and shifts see every bit.
+fn compact_volume(lattice: Lattice, dims: [usize; 3], layout: Layout, bits16: bool) -> Volume {
+    let mut rng = Rng(21 + bits16 as u64);
+    let n = lattice.cosets() * dims[0] * dims[1] * dims[2];
+    let top = if bits16 { 65535.0 } else { 255.0 };
+    let mut v: Vec<f64> = (0..n).map(|_| (rng.next() * top).round()).collect();
+    v[0] = 0.0;
+    v[n - 1] = top;
+    let raw = if bits16 {
+        RawSamples::I16(v.iter().map(|&x| (x - 32768.0) as i16).collect())
+    } else {
+        RawSamples::U8(v.iter().map(|&x| x as u8).collect())
+    };
+    let vol = Volume::new(
+        lattice,
+        dims,
+        [1.0; 3],
+        [0.25, -0.5, 0.125],
+        layout,
+        &raw,
+        Normalize::DataRange,
+    )
+    .unwrap();
+    assert!(vol.is_compact());
+    vol
+}
+
+#[test]
+fn packets_equal_scalar_on_compact_volumes() {
+    for l in Lattice::ALL {
+        for layout in LAYOUTS {
+            for bits16 in [false, true] {
+                check_volume(&compact_volume(l, [7, 9, 8], layout, bits16), 13);
+                check_volume(&compact_volume(l, [1, 3, 5], layout, bits16), 17);
+            }
+        }
+    }
+}
+
+/// Bricked storage (the axis terms of `Grid8` change, pair and quad loads are off), with
+/// partial bricks, on `f32` and compact samples.
+#[test]
+fn packets_equal_scalar_on_bricked_volumes() {
+    for l in Lattice::ALL {
+        for layout in LAYOUTS {
+            for brick in [2, 4, 8] {
+                let v = random_volume(l, [7, 9, 11], layout, 31).with_bricks(brick);
+                check_volume(&v, 19);
+                check_volume(
+                    &compact_volume(l, [9, 5, 6], layout, true).with_bricks(brick),
+                    23,
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn packets_equal_scalar_on_marschner_lobb() {
     for l in Lattice::ALL {
@@ -392,6 +450,45 @@ fn pair_and_quad_loads() {
         assert_eq!(hi.to_array()[l], (i + 1) as f32);
         for (j, qj) in q.iter().enumerate() {
             assert_eq!(qj.to_array()[l], (i as usize + j) as f32);
+        }
+    }
+    // Compact samples, with the top bits set so that shifts and masks are exercised.
+    let b8: Vec<u8> = (0..40).map(|v| 255 - v as u8 * 3).collect();
+    let b16: Vec<u16> = (0..40).map(|v| 65535 - v as u16 * 997).collect();
+    // SAFETY: as above.
+    let (g8, g16) = unsafe {
+        (
+            simd::gather_compact(&b8, idx),
+            simd::gather_compact(&b16, idx),
+        )
+    };
+    let (p8, p16) = unsafe {
+        (
+            simd::gather_pairs_compact(&b8, idx),
+            simd::gather_pairs_compact(&b16, idx),
+        )
+    };
+    let (q8, q16) = unsafe {
+        (
+            simd::gather_quads_compact(&b8, idx),
+            simd::gather_quads_compact(&b16, idx),
+        )
+    };
+    for (l, &i) in idx.to_array().iter().enumerate() {
+        let i = i as usize;
+        assert_eq!(g8.to_array()[l], b8[i] as f32);
+        assert_eq!(g16.to_array()[l], b16[i] as f32);
+        assert_eq!(
+            (p8.0.to_array()[l], p8.1.to_array()[l]),
+            (b8[i] as f32, b8[i + 1] as f32)
+        );
+        assert_eq!(
+            (p16.0.to_array()[l], p16.1.to_array()[l]),
+            (b16[i] as f32, b16[i + 1] as f32)
+        );
+        for j in 0..4 {
+            assert_eq!(q8[j].to_array()[l], b8[i + j] as f32, "u8 quad {j}");
+            assert_eq!(q16[j].to_array()[l], b16[i + j] as f32, "u16 quad {j}");
         }
     }
 }

@@ -10,9 +10,12 @@
 
 use glam::Vec3;
 
-use super::simd::{F8, I8, P8, gather, gather_pairs, gather_quads, mask_f};
+use super::simd::{
+    F8, I8, P8, gather, gather_compact, gather_pairs, gather_pairs_compact, gather_quads,
+    gather_quads_compact, mask_f,
+};
 use crate::lattice::{Lattice, fcc_coset_of};
-use crate::volume::{Layout, Volume};
+use crate::volume::{Layout, SampleSlice, Volume};
 
 /// Origin and spacing of a volume, in `f32` for the hot path.
 #[derive(Clone, Copy, Debug)]
@@ -143,10 +146,20 @@ pub struct CosetOff(I8);
 /// * [`Layout::Interleaved`]: `coset_stride = 1`, and the spatial strides are multiplied by the
 ///   coset count (1, 2 or 4, hence a shift for x).
 ///
-/// This is [`Volume::index`] with [`Volume::at`]'s per-axis clamp-to-edge.
+/// This is [`Volume::index`] with [`Volume::at`]'s per-axis clamp-to-edge. In bricked storage
+/// (edge `B = 2^b`, [`Volume::spatial_index`]) the axis terms become
+/// `(⌊v/B⌋ · S_A + (v mod B) · B^A) · unit` with brick strides `S_A` (`B³`, `N_x B³`,
+/// `N_x N_y B³`); x-neighbours are then not always adjacent, so the pair and quad loads are off.
+///
+/// Compact (`u8`/`u16`) samples are read natively and decoded in registers, `u·scale + bias`,
+/// the same two roundings as [`Volume::value`] (`volume::samples`). The storage type is matched
+/// once per load: the branch always goes the same way within a frame, against the eight loads it
+/// selects between.
 #[derive(Clone, Copy, Debug)]
 pub struct Grid8<'a> {
-    data: &'a [f32],
+    data: SampleSlice<'a>,
+    scale: F8,
+    bias: F8,
     origin: P8,
     inv_h: P8,
     /// `dims − 1` per axis.
@@ -154,6 +167,10 @@ pub struct Grid8<'a> {
     x_shift: u32,
     y_stride: I8,
     z_stride: I8,
+    /// `log2` of the brick edge (0: linear storage).
+    brick_shift: u32,
+    /// `B³`, `N_x B³`, `N_x N_y B³` (bricked storage only).
+    brick_stride: [I8; 3],
     coset_stride: I8,
     coset_mask: I8,
     nx: i32,
@@ -170,22 +187,31 @@ impl<'a> Grid8<'a> {
         let [nx, ny, nz] = vol.dims().map(|n| n as i32);
         let cosets = vol.lattice().cosets() as i32;
         let (unit, coset_stride) = match vol.layout() {
-            Layout::Separate => (1, nx * ny * nz),
+            Layout::Separate => (1, vol.coset_stride() as i32),
             Layout::Interleaved => (cosets, 1),
         };
+        let _ = nz;
+        let b = vol.brick().trailing_zeros();
+        let [bx, by, _] = vol.brick_dims().map(|n| n as i32);
+        let cube = 1i32 << (3 * b);
+        let (data, decode) = vol.samples();
         Grid8 {
-            data: vol.data(),
+            data,
+            scale: F8::splat(decode.scale),
+            bias: F8::splat(decode.bias),
             origin: P8::splat(g.origin),
             inv_h: P8::splat(g.inv_h),
             max: [nx - 1, ny - 1, nz - 1].map(I8::splat),
             x_shift: unit.trailing_zeros(),
             y_stride: I8::splat(unit * nx),
             z_stride: I8::splat(unit * nx * ny),
+            brick_shift: b,
+            brick_stride: [cube, bx * cube, bx * by * cube].map(I8::splat),
             coset_stride: I8::splat(coset_stride),
             coset_mask: I8::splat(cosets - 1),
             nx,
-            pairs: unit == 1 && nx >= 2,
-            quads: unit == 1 && nx >= 4,
+            pairs: unit == 1 && nx >= 2 && b == 0,
+            quads: unit == 1 && nx >= 4 && b == 0,
         }
     }
 
@@ -235,6 +261,12 @@ impl<'a> Grid8<'a> {
     #[inline(always)]
     pub fn ax<const A: usize>(&self, v: I8) -> Ax<A> {
         let v = self.clamp::<A>(v);
+        let b = self.brick_shift;
+        if b != 0 {
+            let m = I8::splat((1 << b) - 1);
+            let local = (v & m) << (A as u32 * b);
+            return Ax(((v >> b as i32) * self.brick_stride[A] + local) << self.x_shift);
+        }
         Ax(match A {
             0 => v << self.x_shift,
             1 => v * self.y_stride,
@@ -260,7 +292,20 @@ impl<'a> Grid8<'a> {
     pub fn load(&self, c: CosetOff, x: Ax<0>, y: Ax<1>, z: Ax<2>) -> F8 {
         // SAFETY: every term is a clamped index times its stride, or a coset below the coset
         // count times the coset stride, so the sum is `Volume::index` of an in-range sample.
-        unsafe { gather(self.data, (y.0 + z.0) + (c.0 + x.0)) }
+        let idx = (y.0 + z.0) + (c.0 + x.0);
+        unsafe {
+            match self.data {
+                SampleSlice::F32(d) => gather(d, idx),
+                SampleSlice::U8(d) => self.decode(gather_compact(d, idx)),
+                SampleSlice::U16(d) => self.decode(gather_compact(d, idx)),
+            }
+        }
+    }
+
+    /// Compact sample values → normalised values.
+    #[inline(always)]
+    fn decode(&self, u: F8) -> F8 {
+        u * self.scale + self.bias
     }
 
     /// Coset-0 samples at x-indices `x` and `x + 1` (each clamped to `0..n_x`, as `Volume::at`
@@ -277,7 +322,20 @@ impl<'a> Grid8<'a> {
         let start = x.max(I8::ZERO).min(I8::splat(self.nx - 2));
         // SAFETY: `start + 1 ≤ n_x − 1` and x is contiguous (`pairs`), so both elements are
         // in-range samples of the row.
-        let (lo, hi) = unsafe { gather_pairs(self.data, (y.0 + z.0) + start) };
+        let idx = (y.0 + z.0) + start;
+        let (lo, hi) = unsafe {
+            match self.data {
+                SampleSlice::F32(d) => gather_pairs(d, idx),
+                SampleSlice::U8(d) => {
+                    let (lo, hi) = gather_pairs_compact(d, idx);
+                    (self.decode(lo), self.decode(hi))
+                }
+                SampleSlice::U16(d) => {
+                    let (lo, hi) = gather_pairs_compact(d, idx);
+                    (self.decode(lo), self.decode(hi))
+                }
+            }
+        };
         let below = mask_f(x.simd_lt(I8::ZERO));
         let above = mask_f(x.simd_ge(I8::splat(self.nx - 1)));
         (above.select(hi, lo), below.select(lo, hi))
@@ -294,7 +352,14 @@ impl<'a> Grid8<'a> {
         assert!(self.quads);
         let start = self.quad_start(x);
         // SAFETY: `start + 3 ≤ n_x − 1` and x is contiguous (`quads`).
-        unsafe { gather_quads(self.data, (y.0 + z.0) + start) }
+        let idx = (y.0 + z.0) + start;
+        unsafe {
+            match self.data {
+                SampleSlice::F32(d) => gather_quads(d, idx),
+                SampleSlice::U8(d) => gather_quads_compact(d, idx).map(|u| self.decode(u)),
+                SampleSlice::U16(d) => gather_quads_compact(d, idx).map(|u| self.decode(u)),
+            }
+        }
     }
 
     /// The first x-index [`Grid8::load_x_quad`] reads for `x`.

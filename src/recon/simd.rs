@@ -218,3 +218,117 @@ pub unsafe fn gather_quads(data: &[f32], idx: I8) -> [F8; 4] {
         std::array::from_fn(|j| F8::new(q.map(|v| v[j])))
     }
 }
+
+/// Compact sample types read by the kernels and widened to `f32` in registers (ANCHORS.md §5:
+/// native `u8`/`u16` reads with in-register conversion beat `f32` copies of the volume, which
+/// move 2–4× the bytes). The result is the stored integer as `f32`; the caller applies the
+/// volume's [`crate::volume::Decode`].
+pub trait Compact: Copy {
+    /// Bits per sample (8 or 16).
+    const BITS: i32;
+    /// The sample as `i32`.
+    fn widen(self) -> i32;
+    /// `data[i] | data[i + 1] << BITS` (one unaligned load).
+    ///
+    /// # Safety
+    /// `i + 1 < data.len()`.
+    unsafe fn pair(data: &[Self], i: usize) -> i32;
+    /// `data[i..i + 4]`, packed as in [`Compact::pair`] (one unaligned load).
+    ///
+    /// # Safety
+    /// `i + 3 < data.len()`.
+    unsafe fn quad(data: &[Self], i: usize) -> u64;
+}
+
+impl Compact for u8 {
+    const BITS: i32 = 8;
+    #[inline(always)]
+    fn widen(self) -> i32 {
+        self as i32
+    }
+    #[inline(always)]
+    unsafe fn pair(data: &[u8], i: usize) -> i32 {
+        // SAFETY: the caller guarantees `i + 1 < len`.
+        u16::from_le(unsafe { (data.as_ptr().add(i) as *const u16).read_unaligned() }) as i32
+    }
+    #[inline(always)]
+    unsafe fn quad(data: &[u8], i: usize) -> u64 {
+        // SAFETY: the caller guarantees `i + 3 < len`.
+        u32::from_le(unsafe { (data.as_ptr().add(i) as *const u32).read_unaligned() }) as u64
+    }
+}
+
+impl Compact for u16 {
+    const BITS: i32 = 16;
+    #[inline(always)]
+    fn widen(self) -> i32 {
+        self as i32
+    }
+    #[inline(always)]
+    unsafe fn pair(data: &[u16], i: usize) -> i32 {
+        // SAFETY: the caller guarantees `i + 1 < len`.
+        u32::from_le(unsafe { (data.as_ptr().add(i) as *const u32).read_unaligned() }) as i32
+    }
+    #[inline(always)]
+    unsafe fn quad(data: &[u16], i: usize) -> u64 {
+        // SAFETY: the caller guarantees `i + 3 < len`.
+        u64::from_le(unsafe { (data.as_ptr().add(i) as *const u64).read_unaligned() })
+    }
+}
+
+/// `data[idx[i]]` for each lane of a compact array, as `f32`.
+///
+/// # Safety
+/// Every lane of `idx` must be a valid index of `data`.
+#[inline(always)]
+pub unsafe fn gather_compact<T: Compact>(data: &[T], idx: I8) -> F8 {
+    let i = idx.to_array();
+    debug_assert!(i.iter().all(|&k| (k as usize) < data.len()));
+    // SAFETY: the caller guarantees every index is in bounds.
+    let v: [i32; LANES] =
+        std::array::from_fn(|k| unsafe { data.get_unchecked(i[k] as usize).widen() });
+    I8::new(v).round_float()
+}
+
+/// [`gather_pairs`] for a compact array: one 16- or 32-bit load per lane, split by a shift and
+/// a mask in registers.
+///
+/// # Safety
+/// Every lane of `idx` must satisfy `idx + 1 < data.len()`.
+#[inline(always)]
+pub unsafe fn gather_pairs_compact<T: Compact>(data: &[T], idx: I8) -> (F8, F8) {
+    let i = idx.to_array();
+    debug_assert!(i.iter().all(|&k| (k as usize) + 1 < data.len()));
+    // SAFETY: the caller guarantees both elements of every pair are in bounds.
+    let w = I8::new(std::array::from_fn(|k| unsafe {
+        T::pair(data, i[k] as usize)
+    }));
+    let mask = I8::splat((1 << T::BITS) - 1);
+    (
+        (w & mask).round_float(),
+        ((w >> T::BITS) & mask).round_float(),
+    )
+}
+
+/// [`gather_quads`] for a compact array: one 32- or 64-bit load per lane, split in registers.
+///
+/// # Safety
+/// Every lane of `idx` must satisfy `idx + 3 < data.len()`.
+#[inline(always)]
+pub unsafe fn gather_quads_compact<T: Compact>(data: &[T], idx: I8) -> [F8; 4] {
+    let i = idx.to_array();
+    debug_assert!(i.iter().all(|&k| (k as usize) + 3 < data.len()));
+    // SAFETY: the caller guarantees all four elements of every lane are in bounds.
+    let q: [u64; LANES] = std::array::from_fn(|k| unsafe { T::quad(data, i[k] as usize) });
+    let bits = T::BITS as u32;
+    // Elements 0, 1 in the low 2·BITS bits and 2, 3 above them.
+    let lo = I8::new(q.map(|v| v as u32 as i32));
+    let hi = I8::new(q.map(|v| (v >> (2 * bits)) as u32 as i32));
+    let mask = I8::splat((1 << T::BITS) - 1);
+    [
+        (lo & mask).round_float(),
+        ((lo >> T::BITS) & mask).round_float(),
+        (hi & mask).round_float(),
+        ((hi >> T::BITS) & mask).round_float(),
+    ]
+}

@@ -11,6 +11,11 @@
 //!
 //! All three are exact for quadratics (the odd moments vanish) and second-order accurate. Near
 //! the boundary BCC/FCC neighbours are read clamp-to-edge, like every other read.
+//!
+//! Storage: the gradient of an 8- or 16-bit source is kept as 16-bit values over each
+//! component's own range (`volume::samples::quantize_u16`, an error of at most 1/131070 of that
+//! range, far below the source's own quantisation), so the three components take 6 bytes per
+//! sample instead of 12; the gradient of an `f32` source stays `f32`.
 
 use crate::lattice::Lattice;
 use crate::recon::grid::at_half_units;
@@ -51,7 +56,7 @@ pub fn precompute(vol: &Volume) -> [Volume; 3] {
     let nb = first_neighbours(lattice);
     let offsets = lattice.offsets();
     [0usize, 1, 2].map(|axis| {
-        vol.map_samples(|c, i, j, k| match lattice {
+        vol.map_samples(vol.is_compact(), |c, i, j, k| match lattice {
             Lattice::Cc => {
                 let idx = [i, j, k];
                 let n = dims[axis] as i64;

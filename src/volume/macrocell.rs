@@ -54,7 +54,7 @@ impl MacrocellGrid {
             for k in 0..d[2] {
                 for j in 0..d[1] {
                     for i in 0..d[0] {
-                        let v = vol.data()[vol.index(c, i, j, k)];
+                        let v = vol.value(vol.index(c, i, j, k));
                         for ck in cells_of(k, cd[2]) {
                             for cj in cells_of(j, cd[1]) {
                                 for ci in cells_of(i, cd[0]) {

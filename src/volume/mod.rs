@@ -1,7 +1,8 @@
 //! Volumes: lattice geometry, sample storage and value range.
 //!
-//! A [`Volume`] holds the samples of one lattice (CC, BCC or FCC) as `f32` values normalised to
-//! `[0, 1]`, in one of the two storage schemes compared in Morén's thesis (RECONSTRUCTION.md §1.4):
+//! A [`Volume`] holds the samples of one lattice (CC, BCC or FCC), read as values normalised to
+//! `[0, 1]` — stored compactly for 8- and 16-bit sources and as `f32` otherwise ([`samples`]) —
+//! in one of the two storage schemes compared in Morén's thesis (RECONSTRUCTION.md §1.4):
 //!
 //! * [`Layout::Separate`]: one x-fastest array per coset, the arrays one after another.
 //! * [`Layout::Interleaved`]: the cosets of one index adjacent (`[c0, c1]` for BCC,
@@ -22,6 +23,7 @@
 pub mod gradients;
 pub mod io;
 pub mod macrocell;
+pub mod samples;
 pub mod synth;
 
 use std::fmt;
@@ -29,6 +31,7 @@ use std::fmt;
 use serde::Serialize;
 
 use crate::lattice::Lattice;
+pub use samples::{Decode, SampleSlice, Samples};
 
 /// How the cosets are stored (thesis terms, RECONSTRUCTION.md §1.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize, Default)]
@@ -248,8 +251,12 @@ pub struct Volume {
     raw_range: (f64, f64),
     /// Smallest and largest raw sample value.
     data_range: (f64, f64),
-    /// Normalised samples in `layout` order.
-    data: Vec<f32>,
+    /// Samples in `layout` order: compact for 8- and 16-bit sources ([`samples`]).
+    data: Samples,
+    /// Compact sample → normalised value.
+    decode: Decode,
+    /// `log2` of the brick edge; 0 for linear (x-fastest) storage within each coset.
+    brick_shift: u32,
 }
 
 impl Volume {
@@ -326,13 +333,50 @@ impl Volume {
             Normalize::Fixed(a, b) => (a, b),
         };
         let (a, b) = raw_range;
-        let scale = if b > a { 1.0 / (b - a) } else { 0.0 };
-        let norm = |i: usize| ((raw.get(i) - a) * scale) as f32;
-        let data: Vec<f32> = match layout {
-            Layout::Separate => (0..total).map(norm).collect(),
-            Layout::Interleaved => (0..total)
-                .map(|s| norm((s % cosets) * per + s / cosets))
-                .collect(),
+        let order = samples::source_index(layout, per, cosets);
+        // 8- and 16-bit sources stay compact, as offsets from the data minimum (`samples`).
+        let lo_i = lo as i64;
+        let (data, decode) = match raw {
+            RawSamples::U8(v) => (
+                Samples::U8(
+                    (0..total)
+                        .map(|s| (v[order(s)] as i64 - lo_i) as u8)
+                        .collect(),
+                ),
+                Decode::for_range(lo, hi - lo, a, b),
+            ),
+            RawSamples::I8(v) => (
+                Samples::U8(
+                    (0..total)
+                        .map(|s| (v[order(s)] as i64 - lo_i) as u8)
+                        .collect(),
+                ),
+                Decode::for_range(lo, hi - lo, a, b),
+            ),
+            RawSamples::U16(v) => (
+                Samples::U16(
+                    (0..total)
+                        .map(|s| (v[order(s)] as i64 - lo_i) as u16)
+                        .collect(),
+                ),
+                Decode::for_range(lo, hi - lo, a, b),
+            ),
+            RawSamples::I16(v) => (
+                Samples::U16(
+                    (0..total)
+                        .map(|s| (v[order(s)] as i64 - lo_i) as u16)
+                        .collect(),
+                ),
+                Decode::for_range(lo, hi - lo, a, b),
+            ),
+            _ => {
+                let scale = if b > a { 1.0 / (b - a) } else { 0.0 };
+                let norm = |i: usize| ((raw.get(i) - a) * scale) as f32;
+                (
+                    Samples::F32((0..total).map(|s| norm(order(s))).collect()),
+                    Decode::IDENTITY,
+                )
+            }
         };
         Ok(Volume {
             lattice,
@@ -344,6 +388,8 @@ impl Volume {
             raw_range,
             data_range: (lo, hi),
             data,
+            decode,
+            brick_shift: 0,
         })
     }
 
@@ -381,13 +427,18 @@ impl Volume {
     }
     /// Total number of samples over all cosets.
     pub fn sample_count(&self) -> usize {
-        self.data.len()
+        self.coset_len() * self.lattice.cosets()
     }
     /// Bytes the source samples occupy (`sample_count × voxel size`).
     pub fn source_bytes(&self) -> usize {
-        self.data.len() * self.voxel_type.size()
+        self.sample_count() * self.voxel_type.size()
+    }
+    /// Bytes the stored samples occupy in memory.
+    pub fn storage_bytes(&self) -> usize {
+        self.data.len() * self.data.bytes_per_sample()
     }
     /// Samples per coset.
+    #[inline(always)]
     pub fn coset_len(&self) -> usize {
         self.dims[0] * self.dims[1] * self.dims[2]
     }
@@ -414,17 +465,70 @@ impl Volume {
         (self.origin, hi)
     }
 
-    /// Normalised samples in storage order.
-    pub fn data(&self) -> &[f32] {
-        &self.data
+    /// The stored samples (compact or `f32`, [`samples`]) and their decoding.
+    pub fn samples(&self) -> (SampleSlice<'_>, Decode) {
+        (self.data.slice(), self.decode)
+    }
+
+    /// Normalised sample at storage index `i`.
+    #[inline(always)]
+    pub fn value(&self, i: usize) -> f32 {
+        self.data.decoded(i, self.decode)
+    }
+
+    /// Every normalised sample in source order (coset-major, x-fastest), whatever the storage.
+    pub fn values(&self) -> Vec<f32> {
+        let mut out = Vec::with_capacity(self.sample_count());
+        self.for_each_index(|c, i, j, k| out.push(self.value(self.index(c, i, j, k))));
+        out
+    }
+
+    /// Brick edge in samples (1 for linear storage).
+    pub fn brick(&self) -> usize {
+        1 << self.brick_shift
+    }
+
+    /// Bricks per axis (`dims` for linear storage).
+    pub fn brick_dims(&self) -> [usize; 3] {
+        self.dims.map(|n| n.div_ceil(self.brick()))
+    }
+
+    /// Stored positions per coset: `coset_len` for linear storage, the padded brick count times
+    /// the brick size when bricked.
+    #[inline(always)]
+    pub fn coset_stride(&self) -> usize {
+        if self.brick_shift == 0 {
+            return self.coset_len();
+        }
+        let [bx, by, bz] = self.brick_dims();
+        (bx * by * bz) << (3 * self.brick_shift)
+    }
+
+    /// Position of sample `(i, j, k)` within its coset's storage.
+    ///
+    /// Linear: `i + n_x (j + n_y k)`. Bricked with edge `B = 2^b`: bricks are stored x-fastest
+    /// over the brick grid `⌈n/B⌉`, each brick's `B³` samples x-fastest, so that
+    /// `(⌊i/B⌋ + N_x (⌊j/B⌋ + N_y ⌊k/B⌋)) B³ + (i mod B) + B (j mod B) + B² (k mod B)`. Both are
+    /// a sum of one term per axis, which is what the packet kernels add up (`recon::grid`).
+    #[inline(always)]
+    pub fn spatial_index(&self, i: usize, j: usize, k: usize) -> usize {
+        let b = self.brick_shift;
+        if b == 0 {
+            return i + self.dims[0] * (j + self.dims[1] * k);
+        }
+        let m = (1 << b) - 1;
+        let [bx, by, _] = self.brick_dims();
+        ((((i >> b) + bx * ((j >> b) + by * (k >> b))) << (3 * b)) + (i & m))
+            + ((j & m) << b)
+            + ((k & m) << (2 * b))
     }
 
     /// Storage index of sample `(i, j, k)` of `coset`, each index already inside `0..dims`.
     #[inline(always)]
     pub fn index(&self, coset: usize, i: usize, j: usize, k: usize) -> usize {
-        let lin = i + self.dims[0] * (j + self.dims[1] * k);
+        let lin = self.spatial_index(i, j, k);
         match self.layout {
-            Layout::Separate => coset * self.coset_len() + lin,
+            Layout::Separate => coset * self.coset_stride() + lin,
             Layout::Interleaved => lin * self.lattice.cosets() + coset,
         }
     }
@@ -433,12 +537,12 @@ impl Volume {
     #[inline(always)]
     pub fn at(&self, coset: usize, i: i64, j: i64, k: i64) -> f32 {
         let c = |v: i64, n: usize| v.clamp(0, n as i64 - 1) as usize;
-        self.data[self.index(
+        self.value(self.index(
             coset,
             c(i, self.dims[0]),
             c(j, self.dims[1]),
             c(k, self.dims[2]),
-        )]
+        ))
     }
 
     /// Calls `f(coset, i, j, k)` for every sample, coset-major and x-fastest.
@@ -455,26 +559,78 @@ impl Volume {
         }
     }
 
-    /// The same volume stored in `layout`.
+    /// The same volume stored in `layout` (same stored type, decoding and bricks).
     pub fn with_layout(&self, layout: Layout) -> Volume {
-        let mut out = self.clone();
-        out.layout = layout;
+        self.restored(layout, self.brick_shift)
+    }
+
+    /// The same volume stored in bricks of edge `brick` samples (a power of two; 1 = linear).
+    ///
+    /// # Panics
+    /// If `brick` is not a power of two up to 64.
+    pub fn with_bricks(&self, brick: usize) -> Volume {
+        assert!(
+            brick.is_power_of_two() && brick <= 64,
+            "brick edge {brick} must be a power of two up to 64"
+        );
+        self.restored(self.layout, brick.trailing_zeros())
+    }
+
+    /// The samples moved to another storage scheme and brick size; padding positions of
+    /// partial bricks (never read: indices are clamped to `dims` first) hold sample 0.
+    fn restored(&self, layout: Layout, brick_shift: u32) -> Volume {
+        let mut out = Volume {
+            layout,
+            brick_shift,
+            ..self.with_data(Samples::F32(Vec::new()), self.decode, self.voxel_type)
+        };
+        let len = out.coset_stride() * self.lattice.cosets();
+        let mut src = vec![0u32; len];
         self.for_each_index(|c, i, j, k| {
-            let dst = out.index(c, i, j, k);
-            out.data[dst] = self.data[self.index(c, i, j, k)];
+            src[out.index(c, i, j, k)] = self.index(c, i, j, k) as u32;
         });
+        out.data = self.data.permuted(len, |s| src[s] as usize);
         out
     }
 
     /// A volume with the same geometry and layout whose samples are `f(coset, i, j, k)`,
-    /// stored as-is (no normalisation). Used for precomputed gradient components.
-    pub fn map_samples(&self, f: impl Fn(usize, i64, i64, i64) -> f32) -> Volume {
-        let mut out = self.clone();
-        out.voxel_type = VoxelType::F32;
+    /// stored as-is (no normalisation). Used for precomputed gradient components; with
+    /// `compact`, they are stored as 16-bit quantised values over their own range
+    /// ([`samples::quantize_u16`]).
+    pub fn map_samples(&self, compact: bool, f: impl Fn(usize, i64, i64, i64) -> f32) -> Volume {
+        let mut values = vec![0.0f32; self.data.len()];
         self.for_each_index(|c, i, j, k| {
-            out.data[self.index(c, i, j, k)] = f(c, i as i64, j as i64, k as i64);
+            values[self.index(c, i, j, k)] = f(c, i as i64, j as i64, k as i64);
         });
-        out
+        let (data, decode, voxel_type) = if compact {
+            let (d, dec) = samples::quantize_u16(&values);
+            (d, dec, VoxelType::U16)
+        } else {
+            (Samples::F32(values), Decode::IDENTITY, VoxelType::F32)
+        };
+        self.with_data(data, decode, voxel_type)
+    }
+
+    /// Whether the samples are stored compactly (8 or 16 bits).
+    pub fn is_compact(&self) -> bool {
+        !matches!(self.data, Samples::F32(_))
+    }
+
+    /// This volume's geometry and ranges with other samples (no copy of the old ones).
+    fn with_data(&self, data: Samples, decode: Decode, voxel_type: VoxelType) -> Volume {
+        Volume {
+            lattice: self.lattice,
+            dims: self.dims,
+            spacing: self.spacing,
+            origin: self.origin,
+            layout: self.layout,
+            voxel_type,
+            raw_range: self.raw_range,
+            data_range: self.data_range,
+            data,
+            decode,
+            brick_shift: self.brick_shift,
+        }
     }
 }
 
@@ -507,7 +663,27 @@ mod tests {
                 }
             }
         }
-        assert_eq!(int.data()[1], 60.0);
+        assert_eq!(int.value(1), 60.0);
+        // Bricks of 2 and 4 (partial bricks padded), in both layouts, hold the same samples.
+        for brick in [2, 4] {
+            for v in [sep.with_bricks(brick), int.with_bricks(brick)] {
+                assert_eq!(v.brick(), brick);
+                assert_eq!(v.values(), sep.values());
+                assert_eq!(v.brick_dims(), [3, 4, 5].map(|n: usize| n.div_ceil(brick)));
+                assert!(v.storage_bytes() >= sep.storage_bytes());
+                let back = v.with_bricks(1).with_layout(Layout::Separate);
+                assert_eq!(back.samples().0.len(), 120);
+                assert_eq!(back.values(), sep.values());
+            }
+        }
+        // Within a brick x is fastest, then y, then z; bricks follow in the same order.
+        let b = sep.with_bricks(2);
+        assert_eq!(b.spatial_index(1, 0, 0), 1);
+        assert_eq!(b.spatial_index(0, 1, 0), 2);
+        assert_eq!(b.spatial_index(0, 0, 1), 4);
+        assert_eq!(b.spatial_index(2, 0, 0), 8);
+        assert_eq!(b.spatial_index(0, 2, 0), 2 * 8);
+        assert_eq!(b.spatial_index(0, 0, 2), 2 * 2 * 8);
         // clamp-to-edge
         assert_eq!(sep.at(1, -4, 9, 2), sep.at(1, 0, 3, 2));
     }
@@ -525,7 +701,13 @@ mod tests {
             Normalize::DataRange,
         )
         .unwrap();
-        assert_eq!(v.data(), &[0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]);
+        assert!(v.is_compact());
+        let want = [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0];
+        for (got, want) in v.values().iter().zip(want) {
+            assert!((got - want).abs() <= f32::EPSILON, "{got} vs {want}");
+        }
+        // The ends decode exactly.
+        assert_eq!((v.value(0), v.value(3)), (0.0, 1.0));
         assert_eq!(v.to_raw(1.0), 40.0);
         let t = Volume::new(
             Lattice::Cc,
@@ -537,7 +719,7 @@ mod tests {
             Normalize::TypeRange,
         )
         .unwrap();
-        assert!((t.data()[3] - 40.0 / 255.0).abs() < 1e-7);
+        assert!((t.value(3) - 40.0 / 255.0).abs() < 1e-7);
     }
 
     #[test]

@@ -1,0 +1,250 @@
+//! Sample storage in the source's own compact type.
+//!
+//! 8- and 16-bit sources (`u8`, `i8`, `u16`, `i16`) are kept at 1 or 2 bytes per sample and
+//! decoded in registers by the filters, so a `u8` CT moves a quarter of the memory an `f32` copy
+//! would (the renderer is bound by memory traffic on large volumes, BENCHMARKS.md §1, §6). Every
+//! other type is stored as normalised `f32`.
+//!
+//! A compact sample `u` stands for the raw value `raw = u + raw_min` (`raw_min` the data's
+//! smallest value, so `u` fits the type's span), and decodes to the normalised value
+//!
+//! ```text
+//! v = u · scale + bias,   scale = 1/(b − a),   bias = (raw_min − a) · scale
+//! ```
+//!
+//! with `[a, b]` the raw range mapped to `[0, 1]` (`Normalize`). Both operations are single
+//! `f32` roundings in this order on the scalar and the SIMD path, so the two decode every sample
+//! to the same bits. With the default data-range normalisation `bias = 0`, so the smallest
+//! sample decodes to exactly 0, and `scale` is chosen among the `f32` neighbours of `1/(b − a)`
+//! so that the largest decodes to exactly 1 where one of them does.
+
+use crate::volume::Layout;
+
+/// The stored samples, in storage order.
+#[derive(Clone, Debug)]
+pub enum Samples {
+    /// Normalised values.
+    F32(Vec<f32>),
+    /// Offsets from the data minimum of an 8-bit source.
+    U8(Vec<u8>),
+    /// Offsets from the data minimum of a 16-bit source.
+    U16(Vec<u16>),
+}
+
+/// A borrowed view of [`Samples`] for the filters.
+#[derive(Clone, Copy, Debug)]
+pub enum SampleSlice<'a> {
+    F32(&'a [f32]),
+    U8(&'a [u8]),
+    U16(&'a [u16]),
+}
+
+/// The affine map from a compact sample to its normalised value (identity for `f32`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decode {
+    pub scale: f32,
+    pub bias: f32,
+}
+
+impl Decode {
+    /// The identity (stored values are already normalised).
+    pub const IDENTITY: Decode = Decode {
+        scale: 1.0,
+        bias: 0.0,
+    };
+
+    /// The map for compact samples `u = raw − raw_min` when `[a, b]` maps to `[0, 1]`, and
+    /// `span = raw_max − raw_min` (see the module notes for the choice of `scale`).
+    pub fn for_range(raw_min: f64, span: f64, a: f64, b: f64) -> Decode {
+        if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
+            return Decode {
+                scale: 0.0,
+                bias: 0.0,
+            };
+        }
+        let exact = 1.0 / (b - a);
+        let mut scale = exact as f32;
+        let bias = ((raw_min - a) * exact) as f32;
+        // The largest sample's value in f64, and the candidate that decodes it best.
+        let want = ((raw_min + span - a) * exact) as f32;
+        let decode = |s: f32| span as f32 * s + bias;
+        if decode(scale) != want {
+            let (mut up, mut down) = (scale, scale);
+            for _ in 0..2 {
+                (up, down) = (up.next_up(), down.next_down());
+                if let Some(s) = [up, down].into_iter().find(|&s| decode(s) == want) {
+                    scale = s;
+                    break;
+                }
+            }
+        }
+        Decode { scale, bias }
+    }
+}
+
+impl SampleSlice<'_> {
+    /// Number of stored samples.
+    pub fn len(&self) -> usize {
+        match self {
+            SampleSlice::F32(v) => v.len(),
+            SampleSlice::U8(v) => v.len(),
+            SampleSlice::U16(v) => v.len(),
+        }
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl Samples {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        match self {
+            Samples::F32(v) => v.len(),
+            Samples::U8(v) => v.len(),
+            Samples::U16(v) => v.len(),
+        }
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Bytes per stored sample.
+    pub fn bytes_per_sample(&self) -> usize {
+        match self {
+            Samples::F32(_) => 4,
+            Samples::U8(_) => 1,
+            Samples::U16(_) => 2,
+        }
+    }
+
+    /// The borrowed view.
+    pub fn slice(&self) -> SampleSlice<'_> {
+        match self {
+            Samples::F32(v) => SampleSlice::F32(v),
+            Samples::U8(v) => SampleSlice::U8(v),
+            Samples::U16(v) => SampleSlice::U16(v),
+        }
+    }
+
+    /// Normalised sample `i`.
+    #[inline(always)]
+    pub fn decoded(&self, i: usize, d: Decode) -> f32 {
+        match self {
+            Samples::F32(v) => v[i],
+            Samples::U8(v) => v[i] as f32 * d.scale + d.bias,
+            Samples::U16(v) => v[i] as f32 * d.scale + d.bias,
+        }
+    }
+
+    /// `n` samples taken from these: element `s` of the result is element `src(s)`.
+    pub fn permuted(&self, n: usize, src: impl Fn(usize) -> usize) -> Samples {
+        match self {
+            Samples::F32(v) => Samples::F32((0..n).map(|s| v[src(s)]).collect()),
+            Samples::U8(v) => Samples::U8((0..n).map(|s| v[src(s)]).collect()),
+            Samples::U16(v) => Samples::U16((0..n).map(|s| v[src(s)]).collect()),
+        }
+    }
+}
+
+/// Storage position → source position (coset-major, x-fastest) for `layout`, with `per`
+/// samples per coset and `cosets` cosets.
+pub fn source_index(layout: Layout, per: usize, cosets: usize) -> impl Fn(usize) -> usize {
+    move |s| match layout {
+        Layout::Separate => s,
+        Layout::Interleaved => (s % cosets) * per + s / cosets,
+    }
+}
+
+/// Quantises `values` to 16 bits over their own range: `u = round((v − lo)/(hi − lo) · 65535)`,
+/// decoding to within `(hi − lo)/131070` of each value. Used for gradients precomputed from
+/// 8- and 16-bit sources, whose own quantisation is coarser than that.
+pub fn quantize_u16(values: &[f32]) -> (Samples, Decode) {
+    let (lo, hi) = values
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    if values.is_empty() || hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+        let c = if values.is_empty() { 0.0 } else { lo };
+        return (
+            Samples::U16(vec![0; values.len()]),
+            Decode {
+                scale: 0.0,
+                bias: c,
+            },
+        );
+    }
+    let step = (hi as f64 - lo as f64) / 65535.0;
+    let u = values
+        .iter()
+        .map(|&v| ((v as f64 - lo as f64) / step).round().clamp(0.0, 65535.0) as u16)
+        .collect();
+    (
+        Samples::U16(u),
+        Decode {
+            scale: step as f32,
+            bias: lo,
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn data_range_decodes_ends_exactly() {
+        let mut exact = 0;
+        for span in 1..=2000u32 {
+            let d = Decode::for_range(7.0, span as f64, 7.0, 7.0 + span as f64);
+            assert_eq!(d.bias, 0.0);
+            let top = span as f32 * d.scale + d.bias;
+            assert!((top - 1.0).abs() <= f32::EPSILON, "span {span}: {top}");
+            exact += (top == 1.0) as u32;
+        }
+        // Not every span has a scale that lands exactly on 1 (55 does not), most do.
+        assert!(
+            exact > 1800,
+            "{exact} of 2000 spans decode their maximum to exactly 1"
+        );
+        let d = Decode::for_range(0.0, 65535.0, 0.0, 65535.0);
+        assert_eq!(65535.0 * d.scale, 1.0);
+    }
+
+    #[test]
+    fn fixed_ranges_decode_to_the_normalised_value() {
+        // i16 data −100..900 with the type range −32768..32767.
+        let d = Decode::for_range(-100.0, 1000.0, -32768.0, 32767.0);
+        for u in [0u16, 1, 500, 1000] {
+            let want = ((u as f64 - 100.0 + 32768.0) / 65535.0) as f32;
+            let got = u as f32 * d.scale + d.bias;
+            assert!(
+                (got - want).abs() <= 2.0 * f32::EPSILON,
+                "{u}: {got} vs {want}"
+            );
+        }
+        let flat = Decode::for_range(5.0, 0.0, 5.0, 5.0);
+        assert_eq!(3.0 * flat.scale + flat.bias, 0.0);
+    }
+
+    #[test]
+    fn quantised_values_are_within_half_a_step() {
+        let v: Vec<f32> = (0..1000)
+            .map(|i| ((i as f32) * 0.37).sin() * 3.0 - 1.0)
+            .collect();
+        let (q, d) = quantize_u16(&v);
+        let step = (v.iter().cloned().fold(f32::MIN, f32::max)
+            - v.iter().cloned().fold(f32::MAX, f32::min))
+            / 65535.0;
+        for (i, &x) in v.iter().enumerate() {
+            assert!((q.decoded(i, d) - x).abs() <= 0.51 * step + 1e-6, "{i}");
+        }
+        let (c, dc) = quantize_u16(&[2.5; 4]);
+        assert_eq!(c.decoded(3, dc), 2.5);
+    }
+}
