@@ -116,24 +116,94 @@ pub trait Integrator: Sync {
 /// has opacity
 ///
 /// ```text
-/// a' = 1 − (1 − a)^(Δs/unit) = −expm1((Δs/unit) · ln1p(−a))
+/// a' = 1 − (1 − a)^r,   r = Δs/unit
 /// ```
 ///
-/// evaluated in the `expm1`/`ln1p` form, which keeps full relative precision for the small
-/// opacities of fine steps. Rendering the same field with any step then converges to the same
-/// picture.
+/// How `a'` is evaluated is chosen once, from `r`, when the correction is built ([`OpacityForm`]):
+/// the exponents the renderer actually produces (`r = 1`, and `r = ½` for the default step of
+/// half the opacity unit) have closed forms that are cheaper than, and at least as accurate as,
+/// the general `−expm1(r · ln1p(−a))`. The scalar [`OpacityCorrection::apply`] and the 8-lane
+/// [`OpacityCorrection::apply8`] use the same form, so the reference and the packet integrators
+/// agree. Rendering the same field with any step converges to the same picture.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OpacityCorrection {
     /// `Δs / unit`.
-    pub exponent: f32,
+    exponent: f32,
+    /// How `1 − (1 − a)^exponent` is evaluated (derived from `exponent`).
+    form: OpacityForm,
+}
+
+/// The evaluation of `a' = 1 − (1 − a)^r` for `0 < a < 1`, chosen from `r` (exactly equal to a
+/// special value, or else [`OpacityForm::General`]). All forms are the same function; they
+/// differ in cost and rounding only (within `1e-6` absolute of each other, tested).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OpacityForm {
+    /// `r = 1`: `a' = a`, exactly.
+    Identity,
+    /// `r = 2`: `a' = 1 − (1 − a)² = a(2 − a)` (no cancellation: both factors are computed
+    /// from `a` itself, two roundings).
+    Square,
+    /// `r = 2⁻ᵏ`, `1 ≤ k ≤` [`OpacityForm::MAX_HALVINGS`]: with `u = 1 − a` and `s_j = u^(2⁻ʲ)`
+    /// (`s_0 = u`, `s_j = √s_{j−1}`), the identity `1 − s_{j−1} = 1 − s_j² = (1 − s_j)(1 + s_j)`
+    /// telescopes to
+    ///
+    /// ```text
+    /// a' = 1 − s_k = (1 − s_0) / Π_{j=1..k} (1 + s_j) = a / Π_{j=1..k} (1 + s_j)
+    /// ```
+    ///
+    /// For `k = 1` (`r = ½`): `a' = 1 − √(1 − a) = a / (1 + √(1 − a))`. The numerator is `a`
+    /// exactly and every factor of the denominator lies in `[1, 2]`, so, unlike `1 − s_k`, the
+    /// quotient keeps full relative precision for small `a` (relative error about `(3k + 1)`
+    /// half-ulps: correctly rounded square roots, additions, products and one division). The
+    /// square root and division are IEEE operations on 8 lanes as on one, so the two paths are
+    /// bit-identical here.
+    Root(u8),
+    /// Any other `r`: `a' = −expm1(r · ln1p(−a))`, which keeps full relative precision for the
+    /// small opacities of fine steps (`wide`'s 8-lane `ln_1p`/`exp_m1` are within a few ulp of
+    /// the scalar ones).
+    General,
+}
+
+impl OpacityForm {
+    /// Largest `k` for which `r = 2⁻ᵏ` takes [`OpacityForm::Root`] (`r = 1/16`).
+    pub const MAX_HALVINGS: u8 = 4;
+
+    /// The form for exponent `r`.
+    pub fn of(r: f32) -> OpacityForm {
+        if r == 1.0 {
+            return OpacityForm::Identity;
+        }
+        if r == 2.0 {
+            return OpacityForm::Square;
+        }
+        (1..=OpacityForm::MAX_HALVINGS)
+            .find(|&k| r == 0.5f32.powi(k as i32))
+            .map_or(OpacityForm::General, OpacityForm::Root)
+    }
 }
 
 impl OpacityCorrection {
     /// The correction for world step `step` and opacity unit `unit`.
     pub fn new(step: f32, unit: f32) -> Self {
+        OpacityCorrection::with_exponent(step / unit)
+    }
+
+    /// The correction `a' = 1 − (1 − a)^exponent`.
+    pub fn with_exponent(exponent: f32) -> Self {
         OpacityCorrection {
-            exponent: step / unit,
+            exponent,
+            form: OpacityForm::of(exponent),
         }
+    }
+
+    /// The exponent `r = Δs/unit`.
+    pub fn exponent(&self) -> f32 {
+        self.exponent
+    }
+
+    /// How `a'` is evaluated (see [`OpacityForm`]).
+    pub fn form(&self) -> OpacityForm {
+        self.form
     }
 
     /// `a'` for transfer-function alpha `a` (clamped to `[0, 1]`).
@@ -144,15 +214,40 @@ impl OpacityCorrection {
         } else if a >= 1.0 {
             1.0
         } else {
-            -(self.exponent * (-a).ln_1p()).exp_m1()
+            match self.form {
+                OpacityForm::Identity => a,
+                OpacityForm::Square => a * (2.0 - a),
+                OpacityForm::Root(k) => {
+                    let (mut s, mut d) = (1.0 - a, 1.0f32);
+                    for _ in 0..k {
+                        s = s.sqrt();
+                        d *= 1.0 + s;
+                    }
+                    a / d
+                }
+                OpacityForm::General => -(self.exponent * (-a).ln_1p()).exp_m1(),
+            }
         }
     }
 
-    /// [`OpacityCorrection::apply`] on 8 lanes (`wide`'s `ln_1p`/`exp_m1`, within a few ulp of
-    /// the scalar ones).
+    /// [`OpacityCorrection::apply`] on 8 lanes, in the same [`OpacityForm`] (bit-identical to it
+    /// but for [`OpacityForm::General`], where `wide`'s `ln_1p`/`exp_m1` are within a few ulp of
+    /// the scalar ones). Lanes with `a ≤ 0` or NaN give 0, lanes with `a ≥ 1` give 1.
     #[inline(always)]
     pub fn apply8(&self, a: F8) -> F8 {
-        let inside = -(F8::splat(self.exponent) * (-a).ln_1p()).exp_m1();
+        let inside = match self.form {
+            OpacityForm::Identity => a,
+            OpacityForm::Square => a * (F8::splat(2.0) - a),
+            OpacityForm::Root(k) => {
+                let (mut s, mut d) = (F8::ONE - a, F8::ONE);
+                for _ in 0..k {
+                    s = s.sqrt();
+                    d *= F8::ONE + s;
+                }
+                a / d
+            }
+            OpacityForm::General => -(F8::splat(self.exponent) * (-a).ln_1p()).exp_m1(),
+        };
         let zero = !a.simd_gt(F8::ZERO); // also NaN
         let one = a.simd_ge(F8::ONE);
         zero.select(F8::ZERO, one.select(F8::ONE, inside))
@@ -328,5 +423,80 @@ mod tests {
         // Small opacities keep their precision: a' ≈ a·Δs for a ≪ 1.
         let tiny = OpacityCorrection::new(0.01, 1.0).apply(1e-6);
         assert!((tiny / 1e-8 - 1.0).abs() < 1e-4);
+    }
+
+    /// Opacities to check a correction on: a uniform grid of `(0, 1)`, small values down to
+    /// `1e-9`, values next to 1, and the clamped ends.
+    fn alphas() -> Vec<f32> {
+        let mut v: Vec<f32> = (1..100_000).map(|i| i as f32 / 100_000.0).collect();
+        v.extend((0..90).map(|i| 10f32.powf(-9.0 + i as f32 * 0.1)));
+        v.extend([1.0f32.next_down(), 1.0 - 1e-6, 1.0 - 1e-4, 0.5f32.next_up()]);
+        v.extend([0.0, -0.5, 1.0, 2.0, f32::NAN, f32::INFINITY]);
+        v
+    }
+
+    /// `1 − (1 − a)^r` in `f64` (as `−expm1(r·ln1p(−a))`, accurate for small `a` too).
+    fn exact(r: f32, a: f32) -> f64 {
+        -(r as f64 * (-(a as f64)).ln_1p()).exp_m1()
+    }
+
+    #[test]
+    fn special_forms_are_the_general_formula() {
+        assert_eq!(OpacityForm::of(0.3), OpacityForm::General);
+        assert_eq!(OpacityForm::of(0.5f32.next_up()), OpacityForm::General);
+        assert_eq!(OpacityForm::of(1.0 / 32.0), OpacityForm::General);
+        assert_eq!(OpacityForm::of(3.0), OpacityForm::General);
+        assert_eq!(
+            OpacityCorrection::new(0.5 * 0.137, 0.137).form(),
+            OpacityForm::Root(1)
+        );
+        let cases = [
+            (1.0, OpacityForm::Identity),
+            (2.0, OpacityForm::Square),
+            (0.5, OpacityForm::Root(1)),
+            (0.25, OpacityForm::Root(2)),
+            (0.125, OpacityForm::Root(3)),
+            (0.0625, OpacityForm::Root(4)),
+        ];
+        for (r, form) in cases {
+            let c = OpacityCorrection::with_exponent(r);
+            assert_eq!((c.form(), c.exponent()), (form, r));
+            let general = OpacityCorrection {
+                exponent: r,
+                form: OpacityForm::General,
+            };
+            // relative error of the closed form: a few half-ulps per square root (Root), two
+            // roundings (Square), none (Identity)
+            let k = match form {
+                OpacityForm::Root(k) => k as f64,
+                _ => 0.0,
+            };
+            let tolerance = (3.0 * k + 2.0) * f32::EPSILON as f64 / 2.0;
+            let a = alphas();
+            for chunk in a.chunks(8) {
+                let mut lanes = [0.0f32; 8];
+                lanes[..chunk.len()].copy_from_slice(chunk);
+                let packet = c.apply8(F8::new(lanes)).to_array();
+                for (l, &a) in chunk.iter().enumerate() {
+                    let (x, y) = (c.apply(a), general.apply(a));
+                    assert!(
+                        (x - y).abs() <= 1e-6,
+                        "r = {r}, a = {a}: {x} vs general {y}"
+                    );
+                    assert_eq!(
+                        packet[l].to_bits(),
+                        x.to_bits(),
+                        "r = {r}, a = {a}: 8 lanes"
+                    );
+                    if a > 0.0 && a < 1.0 {
+                        let e = exact(r, a);
+                        assert!(
+                            ((x as f64 - e) / e).abs() <= tolerance,
+                            "r = {r}, a = {a}: {x} vs exact {e}"
+                        );
+                    }
+                }
+            }
+        }
     }
 }

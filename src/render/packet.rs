@@ -3,15 +3,17 @@
 //! A packet's positions are computed exactly as the scalar marcher computes them
 //! ([`Segment::packet`]), reconstructed by the sampler's 8-lane kernel (`value8`, and `gradient8`
 //! only when the integrator shades), mapped through the transfer function on 8 lanes, and then
-//! composited lane by lane in ray order — so front-to-back compositing, early ray termination and
-//! the first isosurface crossing stop at exactly the sample the scalar integrators
-//! ([`super::integrate`], [`super::iso`]) stop at. They are the generic reference these kernels are
-//! tested against.
+//! composited in ray order — DVR in registers by a prefix product of the transmittances
+//! ([`DvrPacket`]), the isosurface search lane by lane — so front-to-back compositing, early ray
+//! termination and the first isosurface crossing stop at the sample the scalar integrators
+//! ([`super::integrate`], [`super::iso`]) stop at. They are the generic reference these kernels
+//! are tested against.
 //!
 //! With a [`SkipGrid`] (`SKIP`), a packet whose samples all lie in cells the grid decides is not
-//! reconstructed: in DVR those samples have zero opacity; in iso their sign relative to the
-//! isovalue is known, so a crossing into or out of such a packet is still bracketed and found by
-//! the same bisection. Skipped samples are counted in `Stats::skipped_samples`.
+//! reconstructed: in DVR those samples have zero opacity (and a packet whose first samples do
+//! starts after them); in iso their sign relative to the isovalue is known, so a crossing into
+//! or out of such a packet is still bracketed and found by the same bisection. Skipped samples
+//! are counted in `Stats::skipped_samples`.
 
 use glam::Vec3;
 
@@ -23,18 +25,30 @@ use super::shade::Phong;
 use super::skip::{ABOVE, BELOW, EMPTY, SkipGrid};
 use super::transfer::TransferFunction;
 use crate::recon::Sampler;
-use crate::recon::simd::{F8, LANES};
+use crate::recon::simd::{F8, LANES, P8};
 
-/// Lanes of a packet at `i0` that are real samples of a segment with `n` samples.
+/// Lanes of a packet at `i0` that are real samples of a segment with `n` samples (at least 1
+/// while `i0 < n`).
 #[inline(always)]
 fn live(n: u32, i0: u32) -> usize {
     (n - i0).min(LANES as u32) as usize
 }
 
-/// Whether every live lane of a packet has class `class`.
+/// How many of the first live lanes of a packet (`lanes`, 1 to 8, of them) have class `class`:
+/// `lanes` when all do. The 8 class bytes are compared at once as one little-endian `u64` (lane
+/// `l` is byte `l`): the bytes equal to `class` become zero, and the count is the number of
+/// trailing zero bytes.
 #[inline(always)]
-fn all_in(grid: &SkipGrid, p: &crate::recon::simd::P8, lanes: usize, class: u8) -> bool {
-    grid.classes(p)[..lanes].iter().all(|&c| c == class)
+fn leading_in(grid: &SkipGrid, p: &P8, lanes: usize, class: u8) -> usize {
+    let other = u64::from_le_bytes(grid.classes(p)) ^ (class as u64 * 0x0101_0101_0101_0101);
+    let live = u64::MAX >> (8 * (LANES - lanes));
+    ((other & live).trailing_zeros() / 8).min(lanes as u32) as usize
+}
+
+/// Whether every live lane of a packet has class `class` (see [`leading_in`]).
+#[inline(always)]
+fn all_in(grid: &SkipGrid, p: &P8, lanes: usize, class: u8) -> bool {
+    leading_in(grid, p, lanes, class) == lanes
 }
 
 /// Packet DVR (see [`super::integrate::Dvr`] for the compositing rule).
@@ -48,57 +62,161 @@ pub struct DvrPacket<'a, const SHADE: bool, const SKIP: bool> {
 }
 
 impl<const SHADE: bool, const SKIP: bool> DvrPacket<'_, SHADE, SKIP> {
-    /// Composites the packet at `i0`; `true` when the ray terminated.
+    /// Composites the packet at positions `p` (`lanes` of them live); `true` when the ray
+    /// terminated.
+    ///
+    /// Work is done in order of need: the opacity channel of the transfer function first (a
+    /// packet with no opaque live lane needs no colour, correction, gradient or compositing),
+    /// then the opacity correction, then the colour channels (the opacity is not interpolated
+    /// twice), the gradient and shading, and the compositing of all lanes at once
+    /// ([`DvrPacket::composite`]).
     #[inline(always)]
     fn packet<S: Sampler>(
         &self,
         sampler: &S,
-        seg: &Segment,
-        i0: u32,
+        p: &P8,
+        to_eye: Vec3,
         lanes: usize,
         acc: &mut Radiance,
         stats: &mut Stats,
     ) -> bool {
-        let (_, p) = seg.packet(i0);
         stats.samples += lanes as u64;
-        let v = sampler.value8(&p);
-        // Opacity first: a packet with no opaque lane needs no colour, correction or gradient.
-        if !self.transfer.alpha8(v).simd_gt(F8::ZERO).any() {
+        let v = sampler.value8(p);
+        let live = (1u32 << lanes) - 1;
+        let a = self.transfer.alpha8(v);
+        if a.simd_gt(F8::ZERO).to_bitmask() & live == 0 {
             return false;
         }
-        let [r, g, b, a] = self.transfer.eval8(v);
-        let alpha = self.opacity.apply8(a).to_array();
-        if !alpha[..lanes].iter().any(|&x| x > 0.0) {
+        let alpha = self.opacity.apply8(a);
+        if alpha.simd_gt(F8::ZERO).to_bitmask() & live == 0 {
             return false;
         }
-        let [r, g, b] = if SHADE {
+        let rgb = self.transfer.rgb8(v);
+        let rgb = if SHADE {
             stats.gradient_evals += lanes as u64;
-            self.phong
-                .headlight8([r, g, b], &sampler.gradient8(&p), seg.to_eye())
+            self.phong.headlight8(rgb, &sampler.gradient8(p), to_eye)
         } else {
-            [r, g, b]
+            rgb
         };
-        let (r, g, b) = (r.to_array(), g.to_array(), b.to_array());
-        for l in 0..lanes {
-            let a = alpha[l];
-            if a > 0.0 {
-                acc.color += Vec3::new(r[l], g[l], b[l]) * (acc.transmittance * a);
-                acc.transmittance *= 1.0 - a;
-                if 1.0 - acc.transmittance >= self.termination {
-                    stats.early_terminated += 1;
-                    return true;
-                }
-            }
+        self.composite(alpha, rgb, lanes, acc, stats)
+    }
+
+    /// Front-to-back compositing of the first `lanes` lanes of a packet in registers, equal (in
+    /// exact arithmetic) to compositing them one by one as [`super::integrate::Dvr`] does.
+    ///
+    /// One by one, lane `l` with corrected opacity `a_l` and colour `c_l` does
+    /// `C ← C + T·a_l·c_l`, `T ← T·(1 − a_l)`, so with `T` the transmittance before the packet
+    /// and the inclusive prefix products `Q_l = Π_{j≤l} (1 − a_j)` (`Q_{−1} = 1`):
+    ///
+    /// ```text
+    /// T_l^after = T·Q_l,   T_l^before = T·Q_{l−1} = T_{l−1}^after,
+    /// C ← C + Σ_{l ≤ k} T_l^before · a_l · c_l,   T ← T_k^after
+    /// ```
+    ///
+    /// where `k` is the last lane composited. A lane with `a_l = 0` multiplies by exactly 1 and
+    /// adds nothing, as the scalar loop skips it. `Q` is an 8-lane scan: three steps of
+    /// `x ← x · (x shifted up by 1, 2, 4 lanes, 1 shifted in)` (Hillis–Steele), and the products
+    /// are associated as a tree instead of left to right, which changes `T` by a few ulp.
+    ///
+    /// Early termination: the scalar loop stops after the first lane with
+    /// `1 − T_l^after ≥ termination`; that lane has `a_l > 0` (a lane with `a_l = 0` leaves
+    /// `T` as the previous lane left it, and the packet starts below the threshold, since
+    /// `termination > 0` and a terminated ray takes no further packet). So `k` is the lowest
+    /// live lane of the mask `1 − T·Q_l ≥ termination` if there is one (the ray stops there,
+    /// at the same sample as the scalar integrator, and lanes past it are masked out of the
+    /// sum), else the last live lane. Dead lanes (past the segment's end) come after every live
+    /// one, so they are in no live lane's prefix product and only need masking out of the sum.
+    #[inline(always)]
+    fn composite(
+        &self,
+        alpha: F8,
+        rgb: [F8; 3],
+        lanes: usize,
+        acc: &mut Radiance,
+        stats: &mut Stats,
+    ) -> bool {
+        let q = inclusive_product(F8::ONE - alpha);
+        let t = F8::splat(acc.transmittance);
+        let after = t * q;
+        let before = t * shift_in_ones::<1>(q);
+        let live = (1u32 << lanes) - 1;
+        let stop = (F8::ONE - after)
+            .simd_ge(F8::splat(self.termination))
+            .to_bitmask()
+            & live;
+        let last = if stop != 0 {
+            stop.trailing_zeros() as usize
+        } else {
+            lanes - 1
+        };
+        let kept = F8::new(LANE_INDEX).simd_le(F8::splat(last as f32));
+        let w = kept.select(before * alpha, F8::ZERO);
+        acc.color += Vec3::new(
+            (w * rgb[0]).reduce_add(),
+            (w * rgb[1]).reduce_add(),
+            (w * rgb[2]).reduce_add(),
+        );
+        acc.transmittance = after.as_array()[last];
+        if stop != 0 {
+            stats.early_terminated += 1;
         }
-        false
+        stop != 0
     }
 }
 
+/// `0, 1, …, 7`.
+const LANE_INDEX: [f32; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+
+/// `x` moved up by `K` lanes with ones shifted in: lane `l` holds `x_{l−K}`, or 1 for `l < K`.
+#[inline(always)]
+fn shift_in_ones<const K: usize>(x: F8) -> F8 {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    {
+        use std::arch::x86_64::{__m256, _mm256_permutevar8x32_ps, _mm256_setr_epi32};
+        let i = |l: i32| (l - K as i32).max(0);
+        // SAFETY: register-only intrinsics; AVX2 is enabled at compile time (the `cfg` above).
+        let moved: __m256 = unsafe {
+            let idx = _mm256_setr_epi32(i(0), i(1), i(2), i(3), i(4), i(5), i(6), i(7));
+            _mm256_permutevar8x32_ps(wide::bytemuck::cast(x), idx)
+        };
+        let low = F8::new(LANE_INDEX).simd_lt(F8::splat(K as f32));
+        low.select(F8::ONE, wide::bytemuck::cast(moved))
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    {
+        let x = x.to_array();
+        F8::new(std::array::from_fn(|l| if l < K { 1.0 } else { x[l - K] }))
+    }
+}
+
+/// Inclusive prefix products `Q_l = Π_{j≤l} x_j` of the 8 lanes, by the Hillis–Steele scan:
+/// after the steps `x ← x · shift(x, d)` for `d = 1, 2, 4`, lane `l` holds the product of lanes
+/// `max(0, l − 2d + 1) … l`, so after `d = 4` all of `0 … l`.
+#[inline(always)]
+fn inclusive_product(x: F8) -> F8 {
+    let x = x * shift_in_ones::<1>(x);
+    let x = x * shift_in_ones::<2>(x);
+    x * shift_in_ones::<4>(x)
+}
+
 impl<const SHADE: bool, const SKIP: bool> Integrator for DvrPacket<'_, SHADE, SKIP> {
-    /// Without skipping, every packet in ray order. With skipping, the ray walks the macrocells
-    /// it crosses: from sample `i`, the cell containing it and the parameter where the ray leaves
-    /// that cell give the run of samples inside; an empty cell's run is skipped whole, any other
-    /// run is composited packet by packet (a packet that runs past the cell is simply evaluated).
+    /// Every packet in ray order. With skipping, the cells of a packet's own 8 positions are
+    /// looked up first (`leading_in`); a sample in an [`EMPTY`] cell has `a' = 0` (its value
+    /// lies in its cell's range, on which the opacity is zero), so
+    ///
+    /// * a packet whose live samples are all in empty cells is skipped whole;
+    /// * a packet whose first `k > 0` samples are in empty cells skips those `k` and restarts
+    ///   at sample `i0 + k`, whose cell is not empty, so that packet is reconstructed without a
+    ///   second lookup — packets begin where the non-empty space begins, as they would after
+    ///   walking the cells, and none is spent on a few samples at the end of an empty run;
+    /// * any other packet is reconstructed and composited.
+    ///
+    /// Every sample is thus reconstructed or counted skipped exactly once. In empty space the
+    /// next packet's positions depend only on `i0 + 8`, so consecutive lookups overlap in the
+    /// pipeline. (A walk from cell exit to cell exit, the previous scheme, takes fewer steps but
+    /// each step waits for the last one's exit through a chain of about 90 cycles of dependent
+    /// scalar operations — position, floor, cell bounds, exit parameter, sample index; on the
+    /// engine and tooth scenes it measured 20–35 % slower per frame.)
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
         let n = seg.count();
@@ -106,41 +224,35 @@ impl<const SHADE: bool, const SKIP: bool> Integrator for DvrPacket<'_, SHADE, SK
             color: Vec3::ZERO,
             transmittance: 1.0,
         };
+        let grid = if SKIP {
+            Some(self.skip.expect("SKIP needs a grid"))
+        } else {
+            None
+        };
         let mut i0 = 0;
-        if !SKIP {
-            while i0 < n {
-                if self.packet(sampler, seg, i0, live(n, i0), &mut acc, stats) {
-                    break;
-                }
-                i0 += LANES as u32;
-            }
-            return acc;
-        }
-        let grid = self.skip.expect("SKIP needs a grid");
-        let inv_dir = seg.ray.dir.recip();
-        let inv_step = 1.0 / seg.step;
         while i0 < n {
-            let (class, t_exit) = grid.cell_exit(&seg.ray, inv_dir, seg.t(i0));
-            // first sample index at or past the exit, rounded down so that no sample beyond
-            // the cell (bar rounding, which the margin covers) is counted inside; at least one
-            let run = ((t_exit - seg.t_near) * inv_step - seg.offset).floor();
-            let end = if run.is_finite() && run > i0 as f32 {
-                (run as u32).min(n)
-            } else {
-                i0 + 1
-            }
-            .max(i0 + 1)
-            .min(n);
-            if class == EMPTY {
-                stats.skipped_samples += (end - i0) as u64;
-                i0 = end;
-                continue;
-            }
-            while i0 < end {
-                if self.packet(sampler, seg, i0, live(n, i0), &mut acc, stats) {
-                    return acc;
+            let mut lanes = live(n, i0);
+            let (_, mut p) = seg.packet(i0);
+            if let Some(grid) = grid {
+                match leading_in(grid, &p, lanes, EMPTY) {
+                    k if k == lanes => {
+                        stats.skipped_samples += lanes as u64;
+                        i0 += LANES as u32;
+                        continue;
+                    }
+                    0 => {}
+                    k => {
+                        // start the packet at its first sample that matters
+                        stats.skipped_samples += k as u64;
+                        i0 += k as u32;
+                        lanes = live(n, i0);
+                        p = seg.packet(i0).1;
+                    }
                 }
-                i0 += LANES as u32;
+            }
+            i0 += LANES as u32;
+            if self.packet(sampler, &p, seg.to_eye(), lanes, &mut acc, stats) {
+                break;
             }
         }
         acc

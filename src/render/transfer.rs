@@ -142,8 +142,16 @@ impl TransferFunction {
         self.eval8_channels::<1>(v)[0]
     }
 
-    /// The first `N` of the channels `a, r, g, b`… in `[r, g, b, a]` order when `N = 4`, or
-    /// just alpha when `N = 1`.
+    /// The colour channels alone of [`TransferFunction::eval8`], `[r, g, b]`: for a caller that
+    /// already has the opacity from [`TransferFunction::alpha8`] (the same lanes, bit for bit:
+    /// every channel is interpolated independently with the same segment and weight `s`).
+    #[inline]
+    pub fn rgb8(&self, v: F8) -> [F8; 3] {
+        self.eval8_channels::<3>(v)
+    }
+
+    /// Channels of [`TransferFunction::eval8`]: `[r, g, b, a]` when `N = 4`, `[r, g, b]` when
+    /// `N = 3`, just `[a]` when `N = 1`.
     #[inline(always)]
     fn eval8_channels<const N: usize>(&self, v: F8) -> [F8; N] {
         let channel = |c: usize| if N == 1 { 3 } else { c };
@@ -231,6 +239,22 @@ mod tests {
         .unwrap();
         assert_eq!(tf.eval(0.499), [0.0; 4]);
         assert_eq!(tf.eval(0.5), [1.0; 4]);
+    }
+
+    #[test]
+    fn packet_channels_are_the_full_packet() {
+        let tf = TransferFunction::new(vec![
+            cp(0.1, [0.2, 0.0, 0.4, 0.0]),
+            cp(0.5, [0.9, 0.3, 0.1, 0.6]),
+            cp(0.5, [0.1, 0.8, 0.7, 0.2]),
+            cp(0.9, [1.0, 1.0, 0.0, 1.0]),
+        ])
+        .unwrap();
+        let v = F8::new([-1.0, 0.1, 0.3, 0.5, 0.7, 0.9, 2.0, f32::NAN]);
+        let [r, g, b, a] = tf.eval8(v);
+        let bits = |x: F8| x.to_array().map(f32::to_bits);
+        assert_eq!(tf.rgb8(v).map(bits), [r, g, b].map(bits));
+        assert_eq!(bits(tf.alpha8(v)), bits(a));
     }
 
     #[test]
