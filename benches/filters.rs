@@ -12,7 +12,10 @@
 //! * `cache`: a volume of about 64³ samples in all (1 MiB), points inside it;
 //! * `large`: 512³ = 134 M samples on every lattice (512 MiB of `f32`), built from a cheap
 //!   function; the points come from a pool of 2²⁰ (4 MiB of points, touching far more volume
-//!   than the L2 holds) and each iteration takes the next 4096.
+//!   than the L2 holds) and each iteration takes the next 4096;
+//! * `large-u8`: the same volume quantised to `u8` (128 MiB, stored compactly and decoded in
+//!   registers), rays only;
+//! * `large-bricks`: the `f32` volume in 8³ bricks, rays only.
 //!
 //! Run: `cargo bench --bench filters`.
 
@@ -24,7 +27,7 @@ use bravais::recon::build::{Inputs, SamplerVisitor, dispatch};
 use bravais::recon::simd::{F8, P8};
 use bravais::recon::{FilterKind, GradientMethod, Sampler};
 use bravais::volume::synth::{Signal, sample_cube, sample_fn};
-use bravais::volume::{Layout, Volume};
+use bravais::volume::{Layout, Normalize, RawSamples, Volume};
 use glam::Vec3;
 
 fn main() {
@@ -144,7 +147,23 @@ fn run(bencher: divan::Bencher, case: &str, gradient: bool, packets: bool) {
 }
 
 /// Scenario × case, for the scalar-vs-SIMD benches.
-const SCENARIOS: [&str; 32] = [
+const SCENARIOS: [&str; 48] = [
+    "large-u8/rays/cc/nearest",
+    "large-u8/rays/cc/trilinear",
+    "large-u8/rays/cc/tricubic",
+    "large-u8/rays/bcc/nearest",
+    "large-u8/rays/bcc/dc-spline",
+    "large-u8/rays/bcc/box-spline",
+    "large-u8/rays/fcc/nearest",
+    "large-u8/rays/fcc/dc-spline",
+    "large-bricks/rays/cc/nearest",
+    "large-bricks/rays/cc/trilinear",
+    "large-bricks/rays/cc/tricubic",
+    "large-bricks/rays/bcc/nearest",
+    "large-bricks/rays/bcc/dc-spline",
+    "large-bricks/rays/bcc/box-spline",
+    "large-bricks/rays/fcc/nearest",
+    "large-bricks/rays/fcc/dc-spline",
     "cache/rays/cc/nearest",
     "cache/rays/cc/trilinear",
     "cache/rays/cc/tricubic",
@@ -201,6 +220,38 @@ fn large_volume(l: Lattice) -> &'static Volume {
     })
 }
 
+/// [`large_volume`] quantised to `u8` over its range.
+fn large_u8_volume(l: Lattice) -> &'static Volume {
+    static V: [OnceLock<Volume>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+    V[l as usize].get_or_init(|| {
+        let f = large_volume(l);
+        let raw = RawSamples::U8(
+            f.values()
+                .iter()
+                .map(|&v| (v * 255.0).round() as u8)
+                .collect(),
+        );
+        let v = Volume::new(
+            l,
+            f.dims(),
+            f.spacing(),
+            f.origin(),
+            f.layout(),
+            &raw,
+            Normalize::DataRange,
+        )
+        .unwrap();
+        assert!(v.is_compact());
+        v
+    })
+}
+
+/// [`large_volume`] in 8³ bricks.
+fn large_bricked_volume(l: Lattice) -> &'static Volume {
+    static V: [OnceLock<Volume>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+    V[l as usize].get_or_init(|| large_volume(l).with_bricks(8))
+}
+
 /// Pools of points in `vol`'s box: fully random, or 8-point packets along random rays at step
 /// ½ h_cc (rays of 512 samples from random points in random directions, clipped to the box by
 /// reflection so every sample stays inside).
@@ -241,6 +292,8 @@ fn scenario(bencher: divan::Bencher, arg: &str, gradient: bool, packets: bool) {
     let rays = kind == "rays";
     let (vol, count) = match where_ {
         "cache" => (cache_volume(l), BATCH),
+        "large-u8" => (large_u8_volume(l), 1 << 20),
+        "large-bricks" => (large_bricked_volume(l), 1 << 20),
         _ => (large_volume(l), 1 << 20),
     };
     let pts = pool(vol, rays, count, 7);

@@ -197,6 +197,21 @@ impl Plan {
     }
 }
 
+/// Storage bytes from which a volume is bricked when the scene names no brick size.
+pub const BRICK_FROM_BYTES: usize = 64 << 20;
+
+/// The brick edge a volume gets when the scene names none, by measurement (BENCHMARKS.md §6):
+/// linear storage keeps the x-pair loads and wins while the volume is small enough that rays
+/// along y or z still find their rows in cache; above [`BRICK_FROM_BYTES`], 8³ bricks bound
+/// the cost of those views.
+pub fn default_bricks(vol: &Volume) -> usize {
+    if vol.storage_bytes() >= BRICK_FROM_BYTES {
+        8
+    } else {
+        1
+    }
+}
+
 /// The skip grid for `settings`: iso classes for iso; empty cells for DVR when the transfer
 /// function has a transparent range over the data; none for the projection modes.
 fn skip_grid(m: &MacrocellGrid, filter: FilterKind, settings: &RenderSettings) -> Option<SkipGrid> {
@@ -381,7 +396,11 @@ impl Scene {
             }
         };
         let volume = match v.bricks {
-            None | Some(1) => volume,
+            None => match default_bricks(&volume) {
+                1 => volume,
+                b => volume.with_bricks(b),
+            },
+            Some(1) => volume,
             Some(b) if b.is_power_of_two() && b <= 64 => volume.with_bricks(b),
             Some(b) => {
                 return Err(invalid(format!(

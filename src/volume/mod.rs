@@ -336,44 +336,33 @@ impl Volume {
         let order = samples::source_index(layout, per, cosets);
         // 8- and 16-bit sources stay compact, as offsets from the data minimum (`samples`).
         let lo_i = lo as i64;
+        fn fill<T: Copy + Default>(n: usize, f: impl Fn(usize) -> T) -> Vec<T> {
+            let mut v = samples::page_backed(n, T::default());
+            v.iter_mut().enumerate().for_each(|(s, x)| *x = f(s));
+            v
+        }
         let (data, decode) = match raw {
             RawSamples::U8(v) => (
-                Samples::U8(
-                    (0..total)
-                        .map(|s| (v[order(s)] as i64 - lo_i) as u8)
-                        .collect(),
-                ),
+                Samples::U8(fill(total, |s| (v[order(s)] as i64 - lo_i) as u8)),
                 Decode::for_range(lo, hi - lo, a, b),
             ),
             RawSamples::I8(v) => (
-                Samples::U8(
-                    (0..total)
-                        .map(|s| (v[order(s)] as i64 - lo_i) as u8)
-                        .collect(),
-                ),
+                Samples::U8(fill(total, |s| (v[order(s)] as i64 - lo_i) as u8)),
                 Decode::for_range(lo, hi - lo, a, b),
             ),
             RawSamples::U16(v) => (
-                Samples::U16(
-                    (0..total)
-                        .map(|s| (v[order(s)] as i64 - lo_i) as u16)
-                        .collect(),
-                ),
+                Samples::U16(fill(total, |s| (v[order(s)] as i64 - lo_i) as u16)),
                 Decode::for_range(lo, hi - lo, a, b),
             ),
             RawSamples::I16(v) => (
-                Samples::U16(
-                    (0..total)
-                        .map(|s| (v[order(s)] as i64 - lo_i) as u16)
-                        .collect(),
-                ),
+                Samples::U16(fill(total, |s| (v[order(s)] as i64 - lo_i) as u16)),
                 Decode::for_range(lo, hi - lo, a, b),
             ),
             _ => {
                 let scale = if b > a { 1.0 / (b - a) } else { 0.0 };
                 let norm = |i: usize| ((raw.get(i) - a) * scale) as f32;
                 (
-                    Samples::F32((0..total).map(|s| norm(order(s))).collect()),
+                    Samples::F32(fill(total, |s| norm(order(s)))),
                     Decode::IDENTITY,
                 )
             }
@@ -577,7 +566,7 @@ impl Volume {
     }
 
     /// The samples moved to another storage scheme and brick size; padding positions of
-    /// partial bricks (never read: indices are clamped to `dims` first) hold sample 0.
+    /// partial bricks (never read: indices are clamped to `dims` first) hold 0.
     fn restored(&self, layout: Layout, brick_shift: u32) -> Volume {
         let mut out = Volume {
             layout,
@@ -585,11 +574,18 @@ impl Volume {
             ..self.with_data(Samples::F32(Vec::new()), self.decode, self.voxel_type)
         };
         let len = out.coset_stride() * self.lattice.cosets();
-        let mut src = vec![0u32; len];
-        self.for_each_index(|c, i, j, k| {
-            src[out.index(c, i, j, k)] = self.index(c, i, j, k) as u32;
-        });
-        out.data = self.data.permuted(len, |s| src[s] as usize);
+        fn moved<T: Copy + Default>(src: &[T], len: usize, from: &Volume, to: &Volume) -> Vec<T> {
+            let mut dst = samples::page_backed(len, T::default());
+            from.for_each_index(|c, i, j, k| {
+                dst[to.index(c, i, j, k)] = src[from.index(c, i, j, k)]
+            });
+            dst
+        }
+        out.data = match &self.data {
+            Samples::F32(v) => Samples::F32(moved(v, len, self, &out)),
+            Samples::U8(v) => Samples::U8(moved(v, len, self, &out)),
+            Samples::U16(v) => Samples::U16(moved(v, len, self, &out)),
+        };
         out
     }
 
@@ -598,7 +594,7 @@ impl Volume {
     /// `compact`, they are stored as 16-bit quantised values over their own range
     /// ([`samples::quantize_u16`]).
     pub fn map_samples(&self, compact: bool, f: impl Fn(usize, i64, i64, i64) -> f32) -> Volume {
-        let mut values = vec![0.0f32; self.data.len()];
+        let mut values = samples::page_backed(self.data.len(), 0.0f32);
         self.for_each_index(|c, i, j, k| {
             values[self.index(c, i, j, k)] = f(c, i as i64, j as i64, k as i64);
         });

@@ -140,15 +140,37 @@ impl Samples {
             Samples::U16(v) => v[i] as f32 * d.scale + d.bias,
         }
     }
+}
 
-    /// `n` samples taken from these: element `s` of the result is element `src(s)`.
-    pub fn permuted(&self, n: usize, src: impl Fn(usize) -> usize) -> Samples {
-        match self {
-            Samples::F32(v) => Samples::F32((0..n).map(|s| v[src(s)]).collect()),
-            Samples::U8(v) => Samples::U8((0..n).map(|s| v[src(s)]).collect()),
-            Samples::U16(v) => Samples::U16((0..n).map(|s| v[src(s)]).collect()),
+/// Buffers from this many bytes on are asked for 2 MiB pages.
+pub const HUGE_PAGES_FROM: usize = 8 << 20;
+
+/// A vector of `len` copies of `fill`, whose pages the kernel is asked to back with transparent
+/// huge pages (`madvise(MADV_HUGEPAGE)`, Linux) before they are first touched, when it is at
+/// least [`HUGE_PAGES_FROM`] bytes.
+///
+/// Rays through a large volume touch a new 4 KiB page every few samples along y or z, so with
+/// 4 KiB pages most reads of a 512³ volume also miss the TLB; 2 MiB pages cut the page count
+/// 512-fold (BENCHMARKS.md §6). Where the kernel declines, the advice is a no-op.
+pub fn page_backed<T: Copy>(len: usize, fill: T) -> Vec<T> {
+    let mut v: Vec<T> = Vec::with_capacity(len);
+    let bytes = len * std::mem::size_of::<T>();
+    #[cfg(target_os = "linux")]
+    if bytes >= HUGE_PAGES_FROM && std::env::var_os("BRAVAIS_NO_HUGEPAGES").is_none() {
+        let page = 4096usize;
+        let start = (v.as_mut_ptr() as usize).next_multiple_of(page);
+        let end = (v.as_mut_ptr() as usize + bytes) & !(page - 1);
+        if end > start {
+            // SAFETY: the range lies inside this vector's own (unused) allocation; the advice
+            // changes how the kernel backs the pages, never their contents or validity.
+            unsafe {
+                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+            }
         }
     }
+    let _ = bytes;
+    v.resize(len, fill);
+    v
 }
 
 /// Storage position → source position (coset-major, x-fastest) for `layout`, with `per`
