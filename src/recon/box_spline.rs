@@ -55,9 +55,9 @@ impl<'a> BccBoxSpline<'a> {
 
     /// The sample at half-unit BCC points `P` (all coordinates of one parity) of each lane.
     #[inline(always)]
-    fn at8(&self, p: &[I8; 3]) -> F8 {
+    fn at8<const K: u8>(&self, p: &[I8; 3]) -> F8 {
         let g = &self.g8;
-        g.load(
+        g.load::<K>(
             g.coset(p[0] & I8::ONE),
             g.ax::<0>(p[0] >> 1),
             g.ax::<1>(p[1] >> 1),
@@ -67,7 +67,7 @@ impl<'a> BccBoxSpline<'a> {
 
     /// Packet kernel (see the module documentation).
     #[inline(always)]
-    fn eval8<const GRAD: bool>(&self, p: &P8) -> (F8, P8) {
+    fn eval8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {
         let g = &self.g8;
         let u = g.to_index(p);
         let two = F8::splat(2.0);
@@ -104,7 +104,7 @@ impl<'a> BccBoxSpline<'a> {
         let p3 = [p1[0] + gmax[0], p1[1] + gmax[1], p1[2] + gmax[2]];
         let p2 = p1.map(|v| v + I8::ONE);
         let p4 = [p2[0] - gmin[0], p2[1] - gmin[1], p2[2] - gmin[2]];
-        let (f1, f3, f4, f2) = (self.at8(&p1), self.at8(&p3), self.at8(&p4), self.at8(&p2));
+        let (f1, f3, f4, f2) = (self.at8::<K>(&p1), self.at8::<K>(&p3), self.at8::<K>(&p4), self.at8::<K>(&p2));
         let f = (F8::ONE - tmax) * f1 + (tmax - tmid) * f3 + (tmid - tmin) * f4 + tmin * f2;
         if !GRAD {
             return (f, P8::splat(Vec3::ZERO));

@@ -90,7 +90,7 @@ impl<'a> Tricubic<'a> {
 
     /// Packet kernel (see the module documentation).
     #[inline(always)]
-    fn eval8<const GRAD: bool>(&self, p: &P8) -> (F8, P8) {
+    fn eval8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {
         let g = &self.g8;
         let u = g.to_index(p);
         let i = [u.x.floor(), u.y.floor(), u.z.floor()];
@@ -121,9 +121,9 @@ impl<'a> Tricubic<'a> {
         let c0 = g.coset_const(0);
         let row = |y, z| {
             let v = if quads {
-                g.load_x_quad(x0 + off[0], y, z)
+                g.load_x_quad::<K>(x0 + off[0], y, z)
             } else {
-                xs.map(|x| g.load(c0, x, y, z))
+                xs.map(|x| g.load::<K>(c0, x, y, z))
             };
             let mut r = F8::ZERO;
             let mut dr = F8::ZERO;
@@ -220,10 +220,10 @@ impl Field for Tricubic<'_> {
     }
     #[inline]
     fn value8(&self, p: &P8) -> F8 {
-        self.eval8::<false>(p).0
+        super::grid::by_kind!(self.g8.kind(), K => self.eval8::<false, K>(p).0)
     }
     #[inline]
     fn value_gradient8(&self, p: &P8) -> (F8, P8) {
-        self.eval8::<true>(p)
+        super::grid::by_kind!(self.g8.kind(), K => self.eval8::<true, K>(p))
     }
 }

@@ -86,7 +86,7 @@ impl<'a> BccDcSpline<'a> {
     /// blend. Coset-0 indices are `v₀` and `v₀ + s_k e_k`, coset-1 indices `i₁ = v₀ + (s − 1)/2`
     /// (`v₀` plus the `s < 0` mask) and `i₁ − s_k e_k`.
     #[inline(always)]
-    fn eval8<const GRAD: bool>(&self, p: &P8) -> (F8, P8) {
+    fn eval8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {
         let g = &self.g8;
         let u = g.to_index(p);
         let (v0f, sf, neg, t) = octant8(&u);
@@ -107,15 +107,15 @@ impl<'a> BccDcSpline<'a> {
             g.ax::<2>(i1[2] - s[2]),
         );
         let (c0, c1) = (g.coset_const(0), g.coset_const(1));
-        let a = g.load(c0, ax0, ay0, az0);
-        let b = g.load(c1, bx0, by0, bz0);
+        let a = g.load::<K>(c0, ax0, ay0, az0);
+        let b = g.load::<K>(c1, bx0, by0, bz0);
         let half = F8::splat(0.5);
-        let xx = half * (a + g.load(c0, ax1, ay0, az0));
-        let xy = half * (a + g.load(c0, ax0, ay1, az0));
-        let xz = half * (a + g.load(c0, ax0, ay0, az1));
-        let yx = half * (b + g.load(c1, bx1, by0, bz0));
-        let yy = half * (b + g.load(c1, bx0, by1, bz0));
-        let yz = half * (b + g.load(c1, bx0, by0, bz1));
+        let xx = half * (a + g.load::<K>(c0, ax1, ay0, az0));
+        let xy = half * (a + g.load::<K>(c0, ax0, ay1, az0));
+        let xz = half * (a + g.load::<K>(c0, ax0, ay0, az1));
+        let yx = half * (b + g.load::<K>(c1, bx1, by0, bz0));
+        let yy = half * (b + g.load::<K>(c1, bx0, by1, bz0));
+        let yz = half * (b + g.load::<K>(c1, bx0, by0, bz1));
         let c = [a, xx, xy, yz, xz, yy, yx, b];
         let (f, dt) = trilinear_corners8::<GRAD>(&c, &t);
         if !GRAD {
@@ -181,7 +181,7 @@ impl<'a> FccDcSpline<'a> {
     /// point `P = 2m + s·q` has coset index `⌊P/2⌋` (an arithmetic shift) and a coset fixed by
     /// the parity pattern of `q`, so every load has a constant coset.
     #[inline(always)]
-    fn eval8<const GRAD: bool>(&self, p: &P8) -> (F8, P8) {
+    fn eval8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {
         let g = &self.g8;
         let u = g.to_index(p);
         let (v0f, sf, neg, t) = octant8(&u);
@@ -200,7 +200,7 @@ impl<'a> FccDcSpline<'a> {
         // F(q) for an FCC point q (s-scaled half-units relative to v₀)
         let f = |c: usize, q: [i32; 3]| {
             let ix = |q: i32| (q + 1) as usize;
-            g.load(cs[c], xs[ix(q[0])], ys[ix(q[1])], zs[ix(q[2])])
+            g.load::<K>(cs[c], xs[ix(q[0])], ys[ix(q[1])], zs[ix(q[2])])
         };
         let c000 = f(0, [0, 0, 0]);
         let c200 = f(0, [2, 0, 0]);

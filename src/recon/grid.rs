@@ -119,6 +119,35 @@ pub fn trilinear_corners8<const GRAD: bool>(c: &[F8; 8], t: &P8) -> (F8, P8) {
     )
 }
 
+/// Storage kind `f32` (the `K` parameter of [`Grid8`]'s loads).
+pub const F32: u8 = 0;
+/// Storage kind `u8`.
+pub const U8: u8 = 1;
+/// Storage kind `u16`.
+pub const U16: u8 = 2;
+
+/// Evaluates `$e` with `$K` a const equal to the storage kind `$kind` ([`Grid8::kind`]), so
+/// that `$e` can call a kernel generic over `const K: u8`.
+macro_rules! by_kind {
+    ($kind:expr, $K:ident => $e:expr) => {
+        match $kind {
+            $crate::recon::grid::F32 => {
+                const $K: u8 = $crate::recon::grid::F32;
+                $e
+            }
+            $crate::recon::grid::U8 => {
+                const $K: u8 = $crate::recon::grid::U8;
+                $e
+            }
+            _ => {
+                const $K: u8 = $crate::recon::grid::U16;
+                $e
+            }
+        }
+    };
+}
+pub(crate) use by_kind;
+
 /// Largest magnitude an integer lattice coordinate is given before conversion to `i32`.
 ///
 /// Points farther out than this (2²⁸ coset spacings) would overflow `i32` index arithmetic; a
@@ -152,12 +181,17 @@ pub struct CosetOff(I8);
 /// `N_x N_y B³`); x-neighbours are then not always adjacent, so the pair and quad loads are off.
 ///
 /// Compact (`u8`/`u16`) samples are read natively and decoded in registers, `u·scale + bias`,
-/// the same two roundings as [`Volume::value`] (`volume::samples`). The storage type is matched
-/// once per load: the branch always goes the same way within a frame, against the eight loads it
-/// selects between.
+/// the same two roundings as [`Volume::value`] (`volume::samples`). The storage type is a const
+/// parameter `K` of the loads ([`F32`], [`U8`], [`U16`]): each filter's packet kernel is compiled
+/// once per type and [`by_kind!`] picks one per call, so a kernel holds no per-load branch (one
+/// per load measured up to 1.7× slower on the 16-load FCC DC-spline).
 #[derive(Clone, Copy, Debug)]
 pub struct Grid8<'a> {
-    data: SampleSlice<'a>,
+    /// The samples of the volume's storage type ([`Grid8::kind`]); the other two are empty.
+    f32s: &'a [f32],
+    u8s: &'a [u8],
+    u16s: &'a [u16],
+    kind: u8,
     scale: F8,
     bias: F8,
     origin: P8,
@@ -195,8 +229,26 @@ impl<'a> Grid8<'a> {
         let [bx, by, _] = vol.brick_dims().map(|n| n as i32);
         let cube = 1i32 << (3 * b);
         let (data, decode) = vol.samples();
+        let (mut f32s, mut u8s, mut u16s): (&[f32], &[u8], &[u16]) = (&[], &[], &[]);
+        let kind = match data {
+            SampleSlice::F32(d) => {
+                f32s = d;
+                F32
+            }
+            SampleSlice::U8(d) => {
+                u8s = d;
+                U8
+            }
+            SampleSlice::U16(d) => {
+                u16s = d;
+                U16
+            }
+        };
         Grid8 {
-            data,
+            f32s,
+            u8s,
+            u16s,
+            kind,
             scale: F8::splat(decode.scale),
             bias: F8::splat(decode.bias),
             origin: P8::splat(g.origin),
@@ -213,6 +265,12 @@ impl<'a> Grid8<'a> {
             pairs: unit == 1 && nx >= 2 && b == 0,
             quads: unit == 1 && nx >= 4 && b == 0,
         }
+    }
+
+    /// The storage type, for [`by_kind!`].
+    #[inline(always)]
+    pub fn kind(&self) -> u8 {
+        self.kind
     }
 
     /// Whether [`Grid8::load_x_pair`] may be used.
@@ -289,15 +347,17 @@ impl<'a> Grid8<'a> {
 
     /// The 8 samples at the given coset and clamped indices (scalar loads, [`gather`]).
     #[inline(always)]
-    pub fn load(&self, c: CosetOff, x: Ax<0>, y: Ax<1>, z: Ax<2>) -> F8 {
+    pub fn load<const K: u8>(&self, c: CosetOff, x: Ax<0>, y: Ax<1>, z: Ax<2>) -> F8 {
+        debug_assert_eq!(K, self.kind);
         // SAFETY: every term is a clamped index times its stride, or a coset below the coset
         // count times the coset stride, so the sum is `Volume::index` of an in-range sample.
         let idx = (y.0 + z.0) + (c.0 + x.0);
+        // (`K` is the kind of the one non-empty slice: [`by_kind!`] passes `self.kind`.)
         unsafe {
-            match self.data {
-                SampleSlice::F32(d) => gather(d, idx),
-                SampleSlice::U8(d) => self.decode(gather_compact(d, idx)),
-                SampleSlice::U16(d) => self.decode(gather_compact(d, idx)),
+            match K {
+                F32 => gather(self.f32s, idx),
+                U8 => self.decode(gather_compact(self.u8s, idx)),
+                _ => self.decode(gather_compact(self.u16s, idx)),
             }
         }
     }
@@ -317,21 +377,22 @@ impl<'a> Grid8<'a> {
     /// # Panics
     /// Unless [`Grid8::has_pairs`].
     #[inline(always)]
-    pub fn load_x_pair(&self, x: I8, y: Ax<1>, z: Ax<2>) -> (F8, F8) {
+    pub fn load_x_pair<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> (F8, F8) {
         assert!(self.pairs);
+        debug_assert_eq!(K, self.kind);
         let start = x.max(I8::ZERO).min(I8::splat(self.nx - 2));
         // SAFETY: `start + 1 ≤ n_x − 1` and x is contiguous (`pairs`), so both elements are
         // in-range samples of the row.
         let idx = (y.0 + z.0) + start;
         let (lo, hi) = unsafe {
-            match self.data {
-                SampleSlice::F32(d) => gather_pairs(d, idx),
-                SampleSlice::U8(d) => {
-                    let (lo, hi) = gather_pairs_compact(d, idx);
+            match K {
+                F32 => gather_pairs(self.f32s, idx),
+                U8 => {
+                    let (lo, hi) = gather_pairs_compact(self.u8s, idx);
                     (self.decode(lo), self.decode(hi))
                 }
-                SampleSlice::U16(d) => {
-                    let (lo, hi) = gather_pairs_compact(d, idx);
+                _ => {
+                    let (lo, hi) = gather_pairs_compact(self.u16s, idx);
                     (self.decode(lo), self.decode(hi))
                 }
             }
@@ -348,16 +409,17 @@ impl<'a> Grid8<'a> {
     /// # Panics
     /// Unless [`Grid8::has_quads`].
     #[inline(always)]
-    pub fn load_x_quad(&self, x: I8, y: Ax<1>, z: Ax<2>) -> [F8; 4] {
+    pub fn load_x_quad<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> [F8; 4] {
         assert!(self.quads);
+        debug_assert_eq!(K, self.kind);
         let start = self.quad_start(x);
         // SAFETY: `start + 3 ≤ n_x − 1` and x is contiguous (`quads`).
         let idx = (y.0 + z.0) + start;
         unsafe {
-            match self.data {
-                SampleSlice::F32(d) => gather_quads(d, idx),
-                SampleSlice::U8(d) => gather_quads_compact(d, idx).map(|u| self.decode(u)),
-                SampleSlice::U16(d) => gather_quads_compact(d, idx).map(|u| self.decode(u)),
+            match K {
+                F32 => gather_quads(self.f32s, idx),
+                U8 => gather_quads_compact(self.u8s, idx).map(|u| self.decode(u)),
+                _ => gather_quads_compact(self.u16s, idx).map(|u| self.decode(u)),
             }
         }
     }

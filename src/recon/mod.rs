@@ -14,7 +14,8 @@
 //!   differences, BCC 8-neighbour, FCC 12-neighbour, §5.2) and reconstructed with the same filter.
 
 /// Implements [`Field`] for a filter type with `eval(p) -> (f32, Vec3)` (scalar value and
-/// gradient) and `eval8::<GRAD>(p) -> (F8, P8)` (the 8-lane kernel).
+/// gradient) and `eval8::<GRAD, K>(p) -> (F8, P8)` (the 8-lane kernel for storage kind `K`, read
+/// from the filter's `g8` grid).
 macro_rules! field_from_eval {
     ($t:ident) => {
         impl $crate::recon::Field for $t<'_> {
@@ -28,14 +29,14 @@ macro_rules! field_from_eval {
             }
             #[inline]
             fn value8(&self, p: &$crate::recon::simd::P8) -> $crate::recon::simd::F8 {
-                self.eval8::<false>(p).0
+                $crate::recon::grid::by_kind!(self.g8.kind(), K => self.eval8::<false, K>(p).0)
             }
             #[inline]
             fn value_gradient8(
                 &self,
                 p: &$crate::recon::simd::P8,
             ) -> ($crate::recon::simd::F8, $crate::recon::simd::P8) {
-                self.eval8::<true>(p)
+                $crate::recon::grid::by_kind!(self.g8.kind(), K => self.eval8::<true, K>(p))
             }
         }
     };

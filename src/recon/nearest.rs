@@ -43,7 +43,7 @@ impl<'a> Nearest<'a> {
 
     /// The nearest samples of 8 points (the packet form of [`Nearest::nearest_sample`]).
     #[inline(always)]
-    fn value8_kernel(&self, p: &P8) -> F8 {
+    fn value8_kernel<const K: u8>(&self, p: &P8) -> F8 {
         let g = &self.g8;
         let u = g.to_index(p);
         let (c, r) = match self.vol.lattice() {
@@ -92,7 +92,7 @@ impl<'a> Nearest<'a> {
                 let par = [0, 1, 2].map(|k| mask_i((r[k] - idx[k] * two).simd_eq(F8::ONE)));
                 // (even,even,even) → 0, (even,odd,odd) → 1, (odd,even,odd) → 2, (odd,odd,even) → 3
                 let c = (par[1] & I8::ONE) + (par[0] & I8::splat(2));
-                return g.load(
+                return g.load::<K>(
                     g.coset(c),
                     g.ax::<0>(Grid8::int(idx[0])),
                     g.ax::<1>(Grid8::int(idx[1])),
@@ -100,7 +100,7 @@ impl<'a> Nearest<'a> {
                 );
             }
         };
-        g.load(
+        g.load::<K>(
             g.coset(c),
             g.ax::<0>(Grid8::int(r[0])),
             g.ax::<1>(Grid8::int(r[1])),
@@ -156,10 +156,13 @@ impl Field for Nearest<'_> {
     }
     #[inline]
     fn value8(&self, p: &P8) -> F8 {
-        self.value8_kernel(p)
+        super::grid::by_kind!(self.g8.kind(), K => self.value8_kernel::<K>(p))
     }
     #[inline]
     fn value_gradient8(&self, p: &P8) -> (F8, P8) {
-        (self.value8_kernel(p), P8::splat(Vec3::ZERO))
+        (
+            super::grid::by_kind!(self.g8.kind(), K => self.value8_kernel::<K>(p)),
+            P8::splat(Vec3::ZERO),
+        )
     }
 }

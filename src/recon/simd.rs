@@ -189,25 +189,7 @@ pub unsafe fn gather_quads(data: &[f32], idx: I8) -> [F8; 4] {
         use std::arch::x86_64::*;
         // SAFETY: the caller guarantees all four elements of every lane are in bounds; the other
         // intrinsics only touch registers, and AVX2 is enabled at compile time (the `cfg` above).
-        unsafe {
-            let ld = |k: usize| _mm_loadu_ps(p.add(i[k] as usize));
-            // r_k = lane k | lane k+4, then a 4×4 transpose inside each 128-bit half.
-            let r0 = _mm256_set_m128(ld(4), ld(0));
-            let r1 = _mm256_set_m128(ld(5), ld(1));
-            let r2 = _mm256_set_m128(ld(6), ld(2));
-            let r3 = _mm256_set_m128(ld(7), ld(3));
-            let t0 = _mm256_unpacklo_ps(r0, r1); // a0 b0 a1 b1
-            let t1 = _mm256_unpackhi_ps(r0, r1); // a2 b2 a3 b3
-            let t2 = _mm256_unpacklo_ps(r2, r3); // c0 d0 c1 d1
-            let t3 = _mm256_unpackhi_ps(r2, r3); // c2 d2 c3 d3
-            [
-                _mm256_shuffle_ps::<0b01_00_01_00>(t0, t2),
-                _mm256_shuffle_ps::<0b11_10_11_10>(t0, t2),
-                _mm256_shuffle_ps::<0b01_00_01_00>(t1, t3),
-                _mm256_shuffle_ps::<0b11_10_11_10>(t1, t3),
-            ]
-            .map(wide::bytemuck::cast)
-        }
+        unsafe { transpose_quads(std::array::from_fn(|k| _mm_loadu_ps(p.add(i[k] as usize)))) }
     }
     #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
     {
@@ -216,6 +198,33 @@ pub unsafe fn gather_quads(data: &[f32], idx: I8) -> [F8; 4] {
             (p.add(i[k] as usize) as *const [f32; 4]).read_unaligned()
         });
         std::array::from_fn(|j| F8::new(q.map(|v| v[j])))
+    }
+}
+
+/// Eight rows of four (`rows[k]` = lane `k`'s four samples) as four 8-lane vectors (vector `j`
+/// = element `j` of every lane).
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+#[inline(always)]
+fn transpose_quads(rows: [std::arch::x86_64::__m128; LANES]) -> [F8; 4] {
+    use std::arch::x86_64::*;
+    // SAFETY: register-only intrinsics; AVX2 is enabled at compile time (the `cfg` above).
+    unsafe {
+        // r_k = lane k | lane k+4, then a 4×4 transpose inside each 128-bit half.
+        let r0 = _mm256_set_m128(rows[4], rows[0]);
+        let r1 = _mm256_set_m128(rows[5], rows[1]);
+        let r2 = _mm256_set_m128(rows[6], rows[2]);
+        let r3 = _mm256_set_m128(rows[7], rows[3]);
+        let t0 = _mm256_unpacklo_ps(r0, r1); // a0 b0 a1 b1
+        let t1 = _mm256_unpackhi_ps(r0, r1); // a2 b2 a3 b3
+        let t2 = _mm256_unpacklo_ps(r2, r3); // c0 d0 c1 d1
+        let t3 = _mm256_unpackhi_ps(r2, r3); // c2 d2 c3 d3
+        [
+            _mm256_shuffle_ps::<0b01_00_01_00>(t0, t2),
+            _mm256_shuffle_ps::<0b11_10_11_10>(t0, t2),
+            _mm256_shuffle_ps::<0b01_00_01_00>(t1, t3),
+            _mm256_shuffle_ps::<0b11_10_11_10>(t1, t3),
+        ]
+        .map(wide::bytemuck::cast)
     }
 }
 
@@ -318,17 +327,38 @@ pub unsafe fn gather_pairs_compact<T: Compact>(data: &[T], idx: I8) -> (F8, F8) 
 pub unsafe fn gather_quads_compact<T: Compact>(data: &[T], idx: I8) -> [F8; 4] {
     let i = idx.to_array();
     debug_assert!(i.iter().all(|&k| (k as usize) + 3 < data.len()));
-    // SAFETY: the caller guarantees all four elements of every lane are in bounds.
-    let q: [u64; LANES] = std::array::from_fn(|k| unsafe { T::quad(data, i[k] as usize) });
-    let bits = T::BITS as u32;
-    // Elements 0, 1 in the low 2·BITS bits and 2, 3 above them.
-    let lo = I8::new(q.map(|v| v as u32 as i32));
-    let hi = I8::new(q.map(|v| (v >> (2 * bits)) as u32 as i32));
-    let mask = I8::splat((1 << T::BITS) - 1);
-    [
-        (lo & mask).round_float(),
-        ((lo >> T::BITS) & mask).round_float(),
-        (hi & mask).round_float(),
-        ((hi >> T::BITS) & mask).round_float(),
-    ]
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    {
+        use std::arch::x86_64::*;
+        // One 32- or 64-bit load per lane, zero-extended to four i32 (pmovzx) and converted;
+        // then the same transpose as the f32 quads.
+        // SAFETY: the caller guarantees all four elements of every lane are in bounds; the
+        // intrinsics only touch registers (SSE4.1 and AVX2 are enabled at compile time).
+        let rows: [__m128; LANES] = std::array::from_fn(|k| unsafe {
+            let q = T::quad(data, i[k] as usize) as i64;
+            let wide = if T::BITS == 8 {
+                _mm_cvtepu8_epi32(_mm_cvtsi64_si128(q))
+            } else {
+                _mm_cvtepu16_epi32(_mm_cvtsi64_si128(q))
+            };
+            _mm_cvtepi32_ps(wide)
+        });
+        transpose_quads(rows)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    {
+        // SAFETY: the caller guarantees all four elements of every lane are in bounds.
+        let q: [u64; LANES] = std::array::from_fn(|k| unsafe { T::quad(data, i[k] as usize) });
+        let bits = T::BITS as u32;
+        // Elements 0, 1 in the low 2·BITS bits and 2, 3 above them.
+        let lo = I8::new(q.map(|v| v as u32 as i32));
+        let hi = I8::new(q.map(|v| (v >> (2 * bits)) as u32 as i32));
+        let mask = I8::splat((1 << T::BITS) - 1);
+        [
+            (lo & mask).round_float(),
+            ((lo >> T::BITS) & mask).round_float(),
+            (hi & mask).round_float(),
+            ((hi >> T::BITS) & mask).round_float(),
+        ]
+    }
 }

@@ -36,7 +36,7 @@ impl<'a> Trilinear<'a> {
 
     /// The 8 cell corners `c[x + 2y + 4z]` and local coordinates of each lane.
     #[inline(always)]
-    fn corners8(&self, p: &P8) -> ([F8; 8], P8) {
+    fn corners8<const K: u8>(&self, p: &P8) -> ([F8; 8], P8) {
         let g = &self.g8;
         let u = g.to_index(p);
         let i = P8 {
@@ -55,10 +55,10 @@ impl<'a> Trilinear<'a> {
         let (z0, z1) = (g.ax::<2>(z), g.ax::<2>(z + one));
         let mut c = [F8::ZERO; 8];
         if g.has_pairs() {
-            (c[0], c[1]) = g.load_x_pair(x, y0, z0);
-            (c[2], c[3]) = g.load_x_pair(x, y1, z0);
-            (c[4], c[5]) = g.load_x_pair(x, y0, z1);
-            (c[6], c[7]) = g.load_x_pair(x, y1, z1);
+            (c[0], c[1]) = g.load_x_pair::<K>(x, y0, z0);
+            (c[2], c[3]) = g.load_x_pair::<K>(x, y1, z0);
+            (c[4], c[5]) = g.load_x_pair::<K>(x, y0, z1);
+            (c[6], c[7]) = g.load_x_pair::<K>(x, y1, z1);
         } else {
             let c0 = g.coset_const(0);
             let (x0, x1) = (g.ax::<0>(x), g.ax::<0>(x + one));
@@ -66,7 +66,7 @@ impl<'a> Trilinear<'a> {
                 let xs = if n & 1 == 0 { x0 } else { x1 };
                 let ys = if n & 2 == 0 { y0 } else { y1 };
                 let zs = if n & 4 == 0 { z0 } else { z1 };
-                *cn = g.load(c0, xs, ys, zs);
+                *cn = g.load::<K>(c0, xs, ys, zs);
             }
         }
         (c, t)
@@ -99,12 +99,12 @@ impl Field for Trilinear<'_> {
     }
     #[inline]
     fn value8(&self, p: &P8) -> F8 {
-        let (c, t) = self.corners8(p);
+        let (c, t) = super::grid::by_kind!(self.g8.kind(), K => self.corners8::<K>(p));
         trilinear_corners8::<false>(&c, &t).0
     }
     #[inline]
     fn value_gradient8(&self, p: &P8) -> (F8, P8) {
-        let (c, t) = self.corners8(p);
+        let (c, t) = super::grid::by_kind!(self.g8.kind(), K => self.corners8::<K>(p));
         let (f, d) = trilinear_corners8::<true>(&c, &t);
         let s = self.g8.inv_h();
         (

@@ -501,10 +501,20 @@ impl Volume {
     /// a sum of one term per axis, which is what the packet kernels add up (`recon::grid`).
     #[inline(always)]
     pub fn spatial_index(&self, i: usize, j: usize, k: usize) -> usize {
-        let b = self.brick_shift;
-        if b == 0 {
-            return i + self.dims[0] * (j + self.dims[1] * k);
+        if self.brick_shift == 0 {
+            i + self.dims[0] * (j + self.dims[1] * k)
+        } else {
+            self.bricked_index(i, j, k)
         }
+    }
+
+    /// [`Volume::spatial_index`] in bricked storage, out of line so that the linear case stays
+    /// small enough for the scalar filters' corner loops to be inlined and unrolled (inline, it
+    /// made the scalar references up to 4× slower).
+    #[cold]
+    #[inline(never)]
+    fn bricked_index(&self, i: usize, j: usize, k: usize) -> usize {
+        let b = self.brick_shift;
         let m = (1 << b) - 1;
         let [bx, by, _] = self.brick_dims();
         ((((i >> b) + bx * ((j >> b) + by * (k >> b))) << (3 * b)) + (i & m))
