@@ -104,7 +104,12 @@ impl<'a> BccBoxSpline<'a> {
         let p3 = [p1[0] + gmax[0], p1[1] + gmax[1], p1[2] + gmax[2]];
         let p2 = p1.map(|v| v + I8::ONE);
         let p4 = [p2[0] - gmin[0], p2[1] - gmin[1], p2[2] - gmin[2]];
-        let (f1, f3, f4, f2) = (self.at8::<K>(&p1), self.at8::<K>(&p3), self.at8::<K>(&p4), self.at8::<K>(&p2));
+        let (f1, f3, f4, f2) = (
+            self.at8::<K>(&p1),
+            self.at8::<K>(&p3),
+            self.at8::<K>(&p4),
+            self.at8::<K>(&p2),
+        );
         let f = (F8::ONE - tmax) * f1 + (tmax - tmid) * f3 + (tmid - tmin) * f4 + tmin * f2;
         if !GRAD {
             return (f, P8::splat(Vec3::ZERO));
