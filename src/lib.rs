@@ -22,4 +22,5 @@ pub mod profile;
 pub mod recon;
 pub mod render;
 pub mod scene;
+pub mod tui;
 pub mod volume;

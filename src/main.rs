@@ -29,6 +29,8 @@ struct Cli {
 enum Command {
     /// Render a scene (or the embedded default: Marschner–Lobb on BCC, DC-spline, shaded iso).
     Render(Box<RenderArgs>),
+    /// View a scene interactively in the terminal (half-block truecolour; keys: `?`).
+    View(Box<RenderArgs>),
     /// Measure a filter's error against the exact signal, and its cost per evaluation.
     Accuracy(AccuracyArgs),
     /// Describe a volume file.
@@ -203,6 +205,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let r = match cli.command {
         Command::Render(a) => render(*a),
+        Command::View(a) => view(*a),
         Command::Accuracy(a) => accuracy_cmd(a),
         Command::Info(a) => info(a),
         Command::Profile(a) => profile_cmd(*a),
@@ -214,6 +217,18 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn view(a: RenderArgs) -> CliResult<()> {
+    use std::io::IsTerminal;
+    // Refuse before loading anything when there is no terminal to draw on.
+    if !std::io::stdout().is_terminal() {
+        return Err(bravais::tui::ViewError::NotATerminal.into());
+    }
+    let scene = build_scene(&a)?;
+    let plan = scene.plan()?;
+    bravais::tui::run(plan)?;
+    Ok(())
 }
 
 fn render(a: RenderArgs) -> CliResult<()> {

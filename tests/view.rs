@@ -1,0 +1,184 @@
+//! `bravais view` end to end in a real pty: a detached tmux session of 120×40 cells runs the
+//! viewer on the default scene; keys are sent with `tmux send-keys` and the screen is read with
+//! `tmux capture-pane -e` (escape sequences kept). Skips with a message where tmux is missing
+//! (fails under `CI=true`, where `.ci/run` installs it).
+
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+mod common;
+use common::available;
+
+const BIN: &str = env!("CARGO_BIN_EXE_bravais");
+
+fn tmux(args: &[&str]) -> String {
+    let out = Command::new("tmux").args(args).output().expect("tmux runs");
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Polls `f` every 100 ms until it returns `Some`, for at most `secs`.
+fn wait<T>(secs: u64, what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+    let start = Instant::now();
+    loop {
+        if let Some(v) = f() {
+            return v;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(secs),
+            "timed out waiting for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+struct Session(String);
+impl Drop for Session {
+    fn drop(&mut self) {
+        tmux(&["kill-session", "-t", &self.0]);
+    }
+}
+
+#[test]
+fn view_draws_half_blocks_orbits_saves_and_quits_cleanly() {
+    let has_tmux = Command::new("tmux").arg("-V").output().is_ok();
+    if !available("view_in_tmux", has_tmux, "tmux is not installed") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let name = format!("bravais-view-test-{}", std::process::id());
+    let exit_file = dir.path().join("exit");
+    let cmd = format!(
+        "cd {} && COLORTERM=truecolor {BIN} view; echo VIEW_EXIT=$? > {}; echo restored; sleep 30",
+        dir.path().display(),
+        exit_file.display()
+    );
+    tmux(&[
+        "new-session",
+        "-d",
+        "-s",
+        &name,
+        "-x",
+        "120",
+        "-y",
+        "40",
+        &cmd,
+    ]);
+    let session = Session(name.clone());
+    let screen = |escapes: bool| {
+        let mut a = vec!["capture-pane", "-t", &name, "-p"];
+        if escapes {
+            a.push("-e");
+        }
+        tmux(&a)
+    };
+    // First frame: half blocks in truecolour and the status bar.
+    let first = wait(60, "the first frame", || {
+        let s = screen(true);
+        (s.contains("samples/ray") && s.contains('▀')).then_some(s)
+    });
+    assert!(
+        first.contains("\x1b[38;2;"),
+        "no truecolour cells:\n{first}"
+    );
+    assert!(screen(false).contains("bcc dc-spline iso"), "status bar");
+    // Orbit: the image changes.
+    let before = screen(true);
+    tmux(&["send-keys", "-t", &name, "Right", "Right", "Right", "Up"]);
+    wait(30, "the image to change after orbiting", || {
+        let s = screen(true);
+        (s != before && s.contains('▀')).then_some(())
+    });
+    // Next filter on BCC.
+    tmux(&["send-keys", "-t", &name, "f"]);
+    wait(30, "the filter change", || {
+        screen(false).contains("box-spline").then_some(())
+    });
+    // Save: the status bar names the file, which exists.
+    tmux(&["send-keys", "-t", &name, "p"]);
+    let saved = dir.path().join("bravais-view-1.png");
+    wait(60, "the saved PNG", || {
+        (screen(false).contains("saved bravais-view-1.png") && saved.is_file()).then_some(())
+    });
+    assert!(std::fs::metadata(&saved).unwrap().len() > 1000);
+    // Quit: exit 0, and the shell's own output is on the normal screen again.
+    tmux(&["send-keys", "-t", &name, "q"]);
+    wait(30, "the viewer to exit", || {
+        exit_file.is_file().then_some(())
+    });
+    assert_eq!(
+        std::fs::read_to_string(&exit_file).unwrap().trim(),
+        "VIEW_EXIT=0"
+    );
+    wait(10, "the restored screen", || {
+        let s = screen(false);
+        (s.contains("restored") && !s.contains('▀')).then_some(())
+    });
+    drop(session);
+}
+
+#[test]
+fn sigterm_quits_and_restores_the_terminal() {
+    let has_tmux = Command::new("tmux").arg("-V").output().is_ok();
+    if !available("sigterm_in_tmux", has_tmux, "tmux is not installed") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let name = format!("bravais-view-term-{}", std::process::id());
+    let exit_file = dir.path().join("exit");
+    let cmd = format!(
+        "cd {}; {BIN} view --size 64x64 & echo $! > {}/pid; wait $!; echo VIEW_EXIT=$? > {}; echo restored; sleep 30",
+        dir.path().display(),
+        dir.path().display(),
+        exit_file.display()
+    );
+    tmux(&[
+        "new-session",
+        "-d",
+        "-s",
+        &name,
+        "-x",
+        "80",
+        "-y",
+        "24",
+        &cmd,
+    ]);
+    let _session = Session(name.clone());
+    wait(60, "the first frame", || {
+        tmux(&["capture-pane", "-t", &name, "-p"])
+            .contains("samples/ray")
+            .then_some(())
+    });
+    let pid = std::fs::read_to_string(dir.path().join("pid")).unwrap();
+    assert!(
+        Command::new("kill")
+            .arg(pid.trim())
+            .status()
+            .unwrap()
+            .success()
+    );
+    wait(30, "the viewer to exit", || {
+        exit_file.is_file().then_some(())
+    });
+    assert_eq!(
+        std::fs::read_to_string(&exit_file).unwrap().trim(),
+        "VIEW_EXIT=0"
+    );
+    wait(10, "the restored screen", || {
+        let s = tmux(&["capture-pane", "-t", &name, "-p"]);
+        (s.contains("restored") && !s.contains('▀')).then_some(())
+    });
+}
+
+#[test]
+fn view_refuses_without_a_terminal() {
+    let out = Command::new(BIN).arg("view").output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(
+        err.contains("terminal") && err.contains("bravais render"),
+        "{err}"
+    );
+    assert!(Path::new(BIN).is_file());
+}
