@@ -182,3 +182,45 @@ fn view_refuses_without_a_terminal() {
     );
     assert!(Path::new(BIN).is_file());
 }
+
+/// Closing the terminal (tmux kills the session, the pty hangs up) ends the viewer instead of
+/// leaving it spinning on a dead terminal.
+#[test]
+fn hangup_ends_the_viewer() {
+    let has_tmux = Command::new("tmux").arg("-V").output().is_ok();
+    if !available("hangup_in_tmux", has_tmux, "tmux is not installed") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let name = format!("bravais-view-hup-{}", std::process::id());
+    let pid_file = dir.path().join("pid");
+    let cmd = format!(
+        "echo $$ > {}; exec {BIN} view --size 48x48",
+        pid_file.display()
+    );
+    tmux(&[
+        "new-session",
+        "-d",
+        "-s",
+        &name,
+        "-x",
+        "80",
+        "-y",
+        "24",
+        &cmd,
+    ]);
+    let session = Session(name.clone());
+    wait(60, "the first frame", || {
+        tmux(&["capture-pane", "-t", &name, "-p"])
+            .contains("samples/ray")
+            .then_some(())
+    });
+    let pid = std::fs::read_to_string(&pid_file)
+        .unwrap()
+        .trim()
+        .to_string();
+    drop(session); // kill-session: the pty hangs up
+    wait(20, "the viewer to exit after the hangup", || {
+        (!Path::new(&format!("/proc/{pid}")).exists()).then_some(())
+    });
+}

@@ -9,7 +9,7 @@
 //! writes it as a PNG.
 //!
 //! The terminal is restored on quit, on error, on panic (a panic hook restores it before the
-//! message is printed) and on SIGTERM/SIGHUP (the loop sees the signal flag and quits normally). Standard output must be a terminal; otherwise [`ViewError::NotATerminal`] points to
+//! message is printed) and on SIGTERM/SIGHUP (a signal thread restores it and exits with 0). Standard output must be a terminal; otherwise [`ViewError::NotATerminal`] points to
 //! `bravais render`.
 
 pub mod app;
@@ -224,10 +224,19 @@ fn event_loop<W: Write>(
     let mut drag: Option<(u16, u16)> = None;
     let mut last_frame = Instant::now();
     let mut saves = 0u32;
-    let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    // SIGTERM, and SIGHUP when the terminal goes away: restore the terminal and exit from a
+    // thread of its own. (A flag checked by this loop is not enough: once the pty has hung up,
+    // crossterm's `read` spins inside the call and the loop never sees the flag.)
     #[cfg(unix)]
-    for sig in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGHUP] {
-        signal_hook::flag::register(sig, stop.clone())?;
+    {
+        use signal_hook::consts::{SIGHUP, SIGTERM};
+        let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP])?;
+        std::thread::spawn(move || {
+            if signals.forever().next().is_some() {
+                restore();
+                std::process::exit(0);
+            }
+        });
     }
     let _ = req_tx.send(request(app, terminal.size()?, false, None));
     loop {
@@ -256,9 +265,6 @@ fn event_loop<W: Write>(
         if !still_sent && last_input.elapsed() >= app::IDLE {
             let _ = req_tx.send(request(app, terminal.size()?, true, None));
             still_sent = true;
-        }
-        if stop.load(Ordering::Relaxed) {
-            return Ok(());
         }
         if !event::poll(Duration::from_millis(10))? {
             continue;
