@@ -39,32 +39,38 @@ impl Drop for Session {
     }
 }
 
+/// Starts `cmd` in a detached tmux session of `w × h` cells named after `what` and this process,
+/// and waits for the viewer's first frame (its status bar); `None` (test skipped) without tmux.
+fn start(what: &str, cmd: &str, w: u32, h: u32) -> Option<Session> {
+    let has_tmux = Command::new("tmux").arg("-V").output().is_ok();
+    if !available(what, has_tmux, "tmux is not installed") {
+        return None;
+    }
+    let name = format!("bravais-{what}-{}", std::process::id());
+    let (w, h) = (w.to_string(), h.to_string());
+    tmux(&["new-session", "-d", "-s", &name, "-x", &w, "-y", &h, cmd]);
+    let session = Session(name);
+    wait(60, "the first frame", || {
+        tmux(&["capture-pane", "-t", &session.0, "-p"])
+            .contains("samples/ray")
+            .then_some(())
+    });
+    Some(session)
+}
+
 #[test]
 fn view_draws_half_blocks_orbits_saves_and_quits_cleanly() {
-    let has_tmux = Command::new("tmux").arg("-V").output().is_ok();
-    if !available("view_in_tmux", has_tmux, "tmux is not installed") {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
-    let name = format!("bravais-view-test-{}", std::process::id());
     let exit_file = dir.path().join("exit");
     let cmd = format!(
         "cd {} && COLORTERM=truecolor {BIN} view; echo VIEW_EXIT=$? > {}; echo restored; sleep 30",
         dir.path().display(),
         exit_file.display()
     );
-    tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        &name,
-        "-x",
-        "120",
-        "-y",
-        "40",
-        &cmd,
-    ]);
-    let session = Session(name.clone());
+    let Some(session) = start("view", &cmd, 120, 40) else {
+        return;
+    };
+    let name = session.0.clone();
     let screen = |escapes: bool| {
         let mut a = vec!["capture-pane", "-t", &name, "-p"];
         if escapes {
@@ -73,7 +79,7 @@ fn view_draws_half_blocks_orbits_saves_and_quits_cleanly() {
         tmux(&a)
     };
     // First frame: half blocks in truecolour and the status bar.
-    let first = wait(60, "the first frame", || {
+    let first = wait(10, "half blocks", || {
         let s = screen(true);
         (s.contains("samples/ray") && s.contains('▀')).then_some(s)
     });
@@ -119,12 +125,7 @@ fn view_draws_half_blocks_orbits_saves_and_quits_cleanly() {
 
 #[test]
 fn sigterm_quits_and_restores_the_terminal() {
-    let has_tmux = Command::new("tmux").arg("-V").output().is_ok();
-    if !available("sigterm_in_tmux", has_tmux, "tmux is not installed") {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
-    let name = format!("bravais-view-term-{}", std::process::id());
     let exit_file = dir.path().join("exit");
     let cmd = format!(
         "cd {}; {BIN} view --size 64x64 & echo $! > {}/pid; wait $!; echo VIEW_EXIT=$? > {}; echo restored; sleep 30",
@@ -132,23 +133,10 @@ fn sigterm_quits_and_restores_the_terminal() {
         dir.path().display(),
         exit_file.display()
     );
-    tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        &name,
-        "-x",
-        "80",
-        "-y",
-        "24",
-        &cmd,
-    ]);
-    let _session = Session(name.clone());
-    wait(60, "the first frame", || {
-        tmux(&["capture-pane", "-t", &name, "-p"])
-            .contains("samples/ray")
-            .then_some(())
-    });
+    let Some(session) = start("sigterm", &cmd, 80, 24) else {
+        return;
+    };
+    let name = session.0.clone();
     let pid = std::fs::read_to_string(dir.path().join("pid")).unwrap();
     assert!(
         Command::new("kill")
@@ -187,34 +175,15 @@ fn view_refuses_without_a_terminal() {
 /// leaving it spinning on a dead terminal.
 #[test]
 fn hangup_ends_the_viewer() {
-    let has_tmux = Command::new("tmux").arg("-V").output().is_ok();
-    if !available("hangup_in_tmux", has_tmux, "tmux is not installed") {
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
-    let name = format!("bravais-view-hup-{}", std::process::id());
     let pid_file = dir.path().join("pid");
     let cmd = format!(
         "echo $$ > {}; exec {BIN} view --size 48x48",
         pid_file.display()
     );
-    tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        &name,
-        "-x",
-        "80",
-        "-y",
-        "24",
-        &cmd,
-    ]);
-    let session = Session(name.clone());
-    wait(60, "the first frame", || {
-        tmux(&["capture-pane", "-t", &name, "-p"])
-            .contains("samples/ray")
-            .then_some(())
-    });
+    let Some(session) = start("hangup", &cmd, 80, 24) else {
+        return;
+    };
     let pid = std::fs::read_to_string(&pid_file)
         .unwrap()
         .trim()

@@ -341,23 +341,16 @@ impl Volume {
             v.iter_mut().enumerate().for_each(|(s, x)| *x = f(s));
             v
         }
+        // `raw.get` is exact for these types; the offset from the minimum fits the 8/16 bits.
+        let compact = Decode::for_range(lo, hi - lo, a, b);
+        let offset = |s: usize| raw.get(order(s)) as i64 - lo_i;
         let (data, decode) = match raw {
-            RawSamples::U8(v) => (
-                Samples::U8(fill(total, |s| (v[order(s)] as i64 - lo_i) as u8)),
-                Decode::for_range(lo, hi - lo, a, b),
-            ),
-            RawSamples::I8(v) => (
-                Samples::U8(fill(total, |s| (v[order(s)] as i64 - lo_i) as u8)),
-                Decode::for_range(lo, hi - lo, a, b),
-            ),
-            RawSamples::U16(v) => (
-                Samples::U16(fill(total, |s| (v[order(s)] as i64 - lo_i) as u16)),
-                Decode::for_range(lo, hi - lo, a, b),
-            ),
-            RawSamples::I16(v) => (
-                Samples::U16(fill(total, |s| (v[order(s)] as i64 - lo_i) as u16)),
-                Decode::for_range(lo, hi - lo, a, b),
-            ),
+            RawSamples::U8(_) | RawSamples::I8(_) => {
+                (Samples::U8(fill(total, |s| offset(s) as u8)), compact)
+            }
+            RawSamples::U16(_) | RawSamples::I16(_) => {
+                (Samples::U16(fill(total, |s| offset(s) as u16)), compact)
+            }
             _ => {
                 let scale = if b > a { 1.0 / (b - a) } else { 0.0 };
                 let norm = |i: usize| ((raw.get(i) - a) * scale) as f32;
