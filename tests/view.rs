@@ -58,6 +58,22 @@ fn start(what: &str, cmd: &str, w: u32, h: u32) -> Option<Session> {
     Some(session)
 }
 
+/// Waits for the viewer in session `name` to exit: its shell wrote `VIEW_EXIT=0` to
+/// `exit_file` and printed `restored` on the normal screen, with no half blocks left.
+fn exits_cleanly(name: &str, exit_file: &Path) {
+    wait(30, "the viewer to exit", || {
+        exit_file.is_file().then_some(())
+    });
+    assert_eq!(
+        std::fs::read_to_string(exit_file).unwrap().trim(),
+        "VIEW_EXIT=0"
+    );
+    wait(10, "the restored screen", || {
+        let s = tmux(&["capture-pane", "-t", name, "-p"]);
+        (s.contains("restored") && !s.contains('▀')).then_some(())
+    });
+}
+
 #[test]
 fn view_draws_half_blocks_orbits_saves_and_quits_cleanly() {
     let dir = tempfile::tempdir().unwrap();
@@ -109,17 +125,7 @@ fn view_draws_half_blocks_orbits_saves_and_quits_cleanly() {
     assert!(std::fs::metadata(&saved).unwrap().len() > 1000);
     // Quit: exit 0, and the shell's own output is on the normal screen again.
     tmux(&["send-keys", "-t", &name, "q"]);
-    wait(30, "the viewer to exit", || {
-        exit_file.is_file().then_some(())
-    });
-    assert_eq!(
-        std::fs::read_to_string(&exit_file).unwrap().trim(),
-        "VIEW_EXIT=0"
-    );
-    wait(10, "the restored screen", || {
-        let s = screen(false);
-        (s.contains("restored") && !s.contains('▀')).then_some(())
-    });
+    exits_cleanly(&name, &exit_file);
     drop(session);
 }
 
@@ -145,17 +151,7 @@ fn sigterm_quits_and_restores_the_terminal() {
             .unwrap()
             .success()
     );
-    wait(30, "the viewer to exit", || {
-        exit_file.is_file().then_some(())
-    });
-    assert_eq!(
-        std::fs::read_to_string(&exit_file).unwrap().trim(),
-        "VIEW_EXIT=0"
-    );
-    wait(10, "the restored screen", || {
-        let s = tmux(&["capture-pane", "-t", &name, "-p"]);
-        (s.contains("restored") && !s.contains('▀')).then_some(())
-    });
+    exits_cleanly(&name, &exit_file);
 }
 
 #[test]
