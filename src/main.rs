@@ -29,14 +29,26 @@ struct Cli {
 enum Command {
     /// Render a scene (or the embedded default: Marschner–Lobb on BCC, DC-spline, shaded iso).
     Render(Box<RenderArgs>),
-    /// View a scene interactively in the terminal (half-block truecolour; keys: `?`).
-    View(Box<RenderArgs>),
+    /// View a scene or volume interactively in the terminal (keys: `?`).
+    View(Box<ViewArgs>),
     /// Measure a filter's error against the exact signal, and its cost per evaluation.
     Accuracy(AccuracyArgs),
     /// Describe a volume file.
     Info(InfoArgs),
     /// Where a scene's frame time goes: per-sample costs, stage shares, skipping, threads.
     Profile(Box<ProfileArgs>),
+}
+
+#[derive(Args)]
+struct ViewArgs {
+    #[command(flatten)]
+    render: RenderArgs,
+    /// Graphics: auto (ask the terminal), halfblock, kitty or sixel.
+    #[arg(long, default_value = "auto")]
+    graphics: String,
+    /// Orbit by itself for N frames, then quit and print what it measured (JSON, on stderr).
+    #[arg(long, value_name = "N")]
+    benchmark: Option<usize>,
 }
 
 #[derive(Args)]
@@ -50,7 +62,8 @@ struct ProfileArgs {
 
 #[derive(Args, Clone)]
 struct RenderArgs {
-    /// Scene file (TOML); without it the embedded default scene renders.
+    /// Scene file (TOML), or a volume file (NRRD .nrrd/.nhdr, NIfTI .nii/.nii.gz) to show with
+    /// the default scene's settings; without it the embedded default scene renders.
     scene: Option<PathBuf>,
     /// Volume file (NRRD .nrrd/.nhdr, NIfTI .nii/.nii.gz); replaces the scene's volume.
     #[arg(long)]
@@ -219,15 +232,25 @@ fn main() -> ExitCode {
     }
 }
 
-fn view(a: RenderArgs) -> CliResult<()> {
+fn view(a: ViewArgs) -> CliResult<()> {
     use std::io::IsTerminal;
+    let graphics: bravais::tui::graphics::Choice = a.graphics.parse()?;
+    if a.benchmark == Some(0) || a.benchmark.is_some_and(|n| n > 1_000_000) {
+        return Err("--benchmark takes a frame count from 1 to 1000000".into());
+    }
     // Refuse before loading anything when there is no terminal to draw on.
     if !std::io::stdout().is_terminal() {
         return Err(bravais::tui::ViewError::NotATerminal.into());
     }
-    let scene = build_scene(&a)?;
+    let scene = build_scene(&a.render)?;
     let plan = scene.plan()?;
-    bravais::tui::run(plan)?;
+    let opts = bravais::tui::Options {
+        graphics,
+        benchmark: a.benchmark,
+    };
+    if let Some(report) = bravais::tui::run(plan, opts)? {
+        eprintln!("{}", serde_json::to_string(&report)?);
+    }
     Ok(())
 }
 
@@ -238,7 +261,18 @@ fn render(a: RenderArgs) -> CliResult<()> {
 
 /// The scene file (or the default) with the command line's overrides applied.
 fn build_scene(a: &RenderArgs) -> CliResult<Scene> {
-    let a = a.clone();
+    let mut a = a.clone();
+    // A positional volume file is `--volume` on the default scene.
+    if let Some(p) = a.scene.take_if(|p| io::Format::from_path(p).is_some()) {
+        if a.volume.is_some() {
+            return Err(format!(
+                "{} is a volume file; give it or --volume, not both",
+                p.display()
+            )
+            .into());
+        }
+        a.volume = Some(p);
+    }
     let mut scene = match &a.scene {
         Some(p) => Scene::read(p)?,
         None => Scene::default_scene(),

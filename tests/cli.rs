@@ -387,3 +387,46 @@ fn info_describes_a_volume() {
     ]));
     assert!(text.contains("64 x 64 x 93"), "{text}");
 }
+
+#[test]
+fn a_volume_file_in_the_scene_position_is_shown_like_volume() {
+    let dir = tempfile::tempdir().unwrap();
+    let nrrd = dir.path().join("ball.nrrd");
+    let mut bytes =
+        b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 12 12 12\nencoding: raw\n\n".to_vec();
+    for z in 0..12i32 {
+        for y in 0..12i32 {
+            for x in 0..12i32 {
+                let r2 = (x - 6).pow(2) + (y - 5).pow(2) + (z - 6).pow(2);
+                bytes.push((255 - 7 * r2).max(0) as u8);
+            }
+        }
+    }
+    std::fs::write(&nrrd, bytes).unwrap();
+    let (a, b) = (dir.path().join("a.png"), dir.path().join("b.png"));
+    let n = nrrd.to_str().unwrap();
+    let common = ["--mode", "mip", "--size", "48x40"];
+    let va = json(&bravais(
+        &[
+            &["render", n, "--json", "-o", a.to_str().unwrap()],
+            &common[..],
+        ]
+        .concat(),
+    ));
+    assert_eq!(va["lattice"], "cc");
+    assert_eq!(va["volume_samples"], 12 * 12 * 12);
+    ok(&bravais(
+        &[
+            &["render", "--volume", n, "-o", b.to_str().unwrap()],
+            &common[..],
+        ]
+        .concat(),
+    ));
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let c = dir.path().join("c.png");
+    fails(
+        &["render", n, "--volume", n, "-o", c.to_str().unwrap()],
+        &c,
+        "not both",
+    );
+}

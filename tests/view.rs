@@ -74,6 +74,12 @@ fn exits_cleanly(name: &str, exit_file: &Path) {
     });
 }
 
+/// The screen without its last line (the status bar, whose timings change every frame).
+fn strip_status(s: &str) -> String {
+    let lines: Vec<&str> = s.trim_end().lines().collect();
+    lines[..lines.len().saturating_sub(1)].join("\n")
+}
+
 #[test]
 fn view_draws_half_blocks_orbits_saves_and_quits_cleanly() {
     let dir = tempfile::tempdir().unwrap();
@@ -115,6 +121,35 @@ fn view_draws_half_blocks_orbits_saves_and_quits_cleanly() {
     tmux(&["send-keys", "-t", &name, "f"]);
     wait(30, "the filter change", || {
         screen(false).contains("box-spline").then_some(())
+    });
+    // DVR, then the next transfer-function preset: the status names it and the image changes;
+    // `]` moves the value window.
+    tmux(&["send-keys", "-t", &name, "m"]);
+    wait(30, "dvr mode", || {
+        screen(false).contains("dvr").then_some(())
+    });
+    let before = wait(30, "the scene's transfer function", || {
+        let s = screen(true);
+        (s.contains("tf scene") && s.contains('▀')).then_some(s)
+    });
+    tmux(&["send-keys", "-t", &name, "t"]);
+    wait(30, "the grey preset", || {
+        let s = screen(true);
+        (s.contains("tf grey") && s.contains('▀') && strip_status(&s) != strip_status(&before))
+            .then_some(())
+    });
+    tmux(&["send-keys", "-t", &name, "]"]);
+    wait(30, "the window message", || {
+        screen(false).contains("window 0.02..1.02").then_some(())
+    });
+    // Resize to 1×1 and back: the viewer keeps drawing.
+    for (w, h) in [("1", "1"), ("120", "40")] {
+        tmux(&["resize-window", "-t", &name, "-x", w, "-y", h]);
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    wait(30, "the frame after resizing back", || {
+        let s = screen(false);
+        (s.contains("samples/ray") && s.lines().count() >= 39 && s.contains('▀')).then_some(())
     });
     // Save: the status bar names the file, which exists.
     tmux(&["send-keys", "-t", &name, "p"]);

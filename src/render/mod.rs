@@ -54,6 +54,7 @@ pub mod integrate;
 pub mod iso;
 pub mod march;
 pub mod packet;
+pub mod presets;
 pub mod ray;
 pub mod shade;
 pub mod skip;

@@ -13,10 +13,12 @@ use ratatui::style::{Color, Style};
 use ratatui::text::Line;
 use ratatui::widgets::{Block, Clear, Paragraph};
 
+use super::graphics::{self, Graphics};
 use super::halfblock::{self, Palette};
 use crate::lattice::Lattice;
 use crate::recon::FilterKind;
-use crate::render::{Camera, Mode};
+use crate::render::presets;
+use crate::render::{Camera, Mode, TransferFunction};
 
 /// Degrees per orbit key press.
 pub const ORBIT_STEP: f32 = 7.5;
@@ -39,13 +41,15 @@ pub enum Action {
 }
 
 /// The key help, as shown on `?` (key, meaning).
-pub const HELP: [(&str, &str); 13] = [
+pub const HELP: [(&str, &str); 15] = [
     ("← → ↑ ↓ / h l k j", "orbit (azimuth, elevation)"),
     ("mouse drag", "orbit"),
     ("+ - / wheel", "zoom in, out"),
     ("f", "next filter valid on this lattice"),
     ("m", "next mode (dvr, mip, minip, average, iso)"),
-    ("[ ]", "iso value down, up (iso mode)"),
+    ("t", "next transfer-function preset"),
+    ("[ ]", "iso value (iso mode) or value window down, up"),
+    ("{ }", "value window narrower, wider"),
     ("s", "shading on/off"),
     ("< >", "step smaller, larger"),
     ("r", "reset the camera"),
@@ -54,6 +58,16 @@ pub const HELP: [(&str, &str); 13] = [
     ("q Esc Ctrl-C", "quit"),
     ("", "moving: quick frames; still: full quality"),
 ];
+
+/// The frame on screen: sRGB8 pixels, and for kitty/sixel the escape sequence with the cells
+/// it covers.
+#[derive(Clone, Debug)]
+pub struct Shown {
+    pub rgb: Vec<u8>,
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Option<(String, u16, u16)>,
+}
 
 /// The viewer state.
 #[derive(Clone, Debug)]
@@ -75,9 +89,21 @@ pub struct App {
     pub samples_per_ray: f64,
     pub bytes_per_frame: usize,
     pub fps: f64,
-    /// The image to show (sRGB8 RGB) and its size.
-    pub image: Option<(Vec<u8>, u32, u32)>,
+    /// Milliseconds spent encoding the last kitty/sixel frame.
+    pub encode_ms: f64,
+    /// The reduced-resolution factor of the last frame (1: full resolution).
+    pub factor: u32,
+    /// The frame to show.
+    pub image: Option<Shown>,
     pub palette: Palette,
+    pub graphics: Graphics,
+    /// A cell's size in pixels (for kitty and sixel frames).
+    pub cell_px: (u16, u16),
+    /// Transfer-function presets (the scene's own first) and the one in use.
+    pub presets: Vec<(String, TransferFunction)>,
+    pub preset: usize,
+    /// The value window the preset is stretched onto (see [`presets::windowed`]).
+    pub window: (f32, f32),
 }
 
 impl App {
@@ -103,9 +129,32 @@ impl App {
             samples_per_ray: 0.0,
             bytes_per_frame: 0,
             fps: 0.0,
+            encode_ms: 0.0,
+            factor: 1,
             image: None,
             palette: Palette::TrueColor,
+            graphics: Graphics::Halfblock,
+            cell_px: graphics::DEFAULT_CELL_PX,
+            presets: presets::builtin()
+                .into_iter()
+                .map(|(n, tf)| (n.to_string(), tf))
+                .collect(),
+            preset: 0,
+            window: (0.0, 1.0),
         }
+    }
+
+    /// Puts the scene's own transfer function first among the presets, and selects it.
+    pub fn with_scene_transfer(mut self, tf: TransferFunction) -> App {
+        self.presets.insert(0, ("scene".to_string(), tf));
+        self.preset = 0;
+        self
+    }
+
+    /// The transfer function in use: the preset stretched onto the window.
+    pub fn transfer(&self) -> TransferFunction {
+        let tf = &self.presets[self.preset].1;
+        presets::windowed(tf, self.window.0, self.window.1).unwrap_or_else(|_| tf.clone())
     }
 
     /// Applies one key press.
@@ -142,8 +191,17 @@ impl App {
                 self.mode = Mode::ALL[(i + 1) % Mode::ALL.len()];
                 Action::Render
             }
-            KeyCode::Char('[') => self.nudge_iso(-0.02),
-            KeyCode::Char(']') => self.nudge_iso(0.02),
+            KeyCode::Char('t') => {
+                self.preset = (self.preset + 1) % self.presets.len();
+                self.message = Some(format!("transfer function {}", self.presets[self.preset].0));
+                self.render_unless_iso()
+            }
+            KeyCode::Char('[') if self.mode == Mode::Iso => self.nudge_iso(-0.02),
+            KeyCode::Char(']') if self.mode == Mode::Iso => self.nudge_iso(0.02),
+            KeyCode::Char('[') => self.move_window(-0.02),
+            KeyCode::Char(']') => self.move_window(0.02),
+            KeyCode::Char('{') => self.scale_window(1.0 / 1.25),
+            KeyCode::Char('}') => self.scale_window(1.25),
             KeyCode::Char('s') => {
                 self.shading = !self.shading;
                 Action::Render
@@ -178,31 +236,80 @@ impl App {
         Action::Render
     }
 
+    /// Iso mode shows no transfer function: only the status changes.
+    fn render_unless_iso(&self) -> Action {
+        if self.mode == Mode::Iso {
+            Action::Redraw
+        } else {
+            Action::Render
+        }
+    }
+
+    fn window_message(&mut self) {
+        self.message = Some(format!("window {:.2}..{:.2}", self.window.0, self.window.1));
+    }
+
+    /// Shifts the value window by `d` (its centre kept within `[0, 1]`).
+    fn move_window(&mut self, d: f32) -> Action {
+        let (lo, hi) = self.window;
+        let c = ((lo + hi) / 2.0 + d).clamp(0.0, 1.0);
+        let half = (hi - lo) / 2.0;
+        self.window = (c - half, c + half);
+        self.window_message();
+        self.render_unless_iso()
+    }
+
+    /// Scales the value window's width by `f` about its centre (width kept within 0.02 to 4).
+    fn scale_window(&mut self, f: f32) -> Action {
+        let (lo, hi) = self.window;
+        let c = (lo + hi) / 2.0;
+        let half = ((hi - lo) * f).clamp(0.02, 4.0) / 2.0;
+        self.window = (c - half, c + half);
+        self.window_message();
+        self.render_unless_iso()
+    }
+
     fn scale_step(&mut self, f: f32) -> Action {
         self.step = (self.step * f).clamp(0.05, 4.0);
         Action::Render
     }
 
-    /// The one-line status: lattice, filter, mode, step, fps, ms per frame, samples per ray,
-    /// bytes per frame, and the last message.
+    /// The one-line status: lattice, filter, mode, transfer function (or isovalue), step, the
+    /// last message, then fps, ms per frame (render, and encode for kitty/sixel, with the
+    /// ladder's factor while moving), samples per ray and bytes sent per frame.
     pub fn status(&self) -> String {
+        let tf = if self.mode == Mode::Iso {
+            format!(" {:.2}", self.iso)
+        } else {
+            format!(" tf {}", self.presets[self.preset].0)
+        };
+        let encode = if self.graphics.is_pixels() {
+            format!(" +{:.1} ms {}", self.encode_ms, self.graphics)
+        } else {
+            String::new()
+        };
+        let factor = if self.factor > 1 {
+            format!(" 1/{}", self.factor)
+        } else {
+            String::new()
+        };
         let mut s = format!(
-            " {} {} {}{} step {:.2} | {:.1} fps {:.1} ms | {:.1} samples/ray | {} B/frame",
+            " {} {} {}{tf}{} step {:.2}",
             self.lattice,
             self.filter,
             self.mode,
             if self.shading { " shaded" } else { "" },
             self.step,
-            self.fps,
-            self.frame_ms,
-            self.samples_per_ray,
-            self.bytes_per_frame,
         );
+        // The message comes before the costs, so a narrow terminal still shows it.
         if let Some(m) = &self.message {
             s.push_str(" | ");
             s.push_str(m);
         }
-        s.push_str(" | ? help");
+        s.push_str(&format!(
+            " | {:.1} fps {:.1} ms{encode}{factor} | {:.1} samples/ray | {} B/frame | ? help",
+            self.fps, self.frame_ms, self.samples_per_ray, self.bytes_per_frame,
+        ));
         s
     }
 
@@ -213,20 +320,40 @@ impl App {
         (image, status)
     }
 
-    /// Pixels a frame needs to fill the image area (two per cell row), at least 1×1.
-    pub fn frame_size(area: Rect) -> (u32, u32) {
+    /// Pixels a full-quality frame needs to fill the image area of a terminal of size `area`
+    /// (half blocks: one per cell column, two per cell row; kitty and sixel: the cells' pixels),
+    /// at least 1×1.
+    pub fn frame_size(&self, area: Rect) -> (u32, u32) {
         let (image, _) = App::layout(area);
-        (
-            (image.width as u32).max(1),
-            (2 * image.height as u32).max(1),
-        )
+        if self.graphics.is_pixels() {
+            graphics::pixel_size(image.width, image.height, self.cell_px)
+        } else {
+            (
+                (image.width as u32).max(1),
+                (2 * image.height as u32).max(1),
+            )
+        }
     }
 
-    /// Draws the image, the status bar and (when on) the help.
+    /// Draws the image, the status bar and (when on) the help. A kitty or sixel frame is placed
+    /// only when it was encoded for the current image area and the help is off (pixels would
+    /// hide the help).
     pub fn draw(&self, f: &mut Frame) {
         let (image, status) = App::layout(f.area());
-        if let Some((rgb, w, h)) = &self.image {
-            halfblock::draw(rgb, *w, *h, image, f.buffer_mut(), self.palette);
+        match &self.image {
+            Some(Shown {
+                pixels: Some((seq, cols, rows)),
+                ..
+            }) if !self.help && (*cols, *rows) == (image.width, image.height) => {
+                graphics::place(seq, image, f.buffer_mut());
+            }
+            Some(Shown {
+                pixels: Some(_), ..
+            }) => {}
+            Some(Shown {
+                rgb, width, height, ..
+            }) => halfblock::draw(rgb, *width, *height, image, f.buffer_mut(), self.palette),
+            None => {}
         }
         f.render_widget(
             Paragraph::new(self.status()).style(Style::new().fg(Color::Black).bg(Color::Gray)),
@@ -273,6 +400,15 @@ mod tests {
         )
     }
 
+    fn shown(rgb: Vec<u8>, width: u32, height: u32) -> Shown {
+        Shown {
+            rgb,
+            width,
+            height,
+            pixels: None,
+        }
+    }
+
     fn key(c: char) -> KeyEvent {
         KeyEvent::from(KeyCode::Char(c))
     }
@@ -314,9 +450,9 @@ mod tests {
     #[test]
     fn image_fills_the_area_above_the_status_bar() {
         let mut a = app();
-        let (w, h) = App::frame_size(Rect::new(0, 0, 20, 6));
+        let (w, h) = a.frame_size(Rect::new(0, 0, 20, 6));
         assert_eq!((w, h), (20, 10));
-        a.image = Some((vec![200; 3 * (w * h) as usize], w, h));
+        a.image = Some(shown(vec![200; 3 * (w * h) as usize], w, h));
         let mut t = Terminal::new(TestBackend::new(20, 6)).unwrap();
         t.draw(|f| a.draw(f)).unwrap();
         let buf = t.backend().buffer();
@@ -390,10 +526,108 @@ mod tests {
         let mut a = app();
         a.help = true;
         for (w, h) in [(1, 1), (2, 1), (1, 3), (5, 2), (0, 0)] {
-            let (fw, fh) = App::frame_size(Rect::new(0, 0, w, h));
-            a.image = Some((vec![9; 3 * (fw * fh) as usize], fw, fh));
+            let (fw, fh) = a.frame_size(Rect::new(0, 0, w, h));
+            a.image = Some(shown(vec![9; 3 * (fw * fh) as usize], fw, fh));
             let mut t = Terminal::new(TestBackend::new(w.max(1), h.max(1))).unwrap();
             t.draw(|f| a.draw(f)).unwrap();
         }
+    }
+
+    #[test]
+    fn presets_and_the_value_window_follow_the_keys() {
+        let scene_tf = TransferFunction::ramp(0.2, 0.8).unwrap();
+        let mut a = app().with_scene_transfer(scene_tf.clone());
+        a.mode = Mode::Dvr;
+        assert_eq!(
+            a.transfer(),
+            scene_tf,
+            "the scene's own function comes first"
+        );
+        assert!(a.status().contains("tf scene"), "{}", a.status());
+        assert_eq!(a.key(key('t')), Action::Render);
+        assert!(a.status().contains("tf grey"), "{}", a.status());
+        assert_eq!(a.transfer(), presets::builtin()[0].1);
+        // ] moves the window up in DVR ...
+        assert_eq!(a.key(key(']')), Action::Render);
+        assert!((a.window.0 - 0.02).abs() < 1e-6 && (a.window.1 - 1.02).abs() < 1e-6);
+        assert!(a.transfer().points[0].value > 0.0);
+        // ... { narrows it about its centre ...
+        a.key(key('{'));
+        let (lo, hi) = a.window;
+        assert!(((lo + hi) / 2.0 - 0.52).abs() < 1e-6 && (hi - lo - 0.8).abs() < 1e-6);
+        assert!(a.message.as_deref().unwrap().contains("window"));
+        // ... and cycling comes back to the scene's function.
+        for _ in 0..a.presets.len() - 1 {
+            a.key(key('t'));
+        }
+        assert_eq!(a.presets[a.preset].0, "scene");
+        // In iso mode [ ] move the isovalue and t only changes the status.
+        a.mode = Mode::Iso;
+        let iso = a.iso;
+        assert_eq!(a.key(key('[')), Action::Render);
+        assert!(a.iso < iso);
+        assert_eq!(a.key(key('t')), Action::Redraw);
+        assert!(
+            a.status().contains(&format!(" {:.2} ", a.iso)),
+            "{}",
+            a.status()
+        );
+    }
+
+    #[test]
+    fn resizing_to_one_cell_and_back_redraws_everything() {
+        let mut a = app();
+        let mut t = Terminal::new(TestBackend::new(120, 40)).unwrap();
+        for (w, h) in [(120u16, 40u16), (1, 1), (120, 40)] {
+            t.backend_mut().resize(w, h);
+            let (fw, fh) = a.frame_size(Rect::new(0, 0, w, h));
+            a.image = Some(shown(vec![77; 3 * (fw * fh) as usize], fw, fh));
+            t.draw(|f| a.draw(f)).unwrap();
+            let buf = t.backend().buffer();
+            assert_eq!(buf.area.width, w);
+            if h > 1 {
+                assert_eq!(buf[(0, 0)].symbol(), "▀");
+                assert_eq!(buf[(w - 1, h - 2)].fg, Color::Rgb(77, 77, 77));
+                let status: String = (0..w).map(|x| buf[(x, h - 1)].symbol()).collect();
+                assert!(status.contains("? help"), "{status}");
+            }
+        }
+    }
+
+    #[test]
+    fn pixel_frames_are_placed_only_where_they_fit_and_not_under_the_help() {
+        let mut a = app();
+        a.graphics = Graphics::Kitty { compress: true };
+        a.cell_px = (8, 16);
+        let area = Rect::new(0, 0, 30, 11);
+        assert_eq!(a.frame_size(area), (240, 160));
+        let seq = "\x1b_Ga=T;AAAA\x1b\\".to_string();
+        let draw = |a: &App| {
+            // The frame's own buffer: the backend's copy never sees skipped cells.
+            let mut t = Terminal::new(TestBackend::new(30, 11)).unwrap();
+            t.draw(|f| a.draw(f)).unwrap().buffer.clone()
+        };
+        a.image = Some(Shown {
+            rgb: vec![],
+            width: 240,
+            height: 160,
+            pixels: Some((seq.clone(), 30, 10)),
+        });
+        let buf = draw(&a);
+        assert_eq!(buf[(0, 0)].symbol(), seq);
+        assert_eq!(
+            buf[(29, 9)].diff_option,
+            ratatui::buffer::CellDiffOption::Skip
+        );
+        assert!(a.status().contains("kitty"), "{}", a.status());
+        a.help = true;
+        assert_ne!(draw(&a)[(0, 0)].symbol(), seq);
+        a.help = false;
+        a.image.as_mut().unwrap().pixels = Some((seq.clone(), 31, 10));
+        assert_ne!(
+            draw(&a)[(0, 0)].symbol(),
+            seq,
+            "a frame for another size waits"
+        );
     }
 }

@@ -8,13 +8,24 @@
 //! same view is rendered again with jitter on. `p` renders the scene's full resolution and
 //! writes it as a PNG.
 //!
+//! Frames reach the terminal as half blocks ([`halfblock`]), or as pixels by the kitty
+//! ([`kitty`]) or sixel ([`sixel`]) protocol ([`graphics`] decides which). Pixel frames are
+//! encoded on the worker thread too, and while the user moves they follow a quality ladder
+//! ([`graphics::Ladder`]): rendered at a fraction of the pixel size that keeps the frame rate up,
+//! and enlarged by the terminal (kitty) or by nearest-neighbour copies (sixel).
+//!
 //! The terminal is restored on quit, on error, on panic (a panic hook restores it before the
-//! message is printed) and on SIGTERM/SIGHUP (a signal thread restores it and exits with 0). Standard output must be a terminal; otherwise [`ViewError::NotATerminal`] points to
+//! message is printed) and on SIGTERM/SIGHUP (a signal thread restores it and exits with 0).
+//! Standard output must be a terminal; otherwise [`ViewError::NotATerminal`] points to
 //! `bravais render`.
 
 pub mod app;
+pub mod graphics;
 pub mod halfblock;
+pub mod kitty;
+pub mod sixel;
 
+use std::collections::VecDeque;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -25,13 +36,15 @@ use ratatui::crossterm::event::{
     self, DisableMouseCapture, EnableMouseCapture, Event, KeyEventKind, MouseButton, MouseEventKind,
 };
 use ratatui::crossterm::execute;
+use ratatui::layout::Rect;
 
 use crate::pipeline::render_plan;
 use crate::recon::GradientMethod;
-use crate::render::{Camera, Mode, Phong};
+use crate::render::{Camera, Mode, Phong, TransferFunction};
 use crate::scene::Plan;
 use crate::volume::gradients;
-use app::{Action, App};
+use app::{Action, App, Shown};
+use graphics::{Graphics, Ladder};
 
 /// Why the viewer could not run.
 #[derive(Debug, thiserror::Error)]
@@ -44,27 +57,66 @@ pub enum ViewError {
     Io(#[from] std::io::Error),
 }
 
+/// How the viewer runs.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Options {
+    /// Which graphics protocol (`--graphics`).
+    pub graphics: graphics::Choice,
+    /// Orbit by itself for this many frames, then quit and report (`--benchmark N`).
+    pub benchmark: Option<usize>,
+}
+
+/// What `--benchmark N` measured: frames orbiting as fast as the viewer can, through whatever
+/// terminal it runs in.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchReport {
+    pub graphics: String,
+    /// Image area in cells, and the full-quality frame in pixels.
+    pub cells: [u16; 2],
+    pub pixels: [u32; 2],
+    pub frames: usize,
+    pub seconds: f64,
+    pub fps: f64,
+    /// Means per frame: render, encode (kitty/sixel), draw (buffer diff and the write to the
+    /// terminal), in ms.
+    pub render_ms: f64,
+    pub encode_ms: f64,
+    pub draw_ms: f64,
+    /// Bytes written to the terminal per frame: mean and largest.
+    pub bytes_per_frame: f64,
+    pub max_bytes_per_frame: usize,
+    /// Mean reduced-resolution factor of the frames (1: full resolution).
+    pub mean_factor: f64,
+}
+
 /// One frame to render.
 struct Request {
     camera: Camera,
     filter: crate::recon::FilterKind,
     mode: Mode,
     iso: f32,
+    transfer: TransferFunction,
     shading: bool,
     step: f32,
-    width: u32,
-    height: u32,
+    /// Pixels of the full-quality frame, and the reduction factor of this one.
+    full: (u32, u32),
+    factor: u32,
     jitter: bool,
-    /// Write the frame to this PNG instead of showing it.
+    /// How to encode, and the cells the frame covers.
+    graphics: Graphics,
+    cells: (u16, u16),
+    tmux: bool,
+    /// Write the frame (at the scene's resolution) to this PNG instead of showing it.
     save: Option<PathBuf>,
 }
 
 /// A rendered frame (or a saved PNG).
 struct Done {
-    rgb: Vec<u8>,
-    width: u32,
-    height: u32,
+    shown: Shown,
     ms: f64,
+    encode_ms: f64,
+    factor: u32,
+    moving: bool,
     samples_per_ray: f64,
     saved: Option<Result<PathBuf, String>>,
 }
@@ -72,56 +124,125 @@ struct Done {
 /// Renders requests on `plan`, always the newest one waiting.
 fn worker(mut plan: Plan, rx: mpsc::Receiver<Request>, tx: mpsc::Sender<Done>) {
     let phong = plan.settings.shading.unwrap_or_default();
-    let full = (plan.settings.width, plan.settings.height);
+    let scene_size = (plan.settings.width, plan.settings.height);
+    let mut kitty_frames = 0usize;
     while let Ok(mut req) = rx.recv() {
         // Supersede: skip to the newest request, but never drop a save.
         while let Ok(next) = rx.try_recv() {
             if req.save.is_some() {
-                let _ = tx.send(render(&mut plan, &req, phong, full));
+                let _ = tx.send(render(
+                    &mut plan,
+                    &req,
+                    phong,
+                    scene_size,
+                    &mut kitty_frames,
+                ));
             }
             req = next;
         }
-        if tx.send(render(&mut plan, &req, phong, full)).is_err() {
+        if tx
+            .send(render(
+                &mut plan,
+                &req,
+                phong,
+                scene_size,
+                &mut kitty_frames,
+            ))
+            .is_err()
+        {
             return;
         }
     }
 }
 
-fn render(plan: &mut Plan, req: &Request, phong: Phong, full: (u32, u32)) -> Done {
+fn render(
+    plan: &mut Plan,
+    req: &Request,
+    phong: Phong,
+    scene_size: (u32, u32),
+    kitty_frames: &mut usize,
+) -> Done {
     let s = &mut plan.settings;
     s.camera = req.camera;
     s.mode = req.mode;
     s.iso = req.iso;
+    s.transfer = req.transfer.clone();
     s.step = req.step;
     s.jitter = req.jitter;
     s.shading = req.shading.then_some(phong);
+    let factor = if req.save.is_some() { 1 } else { req.factor };
     (s.width, s.height) = if req.save.is_some() {
-        full
+        scene_size
     } else {
-        (req.width, req.height)
+        Ladder { factor }.size(req.full)
     };
     if req.shading && plan.gradient == GradientMethod::Precomputed && plan.gradients.is_none() {
         plan.gradients = Some(gradients::precompute(&plan.volume));
     }
-    // The skip grid depends on the filter's support, the mode and the isovalue.
+    // The skip grid depends on the filter's support, the mode, the isovalue and the transfer
+    // function.
     plan.filter = req.filter;
     plan.refresh_skip();
     let frame = render_plan(plan);
-    let saved = req.save.as_ref().map(|p| {
-        frame
+    let done = |shown, encode_ms, saved| Done {
+        shown,
+        ms: frame.ms,
+        encode_ms,
+        factor,
+        moving: !req.jitter,
+        samples_per_ray: frame.stats.samples as f64 / frame.stats.rays.max(1) as f64,
+        saved,
+    };
+    let (w, h) = (frame.image.width, frame.image.height);
+    let rgb = frame.image.to_srgb8();
+    if let Some(p) = &req.save {
+        let saved = frame
             .image
             .write_png(p)
             .map(|()| p.clone())
-            .map_err(|e| format!("cannot write {}: {e}", p.display()))
-    });
-    Done {
-        rgb: frame.image.to_srgb8(),
-        width: frame.image.width,
-        height: frame.image.height,
-        ms: frame.ms,
-        samples_per_ray: frame.stats.samples as f64 / frame.stats.rays.max(1) as f64,
-        saved,
+            .map_err(|e| format!("cannot write {}: {e}", p.display()));
+        let shown = Shown {
+            rgb,
+            width: w,
+            height: h,
+            pixels: None,
+        };
+        return done(shown, 0.0, Some(saved));
     }
+    let t0 = Instant::now();
+    // Half blocks and sixels need the full pixel count: enlarge a reduced frame here. Kitty
+    // frames travel reduced and the terminal scales them to the cells.
+    let (rgb, w, h) = if factor > 1 && !matches!(req.graphics, Graphics::Kitty { .. }) {
+        (
+            graphics::upscale(&rgb, (w, h), factor, req.full),
+            req.full.0,
+            req.full.1,
+        )
+    } else {
+        (rgb, w, h)
+    };
+    let pixels = match req.graphics {
+        Graphics::Halfblock => None,
+        Graphics::Kitty { compress } => {
+            let id = kitty::IDS[*kitty_frames % 2];
+            let previous = (*kitty_frames > 0).then(|| kitty::IDS[(*kitty_frames + 1) % 2]);
+            *kitty_frames += 1;
+            let opts = kitty::Options {
+                compress,
+                tmux: req.tmux,
+            };
+            Some(kitty::encode(&rgb, (w, h), req.cells, id, previous, opts))
+        }
+        Graphics::Sixel => sixel::encode(&rgb, w, h, req.jitter).ok(),
+    };
+    let encode_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let shown = Shown {
+        rgb,
+        width: w,
+        height: h,
+        pixels: pixels.map(|p| (p, req.cells.0, req.cells.1)),
+    };
+    done(shown, encode_ms, None)
 }
 
 /// Counts the bytes written to the terminal, for the status bar.
@@ -141,21 +262,27 @@ impl<W: Write> Write for Counting<W> {
     }
 }
 
-/// Runs the viewer on `plan` until the user quits.
-pub fn run(plan: Plan) -> Result<(), ViewError> {
+/// Runs the viewer on `plan` until the user quits (or, with `--benchmark`, until it has shown
+/// the frames asked for, then returns what it measured).
+pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> {
     if !std::io::stdout().is_terminal() {
         return Err(ViewError::NotATerminal);
     }
+    // Ask the terminal before anything reads events from standard input.
+    let term = graphics::detect(opts.graphics);
     let mut app = App::new(
         plan.volume.lattice(),
         plan.settings.camera,
         plan.filter,
         plan.settings.mode,
-    );
+    )
+    .with_scene_transfer(plan.settings.transfer.clone());
     app.iso = plan.settings.iso;
     app.step = plan.settings.step;
     app.shading = plan.settings.shading.is_some();
     app.palette = halfblock::Palette::from_env();
+    app.graphics = term.graphics;
+    app.cell_px = term.cell_px;
 
     let (req_tx, req_rx) = mpsc::channel::<Request>();
     let (done_tx, done_rx) = mpsc::channel::<Done>();
@@ -177,10 +304,24 @@ pub fn run(plan: Plan) -> Result<(), ViewError> {
         restore();
         hook(info);
     }));
-    let result = (|| -> Result<(), ViewError> {
+    let result = (|| {
         let mut terminal = ratatui::Terminal::new(backend)?;
-        event_loop(&mut terminal, &mut app, &bytes, &req_tx, &done_rx)
+        let mut ev = EventLoop {
+            app: &mut app,
+            term,
+            bytes: &bytes,
+            req_tx: &req_tx,
+            ladder: Ladder::new(term.graphics),
+            bench: opts.benchmark.map(Bench::new),
+            kitty_visible: false,
+        };
+        ev.run(&mut terminal, &done_rx)
     })();
+    if matches!(term.graphics, Graphics::Kitty { .. }) {
+        let mut out = String::new();
+        kitty::push(&mut out, kitty::DELETE_ALL, term.tmux);
+        let _ = std::io::stdout().write_all(out.as_bytes());
+    }
     restore();
     drop(req_tx);
     let _ = handle.join();
@@ -197,118 +338,263 @@ fn restore() {
     );
 }
 
-fn event_loop<W: Write>(
-    terminal: &mut ratatui::Terminal<ratatui::backend::CrosstermBackend<Counting<W>>>,
-    app: &mut App,
-    bytes: &AtomicUsize,
-    req_tx: &mpsc::Sender<Request>,
-    done_rx: &mpsc::Receiver<Done>,
-) -> Result<(), ViewError> {
-    let request = |app: &App, size: ratatui::layout::Size, jitter: bool, save: Option<PathBuf>| {
-        let (w, h) = App::frame_size(ratatui::layout::Rect::new(0, 0, size.width, size.height));
-        Request {
+/// `--benchmark` counters.
+struct Bench {
+    target: usize,
+    start: Instant,
+    frames: usize,
+    render_ms: f64,
+    encode_ms: f64,
+    draw_ms: f64,
+    bytes: usize,
+    max_bytes: usize,
+    factors: u64,
+}
+
+impl Bench {
+    fn new(target: usize) -> Bench {
+        Bench {
+            target: target.max(1),
+            start: Instant::now(),
+            frames: 0,
+            render_ms: 0.0,
+            encode_ms: 0.0,
+            draw_ms: 0.0,
+            bytes: 0,
+            max_bytes: 0,
+            factors: 0,
+        }
+    }
+}
+
+/// Seconds over which the status bar's frame rate is measured.
+const FPS_WINDOW: Duration = Duration::from_secs(1);
+
+struct EventLoop<'a> {
+    app: &'a mut App,
+    term: graphics::Terminal,
+    bytes: &'a AtomicUsize,
+    req_tx: &'a mpsc::Sender<Request>,
+    ladder: Ladder,
+    bench: Option<Bench>,
+    /// A kitty image is on screen (and must be deleted before cells are drawn there).
+    kitty_visible: bool,
+}
+
+type Term<W> = ratatui::Terminal<ratatui::backend::CrosstermBackend<Counting<W>>>;
+
+impl EventLoop<'_> {
+    /// Asks for a frame of the current view: a still frame (`jitter`, full resolution), a moving
+    /// one (no jitter, on the ladder), or a save.
+    fn request(&self, size: ratatui::layout::Size, jitter: bool, save: Option<PathBuf>) {
+        let area = Rect::new(0, 0, size.width, size.height);
+        let (image, _) = App::layout(area);
+        let app = &self.app;
+        let _ = self.req_tx.send(Request {
             camera: app.camera,
             filter: app.filter,
             mode: app.mode,
             iso: app.iso,
+            transfer: app.transfer(),
             shading: app.shading,
             step: app.step,
-            width: w,
-            height: h,
+            full: app.frame_size(area),
+            factor: if jitter { 1 } else { self.ladder.factor },
             jitter,
+            graphics: self.term.graphics,
+            cells: (image.width, image.height),
+            tmux: self.term.tmux,
             save,
-        }
-    };
-    let mut last_input = Instant::now();
-    let mut still_sent = false;
-    let mut drag: Option<(u16, u16)> = None;
-    let mut last_frame = Instant::now();
-    let mut saves = 0u32;
-    // SIGTERM, and SIGHUP when the terminal goes away: restore the terminal and exit from a
-    // thread of its own. (A flag checked by this loop is not enough: once the pty has hung up,
-    // crossterm's `read` spins inside the call and the loop never sees the flag.)
-    #[cfg(unix)]
-    {
-        use signal_hook::consts::{SIGHUP, SIGTERM};
-        let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP])?;
-        std::thread::spawn(move || {
-            if signals.forever().next().is_some() {
-                restore();
-                std::process::exit(0);
-            }
         });
     }
-    let _ = req_tx.send(request(app, terminal.size()?, false, None));
-    loop {
-        let mut dirty = false;
-        while let Ok(d) = done_rx.try_recv() {
-            if let Some(saved) = d.saved {
-                app.message = Some(match saved {
-                    Ok(p) => format!("saved {}", p.display()),
-                    Err(e) => e,
-                });
-            } else {
-                let now = Instant::now();
-                app.fps = 1.0 / now.duration_since(last_frame).as_secs_f64().max(1e-6);
-                last_frame = now;
-                app.frame_ms = d.ms;
-                app.samples_per_ray = d.samples_per_ray;
-                app.image = Some((d.rgb, d.width, d.height));
-            }
-            dirty = true;
+
+    /// Draws, counting the bytes sent; first removes kitty images when none should show.
+    fn draw<W: Write>(&mut self, terminal: &mut Term<W>) -> Result<(usize, f64), ViewError> {
+        let t0 = Instant::now();
+        let before = self.bytes.load(Ordering::Relaxed);
+        let kitty = matches!(self.term.graphics, Graphics::Kitty { .. });
+        let pixels = matches!(
+            &self.app.image,
+            Some(Shown {
+                pixels: Some(_),
+                ..
+            })
+        );
+        let show = kitty && pixels && !self.app.help;
+        if self.kitty_visible && !show {
+            let mut out = String::new();
+            kitty::push(&mut out, kitty::DELETE_ALL, self.term.tmux);
+            terminal.backend_mut().write_all(out.as_bytes())?;
         }
-        if dirty {
-            let before = bytes.load(Ordering::Relaxed);
-            terminal.draw(|f| app.draw(f))?;
-            app.bytes_per_frame = bytes.load(Ordering::Relaxed) - before;
-        }
-        if !still_sent && last_input.elapsed() >= app::IDLE {
-            let _ = req_tx.send(request(app, terminal.size()?, true, None));
-            still_sent = true;
-        }
-        if !event::poll(Duration::from_millis(10))? {
-            continue;
-        }
-        let action = match event::read()? {
-            Event::Key(k) if k.kind != KeyEventKind::Release => app.key(k),
-            Event::Mouse(m) => match m.kind {
-                MouseEventKind::ScrollUp => app.zoom(1.0 / app::ZOOM_STEP),
-                MouseEventKind::ScrollDown => app.zoom(app::ZOOM_STEP),
-                MouseEventKind::Down(MouseButton::Left) => {
-                    drag = Some((m.column, m.row));
-                    Action::None
+        self.kitty_visible = show;
+        terminal.draw(|f| self.app.draw(f))?;
+        let n = self.bytes.load(Ordering::Relaxed) - before;
+        Ok((n, t0.elapsed().as_secs_f64() * 1e3))
+    }
+
+    fn run<W: Write>(
+        &mut self,
+        terminal: &mut Term<W>,
+        done_rx: &mpsc::Receiver<Done>,
+    ) -> Result<Option<BenchReport>, ViewError> {
+        let mut last_input = Instant::now();
+        // A benchmark never renders still frames.
+        let mut still_sent = self.bench.is_some();
+        let mut drag: Option<(u16, u16)> = None;
+        let mut shown_at: VecDeque<Instant> = VecDeque::new();
+        let mut saves = 0u32;
+        // SIGTERM, and SIGHUP when the terminal goes away: restore the terminal and exit from a
+        // thread of its own. (A flag checked by this loop is not enough: once the pty has hung
+        // up, crossterm's `read` spins inside the call and the loop never sees the flag.)
+        #[cfg(unix)]
+        {
+            use signal_hook::consts::{SIGHUP, SIGTERM};
+            let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP])?;
+            std::thread::spawn(move || {
+                if signals.forever().next().is_some() {
+                    restore();
+                    std::process::exit(0);
                 }
-                MouseEventKind::Drag(MouseButton::Left) => {
-                    let (x0, y0) = drag.unwrap_or((m.column, m.row));
-                    drag = Some((m.column, m.row));
-                    app.orbit(
-                        2.0 * (m.column as f32 - x0 as f32),
-                        4.0 * (m.row as f32 - y0 as f32),
-                    )
+            });
+        }
+        self.request(terminal.size()?, false, None);
+        loop {
+            let mut frame: Option<Done> = None;
+            while let Ok(d) = done_rx.try_recv() {
+                if let Some(saved) = d.saved {
+                    self.app.message = Some(match saved {
+                        Ok(p) => format!("saved {}", p.display()),
+                        Err(e) => e,
+                    });
+                    self.draw(terminal)?;
+                } else {
+                    frame = Some(d);
+                }
+            }
+            if let Some(d) = frame {
+                let now = Instant::now();
+                shown_at.push_back(now);
+                while shown_at.len() > 2 && now - shown_at[0] > FPS_WINDOW {
+                    shown_at.pop_front();
+                }
+                if shown_at.len() >= 2 {
+                    let span = (now - shown_at[0]).as_secs_f64();
+                    self.app.fps = (shown_at.len() - 1) as f64 / span.max(1e-6);
+                }
+                if d.moving {
+                    self.ladder.update(d.ms + d.encode_ms);
+                }
+                let app = &mut *self.app;
+                app.frame_ms = d.ms;
+                app.encode_ms = d.encode_ms;
+                app.factor = d.factor;
+                app.samples_per_ray = d.samples_per_ray;
+                app.image = Some(d.shown);
+                let (n, draw_ms) = self.draw(terminal)?;
+                self.app.bytes_per_frame = n;
+                if let Some(b) = &mut self.bench {
+                    b.frames += 1;
+                    b.render_ms += d.ms;
+                    b.encode_ms += d.encode_ms;
+                    b.draw_ms += draw_ms;
+                    b.bytes += n;
+                    b.max_bytes = b.max_bytes.max(n);
+                    b.factors += d.factor as u64;
+                    if b.frames >= b.target {
+                        return Ok(Some(self.report(terminal.size()?)));
+                    }
+                    self.app.orbit(3.0, 0.0);
+                    self.request(terminal.size()?, false, None);
+                }
+            }
+            if !still_sent && last_input.elapsed() >= app::IDLE {
+                self.request(terminal.size()?, true, None);
+                still_sent = true;
+            }
+            // Wait for input; briefly while a frame may be on its way, so that it is shown as
+            // soon as it is done.
+            let wait = if shown_at
+                .back()
+                .is_some_and(|t| t.elapsed() < Duration::from_secs(1))
+                || self.bench.is_some()
+            {
+                Duration::from_millis(1)
+            } else {
+                Duration::from_millis(10)
+            };
+            if !event::poll(wait)? {
+                continue;
+            }
+            let app = &mut *self.app;
+            let action = match event::read()? {
+                Event::Key(k) if k.kind != KeyEventKind::Release => app.key(k),
+                Event::Mouse(m) => match m.kind {
+                    MouseEventKind::ScrollUp => app.zoom(1.0 / app::ZOOM_STEP),
+                    MouseEventKind::ScrollDown => app.zoom(app::ZOOM_STEP),
+                    MouseEventKind::Down(MouseButton::Left) => {
+                        drag = Some((m.column, m.row));
+                        Action::None
+                    }
+                    MouseEventKind::Drag(MouseButton::Left) => {
+                        let (x0, y0) = drag.unwrap_or((m.column, m.row));
+                        drag = Some((m.column, m.row));
+                        app.orbit(
+                            2.0 * (m.column as f32 - x0 as f32),
+                            4.0 * (m.row as f32 - y0 as f32),
+                        )
+                    }
+                    _ => Action::None,
+                },
+                Event::Resize(..) => {
+                    // The old frame was encoded for the old size: show nothing until the new
+                    // one arrives (a larger sixel could scroll the screen).
+                    app.image = None;
+                    Action::Render
                 }
                 _ => Action::None,
-            },
-            Event::Resize(..) => Action::Render,
-            _ => Action::None,
-        };
-        match action {
-            Action::None => {}
-            Action::Quit => return Ok(()),
-            Action::Redraw => {
-                terminal.draw(|f| app.draw(f))?;
+            };
+            match action {
+                Action::None => {}
+                Action::Quit => return Ok(None),
+                Action::Redraw => {
+                    self.draw(terminal)?;
+                }
+                Action::Render => {
+                    last_input = Instant::now();
+                    still_sent = self.bench.is_some();
+                    self.request(terminal.size()?, false, None);
+                }
+                Action::Save => {
+                    saves += 1;
+                    let path = PathBuf::from(format!("bravais-view-{saves}.png"));
+                    self.app.message = Some(format!("saving {} …", path.display()));
+                    self.request(terminal.size()?, true, Some(path));
+                    self.draw(terminal)?;
+                }
             }
-            Action::Render => {
-                last_input = Instant::now();
-                still_sent = false;
-                let _ = req_tx.send(request(app, terminal.size()?, false, None));
-            }
-            Action::Save => {
-                saves += 1;
-                let path = PathBuf::from(format!("bravais-view-{saves}.png"));
-                app.message = Some(format!("saving {} …", path.display()));
-                let _ = req_tx.send(request(app, terminal.size()?, true, Some(path)));
-                terminal.draw(|f| app.draw(f))?;
-            }
+        }
+    }
+
+    fn report(&self, size: ratatui::layout::Size) -> BenchReport {
+        let b = self.bench.as_ref().expect("benchmarking");
+        let area = Rect::new(0, 0, size.width, size.height);
+        let (image, _) = App::layout(area);
+        let (w, h) = self.app.frame_size(area);
+        let n = b.frames as f64;
+        let seconds = b.start.elapsed().as_secs_f64();
+        BenchReport {
+            graphics: self.term.graphics.to_string(),
+            cells: [image.width, image.height],
+            pixels: [w, h],
+            frames: b.frames,
+            seconds,
+            fps: n / seconds,
+            render_ms: b.render_ms / n,
+            encode_ms: b.encode_ms / n,
+            draw_ms: b.draw_ms / n,
+            bytes_per_frame: b.bytes as f64 / n,
+            max_bytes_per_frame: b.max_bytes,
+            mean_factor: b.factors as f64 / n,
         }
     }
 }
