@@ -3,7 +3,7 @@
 //! the pixel size 640×416 (40×13 cells of 16×32 px, what tmux reports).
 //!
 //! * `halfblock`: writing 160×48 cells into a ratatui buffer (the diff and the write are
-//!   measured by `bravais view --benchmark`, BENCHMARKS.md §8).
+//!   measured by `bravais view --benchmark`, BENCHMARKS.md §7).
 //! * `kitty_bravais` vs `kitty_ratatui_image`: bravais's encoder (RGB, zlib level 1, base64
 //!   chunks) against ratatui-image 12's (`Picker::new_protocol`, which converts to RGBA and, with
 //!   no probe, sends it uncompressed), both at full size.

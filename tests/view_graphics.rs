@@ -251,9 +251,10 @@ fn a_sixel_terminal_gets_sixel_frames_of_the_image_area() {
     assert_eq!(sixels.len(), 3, "one sixel image per frame");
     for d in sixels {
         let img = icy_sixel::SixelImage::decode(d.as_bytes()).expect("valid sixel");
-        // Enlarged back to the full image area, 40×10 cells of 8×16 px.
+        // Enlarged back to the full image area, 40×10 cells of 8×16 px, down to whole six-row
+        // bands (160 → 156), so that no band spills onto the status bar.
         assert_eq!(img.width, 320);
-        assert_eq!(img.height, 162, "160 rows, filled to the sixel band");
+        assert_eq!(img.height, 156);
     }
 }
 

@@ -11,6 +11,7 @@
 //! | ray         | [`ray`]                   | rays, slab clipping against the domain box        |
 //! | march       | [`march`]                 | sample positions along a ray, per-pixel jitter    |
 //! | transfer    | [`transfer`]              | piecewise-linear value → RGBA                     |
+//! | presets     | [`presets`]               | transfer-function presets, value window           |
 //! | integrators | [`integrate`], [`iso`]    | DVR, MIP/MinIP/average, first isosurface hit      |
 //! | shading     | [`shade`]                 | Blinn–Phong headlight                             |
 //! | tiles       | [`tiles`]                 | 16×16 tiles in parallel, deterministic assembly   |

@@ -321,12 +321,19 @@ impl App {
     }
 
     /// Pixels a full-quality frame needs to fill the image area of a terminal of size `area`
-    /// (half blocks: one per cell column, two per cell row; kitty and sixel: the cells' pixels),
-    /// at least 1×1.
+    /// (half blocks: one per cell column, two per cell row; kitty and sixel: the cells' pixels,
+    /// for sixel down to whole six-row bands), at least 1×1.
     pub fn frame_size(&self, area: Rect) -> (u32, u32) {
         let (image, _) = App::layout(area);
         if self.graphics.is_pixels() {
-            graphics::pixel_size(image.width, image.height, self.cell_px)
+            let (w, h) = graphics::pixel_size(image.width, image.height, self.cell_px);
+            if self.graphics == Graphics::Sixel {
+                // Whole six-row bands: terminals draw a partial last band in full, which would
+                // spill onto the status bar.
+                (w, (h - h % 6).max(6))
+            } else {
+                (w, h)
+            }
         } else {
             (
                 (image.width as u32).max(1),

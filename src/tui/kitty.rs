@@ -9,10 +9,11 @@
 //! empty area between frames (the double buffering of ANCHORS.md §3.2).
 //!
 //! bravais writes this encoder itself rather than use ratatui-image's: that one compresses only
-//! after probing the terminal (so `--graphics kitty` without a probe sends raw RGBA, about twice
-//! the bytes at 640×400), converts every frame to RGBA first, and takes a fresh random id per
-//! image, which leaves the old frames in the terminal's memory. BENCHMARKS.md §8 has the measured
-//! encode times of both.
+//! after probing the terminal, so a forced `--graphics kitty` would send raw RGBA (7.4× the
+//! bytes of this encoder's stream for a rendered 640×416 frame), and it takes a fresh random id
+//! per image, which leaves the old frames in the terminal's memory. It spends less CPU per
+//! frame (0.56 against 1.73 ms), but on any link below about 8 Gbit/s the bytes cost more;
+//! BENCHMARKS.md §7 has the measurements.
 //!
 //! Inside tmux every command is wrapped in tmux's passthrough (`ESC P tmux; … ESC \`, with each
 //! `ESC` of the body doubled), which needs `set -g allow-passthrough on`.
