@@ -13,9 +13,12 @@
 //!
 //! A [`scene::Scene`] (TOML) compiles to a [`scene::Plan`] that names only the effects the scene
 //! needs; [`pipeline::render_plan`] runs it. [`accuracy::measure`] compares a filter with the
-//! exact signal.
+//! exact signal; [`gpu::Gpu`] renders the same plan with the WGSL twin, and [`compare`] measures
+//! how far one PNG is from another.
 
 pub mod accuracy;
+pub mod compare;
+pub mod gpu;
 pub mod lattice;
 pub mod pipeline;
 pub mod profile;

@@ -28,7 +28,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene (or the embedded default: Marschner–Lobb on BCC, DC-spline, shaded iso).
-    Render(Box<RenderArgs>),
+    Render(Box<RenderCmd>),
     /// View a scene or volume interactively in the terminal (keys: `?`).
     View(Box<ViewArgs>),
     /// Measure a filter's error against the exact signal, and its cost per evaluation.
@@ -37,6 +37,22 @@ enum Command {
     Info(InfoArgs),
     /// Where a scene's frame time goes: per-sample costs, stage shares, skipping, threads.
     Profile(Box<ProfileArgs>),
+    /// Compare two PNGs (RMSE, PSNR, max/mean abs difference); exit 1 when beyond --max-abs.
+    Compare(CompareArgs),
+}
+
+#[derive(Args)]
+struct RenderCmd {
+    #[command(flatten)]
+    render: RenderArgs,
+    /// Backend: cpu (the reference), gpu (the WGSL twin through wgpu), or both (writes OUT and
+    /// OUT-gpu.png and a diff heatmap OUT-diff.png, prints the comparison, exits 1 beyond
+    /// --max-abs).
+    #[arg(long, default_value = "cpu")]
+    backend: String,
+    /// With --backend both: the largest per-channel difference (0..255) that still passes.
+    #[arg(long, value_name = "T", default_value_t = bravais::compare::DEFAULT_TOLERANCE)]
+    max_abs: u8,
 }
 
 #[derive(Args)]
@@ -174,6 +190,23 @@ struct AccuracyArgs {
 }
 
 #[derive(Args)]
+struct CompareArgs {
+    /// Reference PNG.
+    a: PathBuf,
+    /// PNG to check against it (same size).
+    b: PathBuf,
+    /// Write a heatmap PNG of each pixel's largest channel difference.
+    #[arg(long, value_name = "PNG")]
+    diff: Option<PathBuf>,
+    /// Tolerance T: the largest per-channel absolute difference (0..255) that still passes.
+    #[arg(long, value_name = "T", default_value_t = bravais::compare::DEFAULT_TOLERANCE)]
+    max_abs: u8,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
 struct InfoArgs {
     /// Volume file.
     file: PathBuf,
@@ -217,11 +250,18 @@ fn main() -> ExitCode {
     }
     let cli = Cli::parse();
     let r = match cli.command {
-        Command::Render(a) => render(*a),
+        Command::Render(a) => match render(*a) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
         Command::View(a) => view(*a),
         Command::Accuracy(a) => accuracy_cmd(a),
         Command::Info(a) => info(a),
         Command::Profile(a) => profile_cmd(*a),
+        Command::Compare(a) => match compare_cmd(a) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -254,9 +294,24 @@ fn view(a: ViewArgs) -> CliResult<()> {
     Ok(())
 }
 
-fn render(a: RenderArgs) -> CliResult<()> {
-    let scene = build_scene(&a)?;
-    render_scene(scene, &a)
+fn render(a: RenderCmd) -> CliResult<ExitCode> {
+    let (cpu, gpu) = match a.backend.as_str() {
+        "cpu" => (true, false),
+        "gpu" => (false, true),
+        "both" => (true, true),
+        b => return Err(format!("unknown backend '{b}'; use cpu, gpu or both").into()),
+    };
+    let scene = build_scene(&a.render)?;
+    render_scene(scene, &a.render, cpu, gpu, a.max_abs)
+}
+
+/// `path` with `-suffix` before its extension (`out.png` → `out-gpu.png`).
+fn with_suffix(path: &std::path::Path, suffix: &str) -> PathBuf {
+    let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+    let ext = path
+        .extension()
+        .map_or(String::new(), |e| format!(".{}", e.to_string_lossy()));
+    path.with_file_name(format!("{stem}-{suffix}{ext}"))
 }
 
 /// The scene file (or the default) with the command line's overrides applied.
@@ -337,21 +392,58 @@ fn build_scene(a: &RenderArgs) -> CliResult<Scene> {
     Ok(scene)
 }
 
-fn render_scene(scene: Scene, a: &RenderArgs) -> CliResult<()> {
+fn render_scene(
+    scene: Scene,
+    a: &RenderArgs,
+    on_cpu: bool,
+    on_gpu: bool,
+    max_abs: u8,
+) -> CliResult<ExitCode> {
     let threads = a.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| format!("cannot start {threads} worker threads: {e}"))?;
     let plan = pool.install(|| scene.plan())?;
-    let frame = pool.install(|| pipeline::render_plan(&plan));
-    frame
-        .image
-        .write_png(&a.output)
-        .map_err(|e| format!("{}: cannot write PNG: {e}", a.output.display()))?;
+    // Open the GPU before anything is written, so that a missing adapter leaves no output.
+    let gpu = on_gpu.then(bravais::gpu::Gpu::new).transpose()?;
+    let write = |image: &bravais::render::Framebuffer, path: &std::path::Path| {
+        image
+            .write_png(path)
+            .map_err(|e| format!("{}: cannot write PNG: {e}", path.display()))
+    };
+    let frame = on_cpu.then(|| pool.install(|| pipeline::render_plan(&plan)));
+    let gpu_out = if on_cpu {
+        with_suffix(&a.output, "gpu")
+    } else {
+        a.output.clone()
+    };
+    let gpu_frame = match &gpu {
+        Some(g) => Some(g.render(&plan)?),
+        None => None,
+    };
+    if let Some(f) = &frame {
+        write(&f.image, &a.output)?;
+    }
+    if let Some(f) = &gpu_frame {
+        write(&f.image, &gpu_out)?;
+    }
+    let diff_out = with_suffix(&a.output, "diff");
+    let report = if on_cpu && on_gpu {
+        Some(bravais::compare::compare_files(
+            &a.output,
+            &gpu_out,
+            max_abs,
+            Some(&diff_out),
+        )?)
+    } else {
+        None
+    };
     let s = &plan.settings;
+    let stats = frame.as_ref().map(|f| f.stats).unwrap_or_default();
     if a.json {
-        let v = json!({
+        let mut v = json!({
+            "backend": match (on_cpu, on_gpu) { (true, true) => "both", (false, true) => "gpu", _ => "cpu" },
             "width": s.width,
             "height": s.height,
             "lattice": plan.volume.lattice(),
@@ -360,36 +452,81 @@ fn render_scene(scene: Scene, a: &RenderArgs) -> CliResult<()> {
             "mode": s.mode.name(),
             "layout": plan.volume.layout(),
             "bricks": plan.volume.brick(),
-            "ms": frame.ms,
-            "threads": pool.current_num_threads(),
-            "rays": frame.stats.rays,
-            "samples": frame.stats.samples,
-            "gradient_evals": frame.stats.gradient_evals,
-            "early_terminated_rays": frame.stats.early_terminated,
-            "skipped_samples": frame.stats.skipped_samples,
-            "iso_hits": frame.stats.iso_hits,
             "volume_samples": plan.volume.sample_count(),
             "step": s.step,
             "effects": plan.effects,
-            "output": a.output,
+            "output": if on_cpu { &a.output } else { &gpu_out },
         });
+        if let Some(f) = &frame {
+            v["ms"] = json!(f.ms);
+            v["threads"] = json!(pool.current_num_threads());
+            v["rays"] = json!(stats.rays);
+            v["samples"] = json!(stats.samples);
+            v["gradient_evals"] = json!(stats.gradient_evals);
+            v["early_terminated_rays"] = json!(stats.early_terminated);
+            v["skipped_samples"] = json!(stats.skipped_samples);
+            v["iso_hits"] = json!(stats.iso_hits);
+        }
+        if let (Some(g), Some(f)) = (&gpu, &gpu_frame) {
+            v["adapter"] = json!(g.adapter);
+            v["gpu_ms"] = json!(f.ms);
+            v["gpu_output"] = json!(gpu_out);
+        }
+        if let Some(r) = &report {
+            v["diff"] = json!(diff_out);
+            v["comparison"] = serde_json::to_value(&r.metrics)?;
+        }
         println!("{v}");
     } else {
-        println!(
-            "{}: {}x{} {} {} on {} in {:.1} ms ({} rays, {} samples, {} gradients)",
-            a.output.display(),
+        let what = format!(
+            "{}x{} {} {} on {}",
             s.width,
             s.height,
             s.mode.name(),
             plan.filter,
-            plan.volume.lattice(),
-            frame.ms,
-            frame.stats.rays,
-            frame.stats.samples,
-            frame.stats.gradient_evals
+            plan.volume.lattice()
         );
+        if let Some(f) = &frame {
+            println!(
+                "{}: {what} in {:.1} ms on the CPU ({} rays, {} samples, {} gradients)",
+                a.output.display(),
+                f.ms,
+                stats.rays,
+                stats.samples,
+                stats.gradient_evals
+            );
+        }
+        if let (Some(g), Some(f)) = (&gpu, &gpu_frame) {
+            println!(
+                "{}: {what} in {:.1} ms on {}",
+                gpu_out.display(),
+                f.ms,
+                g.adapter
+            );
+        }
+        if let Some(r) = &report {
+            let m = &r.metrics;
+            let psnr = m.psnr_db.map_or("inf".into(), |p| format!("{p:.2}"));
+            println!(
+                "cpu vs gpu: RMSE {:.4}, PSNR {psnr} dB, max abs {}, mean abs {:.4}, {:.4} % of pixels over {}: {} (heatmap {})",
+                m.rmse,
+                m.max_abs,
+                m.mean_abs,
+                100.0 * m.over_tolerance,
+                m.tolerance,
+                if m.within_tolerance {
+                    "within tolerance"
+                } else {
+                    "BEYOND tolerance"
+                },
+                diff_out.display()
+            );
+        }
     }
-    Ok(())
+    Ok(match &report {
+        Some(r) if !r.metrics.within_tolerance => ExitCode::from(1),
+        _ => ExitCode::SUCCESS,
+    })
 }
 
 fn profile_cmd(a: ProfileArgs) -> CliResult<()> {
@@ -533,4 +670,39 @@ fn info(a: InfoArgs) -> CliResult<()> {
         );
     }
     Ok(())
+}
+
+/// Exit 0 within tolerance, 1 beyond it (no error line); bad input is an error (exit 2).
+fn compare_cmd(a: CompareArgs) -> CliResult<ExitCode> {
+    let r = bravais::compare::compare_files(&a.a, &a.b, a.max_abs, a.diff.as_deref())?;
+    let m = &r.metrics;
+    if a.json {
+        let mut v = serde_json::to_value(m)?;
+        v["diff"] = json!(a.diff);
+        v["diff_legend"] = json!(r.legend);
+        println!("{v}");
+    } else {
+        let psnr = m.psnr_db.map_or("inf".into(), |p| format!("{p:.2}"));
+        println!(
+            "{} vs {} ({}x{}): RMSE {:.4}, PSNR {psnr} dB, max abs {}, mean abs {:.4}, {:.4} % of pixels over tolerance {}: {}",
+            a.a.display(),
+            a.b.display(),
+            m.width,
+            m.height,
+            m.rmse,
+            m.max_abs,
+            m.mean_abs,
+            100.0 * m.over_tolerance,
+            m.tolerance,
+            if m.within_tolerance {
+                "within tolerance"
+            } else {
+                "BEYOND tolerance"
+            }
+        );
+        if let (Some(d), Some(l)) = (&a.diff, &r.legend) {
+            println!("{}: {l}", d.display());
+        }
+    }
+    Ok(ExitCode::from(if m.within_tolerance { 0 } else { 1 }))
 }

@@ -1,0 +1,427 @@
+//! The GPU twin: the same pipeline as [`crate::render`], as a WGSL compute shader run through
+//! wgpu, headless, with the framebuffer read back.
+//!
+//! The CPU path is the reference. The GPU path exists so that GPU output can be checked against
+//! it: a coset offset, an opacity-correction exponent or a gradient sign that is wrong on the GPU
+//! shows as a difference between the two images (`bravais compare`, `render --backend both`).
+//!
+//! What is uploaded: every stored field as `f32` (the value, and for precomputed gradients the
+//! three components), decoded exactly as [`Volume::at`] reads it, one storage buffer per field —
+//! `r8unorm` texture filtering on lavapipe is only about 1.5 LSB exact, so the shader fetches
+//! samples and filters them itself (`shaders/filters.wgsl`). Each field must fit the adapter's
+//! storage-buffer binding limit (128 MiB on lavapipe): 32 M samples; a larger volume is refused
+//! with [`GpuError::TooLarge`].
+//!
+//! The camera view, the opacity-correction form and the other per-frame constants are derived on
+//! the CPU by the same code the CPU renderer uses and passed in a uniform block.
+
+use std::time::Instant;
+
+use wgpu::util::DeviceExt;
+
+use crate::lattice::Lattice;
+use crate::recon::{FilterKind, GradientMethod};
+use crate::render::integrate::{OpacityCorrection, OpacityForm};
+use crate::render::{Framebuffer, Mode, Projection};
+use crate::scene::Plan;
+use crate::volume::Volume;
+use crate::volume::synth::Signal;
+
+/// The shader: the raycaster and the reconstruction filters, one module.
+pub const SHADER: &str = concat!(
+    include_str!("shaders/render.wgsl"),
+    "\n",
+    include_str!("shaders/filters.wgsl")
+);
+
+/// Largest number of samples along one ray (a guard against a runaway loop on the GPU).
+pub const MAX_SAMPLES_PER_RAY: u32 = 1 << 20;
+
+/// Why the GPU path cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    #[error(
+        "no GPU adapter found (wgpu with Vulkan); install a Vulkan driver, e.g. Mesa's lavapipe \
+         (apt install mesa-vulkan-drivers), or use --backend cpu"
+    )]
+    NoAdapter,
+    #[error("GPU device: {0}")]
+    Device(String),
+    #[error(
+        "the volume needs {need} bytes on the GPU but the adapter binds at most {limit} per \
+         storage buffer; use a smaller volume or --backend cpu"
+    )]
+    TooLarge { need: u64, limit: u64 },
+    #[error("GPU: {0}")]
+    Other(String),
+}
+
+/// A deliberate mistake in the GPU path, for the test that shows the cross-check catches it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Fault {
+    #[default]
+    None,
+    /// The second coset read one sample off along x.
+    CosetOffset,
+    /// The opacity-correction exponent doubled.
+    OpacityExponent,
+}
+
+/// A headless wgpu device.
+pub struct Gpu {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::ComputePipeline,
+    /// The adapter's name and driver, as `--json` reports it (`adapter`).
+    pub adapter: String,
+    max_binding: u64,
+}
+
+/// A GPU frame: the linear image and the wall time of upload, dispatch and read-back.
+pub struct GpuFrame {
+    pub image: Framebuffer,
+    pub ms: f64,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    eye: [f32; 4],
+    forward: [f32; 4],
+    right: [f32; 4],
+    up: [f32; 4],
+    dmin: [f32; 4],
+    dmax: [f32; 4],
+    origin: [f32; 4],
+    inv_h: [f32; 4],
+    phong: [f32; 4],
+    misc: [f32; 4],
+    background: [f32; 4],
+    iso_color: [f32; 4],
+    size: [u32; 4],
+    dims: [u32; 4],
+    flags: [u32; 4],
+    more: [u32; 4],
+    fault: [u32; 4],
+}
+
+/// The shader's filter code for `filter` on `lattice`.
+fn filter_code(filter: FilterKind, lattice: Lattice) -> Result<u32, GpuError> {
+    Ok(match (filter, lattice) {
+        (FilterKind::Nearest, Lattice::Cc) => 0,
+        (FilterKind::Trilinear, Lattice::Cc) => 1,
+        (FilterKind::Tricubic, Lattice::Cc) => 2,
+        (FilterKind::Nearest, Lattice::Bcc) => 3,
+        (FilterKind::DcSpline, Lattice::Bcc) => 4,
+        (FilterKind::BoxSpline, Lattice::Bcc) => 5,
+        (FilterKind::Nearest, Lattice::Fcc) => 6,
+        (FilterKind::DcSpline, Lattice::Fcc) => 7,
+        (FilterKind::Analytic, _) => 8,
+        (f, l) => return Err(GpuError::Other(format!("{f} does not exist on {l}"))),
+    })
+}
+
+/// The shader's code for the opacity-correction form (see `opacity` in render.wgsl).
+fn form_code(form: OpacityForm) -> u32 {
+    match form {
+        OpacityForm::Identity => 0,
+        OpacityForm::Square => 1,
+        OpacityForm::Root(k) => 1 + k as u32,
+        OpacityForm::General => 9,
+    }
+}
+
+fn mode_code(mode: Mode) -> u32 {
+    match mode {
+        Mode::Dvr => 0,
+        Mode::Mip => 1,
+        Mode::Minip => 2,
+        Mode::Average => 3,
+        Mode::Iso => 4,
+    }
+}
+
+/// Every sample of `vol` as `f32`, coset-major and x-fastest, as [`Volume::at`] reads it.
+fn samples(vol: &Volume, out: &mut Vec<f32>) {
+    let [nx, ny, nz] = vol.dims();
+    for c in 0..vol.lattice().cosets() {
+        for k in 0..nz as i64 {
+            for j in 0..ny as i64 {
+                for i in 0..nx as i64 {
+                    out.push(vol.at(c, i, j, k));
+                }
+            }
+        }
+    }
+}
+
+impl Gpu {
+    /// Opens the first Vulkan adapter (a hardware GPU, or Mesa's lavapipe on the CPU).
+    pub fn new() -> Result<Gpu, GpuError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::VULKAN,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|_| GpuError::NoAdapter)?;
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("bravais"),
+            required_limits: limits.clone(),
+            ..wgpu::DeviceDescriptor::default()
+        }))
+        .map_err(|e| GpuError::Device(e.to_string()))?;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("bravais raycaster"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("bravais raycaster"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            cache: None,
+        });
+        Ok(Gpu {
+            device,
+            queue,
+            pipeline,
+            adapter: format!("{} ({}, {:?})", info.name, info.driver, info.backend),
+            max_binding: limits.max_storage_buffer_binding_size as u64,
+        })
+    }
+
+    /// Renders `plan` on the GPU.
+    pub fn render(&self, plan: &Plan) -> Result<GpuFrame, GpuError> {
+        self.render_with_fault(plan, Fault::None)
+    }
+
+    /// Renders `plan` with a deliberate `fault` (tests only: the cross-check must catch it).
+    pub fn render_with_fault(&self, plan: &Plan, fault: Fault) -> Result<GpuFrame, GpuError> {
+        let t0 = Instant::now();
+        let s = &plan.settings;
+        let d = &plan.domain;
+        let vol = &plan.volume;
+        let filter = filter_code(plan.filter, vol.lattice())?;
+        // The fields: the value, and the precomputed gradient components when they are used.
+        let mut fields = vec![Vec::with_capacity(vol.sample_count())];
+        samples(vol, &mut fields[0]);
+        if plan.gradient == GradientMethod::Precomputed {
+            let g = plan
+                .gradients
+                .as_ref()
+                .ok_or_else(|| GpuError::Other("precomputed gradients are missing".into()))?;
+            for c in g {
+                let mut f = Vec::with_capacity(c.sample_count());
+                samples(c, &mut f);
+                fields.push(f);
+            }
+        }
+        let need = 4 * fields[0].len() as u64;
+        if need > self.max_binding {
+            return Err(GpuError::TooLarge {
+                need,
+                limit: self.max_binding,
+            });
+        }
+        let view = s.camera.view(d, s.width, s.height);
+        let phong = s.shading.unwrap_or_default();
+        let opacity = OpacityCorrection::new(s.world_step(d), s.opacity_unit(d));
+        let grid = crate::recon::grid::Grid::of(vol);
+        let (signal, f_m, alpha) = match plan.signal {
+            Some(Signal::MarschnerLobb { f_m, alpha }) => (0, f_m as f32, alpha as f32),
+            Some(Signal::Sphere) => (1, 0.0, 0.0),
+            Some(Signal::Ramp) | None => (2, 0.0, 0.0),
+        };
+        let v4 = |v: glam::Vec3, w: f32| [v.x, v.y, v.z, w];
+        let [nx, ny, nz] = vol.dims();
+        let params = Params {
+            eye: v4(view.eye, view.tan_half),
+            forward: v4(view.forward, view.half_height),
+            right: v4(view.right, s.width as f32),
+            up: v4(view.up, s.height as f32),
+            dmin: v4(d.min, d.h_cc),
+            dmax: v4(d.max, s.world_step(d)),
+            origin: v4(grid.origin, vol.cc_equivalent_spacing() as f32),
+            inv_h: v4(grid.inv_h, s.iso),
+            phong: [
+                phong.ambient,
+                phong.diffuse,
+                phong.specular,
+                phong.shininess,
+            ],
+            misc: [s.termination, opacity.exponent(), f_m, alpha],
+            background: [s.background[0], s.background[1], s.background[2], 0.0],
+            iso_color: [s.iso_color[0], s.iso_color[1], s.iso_color[2], 0.0],
+            size: [s.width, s.height, mode_code(s.mode), filter],
+            dims: [
+                nx as u32,
+                ny as u32,
+                nz as u32,
+                vol.lattice().cosets() as u32,
+            ],
+            flags: [
+                match plan.gradient {
+                    GradientMethod::Filter => 0,
+                    GradientMethod::Central => 1,
+                    GradientMethod::Precomputed => 2,
+                },
+                u32::from(s.shading.is_some()),
+                u32::from(s.jitter),
+                s.frame,
+            ],
+            more: [
+                s.transfer.points.len() as u32,
+                u32::from(view.projection == Projection::Orthographic),
+                signal,
+                0,
+            ],
+            fault: [
+                match fault {
+                    Fault::None => 0,
+                    Fault::CosetOffset => 1,
+                    Fault::OpacityExponent => 2,
+                },
+                form_code(opacity.form()),
+                MAX_SAMPLES_PER_RAY,
+                0,
+            ],
+        };
+        let tf: Vec<[f32; 4]> = s
+            .transfer
+            .points
+            .iter()
+            .flat_map(|p| [[p.value, 0.0, 0.0, 0.0], p.rgba])
+            .collect();
+        let dev = &self.device;
+        let init = |label, contents: &[u8], usage| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let params_buf = init(
+            "params",
+            bytemuck::bytes_of(&params),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        // A binding may not be empty: a volume always has samples, and a transfer function points.
+        let field_bufs: Vec<wgpu::Buffer> = fields
+            .iter()
+            .map(|f| {
+                init(
+                    "samples",
+                    bytemuck::cast_slice(f),
+                    wgpu::BufferUsages::STORAGE,
+                )
+            })
+            .collect();
+        // Without precomputed gradients the value stands in for the unused component bindings.
+        let field = |k: usize| {
+            field_bufs
+                .get(k)
+                .unwrap_or(&field_bufs[0])
+                .as_entire_binding()
+        };
+        let tf_buf = init(
+            "transfer",
+            bytemuck::cast_slice(&tf),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let pixels = s.width as u64 * s.height as u64;
+        let out_bytes = 16 * pixels;
+        if out_bytes > self.max_binding {
+            return Err(GpuError::TooLarge {
+                need: out_bytes,
+                limit: self.max_binding,
+            });
+        }
+        let out_buf = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("pixels"),
+            size: out_bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let read_buf = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("read-back"),
+            size: out_bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = self.pipeline.get_bind_group_layout(0);
+        let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("raycaster"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: params_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: field(0),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: field(1),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: field(2),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 6,
+                    resource: field(3),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: tf_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: out_buf.as_entire_binding(),
+                },
+            ],
+        });
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(s.width.div_ceil(8), s.height.div_ceil(8), 1);
+        }
+        enc.copy_buffer_to_buffer(&out_buf, 0, &read_buf, 0, out_bytes);
+        self.queue.submit([enc.finish()]);
+        let slice = read_buf.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        dev.poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Other(format!("waiting for the frame: {e}")))?;
+        rx.recv()
+            .map_err(|e| GpuError::Other(e.to_string()))?
+            .map_err(|e| GpuError::Other(format!("reading the frame back: {e}")))?;
+        let mut image = Framebuffer::new(s.width, s.height);
+        {
+            let bytes = slice
+                .get_mapped_range()
+                .map_err(|e| GpuError::Other(format!("reading the frame back: {e}")))?;
+            let px: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
+            image.pixels.copy_from_slice(px);
+        }
+        read_buf.unmap();
+        Ok(GpuFrame {
+            image,
+            ms: t0.elapsed().as_secs_f64() * 1e3,
+        })
+    }
+}

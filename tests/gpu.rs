@@ -1,0 +1,406 @@
+//! The GPU twin against the CPU reference: the same scene rendered at 128×128 by both, compared
+//! on the 8-bit sRGB images. Tolerance: at most 2/255 per channel anywhere, and a mean absolute
+//! difference of at most 0.25/255. A failing case writes both images and a diff under
+//! `target/gpu-mismatch/`.
+//!
+//! Runs on whatever Vulkan adapter wgpu finds (Mesa's lavapipe in CI, which `.ci/run` installs).
+//! Without one the tests skip with the reason, except under `CI=true`, where they fail.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use bravais::gpu::{Fault, Gpu};
+use bravais::pipeline::render_plan;
+use bravais::scene::{Plan, Scene};
+
+mod common;
+
+const MAX_ABS: u8 = 2;
+const MEAN_ABS: f64 = 0.25;
+
+fn gpu(test: &str) -> Option<&'static Gpu> {
+    static GPU: OnceLock<Result<Gpu, String>> = OnceLock::new();
+    let g = GPU.get_or_init(|| Gpu::new().map_err(|e| e.to_string()));
+    let why = g.as_ref().err().cloned().unwrap_or_default();
+    common::available(test, g.is_ok(), &why)
+        .then(|| g.as_ref().ok())
+        .flatten()
+}
+
+/// One case of the matrix.
+#[derive(Clone, Copy, Debug)]
+struct Case {
+    lattice: &'static str,
+    filter: &'static str,
+    mode: &'static str,
+    shaded: bool,
+    jitter: bool,
+    gradient: &'static str,
+}
+
+impl Case {
+    fn name(&self) -> String {
+        format!(
+            "{}-{}-{}-{}-{}-{}",
+            self.lattice,
+            self.filter,
+            self.mode,
+            if self.shaded { "shaded" } else { "flat" },
+            if self.jitter { "jitter" } else { "mid" },
+            self.gradient
+        )
+    }
+
+    fn plan(&self) -> Plan {
+        let mut s = Scene::default_scene();
+        s.volume.signal = Some("ml".into());
+        s.volume.lattice = Some(self.lattice.into());
+        s.volume.samples = Some(24_000);
+        s.render.filter = Some(self.filter.into());
+        s.render.mode = Some(self.mode.into());
+        s.render.gradient = Some(self.gradient.into());
+        s.render.size = Some([128, 128]);
+        s.render.jitter = Some(self.jitter);
+        s.lighting.shading = Some(if self.shaded { "phong" } else { "none" }.into());
+        s.plan().unwrap_or_else(|e| panic!("{}: {e}", self.name()))
+    }
+}
+
+/// How two sRGB8 images differ.
+#[derive(Clone, Copy, Debug)]
+struct Diff {
+    /// Largest absolute channel difference, in 1/255.
+    max: u8,
+    /// Mean absolute channel difference, in 1/255.
+    mean: f64,
+    /// Share of pixels with a channel beyond [`MAX_ABS`].
+    over: f64,
+}
+
+impl Diff {
+    fn of(a: &[u8], b: &[u8]) -> Diff {
+        let max = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| x.abs_diff(*y))
+            .max()
+            .unwrap_or(0);
+        let sum: u64 = a.iter().zip(b).map(|(x, y)| x.abs_diff(*y) as u64).sum();
+        let over = a
+            .chunks(3)
+            .zip(b.chunks(3))
+            .filter(|(p, q)| p.iter().zip(*q).any(|(x, y)| x.abs_diff(*y) > MAX_ABS))
+            .count();
+        Diff {
+            max,
+            mean: sum as f64 / a.len().max(1) as f64,
+            over: over as f64 / (a.len() / 3).max(1) as f64,
+        }
+    }
+
+    fn within(&self) -> bool {
+        self.max <= MAX_ABS && self.mean <= MEAN_ABS
+    }
+}
+
+fn mismatch_dir() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/gpu-mismatch");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Renders `case` on both backends; returns how they differ, and writes the images when they
+/// differ beyond the tolerance.
+fn cross_check(gpu: &Gpu, case: &Case, fault: Fault) -> Diff {
+    let plan = case.plan();
+    let cpu = render_plan(&plan).image;
+    let gpu_img = gpu
+        .render_with_fault(&plan, fault)
+        .unwrap_or_else(|e| panic!("{}: {e}", case.name()))
+        .image;
+    let (a, b) = (cpu.to_srgb8(), gpu_img.to_srgb8());
+    let d = Diff::of(&a, &b);
+    if fault == Fault::None && !d.within() {
+        let dir = mismatch_dir();
+        let n = case.name();
+        cpu.write_png(&dir.join(format!("{n}-cpu.png"))).unwrap();
+        gpu_img
+            .write_png(&dir.join(format!("{n}-gpu.png")))
+            .unwrap();
+        let mut heat = bravais::render::Framebuffer::new(cpu.width, cpu.height);
+        for (i, p) in heat.pixels.iter_mut().enumerate() {
+            let e = (0..3)
+                .map(|c| a[3 * i + c].abs_diff(b[3 * i + c]))
+                .max()
+                .unwrap();
+            let v = (e as f32 / 16.0).min(1.0);
+            *p = [v, if e > MAX_ABS { 0.0 } else { v }, 0.0, 1.0];
+        }
+        heat.write_png(&dir.join(format!("{n}-diff.png"))).unwrap();
+    }
+    d
+}
+
+const PAIRS: [(&str, &str); 11] = [
+    ("cc", "nearest"),
+    ("cc", "trilinear"),
+    ("cc", "tricubic"),
+    ("cc", "analytic"),
+    ("bcc", "nearest"),
+    ("bcc", "dc-spline"),
+    ("bcc", "box-spline"),
+    ("bcc", "analytic"),
+    ("fcc", "nearest"),
+    ("fcc", "dc-spline"),
+    ("fcc", "analytic"),
+];
+
+/// Every lattice/filter pair in every mode, with and without jitter; DVR and iso also shaded.
+fn matrix() -> Vec<Case> {
+    let mut v = Vec::new();
+    for (lattice, filter) in PAIRS {
+        for mode in ["dvr", "mip", "minip", "average", "iso"] {
+            for jitter in [false, true] {
+                let shades: &[bool] = if matches!(mode, "dvr" | "iso") {
+                    &[false, true]
+                } else {
+                    &[false]
+                };
+                for &shaded in shades {
+                    v.push(Case {
+                        lattice,
+                        filter,
+                        mode,
+                        shaded,
+                        jitter,
+                        gradient: "filter",
+                    });
+                }
+            }
+        }
+    }
+    v
+}
+
+/// Checks `cases`; those for which `discontinuous` holds need only keep the mean and the share
+/// of pixels over the tolerance below [`DISCONTINUOUS_SHARE`].
+fn run(test: &str, cases: &[Case], discontinuous: impl Fn(&Case) -> bool) {
+    let Some(gpu) = gpu(test) else { return };
+    println!("{test}: adapter {}", gpu.adapter);
+    let mut bad = Vec::new();
+    for c in cases {
+        let d = cross_check(gpu, c, Fault::None);
+        let ok = if discontinuous(c) {
+            d.mean <= MEAN_ABS && d.over <= DISCONTINUOUS_SHARE
+        } else {
+            d.within()
+        };
+        if !ok {
+            bad.push(format!(
+                "{}: max {}/255, mean {:.3}/255, {:.2} % of pixels over {MAX_ABS}/255",
+                c.name(),
+                d.max,
+                d.mean,
+                100.0 * d.over
+            ));
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "{} of {} cases differ beyond the tolerance (images in target/gpu-mismatch/):\n{}",
+        bad.len(),
+        cases.len(),
+        bad.join("\n")
+    );
+}
+
+#[test]
+fn every_filter_and_mode_matches_the_cpu() {
+    run("gpu matrix", &matrix(), |_| false);
+}
+
+/// Nearest neighbour is discontinuous across Voronoi faces: where a point lies within rounding of
+/// a face, one ulp decides which sample it takes. Its value-only images still match everywhere
+/// (the matrix), but a central difference of it, or an isosurface shaded by gradients
+/// reconstructed with it, can flip at such points: those cases may differ at isolated pixels.
+const DISCONTINUOUS_SHARE: f64 = 0.01;
+
+#[test]
+fn central_and_precomputed_gradients_match_the_cpu() {
+    let mut cases = Vec::new();
+    for (lattice, filter) in PAIRS.into_iter().filter(|p| p.1 != "analytic") {
+        for gradient in ["central", "precomputed"] {
+            for mode in ["dvr", "iso"] {
+                cases.push(Case {
+                    lattice,
+                    filter,
+                    mode,
+                    shaded: true,
+                    jitter: false,
+                    gradient,
+                });
+            }
+        }
+    }
+    run("gpu gradients", &cases, |c| c.filter == "nearest");
+}
+
+/// The cross-check can fail: a coset read one sample off, or a doubled opacity exponent, in the
+/// GPU path is caught by the same comparison.
+#[test]
+fn injected_gpu_faults_are_caught() {
+    let Some(gpu) = gpu("gpu faults") else { return };
+    for (case, fault) in [
+        (
+            Case {
+                lattice: "bcc",
+                filter: "dc-spline",
+                mode: "iso",
+                shaded: true,
+                jitter: false,
+                gradient: "filter",
+            },
+            Fault::CosetOffset,
+        ),
+        (
+            Case {
+                lattice: "fcc",
+                filter: "dc-spline",
+                mode: "mip",
+                shaded: false,
+                jitter: false,
+                gradient: "filter",
+            },
+            Fault::CosetOffset,
+        ),
+        (
+            Case {
+                lattice: "cc",
+                filter: "trilinear",
+                mode: "dvr",
+                shaded: false,
+                jitter: false,
+                gradient: "filter",
+            },
+            Fault::OpacityExponent,
+        ),
+    ] {
+        assert!(
+            cross_check(gpu, &case, Fault::None).within(),
+            "{}: the clean case must pass",
+            case.name()
+        );
+        let d = cross_check(gpu, &case, fault);
+        assert!(
+            !d.within(),
+            "{}: {fault:?} went unnoticed ({d:?})",
+            case.name()
+        );
+    }
+}
+
+fn bravais(args: &[&str], envs: &[(&str, &str)]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .args(args)
+        .envs(envs.iter().copied())
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn render_backend_both_writes_both_images_and_compares_them() {
+    if gpu("render --backend both").is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f.png");
+    let o = bravais(
+        &[
+            "render",
+            "--signal",
+            "ml",
+            "--lattice",
+            "fcc",
+            "--samples",
+            "20000",
+            "--mode",
+            "mip",
+            "--size",
+            "64x48",
+            "--backend",
+            "both",
+            "--json",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["backend"], "both");
+    assert!(v["adapter"].as_str().is_some_and(|a| !a.is_empty()));
+    assert!(v["ms"].as_f64().is_some() && v["gpu_ms"].as_f64().is_some());
+    assert_eq!(v["comparison"]["within_tolerance"], true);
+    for f in ["f.png", "f-gpu.png", "f-diff.png"] {
+        assert!(dir.path().join(f).is_file(), "{f} missing");
+    }
+    // --backend gpu alone writes -o.
+    let g = dir.path().join("g.png");
+    let o = bravais(
+        &[
+            "render",
+            "--size",
+            "32x32",
+            "--backend",
+            "gpu",
+            "-o",
+            g.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        o.status.success() && g.is_file(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn no_adapter_and_unknown_backends_are_one_line_errors_and_leave_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let o = out.to_str().unwrap();
+    // A Vulkan loader pointed at no driver finds no adapter.
+    for (args, envs, needle) in [
+        (
+            vec!["render", "--backend", "gpu", "--size", "16x16", "-o", o],
+            vec![
+                ("VK_ICD_FILENAMES", "/nonexistent.json"),
+                ("VK_DRIVER_FILES", "/nonexistent.json"),
+            ],
+            "no GPU adapter",
+        ),
+        (
+            vec!["render", "--backend", "both", "--size", "16x16", "-o", o],
+            vec![
+                ("VK_ICD_FILENAMES", "/nonexistent.json"),
+                ("VK_DRIVER_FILES", "/nonexistent.json"),
+            ],
+            "no GPU adapter",
+        ),
+        (
+            vec!["render", "--backend", "quantum", "-o", o],
+            vec![],
+            "unknown backend 'quantum'",
+        ),
+    ] {
+        let r = bravais(&args, &envs);
+        let err = String::from_utf8_lossy(&r.stderr);
+        let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("bravais:")).collect();
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(lines.len(), 1, "{args:?}: {err}");
+        assert!(lines[0].contains(needle), "{args:?}: {err}");
+        assert!(!out.exists() && !dir.path().join("x-gpu.png").exists());
+    }
+}
