@@ -96,11 +96,11 @@ fn picker() -> ratatui_image::picker::Picker {
     ratatui_image::picker::Picker::from_fontsize(ratatui_image::FontSize::new(16, 32))
 }
 
-/// ratatui-image's kitty protocol for the same frame; returns the bytes it would send.
-fn kitty_ratatui_once(f: &Frames) -> usize {
-    use ratatui_image::picker::ProtocolType;
+/// ratatui-image's `protocol` for the same frame, encoded and rendered into a buffer; returns
+/// the bytes of every cell's symbol (what ratatui would send).
+fn ratatui_image_once(f: &Frames, protocol: ratatui_image::picker::ProtocolType) -> usize {
     let mut picker = picker();
-    picker.set_protocol_type(ProtocolType::Kitty);
+    picker.set_protocol_type(protocol);
     let img = image::RgbImage::from_raw(f.px_size.0, f.px_size.1, f.px.clone()).unwrap();
     let proto = picker
         .new_protocol(
@@ -115,22 +115,12 @@ fn kitty_ratatui_once(f: &Frames) -> usize {
     buf.content.iter().map(|c| c.symbol().len()).sum()
 }
 
+fn kitty_ratatui_once(f: &Frames) -> usize {
+    ratatui_image_once(f, ratatui_image::picker::ProtocolType::Kitty)
+}
+
 fn sixel_ratatui_once(f: &Frames) -> usize {
-    use ratatui_image::picker::ProtocolType;
-    let mut picker = picker();
-    picker.set_protocol_type(ProtocolType::Sixel);
-    let img = image::RgbImage::from_raw(f.px_size.0, f.px_size.1, f.px.clone()).unwrap();
-    let proto = picker
-        .new_protocol(
-            image::DynamicImage::ImageRgb8(img),
-            Size::new(CELLS.0, CELLS.1),
-            ratatui_image::Resize::Fit(None),
-        )
-        .unwrap();
-    let area = Rect::new(0, 0, CELLS.0, CELLS.1);
-    let mut buf = Buffer::empty(area);
-    ratatui::widgets::Widget::render(ratatui_image::Image::new(&proto), area, &mut buf);
-    buf.content[0].symbol().len()
+    ratatui_image_once(f, ratatui_image::picker::ProtocolType::Sixel)
 }
 
 #[divan::bench(sample_count = 50)]

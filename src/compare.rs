@@ -51,9 +51,8 @@
 //! into place, so a failure never leaves a half-written file.
 
 use std::fs::File;
-use std::io::{self, BufReader, BufWriter, Write};
+use std::io::{self, BufReader};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::Serialize;
 
@@ -196,6 +195,26 @@ fn rmse_psnr(sq: u64, n: usize) -> (f64, Option<f64>) {
     }
     let mse = sq as f64 / n as f64;
     (mse.sqrt(), Some(10.0 * (255.0f64 * 255.0 / mse).log10()))
+}
+
+impl Metrics {
+    /// One line: RMSE, PSNR, max and mean abs, the share over tolerance, and the verdict.
+    pub fn summary(&self) -> String {
+        let psnr = self.psnr_db.map_or("inf".into(), |p| format!("{p:.2}"));
+        format!(
+            "RMSE {:.4}, PSNR {psnr} dB, max abs {}, mean abs {:.4}, {:.4} % of pixels over tolerance {}: {}",
+            self.rmse,
+            self.max_abs,
+            self.mean_abs,
+            100.0 * self.over_tolerance,
+            self.tolerance,
+            if self.within_tolerance {
+                "within tolerance"
+            } else {
+                "BEYOND tolerance"
+            }
+        )
+    }
 }
 
 /// Compares two images of the same size with tolerance `tolerance` (0..255).
@@ -412,49 +431,14 @@ pub fn read_png(path: &Path) -> Result<Rgb8, CompareError> {
 }
 
 /// Writes an 8-bit RGB PNG through a temporary file in the same directory, renamed over `path`
-/// once complete; on failure the temporary file is removed and `path` is untouched.
+/// once complete ([`crate::render::film::write_rgb8_png`]); on failure the temporary file is
+/// removed and `path` is untouched.
 pub fn write_png(image: &Rgb8, path: &Path) -> Result<(), CompareError> {
-    let err = |source| CompareError::Write {
-        path: path.to_path_buf(),
-        source,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path.file_name().ok_or_else(|| {
-        err(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            "path has no file name",
-        ))
-    })?;
-    static NEXT: AtomicU64 = AtomicU64::new(0);
-    let tmp = dir.join(format!(
-        ".{}.{}-{}.tmp",
-        name.to_string_lossy(),
-        std::process::id(),
-        NEXT.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result = encode_png(image, &tmp).and_then(|()| std::fs::rename(&tmp, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(err)
-}
-
-fn encode_png(image: &Rgb8, path: &Path) -> io::Result<()> {
-    let file = File::create(path)?;
-    let mut out = BufWriter::new(file);
-    let mut encoder = png::Encoder::new(&mut out, image.width, image.height);
-    encoder.set_color(png::ColorType::Rgb);
-    encoder.set_depth(png::BitDepth::Eight);
-    let mut writer = encoder.write_header().map_err(io::Error::other)?;
-    writer
-        .write_image_data(&image.data)
-        .map_err(io::Error::other)?;
-    writer.finish().map_err(io::Error::other)?;
-    out.flush()?;
-    out.into_inner().map_err(|e| e.into_error())?.sync_all()
+    crate::render::film::write_rgb8_png(path, image.width, image.height, &image.data, false)
+        .map_err(|source| CompareError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
 }
 
 /// A finished comparison of two files.

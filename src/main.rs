@@ -505,20 +505,9 @@ fn render_scene(
             );
         }
         if let Some(r) = &report {
-            let m = &r.metrics;
-            let psnr = m.psnr_db.map_or("inf".into(), |p| format!("{p:.2}"));
             println!(
-                "cpu vs gpu: RMSE {:.4}, PSNR {psnr} dB, max abs {}, mean abs {:.4}, {:.4} % of pixels over {}: {} (heatmap {})",
-                m.rmse,
-                m.max_abs,
-                m.mean_abs,
-                100.0 * m.over_tolerance,
-                m.tolerance,
-                if m.within_tolerance {
-                    "within tolerance"
-                } else {
-                    "BEYOND tolerance"
-                },
+                "cpu vs gpu: {} (heatmap {})",
+                r.metrics.summary(),
                 diff_out.display()
             );
         }
@@ -682,23 +671,13 @@ fn compare_cmd(a: CompareArgs) -> CliResult<ExitCode> {
         v["diff_legend"] = json!(r.legend);
         println!("{v}");
     } else {
-        let psnr = m.psnr_db.map_or("inf".into(), |p| format!("{p:.2}"));
         println!(
-            "{} vs {} ({}x{}): RMSE {:.4}, PSNR {psnr} dB, max abs {}, mean abs {:.4}, {:.4} % of pixels over tolerance {}: {}",
+            "{} vs {} ({}x{}): {}",
             a.a.display(),
             a.b.display(),
             m.width,
             m.height,
-            m.rmse,
-            m.max_abs,
-            m.mean_abs,
-            100.0 * m.over_tolerance,
-            m.tolerance,
-            if m.within_tolerance {
-                "within tolerance"
-            } else {
-                "BEYOND tolerance"
-            }
+            m.summary()
         );
         if let (Some(d), Some(l)) = (&a.diff, &r.legend) {
             println!("{}: {l}", d.display());

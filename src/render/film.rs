@@ -79,51 +79,63 @@ impl Framebuffer {
             .collect()
     }
 
-    /// Writes the image as an 8-bit sRGB PNG (with an sRGB chunk).
-    ///
-    /// The bytes go to a temporary file in the same directory, which is flushed, synced and then
-    /// renamed over `path`, so `path` never holds a half-written image; on failure the temporary
-    /// file is removed.
+    /// Writes the image as an 8-bit sRGB PNG (with an sRGB chunk), through [`write_rgb8_png`]:
+    /// `path` never holds a half-written image.
     pub fn write_png(&self, path: &Path) -> io::Result<()> {
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        let name = path.file_name().ok_or_else(|| {
-            io::Error::new(io::ErrorKind::InvalidInput, "PNG path has no file name")
-        })?;
-        // Unique per process and call, so concurrent writers never share a temporary file.
-        static NEXT: AtomicU64 = AtomicU64::new(0);
-        let tmp = dir.join(format!(
-            ".{}.{}-{}.tmp",
-            name.to_string_lossy(),
-            std::process::id(),
-            NEXT.fetch_add(1, Ordering::Relaxed)
-        ));
-        let result = self
-            .encode_png(&tmp)
-            .and_then(|()| std::fs::rename(&tmp, path));
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        result
+        write_rgb8_png(path, self.width, self.height, &self.to_srgb8(), true)
     }
+}
 
-    fn encode_png(&self, path: &Path) -> io::Result<()> {
-        let file = File::create(path)?;
-        let mut out = BufWriter::new(file);
-        let mut encoder = png::Encoder::new(&mut out, self.width, self.height);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        let mut writer = encoder.write_header().map_err(io::Error::other)?;
-        writer
-            .write_image_data(&self.to_srgb8())
-            .map_err(io::Error::other)?;
-        writer.finish().map_err(io::Error::other)?;
-        out.flush()?;
-        out.into_inner().map_err(|e| e.into_error())?.sync_all()
+/// Writes `rgb` (`3·width·height` bytes, row-major) as an 8-bit RGB PNG, with an sRGB chunk when
+/// `srgb` is set.
+///
+/// The bytes go to a temporary file in the same directory, which is flushed, synced and then
+/// renamed over `path`, so `path` never holds a half-written image; on failure the temporary file
+/// is removed.
+pub fn write_rgb8_png(
+    path: &Path,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+    srgb: bool,
+) -> io::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "PNG path has no file name"))?;
+    // Unique per process and call, so concurrent writers never share a temporary file.
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let tmp = dir.join(format!(
+        ".{}.{}-{}.tmp",
+        name.to_string_lossy(),
+        std::process::id(),
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    ));
+    let result =
+        encode_png(&tmp, width, height, rgb, srgb).and_then(|()| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
     }
+    result
+}
+
+fn encode_png(path: &Path, width: u32, height: u32, rgb: &[u8], srgb: bool) -> io::Result<()> {
+    let file = File::create(path)?;
+    let mut out = BufWriter::new(file);
+    let mut encoder = png::Encoder::new(&mut out, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    if srgb {
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    }
+    let mut writer = encoder.write_header().map_err(io::Error::other)?;
+    writer.write_image_data(rgb).map_err(io::Error::other)?;
+    writer.finish().map_err(io::Error::other)?;
+    out.flush()?;
+    out.into_inner().map_err(|e| e.into_error())?.sync_all()
 }
 
 #[cfg(test)]
