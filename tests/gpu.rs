@@ -372,30 +372,28 @@ fn no_adapter_and_unknown_backends_are_one_line_errors_and_leave_no_file() {
     let out = dir.path().join("x.png");
     let o = out.to_str().unwrap();
     // A Vulkan loader pointed at no driver finds no adapter.
+    let no_driver = [
+        ("VK_ICD_FILENAMES", "/nonexistent.json"),
+        ("VK_DRIVER_FILES", "/nonexistent.json"),
+    ];
     for (args, envs, needle) in [
         (
             vec!["render", "--backend", "gpu", "--size", "16x16", "-o", o],
-            vec![
-                ("VK_ICD_FILENAMES", "/nonexistent.json"),
-                ("VK_DRIVER_FILES", "/nonexistent.json"),
-            ],
+            &no_driver[..],
             "no GPU adapter",
         ),
         (
             vec!["render", "--backend", "both", "--size", "16x16", "-o", o],
-            vec![
-                ("VK_ICD_FILENAMES", "/nonexistent.json"),
-                ("VK_DRIVER_FILES", "/nonexistent.json"),
-            ],
+            &no_driver[..],
             "no GPU adapter",
         ),
         (
             vec!["render", "--backend", "quantum", "-o", o],
-            vec![],
+            &[][..],
             "unknown backend 'quantum'",
         ),
     ] {
-        let r = bravais(&args, &envs);
+        let r = bravais(&args, envs);
         let err = String::from_utf8_lossy(&r.stderr);
         let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("bravais:")).collect();
         assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
