@@ -61,6 +61,18 @@ impl SplitMix64 {
     }
 }
 
+/// `n` uniform random points of `[−0.9, 0.9]³` from `seed` (the probe points of every accuracy
+/// measurement: the same seed gives the same points at every sample count and on every lattice).
+pub fn probe_points(n: usize, seed: u64) -> Vec<Vec3> {
+    let mut rng = SplitMix64(seed);
+    (0..n)
+        .map(|_| {
+            let mut c = || (rng.next_f64() * 1.8 - 0.9) as f32;
+            Vec3::new(c(), c(), c())
+        })
+        .collect()
+}
+
 struct Timed<'a> {
     points: &'a [Vec3],
     scalar: bool,
@@ -106,13 +118,7 @@ pub fn measure(
     crate::recon::build::check(filter, lattice, true)?;
     let vol = synth::sample_cube(signal, lattice, samples, Layout::Separate)
         .expect("synthetic cube geometry is always valid");
-    let mut rng = SplitMix64(seed);
-    let pts: Vec<Vec3> = (0..points)
-        .map(|_| {
-            let mut c = || (rng.next_f64() * 1.8 - 0.9) as f32;
-            Vec3::new(c(), c(), c())
-        })
-        .collect();
+    let pts = probe_points(points, seed);
     let inputs = Inputs {
         volume: &vol,
         signal: Some(signal),

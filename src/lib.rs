@@ -17,6 +17,7 @@
 //! how far one PNG is from another.
 
 pub mod accuracy;
+pub mod atomic;
 pub mod compare;
 pub mod gpu;
 pub mod lattice;
@@ -25,5 +26,6 @@ pub mod profile;
 pub mod recon;
 pub mod render;
 pub mod scene;
+pub mod study;
 pub mod tui;
 pub mod volume;

@@ -39,6 +39,19 @@ enum Command {
     Profile(Box<ProfileArgs>),
     /// Compare two PNGs (RMSE, PSNR, max/mean abs difference); exit 1 when beyond --max-abs.
     Compare(CompareArgs),
+    /// What accuracy costs in time: every lattice and filter at several sample counts (errors,
+    /// costs, renders), written as study.md, study.csv, plots and an image grid.
+    Study(StudyArgs),
+}
+
+#[derive(Args)]
+struct StudyArgs {
+    /// The quick study (under a minute: fewer counts, 128x128 renders, fewer points), for CI.
+    #[arg(long)]
+    quick: bool,
+    /// Output directory (created when missing; files in it are replaced).
+    #[arg(short, long, default_value = "study")]
+    output: PathBuf,
 }
 
 #[derive(Args)]
@@ -258,6 +271,7 @@ fn main() -> ExitCode {
         Command::Accuracy(a) => accuracy_cmd(a),
         Command::Info(a) => info(a),
         Command::Profile(a) => profile_cmd(*a),
+        Command::Study(a) => study_cmd(a),
         Command::Compare(a) => match compare_cmd(a) {
             Ok(code) => return code,
             Err(e) => Err(e),
@@ -684,4 +698,46 @@ fn compare_cmd(a: CompareArgs) -> CliResult<ExitCode> {
         }
     }
     Ok(ExitCode::from(if m.within_tolerance { 0 } else { 1 }))
+}
+
+fn study_cmd(a: StudyArgs) -> CliResult<()> {
+    use bravais::study;
+    use indicatif::{ProgressBar, ProgressStyle};
+    let config = if a.quick {
+        study::Config::quick()
+    } else {
+        study::Config::full()
+    };
+    // Refuse an unwritable directory before minutes of measuring, not after.
+    study::check_output(&a.output)?;
+    let bar = ProgressBar::new(study::work_total(&config));
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{wide_bar}] {percent:>3}% ETA {eta_precise} {msg}",
+        )
+        .expect("a valid progress template")
+        .progress_chars("=> "),
+    );
+    let s = study::run(&config, &mut |msg, done| {
+        bar.set_message(msg.to_string());
+        bar.inc(done);
+    });
+    bar.finish_and_clear();
+    let command = format!(
+        "bravais study{} -o {}",
+        if a.quick { " --quick" } else { "" },
+        a.output.display()
+    );
+    let written = study::write(&s, &a.output, &command)?;
+    println!(
+        "study ({}): {} measurements in {:.1} s, written to {}:",
+        config.name,
+        s.rows.len(),
+        s.seconds,
+        a.output.display()
+    );
+    for p in written {
+        println!("  {}", p.display());
+    }
+    Ok(())
 }

@@ -86,22 +86,22 @@ fn frames(plan: &Plan, threads: usize, runs: usize) -> (f64, Stats) {
     (median(ms), stats)
 }
 
-/// Times the sampler on the packets of the scene's own camera rays.
-struct Probe<'a> {
-    domain: &'a Domain,
-    settings: &'a RenderSettings,
+/// Times a sampler on the calling thread over `packets` (best of 3 passes): ns per value and ns
+/// per gradient, per sample.
+pub struct Probe<'a> {
+    pub packets: &'a [P8],
 }
 
 impl SamplerVisitor for Probe<'_> {
     type Output = (f64, f64);
     fn visit<S: Sampler>(self, s: &S) -> (f64, f64) {
-        let packets = camera_packets(self.domain, self.settings, 100_000);
+        let packets = self.packets;
         let time = |f: &dyn Fn(&P8) -> f32| {
             let mut best = f64::INFINITY;
             for _ in 0..3 {
                 let t = Instant::now();
                 let mut acc = 0.0f32;
-                for p in &packets {
+                for p in packets {
                     acc += f(std::hint::black_box(p));
                 }
                 std::hint::black_box(acc);
@@ -168,8 +168,7 @@ pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
         plan.filter,
         plan.gradient,
         Probe {
-            domain: &plan.domain,
-            settings: &plan.settings,
+            packets: &camera_packets(&plan.domain, &plan.settings, 100_000),
         },
     )
     .expect("the plan checked the filter");

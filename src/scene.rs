@@ -197,6 +197,49 @@ impl Plan {
     }
 }
 
+impl Plan {
+    /// Switches the plan to another filter and gradient method on the same volume, as
+    /// [`Scene::plan_volume`] would have planned it: the gradient method applies only when the
+    /// scene shades (lattice gradients are precomputed on first need), and the skip grid is
+    /// re-derived from the kept macrocell ranges (none for `analytic`, whose field the samples
+    /// do not bound; none either when the plan was made without macrocells).
+    pub fn set_filter(
+        &mut self,
+        filter: FilterKind,
+        gradient: GradientMethod,
+    ) -> Result<(), ReconError> {
+        build::check(filter, self.volume.lattice(), self.signal.is_some())?;
+        self.filter = filter;
+        let shades = self.effects.contains(&"shading");
+        self.gradient = if shades {
+            gradient
+        } else {
+            GradientMethod::Filter
+        };
+        if self.gradient == GradientMethod::Precomputed
+            && filter != FilterKind::Analytic
+            && self.gradients.is_none()
+        {
+            self.gradients = Some(gradients::precompute(&self.volume));
+        }
+        if filter == FilterKind::Analytic {
+            self.skip = None;
+        } else {
+            self.refresh_skip();
+        }
+        let mut effects = std::mem::take(&mut self.effects);
+        effects.retain(|e| !matches!(*e, "empty-space-skipping" | "precomputed-gradients"));
+        if self.gradient == GradientMethod::Precomputed && filter != FilterKind::Analytic {
+            effects.push("precomputed-gradients");
+        }
+        if self.skip.is_some() {
+            effects.push("empty-space-skipping");
+        }
+        self.effects = effects;
+        Ok(())
+    }
+}
+
 /// Storage bytes from which a volume is bricked when the scene names no brick size.
 pub const BRICK_FROM_BYTES: usize = 64 << 20;
 
@@ -301,10 +344,16 @@ impl Scene {
 
     /// Loads the volume and compiles the scene into a [`Plan`].
     pub fn plan(&self) -> Result<Plan, SceneError> {
+        let (volume, signal) = self.load_volume()?;
+        self.plan_volume(volume, signal)
+    }
+
+    /// Loads (or samples) the scene's volume, bricked as the scene says (or by
+    /// [`default_bricks`]), with the exact signal when it is synthetic.
+    pub fn load_volume(&self) -> Result<(Volume, Option<Signal>), SceneError> {
         let label = self.origin.label();
         let l = label.as_str();
         let v = &self.volume;
-        let r = &self.render;
         let layout: Option<Layout> =
             parse_with(l, "volume.layout", v.layout.as_deref(), None, |s| {
                 s.parse().map(Some)
@@ -319,31 +368,6 @@ impl Scene {
                 "type" => Ok(Normalize::TypeRange),
                 _ => Err(format!(
                     "unknown normalisation '{s}' (expected data or type)"
-                )),
-            },
-        )?;
-        let filter: Option<FilterKind> =
-            parse_with(l, "render.filter", r.filter.as_deref(), None, |s| {
-                s.parse().map(Some)
-            })?;
-        let gradient = parse_with(
-            l,
-            "render.gradient",
-            r.gradient.as_deref(),
-            GradientMethod::Filter,
-            str::parse,
-        )?;
-        let mode = parse_with(l, "render.mode", r.mode.as_deref(), Mode::Iso, str::parse)?;
-        let raw_values = parse_with(
-            l,
-            "render.values",
-            r.values.as_deref(),
-            false,
-            |s| match s {
-                "normalized" | "normalised" => Ok(false),
-                "raw" => Ok(true),
-                _ => Err(format!(
-                    "unknown value units '{s}' (expected normalized or raw)"
                 )),
             },
         )?;
@@ -407,6 +431,48 @@ impl Scene {
                     "volume.bricks: {b} is not a power of two from 1 to 64 (the brick edge in samples)"
                 )));
             }
+        };
+        Ok((volume, signal))
+    }
+
+    /// Compiles the scene into a [`Plan`] around an already loaded `volume` (with `signal`, the
+    /// exact signal, when it is synthetic): the scene's `[volume]` table is not read again.
+    pub fn plan_volume(
+        &self,
+        volume: Volume,
+        signal: Option<Signal>,
+    ) -> Result<Plan, SceneError> {
+        let label = self.origin.label();
+        let l = label.as_str();
+        let r = &self.render;
+        let filter: Option<FilterKind> =
+            parse_with(l, "render.filter", r.filter.as_deref(), None, |s| {
+                s.parse().map(Some)
+            })?;
+        let gradient = parse_with(
+            l,
+            "render.gradient",
+            r.gradient.as_deref(),
+            GradientMethod::Filter,
+            str::parse,
+        )?;
+        let mode = parse_with(l, "render.mode", r.mode.as_deref(), Mode::Iso, str::parse)?;
+        let raw_values = parse_with(
+            l,
+            "render.values",
+            r.values.as_deref(),
+            false,
+            |s| match s {
+                "normalized" | "normalised" => Ok(false),
+                "raw" => Ok(true),
+                _ => Err(format!(
+                    "unknown value units '{s}' (expected normalized or raw)"
+                )),
+            },
+        )?;
+        let invalid = |message: String| SceneError::Invalid {
+            path: label.clone(),
+            message,
         };
         let filter = filter.unwrap_or(FilterKind::default_for(volume.lattice()));
         build::check(filter, volume.lattice(), signal.is_some())?;

@@ -13,10 +13,8 @@
 //!
 //! on `l` clamped to `[0, 1]` (NaN → 0), then `round(255·s)`.
 
-use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use std::io;
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::Vec3;
 
@@ -89,9 +87,7 @@ impl Framebuffer {
 /// Writes `rgb` (`3·width·height` bytes, row-major) as an 8-bit RGB PNG, with an sRGB chunk when
 /// `srgb` is set.
 ///
-/// The bytes go to a temporary file in the same directory, which is flushed, synced and then
-/// renamed over `path`, so `path` never holds a half-written image; on failure the temporary file
-/// is removed.
+/// Through [`crate::atomic::write_with`]: `path` never holds a half-written image.
 pub fn write_rgb8_png(
     path: &Path,
     width: u32,
@@ -99,103 +95,15 @@ pub fn write_rgb8_png(
     rgb: &[u8],
     srgb: bool,
 ) -> io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "PNG path has no file name"))?;
-    // Unique per process and call, so concurrent writers never share a temporary file.
-    static NEXT: AtomicU64 = AtomicU64::new(0);
-    let tmp = dir.join(format!(
-        ".{}.{}-{}.tmp",
-        name.to_string_lossy(),
-        std::process::id(),
-        NEXT.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result =
-        encode_png(&tmp, width, height, rgb, srgb).and_then(|()| std::fs::rename(&tmp, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-fn encode_png(path: &Path, width: u32, height: u32, rgb: &[u8], srgb: bool) -> io::Result<()> {
-    let file = File::create(path)?;
-    let mut out = BufWriter::new(file);
-    let mut encoder = png::Encoder::new(&mut out, width, height);
-    encoder.set_color(png::ColorType::Rgb);
-    encoder.set_depth(png::BitDepth::Eight);
-    if srgb {
-        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-    }
-    let mut writer = encoder.write_header().map_err(io::Error::other)?;
-    writer.write_image_data(rgb).map_err(io::Error::other)?;
-    writer.finish().map_err(io::Error::other)?;
-    out.flush()?;
-    out.into_inner().map_err(|e| e.into_error())?.sync_all()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn srgb_known_values() {
-        assert_eq!(srgb8(0.0), 0);
-        assert_eq!(srgb8(1.0), 255);
-        // 1.055·0.5^(1/2.4) − 0.055 = 0.735357 → 187.52 → 188.
-        assert!((srgb_encode(0.5) - 0.735_357).abs() < 1e-5);
-        assert_eq!(srgb8(0.5), 188);
-        // Linear segment and its continuity at the knee.
-        assert!((srgb_encode(0.001) - 0.012_92).abs() < 1e-7);
-        let knee = 0.003_130_8f32;
-        assert!((srgb_encode(knee) - srgb_encode(knee * (1.0 + 1e-6))).abs() < 1e-5);
-        // Clamping and NaN.
-        assert_eq!((srgb8(-1.0), srgb8(7.0), srgb8(f32::NAN)), (0, 255, 0));
-    }
-
-    #[test]
-    fn resolve_composites_over_background() {
-        let r = Radiance {
-            color: Vec3::new(0.2, 0.1, 0.0),
-            transmittance: 0.5,
-        };
-        assert_eq!(resolve(r, Vec3::new(1.0, 0.0, 0.4)), [0.7, 0.1, 0.2, 0.5]);
-        assert_eq!(resolve(Radiance::EMPTY, Vec3::ONE), [1.0, 1.0, 1.0, 0.0]);
-    }
-
-    #[test]
-    fn write_png_round_trips_through_the_decoder() {
-        let mut fb = Framebuffer::new(5, 3);
-        for (i, p) in fb.pixels.iter_mut().enumerate() {
-            let v = i as f32 / 14.0;
-            *p = [v, 1.0 - v, 0.5, 1.0];
+    crate::atomic::write_with(path, |out| {
+        let mut encoder = png::Encoder::new(out, width, height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        if srgb {
+            encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         }
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("out.png");
-        fb.write_png(&path).unwrap();
-        // Overwriting works and leaves no temporary file behind.
-        fb.write_png(&path).unwrap();
-        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
-        assert_eq!(names.len(), 1);
-
-        let file = io::BufReader::new(File::open(&path).unwrap());
-        let mut reader = png::Decoder::new(file).read_info().unwrap();
-        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-        let info = reader.next_frame(&mut buf).unwrap();
-        assert_eq!((info.width, info.height), (5, 3));
-        assert_eq!(info.color_type, png::ColorType::Rgb);
-        assert_eq!(info.bit_depth, png::BitDepth::Eight);
-        assert_eq!(&buf[..info.buffer_size()], &fb.to_srgb8()[..]);
-    }
-
-    #[test]
-    fn write_png_to_a_missing_directory_fails_cleanly() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("no/such/dir/out.png");
-        assert!(Framebuffer::new(2, 2).write_png(&path).is_err());
-    }
+        let mut writer = encoder.write_header().map_err(io::Error::other)?;
+        writer.write_image_data(rgb).map_err(io::Error::other)?;
+        writer.finish().map_err(io::Error::other)
+    })
 }

@@ -140,7 +140,36 @@ pub fn sample_box(
     dims: [usize; 3],
     layout: Layout,
 ) -> Result<Volume, VolumeError> {
-    sample_fn(lattice, h, origin, dims, layout, |p| signal.value(p))
+    use rayon::prelude::*;
+    let per = dims[0] * dims[1] * dims[2];
+    let offsets = lattice.offsets();
+    let mut values = vec![0.0f32; per * lattice.cosets()];
+    // In parallel, one z-slab of one coset per task; the values land in the storage order of
+    // [`sample_fn`] (coset, k, j, i), which calls its `f` serially in that order.
+    values
+        .par_chunks_mut((dims[0] * dims[1]).max(1))
+        .enumerate()
+        .for_each(|(s, out)| {
+            let (off, k) = (offsets[s / dims[2]], s % dims[2]);
+            for j in 0..dims[1] {
+                for i in 0..dims[0] {
+                    out[j * dims[0] + i] = signal.value([
+                        origin[0] + h * (i as f64 + off[0] as f64),
+                        origin[1] + h * (j as f64 + off[1] as f64),
+                        origin[2] + h * (k as f64 + off[2] as f64),
+                    ]) as f32;
+                }
+            }
+        });
+    Volume::new(
+        lattice,
+        dims,
+        [h; 3],
+        origin,
+        layout,
+        &RawSamples::F32(values),
+        Normalize::Fixed(0.0, 1.0),
+    )
 }
 
 /// Samples any function `f(world point)` on `lattice` (values stored as `f32`, unnormalised).

@@ -1,0 +1,396 @@
+//! `study.csv` (every measurement) and `study.md` (the tables a reader needs: measured orders,
+//! the fastest method for each accuracy level, equal-quality sample counts, error against cost).
+
+use std::fmt::Write as _;
+
+use super::fit::{densest_half, loglog_at, loglog_reach, loglog_slope, pareto_front};
+use super::{Method, Row, Study};
+use crate::recon::FilterKind;
+
+/// Every row as CSV, with a header of the [`Row`] field names.
+pub fn csv(rows: &[Row]) -> Vec<u8> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r).expect("a row serialises to CSV");
+    }
+    w.into_inner().expect("an in-memory CSV writer")
+}
+
+/// The methods of the rows, in study order (analytic last).
+fn methods(rows: &[Row]) -> Vec<Method> {
+    let mut out: Vec<Method> = Method::all();
+    out.retain(|m| rows.iter().any(|r| r.method() == *m));
+    out
+}
+
+/// One method's rows on one signal, by ascending sample count.
+pub fn series<'a>(rows: &'a [Row], signal: &str, m: &Method) -> Vec<&'a Row> {
+    let mut s: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.signal == signal && r.method() == *m)
+        .collect();
+    s.sort_by_key(|r| r.samples);
+    s
+}
+
+/// The measured order of `m` on `signal`: slope of log RMSE against log `h_cc` over the rows
+/// whose requested count is in `counts`.
+pub fn order(rows: &[Row], signal: &str, m: &Method, counts: &[usize]) -> Option<f64> {
+    let s: Vec<&Row> = series(rows, signal, m)
+        .into_iter()
+        .filter(|r| counts.contains(&r.target_samples))
+        .collect();
+    let h: Vec<f64> = s.iter().map(|r| r.cc_spacing).collect();
+    let e: Vec<f64> = s.iter().map(|r| r.rmse).collect();
+    loglog_slope(&h, &e)
+}
+
+/// The sample count at which `m` reaches `target` of `metric` (interpolated), if measured.
+fn samples_for(rows: &[Row], signal: &str, m: &Method, metric: fn(&Row) -> f64, target: f64) -> Option<f64> {
+    let s = series(rows, signal, m);
+    let n: Vec<f64> = s.iter().map(|r| r.samples as f64).collect();
+    let e: Vec<f64> = s.iter().map(|r| metric(r)).collect();
+    loglog_reach(&n, &e, target)
+}
+
+fn counts_of(rows: &[Row]) -> Vec<usize> {
+    let mut c: Vec<usize> = rows.iter().map(|r| r.target_samples).collect();
+    c.sort_unstable();
+    c.dedup();
+    c
+}
+
+fn signals_of(rows: &[Row]) -> Vec<&'static str> {
+    let mut s: Vec<&'static str> = Vec::new();
+    for r in rows {
+        if !s.contains(&r.signal) {
+            s.push(r.signal);
+        }
+    }
+    s
+}
+
+fn signal_title(s: &str) -> &'static str {
+    match s {
+        "ml" => "Marschner–Lobb",
+        "sphere" => "sphere",
+        _ => "ramp",
+    }
+}
+
+/// `1.25 M`, `250 k`.
+pub fn count_label(n: f64) -> String {
+    if n >= 1e6 {
+        let m = n / 1e6;
+        if (m - m.round()).abs() < 0.05 {
+            format!("{:.0} M", m)
+        } else {
+            format!("{m:.2} M")
+        }
+    } else {
+        format!("{:.0} k", n / 1e3)
+    }
+}
+
+fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    v.map_or("–".into(), f)
+}
+
+/// Half-decade error levels (1, 3 × 10ᵏ) between the largest and the smallest measured value.
+fn levels(values: impl Iterator<Item = f64>) -> Vec<f64> {
+    let v: Vec<f64> = values.filter(|x| *x > 0.0 && x.is_finite()).collect();
+    let (lo, hi) = v.iter().fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
+    let mut out = Vec::new();
+    if v.is_empty() {
+        return out;
+    }
+    let mut k = hi.log10().floor() as i32 + 1;
+    while k > lo.log10().floor() as i32 - 1 {
+        for m in [3.0, 1.0] {
+            let x = m * 10f64.powi(k - 1);
+            if x < hi && x > lo {
+                out.push(x);
+            }
+        }
+        k -= 1;
+    }
+    out
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!("{cpu}, {threads} hardware threads")
+}
+
+/// The study as Markdown; `command` is the command line that ran it.
+pub fn markdown(study: &Study, command: &str) -> String {
+    let rows = &study.rows;
+    let c = &study.config;
+    let counts = counts_of(rows);
+    let dense = densest_half(&counts);
+    let span = |v: &[usize]| match (v.first(), v.last()) {
+        (Some(a), Some(b)) => format!("{}–{}", count_label(*a as f64), count_label(*b as f64)),
+        _ => "–".into(),
+    };
+    let mut s = String::new();
+    let _ = writeln!(s, "# bravais study ({})\n", c.name);
+    let _ = writeln!(
+        s,
+        "Produced by `{command}` in {:.0} s on {}. {} measurements; every number below is in \
+         `study.csv` beside this file.\n",
+        study.seconds,
+        machine(),
+        rows.len()
+    );
+    let _ = writeln!(
+        s,
+        "Sample counts {} (equal-density rule: every lattice gets about the same number of samples \
+         over [−1, 1]³). Value and gradient errors at {} random points of [−0.9, 0.9]³ (seed {}), \
+         through the 8-lane kernels; cost on one thread over {} 8-sample packets of the iso view's \
+         camera rays; renders {}×{} (shaded isosurface at 0.5 and shaded DVR, azimuth 30°, \
+         elevation 30°, step 0.5 h_cc) compared with the `analytic` render of the same volume \
+         geometry, frame times on all cores (best of two). Nearest neighbour shades with central \
+         differences; every other filter with its analytic derivative.\n",
+        counts.iter().map(|n| count_label(*n as f64)).collect::<Vec<_>>().join(", "),
+        c.points,
+        c.seed,
+        c.packets,
+        c.size,
+        c.size
+    );
+
+    // Orders.
+    let _ = writeln!(s, "## Measured approximation orders\n");
+    let _ = writeln!(
+        s,
+        "Slope of log RMSE against log h_cc. The fit over the densest half of the counts ({}) is \
+         the one to read: at few samples Marschner–Lobb's frequency-6 ring is barely resolved.\n",
+        span(&dense)
+    );
+    let signals = signals_of(rows);
+    let mut head = "| method | order | ".to_string();
+    for sg in &signals {
+        let _ = write!(head, "{} slope, densest half | {} slope, all counts | ", signal_title(sg), signal_title(sg));
+    }
+    let _ = writeln!(s, "{}", head.trim_end());
+    let _ = writeln!(s, "|---|---|{}", "---|---|".repeat(signals.len()));
+    for m in methods(rows) {
+        let mut line = format!("| {} | {} | ", m.label(), m.filter.order());
+        for sg in &signals {
+            let _ = write!(
+                line,
+                "{} | {} | ",
+                opt(order(rows, sg, &m, &dense), |v| format!("{v:.2}")),
+                opt(order(rows, sg, &m, &counts), |v| format!("{v:.2}"))
+            );
+        }
+        let _ = writeln!(s, "{}", line.trim_end());
+    }
+    let _ = writeln!(
+        s,
+        "\nThe sphere `max(0, 1 − |p|)` has kinks, at the origin and along |p| = 1 (inside the \
+         cube's corners). A filter of order 2 or more is O(h²) away from them but only O(h) within \
+         a band of width O(h) around them, so its RMSE goes as h^1.5 there; nearest stays at 1.\n"
+    );
+
+    for sg in &signals {
+        fastest(&mut s, rows, sg);
+        equal_quality(&mut s, rows, sg);
+    }
+    for sg in &signals {
+        table(&mut s, rows, sg);
+    }
+
+    let _ = writeln!(s, "## Plots\n");
+    for (name, _) in super::plots::ALL {
+        let _ = writeln!(s, "![{name}]({name})\n");
+    }
+    if !study.grid.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Images\n\nMarschner–Lobb at {} samples, every method beside the analytic ground \
+             truth; under each render its error heatmap (largest channel difference, black 0, \
+             white ≥ {} levels of 255, one scale for all).\n\n![grid](grid-ml.png)\n",
+            count_label(c.grid_count as f64),
+            super::grid::HEAT_FULL
+        );
+    }
+    s
+}
+
+/// Per accuracy level: the method that reaches it with the fastest iso frame.
+fn fastest(s: &mut String, rows: &[Row], signal: &str) {
+    let ms = methods(rows);
+    let lv = levels(rows.iter().filter(|r| r.signal == signal && r.filter != "analytic").map(|r| r.rmse));
+    let _ = writeln!(s, "## Fastest method for each accuracy level ({})\n", signal_title(signal));
+    let _ = writeln!(
+        s,
+        "For each value RMSE, the samples each method needs (interpolated in log-log between the \
+         measured counts; – where the measured range does not reach it) and the iso frame time at \
+         that count, fastest first.\n"
+    );
+    let _ = writeln!(s, "| RMSE | fastest | samples | memory | iso ms/frame | next (iso ms/frame) |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for t in lv {
+        let mut cands: Vec<(f64, f64, String, f64)> = ms
+            .iter()
+            .filter_map(|m| {
+                let n = samples_for(rows, signal, m, |r| r.rmse, t)?;
+                let ser = series(rows, signal, m);
+                let xs: Vec<f64> = ser.iter().map(|r| r.samples as f64).collect();
+                let ys: Vec<f64> = ser.iter().map(|r| r.iso_ms).collect();
+                let bytes: Vec<f64> = ser.iter().map(|r| r.memory_bytes as f64).collect();
+                Some((loglog_at(&xs, &ys, n)?, n, m.label(), loglog_at(&xs, &bytes, n)?))
+            })
+            .collect();
+        if cands.is_empty() {
+            continue;
+        }
+        cands.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (ms0, n0, l0, b0) = &cands[0];
+        let next: Vec<String> = cands[1..]
+            .iter()
+            .take(3)
+            .map(|(t, _, l, _)| format!("{l} ({t:.1})"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {t:.0e} | {l0} | {} | {:.1} MiB | {ms0:.1} | {} |",
+            count_label(*n0),
+            b0 / (1 << 20) as f64,
+            if next.is_empty() { "–".into() } else { next.join(", ") }
+        );
+    }
+    let _ = writeln!(s);
+}
+
+/// Samples needed for equal value RMSE (and equal iso-image RMSE), BCC and FCC against CC.
+fn equal_quality(s: &mut String, rows: &[Row], signal: &str) {
+    use crate::lattice::Lattice::{Bcc, Cc, Fcc};
+    let pairs = [
+        (Method::new(Bcc, FilterKind::DcSpline), Method::new(Cc, FilterKind::Trilinear)),
+        (Method::new(Bcc, FilterKind::BoxSpline), Method::new(Cc, FilterKind::Trilinear)),
+        (Method::new(Fcc, FilterKind::DcSpline), Method::new(Cc, FilterKind::Trilinear)),
+        (Method::new(Bcc, FilterKind::Nearest), Method::new(Cc, FilterKind::Nearest)),
+        (Method::new(Fcc, FilterKind::Nearest), Method::new(Cc, FilterKind::Nearest)),
+    ];
+    let metrics: [(&str, fn(&Row) -> f64); 2] = [("value RMSE", |r| r.rmse), ("iso image RMSE", |r| r.iso_rmse)];
+    let _ = writeln!(s, "## Equal-quality sample counts ({})\n", signal_title(signal));
+    let _ = writeln!(
+        s,
+        "Samples a method needs for the error its CC counterpart has at each measured count, as a \
+         fraction of the CC count (below 1: fewer samples for the same quality). Interpolated in \
+         log-log; – where the other method's measured range does not reach that error.\n"
+    );
+    for (mname, metric) in metrics {
+        let counts = counts_of(rows);
+        let _ = write!(s, "| {mname} | ");
+        for n in &counts {
+            let _ = write!(s, "CC at {} | ", count_label(*n as f64));
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(s, "|---|{}", "---|".repeat(counts.len()));
+        for (a, b) in &pairs {
+            let base = series(rows, signal, b);
+            if base.is_empty() || series(rows, signal, a).is_empty() {
+                continue;
+            }
+            let _ = write!(s, "| {} vs {} | ", a.label(), b.label());
+            for n in &counts {
+                let cell = base
+                    .iter()
+                    .find(|r| r.target_samples == *n)
+                    .and_then(|r| {
+                        let need = samples_for(rows, signal, a, metric, metric(r))?;
+                        Some(format!("{:.2}", need / r.samples as f64))
+                    })
+                    .unwrap_or_else(|| "–".into());
+                let _ = write!(s, "{cell} | ");
+            }
+            let _ = writeln!(s);
+        }
+        let _ = writeln!(s);
+    }
+}
+
+/// Every measurement of one signal.
+fn table(s: &mut String, rows: &[Row], signal: &str) {
+    let _ = writeln!(s, "## Error against cost ({})\n", signal_title(signal));
+    let _ = writeln!(
+        s,
+        "★: on the Pareto front of (ns per value, RMSE) over all methods and counts of this \
+         signal. The analytic rows are the ground truth: their value error is f32 rounding, and \
+         their image error compares two renders of the same plan (the renderer's determinism).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| method | samples | memory | RMSE | max error | gradient angle | gradient magnitude | ns/value | ns/gradient | iso PSNR | DVR PSNR | iso ms | DVR ms | |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let sig: Vec<&Row> = rows.iter().filter(|r| r.signal == signal).collect();
+    let pts: Vec<(f64, f64)> = sig
+        .iter()
+        .map(|r| if r.filter == "analytic" { (f64::INFINITY, f64::INFINITY) } else { (r.ns_per_sample, r.rmse) })
+        .collect();
+    let front = pareto_front(&pts);
+    let mut ms = methods(rows);
+    for l in crate::lattice::Lattice::ALL {
+        ms.push(Method::new(l, FilterKind::Analytic));
+    }
+    for m in ms {
+        for r in sig.iter().filter(|r| r.method() == m) {
+            let i = sig.iter().position(|q| std::ptr::eq(*q, *r)).expect("in sig");
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.1} MiB | {:.3e} | {:.3e} | {:.2}° | {:.4} | {:.2} | {:.2} | {:.1} dB | {:.1} dB | {:.1} | {:.1} | {} |",
+                r.method,
+                count_label(r.samples as f64),
+                r.memory_bytes as f64 / (1 << 20) as f64,
+                r.rmse,
+                r.max_error,
+                r.gradient_angle_rms_deg,
+                r.gradient_magnitude_rel,
+                r.ns_per_sample,
+                r.ns_per_gradient,
+                r.iso_psnr_db,
+                r.dvr_psnr_db,
+                r.iso_ms,
+                r.dvr_ms,
+                if front.contains(&i) { "★" } else { "" }
+            );
+        }
+    }
+    let _ = writeln!(s);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levels_are_half_decades_inside_the_range() {
+        let l = levels([0.05, 0.0004].into_iter());
+        let want = [0.03, 0.01, 0.003, 0.001];
+        assert_eq!(l.len(), want.len(), "{l:?}");
+        for (a, b) in l.iter().zip(want) {
+            assert!((a / b - 1.0).abs() < 1e-12, "{l:?}");
+        }
+        assert!(levels(std::iter::empty()).is_empty());
+    }
+
+    #[test]
+    fn count_labels() {
+        assert_eq!(count_label(250_000.0), "250 k");
+        assert_eq!(count_label(2_000_000.0), "2 M");
+        assert_eq!(count_label(2_560_000.0), "2.56 M");
+    }
+}

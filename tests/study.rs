@@ -1,0 +1,219 @@
+//! `bravais study --quick` end to end: the relations its measurements must obey.
+//!
+//! * every filter's error falls as the sample count grows, on both signals;
+//! * on Marschner–Lobb (smooth), the slope of log RMSE against log h_cc over the densest half
+//!   of the counts is the filter's approximation order within ±0.4 (1 nearest, 2 trilinear,
+//!   DC-splines and the box spline, 3 Catmull-Rom);
+//! * on the sphere `max(0, 1 − |p|)`, whose kinks cap every filter: a filter of order ≥ 2 is
+//!   O(h²) away from the kinks and O(h) within a band of width O(h) around them, so its RMSE
+//!   goes as h^1.5 (±0.4); nearest stays at order 1;
+//! * nearest neighbour is the least accurate filter on every lattice, at every count;
+//! * the analytic filter has no error beyond f32 rounding, and its two renders are identical;
+//! * every CSV value is finite, and the report, plots and grid are written.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::Command;
+
+type Record = HashMap<String, String>;
+
+fn num(r: &Record, k: &str) -> f64 {
+    r[k].parse()
+        .unwrap_or_else(|_| panic!("column {k} is not a number: {:?}", r[k]))
+}
+
+fn png_dims(path: &Path) -> (u32, u32) {
+    let f = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let r = png::Decoder::new(std::io::BufReader::new(f))
+        .read_info()
+        .unwrap_or_else(|e| panic!("{}: not a PNG: {e}", path.display()));
+    (r.info().width, r.info().height)
+}
+
+/// `log RMSE` against `log h_cc`, least squares.
+fn slope(pts: &[(f64, f64)]) -> f64 {
+    let n = pts.len() as f64;
+    let (lx, ly): (Vec<f64>, Vec<f64>) = pts.iter().map(|(h, e)| (h.ln(), e.ln())).unzip();
+    let (mx, my) = (lx.iter().sum::<f64>() / n, ly.iter().sum::<f64>() / n);
+    let sxy: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = lx.iter().map(|x| (x - mx) * (x - mx)).sum();
+    sxy / sxx
+}
+
+#[test]
+fn quick_study_obeys_the_mathematics() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .args(["study", "--quick", "-o"])
+        .arg(dir.path())
+        .output()
+        .expect("run bravais");
+    assert!(
+        out.status.success(),
+        "study failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    let mut rd = csv::Reader::from_path(dir.path().join("study.csv")).expect("study.csv");
+    let rows: Vec<Record> = rd.deserialize().map(|r| r.expect("a CSV row")).collect();
+    assert!(!rows.is_empty());
+    let numeric = [
+        "target_samples",
+        "samples",
+        "spacing",
+        "cc_spacing",
+        "memory_bytes",
+        "points",
+        "rmse",
+        "max_error",
+        "gradient_points",
+        "gradient_angle_rms_deg",
+        "gradient_magnitude_rel",
+        "ns_per_sample",
+        "ns_per_gradient",
+        "image_size",
+        "iso_rmse",
+        "iso_psnr_db",
+        "dvr_rmse",
+        "dvr_psnr_db",
+        "iso_ms",
+        "dvr_ms",
+    ];
+    for r in &rows {
+        for k in numeric {
+            let v = num(r, k);
+            assert!(v.is_finite(), "{k} = {v} in {r:?}");
+        }
+        assert!(num(r, "ns_per_sample") > 0.0 && num(r, "iso_ms") > 0.0, "{r:?}");
+    }
+
+    // Series: (signal, lattice, filter) -> [(samples, h_cc, rmse)], by sample count.
+    let mut series: HashMap<(String, String, String), Vec<(f64, f64, f64)>> = HashMap::new();
+    for r in &rows {
+        series
+            .entry((r["signal"].clone(), r["lattice"].clone(), r["filter"].clone()))
+            .or_default()
+            .push((num(r, "samples"), num(r, "cc_spacing"), num(r, "rmse")));
+    }
+    let mut counts: Vec<u64> = rows.iter().map(|r| num(r, "target_samples") as u64).collect();
+    counts.sort_unstable();
+    counts.dedup();
+    assert!(counts.len() >= 4, "the quick study measures at least 4 counts");
+    let dense = counts.len().div_ceil(2);
+    for ((signal, lattice, filter), s) in &mut series {
+        s.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert_eq!(s.len(), counts.len(), "{signal} {lattice} {filter}");
+        if filter == "analytic" {
+            continue;
+        }
+        for w in s.windows(2) {
+            assert!(
+                w[1].2 < w[0].2,
+                "{signal} {lattice} {filter}: error does not fall from {} to {} samples ({} -> {})",
+                w[0].0,
+                w[1].0,
+                w[0].2,
+                w[1].2
+            );
+        }
+        let tail: Vec<(f64, f64)> = s[s.len() - dense..].iter().map(|p| (p.1, p.2)).collect();
+        let k = slope(&tail);
+        let order = match filter.as_str() {
+            "nearest" => 1.0,
+            "trilinear" | "dc-spline" | "box-spline" => 2.0,
+            "tricubic" => 3.0,
+            f => panic!("a filter the test does not know: {f} (give it its order)"),
+        };
+        let expect = match signal.as_str() {
+            "ml" => order,
+            "sphere" => f64::min(order, 1.5),
+            s => panic!("unknown signal {s}"),
+        };
+        assert!(
+            (k - expect).abs() <= 0.4,
+            "{signal} {lattice} {filter}: measured order {k:.2}, expected {expect} ± 0.4"
+        );
+    }
+
+    // Nearest is the least accurate on every lattice, at every count, on both signals.
+    for r in &rows {
+        if r["filter"] == "nearest" || r["filter"] == "analytic" {
+            continue;
+        }
+        let n = rows
+            .iter()
+            .find(|q| {
+                q["filter"] == "nearest"
+                    && q["signal"] == r["signal"]
+                    && q["lattice"] == r["lattice"]
+                    && q["target_samples"] == r["target_samples"]
+            })
+            .expect("nearest measured beside every filter");
+        assert!(
+            num(n, "rmse") > num(r, "rmse"),
+            "{} at {} on {}: nearest {} is not worse than {} {}",
+            r["lattice"],
+            r["target_samples"],
+            r["signal"],
+            num(n, "rmse"),
+            r["filter"],
+            num(r, "rmse")
+        );
+    }
+
+    // The analytic filter is the signal: f32 rounding of values in [0, 1] is below 6e-8.
+    let analytic: Vec<&Record> = rows.iter().filter(|r| r["filter"] == "analytic").collect();
+    assert_eq!(analytic.len(), 2 * 3 * counts.len());
+    for r in analytic {
+        assert!(num(r, "rmse") < 1e-7 && num(r, "max_error") < 1e-7, "{r:?}");
+        assert!(num(r, "gradient_angle_rms_deg") < 1e-3, "{r:?}");
+        assert_eq!(num(r, "iso_rmse"), 0.0, "two analytic renders differ: {r:?}");
+        assert_eq!(num(r, "dvr_rmse"), 0.0, "two analytic renders differ: {r:?}");
+    }
+
+    let md = std::fs::read_to_string(dir.path().join("study.md")).expect("study.md");
+    for heading in [
+        "## Measured approximation orders",
+        "## Fastest method for each accuracy level (Marschner–Lobb)",
+        "## Equal-quality sample counts (Marschner–Lobb)",
+        "## Error against cost (Marschner–Lobb)",
+        "## Error against cost (sphere)",
+        "![grid](grid-ml.png)",
+    ] {
+        assert!(md.contains(heading), "study.md lacks {heading}");
+    }
+    for png in [
+        "error-vs-cost.png",
+        "error-vs-samples.png",
+        "error-vs-frame.png",
+        "gradient-vs-samples.png",
+    ] {
+        assert_eq!(png_dims(&dir.path().join(png)), (1400, 800), "{png}");
+    }
+    let (w, h) = png_dims(&dir.path().join("grid-ml.png"));
+    assert!(w > 9 * 128 && h > 4 * 128, "grid {w}x{h}: 9 columns, 4 rows of tiles");
+    // Nothing half-written is left behind.
+    for e in std::fs::read_dir(dir.path()).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.ends_with(".tmp") && !name.ends_with(".check"), "{name} left behind");
+    }
+}
+
+#[test]
+fn an_unwritable_output_directory_is_refused_before_measuring() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("not-a-dir");
+    std::fs::write(&file, b"x").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .args(["study", "--quick", "-o"])
+        .arg(file.join("sub"))
+        .output()
+        .expect("run bravais");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not-a-dir/sub") && err.contains("-o DIR"),
+        "unclear error: {err}"
+    );
+    assert!(out.stdout.is_empty(), "nothing was measured or written");
+}
