@@ -86,10 +86,11 @@ fn frames(plan: &Plan, threads: usize, runs: usize) -> (f64, Stats) {
     (median(ms), stats)
 }
 
-/// Times a sampler on the calling thread over `packets` (best of 3 passes): ns per value and ns
-/// per gradient, per sample.
+/// Times a sampler on the calling thread over `packets` (the best of `passes` passes): ns per
+/// value and ns per gradient, per sample.
 pub struct Probe<'a> {
     pub packets: &'a [P8],
+    pub passes: usize,
 }
 
 impl SamplerVisitor for Probe<'_> {
@@ -98,7 +99,7 @@ impl SamplerVisitor for Probe<'_> {
         let packets = self.packets;
         let time = |f: &dyn Fn(&P8) -> f32| {
             let mut best = f64::INFINITY;
-            for _ in 0..3 {
+            for _ in 0..self.passes.max(1) {
                 let t = Instant::now();
                 let mut acc = 0.0f32;
                 for p in packets {
@@ -169,6 +170,7 @@ pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
         plan.gradient,
         Probe {
             packets: &camera_packets(&plan.domain, &plan.settings, 100_000),
+            passes: 3,
         },
     )
     .expect("the plan checked the filter");

@@ -437,11 +437,7 @@ impl Scene {
 
     /// Compiles the scene into a [`Plan`] around an already loaded `volume` (with `signal`, the
     /// exact signal, when it is synthetic): the scene's `[volume]` table is not read again.
-    pub fn plan_volume(
-        &self,
-        volume: Volume,
-        signal: Option<Signal>,
-    ) -> Result<Plan, SceneError> {
+    pub fn plan_volume(&self, volume: Volume, signal: Option<Signal>) -> Result<Plan, SceneError> {
         let label = self.origin.label();
         let l = label.as_str();
         let r = &self.render;

@@ -16,6 +16,8 @@ use std::path::Path;
 use std::process::Command;
 
 type Record = HashMap<String, String>;
+/// (signal, lattice, filter).
+type Key = (String, String, String);
 
 fn num(r: &Record, k: &str) -> f64 {
     r[k].parse()
@@ -84,21 +86,34 @@ fn quick_study_obeys_the_mathematics() {
             let v = num(r, k);
             assert!(v.is_finite(), "{k} = {v} in {r:?}");
         }
-        assert!(num(r, "ns_per_sample") > 0.0 && num(r, "iso_ms") > 0.0, "{r:?}");
+        assert!(
+            num(r, "ns_per_sample") > 0.0 && num(r, "iso_ms") > 0.0,
+            "{r:?}"
+        );
     }
 
     // Series: (signal, lattice, filter) -> [(samples, h_cc, rmse)], by sample count.
-    let mut series: HashMap<(String, String, String), Vec<(f64, f64, f64)>> = HashMap::new();
+    let mut series: HashMap<Key, Vec<(f64, f64, f64)>> = HashMap::new();
     for r in &rows {
         series
-            .entry((r["signal"].clone(), r["lattice"].clone(), r["filter"].clone()))
+            .entry((
+                r["signal"].clone(),
+                r["lattice"].clone(),
+                r["filter"].clone(),
+            ))
             .or_default()
             .push((num(r, "samples"), num(r, "cc_spacing"), num(r, "rmse")));
     }
-    let mut counts: Vec<u64> = rows.iter().map(|r| num(r, "target_samples") as u64).collect();
+    let mut counts: Vec<u64> = rows
+        .iter()
+        .map(|r| num(r, "target_samples") as u64)
+        .collect();
     counts.sort_unstable();
     counts.dedup();
-    assert!(counts.len() >= 4, "the quick study measures at least 4 counts");
+    assert!(
+        counts.len() >= 4,
+        "the quick study measures at least 4 counts"
+    );
     let dense = counts.len().div_ceil(2);
     for ((signal, lattice, filter), s) in &mut series {
         s.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -167,8 +182,16 @@ fn quick_study_obeys_the_mathematics() {
     for r in analytic {
         assert!(num(r, "rmse") < 1e-7 && num(r, "max_error") < 1e-7, "{r:?}");
         assert!(num(r, "gradient_angle_rms_deg") < 1e-3, "{r:?}");
-        assert_eq!(num(r, "iso_rmse"), 0.0, "two analytic renders differ: {r:?}");
-        assert_eq!(num(r, "dvr_rmse"), 0.0, "two analytic renders differ: {r:?}");
+        assert_eq!(
+            num(r, "iso_rmse"),
+            0.0,
+            "two analytic renders differ: {r:?}"
+        );
+        assert_eq!(
+            num(r, "dvr_rmse"),
+            0.0,
+            "two analytic renders differ: {r:?}"
+        );
     }
 
     let md = std::fs::read_to_string(dir.path().join("study.md")).expect("study.md");
@@ -191,11 +214,17 @@ fn quick_study_obeys_the_mathematics() {
         assert_eq!(png_dims(&dir.path().join(png)), (1400, 800), "{png}");
     }
     let (w, h) = png_dims(&dir.path().join("grid-ml.png"));
-    assert!(w > 9 * 128 && h > 4 * 128, "grid {w}x{h}: 9 columns, 4 rows of tiles");
+    assert!(
+        w > 9 * 128 && h > 4 * 128,
+        "grid {w}x{h}: 9 columns, 4 rows of tiles"
+    );
     // Nothing half-written is left behind.
     for e in std::fs::read_dir(dir.path()).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
-        assert!(!name.ends_with(".tmp") && !name.ends_with(".check"), "{name} left behind");
+        assert!(
+            !name.ends_with(".tmp") && !name.ends_with(".check"),
+            "{name} left behind"
+        );
     }
 }
 

@@ -115,8 +115,16 @@ pub fn errors(values: &[f32], gradients: &[Vec3], exact: &Exact) -> ErrorReport 
         rmse: (se / m).sqrt(),
         max_error,
         gradient_points: n,
-        angle_rms_deg: if n > 0 { (angle2 / n as f64).sqrt() } else { 0.0 },
-        magnitude_rel: if ref2 > 0.0 { (mag2 / ref2).sqrt() } else { 0.0 },
+        angle_rms_deg: if n > 0 {
+            (angle2 / n as f64).sqrt()
+        } else {
+            0.0
+        },
+        magnitude_rel: if ref2 > 0.0 {
+            (mag2 / ref2).sqrt()
+        } else {
+            0.0
+        },
     }
 }
 

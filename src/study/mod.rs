@@ -13,13 +13,13 @@
 //!   is zero): RMS angle to the exact gradient in degrees, and the relative RMS magnitude error
 //!   `√(Σ(|g| − |g*|)² / Σ|g*|²)`, over the points where `|g*|` is at least 1 % of its RMS
 //!   (the angle is undefined where the exact gradient vanishes) — [`measure`];
-//! * **cost**: ns per value and per gradient on one thread, on the 8-sample packets of the
-//!   study's own camera rays ([`profile::camera_packets`], the renderer's access pattern), and
-//!   the bytes the volume occupies;
+//! * **cost**: ns per value and per gradient on one thread (best of 7 round-robin passes), on
+//!   the 8-sample packets of the study's own camera rays ([`profile::camera_packets`], the
+//!   renderer's access pattern), and the bytes the volume occupies;
 //! * **image error**: a shaded isosurface and a shaded DVR render of one view, compared with the
 //!   same view rendered with the `analytic` filter on the same volume geometry and step (so only
 //!   the reconstruction differs): RMSE and PSNR of the 8-bit sRGB images, and ms per frame on
-//!   all cores (best of two renders).
+//!   all cores (best of three renders).
 //!
 //! [`report`] turns the rows into `study.md` and `study.csv`, [`plots`] into charts, and
 //! [`grid`] into the side-by-side image grid with error heatmaps.
@@ -45,6 +45,9 @@ use crate::recon::{FilterKind, GradientMethod};
 use crate::scene::{self, Plan, Scene};
 use crate::volume::synth::{self, Signal};
 use crate::volume::{Layout, Volume};
+
+/// Timed passes over the camera packets per method (round-robin over a lattice's methods).
+const COST_PASSES: usize = 7;
 
 /// What a study measures, and how finely.
 #[derive(Clone, Debug, Serialize)]
@@ -191,7 +194,7 @@ pub struct Row {
     pub iso_psnr_db: f64,
     pub dvr_rmse: f64,
     pub dvr_psnr_db: f64,
-    /// Frame time, all cores, best of two renders.
+    /// Frame time, all cores, best of three renders.
     pub iso_ms: f64,
     pub dvr_ms: f64,
 }
@@ -265,12 +268,15 @@ fn scene(mode: &str, size: u32) -> Scene {
     Scene::parse(&text).expect("the study's scene is valid")
 }
 
+/// An image's RMSE and PSNR against the ground truth, and the frame's ms.
+type Score = (f64, f64, f64);
+
 /// One mode's renders on one volume: the analytic ground truth, then every method.
 struct ModeResult {
     /// Per method (in order): image RMSE, PSNR, ms per frame.
-    per_method: Vec<(f64, f64, f64)>,
+    per_method: Vec<Score>,
     /// The analytic row: re-render vs ground truth, and its ms.
-    analytic: (f64, f64, f64),
+    analytic: Score,
     truth: Rgb8,
     images: Vec<Rgb8>,
     /// Camera-ray packets of this view, when asked for.
@@ -299,11 +305,12 @@ fn render_mode(
         };
         (img, f.ms)
     };
-    // Two renders: the first image, the faster time, and the second image.
+    // Three renders: the first image, the fastest time, and the second image.
     let timed = |plan: &Plan| {
         let (img, ms1) = rgb(plan);
         let (again, ms2) = rgb(plan);
-        (img, ms1.min(ms2), again)
+        let (_, ms3) = rgb(plan);
+        (img, ms1.min(ms2).min(ms3), again)
     };
     let cmp = |a: &Rgb8, b: &Rgb8| {
         let m = compare::compare(a, Path::new("study"), b, Path::new("study"), 0)
@@ -380,7 +387,7 @@ pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
                     signal: Some(signal),
                     gradients: None,
                 };
-                let mut all: Vec<(Method, (f64, f64, f64), (f64, f64, f64))> = methods
+                let mut all: Vec<(Method, Score, Score)> = methods
                     .iter()
                     .zip(iso.per_method.iter().zip(&dvr.per_method))
                     .map(|(m, (i, d))| (*m, *i, *d))
@@ -390,15 +397,31 @@ pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
                     iso.analytic,
                     dvr.analytic,
                 ));
-                for (m, (ir, ip, ims), (dr, dp, dms)) in all {
-                    let err = dispatch(&inputs, m.filter, m.gradient, measure::Errors {
-                        points: &points,
-                        exact: &exact,
-                    })
-                    .expect("the method exists on its lattice");
-                    let (ns_v, ns_g) = dispatch(&inputs, m.filter, m.gradient, Probe {
-                        packets: &packets,
-                    })
+                // Costs in round-robin passes over the methods, the best pass of each kept: a
+                // burst of load on this shared machine then slows every method alike instead
+                // of one method's every pass.
+                let mut cost = vec![(f64::INFINITY, f64::INFINITY); all.len()];
+                for _ in 0..COST_PASSES {
+                    for ((m, _, _), c) in all.iter().zip(&mut cost) {
+                        let probe = Probe {
+                            packets: &packets,
+                            passes: 1,
+                        };
+                        let (v, g) = dispatch(&inputs, m.filter, m.gradient, probe)
+                            .expect("the method exists on its lattice");
+                        *c = (c.0.min(v), c.1.min(g));
+                    }
+                }
+                for ((m, (ir, ip, ims), (dr, dp, dms)), (ns_v, ns_g)) in all.into_iter().zip(cost) {
+                    let err = dispatch(
+                        &inputs,
+                        m.filter,
+                        m.gradient,
+                        measure::Errors {
+                            points: &points,
+                            exact: &exact,
+                        },
+                    )
                     .expect("the method exists on its lattice");
                     rows.push(Row {
                         signal: signal.name(),
@@ -429,7 +452,9 @@ pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
                     });
                 }
                 if signal == Signal::ML && count == config.grid_count {
-                    grid.add(lattice, &methods, iso.truth, iso.images, dvr.truth, dvr.images);
+                    grid.add(
+                        lattice, &methods, iso.truth, iso.images, dvr.truth, dvr.images,
+                    );
                 }
             }
         }

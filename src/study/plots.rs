@@ -13,6 +13,9 @@ use super::report::{order, series};
 use super::{Method, Row, StudyError};
 use crate::lattice::Lattice;
 
+/// A point of a chart from a row.
+type XY = fn(&Row) -> (f64, f64);
+
 /// A chart: its file name and the function that draws it.
 pub type Chart = (&'static str, fn(&[Row], &Path) -> Result<(), StudyError>);
 
@@ -39,7 +42,10 @@ fn fonts() {
 
 /// A colour per method (the study's 8 methods, then a grey).
 fn colour(m: &Method) -> RGBColor {
-    let i = Method::all().iter().position(|x| x == m).unwrap_or(usize::MAX);
+    let i = Method::all()
+        .iter()
+        .position(|x| x == m)
+        .unwrap_or(usize::MAX);
     const C: [RGBColor; 8] = [
         RGBColor(120, 120, 120),
         RGBColor(31, 119, 180),
@@ -68,7 +74,11 @@ fn log_range(v: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     if !(lo.is_finite() && hi > 0.0) {
         return 0.1..10.0;
     }
-    let (lo, hi) = if hi / lo < 1.5 { (lo / 1.5, hi * 1.5) } else { (lo, hi) };
+    let (lo, hi) = if hi / lo < 1.5 {
+        (lo / 1.5, hi * 1.5)
+    } else {
+        (lo, hi)
+    };
     lo / 1.25..hi * 1.25
 }
 
@@ -81,11 +91,8 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> StudyError {
 
 /// A plotters drawing area over an RGB buffer.
 pub type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
-type LogChart<'a, 'b> = ChartContext<
-    'a,
-    BitMapBackend<'b>,
-    Cartesian2d<LogCoord<f64>, LogCoord<f64>>,
->;
+type LogChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
 
 /// One log-log panel with the given axis ranges and labels.
 fn panel<'a, 'b: 'a>(
@@ -97,7 +104,7 @@ fn panel<'a, 'b: 'a>(
     y_desc: &str,
 ) -> Result<LogChart<'a, 'b>, String> {
     let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 24))
+        .caption(title, (FONT, 21))
         .margin(16)
         .x_label_area_size(50)
         .y_label_area_size(80)
@@ -110,7 +117,7 @@ fn panel<'a, 'b: 'a>(
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 17))
         .x_label_formatter(&|v| short(*v))
-        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| short(*v))
         .draw()
         .map_err(|e| e.to_string())?;
     Ok(chart)
@@ -118,7 +125,7 @@ fn panel<'a, 'b: 'a>(
 
 /// A log-axis tick label: only mantissas 1, 2 and 5 are labelled (the others stay grid lines).
 fn short(v: f64) -> String {
-    if !(v > 0.0) {
+    if v.is_nan() || v <= 0.0 {
         return String::new();
     }
     let e = v.log10().floor();
@@ -129,6 +136,7 @@ fn short(v: f64) -> String {
     let (d, suffix) = match v {
         v if v >= 1e6 => (v / 1e6, "M"),
         v if v >= 1e3 => (v / 1e3, "k"),
+        v if v < 0.01 => return format!("{m:.0}e{e:.0}"),
         v => (v, ""),
     };
     let n = format!("{d:.2}");
@@ -144,7 +152,11 @@ fn curve(
     label: String,
 ) -> Result<(), String> {
     let c = colour(m);
-    let pts: Vec<(f64, f64)> = pts.iter().copied().filter(|(x, y)| *x > 0.0 && *y > 0.0).collect();
+    let pts: Vec<(f64, f64)> = pts
+        .iter()
+        .copied()
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0)
+        .collect();
     chart
         .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
         .map_err(|e| e.to_string())?
@@ -165,7 +177,10 @@ fn curve(
     .map_err(|e| e.to_string())
 }
 
-fn legend<'a, 'b: 'a>(chart: &mut LogChart<'a, 'b>, pos: SeriesLabelPosition) -> Result<(), String> {
+fn legend<'a, 'b: 'a>(
+    chart: &mut LogChart<'a, 'b>,
+    pos: SeriesLabelPosition,
+) -> Result<(), String> {
     chart
         .configure_series_labels()
         .position(pos)
@@ -189,7 +204,10 @@ pub fn label(
 }
 
 /// Renders `draw` into a `W×H` buffer and writes it to `path`.
-fn chart_png(path: &Path, draw: impl FnOnce(&Area<'_>) -> Result<(), String>) -> Result<(), StudyError> {
+fn chart_png(
+    path: &Path,
+    draw: impl FnOnce(&Area<'_>) -> Result<(), String>,
+) -> Result<(), StudyError> {
     fonts();
     let mut buf = vec![255u8; (W * H * 3) as usize];
     {
@@ -207,7 +225,10 @@ fn chart_png(path: &Path, draw: impl FnOnce(&Area<'_>) -> Result<(), String>) ->
 /// Value RMSE against ns per value (Marschner–Lobb), every method at every count, with the
 /// Pareto front over all of them.
 fn error_vs_cost(rows: &[Row], path: &Path) -> Result<(), StudyError> {
-    let ml: Vec<&Row> = rows.iter().filter(|r| r.signal == "ml" && r.filter != "analytic").collect();
+    let ml: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.signal == "ml" && r.filter != "analytic")
+        .collect();
     chart_png(path, |root| {
         let x = log_range(ml.iter().map(|r| r.ns_per_sample));
         let y = log_range(ml.iter().map(|r| r.rmse));
@@ -220,7 +241,10 @@ fn error_vs_cost(rows: &[Row], path: &Path) -> Result<(), StudyError> {
             "value RMSE",
         )?;
         for m in plot_methods(rows) {
-            let pts: Vec<(f64, f64)> = series(rows, "ml", &m).iter().map(|r| (r.ns_per_sample, r.rmse)).collect();
+            let pts: Vec<(f64, f64)> = series(rows, "ml", &m)
+                .iter()
+                .map(|r| (r.ns_per_sample, r.rmse))
+                .collect();
             if !pts.is_empty() {
                 curve(&mut chart, &m, &pts, m.label())?;
             }
@@ -228,10 +252,19 @@ fn error_vs_cost(rows: &[Row], path: &Path) -> Result<(), StudyError> {
         let pts: Vec<(f64, f64)> = ml.iter().map(|r| (r.ns_per_sample, r.rmse)).collect();
         let front: Vec<(f64, f64)> = pareto_front(&pts).into_iter().map(|i| pts[i]).collect();
         chart
-            .draw_series(DashedLineSeries::new(front.iter().copied(), 8, 6, BLACK.stroke_width(2)))
+            .draw_series(DashedLineSeries::new(
+                front.iter().copied(),
+                8,
+                6,
+                BLACK.stroke_width(2),
+            ))
             .map_err(|e| e.to_string())?;
         chart
-            .draw_series(front.iter().map(|p| Circle::new(*p, 9, BLACK.stroke_width(2))))
+            .draw_series(
+                front
+                    .iter()
+                    .map(|p| Circle::new(*p, 9, BLACK.stroke_width(2))),
+            )
             .map_err(|e| e.to_string())?;
         legend(&mut chart, SeriesLabelPosition::UpperRight)
     })
@@ -248,13 +281,20 @@ fn error_vs_samples(rows: &[Row], path: &Path) -> Result<(), StudyError> {
         let signals = ["ml", "sphere"];
         let panels = root.split_evenly((1, 2));
         for (area, sg) in panels.iter().zip(signals) {
-            let sig: Vec<&Row> = rows.iter().filter(|r| r.signal == sg && r.filter != "analytic").collect();
+            let sig: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.signal == sg && r.filter != "analytic")
+                .collect();
             if sig.is_empty() {
                 continue;
             }
             let x = log_range(sig.iter().map(|r| r.samples as f64));
             let y = log_range(sig.iter().map(|r| r.rmse));
-            let title = if sg == "ml" { "Marschner–Lobb" } else { "sphere" };
+            let title = if sg == "ml" {
+                "Marschner–Lobb"
+            } else {
+                "sphere"
+            };
             let mut chart = panel(
                 area,
                 &format!("{title}: value RMSE (legend: fitted order vs h)"),
@@ -264,7 +304,10 @@ fn error_vs_samples(rows: &[Row], path: &Path) -> Result<(), StudyError> {
                 "value RMSE",
             )?;
             for m in plot_methods(rows) {
-                let pts: Vec<(f64, f64)> = series(rows, sg, &m).iter().map(|r| (r.samples as f64, r.rmse)).collect();
+                let pts: Vec<(f64, f64)> = series(rows, sg, &m)
+                    .iter()
+                    .map(|r| (r.samples as f64, r.rmse))
+                    .collect();
                 if pts.is_empty() {
                     continue;
                 }
@@ -281,18 +324,21 @@ fn error_vs_samples(rows: &[Row], path: &Path) -> Result<(), StudyError> {
 fn error_vs_frame(rows: &[Row], path: &Path) -> Result<(), StudyError> {
     chart_png(path, |root| {
         let panels = root.split_evenly((1, 2));
-        let modes: [(&str, fn(&Row) -> (f64, f64)); 2] = [
+        let modes: [(&str, XY); 2] = [
             ("isosurface", |r| (r.iso_ms, r.iso_rmse)),
             ("DVR", |r| (r.dvr_ms, r.dvr_rmse)),
         ];
         let size = rows.first().map_or(0, |r| r.image_size);
         for (area, (mode, f)) in panels.iter().zip(modes) {
-            let ml: Vec<&Row> = rows.iter().filter(|r| r.signal == "ml" && r.filter != "analytic").collect();
+            let ml: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.signal == "ml" && r.filter != "analytic")
+                .collect();
             let x = log_range(ml.iter().map(|r| f(r).0));
             let y = log_range(ml.iter().map(|r| f(r).1));
             let mut chart = panel(
                 area,
-                &format!("Marschner–Lobb {mode}, {size}×{size}: image error against frame time"),
+                &format!("Marschner–Lobb {mode}, {size}×{size}: image error vs frame time"),
                 x,
                 y,
                 "ms per frame (all cores)",
@@ -313,7 +359,10 @@ fn error_vs_frame(rows: &[Row], path: &Path) -> Result<(), StudyError> {
 /// Gradient RMS angle against sample count (Marschner–Lobb).
 fn gradient_vs_samples(rows: &[Row], path: &Path) -> Result<(), StudyError> {
     chart_png(path, |root| {
-        let ml: Vec<&Row> = rows.iter().filter(|r| r.signal == "ml" && r.filter != "analytic").collect();
+        let ml: Vec<&Row> = rows
+            .iter()
+            .filter(|r| r.signal == "ml" && r.filter != "analytic")
+            .collect();
         let x = log_range(ml.iter().map(|r| r.samples as f64));
         let y = log_range(ml.iter().map(|r| r.gradient_angle_rms_deg));
         let mut chart = panel(

@@ -7,6 +7,9 @@ use super::fit::{densest_half, loglog_at, loglog_reach, loglog_slope, pareto_fro
 use super::{Method, Row, Study};
 use crate::recon::FilterKind;
 
+/// One number of a row.
+type Metric = fn(&Row) -> f64;
+
 /// Every row as CSV, with a header of the [`Row`] field names.
 pub fn csv(rows: &[Row]) -> Vec<u8> {
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -46,7 +49,7 @@ pub fn order(rows: &[Row], signal: &str, m: &Method, counts: &[usize]) -> Option
 }
 
 /// The sample count at which `m` reaches `target` of `metric` (interpolated), if measured.
-fn samples_for(rows: &[Row], signal: &str, m: &Method, metric: fn(&Row) -> f64, target: f64) -> Option<f64> {
+fn samples_for(rows: &[Row], signal: &str, m: &Method, metric: Metric, target: f64) -> Option<f64> {
     let s = series(rows, signal, m);
     let n: Vec<f64> = s.iter().map(|r| r.samples as f64).collect();
     let e: Vec<f64> = s.iter().map(|r| metric(r)).collect();
@@ -99,7 +102,9 @@ fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
 /// Half-decade error levels (1, 3 × 10ᵏ) between the largest and the smallest measured value.
 fn levels(values: impl Iterator<Item = f64>) -> Vec<f64> {
     let v: Vec<f64> = values.filter(|x| *x > 0.0 && x.is_finite()).collect();
-    let (lo, hi) = v.iter().fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
     let mut out = Vec::new();
     if v.is_empty() {
         return out;
@@ -155,12 +160,16 @@ pub fn markdown(study: &Study, command: &str) -> String {
         s,
         "Sample counts {} (equal-density rule: every lattice gets about the same number of samples \
          over [−1, 1]³). Value and gradient errors at {} random points of [−0.9, 0.9]³ (seed {}), \
-         through the 8-lane kernels; cost on one thread over {} 8-sample packets of the iso view's \
+         through the 8-lane kernels; cost on one thread (best of 7 passes, round-robin over the methods) over {} 8-sample packets of the iso view's \
          camera rays; renders {}×{} (shaded isosurface at 0.5 and shaded DVR, azimuth 30°, \
          elevation 30°, step 0.5 h_cc) compared with the `analytic` render of the same volume \
-         geometry, frame times on all cores (best of two). Nearest neighbour shades with central \
+         geometry, frame times on all cores (best of three). Nearest neighbour shades with central \
          differences; every other filter with its analytic derivative.\n",
-        counts.iter().map(|n| count_label(*n as f64)).collect::<Vec<_>>().join(", "),
+        counts
+            .iter()
+            .map(|n| count_label(*n as f64))
+            .collect::<Vec<_>>()
+            .join(", "),
         c.points,
         c.seed,
         c.packets,
@@ -179,7 +188,12 @@ pub fn markdown(study: &Study, command: &str) -> String {
     let signals = signals_of(rows);
     let mut head = "| method | order | ".to_string();
     for sg in &signals {
-        let _ = write!(head, "{} slope, densest half | {} slope, all counts | ", signal_title(sg), signal_title(sg));
+        let _ = write!(
+            head,
+            "{} slope, densest half | {} slope, all counts | ",
+            signal_title(sg),
+            signal_title(sg)
+        );
     }
     let _ = writeln!(s, "{}", head.trim_end());
     let _ = writeln!(s, "|---|---|{}", "---|---|".repeat(signals.len()));
@@ -230,15 +244,26 @@ pub fn markdown(study: &Study, command: &str) -> String {
 /// Per accuracy level: the method that reaches it with the fastest iso frame.
 fn fastest(s: &mut String, rows: &[Row], signal: &str) {
     let ms = methods(rows);
-    let lv = levels(rows.iter().filter(|r| r.signal == signal && r.filter != "analytic").map(|r| r.rmse));
-    let _ = writeln!(s, "## Fastest method for each accuracy level ({})\n", signal_title(signal));
+    let lv = levels(
+        rows.iter()
+            .filter(|r| r.signal == signal && r.filter != "analytic")
+            .map(|r| r.rmse),
+    );
+    let _ = writeln!(
+        s,
+        "## Fastest method for each accuracy level ({})\n",
+        signal_title(signal)
+    );
     let _ = writeln!(
         s,
         "For each value RMSE, the samples each method needs (interpolated in log-log between the \
          measured counts; – where the measured range does not reach it) and the iso frame time at \
          that count, fastest first.\n"
     );
-    let _ = writeln!(s, "| RMSE | fastest | samples | memory | iso ms/frame | next (iso ms/frame) |");
+    let _ = writeln!(
+        s,
+        "| RMSE | fastest | samples | memory | iso ms/frame | next (iso ms/frame) |"
+    );
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     for t in lv {
         let mut cands: Vec<(f64, f64, String, f64)> = ms
@@ -249,7 +274,12 @@ fn fastest(s: &mut String, rows: &[Row], signal: &str) {
                 let xs: Vec<f64> = ser.iter().map(|r| r.samples as f64).collect();
                 let ys: Vec<f64> = ser.iter().map(|r| r.iso_ms).collect();
                 let bytes: Vec<f64> = ser.iter().map(|r| r.memory_bytes as f64).collect();
-                Some((loglog_at(&xs, &ys, n)?, n, m.label(), loglog_at(&xs, &bytes, n)?))
+                Some((
+                    loglog_at(&xs, &ys, n)?,
+                    n,
+                    m.label(),
+                    loglog_at(&xs, &bytes, n)?,
+                ))
             })
             .collect();
         if cands.is_empty() {
@@ -267,7 +297,11 @@ fn fastest(s: &mut String, rows: &[Row], signal: &str) {
             "| {t:.0e} | {l0} | {} | {:.1} MiB | {ms0:.1} | {} |",
             count_label(*n0),
             b0 / (1 << 20) as f64,
-            if next.is_empty() { "–".into() } else { next.join(", ") }
+            if next.is_empty() {
+                "–".into()
+            } else {
+                next.join(", ")
+            }
         );
     }
     let _ = writeln!(s);
@@ -277,14 +311,38 @@ fn fastest(s: &mut String, rows: &[Row], signal: &str) {
 fn equal_quality(s: &mut String, rows: &[Row], signal: &str) {
     use crate::lattice::Lattice::{Bcc, Cc, Fcc};
     let pairs = [
-        (Method::new(Bcc, FilterKind::DcSpline), Method::new(Cc, FilterKind::Trilinear)),
-        (Method::new(Bcc, FilterKind::BoxSpline), Method::new(Cc, FilterKind::Trilinear)),
-        (Method::new(Fcc, FilterKind::DcSpline), Method::new(Cc, FilterKind::Trilinear)),
-        (Method::new(Bcc, FilterKind::Nearest), Method::new(Cc, FilterKind::Nearest)),
-        (Method::new(Fcc, FilterKind::Nearest), Method::new(Cc, FilterKind::Nearest)),
+        (
+            Method::new(Bcc, FilterKind::DcSpline),
+            Method::new(Cc, FilterKind::Trilinear),
+        ),
+        (
+            Method::new(Bcc, FilterKind::BoxSpline),
+            Method::new(Cc, FilterKind::Trilinear),
+        ),
+        (
+            Method::new(Fcc, FilterKind::DcSpline),
+            Method::new(Cc, FilterKind::Trilinear),
+        ),
+        (
+            Method::new(Bcc, FilterKind::Nearest),
+            Method::new(Cc, FilterKind::Nearest),
+        ),
+        (
+            Method::new(Fcc, FilterKind::Nearest),
+            Method::new(Cc, FilterKind::Nearest),
+        ),
     ];
-    let metrics: [(&str, fn(&Row) -> f64); 2] = [("value RMSE", |r| r.rmse), ("iso image RMSE", |r| r.iso_rmse)];
-    let _ = writeln!(s, "## Equal-quality sample counts ({})\n", signal_title(signal));
+    // Image errors of the sphere are a few pixels along the silhouette (PSNR ≥ 50 dB for the
+    // linear filters): too few to rank methods by, so only Marschner–Lobb gets the image table.
+    let mut metrics: Vec<(&str, Metric)> = vec![("value RMSE", |r| r.rmse)];
+    if signal == "ml" {
+        metrics.push(("iso image RMSE", |r| r.iso_rmse));
+    }
+    let _ = writeln!(
+        s,
+        "## Equal-quality sample counts ({})\n",
+        signal_title(signal)
+    );
     let _ = writeln!(
         s,
         "Samples a method needs for the error its CC counterpart has at each measured count, as a \
@@ -335,11 +393,20 @@ fn table(s: &mut String, rows: &[Row], signal: &str) {
         s,
         "| method | samples | memory | RMSE | max error | gradient angle | gradient magnitude | ns/value | ns/gradient | iso PSNR | DVR PSNR | iso ms | DVR ms | |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     let sig: Vec<&Row> = rows.iter().filter(|r| r.signal == signal).collect();
     let pts: Vec<(f64, f64)> = sig
         .iter()
-        .map(|r| if r.filter == "analytic" { (f64::INFINITY, f64::INFINITY) } else { (r.ns_per_sample, r.rmse) })
+        .map(|r| {
+            if r.filter == "analytic" {
+                (f64::INFINITY, f64::INFINITY)
+            } else {
+                (r.ns_per_sample, r.rmse)
+            }
+        })
         .collect();
     let front = pareto_front(&pts);
     let mut ms = methods(rows);
@@ -348,7 +415,10 @@ fn table(s: &mut String, rows: &[Row], signal: &str) {
     }
     for m in ms {
         for r in sig.iter().filter(|r| r.method() == m) {
-            let i = sig.iter().position(|q| std::ptr::eq(*q, *r)).expect("in sig");
+            let i = sig
+                .iter()
+                .position(|q| std::ptr::eq(*q, *r))
+                .expect("in sig");
             let _ = writeln!(
                 s,
                 "| {} | {} | {:.1} MiB | {:.3e} | {:.3e} | {:.2}° | {:.4} | {:.2} | {:.2} | {:.1} dB | {:.1} dB | {:.1} | {:.1} | {} |",

@@ -238,6 +238,27 @@ mod tests {
     }
 
     #[test]
+    fn parallel_sampling_stores_what_the_serial_sampler_stores() {
+        for l in Lattice::ALL {
+            let dims = [7, 5, 6];
+            let par = sample_box(
+                Signal::ML,
+                l,
+                0.3,
+                [-1.0, -0.9, -0.8],
+                dims,
+                Layout::Separate,
+            )
+            .unwrap();
+            let ser = sample_fn(l, 0.3, [-1.0, -0.9, -0.8], dims, Layout::Separate, |p| {
+                Signal::ML.value(p)
+            })
+            .unwrap();
+            assert_eq!(par.values(), ser.values(), "{l}");
+        }
+    }
+
+    #[test]
     fn ml_range_and_known_values() {
         // At the origin: r = 0, cos(0) = 1, rho_r = cos(12π) = 1 -> (1 + 0.25*2)/(2.5) = 0.6.
         assert!((Signal::ML.value([0.0; 3]) - 0.6).abs() < 1e-12);
