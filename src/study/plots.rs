@@ -222,34 +222,55 @@ fn chart_png(
     })
 }
 
+/// A log-log panel of `signal`'s rows, one curve per method through the points `f(row)`,
+/// labelled by `label`.
+#[allow(clippy::too_many_arguments)]
+fn method_panel<'a, 'b: 'a>(
+    area: &'a Area<'b>,
+    rows: &[Row],
+    signal: &str,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    f: XY,
+    label: &dyn Fn(&Method) -> String,
+) -> Result<LogChart<'a, 'b>, String> {
+    let sig: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.signal == signal && r.filter != "analytic")
+        .collect();
+    let x = log_range(sig.iter().map(|r| f(r).0));
+    let y = log_range(sig.iter().map(|r| f(r).1));
+    let mut chart = panel(area, title, x, y, x_desc, y_desc)?;
+    for m in plot_methods(rows) {
+        let pts: Vec<(f64, f64)> = series(rows, signal, &m).iter().map(|r| f(r)).collect();
+        if !pts.is_empty() {
+            curve(&mut chart, &m, &pts, label(&m))?;
+        }
+    }
+    Ok(chart)
+}
+
 /// Value RMSE against ns per value (Marschner–Lobb), every method at every count, with the
 /// Pareto front over all of them.
 fn error_vs_cost(rows: &[Row], path: &Path) -> Result<(), StudyError> {
-    let ml: Vec<&Row> = rows
-        .iter()
-        .filter(|r| r.signal == "ml" && r.filter != "analytic")
-        .collect();
     chart_png(path, |root| {
-        let x = log_range(ml.iter().map(|r| r.ns_per_sample));
-        let y = log_range(ml.iter().map(|r| r.rmse));
-        let mut chart = panel(
+        let f: XY = |r| (r.ns_per_sample, r.rmse);
+        let mut chart = method_panel(
             root,
+            rows,
+            "ml",
             "Marschner–Lobb: value error against cost (each point one sample count; ─ ─ Pareto front)",
-            x,
-            y,
             "ns per value (8-lane SIMD, one thread, camera-ray packets)",
             "value RMSE",
+            f,
+            &|m| m.label(),
         )?;
-        for m in plot_methods(rows) {
-            let pts: Vec<(f64, f64)> = series(rows, "ml", &m)
-                .iter()
-                .map(|r| (r.ns_per_sample, r.rmse))
-                .collect();
-            if !pts.is_empty() {
-                curve(&mut chart, &m, &pts, m.label())?;
-            }
-        }
-        let pts: Vec<(f64, f64)> = ml.iter().map(|r| (r.ns_per_sample, r.rmse)).collect();
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.signal == "ml" && r.filter != "analytic")
+            .map(f)
+            .collect();
         let front: Vec<(f64, f64)> = pareto_front(&pts).into_iter().map(|i| pts[i]).collect();
         chart
             .draw_series(DashedLineSeries::new(
@@ -278,42 +299,29 @@ fn error_vs_samples(rows: &[Row], path: &Path) -> Result<(), StudyError> {
     counts.dedup();
     let dense = densest_half(&counts);
     chart_png(path, |root| {
-        let signals = ["ml", "sphere"];
         let panels = root.split_evenly((1, 2));
-        for (area, sg) in panels.iter().zip(signals) {
-            let sig: Vec<&Row> = rows
-                .iter()
-                .filter(|r| r.signal == sg && r.filter != "analytic")
-                .collect();
-            if sig.is_empty() {
+        for (area, sg) in panels.iter().zip(["ml", "sphere"]) {
+            if !rows.iter().any(|r| r.signal == sg) {
                 continue;
             }
-            let x = log_range(sig.iter().map(|r| r.samples as f64));
-            let y = log_range(sig.iter().map(|r| r.rmse));
             let title = if sg == "ml" {
                 "Marschner–Lobb"
             } else {
                 "sphere"
             };
-            let mut chart = panel(
+            let mut chart = method_panel(
                 area,
+                rows,
+                sg,
                 &format!("{title}: value RMSE (legend: fitted order vs h)"),
-                x,
-                y,
                 "samples",
                 "value RMSE",
+                |r| (r.samples as f64, r.rmse),
+                &|m| {
+                    let k = order(rows, sg, m, &dense).map_or("–".into(), |v| format!("{v:.2}"));
+                    format!("{} ({k})", m.label())
+                },
             )?;
-            for m in plot_methods(rows) {
-                let pts: Vec<(f64, f64)> = series(rows, sg, &m)
-                    .iter()
-                    .map(|r| (r.samples as f64, r.rmse))
-                    .collect();
-                if pts.is_empty() {
-                    continue;
-                }
-                let k = order(rows, sg, &m, &dense).map_or("–".into(), |v| format!("{v:.2}"));
-                curve(&mut chart, &m, &pts, format!("{} ({k})", m.label()))?;
-            }
             legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
         }
         Ok(())
@@ -330,26 +338,16 @@ fn error_vs_frame(rows: &[Row], path: &Path) -> Result<(), StudyError> {
         ];
         let size = rows.first().map_or(0, |r| r.image_size);
         for (area, (mode, f)) in panels.iter().zip(modes) {
-            let ml: Vec<&Row> = rows
-                .iter()
-                .filter(|r| r.signal == "ml" && r.filter != "analytic")
-                .collect();
-            let x = log_range(ml.iter().map(|r| f(r).0));
-            let y = log_range(ml.iter().map(|r| f(r).1));
-            let mut chart = panel(
+            let mut chart = method_panel(
                 area,
+                rows,
+                "ml",
                 &format!("Marschner–Lobb {mode}, {size}×{size}: image error vs frame time"),
-                x,
-                y,
                 "ms per frame (all cores)",
                 "image RMSE vs analytic (0..255)",
+                f,
+                &|m| m.label(),
             )?;
-            for m in plot_methods(rows) {
-                let pts: Vec<(f64, f64)> = series(rows, "ml", &m).iter().map(|r| f(r)).collect();
-                if !pts.is_empty() {
-                    curve(&mut chart, &m, &pts, m.label())?;
-                }
-            }
             legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
@@ -359,29 +357,16 @@ fn error_vs_frame(rows: &[Row], path: &Path) -> Result<(), StudyError> {
 /// Gradient RMS angle against sample count (Marschner–Lobb).
 fn gradient_vs_samples(rows: &[Row], path: &Path) -> Result<(), StudyError> {
     chart_png(path, |root| {
-        let ml: Vec<&Row> = rows
-            .iter()
-            .filter(|r| r.signal == "ml" && r.filter != "analytic")
-            .collect();
-        let x = log_range(ml.iter().map(|r| r.samples as f64));
-        let y = log_range(ml.iter().map(|r| r.gradient_angle_rms_deg));
-        let mut chart = panel(
+        let mut chart = method_panel(
             root,
+            rows,
+            "ml",
             "Marschner–Lobb: gradient direction error (nearest: central differences)",
-            x,
-            y,
             "samples",
             "RMS angle to the exact gradient, degrees",
+            |r| (r.samples as f64, r.gradient_angle_rms_deg),
+            &|m| m.label(),
         )?;
-        for m in plot_methods(rows) {
-            let pts: Vec<(f64, f64)> = series(rows, "ml", &m)
-                .iter()
-                .map(|r| (r.samples as f64, r.gradient_angle_rms_deg))
-                .collect();
-            if !pts.is_empty() {
-                curve(&mut chart, &m, &pts, m.label())?;
-            }
-        }
         legend(&mut chart, SeriesLabelPosition::LowerLeft)
     })
 }

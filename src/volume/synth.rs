@@ -153,14 +153,27 @@ pub fn sample_box(
             let (off, k) = (offsets[s / dims[2]], s % dims[2]);
             for j in 0..dims[1] {
                 for i in 0..dims[0] {
-                    out[j * dims[0] + i] = signal.value([
-                        origin[0] + h * (i as f64 + off[0] as f64),
-                        origin[1] + h * (j as f64 + off[1] as f64),
-                        origin[2] + h * (k as f64 + off[2] as f64),
-                    ]) as f32;
+                    out[j * dims[0] + i] = signal.value(world(origin, h, off, [i, j, k])) as f32;
                 }
             }
         });
+    synthetic(lattice, h, origin, dims, layout, values)
+}
+
+/// The world position of sample `[i, j, k]` of the coset at offset `off`.
+fn world(origin: [f64; 3], h: f64, off: [f32; 3], ijk: [usize; 3]) -> [f64; 3] {
+    std::array::from_fn(|a| origin[a] + h * (ijk[a] as f64 + off[a] as f64))
+}
+
+/// A volume of unnormalised `f32` values, stored coset by coset in (k, j, i) order.
+fn synthetic(
+    lattice: Lattice,
+    h: f64,
+    origin: [f64; 3],
+    dims: [usize; 3],
+    layout: Layout,
+    values: Vec<f32>,
+) -> Result<Volume, VolumeError> {
     Volume::new(
         lattice,
         dims,
@@ -187,24 +200,12 @@ pub fn sample_fn(
         for k in 0..dims[2] {
             for j in 0..dims[1] {
                 for i in 0..dims[0] {
-                    values.push(f([
-                        origin[0] + h * (i as f64 + off[0] as f64),
-                        origin[1] + h * (j as f64 + off[1] as f64),
-                        origin[2] + h * (k as f64 + off[2] as f64),
-                    ]) as f32);
+                    values.push(f(world(origin, h, *off, [i, j, k])) as f32);
                 }
             }
         }
     }
-    Volume::new(
-        lattice,
-        dims,
-        [h; 3],
-        origin,
-        layout,
-        &RawSamples::F32(values),
-        Normalize::Fixed(0.0, 1.0),
-    )
+    synthetic(lattice, h, origin, dims, layout, values)
 }
 
 #[cfg(test)]
