@@ -91,10 +91,11 @@ struct ProfileArgs {
 
 #[derive(Args, Clone)]
 struct RenderArgs {
-    /// Scene file (TOML), or a volume file (NRRD .nrrd/.nhdr, NIfTI .nii/.nii.gz) to show with
-    /// the default scene's settings; without it the embedded default scene renders.
+    /// Scene file (TOML), or a volume file (any format `bravais info` reads) to show with the
+    /// default scene's settings; without it the embedded default scene renders.
     scene: Option<PathBuf>,
-    /// Volume file (NRRD .nrrd/.nhdr, NIfTI .nii/.nii.gz); replaces the scene's volume.
+    /// Volume file (NRRD, NIfTI, VTK, MetaImage, .dat, .npy/.npz, or raw with --dims/--type);
+    /// replaces the scene's volume.
     #[arg(long)]
     volume: Option<PathBuf>,
     /// Synthetic signal: ml, sphere or ramp; replaces the scene's volume.
@@ -172,6 +173,8 @@ struct RenderArgs {
     /// Print one JSON object with the render's settings and counters.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    read: ReadArgs,
 }
 
 #[derive(Args)]
@@ -226,6 +229,77 @@ struct InfoArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+/// How volume files are read: the memory limit, and headerless raw data.
+#[derive(Args, Clone, Debug, Default)]
+struct ReadArgs {
+    /// Most memory one volume's samples may take (e.g. 4G, 512M); checked against the file's
+    /// declared sizes before reading. Default: BRAVAIS_MAX_MEMORY, else half the physical memory.
+    #[arg(long, value_name = "BYTES", value_parser = io::parse_bytes)]
+    max_memory: Option<u64>,
+    /// Headerless raw data: samples per axis, x fastest (e.g. 256,256,128).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple::<usize>)]
+    dims: Option<[usize; 3]>,
+    /// Headerless raw data: voxel type (u8, i8, u16, i16, u32, i32, f32, f64).
+    #[arg(long = "type", value_name = "T", value_parser = parse_elem)]
+    elem: Option<io::Elem>,
+    /// Headerless raw data: byte order of multi-byte voxels (little or big).
+    #[arg(long, value_name = "little|big", value_parser = ["little", "big"])]
+    endian: Option<String>,
+    /// Headerless raw data: bytes to skip at the start of the file.
+    #[arg(long, value_name = "BYTES")]
+    offset: Option<u64>,
+    /// Headerless raw data: sample spacing per axis (default 1,1,1).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple::<f64>)]
+    spacing: Option<[f64; 3]>,
+}
+
+impl ReadArgs {
+    /// The reader options these flags ask for; raw-layout flags without `--dims --type` are an
+    /// error rather than silently ignored.
+    fn options(&self) -> Result<io::ReadOptions, String> {
+        let mut o = io::ReadOptions::default();
+        if let Some(m) = self.max_memory {
+            o.max_bytes = m;
+        }
+        o.raw = match (self.dims, self.elem) {
+            (Some(dims), Some(elem)) => Some(io::RawSpec {
+                dims,
+                elem,
+                big_endian: self.endian.as_deref() == Some("big"),
+                offset: self.offset.unwrap_or(0),
+                spacing: self.spacing.unwrap_or([1.0; 3]),
+            }),
+            (None, None) => {
+                if self.endian.is_some() || self.offset.is_some() || self.spacing.is_some() {
+                    return Err("--endian, --offset and --spacing describe headerless raw data; give --dims X,Y,Z and --type T with them".into());
+                }
+                None
+            }
+            _ => {
+                return Err("headerless raw data needs both --dims X,Y,Z and --type T".into());
+            }
+        };
+        Ok(o)
+    }
+}
+
+fn parse_triple<T: std::str::FromStr>(s: &str) -> Result<[T; 3], String> {
+    let v: Vec<T> = s
+        .split(',')
+        .map(|p| p.trim().parse::<T>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' must be three comma-separated numbers, e.g. 256,256,128"))?;
+    <[T; 3]>::try_from(v).map_err(|_| format!("'{s}' must be exactly three numbers X,Y,Z"))
+}
+
+fn parse_elem(s: &str) -> Result<io::Elem, String> {
+    io::Elem::parse(s).ok_or_else(|| {
+        format!("unknown voxel type '{s}' (expected u8, i8, u16, i16, u32, i32, f32 or f64)")
+    })
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
@@ -332,7 +406,11 @@ fn with_suffix(path: &std::path::Path, suffix: &str) -> PathBuf {
 fn build_scene(a: &RenderArgs) -> CliResult<Scene> {
     let mut a = a.clone();
     // A positional volume file is `--volume` on the default scene.
-    if let Some(p) = a.scene.take_if(|p| io::Format::from_path(p).is_some()) {
+    let raw = a.read.dims.is_some();
+    if let Some(p) = a
+        .scene
+        .take_if(|p| raw || io::Format::from_path(p).is_some())
+    {
         if a.volume.is_some() {
             return Err(format!(
                 "{} is a volume file; give it or --volume, not both",
@@ -403,6 +481,7 @@ fn build_scene(a: &RenderArgs) -> CliResult<Scene> {
     set!(c.projection, a.projection);
     set!(c.roll, a.roll);
     set!(scene.lighting.shading, a.shading);
+    scene.read = a.read.options()?;
     Ok(scene)
 }
 
@@ -622,7 +701,11 @@ fn accuracy_cmd(a: AccuracyArgs) -> CliResult<()> {
 }
 
 fn info(a: InfoArgs) -> CliResult<()> {
-    let vol = io::load(&a.file, &LoadOptions::default())?;
+    let opts = LoadOptions {
+        read: a.read.options()?,
+        ..LoadOptions::default()
+    };
+    let vol = io::load(&a.file, &opts)?;
     let (lo, hi) = vol.data_range();
     if a.json {
         let v = json!({
@@ -633,6 +716,7 @@ fn info(a: InfoArgs) -> CliResult<()> {
             "voxel_type": vol.voxel_type(),
             "spacing": vol.spacing(),
             "origin": vol.origin(),
+            "axes": vol.frame(),
             "min": lo,
             "max": hi,
             "bytes": vol.source_bytes(),
@@ -665,6 +749,11 @@ fn info(a: InfoArgs) -> CliResult<()> {
         println!("  voxel type  {}", vol.voxel_type());
         println!("  spacing     {} {} {}", s[0], s[1], s[2]);
         println!("  origin      {} {} {}", o[0], o[1], o[2]);
+        let f = vol.frame();
+        if !bravais::volume::frame::is_identity(&f) {
+            let v = |a: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", a[0], a[1], a[2]);
+            println!("  axes        x {}  y {}  z {}", v(f[0]), v(f[1]), v(f[2]));
+        }
         println!("  value range {lo} .. {hi}");
         println!(
             "  bytes       {} ({} in memory)",

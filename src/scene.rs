@@ -148,6 +148,10 @@ pub struct Scene {
     /// Where the scene came from (for messages and relative paths); not a TOML key.
     #[serde(skip)]
     pub origin: SceneOrigin,
+    /// How a volume file is read (memory limit, headerless raw layout); set from the command
+    /// line, not a TOML key.
+    #[serde(skip)]
+    pub read: io::ReadOptions,
 }
 
 /// Where a scene was read from.
@@ -389,8 +393,12 @@ impl Scene {
                 if v.lattice.is_some() || v.samples.is_some() {
                     return Err(invalid("volume: lattice and samples apply to synthetic signals; a file brings its own lattice".into()));
                 }
-                let layout = layout.unwrap_or(Layout::default_for(Lattice::Cc));
-                let vol = io::load(&path, &LoadOptions { normalize, layout })?;
+                let opts = LoadOptions {
+                    normalize,
+                    layout,
+                    read: self.read.clone(),
+                };
+                let vol = io::load(&path, &opts)?;
                 (vol, None)
             }
             (None, Some(name)) => {
@@ -581,11 +589,12 @@ impl Scene {
         }
 
         let (lo, hi) = volume.bounds();
-        let domain = Domain {
-            min: glam::DVec3::from(lo).as_vec3(),
-            max: glam::DVec3::from(hi).as_vec3(),
-            h_cc: volume.cc_equivalent_spacing() as f32,
-        };
+        let domain = Domain::new(
+            glam::DVec3::from(lo).as_vec3(),
+            glam::DVec3::from(hi).as_vec3(),
+            volume.cc_equivalent_spacing() as f32,
+        )
+        .with_frame(volume.frame());
         let needs_gradient = shading.is_some() && matches!(mode, Mode::Dvr | Mode::Iso);
         let gradients = (needs_gradient
             && gradient == GradientMethod::Precomputed

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use bravais::volume::io::{self, LoadOptions, load_raw};
+use bravais::volume::io::{self, LoadOptions, ReadOptions, load_raw};
 use bravais::volume::{Normalize, VoxelType};
 
 mod common;
@@ -115,13 +115,13 @@ fn tooth_is_big_endian_and_headsq_slices_are_in_order() {
     };
     // Tooth: the first samples decoded big-endian, straight from the raw file.
     let raw = std::fs::read(dir.join("tooth/tooth.raw")).unwrap();
-    let t = load_raw(&dir.join("tooth/tooth.nhdr")).unwrap();
+    let t = load_raw(&dir.join("tooth/tooth.nhdr"), &ReadOptions::default()).unwrap();
     for i in [0usize, 1, 777, 103 * 94 * 80 + 51, 103 * 94 * 161 - 1] {
         let want = u16::from_be_bytes([raw[2 * i], raw[2 * i + 1]]) as f64;
         assert_eq!(t.samples.get(i), want, "tooth sample {i}");
     }
     // headsq: slice k (0-based) comes from quarter.(k+1), little-endian.
-    let h = load_raw(&dir.join("headsq/quarter.nhdr")).unwrap();
+    let h = load_raw(&dir.join("headsq/quarter.nhdr"), &ReadOptions::default()).unwrap();
     for k in [0usize, 9, 10, 92] {
         let s = std::fs::read(dir.join(format!("headsq/quarter.{}", k + 1))).unwrap();
         for i in [0usize, 2080, 4095] {

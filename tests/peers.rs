@@ -12,14 +12,14 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use bravais::volume::io::{LoadOptions, RawVolume, load, load_raw};
+use bravais::volume::io::{LoadOptions, RawVolume, ReadOptions, load, load_raw};
 use bravais::volume::{Normalize, RawSamples, Volume, VoxelType};
 
 mod common;
 use common::{available, shared_data};
 
 fn load_both(path: &Path) -> (RawVolume, Volume) {
-    let raw = load_raw(path).unwrap_or_else(|e| panic!("{e}"));
+    let raw = load_raw(path, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     let opts = LoadOptions {
         normalize: Normalize::Fixed(0.0, 1.0),
         ..LoadOptions::default()

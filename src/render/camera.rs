@@ -114,13 +114,19 @@ impl Camera {
         Vec3::new(ct * cp, ct * sp, st)
     }
 
-    /// The eye position `c + D·R·w` for `domain`.
+    /// The eye position `c + D·R·w` for `domain`, in the domain's frame.
     pub fn eye(&self, domain: &Domain) -> Vec3 {
-        domain.center() + self.orbit_direction() * (self.distance * domain.radius())
+        domain.center()
+            + domain.frame.transpose() * self.orbit_direction() * (self.distance * domain.radius())
     }
 
     /// The camera placed for `domain` and an image of `width × height` pixels.
+    ///
+    /// The basis is built in the world as the module documentation says, then turned into the
+    /// volume's frame by `Fᵀ` (`F = domain.frame`, orthogonal), so the rays of the returned view
+    /// are the world rays expressed in volume coordinates.
     pub fn view(&self, domain: &Domain, width: u32, height: u32) -> View {
+        let to_volume = domain.frame.transpose();
         let w = self.orbit_direction();
         let forward = -w;
         let (sp, cp) = self.azimuth_deg.to_radians().sin_cos();
@@ -133,10 +139,10 @@ impl Camera {
         let tan_half = (0.5 * self.fov_deg.to_radians()).tan();
         let dist = self.distance * domain.radius();
         View {
-            eye: domain.center() + w * dist,
-            forward,
-            right,
-            up,
+            eye: domain.center() + to_volume * w * dist,
+            forward: to_volume * forward,
+            right: to_volume * right,
+            up: to_volume * up,
             projection: self.projection,
             tan_half,
             half_height: dist * tan_half,
@@ -192,11 +198,7 @@ mod tests {
     use super::*;
 
     fn domain() -> Domain {
-        Domain {
-            min: Vec3::new(1.0, -2.0, 0.0),
-            max: Vec3::new(3.0, 2.0, 2.0),
-            h_cc: 0.1,
-        }
+        Domain::new(Vec3::new(1.0, -2.0, 0.0), Vec3::new(3.0, 2.0, 2.0), 0.1)
     }
 
     fn close(a: Vec3, b: Vec3, eps: f32) -> bool {

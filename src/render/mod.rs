@@ -87,17 +87,35 @@ pub use skip::SkipGrid;
 
 /// The box rays are clipped to, and the CC-equivalent sample spacing `h_cc` (world units: the cube
 /// root of the volume per sample) that sets the step length and the default opacity unit.
+///
+/// The box lives in the volume's own frame. `frame` maps that frame to the world: its columns
+/// are the world-space unit vectors of the volume axes (orthogonal, [`crate::volume::frame`]).
+/// The camera is defined in the world and turned into the volume frame by `frameᵀ`
+/// ([`Camera::view`]); with headlight shading that renders the oriented volume exactly.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Domain {
     pub min: Vec3,
     pub max: Vec3,
     pub h_cc: f32,
+    pub frame: glam::Mat3,
 }
 
 impl Domain {
-    /// The box `[min, max]` with spacing `h_cc`.
+    /// The axis-aligned box `[min, max]` with spacing `h_cc`.
     pub fn new(min: Vec3, max: Vec3, h_cc: f32) -> Self {
-        Domain { min, max, h_cc }
+        Domain {
+            min,
+            max,
+            h_cc,
+            frame: glam::Mat3::IDENTITY,
+        }
+    }
+
+    /// The same box oriented by `axes` (rows: world vectors of the volume axes).
+    pub fn with_frame(mut self, axes: crate::volume::frame::Axes) -> Self {
+        let col = |a: usize| glam::DVec3::from(axes[a]).as_vec3();
+        self.frame = glam::Mat3::from_cols(col(0), col(1), col(2));
+        self
     }
 
     /// The box centre `(min + max)/2`, the camera's orbit centre.

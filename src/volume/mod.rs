@@ -20,6 +20,7 @@
 //! Reads outside the stored index range clamp to the nearest edge sample of the coset
 //! (OpenGL's `CLAMP_TO_EDGE`).
 
+pub mod frame;
 pub mod gradients;
 pub mod io;
 pub mod macrocell;
@@ -157,7 +158,48 @@ macro_rules! each_raw {
     };
 }
 
+/// Rebuilds a [`RawSamples`] of the same variant from each variant's vector.
+macro_rules! map_raw {
+    ($s:expr, $v:ident => $body:expr) => {
+        match $s {
+            RawSamples::U8($v) => RawSamples::U8($body),
+            RawSamples::I8($v) => RawSamples::I8($body),
+            RawSamples::U16($v) => RawSamples::U16($body),
+            RawSamples::I16($v) => RawSamples::I16($body),
+            RawSamples::U32($v) => RawSamples::U32($body),
+            RawSamples::I32($v) => RawSamples::I32($body),
+            RawSamples::F32($v) => RawSamples::F32($body),
+            RawSamples::F64($v) => RawSamples::F64($body),
+        }
+    };
+}
+
+/// `cosets` blocks one after another (coset-major) from coset-fastest order, or back.
+fn reorder<T: Copy>(v: &[T], cosets: usize, to_separate: bool) -> Vec<T> {
+    let per = v.len() / cosets.max(1);
+    (0..v.len())
+        .map(|s| {
+            if to_separate {
+                v[(s % per) * cosets + s / per]
+            } else {
+                v[(s % cosets) * per + s / cosets]
+            }
+        })
+        .collect()
+}
+
 impl RawSamples {
+    /// Coset-fastest (interleaved) samples reordered coset-major (separate), as
+    /// [`Volume::new`] takes them.
+    pub fn deinterleaved(self, cosets: usize) -> RawSamples {
+        map_raw!(self, v => reorder(&v, cosets, true))
+    }
+
+    /// Coset-major (separate) samples reordered coset-fastest (interleaved).
+    pub fn interleaved(self, cosets: usize) -> RawSamples {
+        map_raw!(self, v => reorder(&v, cosets, false))
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         each_raw!(self, v => v.len())
@@ -257,6 +299,8 @@ pub struct Volume {
     decode: Decode,
     /// `log2` of the brick edge; 0 for linear (x-fastest) storage within each coset.
     brick_shift: u32,
+    /// World-space directions of the axes ([`frame`]); the identity for axis-aligned volumes.
+    frame: frame::Axes,
 }
 
 impl Volume {
@@ -372,6 +416,7 @@ impl Volume {
             data,
             decode,
             brick_shift: 0,
+            frame: frame::IDENTITY,
         })
     }
 
@@ -629,7 +674,21 @@ impl Volume {
             data,
             decode,
             brick_shift: self.brick_shift,
+            frame: self.frame,
         }
+    }
+
+    /// World-space unit vectors of the volume axes (rows; orthogonal). The box of
+    /// [`Volume::bounds`] lives in this frame: the world position of local point `p` is
+    /// `origin + Σₐ (p − origin)ₐ · frame[a]`.
+    pub fn frame(&self) -> frame::Axes {
+        self.frame
+    }
+
+    /// The same volume oriented by `axes` (made orthogonal with [`frame::nearest_orthogonal`]).
+    pub fn with_frame(mut self, axes: frame::Axes) -> Volume {
+        self.frame = frame::nearest_orthogonal(axes);
+        self
     }
 }
 

@@ -1,34 +1,60 @@
-//! Readers for volume files: NRRD ([`nrrd`], `.nrrd`, `.nhdr`) and NIfTI-1 ([`nifti`], `.nii`,
-//! `.nii.gz`).
+//! Readers for the volume files people have, and the NRRD writer.
 //!
-//! [`load`] picks the reader from the file extension (case-insensitive) and builds a CC
-//! [`Volume`]; [`load_raw`] stops one step earlier and returns the samples as stored in the file
-//! ([`RawVolume`]), which is what the cross-checks against Teem and nibabel compare.
+//! | format | module | files |
+//! |---|---|---|
+//! | NRRD | [`nrrd`] | `.nrrd` (attached or detached data), `.nhdr`; also bravais BCC/FCC volumes |
+//! | NIfTI-1 / NIfTI-2 | [`nifti`] | `.nii`, `.nii.gz`, `.hdr` + `.img` pairs |
+//! | legacy VTK | [`vtk`] | `.vtk` `STRUCTURED_POINTS`, binary or ascii |
+//! | MetaImage | [`mhd`] | `.mhd` + data file, `.mha` |
+//! | Voreen / Inviwo | [`dat`] | `.dat` + raw data file |
+//! | numpy | [`npy`] | `.npy`, `.npz` |
+//! | headerless raw | [`raw`] | any name, with [`RawSpec`] (`--dims X,Y,Z --type T`) |
 //!
-//! Common rules of both readers:
+//! [`load`] picks the reader from the file name (case-insensitive extension; a [`RawSpec`]
+//! always means headerless raw) and builds a [`Volume`]; [`load_raw`] stops one step earlier and
+//! returns the samples as stored in the file ([`RawVolume`]), which is what the cross-checks
+//! against Teem and nibabel compare. [`write`] writes NRRD ([`write::write_nrrd`]).
 //!
-//! * Axis order is x fastest, then y, then z, exactly as stored; no axis is flipped or permuted.
-//! * Geometry is axis-aligned: bravais keeps a spacing per axis and an origin. Where a file stores
-//!   a rotation or shear (NRRD `space directions`, NIfTI qform/sform) the spacing is the length of
-//!   each axis vector and the rotation is ignored (see each module for the exact rule).
-//! * 64-bit integer samples (NRRD `int64`/`uint64`, NIfTI datatypes 1024/1280) are converted to
-//!   `f64`; they are exact up to 2^53 and the volume stores `f32` anyway.
-//! * Sizes are checked before anything is allocated: a volume may hold at most 2^31 − 1 samples,
-//!   and buffers grow only with the bytes actually present in the file (a header that claims more
-//!   than the file holds fails with [`IoError::TooShort`], never with an out-of-memory abort).
+//! Common rules of every reader:
+//!
+//! * Axis order is x fastest, then y, then z, exactly as stored; no axis is permuted.
+//! * Geometry: spacing per axis, origin, and the axis directions ([`RawVolume::direction`], unit
+//!   vectors in world space). The renderer keeps the volume box axis-aligned in its own frame and
+//!   turns the camera into that frame instead ([`crate::render::Domain::frame`]), so a rotated or
+//!   flipped volume appears where its file says it is. Shear cannot be rendered that way: the
+//!   nearest rotation is used and [`RawVolume::shear_deg`] reports what was dropped.
+//! * 64-bit integer samples are converted to `f64`; they are exact up to 2^53 and the volume
+//!   stores `f32` anyway.
+//! * Sizes are checked before anything is allocated ([`decode::check_size`]): a volume may hold
+//!   at most 2^31 − 1 samples and fit the memory limit [`ReadOptions::max_bytes`]; buffers grow
+//!   only with the bytes actually present in the file (a header that claims more than the file
+//!   holds fails with [`IoError::TooShort`], never with an out-of-memory abort).
 //! * The payload must have exactly the size the header implies; missing bytes are
 //!   [`IoError::TooShort`], extra bytes [`IoError::TooLong`] (extra bytes almost always mean the
-//!   header's type or sizes are wrong). NRRD `byte skip: -1` is the one way to ignore leading bytes.
+//!   header's type or sizes are wrong), unless a format defines trailing bytes as allowed.
+//! * Gzip streams are decompressed while they are read, never loaded twice.
 //! * Every error is one line that names the file, says what is wrong and what to do.
 
+pub mod dat;
+pub mod decode;
+pub mod mhd;
 pub mod nifti;
+pub mod npy;
 pub mod nrrd;
+pub mod raw;
+pub mod vtk;
+pub mod write;
+
+pub use decode::Elem;
+pub(crate) use decode::{MAX_DEFLATE_RATIO, check_size, decode, describe, read_exact_stream};
+pub use raw::RawSpec;
 
 use std::fmt;
-use std::io::{self, Read};
+use std::io;
 use std::path::Path;
 
 use crate::lattice::Lattice;
+use crate::volume::frame::{self, IDENTITY};
 use crate::volume::{Layout, Normalize, RawSamples, Volume, VolumeError};
 
 /// Largest sample count a file may declare (the [`Volume`] index limit).
@@ -54,7 +80,7 @@ pub enum IoError {
     },
     /// The extension names no supported format.
     #[error(
-        "{file}: unknown volume format {ext}; supported are .nrrd and .nhdr (NRRD), .nii and .nii.gz (NIfTI-1)"
+        "{file}: unknown volume format {ext}; bravais reads .nrrd/.nhdr, .nii/.nii.gz/.hdr, .vtk, .mhd/.mha, .dat, .npy/.npz, and headerless raw with --dims X,Y,Z --type T"
     )]
     UnknownFormat { file: String, ext: String },
     /// The header is not valid (`place` is a line and field, or a header field).
@@ -100,6 +126,23 @@ pub enum IoError {
         #[source]
         source: io::Error,
     },
+    /// The declared size would need more memory than the limit allows.
+    #[error(
+        "{file}: {what} need {need} bytes of memory, over the limit of {limit}; raise it with --max-memory or BRAVAIS_MAX_MEMORY (e.g. 16G), or crop the volume"
+    )]
+    MemoryLimit {
+        file: String,
+        what: String,
+        need: u64,
+        limit: u64,
+    },
+    /// A file could not be written.
+    #[error("{file}: cannot write: {source}; check the folder exists and is writable")]
+    Write {
+        file: String,
+        #[source]
+        source: io::Error,
+    },
     /// The samples were read but do not make a valid volume (e.g. NaN samples).
     #[error("{file}: {source}")]
     Volume {
@@ -122,35 +165,120 @@ impl IoError {
     }
 }
 
+/// How the readers read: the memory limit, and the layout of headerless raw files.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadOptions {
+    /// Most bytes the samples of one volume may take once decoded; checked against the header's
+    /// declared sizes before anything is allocated.
+    pub max_bytes: u64,
+    /// Read the file as headerless raw data with this layout, whatever its name.
+    pub raw: Option<RawSpec>,
+}
+
+impl Default for ReadOptions {
+    /// The memory limit from `BRAVAIS_MAX_MEMORY` when it is set and valid, else
+    /// [`default_memory_limit`].
+    fn default() -> Self {
+        let max_bytes = std::env::var("BRAVAIS_MAX_MEMORY")
+            .ok()
+            .and_then(|v| parse_bytes(&v).ok())
+            .unwrap_or_else(default_memory_limit);
+        ReadOptions {
+            max_bytes,
+            raw: None,
+        }
+    }
+}
+
+/// Half the machine's physical memory (`MemTotal` of `/proc/meminfo`), at least 1 GiB; 8 GiB
+/// where the total cannot be read.
+pub fn default_memory_limit() -> u64 {
+    let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+        m.lines()
+            .find_map(|l| l.strip_prefix("MemTotal:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+            .map(|kb| kb * 1024)
+    });
+    total.map_or(8 << 30, |t| (t / 2).max(1 << 30))
+}
+
+/// Parses a byte count: a plain number, or one with a `K`, `M`, `G` or `T` suffix (powers of
+/// 1024; an optional trailing `B` or `iB` is accepted), e.g. `512M`, `16G`, `1.5GiB`.
+pub fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let upper = t.to_ascii_uppercase();
+    let body = upper
+        .strip_suffix("IB")
+        .or_else(|| upper.strip_suffix('B'))
+        .unwrap_or(&upper);
+    let (num, mult) = match body.chars().last() {
+        Some('K') => (&body[..body.len() - 1], 1u64 << 10),
+        Some('M') => (&body[..body.len() - 1], 1 << 20),
+        Some('G') => (&body[..body.len() - 1], 1 << 30),
+        Some('T') => (&body[..body.len() - 1], 1 << 40),
+        _ => (body, 1),
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a byte count (expected e.g. 4G, 512M or 1000000)"))?;
+    if !(v.is_finite() && v > 0.0) || v * mult as f64 > u64::MAX as f64 {
+        return Err(format!("'{s}' is not a positive byte count"));
+    }
+    Ok((v * mult as f64) as u64)
+}
+
 /// How [`load`] turns samples into a [`Volume`].
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct LoadOptions {
     /// Mapping of raw values to `[0, 1]`.
     pub normalize: Normalize,
-    /// Storage scheme of the volume (irrelevant for CC, kept for symmetry with BCC/FCC).
-    pub layout: Layout,
+    /// Storage scheme of the volume in memory (irrelevant for CC); `None` takes the measured
+    /// default of the volume's lattice ([`Layout::default_for`]), whatever the file's scheme.
+    pub layout: Option<Layout>,
+    /// How the file is read.
+    pub read: ReadOptions,
 }
 
 /// A file format bravais reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
-    /// NRRD, attached (`.nrrd`) or detached header (`.nhdr`).
+    /// NRRD, attached (`.nrrd`) or detached header (`.nhdr`); CC, or BCC/FCC with bravais keys.
     Nrrd,
-    /// NIfTI-1 single file, plain (`.nii`) or gzip-compressed (`.nii.gz`).
+    /// NIfTI-1 or NIfTI-2: single file (`.nii`, `.nii.gz`) or header/image pair (`.hdr`, `.img`).
     Nifti,
+    /// Legacy VTK `STRUCTURED_POINTS` (`.vtk`).
+    Vtk,
+    /// MetaImage (`.mhd` with a data file, `.mha` attached).
+    MetaImage,
+    /// Voreen / Inviwo `.dat` header with a raw data file.
+    Dat,
+    /// numpy `.npy` or `.npz` (the first array, or the only one).
+    Npy,
+    /// Headerless raw samples described by a [`RawSpec`].
+    Raw,
 }
 
 impl Format {
-    /// The format implied by the file name's extension (case-insensitive).
+    /// The format implied by the file name's extension (case-insensitive); `.raw` is
+    /// headerless raw, which needs a [`RawSpec`].
     pub fn from_path(path: &Path) -> Option<Format> {
         let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
-        if name.ends_with(".nrrd") || name.ends_with(".nhdr") {
-            Some(Format::Nrrd)
-        } else if name.ends_with(".nii") || name.ends_with(".nii.gz") {
-            Some(Format::Nifti)
-        } else {
-            None
-        }
+        let name = name
+            .strip_suffix(".gz")
+            .filter(|n| n.ends_with(".nii") || n.ends_with(".hdr") || n.ends_with(".img"))
+            .unwrap_or(&name);
+        let ext = name.rsplit_once('.')?.1;
+        Some(match ext {
+            "nrrd" | "nhdr" => Format::Nrrd,
+            "nii" | "hdr" | "img" => Format::Nifti,
+            "vtk" => Format::Vtk,
+            "mhd" | "mha" => Format::MetaImage,
+            "dat" => Format::Dat,
+            "npy" | "npz" => Format::Npy,
+            "raw" => Format::Raw,
+            _ => return None,
+        })
     }
 }
 
@@ -158,36 +286,83 @@ impl fmt::Display for Format {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
             Format::Nrrd => "NRRD",
-            Format::Nifti => "NIfTI-1",
+            Format::Nifti => "NIfTI",
+            Format::Vtk => "legacy VTK",
+            Format::MetaImage => "MetaImage",
+            Format::Dat => "Voreen/Inviwo .dat",
+            Format::Npy => "numpy",
+            Format::Raw => "headerless raw",
         })
     }
 }
 
-/// A CC volume as stored in a file: samples in file order (x fastest) and axis-aligned geometry.
+/// A volume as stored in a file: samples in file order and the geometry the file declares.
 #[derive(Clone, Debug)]
 pub struct RawVolume {
-    /// Samples per axis.
+    /// The lattice (CC unless a bravais NRRD says otherwise).
+    pub lattice: Lattice,
+    /// How the cosets are ordered in [`RawVolume::samples`] (CC: irrelevant).
+    pub layout: Layout,
+    /// Samples per axis (per coset for BCC/FCC).
     pub dims: [usize; 3],
-    /// Sample spacing per axis (positive, finite).
+    /// Sample spacing per axis (positive, finite); the coset spacing for BCC/FCC.
     pub spacing: [f64; 3],
-    /// World position of sample (0, 0, 0).
+    /// World position of sample (0, 0, 0) of coset 0.
     pub origin: [f64; 3],
+    /// `direction[a]` is the world-space unit vector of file axis `a` ([`IDENTITY`] when the
+    /// format stores none). Not necessarily orthogonal (sheared files).
+    pub direction: [[f64; 3]; 3],
     /// The samples, x fastest, after any rescale the format defines (NIfTI `scl_slope`).
     pub samples: RawSamples,
 }
 
 impl RawVolume {
-    /// Builds the CC [`Volume`]; `file` names the source in errors.
+    /// A CC volume with axis-aligned geometry.
+    pub fn cc(dims: [usize; 3], spacing: [f64; 3], origin: [f64; 3], samples: RawSamples) -> Self {
+        RawVolume {
+            lattice: Lattice::Cc,
+            layout: Layout::Separate,
+            dims,
+            spacing,
+            origin,
+            direction: IDENTITY,
+            samples,
+        }
+    }
+
+    /// The rotation (or rotation with reflection) the renderer uses for [`RawVolume::direction`]:
+    /// the orthogonal matrix nearest to it (polar decomposition), as rows of world-space axis
+    /// vectors.
+    pub fn frame(&self) -> [[f64; 3]; 3] {
+        frame::nearest_orthogonal(self.direction)
+    }
+
+    /// How far [`RawVolume::direction`] is from orthogonal: the largest deviation from 90° between
+    /// two axes, in degrees (0 for every unsheared file).
+    pub fn shear_deg(&self) -> f64 {
+        frame::shear_deg(self.direction)
+    }
+
+    /// Builds the [`Volume`]; `file` names the source in errors.
     pub fn into_volume(self, file: &Path, opts: &LoadOptions) -> Result<Volume, IoError> {
+        let frame = self.frame();
+        let layout = opts.layout.unwrap_or(Layout::default_for(self.lattice));
+        let samples = match self.layout {
+            Layout::Interleaved if self.lattice != Lattice::Cc => {
+                self.samples.deinterleaved(self.lattice.cosets())
+            }
+            _ => self.samples,
+        };
         Volume::new(
-            Lattice::Cc,
+            self.lattice,
             self.dims,
             self.spacing,
             self.origin,
-            opts.layout,
-            &self.samples,
+            layout,
+            &samples,
             opts.normalize,
         )
+        .map(|v| v.with_frame(frame))
         .map_err(|source| IoError::Volume {
             file: file.display().to_string(),
             source,
@@ -195,16 +370,29 @@ impl RawVolume {
     }
 }
 
-/// Reads a volume file (format from the extension) into a CC [`Volume`].
+/// Reads a volume file into a [`Volume`].
 pub fn load(path: &Path, opts: &LoadOptions) -> Result<Volume, IoError> {
-    load_raw(path)?.into_volume(path, opts)
+    load_raw(path, &opts.read)?.into_volume(path, opts)
 }
 
-/// Reads a volume file (format from the extension) without normalising it.
-pub fn load_raw(path: &Path) -> Result<RawVolume, IoError> {
+/// Reads a volume file without normalising it: the format from [`ReadOptions::raw`] (headerless
+/// raw) or else from the file name.
+pub fn load_raw(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
+    if let Some(spec) = &opts.raw {
+        return raw::read(path, spec, opts);
+    }
     match Format::from_path(path) {
-        Some(Format::Nrrd) => nrrd::read(path),
-        Some(Format::Nifti) => nifti::read(path),
+        Some(Format::Nrrd) => nrrd::read(path, opts),
+        Some(Format::Nifti) => nifti::read(path, opts),
+        Some(Format::Vtk) => vtk::read(path, opts),
+        Some(Format::MetaImage) => mhd::read(path, opts),
+        Some(Format::Dat) => dat::read(path, opts),
+        Some(Format::Npy) => npy::read(path, opts),
+        Some(Format::Raw) => Err(IoError::Unsupported {
+            file: path.display().to_string(),
+            feature: "headerless raw data without a description".into(),
+            hint: "give its layout: --dims X,Y,Z --type u8|i8|u16|i16|u32|i32|f32|f64 [--endian little|big]".into(),
+        }),
         None => Err(IoError::UnknownFormat {
             file: path.display().to_string(),
             ext: match path.extension() {
@@ -214,153 +402,6 @@ pub fn load_raw(path: &Path) -> Result<RawVolume, IoError> {
         }),
     }
 }
-
-// ---------------------------------------------------------------------------------------------
-// Shared helpers for the readers.
-
-/// Sample element types as they occur in files (64-bit integers are converted to `f64`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Elem {
-    U8,
-    I8,
-    U16,
-    I16,
-    U32,
-    I32,
-    U64,
-    I64,
-    F32,
-    F64,
-}
-
-impl Elem {
-    pub(crate) fn size(self) -> usize {
-        match self {
-            Elem::U8 | Elem::I8 => 1,
-            Elem::U16 | Elem::I16 => 2,
-            Elem::U32 | Elem::I32 | Elem::F32 => 4,
-            Elem::U64 | Elem::I64 | Elem::F64 => 8,
-        }
-    }
-
-    pub(crate) fn name(self) -> &'static str {
-        match self {
-            Elem::U8 => "u8",
-            Elem::I8 => "i8",
-            Elem::U16 => "u16",
-            Elem::I16 => "i16",
-            Elem::U32 => "u32",
-            Elem::I32 => "i32",
-            Elem::U64 => "u64",
-            Elem::I64 => "i64",
-            Elem::F32 => "f32",
-            Elem::F64 => "f64",
-        }
-    }
-}
-
-/// Decodes `bytes` (a whole number of elements) into samples.
-pub(crate) fn decode(bytes: &[u8], elem: Elem, big_endian: bool) -> RawSamples {
-    macro_rules! conv {
-        ($t:ty, $n:literal) => {
-            bytes
-                .chunks_exact($n)
-                .map(|c| {
-                    let mut a = [0u8; $n];
-                    a.copy_from_slice(c);
-                    if big_endian {
-                        <$t>::from_be_bytes(a)
-                    } else {
-                        <$t>::from_le_bytes(a)
-                    }
-                })
-                .collect::<Vec<$t>>()
-        };
-    }
-    match elem {
-        Elem::U8 => RawSamples::U8(bytes.to_vec()),
-        Elem::I8 => RawSamples::I8(bytes.iter().map(|&b| b as i8).collect()),
-        Elem::U16 => RawSamples::U16(conv!(u16, 2)),
-        Elem::I16 => RawSamples::I16(conv!(i16, 2)),
-        Elem::U32 => RawSamples::U32(conv!(u32, 4)),
-        Elem::I32 => RawSamples::I32(conv!(i32, 4)),
-        Elem::U64 => RawSamples::F64(conv!(u64, 8).into_iter().map(|v| v as f64).collect()),
-        Elem::I64 => RawSamples::F64(conv!(i64, 8).into_iter().map(|v| v as f64).collect()),
-        Elem::F32 => RawSamples::F32(conv!(f32, 4)),
-        Elem::F64 => RawSamples::F64(conv!(f64, 8)),
-    }
-}
-
-/// Product of `sizes` as a sample count, refusing more than [`MAX_SAMPLES`].
-pub(crate) fn sample_count(file: &Path, sizes: &[u64], hint: &str) -> Result<u64, IoError> {
-    let total = sizes.iter().try_fold(1u64, |a, &s| a.checked_mul(s));
-    match total {
-        Some(t) if t <= MAX_SAMPLES => Ok(t),
-        _ => Err(IoError::Unsupported {
-            file: file.display().to_string(),
-            feature: format!(
-                "sizes {} make {} samples, more than the {MAX_SAMPLES} bravais can hold",
-                sizes
-                    .iter()
-                    .map(|s| s.to_string())
-                    .collect::<Vec<_>>()
-                    .join("×"),
-                total.map_or_else(|| "over 2^64".to_string(), |t| t.to_string())
-            ),
-            hint: hint.to_string(),
-        }),
-    }
-}
-
-/// A description like `103×94×161 u16 samples` for size errors.
-pub(crate) fn describe(dims: &[u64], elem: Elem) -> String {
-    format!(
-        "{} {} samples",
-        dims.iter()
-            .map(|s| s.to_string())
-            .collect::<Vec<_>>()
-            .join("×"),
-        elem.name()
-    )
-}
-
-/// Reads exactly `need` bytes from a decompressing reader, then checks that the stream ends.
-/// `cap_hint` bounds the initial allocation (the buffer grows only with bytes actually read).
-pub(crate) fn read_exact_stream<R: Read>(
-    mut r: R,
-    need: u64,
-    cap_hint: u64,
-    file: &str,
-    what: &str,
-    gzip: bool,
-) -> Result<Vec<u8>, IoError> {
-    let err = |source| IoError::stream(file, gzip, source);
-    let cap = need.min(cap_hint).min(MAX_SAMPLES * 8);
-    let mut buf = Vec::with_capacity(usize::try_from(cap).unwrap_or(0));
-    (&mut r).take(need).read_to_end(&mut buf).map_err(err)?;
-    let got = buf.len() as u64;
-    if got < need {
-        return Err(IoError::TooShort {
-            file: file.to_string(),
-            what: what.to_string(),
-            expected: need,
-            got,
-        });
-    }
-    let extra = io::copy(&mut r, &mut io::sink()).map_err(err)?;
-    if extra > 0 {
-        return Err(IoError::TooLong {
-            file: file.to_string(),
-            what: what.to_string(),
-            expected: need,
-            got: need.saturating_add(extra),
-        });
-    }
-    Ok(buf)
-}
-
-/// Largest expansion factor of deflate (about 1032:1); bounds what a gzip file can hold.
-pub(crate) const MAX_DEFLATE_RATIO: u64 = 1032;
 
 #[cfg(test)]
 mod tests {
@@ -375,16 +416,33 @@ mod tests {
             Format::from_path(Path::new("b.Nii.Gz")),
             Some(Format::Nifti)
         );
-        assert_eq!(Format::from_path(Path::new("b.raw")), None);
+        assert_eq!(
+            Format::from_path(Path::new("b.hdr.gz")),
+            Some(Format::Nifti)
+        );
+        assert_eq!(Format::from_path(Path::new("b.VTK")), Some(Format::Vtk));
+        assert_eq!(
+            Format::from_path(Path::new("b.mha")),
+            Some(Format::MetaImage)
+        );
+        assert_eq!(Format::from_path(Path::new("b.npz")), Some(Format::Npy));
+        assert_eq!(Format::from_path(Path::new("b.dat")), Some(Format::Dat));
+        assert_eq!(Format::from_path(Path::new("b.raw")), Some(Format::Raw));
         assert_eq!(Format::from_path(Path::new("b.gz")), None);
-        let e = load(Path::new("dir/volume.vtk"), &LoadOptions::default()).unwrap_err();
+        assert_eq!(Format::from_path(Path::new("b.vtk.gz")), None);
+        let e = load(Path::new("dir/volume.tif"), &LoadOptions::default()).unwrap_err();
         let m = e.to_string();
         assert!(matches!(e, IoError::UnknownFormat { .. }));
         assert!(
-            m.starts_with("dir/volume.vtk: unknown volume format '.vtk'"),
+            m.starts_with("dir/volume.tif: unknown volume format '.tif'"),
             "{m}"
         );
-        assert!(m.contains(".nrrd") && m.contains(".nii.gz"), "{m}");
+        let e = load(Path::new("dir/v.raw"), &LoadOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("--dims X,Y,Z --type"), "{e}");
+        assert!(
+            m.contains(".nrrd") && m.contains(".nii.gz") && m.contains(".npz"),
+            "{m}"
+        );
         let e = load(Path::new("noext"), &LoadOptions::default()).unwrap_err();
         assert!(e.to_string().contains("no extension"), "{e}");
     }
@@ -398,30 +456,5 @@ mod tests {
                 .starts_with("/nonexistent/x.nii.gz: cannot open"),
             "{e}"
         );
-    }
-
-    #[test]
-    fn decode_endianness() {
-        let b = [0x01, 0x02, 0x03, 0x04];
-        match decode(&b, Elem::U16, true) {
-            RawSamples::U16(v) => assert_eq!(v, vec![0x0102, 0x0304]),
-            _ => panic!(),
-        }
-        match decode(&b, Elem::U16, false) {
-            RawSamples::U16(v) => assert_eq!(v, vec![0x0201, 0x0403]),
-            _ => panic!(),
-        }
-        match decode(&(-3i64).to_be_bytes(), Elem::I64, true) {
-            RawSamples::F64(v) => assert_eq!(v, vec![-3.0]),
-            _ => panic!(),
-        }
-    }
-
-    #[test]
-    fn absurd_sizes_are_refused() {
-        let p = Path::new("h.nhdr");
-        assert!(sample_count(p, &[1 << 40, 1 << 40, 1 << 40], "x").is_err());
-        assert!(sample_count(p, &[2048, 2048, 1024], "x").is_err());
-        assert_eq!(sample_count(p, &[2, 3, 4], "x").unwrap(), 24);
     }
 }

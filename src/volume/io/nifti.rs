@@ -30,7 +30,8 @@ use std::path::Path;
 use flate2::read::MultiGzDecoder;
 
 use super::{
-    Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, decode, describe, read_exact_stream, sample_count,
+    Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
+    read_exact_stream,
 };
 
 /// Size of the NIfTI-1 header.
@@ -39,7 +40,7 @@ const HEADER_BYTES: usize = 348;
 const MIN_VOX_OFFSET: u64 = 352;
 
 /// Reads a NIfTI-1 file; `.gz` names are decompressed.
-pub fn read(path: &Path) -> Result<RawVolume, IoError> {
+pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
     let file = path.display().to_string();
     let f = File::open(path).map_err(|source| IoError::Open {
         file: file.clone(),
@@ -63,9 +64,10 @@ pub fn read(path: &Path) -> Result<RawVolume, IoError> {
             &file,
             len.saturating_mul(MAX_DEFLATE_RATIO),
             true,
+            opts,
         )
     } else {
-        read_from(r, &file, len, false)
+        read_from(r, &file, len, false, opts)
     }
 }
 
@@ -101,7 +103,13 @@ impl Hdr<'_> {
 
 /// Reads header and data from a stream. `max_len` bounds what the stream can hold (the file
 /// size, or the gzip expansion limit) and so the first allocation.
-fn read_from<R: Read>(mut r: R, file: &str, max_len: u64, gz: bool) -> Result<RawVolume, IoError> {
+fn read_from<R: Read>(
+    mut r: R,
+    file: &str,
+    max_len: u64,
+    gz: bool,
+    opts: &ReadOptions,
+) -> Result<RawVolume, IoError> {
     let stream_err = |source| IoError::stream(file, gz, source);
     let bad = |field: &str, reason: String| IoError::Malformed {
         file: file.to_string(),
@@ -308,9 +316,11 @@ fn read_from<R: Read>(mut r: R, file: &str, max_len: u64, gz: bool) -> Result<Ra
         ));
     }
 
-    let count = sample_count(
+    let count = check_size(
         Path::new(file),
         &sizes,
+        elem,
+        opts,
         "crop or downsample the volume before loading it",
     )?;
     let need = count * elem.size() as u64;
@@ -359,12 +369,12 @@ fn read_from<R: Read>(mut r: R, file: &str, max_len: u64, gz: bool) -> Result<Ra
     if let Some((s, i)) = scale {
         samples = samples.rescaled(s, i);
     }
-    Ok(RawVolume {
-        dims: sizes.map(|d| d as usize),
+    Ok(RawVolume::cc(
+        sizes.map(|d| d as usize),
         spacing,
         origin,
         samples,
-    })
+    ))
 }
 
 #[cfg(test)]
@@ -487,7 +497,7 @@ mod tests {
     }
 
     fn err(p: &Path) -> String {
-        match read(p) {
+        match read(p, &ReadOptions::default()) {
             Ok(_) => panic!("{} read without error", p.display()),
             Err(e) => {
                 let m = e.to_string();
@@ -545,7 +555,8 @@ mod tests {
                         ..Spec::default()
                     };
                     let p = s.write(d.path(), name, &bytes);
-                    let v = read(&p).unwrap_or_else(|e| panic!("{code} {big} {name}: {e}"));
+                    let v = read(&p, &ReadOptions::default())
+                        .unwrap_or_else(|e| panic!("{code} {big} {name}: {e}"));
                     assert_eq!(v.dims, [2, 3, 2]);
                     assert_eq!(values(&v.samples), want, "{code} {big} {name}");
                     assert_eq!(v.samples.voxel_type(), vt);
@@ -573,7 +584,7 @@ mod tests {
             ..Spec::default()
         };
         let p = s.write(d.path(), "g.nii.gz", &bytes);
-        let v = read(&p).unwrap();
+        let v = read(&p, &ReadOptions::default()).unwrap();
         assert_eq!(v.spacing, [0.5, 2.0, 3.0]);
         assert_eq!(v.origin, [1.0, 2.0, 3.0]);
         let (raw, _, _) = typed(4, true);
@@ -588,7 +599,10 @@ mod tests {
             ..s.clone()
         }
         .write(d.path(), "s.nii", &bytes);
-        assert_eq!(read(&p).unwrap().origin, [-90.0, -126.0, -72.0]);
+        assert_eq!(
+            read(&p, &ReadOptions::default()).unwrap().origin,
+            [-90.0, -126.0, -72.0]
+        );
         // neither: origin 0; slope 0 and slope 1/inter 0 are identity (type kept).
         for (slope, inter) in [(0.0f32, 5.0f32), (1.0, 0.0), (f32::NAN, 3.0)] {
             let p = Spec {
@@ -599,7 +613,7 @@ mod tests {
                 ..s.clone()
             }
             .write(d.path(), "n.nii", &bytes);
-            let v = read(&p).unwrap();
+            let v = read(&p, &ReadOptions::default()).unwrap();
             assert_eq!(v.origin, [0.0; 3]);
             assert_eq!(v.samples.voxel_type(), VoxelType::I16);
             assert_eq!(values(&v.samples), raw);
@@ -614,7 +628,10 @@ mod tests {
             ..Spec::default()
         }
         .write(d.path(), "e.nii", &data);
-        assert_eq!(values(&read(&p).unwrap().samples), raw8);
+        assert_eq!(
+            values(&read(&p, &ReadOptions::default()).unwrap().samples),
+            raw8
+        );
         // load() builds a CC volume
         let v = load(&p, &LoadOptions::default()).unwrap();
         assert_eq!(v.dims(), [2, 3, 2]);
@@ -828,7 +845,7 @@ mod tests {
 
         #[test]
         fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..800)) {
-            let _ = read_from(&bytes[..], "random.nii", bytes.len() as u64, false);
+            let _ = read_from(&bytes[..], "random.nii", bytes.len() as u64, false, &ReadOptions::default());
         }
 
         #[test]
@@ -842,7 +859,7 @@ mod tests {
                 b[pos] = byte;
             }
             b.extend(std::iter::repeat_n(3u8, 24 + extra));
-            let _ = read_from(&b[..], "mutated.nii", b.len() as u64, false);
+            let _ = read_from(&b[..], "mutated.nii", b.len() as u64, false, &ReadOptions::default());
         }
     }
 }

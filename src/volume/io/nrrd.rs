@@ -35,8 +35,8 @@ use std::path::{Path, PathBuf};
 use flate2::read::MultiGzDecoder;
 
 use super::{
-    Elem, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, decode, describe, read_exact_stream,
-    sample_count,
+    Elem, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode,
+    describe, read_exact_stream,
 };
 use crate::volume::RawSamples;
 
@@ -76,7 +76,7 @@ struct Field {
 }
 
 /// Reads a NRRD file (`.nrrd` with attached or detached data, or a `.nhdr` detached header).
-pub fn read(path: &Path) -> Result<RawVolume, IoError> {
+pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
     let hfile = path.display().to_string();
     let f = File::open(path).map_err(|source| IoError::Open {
         file: hfile.clone(),
@@ -89,6 +89,7 @@ pub fn read(path: &Path) -> Result<RawVolume, IoError> {
         path,
         file: &hfile,
         fields,
+        opts,
     };
     p.finish(list, data_offset)
 }
@@ -428,6 +429,7 @@ struct Parser<'a> {
     path: &'a Path,
     file: &'a str,
     fields: Vec<Field>,
+    opts: &'a ReadOptions,
 }
 
 impl Parser<'_> {
@@ -550,9 +552,11 @@ impl Parser<'_> {
                  (extract one with `unu slice -a 0 -p 0`)",
             ));
         };
-        let total = sample_count(
+        let total = check_size(
             self.path,
             &sizes,
+            elem,
+            self.opts,
             "crop or downsample the volume (e.g. `unu resample`)",
         )?;
 
@@ -663,12 +667,7 @@ impl Parser<'_> {
             Payload::Samples(s) => s,
         };
         let dims = dims_kept.map(|d| d as usize);
-        Ok(RawVolume {
-            dims,
-            spacing,
-            origin,
-            samples,
-        })
+        Ok(RawVolume::cc(dims, spacing, origin, samples))
     }
 
     /// Spacing and origin of the kept axes.
@@ -1181,7 +1180,7 @@ mod tests {
     }
 
     fn err(p: &Path) -> String {
-        match read(p) {
+        match read(p, &ReadOptions::default()) {
             Ok(_) => panic!("{} read without error", p.display()),
             Err(e) => {
                 let m = e.to_string();
@@ -1284,7 +1283,8 @@ mod tests {
                         "type: {ty}\ndimension: 3\nsizes: 2 2 2\nendian: {endian}\nencoding: {enc}"
                     );
                     let p = attached(d.path(), "t.nrrd", &fields, &data);
-                    let v = read(&p).unwrap_or_else(|e| panic!("{ty} {enc} {endian}: {e}"));
+                    let v = read(&p, &ReadOptions::default())
+                        .unwrap_or_else(|e| panic!("{ty} {enc} {endian}: {e}"));
                     assert_eq!(v.dims, [2, 2, 2]);
                     assert_eq!(v.spacing, [1.0; 3]);
                     assert_eq!(v.origin, [0.0; 3]);
@@ -1297,7 +1297,7 @@ mod tests {
                         format!("NRRD0005\n{fields}\ndata file: t.data\n").as_bytes(),
                     );
                     assert_eq!(
-                        values(&read(&h).unwrap().samples),
+                        values(&read(&h, &ReadOptions::default()).unwrap().samples),
                         want,
                         "{ty} {enc} detached"
                     );
@@ -1327,7 +1327,7 @@ mod tests {
             b"1 -2\n3,  4\n",
         );
         assert_eq!(
-            values(&read(&p).unwrap().samples),
+            values(&read(&p, &ReadOptions::default()).unwrap().samples),
             vec![1.0, -2.0, 3.0, 4.0]
         );
         let p = attached(
@@ -1336,7 +1336,10 @@ mod tests {
             "type: float\ndimension: 3\nsizes: 3 1 1\nencoding: text",
             b"1.5 2e3 -0.25",
         );
-        assert_eq!(values(&read(&p).unwrap().samples), vec![1.5, 2000.0, -0.25]);
+        assert_eq!(
+            values(&read(&p, &ReadOptions::default()).unwrap().samples),
+            vec![1.5, 2000.0, -0.25]
+        );
         let p = attached(
             d.path(),
             "s.nrrd",
@@ -1392,14 +1395,20 @@ mod tests {
             "p.nhdr",
             format!("{base}encoding: raw\ndata file: slices/s%03d.raw 1 3 1\n").as_bytes(),
         );
-        assert_eq!(values(&read(&h).unwrap().samples), want);
+        assert_eq!(
+            values(&read(&h, &ReadOptions::default()).unwrap().samples),
+            want
+        );
         // Counting down, gzip, explicit subdim 2.
         let h = write(
             d.path(),
             "q.nhdr",
             format!("{base}encoding: gzip\ndatafile: slices/g%d.raw.gz 5 1 -2 2\n").as_bytes(),
         );
-        assert_eq!(values(&read(&h).unwrap().samples), want);
+        assert_eq!(
+            values(&read(&h, &ReadOptions::default()).unwrap().samples),
+            want
+        );
         // LIST form, names on the following lines; an absolute name too.
         let abs = sub.join("s003.raw");
         let h = write(
@@ -1411,7 +1420,10 @@ mod tests {
             )
             .as_bytes(),
         );
-        assert_eq!(values(&read(&h).unwrap().samples), want);
+        assert_eq!(
+            values(&read(&h, &ReadOptions::default()).unwrap().samples),
+            want
+        );
         // LIST with subdim 3: one file holding everything.
         let all: Vec<u8> = (0..3).flat_map(slice).collect();
         write(&sub, "all.raw", &all);
@@ -1420,7 +1432,10 @@ mod tests {
             "l3.nhdr",
             format!("{base}encoding: raw\ndata file: LIST 3\nslices/all.raw\n").as_bytes(),
         );
-        assert_eq!(values(&read(&h).unwrap().samples), want);
+        assert_eq!(
+            values(&read(&h, &ReadOptions::default()).unwrap().samples),
+            want
+        );
         // Wrong counts and missing files are errors naming the file.
         let h = write(
             d.path(),
@@ -1511,7 +1526,10 @@ mod tests {
             format!("{base}encoding: raw\nline skip: 2\nbyte skip: 2\ndata file: a.raw\n")
                 .as_bytes(),
         );
-        assert_eq!(values(&read(&h).unwrap().samples), vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(
+            values(&read(&h, &ReadOptions::default()).unwrap().samples),
+            vec![1.0, 2.0, 3.0, 4.0]
+        );
         // byte skip -1: the data are the last bytes
         write(
             d.path(),
@@ -1523,7 +1541,10 @@ mod tests {
             "b.nhdr",
             format!("{base}encoding: raw\nbyte skip: -1\ndata file: b.raw\n").as_bytes(),
         );
-        assert_eq!(values(&read(&h).unwrap().samples), vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(
+            values(&read(&h, &ReadOptions::default()).unwrap().samples),
+            vec![1.0, 2.0, 3.0, 4.0]
+        );
         // gzip: the line skip is in the file, the byte skip in the decompressed stream
         let mut c = b"text line\n".to_vec();
         c.extend(gz(b"SKIP\x01\x02\x03\x04"));
@@ -1534,7 +1555,10 @@ mod tests {
             format!("{base}encoding: gzip\nlineskip: 1\nbyteskip: 4\ndatafile: c.raw.gz\n")
                 .as_bytes(),
         );
-        assert_eq!(values(&read(&h).unwrap().samples), vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(
+            values(&read(&h, &ReadOptions::default()).unwrap().samples),
+            vec![1.0, 2.0, 3.0, 4.0]
+        );
         // attached with byte skip
         let p = attached(
             d.path(),
@@ -1542,7 +1566,10 @@ mod tests {
             &format!("{}encoding: raw\nbyte skip: 3", &base[9..]),
             b"abc\x01\x02\x03\x04",
         );
-        assert_eq!(values(&read(&p).unwrap().samples), vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(
+            values(&read(&p, &ReadOptions::default()).unwrap().samples),
+            vec![1.0, 2.0, 3.0, 4.0]
+        );
         // errors
         let h = write(
             d.path(),
@@ -1582,13 +1609,14 @@ mod tests {
                 &data,
             )
         };
-        let v = read(&with("s.nrrd", "dimension: 3\nspacings: 0.5 -2 nan")).unwrap();
+        let o = ReadOptions::default();
+        let v = read(&with("s.nrrd", "dimension: 3\nspacings: 0.5 -2 nan"), &o).unwrap();
         assert_eq!(v.spacing, [0.5, 2.0, 1.0]);
         // Rotated directions: spacing is each vector's length, the rotation is ignored.
         let v = read(&with(
             "r.nrrd",
             "dimension: 3\nspace: right-anterior-superior\nspace directions: (0,0.6,0.8) ( -3 , 0 , 0 ) (0,0,1.5)\nspace origin: (1.5,-2,nan)",
-        ))
+        ), &o)
         .unwrap();
         assert!((v.spacing[0] - 1.0).abs() < 1e-12);
         assert_eq!(&v.spacing[1..], &[3.0, 1.5]);
@@ -1600,7 +1628,7 @@ mod tests {
             "type: uchar\ndimension: 4\nsizes: 1 2 2 2\nencoding: raw\nspace dimension: 3\nspace directions: none (2,0,0) (0,2,0) (0,0,2)\nspace origin: (10,20,30)",
             &data,
         );
-        let v = read(&p).unwrap();
+        let v = read(&p, &ReadOptions::default()).unwrap();
         assert_eq!(
             (v.dims, v.spacing, v.origin),
             ([2, 2, 2], [2.0; 3], [10.0, 20.0, 30.0])
@@ -1612,7 +1640,10 @@ mod tests {
             "type: uchar\ndimension: 4\nsizes: 2 2 2 1\nencoding: raw\nspacings: 3 4 5 nan",
             &data,
         );
-        assert_eq!(read(&p).unwrap().spacing, [3.0, 4.0, 5.0]);
+        assert_eq!(
+            read(&p, &ReadOptions::default()).unwrap().spacing,
+            [3.0, 4.0, 5.0]
+        );
         // Errors.
         assert!(
             err(&with("b1.nrrd", "dimension: 3\nspacings: 1 0 1")).contains("finite and non-zero")
@@ -1863,7 +1894,10 @@ mod tests {
             "crlf.nrrd",
             b"NRRD0004\r\ntype: uchar\r\ndimension: 3\r\nsizes: 1 1 2\r\nencoding: raw\r\n\r\n\x05\x06",
         );
-        assert_eq!(values(&read(&p).unwrap().samples), vec![5.0, 6.0]);
+        assert_eq!(
+            values(&read(&p, &ReadOptions::default()).unwrap().samples),
+            vec![5.0, 6.0]
+        );
     }
 
     const VALID: &str = "NRRD0004\ntype: short\ndimension: 3\nsizes: 2 3 2\nspace: RAS\nspace directions: (1,0,0) (0,2,0) (0,0,3)\nspace origin: (1,2,3)\nendian: big\nencoding: raw\nbyte skip: 0\n\n";
@@ -1877,7 +1911,7 @@ mod tests {
             let mut b = if magic { b"NRRD0004\n".to_vec() } else { Vec::new() };
             b.extend(bytes);
             let p = write(d.path(), "r.nrrd", &b);
-            let _ = read(&p);
+            let _ = read(&p, &ReadOptions::default());
         }
 
         #[test]
@@ -1897,7 +1931,7 @@ mod tests {
             }
             h.extend(std::iter::repeat_n(7u8, 24 + extra));
             let p = write(d.path(), "m.nrrd", &h);
-            let _ = read(&p);
+            let _ = read(&p, &ReadOptions::default());
             let _ = load(&p, &LoadOptions::default());
         }
     }

@@ -1,0 +1,264 @@
+//! Voxel decoding and size checks shared by every reader.
+//!
+//! Each reader parses its own header, then hands the element type, byte order and sizes to the
+//! helpers here: [`check_size`] refuses a declared size over the index limit ([`MAX_SAMPLES`])
+//! or over the memory limit ([`ReadOptions::max_bytes`]) *before* anything is allocated;
+//! [`read_exact_stream`] reads exactly the payload (growing its buffer only with bytes actually
+//! read, so a lying header cannot make it allocate) and checks that nothing follows; [`decode`]
+//! turns the bytes into [`RawSamples`] in either byte order.
+
+use std::io::{self, Read};
+use std::path::Path;
+
+use super::{IoError, MAX_SAMPLES, ReadOptions};
+use crate::volume::RawSamples;
+
+/// Sample element types as they occur in files (64-bit integers are converted to `f64`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Elem {
+    U8,
+    I8,
+    U16,
+    I16,
+    U32,
+    I32,
+    U64,
+    I64,
+    F32,
+    F64,
+}
+
+impl Elem {
+    /// Bytes per element in the file.
+    pub fn size(self) -> usize {
+        match self {
+            Elem::U8 | Elem::I8 => 1,
+            Elem::U16 | Elem::I16 => 2,
+            Elem::U32 | Elem::I32 | Elem::F32 => 4,
+            Elem::U64 | Elem::I64 | Elem::F64 => 8,
+        }
+    }
+
+    /// The short name (`u8`, `i16`, `f32`, …) used in messages and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Elem::U8 => "u8",
+            Elem::I8 => "i8",
+            Elem::U16 => "u16",
+            Elem::I16 => "i16",
+            Elem::U32 => "u32",
+            Elem::I32 => "i32",
+            Elem::U64 => "u64",
+            Elem::I64 => "i64",
+            Elem::F32 => "f32",
+            Elem::F64 => "f64",
+        }
+    }
+}
+
+/// Decodes `bytes` (a whole number of elements) into samples.
+pub(crate) fn decode(bytes: &[u8], elem: Elem, big_endian: bool) -> RawSamples {
+    macro_rules! conv {
+        ($t:ty, $n:literal) => {
+            bytes
+                .chunks_exact($n)
+                .map(|c| {
+                    let mut a = [0u8; $n];
+                    a.copy_from_slice(c);
+                    if big_endian {
+                        <$t>::from_be_bytes(a)
+                    } else {
+                        <$t>::from_le_bytes(a)
+                    }
+                })
+                .collect::<Vec<$t>>()
+        };
+    }
+    match elem {
+        Elem::U8 => RawSamples::U8(bytes.to_vec()),
+        Elem::I8 => RawSamples::I8(bytes.iter().map(|&b| b as i8).collect()),
+        Elem::U16 => RawSamples::U16(conv!(u16, 2)),
+        Elem::I16 => RawSamples::I16(conv!(i16, 2)),
+        Elem::U32 => RawSamples::U32(conv!(u32, 4)),
+        Elem::I32 => RawSamples::I32(conv!(i32, 4)),
+        Elem::U64 => RawSamples::F64(conv!(u64, 8).into_iter().map(|v| v as f64).collect()),
+        Elem::I64 => RawSamples::F64(conv!(i64, 8).into_iter().map(|v| v as f64).collect()),
+        Elem::F32 => RawSamples::F32(conv!(f32, 4)),
+        Elem::F64 => RawSamples::F64(conv!(f64, 8)),
+    }
+}
+
+/// Product of `sizes` as a sample count, refusing more than [`MAX_SAMPLES`].
+pub(crate) fn sample_count(file: &Path, sizes: &[u64], hint: &str) -> Result<u64, IoError> {
+    let total = sizes.iter().try_fold(1u64, |a, &s| a.checked_mul(s));
+    match total {
+        Some(t) if t <= MAX_SAMPLES => Ok(t),
+        _ => Err(IoError::Unsupported {
+            file: file.display().to_string(),
+            feature: format!(
+                "sizes {} make {} samples, more than the {MAX_SAMPLES} bravais can hold",
+                sizes
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect::<Vec<_>>()
+                    .join("×"),
+                total.map_or_else(|| "over 2^64".to_string(), |t| t.to_string())
+            ),
+            hint: hint.to_string(),
+        }),
+    }
+}
+
+/// A description like `103×94×161 u16 samples` for size errors.
+pub(crate) fn describe(dims: &[u64], elem: Elem) -> String {
+    format!(
+        "{} {} samples",
+        dims.iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join("×"),
+        elem.name()
+    )
+}
+
+/// Reads exactly `need` bytes from a decompressing reader, then checks that the stream ends.
+/// `cap_hint` bounds the initial allocation (the buffer grows only with bytes actually read).
+pub(crate) fn read_exact_stream<R: Read>(
+    mut r: R,
+    need: u64,
+    cap_hint: u64,
+    file: &str,
+    what: &str,
+    gzip: bool,
+) -> Result<Vec<u8>, IoError> {
+    let err = |source| IoError::stream(file, gzip, source);
+    let cap = need.min(cap_hint).min(MAX_SAMPLES * 8);
+    let mut buf = Vec::with_capacity(usize::try_from(cap).unwrap_or(0));
+    (&mut r).take(need).read_to_end(&mut buf).map_err(err)?;
+    let got = buf.len() as u64;
+    if got < need {
+        return Err(IoError::TooShort {
+            file: file.to_string(),
+            what: what.to_string(),
+            expected: need,
+            got,
+        });
+    }
+    let extra = io::copy(&mut r, &mut io::sink()).map_err(err)?;
+    if extra > 0 {
+        return Err(IoError::TooLong {
+            file: file.to_string(),
+            what: what.to_string(),
+            expected: need,
+            got: need.saturating_add(extra),
+        });
+    }
+    Ok(buf)
+}
+
+/// Largest expansion factor of deflate (about 1032:1); bounds what a gzip file can hold.
+pub(crate) const MAX_DEFLATE_RATIO: u64 = 1032;
+
+impl Elem {
+    /// Bytes per sample once decoded ([`RawSamples`] holds 64-bit integers as `f64`).
+    pub fn decoded_size(self) -> usize {
+        self.size()
+    }
+
+    /// Parses the short names `u8 i8 u16 i16 u32 i32 u64 i64 f32 f64` (also `uint8`, `int16`,
+    /// `float32`, `float`, `double`, … as numpy and most tools spell them).
+    pub fn parse(s: &str) -> Option<Elem> {
+        Some(match s.to_ascii_lowercase().as_str() {
+            "u8" | "uint8" | "uchar" => Elem::U8,
+            "i8" | "int8" | "char" => Elem::I8,
+            "u16" | "uint16" | "ushort" => Elem::U16,
+            "i16" | "int16" | "short" => Elem::I16,
+            "u32" | "uint32" | "uint" => Elem::U32,
+            "i32" | "int32" | "int" => Elem::I32,
+            "u64" | "uint64" => Elem::U64,
+            "i64" | "int64" => Elem::I64,
+            "f32" | "float32" | "float" => Elem::F32,
+            "f64" | "float64" | "double" => Elem::F64,
+            _ => return None,
+        })
+    }
+}
+
+/// Checks a declared array before anything is allocated: the sample count must fit the index
+/// limit ([`MAX_SAMPLES`]) and `count × decoded size` the memory limit of `opts`. Returns the
+/// sample count. `hint` says what to do when the volume is too large.
+pub(crate) fn check_size(
+    file: &Path,
+    sizes: &[u64],
+    elem: Elem,
+    opts: &ReadOptions,
+    hint: &str,
+) -> Result<u64, IoError> {
+    let count = sample_count(file, sizes, hint)?;
+    let need = count.saturating_mul(elem.decoded_size() as u64);
+    if need > opts.max_bytes {
+        return Err(IoError::MemoryLimit {
+            file: file.display().to_string(),
+            what: describe(sizes, elem),
+            need,
+            limit: opts.max_bytes,
+        });
+    }
+    Ok(count)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decode_endianness() {
+        let b = [0x01, 0x02, 0x03, 0x04];
+        match decode(&b, Elem::U16, true) {
+            RawSamples::U16(v) => assert_eq!(v, vec![0x0102, 0x0304]),
+            _ => panic!(),
+        }
+        match decode(&b, Elem::U16, false) {
+            RawSamples::U16(v) => assert_eq!(v, vec![0x0201, 0x0403]),
+            _ => panic!(),
+        }
+        match decode(&(-3i64).to_be_bytes(), Elem::I64, true) {
+            RawSamples::F64(v) => assert_eq!(v, vec![-3.0]),
+            _ => panic!(),
+        }
+    }
+
+    #[test]
+    fn absurd_sizes_are_refused() {
+        let p = Path::new("h.nhdr");
+        assert!(sample_count(p, &[1 << 40, 1 << 40, 1 << 40], "x").is_err());
+        assert!(sample_count(p, &[2048, 2048, 1024], "x").is_err());
+        assert_eq!(sample_count(p, &[2, 3, 4], "x").unwrap(), 24);
+    }
+
+    #[test]
+    fn memory_limit_is_checked_before_reading() {
+        let p = Path::new("h.nhdr");
+        let opts = ReadOptions {
+            max_bytes: 1000,
+            raw: None,
+        };
+        assert_eq!(
+            check_size(p, &[10, 10, 10], Elem::U8, &opts, "x").unwrap(),
+            1000
+        );
+        let e = check_size(p, &[10, 10, 10], Elem::U16, &opts, "x").unwrap_err();
+        assert!(
+            matches!(
+                e,
+                IoError::MemoryLimit {
+                    need: 2000,
+                    limit: 1000,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("--max-memory"), "{e}");
+    }
+}

@@ -1,0 +1,1 @@
+//! NRRD writer (in progress, issue 7).

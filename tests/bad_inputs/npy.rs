@@ -1,0 +1,1 @@
+//! Malformed files for this reader (filled in with the reader).
