@@ -19,6 +19,7 @@
 pub mod accuracy;
 pub mod atomic;
 pub mod compare;
+pub mod convert;
 pub mod gpu;
 pub mod lattice;
 pub mod pipeline;

@@ -42,6 +42,52 @@ enum Command {
     /// What accuracy costs in time: every lattice and filter at several sample counts (errors,
     /// costs, renders), written as study.md, study.csv, plots and an image grid.
     Study(StudyArgs),
+    /// Resample a volume to another lattice (CC, BCC, FCC) or sample count; writes NRRD.
+    Convert(Box<ConvertArgs>),
+}
+
+#[derive(Args)]
+struct ConvertArgs {
+    /// Input volume (any format `bravais info` reads).
+    input: PathBuf,
+    /// Output NRRD: .nrrd (attached data) or .nhdr (detached, data in NAME.raw[.gz]).
+    output: PathBuf,
+    /// Target lattice: cc, bcc or fcc (default: the input's).
+    #[arg(long)]
+    lattice: Option<String>,
+    /// Target sample count (default: the equal-quality count, BCC 1/sqrt(2) and FCC 0.77 of
+    /// the CC count).
+    #[arg(long, conflicts_with = "ratio")]
+    samples: Option<usize>,
+    /// Target sample count as a multiple of the input's.
+    #[arg(long)]
+    ratio: Option<f64>,
+    /// Reconstruction filter on the input lattice (default: tricubic on CC, dc-spline on
+    /// BCC/FCC).
+    #[arg(long)]
+    filter: Option<String>,
+    /// Low-pass before resampling: none, gauss (width from the density change) or gauss:SIGMA
+    /// (world units).
+    #[arg(long, default_value = "none", value_parser = str::parse::<bravais::volume::resample::Prefilter>)]
+    prefilter: bravais::volume::resample::Prefilter,
+    /// Storage scheme written for BCC/FCC: separate or interleaved.
+    #[arg(long)]
+    layout: Option<String>,
+    /// Voxel type written: u8, i8, u16, i16, u32, i32, f32, f64 (default: the input's;
+    /// integers are rounded and clamped).
+    #[arg(long, value_name = "T")]
+    output_type: Option<String>,
+    /// gzip-compress the data.
+    #[arg(long)]
+    gzip: bool,
+    /// Resample the result back to the input's samples and print the round-trip error.
+    #[arg(long)]
+    report: bool,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    read: ReadArgs,
 }
 
 #[derive(Args)]
@@ -346,6 +392,7 @@ fn main() -> ExitCode {
         Command::Info(a) => info(a),
         Command::Profile(a) => profile_cmd(*a),
         Command::Study(a) => study_cmd(a),
+        Command::Convert(a) => convert_cmd(*a),
         Command::Compare(a) => match compare_cmd(a) {
             Ok(code) => return code,
             Err(e) => Err(e),
@@ -827,6 +874,112 @@ fn study_cmd(a: StudyArgs) -> CliResult<()> {
     );
     for p in written {
         println!("  {}", p.display());
+    }
+    Ok(())
+}
+
+fn convert_cmd(a: ConvertArgs) -> CliResult<()> {
+    use bravais::convert::{self, ConvertOptions};
+    use bravais::volume::io::write::{WriteOptions, write_nrrd};
+    use indicatif::{ProgressBar, ProgressStyle};
+    let ext = a
+        .output
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if !matches!(ext.as_deref(), Some("nrrd" | "nhdr")) {
+        return Err(format!(
+            "{}: bravais writes NRRD; name the output .nrrd (attached data) or .nhdr (detached)",
+            a.output.display()
+        )
+        .into());
+    }
+    let voxel_type = match a.output_type.as_deref() {
+        None => None,
+        Some(t) => Some(parse_elem(t).and_then(|e| match e {
+            io::Elem::U64 | io::Elem::I64 => Err(format!(
+                "--output-type {t}: 64-bit integers are not written; use f64"
+            )),
+            e => Ok(bravais::volume::VoxelType::from_elem(e)),
+        })?),
+    };
+    let opts = ConvertOptions {
+        lattice: a.lattice.as_deref().map(str::parse).transpose()?,
+        samples: a.samples,
+        ratio: a.ratio,
+        filter: a.filter.as_deref().map(str::parse).transpose()?,
+        prefilter: a.prefilter,
+        layout: a.layout.as_deref().map(str::parse).transpose()?,
+        voxel_type,
+        report: a.report,
+    };
+    let load = LoadOptions {
+        read: a.read.options()?,
+        ..LoadOptions::default()
+    };
+    let src = io::load(&a.input, &load)?;
+    let grid = convert::plan(&src, &opts)?;
+    let bar = ProgressBar::new(grid.samples() as u64);
+    if grid.samples() < 1 << 20 {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{wide_bar}] {percent:>3}% ETA {eta_precise}",
+        )
+        .expect("a valid progress template")
+        .progress_chars("=> "),
+    );
+    let (out, rep) = convert::convert(&src, &opts, &|n| bar.inc(n as u64))?;
+    bar.finish_and_clear();
+    write_nrrd(&a.output, &out, &WriteOptions { gzip: a.gzip })?;
+    if a.json {
+        println!(
+            "{}",
+            json!({"input": a.input, "output": a.output, "report": rep})
+        );
+        return Ok(());
+    }
+    let d = rep.dims;
+    println!(
+        "{} ({}, {} samples) -> {} ({}, {}{}x{}x{} = {} samples, coset spacing {:.6}, {} storage, {})",
+        a.input.display(),
+        rep.from_lattice,
+        rep.from_samples,
+        a.output.display(),
+        rep.to_lattice,
+        if rep.to_lattice.cosets() > 1 {
+            format!("{} cosets x ", rep.to_lattice.cosets())
+        } else {
+            String::new()
+        },
+        d[0],
+        d[1],
+        d[2],
+        rep.to_samples,
+        rep.coset_spacing,
+        rep.layout,
+        rep.voxel_type,
+    );
+    println!(
+        "  filter {}{}, {:.2} s",
+        rep.filter,
+        if rep.prefilter_sigma > 0.0 {
+            format!(", gaussian prefilter sigma {:.4}", rep.prefilter_sigma)
+        } else {
+            String::new()
+        },
+        rep.seconds
+    );
+    if let (Some(rt), Some(f)) = (rep.round_trip, rep.round_trip_filter) {
+        println!(
+            "  round trip {} -> {} -> {} ({f}): RMSE {:.6} ({:.3} % of the data range), max {:.6}",
+            rep.from_lattice,
+            rep.to_lattice,
+            rep.from_lattice,
+            rt.rmse,
+            100.0 * rt.rmse / rt.range.max(f64::MIN_POSITIVE),
+            rt.max
+        );
     }
     Ok(())
 }

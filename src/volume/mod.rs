@@ -24,6 +24,7 @@ pub mod frame;
 pub mod gradients;
 pub mod io;
 pub mod macrocell;
+pub mod resample;
 pub mod samples;
 pub mod synth;
 
@@ -57,6 +58,22 @@ impl Layout {
     }
 }
 
+impl Layout {
+    /// The name used in scenes, on the command line and in bravais NRRD files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Layout::Separate => "separate",
+            Layout::Interleaved => "interleaved",
+        }
+    }
+}
+
+impl fmt::Display for Layout {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl std::str::FromStr for Layout {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
@@ -85,6 +102,20 @@ pub enum VoxelType {
 }
 
 impl VoxelType {
+    /// The type samples of a file element type are held in (64-bit integers as `f64`).
+    pub fn from_elem(e: io::Elem) -> VoxelType {
+        match e {
+            io::Elem::U8 => VoxelType::U8,
+            io::Elem::I8 => VoxelType::I8,
+            io::Elem::U16 => VoxelType::U16,
+            io::Elem::I16 => VoxelType::I16,
+            io::Elem::U32 => VoxelType::U32,
+            io::Elem::I32 => VoxelType::I32,
+            io::Elem::F32 => VoxelType::F32,
+            io::Elem::U64 | io::Elem::I64 | io::Elem::F64 => VoxelType::F64,
+        }
+    }
+
     /// Size of one sample in bytes.
     pub fn size(self) -> usize {
         match self {

@@ -38,7 +38,9 @@ use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode,
     describe, read_exact_stream,
 };
-use crate::volume::RawSamples;
+use crate::lattice::Lattice;
+use crate::volume::frame;
+use crate::volume::{Layout, RawSamples};
 
 /// Longest header bravais reads (a `LIST` of many file names stays far below this).
 const MAX_HEADER_BYTES: u64 = 16 << 20;
@@ -127,6 +129,9 @@ fn field_key(name: &str) -> String {
         .flat_map(char::to_lowercase)
         .collect()
 }
+
+/// Spacing, origin and axis directions of a volume.
+type Geometry = ([f64; 3], [f64; 3], [[f64; 3]; 3]);
 
 /// The LIST form's file names with the line they came from, when present.
 type ListNames = Option<(usize, Vec<String>)>;
@@ -233,11 +238,12 @@ fn read_header<R: BufRead>(
         };
         let (name, rest) = line.split_at(colon);
         let rest = &rest[1..];
-        if rest.starts_with('=') {
-            continue; // key:=value pair
-        }
-        let key = field_key(name);
-        let value = rest.trim().to_string();
+        // A `key:=value` pair is kept under the key `=key` (case as written, so it never
+        // collides with a field); only bravais's own keys are read.
+        let (key, value) = match rest.strip_prefix('=') {
+            Some(v) => (format!("={}", name.trim()), v.trim().to_string()),
+            None => (field_key(name), rest.trim().to_string()),
+        };
         if let Some(prev) = fields.iter().find(|f| f.key == key) {
             return Err(malformed(
                 file,
@@ -534,8 +540,15 @@ impl Parser<'_> {
                 )),
             })
             .collect::<Result<Vec<u64>, IoError>>()?;
-        // The three axes kept (a 4D array drops a first or last axis of size 1).
-        let kept: [usize; 3] = if dim == 3 {
+        // The three axes kept: a bravais BCC/FCC volume drops its coset axis (last: separate
+        // storage, first: interleaved); any other 4D array a first or last axis of size 1.
+        let (lattice, layout) = self.lattice(dim, &sizes)?;
+        let kept: [usize; 3] = if lattice != Lattice::Cc {
+            match layout {
+                Layout::Separate => [0, 1, 2],
+                Layout::Interleaved => [1, 2, 3],
+            }
+        } else if dim == 3 {
             [0, 1, 2]
         } else if sizes[0] == 1 {
             [1, 2, 3]
@@ -602,7 +615,8 @@ impl Parser<'_> {
             None => false,
         };
 
-        let (spacing, origin) = self.geometry(dim, &kept)?;
+        let (spacing, origin, direction) = self.geometry(dim, &kept)?;
+        self.check_bravais_geometry(lattice, spacing, origin)?;
 
         // skips
         let (line_skip, lsf) = self.int_field("lineskip", 0)?;
@@ -667,11 +681,109 @@ impl Parser<'_> {
             Payload::Samples(s) => s,
         };
         let dims = dims_kept.map(|d| d as usize);
-        Ok(RawVolume::cc(dims, spacing, origin, samples))
+        Ok(RawVolume {
+            lattice,
+            layout,
+            dims,
+            spacing,
+            origin,
+            direction,
+            samples,
+        })
     }
 
-    /// Spacing and origin of the kept axes.
-    fn geometry(&self, dim: usize, kept: &[usize; 3]) -> Result<([f64; 3], [f64; 3]), IoError> {
+    /// The value of the bravais key `bravais.NAME`, when given.
+    fn key(&self, name: &str) -> Option<&Field> {
+        self.get(&format!("=bravais.{name}"))
+    }
+
+    /// The lattice and storage scheme from the bravais keys (see the module documentation):
+    /// CC when `bravais.lattice` is absent. A BCC/FCC volume must be 4D with its coset axis
+    /// first (interleaved) or last (separate), of size 2 (BCC) or 4 (FCC).
+    fn lattice(&self, dim: usize, sizes: &[u64]) -> Result<(Lattice, Layout), IoError> {
+        let Some(lf) = self.key("lattice") else {
+            return Ok((Lattice::Cc, Layout::Separate));
+        };
+        let lattice: Lattice = lf.value.parse().map_err(|e: String| self.bad(lf, e))?;
+        let layout = match self.key("storage") {
+            Some(f) => Some(f.value.parse::<Layout>().map_err(|e| self.bad(f, e))?),
+            None => None,
+        };
+        if lattice == Lattice::Cc {
+            return Ok((lattice, Layout::Separate));
+        }
+        let n = lattice.cosets() as u64;
+        if dim != 4 {
+            return Err(self.bad(
+                lf,
+                format!(
+                    "is {lattice}, which needs 'dimension: 4' (three space axes and a coset axis of size {n}), not {dim}"
+                ),
+            ));
+        }
+        let layout = match layout {
+            Some(l) => l,
+            None if sizes[3] == n => Layout::Separate,
+            None => Layout::Interleaved,
+        };
+        let axis = match layout {
+            Layout::Separate => 3,
+            Layout::Interleaved => 0,
+        };
+        if sizes[axis] != n {
+            return Err(self.bad(
+                lf,
+                format!(
+                    "is {lattice} with {layout} storage, so axis {} of 'sizes' must be the {n} cosets, but it is {}",
+                    axis + 1,
+                    sizes[axis]
+                ),
+            ));
+        }
+        Ok((lattice, layout))
+    }
+
+    /// `bravais.coset_spacing` and `bravais.origin`, when given, must agree with the standard
+    /// geometry fields, which stay the source of truth for other NRRD tools.
+    fn check_bravais_geometry(
+        &self,
+        lattice: Lattice,
+        spacing: [f64; 3],
+        origin: [f64; 3],
+    ) -> Result<(), IoError> {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
+        if let Some(f) = self.key("coset_spacing") {
+            let h: f64 = f
+                .value
+                .parse()
+                .map_err(|_| self.bad(f, format!("is '{}', not a number", f.value)))?;
+            if lattice != Lattice::Cc && !spacing.iter().all(|&s| close(s, h)) {
+                return Err(self.bad(
+                    f,
+                    format!("is {h} but the space axes have spacings {spacing:?}; they must agree"),
+                ));
+            }
+        }
+        if let Some(f) = self.key("origin") {
+            let v = parse_vectors(&f.value)
+                .ok()
+                .and_then(|v| match v.as_slice() {
+                    [Some(v)] if v.len() == 3 => Some([v[0], v[1], v[2]]),
+                    _ => None,
+                })
+                .ok_or_else(|| self.bad(f, "must be one vector '(x,y,z)'"))?;
+            if !(0..3).all(|k| close(v[k], origin[k]) || (v[k] - origin[k]).abs() < 1e-12) {
+                return Err(self.bad(
+                    f,
+                    format!("is {v:?} but 'space origin' is {origin:?}; they must agree"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Spacing, origin and axis directions of the kept axes.
+    fn geometry(&self, dim: usize, kept: &[usize; 3]) -> Result<Geometry, IoError> {
         let spacings = self.get("spacings");
         let dirs = self.get("spacedirections");
         if let (Some(_), Some(d)) = (spacings, dirs) {
@@ -709,6 +821,7 @@ impl Parser<'_> {
         }
 
         let mut spacing = [1.0f64; 3];
+        let mut direction = frame::IDENTITY;
         if let Some(f) = spacings {
             let toks = self.per_axis(f, dim)?;
             for (k, &a) in kept.iter().enumerate() {
@@ -768,8 +881,12 @@ impl Parser<'_> {
                         ));
                     }
                     spacing[k] = n;
+                    if v.len() == 3 {
+                        direction[k] = [v[0] / n, v[1] / n, v[2] / n];
+                    }
                 }
             }
+            frame::validate(&direction).map_err(|e| self.bad(f, format!("is not usable: {e}")))?;
         }
         let mut origin = [0.0f64; 3];
         if let Some(f) = self.get("spaceorigin") {
@@ -794,7 +911,7 @@ impl Parser<'_> {
                 origin[k] = if c.is_nan() { 0.0 } else { *c };
             }
         }
-        Ok((spacing, origin))
+        Ok((spacing, origin, direction))
     }
 
     /// Resolves `data file` (or attached data).

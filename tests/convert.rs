@@ -1,0 +1,373 @@
+//! `bravais convert` end to end: CC ↔ BCC/FCC round trips on Marschner–Lobb, a real CT on BCC
+//! rendered like its CC original, the written BCC/FCC NRRD read by Teem, oriented volumes, and
+//! what convert refuses.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use bravais::lattice::Lattice;
+use bravais::volume::io::write::{WriteOptions, write_nrrd};
+use bravais::volume::io::{RawVolume, ReadOptions, load_raw};
+use bravais::volume::synth::{self, Signal};
+use bravais::volume::{Layout, RawSamples};
+
+mod common;
+use common::{available, shared_data};
+
+fn bravais(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .args(args)
+        .output()
+        .expect("run bravais")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = bravais(args);
+    assert!(
+        o.status.success(),
+        "bravais {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Marschner–Lobb on CC over [−1, 1]³ with about `n` samples, written as a float NRRD.
+fn ml_cc(dir: &Path, n: usize) -> (PathBuf, RawVolume) {
+    let v = synth::sample_cube(Signal::ML, Lattice::Cc, n, Layout::Separate).unwrap();
+    let raw = RawVolume::cc(
+        v.dims(),
+        v.spacing(),
+        v.origin(),
+        RawSamples::F32(v.values()),
+    );
+    let p = dir.join("ml.nrrd");
+    write_nrrd(&p, &raw, &WriteOptions::default()).unwrap();
+    (p, raw)
+}
+
+fn rmse(a: &RawSamples, b: &RawSamples) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let se: f64 = (0..a.len()).map(|i| (a.get(i) - b.get(i)).powi(2)).sum();
+    (se / a.len() as f64).sqrt()
+}
+
+fn json(out: &str) -> serde_json::Value {
+    serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{e}: {out}"))
+}
+
+#[test]
+fn marschner_lobb_survives_cc_to_bcc_to_cc_at_the_equal_quality_count() {
+    let d = tempfile::tempdir().unwrap();
+    let (src, orig) = ml_cc(d.path(), 64 * 64 * 64);
+    let bcc = d.path().join("ml-bcc.nrrd");
+    let back = d.path().join("ml-back.nrrd");
+    let n = orig.samples.len();
+    // CC -> BCC at the default count (1/sqrt 2), with the round-trip report.
+    let r = json(&ok(&[
+        "convert",
+        s(&src),
+        s(&bcc),
+        "--lattice",
+        "bcc",
+        "--report",
+        "--json",
+    ]));
+    let rep = &r["report"];
+    assert_eq!(rep["to_lattice"], "bcc");
+    let to = rep["to_samples"].as_u64().unwrap() as f64;
+    assert!((to / n as f64 - 0.7071).abs() < 0.02, "{to} of {n}");
+    let reported = rep["round_trip"]["rmse"].as_f64().unwrap();
+    // The BCC file reads back as BCC and says so.
+    let info = json(&ok(&["info", s(&bcc), "--json"]));
+    assert_eq!(info["lattice"], "bcc");
+    assert_eq!(info["cosets"], 2);
+    // BCC -> CC at the original count lands on the original grid (same box, same count).
+    ok(&[
+        "convert",
+        s(&bcc),
+        s(&back),
+        "--lattice",
+        "cc",
+        "--samples",
+        &n.to_string(),
+    ]);
+    let b = load_raw(&back, &ReadOptions::default()).unwrap();
+    assert_eq!(b.dims, orig.dims);
+    for a in 0..3 {
+        assert!((b.spacing[a] - orig.spacing[a]).abs() < 1e-9);
+        assert!((b.origin[a] - orig.origin[a]).abs() < 1e-9);
+    }
+    let e = rmse(&orig.samples, &b.samples);
+    // Marschner–Lobb has values in [0, 1]; at 64³ the signal is near the lattice's limit
+    // (f_M = 6), so the error is visible but bounded. Measured (this revision): report 0.0093,
+    // file round trip 0.0093.
+    assert!(e < 0.015, "round-trip RMSE {e}");
+    assert!(
+        (reported - e).abs() < 0.1 * e,
+        "report {reported} vs measured {e}"
+    );
+    // The same round trip through CC at the BCC count loses more: BCC's advantage.
+    let cc_small = d.path().join("ml-cc-small.nrrd");
+    let cc_back = d.path().join("ml-cc-back.nrrd");
+    ok(&[
+        "convert",
+        s(&src),
+        s(&cc_small),
+        "--samples",
+        &(to as usize).to_string(),
+        "--filter",
+        "tricubic",
+    ]);
+    ok(&[
+        "convert",
+        s(&cc_small),
+        s(&cc_back),
+        "--samples",
+        &n.to_string(),
+    ]);
+    let c = load_raw(&cc_back, &ReadOptions::default()).unwrap();
+    let e_cc = rmse(&orig.samples, &c.samples);
+    println!("ML 64³ round trip RMSE: via BCC {e:.5}, via CC at the same count {e_cc:.5}");
+    assert!(e < e_cc, "via BCC {e} should beat via CC {e_cc}");
+}
+
+#[test]
+fn fcc_and_interleaved_bcc_round_trip_too() {
+    let d = tempfile::tempdir().unwrap();
+    let (src, orig) = ml_cc(d.path(), 40 * 40 * 40);
+    let n = orig.samples.len().to_string();
+    for (lattice, layout) in [
+        ("fcc", "interleaved"),
+        ("fcc", "separate"),
+        ("bcc", "interleaved"),
+    ] {
+        let mid = d.path().join(format!("ml-{lattice}-{layout}.nhdr"));
+        let back = d.path().join(format!("ml-{lattice}-{layout}-back.nrrd"));
+        ok(&[
+            "convert",
+            s(&src),
+            s(&mid),
+            "--lattice",
+            lattice,
+            "--layout",
+            layout,
+            "--gzip",
+        ]);
+        let m = load_raw(&mid, &ReadOptions::default()).unwrap();
+        assert_eq!(m.lattice.name(), lattice);
+        assert_eq!(m.layout.name(), layout);
+        ok(&[
+            "convert",
+            s(&mid),
+            s(&back),
+            "--lattice",
+            "cc",
+            "--samples",
+            &n,
+        ]);
+        let b = load_raw(&back, &ReadOptions::default()).unwrap();
+        let e = rmse(&orig.samples, &b.samples);
+        assert!(e < 0.05, "{lattice} {layout}: RMSE {e}");
+    }
+}
+
+#[test]
+fn a_ct_on_bcc_renders_like_the_ct_on_cc() {
+    let Some(data) = shared_data("a_ct_on_bcc_renders_like_the_ct_on_cc") else {
+        return;
+    };
+    let d = tempfile::tempdir().unwrap();
+    let tooth = data.join("tooth/tooth.nhdr");
+    let bcc = d.path().join("tooth-bcc.nrrd");
+    let out = ok(&[
+        "convert",
+        s(&tooth),
+        s(&bcc),
+        "--lattice",
+        "bcc",
+        "--report",
+    ]);
+    assert!(out.contains("round trip cc -> bcc -> cc"), "{out}");
+    let render = |vol: &Path, png: &Path| {
+        ok(&[
+            "render",
+            "--volume",
+            s(vol),
+            "--mode",
+            "iso",
+            "--iso",
+            "0.4",
+            "--size",
+            "256x256",
+            "-o",
+            s(png),
+        ]);
+    };
+    let a = d.path().join("cc.png");
+    let b = d.path().join("bcc.png");
+    render(&tooth, &a);
+    render(&bcc, &b);
+    let c = bravais(&["compare", s(&a), s(&b), "--json", "--max-abs", "255"]);
+    let r = json(&String::from_utf8_lossy(&c.stdout));
+    let psnr = r["psnr"].as_f64().unwrap();
+    println!("tooth CC vs BCC (1/sqrt 2 of the samples) iso render: PSNR {psnr:.2} dB");
+    // Measured (this revision): 31.5 dB.
+    assert!(psnr > 28.0, "PSNR {psnr}");
+}
+
+/// The `unu` binary, if installed under either name.
+fn unu() -> Option<&'static str> {
+    ["unu", "teem-unu"].into_iter().find(|b| {
+        Command::new(b)
+            .arg("about")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    })
+}
+
+#[test]
+fn teem_reads_bravais_bcc_and_fcc_files() {
+    let unu = unu();
+    if !available(
+        "teem_reads_bravais_bcc_and_fcc_files",
+        unu.is_some(),
+        "Teem's unu is not installed (apt-get install teem-apps)",
+    ) {
+        return;
+    }
+    let unu = unu.unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (src, _) = ml_cc(d.path(), 20 * 20 * 20);
+    for (lattice, layout, gz) in [
+        ("bcc", "separate", false),
+        ("fcc", "interleaved", true),
+        ("cc", "separate", true),
+    ] {
+        let ours = d.path().join(format!("{lattice}.nrrd"));
+        let mut args = vec![
+            "convert",
+            s(&src),
+            s(&ours),
+            "--lattice",
+            lattice,
+            "--layout",
+            layout,
+        ];
+        if gz {
+            args.push("--gzip");
+        }
+        ok(&args);
+        // unu re-saves it (keeping key/value pairs); bravais reads Teem's file as the same volume.
+        let teem = d.path().join(format!("{lattice}-teem.nrrd"));
+        let o = Command::new(unu)
+            .args([
+                "save",
+                "-f",
+                "nrrd",
+                "-e",
+                "raw",
+                "-en",
+                "big",
+                "-i",
+                s(&ours),
+                "-o",
+                s(&teem),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "unu save: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let a = load_raw(&ours, &ReadOptions::default()).unwrap();
+        let b = load_raw(&teem, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!((a.lattice, a.layout, a.dims), (b.lattice, b.layout, b.dims));
+        assert_eq!(a.spacing, b.spacing);
+        assert_eq!(a.origin, b.origin);
+        assert_eq!(rmse(&a.samples, &b.samples), 0.0, "{lattice}");
+        // unu's view of the array: 3 or 4 axes, the coset axis where the layout puts it.
+        let o = Command::new(unu).args(["head", s(&ours)]).output().unwrap();
+        let head = String::from_utf8_lossy(&o.stdout);
+        let n = Lattice::ALL
+            .iter()
+            .find(|l| l.name() == lattice)
+            .unwrap()
+            .cosets();
+        let sizes = head.lines().find(|l| l.starts_with("sizes:")).unwrap();
+        let sizes: Vec<usize> = sizes[6..]
+            .split_whitespace()
+            .map(|t| t.parse().unwrap())
+            .collect();
+        match (n, layout) {
+            (1, _) => assert_eq!(sizes.len(), 3),
+            (_, "separate") => assert_eq!(sizes[3], n),
+            _ => assert_eq!(sizes[0], n),
+        }
+    }
+}
+
+#[test]
+fn oriented_volumes_keep_their_frame_through_convert() {
+    let d = tempfile::tempdir().unwrap();
+    let (s60, c60) = 60f64.to_radians().sin_cos();
+    let v = RawVolume {
+        direction: [[c60, s60, 0.0], [-s60, c60, 0.0], [0.0, 0.0, 1.0]],
+        ..RawVolume::cc(
+            [8, 9, 10],
+            [0.5, 0.5, 0.5],
+            [1.0, 2.0, 3.0],
+            RawSamples::U8((0..720).map(|i| (i % 251) as u8).collect()),
+        )
+    };
+    let p = d.path().join("rot.nrrd");
+    write_nrrd(&p, &v, &WriteOptions::default()).unwrap();
+    let info = json(&ok(&["info", s(&p), "--json"]));
+    let axes = info["axes"].as_array().unwrap();
+    assert!((axes[0][1].as_f64().unwrap() - s60).abs() < 1e-12, "{info}");
+    let out = d.path().join("rot-fcc.nrrd");
+    ok(&["convert", s(&p), s(&out), "--lattice", "fcc"]);
+    let f = load_raw(&out, &ReadOptions::default()).unwrap();
+    for a in 0..3 {
+        for k in 0..3 {
+            assert!((f.direction[a][k] - v.direction[a][k]).abs() < 1e-12);
+        }
+    }
+    assert_eq!(f.samples.voxel_type(), bravais::volume::VoxelType::U8);
+}
+
+#[test]
+fn convert_refuses_what_it_cannot_do_before_writing() {
+    let d = tempfile::tempdir().unwrap();
+    let (src, _) = ml_cc(d.path(), 1000);
+    for (args, needle) in [
+        (vec!["out.png"], "name the output .nrrd"),
+        (vec!["out.nrrd", "--lattice", "hcp"], "unknown lattice"),
+        (
+            vec!["out.nrrd", "--lattice", "bcc", "--filter", "box-spline"],
+            "box-spline",
+        ),
+        (vec!["out.nrrd", "--samples", "0"], "at least 1"),
+        (vec!["out.nrrd", "--ratio", "-1"], "positive"),
+        (vec!["out.nrrd", "--prefilter", "sinc"], "prefilter"),
+        (vec!["out.nrrd", "--output-type", "u3"], "voxel type"),
+    ] {
+        let out = d.path().join(args[0]);
+        let mut full = vec!["convert", s(&src), s(&out)];
+        full.extend(&args[1..]);
+        let o = bravais(&full);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} left {}", out.display());
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(leftovers.len(), 1, "{leftovers:?}");
+}
