@@ -102,6 +102,24 @@ fn real_volumes_load_with_documented_geometry() {
             range: (0.0, 255.0),
             origin: Some([-127.0, -127.0, -64.0]),
         },
+        Expect {
+            // Legacy VTK 1.0, BINARY, ASPECT_RATIO for the spacing, a trailing newline.
+            file: "iron_protein/ironProt.vtk",
+            dims: [68, 68, 68],
+            voxel: VoxelType::U8,
+            spacing: [1.0; 3],
+            range: (0.0, 255.0),
+            origin: Some([0.0; 3]),
+        },
+        Expect {
+            // Inviwo .dat without spacing keys: spacing 1, origin 0.
+            file: "hydrogen_atom/hydrogenatom.dat",
+            dims: [128, 128, 128],
+            voxel: VoxelType::U8,
+            spacing: [1.0; 3],
+            range: (0.0, 250.0),
+            origin: Some([0.0; 3]),
+        },
     ];
     for e in &all {
         check(&dir, e);
