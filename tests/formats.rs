@@ -102,6 +102,15 @@ fn real_volumes_load_with_documented_geometry() {
             range: (0.0, 255.0),
             origin: Some([-127.0, -127.0, -64.0]),
         },
+        Expect {
+            // numpy C order, shape (256, 128, 128): x = the last axis.
+            file: "stent/stent.npz",
+            dims: [128, 128, 256],
+            voxel: VoxelType::I16,
+            spacing: [1.0; 3],
+            range: (0.0, 2000.0),
+            origin: Some([0.0; 3]),
+        },
     ];
     for e in &all {
         check(&dir, e);
@@ -132,5 +141,37 @@ fn tooth_is_big_endian_and_headsq_slices_are_in_order() {
                 "headsq slice {k} sample {i}"
             );
         }
+    }
+}
+
+#[test]
+fn hydrogen_atom_reads_as_headerless_raw() {
+    let Some(dir) = shared_data("hydrogen_atom_reads_as_headerless_raw") else {
+        return;
+    };
+    let path = dir.join("hydrogen_atom/hydrogenatom.raw");
+    let read = ReadOptions {
+        raw: Some(io::RawSpec {
+            dims: [128, 128, 128],
+            elem: io::Elem::U8,
+            big_endian: false,
+            offset: 0,
+            spacing: [1.0; 3],
+        }),
+        ..ReadOptions::default()
+    };
+    let opts = LoadOptions {
+        normalize: Normalize::Fixed(0.0, 1.0),
+        read: read.clone(),
+        ..LoadOptions::default()
+    };
+    let v = io::load(&path, &opts).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(v.dims(), [128, 128, 128]);
+    assert_eq!(v.voxel_type(), VoxelType::U8);
+    assert_eq!(v.data_range(), (0.0, 250.0));
+    let bytes = std::fs::read(&path).unwrap();
+    let r = load_raw(&path, &read).unwrap();
+    for i in [0usize, 1, 128 * 128 * 64 + 64 * 128 + 64, bytes.len() - 1] {
+        assert_eq!(r.samples.get(i), bytes[i] as f64, "sample {i}");
     }
 }
