@@ -307,3 +307,54 @@ fn macrocell_ranges_bound_every_filter() {
         }
     }
 }
+
+/// A volume whose file says its x and y axes point along world −x and −y (a 180° turn about z)
+/// renders exactly like the same samples mirrored in x and y with world-aligned axes: the
+/// renderer honours axis directions by turning the camera into the volume's frame.
+#[test]
+fn an_oriented_volume_renders_like_its_samples_laid_out_along_the_world_axes() {
+    use bravais::lattice::Lattice;
+    use bravais::volume::{Layout, Normalize, RawSamples, Volume};
+    let [nx, ny, nz] = [24usize, 20, 16];
+    // An asymmetric blob, so a wrong orientation shows.
+    let f = |i: usize, j: usize, k: usize| {
+        let (x, y, z) = (i as f32 / 23.0, j as f32 / 19.0, k as f32 / 15.0);
+        (1.0 - ((x - 0.3).powi(2) * 4.0 + (y - 0.7).powi(2) * 9.0 + (z - 0.5).powi(2) * 3.0))
+            .max(0.0)
+    };
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                a.push(f(i, j, k));
+                b.push(f(nx - 1 - i, ny - 1 - j, k));
+            }
+        }
+    }
+    let vol = |v: Vec<f32>| {
+        Volume::new(
+            Lattice::Cc,
+            [nx, ny, nz],
+            [1.0, 1.0, 1.5],
+            [0.0; 3],
+            Layout::Separate,
+            &RawSamples::F32(v),
+            Normalize::Fixed(0.0, 1.0),
+        )
+        .unwrap()
+    };
+    let turned = vol(a).with_frame([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]);
+    let mirrored = vol(b);
+    let plain = vol((0..nx * ny * nz).map(|s| f(s % nx, (s / nx) % ny, s / (nx * ny))).collect());
+    for mode in ["iso", "dvr", "mip"] {
+        let sc = scene(&format!(
+            "[volume]\nsignal = \"ml\"\n[render]\nmode = \"{mode}\"\niso = 0.5\nsize = [64, 48]\nfilter = \"trilinear\"\n[camera]\nazimuth = 35\nelevation = 25\n[lighting]\nshading = \"phong\"\n"
+        ));
+        let r = |v: &Volume| render_plan(&sc.plan_volume(v.clone(), None).unwrap());
+        let (t, m, p) = (r(&turned), r(&mirrored), r(&plain));
+        assert!(max_diff(&t, &m) <= 1, "{mode}: turned vs mirrored differ by {}", max_diff(&t, &m));
+        // and the turn is visible: the axis-aligned original looks different
+        assert!(max_diff(&t, &p) > 20, "{mode}: the frame changed nothing");
+    }
+}
