@@ -346,14 +346,20 @@ fn an_oriented_volume_renders_like_its_samples_laid_out_along_the_world_axes() {
     };
     let turned = vol(a).with_frame([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]);
     let mirrored = vol(b);
-    let plain = vol((0..nx * ny * nz).map(|s| f(s % nx, (s / nx) % ny, s / (nx * ny))).collect());
+    let plain = vol((0..nx * ny * nz)
+        .map(|s| f(s % nx, (s / nx) % ny, s / (nx * ny)))
+        .collect());
     for mode in ["iso", "dvr", "mip"] {
         let sc = scene(&format!(
             "[volume]\nsignal = \"ml\"\n[render]\nmode = \"{mode}\"\niso = 0.5\nsize = [64, 48]\nfilter = \"trilinear\"\n[camera]\nazimuth = 35\nelevation = 25\n[lighting]\nshading = \"phong\"\n"
         ));
         let r = |v: &Volume| render_plan(&sc.plan_volume(v.clone(), None).unwrap());
         let (t, m, p) = (r(&turned), r(&mirrored), r(&plain));
-        assert!(max_diff(&t, &m) <= 1, "{mode}: turned vs mirrored differ by {}", max_diff(&t, &m));
+        assert!(
+            max_diff(&t, &m) <= 1,
+            "{mode}: turned vs mirrored differ by {}",
+            max_diff(&t, &m)
+        );
         // and the turn is visible: the axis-aligned original looks different
         assert!(max_diff(&t, &p) > 20, "{mode}: the frame changed nothing");
     }
