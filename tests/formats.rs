@@ -193,3 +193,38 @@ fn hydrogen_atom_reads_as_headerless_raw() {
         assert_eq!(r.samples.get(i), bytes[i] as f64, "sample {i}");
     }
 }
+
+#[test]
+fn every_shared_volume_renders() {
+    let Some(dir) = shared_data("every_shared_volume_renders") else {
+        return;
+    };
+    let out = tempfile::tempdir().unwrap();
+    let files: [(&str, &[&str]); 9] = [
+        ("tooth/tooth.nhdr", &[]),
+        ("headsq/quarter.nhdr", &[]),
+        ("mri_t1/T1.nii.gz", &[]),
+        ("avg152t1/avg152T1_RL_nifti.nii.gz", &[]),
+        ("engine/engine.nii.gz", &[]),
+        ("iron_protein/ironProt.vtk", &[]),
+        ("hydrogen_atom/hydrogenatom.dat", &[]),
+        ("stent/stent.npz", &[]),
+        ("hydrogen_atom/hydrogenatom.raw", &["--dims", "128,128,128", "--type", "u8"]),
+    ];
+    for (i, (f, extra)) in files.iter().enumerate() {
+        let png = out.path().join(format!("{i}.png"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_bravais"))
+            .arg("render")
+            .arg(dir.join(f))
+            .args(*extra)
+            .args(["--mode", "mip", "--size", "40x32", "-o"])
+            .arg(&png)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{f}: {}", String::from_utf8_lossy(&o.stderr));
+        let img = bravais::compare::read_png(&png).unwrap();
+        assert_eq!((img.width, img.height), (40, 32), "{f}");
+        let px: Vec<&[u8]> = img.data.chunks(3).collect();
+        assert!(px.iter().any(|p| *p != px[0]), "{f}: the render is one flat colour");
+    }
+}
