@@ -81,9 +81,11 @@ fn real_volumes_load_with_documented_geometry() {
             file: "mri_t1/T1.nii.gz",
             dims: [124, 160, 140],
             voxel: VoxelType::U8,
+            // the sform (code 2, slightly oblique): column lengths 1 + 1e-8..3e-8
             spacing: [1.0; 3],
             range: (0.0, 252.0),
-            origin: None,
+            // nibabel's img.affine translation (the sform; the qform has the same offset)
+            origin: Some([-64.89823914, -110.43114471, -27.92553902]),
         },
         Expect {
             file: "avg152t1/avg152T1_RL_nifti.nii.gz",

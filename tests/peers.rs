@@ -3,8 +3,12 @@
 //! * Teem (`unu`, Debian package `teem-apps`, where the binary may be called `teem-unu`): every
 //!   NRRD is converted with `unu convert -t double | unu save -f nrrd -e raw -en little` and
 //!   compared with what bravais reads, together with `unu minmax`.
-//! * nibabel: `tests/peers/nibabel_dump.py` writes synthetic NIfTI-1 files with nibabel and dumps
-//!   `get_fdata()` (scaling applied), shape, zooms and origin of each file for comparison.
+//! * nibabel: `tests/peers/nibabel_dump.py` writes synthetic files with nibabel (NIfTI-1 and
+//!   NIfTI-2, single files and `.hdr`/`.img` pairs, plain and gzip, both byte orders, scaled,
+//!   oblique, reflected and sheared affines, Analyze 7.5) and dumps `get_fdata()` (scaling
+//!   applied), the shape, and spacing, origin and axis directions of the affine bravais must use:
+//!   nibabel's `img.affine` (sform when `sform_code > 0`, else qform), or the NIfTI standard's
+//!   method 1 where both codes are 0 and for Analyze (see the script).
 //!
 //! A missing peer skips the test with a message, except under `CI=true`, where it fails.
 
@@ -388,24 +392,45 @@ fn compare_with_nibabel(files: &[PathBuf], scratch: &Path) {
         let (raw, vol) = load_both(f);
         let shape: Vec<usize> = nums("shape").iter().map(|&v| v as usize).collect();
         assert_eq!(shape, raw.dims.to_vec(), "{name}: dims");
-        // (JSON number parsing may be off by one ulp, hence the tolerance)
-        let near = |a: &[f64], b: &[f64]| {
+        // JSON number parsing may be off by one ulp, hence a tolerance; the qform of a NIfTI-1
+        // file is computed by nibabel partly in float32, hence a larger one there.
+        let tol = if meta["source"] == "qform" && meta["nifti2"] == false {
+            1e-6
+        } else {
+            1e-12
+        };
+        let within = |a: &[f64], b: &[f64]| {
             a.len() == b.len()
                 && a.iter()
                     .zip(b)
-                    .all(|(x, y)| (x - y).abs() <= 1e-12 * x.abs().max(1.0))
+                    .all(|(x, y)| (x - y).abs() <= tol * x.abs().max(1.0))
         };
         assert!(
-            near(&nums("zooms"), &raw.spacing),
-            "{name}: spacing {:?} vs {:?}",
+            within(&nums("spacing"), &raw.spacing),
+            "{name}: spacing {:?} vs {:?} ({})",
             raw.spacing,
-            meta["zooms"]
+            meta["spacing"],
+            meta["source"]
         );
         assert!(
-            near(&nums("origin"), &raw.origin),
-            "{name}: origin {:?} vs {:?}",
+            within(&nums("origin"), &raw.origin),
+            "{name}: origin {:?} vs {:?} ({})",
             raw.origin,
-            meta["origin"]
+            meta["origin"],
+            meta["source"]
+        );
+        let direction: Vec<f64> = meta["direction"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|r| r.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()))
+            .collect();
+        assert!(
+            within(&direction, raw.direction.as_flattened()),
+            "{name}: direction {:?} vs {:?} ({})",
+            raw.direction,
+            meta["direction"],
+            meta["source"]
         );
         let ours = samples(&raw.samples);
         assert_eq!(ours.len(), want.len(), "{name}: sample count");
@@ -508,6 +533,12 @@ fn nibabel_written_niftis_read_like_nibabel() {
         .lines()
         .map(PathBuf::from)
         .collect();
-    assert!(files.len() >= 8, "the script made {files:?}");
+    assert!(files.len() >= 25, "the script made {files:?}");
+    for kind in [".nii", ".nii.gz", ".hdr", ".img", ".hdr.gz", ".img.gz"] {
+        assert!(
+            files.iter().any(|f| f.to_string_lossy().ends_with(kind)),
+            "no {kind} among {files:?}"
+        );
+    }
     compare_with_nibabel(&files, scratch.path());
 }

@@ -1,31 +1,70 @@
-//! NIfTI-1 reader (single-file `n+1`, plain `.nii` or gzip-compressed `.nii.gz`).
+//! NIfTI reader: NIfTI-1 and NIfTI-2, single files (`.nii`, `.nii.gz`) and header/image pairs
+//! (`.hdr` + `.img`, either or both gzip-compressed), and Analyze 7.5 pairs.
 //!
 //! Rules:
 //!
-//! * Byte order comes from `sizeof_hdr`: 348 read little-endian means a little-endian file, 348
-//!   read big-endian a big-endian one (header and data). `sizeof_hdr` 540 is NIfTI-2, which is
-//!   refused with a clear message, as are header/image pairs (`ni1`) and files without the `n+1`
-//!   magic (Analyze 7.5).
+//! * Version and byte order come from `sizeof_hdr`: 348 is NIfTI-1 (or Analyze 7.5), 540
+//!   NIfTI-2; whichever byte order reads it as 348 or 540 is the byte order of the header and
+//!   the data. NIfTI-2 has the same fields as NIfTI-1 at other offsets and widths: 64-bit
+//!   dimensions and `vox_offset`, `f64` pixdim, scaling, quaternion, offsets and sform rows.
+//! * The magic says where the samples are: `n+1` / `n+2` in the same file at `vox_offset`
+//!   (at least 352 / 544, the header plus the 4-byte extension flag; the extensions before it
+//!   are skipped), `ni1` / `ni2` in a separate image file at `vox_offset` (any integer ≥ 0,
+//!   normally 0). The NIfTI-2 magic must end in `\r\n\x1a\n`; other bytes there mean the file
+//!   went through a line-end converting (text mode) transfer and is refused. A `.nii` name needs a
+//!   single-file magic; a `.hdr` with a single-file magic holds its own samples. Whichever of `x.hdr` or `x.img` is opened, the other is looked for beside
+//!   it: the same letter case first (`X.HDR` goes with `X.IMG`, `x.Hdr` with `x.Img`), then lower
+//!   and upper case, each plain, `.gz` and `.GZ`; the header and the image may be compressed
+//!   independently.
+//! * **Analyze 7.5**: a 348-byte header without a NIfTI magic, in a pair (`.hdr`/`.img`), is read
+//!   as Analyze 7.5, as the NIfTI-1 standard prescribes for such files: dimensions, datatype,
+//!   pixdim and `vox_offset` as in NIfTI-1, the SPM scale factor (`funused1`, `funused2` at the
+//!   NIfTI `scl_slope`/`scl_inter` offsets; a non-finite intercept counts as 0, like SPM2 and
+//!   nibabel), identity orientation and origin 0. Analyze's orientation is ambiguous (the `orient`
+//!   byte and SPM's `originator` are not reliable, and tools disagree on a left/right flip), so
+//!   the volume is shown in file axis order; nibabel's Analyze affine (x flipped, origin at the
+//!   centre) and SPM2's `glmax`/`cal_max` scaling fallback are not used. A `.nii` without a
+//!   NIfTI magic is refused.
 //! * `datatype`: 2 u8, 4 i16, 8 i32, 16 f32, 64 f64, 256 i8, 512 u16, 768 u32; 1024 i64 and
 //!   1280 u64 are converted to `f64`. Complex, RGB and 128-bit types are refused.
 //! * `dim[0]` must be 3, or 4..7 with every extra dimension 1 (a single time point, one value
 //!   per voxel). `dim[1..=3]` are the sizes, x fastest.
-//! * Spacing is `|pixdim[1..=3]|`; a zero or non-finite entry is an error naming the field.
-//!   `xyzt_units` are ignored.
-//! * Origin: `qoffset_x/y/z` when `qform_code > 0`, else the sform translation
-//!   `srow_x[3], srow_y[3], srow_z[3]` when `sform_code > 0`, else 0. The rotation, shear and
-//!   `qfac` of either transform are **ignored**: the volume is axis-aligned in file axis order
-//!   (note that nibabel's "best affine" prefers the sform; only the translation differs).
-//! * `vox_offset` must be an integer of at least 352; the extensions before it are skipped.
+//! * Geometry comes from **one** affine, chosen as nibabel's `get_best_affine` (`img.affine`)
+//!   chooses it, so origin, spacing and direction always agree with each other and with nibabel:
+//!   1. `sform_code > 0`: the sform (NIfTI-1 method 3). Origin = `srow_x[3], srow_y[3],
+//!      srow_z[3]`; spacing of axis `i` = the length of column `i` of the 3×3 part; direction
+//!      = that column divided by its length (it may be sheared: the renderer then uses the
+//!      nearest rotation, see [`RawVolume::shear_deg`]).
+//!   2. else `qform_code > 0`: the qform (method 2). Origin = `qoffset_x/y/z`; spacing =
+//!      `|pixdim[1..=3]|`; direction = the columns of the rotation of the unit quaternion
+//!      `(a, quatern_b, quatern_c, quatern_d)`, `a = √(1 − b² − c² − d²)`, with the z column
+//!      negated when `qfac = pixdim[0]` is negative (a `qfac` of 0 counts as 1, as the standard
+//!      says). `b² + c² + d²` may exceed 1 by rounding (up to 1e-6; `a` is then 0), not more.
+//!   3. else: method 1, origin 0, spacing `|pixdim[1..=3]|`, identity directions. Here nibabel
+//!      differs on purpose: its `img.affine` is then the Analyze-style base affine (x flipped,
+//!      origin at the centre of the volume), a guess meant for Analyze files.
+//!
+//!   Negative codes are not defined by the standard and count as 0, as in the reference library
+//!   nifti1_io (nibabel tests `!= 0` and would use such a transform). The standard leaves the
+//!   choice between qform and sform to the reader; nibabel prefers the sform, and so does
+//!   bravais (before NIfTI-2 support it took the origin from the qform first: the two choices
+//!   differ only in files where both codes are set and the transforms disagree, which none of
+//!   the shared test volumes does). The rotation is computed like nibabel's `quat2mat`, in
+//!   `f64`. The world space is NIfTI's RAS+
+//!   (x to the right, y anterior, z superior, in mm; scanner or template space as the code
+//!   says). An affine whose axes are degenerate (a zero column, linearly dependent or
+//!   non-finite columns, [`frame::validate`]), a non-finite origin, or a zero or non-finite
+//!   pixdim that the chosen method uses is an error naming the field. `xyzt_units` are ignored.
 //! * Scaling: when `scl_slope` is finite and non-zero, samples become `slope·v + inter` as `f64`
 //!   (unless slope is 1 and inter 0, which keeps the stored type); a NaN or zero slope means no
 //!   scaling (NaN is what many writers store for "unset"). A non-finite `scl_inter` with a valid
 //!   slope is an error, as in nibabel.
-//! * Gzip files may hold several concatenated gzip members (read with `MultiGzDecoder`).
+//! * Gzip files may hold several concatenated gzip members (read with `MultiGzDecoder`). Of a
+//!   `.hdr` only the header is read; anything after it (extensions) is ignored.
 
 use std::fs::File;
 use std::io::{self, BufReader, Read};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
@@ -33,14 +72,80 @@ use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
 };
+use crate::volume::frame::{self, Axes, IDENTITY};
 
-/// Size of the NIfTI-1 header.
-const HEADER_BYTES: usize = 348;
-/// Smallest `vox_offset` of a single-file NIfTI-1 (header plus the 4-byte extension flag).
-const MIN_VOX_OFFSET: u64 = 352;
+/// Size of the NIfTI-1 (and Analyze 7.5) header.
+const NIFTI1_BYTES: usize = 348;
+/// Size of the NIfTI-2 header.
+const NIFTI2_BYTES: usize = 540;
+/// The 4 bytes after `n+2\0` / `ni2\0` that catch line-end conversions.
+const NIFTI2_MAGIC_TAIL: &[u8; 4] = b"\r\n\x1a\n";
+/// How far `b² + c² + d²` of the qform quaternion may exceed 1 (rounding of stored values).
+const QUATERNION_SLACK: f64 = 1e-6;
 
-/// Reads a NIfTI-1 file; `.gz` names are decompressed.
-pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
+/// The header's format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Version {
+    Nifti1,
+    Nifti2,
+    Analyze,
+}
+
+impl Version {
+    fn name(self) -> &'static str {
+        match self {
+            Version::Nifti1 => "NIfTI-1",
+            Version::Nifti2 => "NIfTI-2",
+            Version::Analyze => "Analyze 7.5",
+        }
+    }
+
+    fn header_bytes(self) -> u64 {
+        match self {
+            Version::Nifti2 => NIFTI2_BYTES as u64,
+            _ => NIFTI1_BYTES as u64,
+        }
+    }
+}
+
+/// What the opened file name says it is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    /// `.nii`, `.nii.gz` (or any other name): header and samples in one file.
+    Single,
+    /// `.hdr`, `.hdr.gz`.
+    Header,
+    /// `.img`, `.img.gz`.
+    Image,
+}
+
+impl Role {
+    fn of(path: &Path) -> Role {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        let name = name.strip_suffix(".gz").unwrap_or(&name);
+        if name.ends_with(".hdr") {
+            Role::Header
+        } else if name.ends_with(".img") {
+            Role::Image
+        } else {
+            Role::Single
+        }
+    }
+}
+
+/// One opened file: its byte stream (decompressed when the name ends in `.gz`).
+struct Source {
+    file: String,
+    r: Box<dyn Read>,
+    gz: bool,
+    /// Most bytes the stream can hold: the file size, or the gzip expansion limit.
+    max_len: u64,
+}
+
+fn open(path: &Path) -> Result<Source, IoError> {
     let file = path.display().to_string();
     let f = File::open(path).map_err(|source| IoError::Open {
         file: file.clone(),
@@ -58,80 +163,190 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
         .map(|n| n.to_string_lossy().to_ascii_lowercase().ends_with(".gz"))
         .unwrap_or(false);
     let r = BufReader::with_capacity(1 << 16, f);
-    if gz {
-        read_from(
-            MultiGzDecoder::new(r),
-            &file,
-            len.saturating_mul(MAX_DEFLATE_RATIO),
-            true,
-            opts,
-        )
+    Ok(if gz {
+        Source {
+            file,
+            r: Box::new(MultiGzDecoder::new(r)),
+            gz,
+            max_len: len.saturating_mul(MAX_DEFLATE_RATIO),
+        }
     } else {
-        read_from(r, &file, len, false, opts)
-    }
+        Source {
+            file,
+            r: Box::new(r),
+            gz,
+            max_len: len,
+        }
+    })
 }
 
-/// Little helpers over the header bytes in the file's byte order.
-struct Hdr<'a> {
-    b: &'a [u8; HEADER_BYTES],
+/// The names the partner of `path` may have (`want`: `"hdr"` or `"img"`), most likely first:
+/// the extension in the letter case of `path`'s, then lower and upper case; each with the
+/// compression suffix of `path`, then plain, `.gz` and `.GZ`.
+fn partner_names(path: &Path, want: &str) -> Vec<PathBuf> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let lower = name.to_ascii_lowercase();
+    let (body, gz) = if lower.ends_with(".gz") {
+        (&name[..name.len() - 3], &name[name.len() - 3..])
+    } else {
+        (&name[..], "")
+    };
+    if body.len() < 4 || !body.is_char_boundary(body.len() - 4) {
+        return Vec::new();
+    }
+    let (stem, ext) = body.split_at(body.len() - 4); // ext includes the dot
+    let same_case: String = ext
+        .chars()
+        .skip(1)
+        .zip(want.chars())
+        .map(|(e, w)| {
+            if e.is_ascii_uppercase() {
+                w.to_ascii_uppercase()
+            } else {
+                w
+            }
+        })
+        .collect();
+    let mut out: Vec<PathBuf> = Vec::new();
+    for e in [same_case, want.to_string(), want.to_ascii_uppercase()] {
+        for z in [gz, "", ".gz", ".GZ"] {
+            let p = path.with_file_name(format!("{stem}.{e}{z}"));
+            if !out.contains(&p) {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+/// The existing partner file of `path`, or an [`IoError::Open`] for the most likely name that
+/// says why it is needed.
+fn find_partner(path: &Path, want: &str, why: &str) -> Result<PathBuf, IoError> {
+    let names = partner_names(path, want);
+    if let Some(p) = names.iter().find(|p| p.is_file()) {
+        return Ok(p.clone());
+    }
+    let first = names
+        .first()
+        .cloned()
+        .unwrap_or_else(|| path.with_extension(want));
+    Err(IoError::Open {
+        file: first.display().to_string(),
+        source: io::Error::new(
+            io::ErrorKind::NotFound,
+            format!(
+                "no such file ({why}; also looked for upper/lower case and .gz variants of the name)"
+            ),
+        ),
+    })
+}
+
+/// The header fields bravais uses, widened to the NIfTI-2 types.
+#[derive(Clone, Debug)]
+struct Header {
+    version: Version,
+    /// The samples are in a separate image file (magic `ni1`/`ni2`, or Analyze).
+    pair: bool,
+    big: bool,
+    dim: [i64; 8],
+    datatype: i16,
+    pixdim: [f64; 8],
+    vox_offset: f64,
+    slope: f64,
+    inter: f64,
+    qform_code: i32,
+    sform_code: i32,
+    quatern: [f64; 3],
+    qoffset: [f64; 3],
+    srow: [[f64; 4]; 3],
+}
+
+/// Header bytes read in the file's byte order.
+struct Fields<'a> {
+    b: &'a [u8],
     big: bool,
 }
 
-impl Hdr<'_> {
-    fn bytes<const N: usize>(&self, off: usize) -> [u8; N] {
-        let mut a = [0u8; N];
-        a.copy_from_slice(&self.b[off..off + N]);
-        a
-    }
-    fn i16(&self, off: usize) -> i16 {
-        let a = self.bytes::<2>(off);
-        if self.big {
-            i16::from_be_bytes(a)
-        } else {
-            i16::from_le_bytes(a)
+macro_rules! field {
+    ($name:ident, $t:ty) => {
+        fn $name(&self, off: usize) -> $t {
+            const N: usize = std::mem::size_of::<$t>();
+            let mut a = [0u8; N];
+            a.copy_from_slice(&self.b[off..off + N]);
+            if self.big {
+                <$t>::from_be_bytes(a)
+            } else {
+                <$t>::from_le_bytes(a)
+            }
         }
-    }
-    fn f32(&self, off: usize) -> f32 {
-        let a = self.bytes::<4>(off);
-        if self.big {
-            f32::from_be_bytes(a)
-        } else {
-            f32::from_le_bytes(a)
-        }
-    }
+    };
 }
 
-/// Reads header and data from a stream. `max_len` bounds what the stream can hold (the file
-/// size, or the gzip expansion limit) and so the first allocation.
-fn read_from<R: Read>(
-    mut r: R,
-    file: &str,
-    max_len: u64,
-    gz: bool,
-    opts: &ReadOptions,
-) -> Result<RawVolume, IoError> {
-    let stream_err = |source| IoError::stream(file, gz, source);
-    let bad = |field: &str, reason: String| IoError::Malformed {
-        file: file.to_string(),
-        place: format!("header field '{field}'"),
-        reason,
-    };
-    let unsupported = |feature: String, hint: &str| IoError::Unsupported {
-        file: file.to_string(),
-        feature,
-        hint: hint.to_string(),
-    };
+impl Fields<'_> {
+    field!(i16, i16);
+    field!(i32, i32);
+    field!(i64, i64);
+    field!(f32, f32);
+    field!(f64, f64);
+}
 
-    let mut b = [0u8; HEADER_BYTES];
-    let mut got = 0usize;
-    while got < HEADER_BYTES {
-        match r.read(&mut b[got..]) {
+/// Reads into `buf` until it is full or the stream ends; returns the bytes read.
+fn fill<R: Read>(r: &mut R, buf: &mut [u8], file: &str, gz: bool) -> Result<usize, IoError> {
+    let mut got = 0;
+    while got < buf.len() {
+        match r.read(&mut buf[got..]) {
             Ok(0) => break,
             Ok(n) => got += n,
             Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(stream_err(e)),
+            Err(e) => return Err(IoError::stream(file, gz, e)),
         }
     }
+    Ok(got)
+}
+
+fn malformed(file: &str, field: &str, reason: String) -> IoError {
+    IoError::Malformed {
+        file: file.to_string(),
+        place: format!("header field '{field}'"),
+        reason,
+    }
+}
+
+fn unsupported(file: &str, feature: String, hint: &str) -> IoError {
+    IoError::Unsupported {
+        file: file.to_string(),
+        feature,
+        hint: hint.to_string(),
+    }
+}
+
+fn show_magic(m: &[u8]) -> String {
+    let s: String = m
+        .iter()
+        .map(|&c| {
+            if (0x20..0x7f).contains(&c) {
+                (c as char).to_string()
+            } else {
+                format!("\\x{c:02x}")
+            }
+        })
+        .collect();
+    format!("\"{}\"", s.trim_end_matches("\\x00"))
+}
+
+/// Reads and decodes the header. `pair_name`: the file is named `.hdr`/`.img`, where a header
+/// without NIfTI magic is Analyze 7.5 (in a `.nii` it is an error).
+fn read_header<R: Read>(
+    r: &mut R,
+    file: &str,
+    gz: bool,
+    pair_name: bool,
+) -> Result<Header, IoError> {
+    let mut b = [0u8; NIFTI2_BYTES];
+    let mut got = fill(r, &mut b[..NIFTI1_BYTES], file, gz)?;
     let sizeof = |big: bool| {
         let a = [b[0], b[1], b[2], b[3]];
         if big {
@@ -140,55 +355,147 @@ fn read_from<R: Read>(
             i32::from_le_bytes(a)
         }
     };
-    if got >= 4 && (sizeof(false) == 540 || sizeof(true) == 540) {
-        return Err(unsupported(
-            "NIfTI-2 (sizeof_hdr 540)".to_string(),
-            "convert it to NIfTI-1, e.g. with nibabel: nib.save(nib.Nifti1Image(img.dataobj, img.affine), 'out.nii.gz')",
+    let kind = if got < 4 {
+        None
+    } else {
+        match (sizeof(false), sizeof(true)) {
+            (348, _) => Some((false, false)),
+            (_, 348) => Some((false, true)),
+            (540, _) => Some((true, false)),
+            (_, 540) => Some((true, true)),
+            _ => None,
+        }
+    };
+    let Some((v2, big)) = kind else {
+        if got < NIFTI1_BYTES {
+            return Err(IoError::TooShort {
+                file: file.to_string(),
+                what: "NIfTI-1 header fields".to_string(),
+                expected: NIFTI1_BYTES as u64,
+                got: got as u64,
+            });
+        }
+        return Err(malformed(
+            file,
+            "sizeof_hdr",
+            format!(
+                "is {}, not 348 (NIfTI-1) or 540 (NIfTI-2) in either byte order: this is not a NIfTI or Analyze file",
+                sizeof(false)
+            ),
         ));
+    };
+    if v2 && got == NIFTI1_BYTES {
+        got += fill(r, &mut b[NIFTI1_BYTES..], file, gz)?;
     }
-    if got < HEADER_BYTES {
+    let need = if v2 { NIFTI2_BYTES } else { NIFTI1_BYTES };
+    if got < need {
         return Err(IoError::TooShort {
             file: file.to_string(),
-            what: "NIfTI-1 header fields".to_string(),
-            expected: HEADER_BYTES as u64,
+            what: format!("{} header fields", if v2 { "NIfTI-2" } else { "NIfTI-1" }),
+            expected: need as u64,
             got: got as u64,
         });
     }
-    let big = match (sizeof(false), sizeof(true)) {
-        (348, _) => false,
-        (_, 348) => true,
-        (le, _) => {
-            return Err(bad(
-                "sizeof_hdr",
-                format!("is {le}, not 348 in either byte order: this is not a NIfTI-1 file"),
-            ));
-        }
-    };
-    let h = Hdr { b: &b, big };
-
-    let magic = h.bytes::<4>(344);
-    match &magic {
-        b"n+1\0" => {}
-        b"ni1\0" => {
-            return Err(unsupported(
-                "a NIfTI-1 header/image pair (magic 'ni1', data in a separate .img file)"
-                    .to_string(),
-                "convert it to a single .nii file, e.g. `nib.save(nib.load('x.hdr'), 'x.nii.gz')`",
-            ));
-        }
-        _ => {
-            return Err(bad(
+    let f = Fields { b: &b[..need], big };
+    if v2 {
+        let magic = &b[4..12];
+        let pair = match &magic[..4] {
+            b"n+2\0" => false,
+            b"ni2\0" => true,
+            _ => {
+                return Err(malformed(
+                    file,
+                    "magic",
+                    format!(
+                        "is {}, not \"n+2\" or \"ni2\", which a header with sizeof_hdr 540 (NIfTI-2) needs",
+                        show_magic(&magic[..4])
+                    ),
+                ));
+            }
+        };
+        if &magic[4..] != NIFTI2_MAGIC_TAIL {
+            return Err(malformed(
+                file,
                 "magic",
                 format!(
-                    "is {:?}, not \"n+1\": this is not a single-file NIfTI-1 (an Analyze 7.5 file?)",
-                    String::from_utf8_lossy(&magic).trim_end_matches('\0')
+                    "ends in {} instead of \"\\r\\n\\x1a\\n\": the file was altered by a text-mode (line-end converting) transfer, so its data are damaged too; copy it again in binary mode",
+                    show_magic(&magic[4..])
                 ),
             ));
         }
+        return Ok(Header {
+            version: Version::Nifti2,
+            pair,
+            big,
+            dim: std::array::from_fn(|i| f.i64(16 + 8 * i)),
+            datatype: f.i16(12),
+            pixdim: std::array::from_fn(|i| f.f64(104 + 8 * i)),
+            vox_offset: f.i64(168) as f64,
+            slope: f.f64(176),
+            inter: f.f64(184),
+            qform_code: f.i32(344),
+            sform_code: f.i32(348),
+            quatern: [352, 360, 368].map(|o| f.f64(o)),
+            qoffset: [376, 384, 392].map(|o| f.f64(o)),
+            srow: std::array::from_fn(|r| std::array::from_fn(|c| f.f64(400 + 32 * r + 8 * c))),
+        });
     }
+    let magic = &b[344..348];
+    let version = match magic {
+        b"n+1\0" | b"ni1\0" => Version::Nifti1,
+        _ if pair_name => Version::Analyze,
+        _ => {
+            return Err(malformed(
+                file,
+                "magic",
+                format!(
+                    "is {}, not \"n+1\": this is not a single-file NIfTI-1 (an Analyze 7.5 header must be named .hdr, beside its .img)",
+                    show_magic(magic)
+                ),
+            ));
+        }
+    };
+    let nifti = version == Version::Nifti1;
+    Ok(Header {
+        version,
+        pair: magic != b"n+1\0",
+        big,
+        dim: std::array::from_fn(|i| f.i16(40 + 2 * i) as i64),
+        datatype: f.i16(70),
+        pixdim: std::array::from_fn(|i| f.f32(76 + 4 * i) as f64),
+        vox_offset: f.f32(108) as f64,
+        slope: f.f32(112) as f64,
+        inter: f.f32(116) as f64,
+        // Analyze keeps other fields there (orient, originator).
+        qform_code: if nifti { f.i16(252) as i32 } else { 0 },
+        sform_code: if nifti { f.i16(254) as i32 } else { 0 },
+        quatern: [256, 260, 264].map(|o| f.f32(o) as f64),
+        qoffset: [268, 272, 276].map(|o| f.f32(o) as f64),
+        srow: std::array::from_fn(|r| std::array::from_fn(|c| f.f32(280 + 16 * r + 4 * c) as f64)),
+    })
+}
 
-    // dim[0..8] at 40
-    let dim: Vec<i16> = (0..8).map(|i| h.i16(40 + 2 * i)).collect();
+/// A checked header: everything needed to read the samples.
+#[derive(Debug)]
+struct Plan {
+    version: Version,
+    pair: bool,
+    big: bool,
+    sizes: [u64; 3],
+    elem: Elem,
+    /// Sample count (checked against the limits).
+    count: u64,
+    vox: u64,
+    scale: Option<(f64, f64)>,
+    spacing: [f64; 3],
+    origin: [f64; 3],
+    direction: Axes,
+}
+
+/// Checks every field of `h`, and the declared size against the limits of `opts`.
+fn plan(h: &Header, file: &str, opts: &ReadOptions) -> Result<Plan, IoError> {
+    let bad = |field: &str, reason: String| malformed(file, field, reason);
+    let dim = &h.dim;
     let nd = dim[0];
     if !(1..=7).contains(&nd) {
         return Err(bad("dim", format!("dim[0] is {nd}; it must be 1 to 7")));
@@ -196,6 +503,7 @@ fn read_from<R: Read>(
     let nd = nd as usize;
     if nd < 3 {
         return Err(unsupported(
+            file,
             format!("a {nd}D image (dim[0] = {nd})"),
             "bravais renders 3D volumes; give a 3D NIfTI file",
         ));
@@ -214,20 +522,21 @@ fn read_from<R: Read>(
     }
     if nd >= 4 && dim[4] > 1 {
         return Err(unsupported(
+            file,
             format!("a 4D series of {} volumes (dim[4] = {})", dim[4], dim[4]),
             "extract one volume, e.g. with `fslroi in out 0 1` or nibabel's `img.slicer[..., 0]`",
         ));
     }
     if let Some(i) = (5..=nd).find(|&i| dim[i] > 1) {
         return Err(unsupported(
+            file,
             format!("{} values per voxel (dim[{i}] = {})", dim[i], dim[i]),
             "bravais reads scalar volumes; extract one component",
         ));
     }
     let sizes = [dim[1] as u64, dim[2] as u64, dim[3] as u64];
 
-    // datatype at 70
-    let code = h.i16(70);
+    let code = h.datatype;
     let elem = match code {
         2 => Elem::U8,
         4 => Elem::I16,
@@ -251,70 +560,56 @@ fn read_from<R: Read>(
                 _ => {
                     return Err(bad(
                         "datatype",
-                        format!("{code} is not a NIfTI-1 datatype code"),
+                        format!("{code} is not a NIfTI datatype code"),
                     ));
                 }
             };
             return Err(unsupported(
+                file,
                 format!("datatype {code} ({name})"),
                 "convert the image to a scalar integer or float type",
             ));
         }
     };
 
-    // pixdim[1..=3] at 76 + 4 i
-    let mut spacing = [1.0f64; 3];
-    for (k, s) in spacing.iter_mut().enumerate() {
-        let v = h.f32(76 + 4 * (k + 1)) as f64;
-        if v == 0.0 || !v.is_finite() {
-            return Err(bad(
-                &format!("pixdim[{}]", k + 1),
-                format!("is {v}; a voxel size must be finite and non-zero"),
-            ));
-        }
-        *s = v.abs();
-    }
-
-    let vox = h.f32(108) as f64;
-    if !(vox.is_finite() && vox.fract() == 0.0 && vox >= MIN_VOX_OFFSET as f64 && vox < 1e15) {
-        return Err(bad(
-            "vox_offset",
+    let vox = h.vox_offset;
+    let min_vox = if h.pair {
+        0
+    } else {
+        h.version.header_bytes() + 4
+    };
+    if !(vox.is_finite() && vox.fract() == 0.0 && vox >= min_vox as f64 && vox < 1e15) {
+        let need = if h.pair {
+            "a header/image pair needs a non-negative integer (the byte offset of the samples in the image file)"
+                .to_string()
+        } else {
             format!(
-                "is {vox}; a single-file NIfTI-1 needs an integer of at least {MIN_VOX_OFFSET}"
-            ),
-        ));
+                "a single-file {} needs an integer of at least {min_vox}",
+                h.version.name()
+            )
+        };
+        return Err(bad("vox_offset", format!("is {vox}; {need}")));
     }
     let vox = vox as u64;
 
-    let slope = h.f32(112) as f64;
-    let inter = h.f32(116) as f64;
+    let (slope, inter) = (h.slope, h.inter);
     let scale = if slope.is_finite() && slope != 0.0 {
-        if !inter.is_finite() {
+        let inter = if inter.is_finite() {
+            inter
+        } else if h.version == Version::Analyze {
+            0.0
+        } else {
             return Err(bad(
                 "scl_inter",
                 format!("is {inter} while scl_slope is {slope}; the intercept must be finite"),
             ));
-        }
+        };
         (slope != 1.0 || inter != 0.0).then_some((slope, inter))
     } else {
         None
     };
 
-    let qform = h.i16(252);
-    let sform = h.i16(254);
-    let origin = if qform > 0 {
-        [268, 272, 276].map(|o| h.f32(o) as f64)
-    } else if sform > 0 {
-        [280 + 12, 296 + 12, 312 + 12].map(|o| h.f32(o) as f64)
-    } else {
-        [0.0; 3]
-    };
-    if origin.iter().any(|o| !o.is_finite()) {
-        return Err(bad(
-            if qform > 0 { "qoffset" } else { "srow" },
-            format!("the origin {origin:?} is not finite"),
-        ));
-    }
+    let (spacing, origin, direction) = geometry(h, file)?;
 
     let count = check_size(
         Path::new(file),
@@ -323,18 +618,147 @@ fn read_from<R: Read>(
         opts,
         "crop or downsample the volume before loading it",
     )?;
-    let need = count * elem.size() as u64;
-    let what = describe(&sizes, elem);
+    Ok(Plan {
+        version: h.version,
+        pair: h.pair,
+        big: h.big,
+        sizes,
+        elem,
+        count,
+        vox,
+        scale,
+        spacing,
+        origin,
+        direction,
+    })
+}
 
-    // Skip the extensions up to vox_offset.
-    let skip = vox - HEADER_BYTES as u64;
-    let skipped = io::copy(&mut (&mut r).take(skip), &mut io::sink()).map_err(stream_err)?;
+/// `|pixdim[1..=3]|`, refusing zero and non-finite entries.
+fn pixdim_spacing(h: &Header, file: &str) -> Result<[f64; 3], IoError> {
+    let mut spacing = [1.0f64; 3];
+    for (k, s) in spacing.iter_mut().enumerate() {
+        let v = h.pixdim[k + 1];
+        if v == 0.0 || !v.is_finite() {
+            return Err(malformed(
+                file,
+                &format!("pixdim[{}]", k + 1),
+                format!("is {v}; a voxel size must be finite and non-zero"),
+            ));
+        }
+        *s = v.abs();
+    }
+    Ok(spacing)
+}
+
+/// The rotation of the qform quaternion `(b, c, d)` (rows are world rows, as in the standard),
+/// computed as nibabel's `quat2mat(fillpositive(bcd))`; `None` for a non-finite quaternion or
+/// one with `b² + c² + d²` over 1.
+fn quaternion_rotation(bcd: [f64; 3]) -> Option<[[f64; 3]; 3]> {
+    let [x, y, z] = bcd;
+    let n = x * x + y * y + z * z;
+    if !n.is_finite() || n > 1.0 + QUATERNION_SLACK {
+        return None;
+    }
+    let w = (1.0 - n).max(0.0).sqrt();
+    let s = 2.0 / (w * w + n);
+    let (xs, ys, zs) = (x * s, y * s, z * s);
+    let (wx, wy, wz) = (w * xs, w * ys, w * zs);
+    let (xx, xy, xz) = (x * xs, x * ys, x * zs);
+    let (yy, yz, zz) = (y * ys, y * zs, z * zs);
+    Some([
+        [1.0 - (yy + zz), xy - wz, xz + wy],
+        [xy + wz, 1.0 - (xx + zz), yz - wx],
+        [xz - wy, yz + wx, 1.0 - (xx + yy)],
+    ])
+}
+
+/// Spacing, origin and axis directions from the chosen affine (see the module documentation).
+fn geometry(h: &Header, file: &str) -> Result<([f64; 3], [f64; 3], Axes), IoError> {
+    let check_origin = |field: &str, origin: [f64; 3]| {
+        if origin.iter().all(|o| o.is_finite()) {
+            Ok(origin)
+        } else {
+            Err(malformed(
+                file,
+                field,
+                format!("the origin {origin:?} is not finite"),
+            ))
+        }
+    };
+    if h.sform_code > 0 {
+        let field = "srow_x/srow_y/srow_z";
+        let cols: Axes = std::array::from_fn(|a| std::array::from_fn(|r| h.srow[r][a]));
+        let degenerate = |reason: String| {
+            malformed(
+                file,
+                field,
+                format!(
+                    "the sform (sform_code {}, the affine bravais and nibabel use) is degenerate: {reason}; correct it, or set sform_code to 0 to use the qform",
+                    h.sform_code
+                ),
+            )
+        };
+        frame::validate(&cols).map_err(degenerate)?;
+        let spacing = cols.map(|c| (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt());
+        if let Some(a) = (0..3).find(|&a| !(spacing[a].is_finite() && spacing[a] > 0.0)) {
+            return Err(degenerate(format!(
+                "axis {a} has the length {}, which is no voxel size",
+                spacing[a]
+            )));
+        }
+        let direction = std::array::from_fn(|a| cols[a].map(|v| v / spacing[a]));
+        let origin = check_origin(field, [0, 1, 2].map(|r| h.srow[r][3]))?;
+        return Ok((spacing, origin, direction));
+    }
+    let spacing = pixdim_spacing(h, file)?;
+    if h.qform_code > 0 {
+        let field = "quatern_b/quatern_c/quatern_d";
+        let r = quaternion_rotation(h.quatern).ok_or_else(|| {
+            malformed(
+                file,
+                field,
+                format!(
+                    "{:?} is not the vector part of a unit quaternion (b² + c² + d² must be finite and at most 1); correct it, or set qform_code to 0",
+                    h.quatern
+                ),
+            )
+        })?;
+        let qfac = if h.pixdim[0] < 0.0 { -1.0 } else { 1.0 };
+        let direction: Axes = std::array::from_fn(|a| {
+            let sign = if a == 2 { qfac } else { 1.0 };
+            std::array::from_fn(|row| sign * r[row][a])
+        });
+        frame::validate(&direction).map_err(|reason| {
+            malformed(file, field, format!("the qform is degenerate: {reason}"))
+        })?;
+        let origin = check_origin("qoffset_x/qoffset_y/qoffset_z", h.qoffset)?;
+        return Ok((spacing, origin, direction));
+    }
+    Ok((spacing, [0.0; 3], IDENTITY))
+}
+
+/// Reads the samples of `p` from `r`, of which `consumed` bytes (the header of a single file)
+/// were read already. `file` is the data file, for messages.
+fn read_samples<R: Read>(
+    p: &Plan,
+    mut r: R,
+    consumed: u64,
+    file: &str,
+    max_len: u64,
+    gz: bool,
+) -> Result<RawVolume, IoError> {
+    let need = p.count * p.elem.size() as u64;
+    let what = describe(&p.sizes, p.elem);
+    let vox = p.vox;
+    let skip = vox - consumed;
+    let skipped = io::copy(&mut (&mut r).take(skip), &mut io::sink())
+        .map_err(|e| IoError::stream(file, gz, e))?;
     if skipped < skip {
         return Err(IoError::TooShort {
             file: file.to_string(),
             what: format!("vox_offset {vox} and {what}"),
             expected: vox.saturating_add(need),
-            got: HEADER_BYTES as u64 + skipped,
+            got: consumed + skipped,
         });
     }
     let cap = max_len.saturating_sub(vox);
@@ -364,21 +788,93 @@ fn read_from<R: Read>(
         },
         e => e,
     })?;
-    let mut samples = decode(&bytes, elem, big);
+    let mut samples = decode(&bytes, p.elem, p.big);
     drop(bytes);
-    if let Some((s, i)) = scale {
+    if let Some((s, i)) = p.scale {
         samples = samples.rescaled(s, i);
     }
-    Ok(RawVolume::cc(
-        sizes.map(|d| d as usize),
-        spacing,
-        origin,
-        samples,
-    ))
+    let mut v = RawVolume::cc(p.sizes.map(|d| d as usize), p.spacing, p.origin, samples);
+    v.direction = p.direction;
+    Ok(v)
+}
+
+/// Reads a NIfTI-1, NIfTI-2 or Analyze 7.5 file: a single file (`.nii`, `.nii.gz`) or either
+/// file of a header/image pair (`.hdr`, `.img`, each optionally `.gz`).
+pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
+    match Role::of(path) {
+        Role::Single => {
+            let s = open(path)?;
+            read_from(s.r, &s.file, s.max_len, s.gz, opts)
+        }
+        Role::Header => {
+            let mut h = open(path)?;
+            let p = plan(&read_header(&mut h.r, &h.file, h.gz, true)?, &h.file, opts)?;
+            if !p.pair {
+                return read_samples(&p, h.r, p.version.header_bytes(), &h.file, h.max_len, h.gz);
+            }
+            let why = format!(
+                "the {} header {} keeps its samples in a separate image file",
+                p.version.name(),
+                file_name(path)
+            );
+            let img = open(&find_partner(path, "img", &why)?)?;
+            read_samples(&p, img.r, 0, &img.file, img.max_len, img.gz)
+        }
+        Role::Image => {
+            let why = format!(
+                "{} is the image file of a header/image pair and needs its .hdr header",
+                file_name(path)
+            );
+            let mut h = open(&find_partner(path, "hdr", &why)?)?;
+            let p = plan(&read_header(&mut h.r, &h.file, h.gz, true)?, &h.file, opts)?;
+            if !p.pair {
+                // The header's magic says its samples are in the header file itself.
+                return read_samples(&p, h.r, p.version.header_bytes(), &h.file, h.max_len, h.gz);
+            }
+            let img = open(path)?;
+            read_samples(&p, img.r, 0, &img.file, img.max_len, img.gz)
+        }
+    }
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string())
+}
+
+/// Reads a single-file NIfTI-1/NIfTI-2 (header and samples) from a stream. `max_len` bounds
+/// what the stream can hold (the file size, or the gzip expansion limit) and so the first
+/// allocation.
+fn read_from<R: Read>(
+    mut r: R,
+    file: &str,
+    max_len: u64,
+    gz: bool,
+    opts: &ReadOptions,
+) -> Result<RawVolume, IoError> {
+    let h = read_header(&mut r, file, gz, false)?;
+    if h.pair {
+        let m = if h.version == Version::Nifti2 {
+            "ni2"
+        } else {
+            "ni1"
+        };
+        return Err(malformed(
+            file,
+            "magic",
+            format!(
+                "is \"{m}\", which marks the header of a header/image pair (samples in a separate .img file), but the file is named like a single file; name it .hdr, beside its .img"
+            ),
+        ));
+    }
+    let p = plan(&h, file, opts)?;
+    read_samples(&p, r, p.version.header_bytes(), file, max_len, gz)
 }
 
 #[cfg(test)]
 mod tests {
+    use std::f64::consts::FRAC_1_SQRT_2;
     use std::io::Write;
     use std::path::PathBuf;
 
@@ -390,123 +886,242 @@ mod tests {
     use crate::volume::io::{LoadOptions, load};
     use crate::volume::{RawSamples, VoxelType};
 
-    /// The header fields the tests vary.
+    /// The header fields the tests vary, for NIfTI-1 (narrowed on writing) and NIfTI-2.
     #[derive(Clone)]
     struct Spec {
+        v2: bool,
+        pair: bool,
         big: bool,
-        dim: [i16; 8],
+        dim: [i64; 8],
         datatype: i16,
-        pixdim: [f32; 4],
-        vox_offset: f32,
-        slope: f32,
-        inter: f32,
-        qform: i16,
-        qoffset: [f32; 3],
-        sform: i16,
-        srow_t: [f32; 3],
-        magic: [u8; 4],
+        pixdim: [f64; 4],
+        vox_offset: f64,
+        slope: f64,
+        inter: f64,
+        qform: i32,
+        quatern: [f64; 3],
+        qoffset: [f64; 3],
+        sform: i32,
+        srow: [[f64; 4]; 3],
+        /// `None`: the version's magic (single file or pair).
+        magic: Option<&'static [u8]>,
         sizeof_hdr: i32,
     }
+
+    const SROW_ID: [[f64; 4]; 3] = [
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ];
 
     impl Default for Spec {
         fn default() -> Spec {
             Spec {
+                v2: false,
+                pair: false,
                 big: false,
                 dim: [3, 2, 3, 2, 1, 1, 1, 1],
                 datatype: 2,
                 pixdim: [1.0, 1.0, 1.0, 1.0],
                 vox_offset: 352.0,
-                slope: f32::NAN,
+                slope: f64::NAN,
                 inter: 0.0,
                 qform: 0,
+                quatern: [0.0; 3],
                 qoffset: [0.0; 3],
                 sform: 0,
-                srow_t: [0.0; 3],
-                magic: *b"n+1\0",
+                srow: SROW_ID,
+                magic: None,
                 sizeof_hdr: 348,
             }
         }
     }
 
+    /// sform rows with the identity 3×3 part and translation `t`.
+    fn srow_t(t: [f64; 3]) -> [[f64; 4]; 3] {
+        let mut s = SROW_ID;
+        for r in 0..3 {
+            s[r][3] = t[r];
+        }
+        s
+    }
+
     impl Spec {
+        /// The same fields in a NIfTI-2 header.
+        fn nifti2(self) -> Spec {
+            Spec {
+                v2: true,
+                sizeof_hdr: 540,
+                vox_offset: if self.pair { 0.0 } else { 544.0 },
+                ..self
+            }
+        }
+
+        /// The same fields in a pair header (magic `ni1`/`ni2`, vox_offset 0).
+        fn pair(self) -> Spec {
+            Spec {
+                pair: true,
+                vox_offset: 0.0,
+                ..self
+            }
+        }
+
+        /// Header bytes; a single-file header is followed by the 4-byte extension flag.
         fn header(&self) -> Vec<u8> {
-            let mut h = vec![0u8; 352];
+            let size = if self.v2 { 540 } else { 348 };
+            let mut h = vec![0u8; size + if self.pair { 0 } else { 4 }];
             let big = self.big;
-            let put =
-                |h: &mut Vec<u8>, off: usize, b: &[u8]| h[off..off + b.len()].copy_from_slice(b);
-            let i16b = |v: i16| {
-                if big {
-                    v.to_be_bytes()
-                } else {
-                    v.to_le_bytes()
+            macro_rules! put {
+                ($off:expr, $v:expr) => {{
+                    let v = $v;
+                    let b = if big {
+                        v.to_be_bytes()
+                    } else {
+                        v.to_le_bytes()
+                    };
+                    h[$off..$off + b.len()].copy_from_slice(&b);
+                }};
+            }
+            put!(0, self.sizeof_hdr);
+            let magic: &[u8] = self.magic.unwrap_or(match (self.v2, self.pair) {
+                (false, false) => b"n+1\0",
+                (false, true) => b"ni1\0",
+                (true, false) => b"n+2\0\r\n\x1a\n",
+                (true, true) => b"ni2\0\r\n\x1a\n",
+            });
+            if self.v2 {
+                h[4..4 + magic.len()].copy_from_slice(magic);
+                put!(12, self.datatype);
+                for (i, d) in self.dim.iter().enumerate() {
+                    put!(16 + 8 * i, *d);
                 }
-            };
-            let f32b = |v: f32| {
-                if big {
-                    v.to_be_bytes()
-                } else {
-                    v.to_le_bytes()
+                for (i, p) in self.pixdim.iter().enumerate() {
+                    put!(104 + 8 * i, *p);
                 }
-            };
-            put(
-                &mut h,
-                0,
-                &if big {
-                    self.sizeof_hdr.to_be_bytes()
-                } else {
-                    self.sizeof_hdr.to_le_bytes()
-                },
-            );
-            for (i, d) in self.dim.iter().enumerate() {
-                put(&mut h, 40 + 2 * i, &i16b(*d));
+                put!(168, self.vox_offset as i64);
+                put!(176, self.slope);
+                put!(184, self.inter);
+                put!(344, self.qform);
+                put!(348, self.sform);
+                for k in 0..3 {
+                    put!(352 + 8 * k, self.quatern[k]);
+                    put!(376 + 8 * k, self.qoffset[k]);
+                    for c in 0..4 {
+                        put!(400 + 32 * k + 8 * c, self.srow[k][c]);
+                    }
+                }
+            } else {
+                h[344..344 + magic.len()].copy_from_slice(magic);
+                for (i, d) in self.dim.iter().enumerate() {
+                    put!(40 + 2 * i, *d as i16);
+                }
+                put!(70, self.datatype);
+                for (i, p) in self.pixdim.iter().enumerate() {
+                    put!(76 + 4 * i, *p as f32);
+                }
+                put!(108, self.vox_offset as f32);
+                put!(112, self.slope as f32);
+                put!(116, self.inter as f32);
+                put!(252, self.qform as i16);
+                put!(254, self.sform as i16);
+                for k in 0..3 {
+                    put!(256 + 4 * k, self.quatern[k] as f32);
+                    put!(268 + 4 * k, self.qoffset[k] as f32);
+                    for c in 0..4 {
+                        put!(280 + 16 * k + 4 * c, self.srow[k][c] as f32);
+                    }
+                }
             }
-            put(&mut h, 70, &i16b(self.datatype));
-            for (i, p) in self.pixdim.iter().enumerate() {
-                put(&mut h, 76 + 4 * i, &f32b(*p));
-            }
-            put(&mut h, 108, &f32b(self.vox_offset));
-            put(&mut h, 112, &f32b(self.slope));
-            put(&mut h, 116, &f32b(self.inter));
-            put(&mut h, 252, &i16b(self.qform));
-            put(&mut h, 254, &i16b(self.sform));
-            for k in 0..3 {
-                put(&mut h, 268 + 4 * k, &f32b(self.qoffset[k]));
-                put(&mut h, 280 + 16 * k, &f32b(1.0));
-                put(&mut h, 280 + 16 * k + 12, &f32b(self.srow_t[k]));
-            }
-            put(&mut h, 344, &self.magic);
             h
         }
 
+        /// A single file: header, then `data`.
         fn write(&self, dir: &Path, name: &str, data: &[u8]) -> PathBuf {
             let mut b = self.header();
             b.extend_from_slice(data);
-            if name.ends_with(".gz") {
-                let mut e = GzEncoder::new(Vec::new(), Compression::fast());
-                e.write_all(&b).unwrap();
-                b = e.finish().unwrap();
-            }
-            let p = dir.join(name);
-            std::fs::write(&p, b).unwrap();
-            p
+            put_file(dir, name, &b)
         }
+
+        /// A pair: the header in `hdr`, `data` in `img`; returns both paths.
+        fn write_pair(&self, dir: &Path, hdr: &str, img: &str, data: &[u8]) -> (PathBuf, PathBuf) {
+            (put_file(dir, hdr, &self.header()), put_file(dir, img, data))
+        }
+    }
+
+    /// Writes `bytes` to `dir/name`, gzip-compressed when the name ends in `.gz` (any case).
+    fn put_file(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+        let b = if name.to_ascii_lowercase().ends_with(".gz") {
+            let mut e = GzEncoder::new(Vec::new(), Compression::fast());
+            e.write_all(bytes).unwrap();
+            e.finish().unwrap()
+        } else {
+            bytes.to_vec()
+        };
+        let p = dir.join(name);
+        std::fs::write(&p, b).unwrap();
+        p
     }
 
     fn values(s: &RawSamples) -> Vec<f64> {
         (0..s.len()).map(|i| s.get(i)).collect()
     }
 
-    fn err(p: &Path) -> String {
+    fn ok(p: &Path) -> RawVolume {
+        read(p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+    }
+
+    /// The one-line error of reading `p`, which must name `names`.
+    fn err_naming(p: &Path, names: &Path) -> String {
         match read(p, &ReadOptions::default()) {
             Ok(_) => panic!("{} read without error", p.display()),
             Err(e) => {
                 let m = e.to_string();
                 assert!(!m.contains('\n'), "{m}");
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert!(m.contains(&name), "message does not name {name}: {m}");
+                let name = names.display().to_string();
+                assert!(
+                    m.starts_with(&name),
+                    "message does not start with {name}: {m}"
+                );
                 m
             }
         }
+    }
+
+    fn err(p: &Path) -> String {
+        err_naming(p, p)
+    }
+
+    fn close(a: &Axes, b: &Axes, tol: f64) -> bool {
+        (0..3).all(|r| (0..3).all(|c| (a[r][c] - b[r][c]).abs() <= tol))
+    }
+
+    fn near3(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
+        (0..3).all(|k| (a[k] - b[k]).abs() <= tol * b[k].abs().max(1.0))
+    }
+
+    /// Rotation by `angle` about `axis` (Rodrigues), rows are world rows.
+    fn rotation(axis: [f64; 3], angle: f64) -> [[f64; 3]; 3] {
+        let n = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+        let u = axis.map(|v| v / n);
+        let (s, c) = angle.sin_cos();
+        let k = [[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]];
+        std::array::from_fn(|r| {
+            std::array::from_fn(|col| {
+                let id = if r == col { 1.0 } else { 0.0 };
+                id * c + s * k[r][col] + (1.0 - c) * u[r] * u[col]
+            })
+        })
+    }
+
+    /// The quaternion (b, c, d) of that rotation.
+    fn quatern(axis: [f64; 3], angle: f64) -> [f64; 3] {
+        let n = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+        axis.map(|v| v / n * (angle / 2.0).sin())
+    }
+
+    /// Rows: the columns of `m` (world vectors of the file axes).
+    fn columns(m: &[[f64; 3]; 3]) -> Axes {
+        std::array::from_fn(|a| std::array::from_fn(|r| m[r][a]))
     }
 
     /// 12 values of each datatype and their bytes.
@@ -543,23 +1158,42 @@ mod tests {
     }
 
     #[test]
-    fn every_datatype_both_endiannesses_plain_and_gzip() {
+    fn every_datatype_version_endianness_and_file_form() {
         let d = tempfile::tempdir().unwrap();
-        for code in [2, 4, 8, 16, 64, 256, 512, 768, 1024, 1280] {
-            for big in [false, true] {
-                for name in ["v.nii", "v.nii.gz"] {
+        for v2 in [false, true] {
+            for code in [2, 4, 8, 16, 64, 256, 512, 768, 1024, 1280] {
+                for big in [false, true] {
                     let (want, bytes, vt) = typed(code, big);
                     let s = Spec {
                         big,
                         datatype: code,
                         ..Spec::default()
                     };
-                    let p = s.write(d.path(), name, &bytes);
-                    let v = read(&p, &ReadOptions::default())
-                        .unwrap_or_else(|e| panic!("{code} {big} {name}: {e}"));
-                    assert_eq!(v.dims, [2, 3, 2]);
-                    assert_eq!(values(&v.samples), want, "{code} {big} {name}");
-                    assert_eq!(v.samples.voxel_type(), vt);
+                    let s = if v2 { s.nifti2() } else { s };
+                    let tag = format!("{code}{big}{v2}");
+                    let mut files = Vec::new();
+                    for name in ["v.nii", "v.nii.gz"] {
+                        files.push(s.write(d.path(), &format!("{tag}{name}"), &bytes));
+                    }
+                    let p = s.clone().pair();
+                    let p = if v2 { p.nifti2() } else { p };
+                    for (h, i) in [("p.hdr", "p.img"), ("z.hdr.gz", "z.img.gz")] {
+                        let (h, i) = p.write_pair(
+                            d.path(),
+                            &format!("{tag}{h}"),
+                            &format!("{tag}{i}"),
+                            &bytes,
+                        );
+                        files.push(h);
+                        files.push(i);
+                    }
+                    for f in &files {
+                        let v = ok(f);
+                        assert_eq!(v.dims, [2, 3, 2], "{}", f.display());
+                        assert_eq!(values(&v.samples), want, "{}", f.display());
+                        assert_eq!(v.samples.voxel_type(), vt, "{}", f.display());
+                        assert_eq!(v.direction, IDENTITY);
+                    }
                 }
             }
         }
@@ -568,256 +1202,568 @@ mod tests {
     #[test]
     fn geometry_and_scaling() {
         let d = tempfile::tempdir().unwrap();
-        let (_, bytes, _) = typed(4, true);
-        // pixdim magnitudes, qform origin preferred over sform.
-        let s = Spec {
-            big: true,
-            datatype: 4,
-            dim: [5, 2, 3, 2, 1, 1, 1, 1],
-            pixdim: [-1.0, 0.5, -2.0, 3.0],
-            qform: 1,
-            qoffset: [1.0, 2.0, 3.0],
-            sform: 2,
-            srow_t: [-90.0, -126.0, -72.0],
-            slope: 2.0,
-            inter: -1.0,
-            ..Spec::default()
-        };
-        let p = s.write(d.path(), "g.nii.gz", &bytes);
-        let v = read(&p, &ReadOptions::default()).unwrap();
-        assert_eq!(v.spacing, [0.5, 2.0, 3.0]);
-        assert_eq!(v.origin, [1.0, 2.0, 3.0]);
-        let (raw, _, _) = typed(4, true);
-        assert_eq!(v.samples.voxel_type(), VoxelType::F64);
-        assert_eq!(
-            values(&v.samples),
-            raw.iter().map(|x| 2.0 * x - 1.0).collect::<Vec<_>>()
-        );
-        // sform only.
-        let p = Spec {
-            qform: 0,
-            ..s.clone()
-        }
-        .write(d.path(), "s.nii", &bytes);
-        assert_eq!(
-            read(&p, &ReadOptions::default()).unwrap().origin,
-            [-90.0, -126.0, -72.0]
-        );
-        // neither: origin 0; slope 0 and slope 1/inter 0 are identity (type kept).
-        for (slope, inter) in [(0.0f32, 5.0f32), (1.0, 0.0), (f32::NAN, 3.0)] {
-            let p = Spec {
-                qform: 0,
-                sform: 0,
-                slope,
-                inter,
-                ..s.clone()
+        let (raw, bytes, _) = typed(4, true);
+        for v2 in [false, true] {
+            // Both codes set: the sform wins, for origin, spacing and direction alike.
+            let mut srow = srow_t([-90.0, -126.0, -72.0]);
+            srow[0][0] = 0.5;
+            srow[1][1] = -2.0;
+            srow[2][2] = 3.0;
+            let s = Spec {
+                big: true,
+                datatype: 4,
+                dim: [5, 2, 3, 2, 1, 1, 1, 1],
+                pixdim: [-1.0, 0.25, -2.0, 3.0],
+                qform: 1,
+                qoffset: [1.0, 2.0, 3.0],
+                sform: 2,
+                srow,
+                slope: 2.0,
+                inter: -1.0,
+                ..Spec::default()
+            };
+            let s = if v2 { s.nifti2() } else { s };
+            let p = s.write(d.path(), &format!("g{v2}.nii.gz"), &bytes);
+            let v = ok(&p);
+            assert_eq!(v.spacing, [0.5, 2.0, 3.0]);
+            assert_eq!(v.origin, [-90.0, -126.0, -72.0]);
+            assert_eq!(
+                v.direction,
+                [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]
+            );
+            assert_eq!(v.samples.voxel_type(), VoxelType::F64);
+            assert_eq!(
+                values(&v.samples),
+                raw.iter().map(|x| 2.0 * x - 1.0).collect::<Vec<_>>()
+            );
+            // qform only: |pixdim|, qoffset, and qfac = pixdim[0] = -1 flips z.
+            for sform in [0, -3] {
+                let p = Spec { sform, ..s.clone() }.write(d.path(), &format!("q{v2}.nii"), &bytes);
+                let v = ok(&p);
+                assert_eq!(v.origin, [1.0, 2.0, 3.0]);
+                assert_eq!(v.spacing, [0.25, 2.0, 3.0]);
+                assert_eq!(
+                    v.direction,
+                    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]
+                );
             }
-            .write(d.path(), "n.nii", &bytes);
-            let v = read(&p, &ReadOptions::default()).unwrap();
-            assert_eq!(v.origin, [0.0; 3]);
-            assert_eq!(v.samples.voxel_type(), VoxelType::I16);
-            assert_eq!(values(&v.samples), raw);
+            // neither: origin 0, |pixdim|, identity; slope 0, slope 1/inter 0 and NaN slope are
+            // no scaling (type kept).
+            for (slope, inter) in [(0.0, 5.0), (1.0, 0.0), (f64::NAN, 3.0)] {
+                let p = Spec {
+                    qform: 0,
+                    sform: 0,
+                    slope,
+                    inter,
+                    ..s.clone()
+                }
+                .write(d.path(), &format!("n{v2}.nii"), &bytes);
+                let v = ok(&p);
+                assert_eq!(v.origin, [0.0; 3]);
+                assert_eq!(v.spacing, [0.25, 2.0, 3.0]);
+                assert_eq!(v.direction, IDENTITY);
+                assert_eq!(v.samples.voxel_type(), VoxelType::I16);
+                assert_eq!(values(&v.samples), raw);
+            }
         }
         // extensions between the header and vox_offset are skipped
         // (the header writes the 4 extension-flag bytes; 32 bytes of extension follow)
         let (raw8, b8, _) = typed(2, false);
         let mut data = vec![9u8; 32];
         data.extend(&b8);
-        let p = Spec {
-            vox_offset: 384.0,
+        for s in [Spec::default(), Spec::default().nifti2()] {
+            let s = Spec {
+                vox_offset: s.vox_offset + 32.0,
+                ..s
+            };
+            let p = s.write(d.path(), "e.nii", &data);
+            assert_eq!(values(&ok(&p).samples), raw8);
+            // load() builds a CC volume
+            let v = load(&p, &LoadOptions::default()).unwrap();
+            assert_eq!(v.dims(), [2, 3, 2]);
+        }
+    }
+
+    #[test]
+    fn nifti2_has_64_bit_dims_and_f64_geometry() {
+        let d = tempfile::tempdir().unwrap();
+        let n = 40_000usize; // over the i16 range of NIfTI-1
+        let data: Vec<u8> = (0..2 * n).map(|i| (i % 251) as u8).collect();
+        for big in [false, true] {
+            let s = Spec {
+                big,
+                dim: [3, n as i64, 1, 2, 1, 1, 1, 1],
+                pixdim: [1.0, 0.1, 0.3, 1e-3],
+                qform: 1,
+                qoffset: [1e-3, 12345.678901234, -0.1],
+                ..Spec::default()
+            }
+            .nifti2();
+            let p = s.write(d.path(), &format!("big{big}.nii"), &data);
+            let v = ok(&p);
+            assert_eq!(v.dims, [n, 1, 2]);
+            assert_eq!(v.spacing, [0.1, 0.3, 1e-3]);
+            assert_eq!(v.origin, [1e-3, 12345.678901234, -0.1]);
+            assert_eq!(v.samples.get(n + 7), ((n + 7) % 251) as f64);
+        }
+    }
+
+    #[test]
+    fn orientation_from_the_qform() {
+        let d = tempfile::tempdir().unwrap();
+        let (_, bytes, _) = typed(2, false);
+        for v2 in [false, true] {
+            let tol = if v2 { 1e-12 } else { 1e-6 };
+            let base = Spec {
+                qform: 1,
+                qoffset: [-10.0, 20.0, 30.5],
+                pixdim: [-1.0, 2.0, 3.0, 4.0],
+                ..Spec::default()
+            };
+            let base = if v2 { base.nifti2() } else { base };
+            // 90° about z with qfac −1: x → +y, y → −x, z → −z.
+            let s = Spec {
+                quatern: [0.0, 0.0, FRAC_1_SQRT_2],
+                ..base.clone()
+            };
+            let v = ok(&s.write(d.path(), "z90.nii", &bytes));
+            let want = [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]];
+            assert!(close(&v.direction, &want, tol), "{:?}", v.direction);
+            assert_eq!(v.spacing, [2.0, 3.0, 4.0]);
+            assert_eq!(v.origin, [-10.0, 20.0, 30.5]);
+            assert!(v.shear_deg() < 1e-4);
+            // 180° about x (a = 0), qfac 0 counts as +1.
+            let s = Spec {
+                quatern: [1.0, 0.0, 0.0],
+                pixdim: [0.0, 2.0, 3.0, 4.0],
+                ..base.clone()
+            };
+            let v = ok(&s.write(d.path(), "x180.nii", &bytes));
+            let want = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]];
+            assert!(close(&v.direction, &want, tol), "{:?}", v.direction);
+            // A general rotation, against Rodrigues' formula; b² + c² + d² a hair over 1 is
+            // rounding.
+            for (axis, angle) in [([1.0, 2.0, 3.0], 0.7), ([-0.3, 0.1, 1.0], 2.9)] {
+                let s = Spec {
+                    quatern: quatern(axis, angle),
+                    pixdim: [1.0, 2.0, 3.0, 4.0],
+                    ..base.clone()
+                };
+                let v = ok(&s.write(d.path(), "rot.nii", &bytes));
+                let want = columns(&rotation(axis, angle));
+                assert!(
+                    close(&v.direction, &want, tol),
+                    "{:?} vs {want:?}",
+                    v.direction
+                );
+            }
+            let s = Spec {
+                quatern: [1.0 + 3e-7, 0.0, 0.0],
+                ..base.clone()
+            };
+            let v = ok(&s.write(d.path(), "over.nii", &bytes));
+            assert!(close(
+                &v.direction,
+                &[[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]],
+                1e-6
+            ));
+        }
+    }
+
+    #[test]
+    fn orientation_from_a_rotated_or_sheared_sform() {
+        let d = tempfile::tempdir().unwrap();
+        let (_, bytes, _) = typed(2, false);
+        for v2 in [false, true] {
+            let tol = if v2 { 1e-12 } else { 1e-6 };
+            let r = rotation([0.0, 1.0, 1.0], 0.4);
+            let zoom = [0.8, 1.5, 2.5];
+            let t = [12.5, -40.0, 7.25];
+            let srow: [[f64; 4]; 3] = std::array::from_fn(|row| {
+                std::array::from_fn(|c| if c < 3 { r[row][c] * zoom[c] } else { t[row] })
+            });
+            // A qform that says something else (and a pixdim the sform does not use) loses.
+            let s = Spec {
+                qform: 1,
+                quatern: quatern([1.0, 0.0, 0.0], 1.0),
+                qoffset: [1.0, 2.0, 3.0],
+                sform: 4,
+                srow,
+                pixdim: [1.0, 0.0, 9.0, 9.0],
+                ..Spec::default()
+            };
+            let s = if v2 { s.nifti2() } else { s };
+            let v = ok(&s.write(d.path(), "rot.nii.gz", &bytes));
+            assert!(near3(v.spacing, zoom, tol), "{:?}", v.spacing);
+            assert!(near3(v.origin, t, tol), "{:?}", v.origin);
+            assert!(close(&v.direction, &columns(&r), tol), "{:?}", v.direction);
+            assert!(v.shear_deg() < 1e-4);
+            // the rendered frame is that rotation
+            assert!(close(&v.frame(), &columns(&r), 1e-5));
+            // Shear: directions are the normalised columns, and the shear is reported.
+            let mut sheared = SROW_ID;
+            sheared[0][1] = 1.0; // axis y = (1, 1, 0)
+            let v = ok(&Spec {
+                sform: 1,
+                srow: sheared,
+                ..s.clone()
+            }
+            .write(d.path(), "shear.nii", &bytes));
+            assert!(near3(v.spacing, [1.0, 2f64.sqrt(), 1.0], tol));
+            assert!(close(
+                &v.direction,
+                &[
+                    [1.0, 0.0, 0.0],
+                    [FRAC_1_SQRT_2, FRAC_1_SQRT_2, 0.0],
+                    [0.0, 0.0, 1.0]
+                ],
+                tol
+            ));
+            assert!((v.shear_deg() - 45.0).abs() < 1e-4, "{}", v.shear_deg());
+        }
+    }
+
+    #[test]
+    fn degenerate_affines_are_refused() {
+        let d = tempfile::tempdir().unwrap();
+        let (_, bytes, _) = typed(2, false);
+        let mut zero_col = SROW_ID;
+        zero_col[1][1] = 0.0;
+        let mut parallel = SROW_ID;
+        parallel[0][2] = 1.0;
+        parallel[2][2] = 0.0; // axis z = (1, 0, 0) = axis x
+        let mut nan = SROW_ID;
+        nan[2][0] = f64::NAN;
+        let diag =
+            |v: f64| std::array::from_fn(|r| std::array::from_fn(|c| if r == c { v } else { 0.0 }));
+        for v2 in [false, true] {
+            let sform = |srow, name: &str, want: &str| {
+                let s = Spec {
+                    sform: 2,
+                    srow,
+                    ..Spec::default()
+                };
+                let s = if v2 { s.nifti2() } else { s };
+                let m = err(&s.write(d.path(), name, &bytes));
+                assert!(m.contains("'srow_x/srow_y/srow_z'"), "{m}");
+                assert!(m.contains(want), "{m}");
+            };
+            sform(zero_col, "zero.nii", "axis 1 has a zero direction vector");
+            sform(parallel, "par.nii", "linearly dependent");
+            sform(nan, "nan.nii", "not finite");
+            sform(srow_t([0.0, f64::INFINITY, 0.0]), "inf.nii", "origin");
+            if v2 {
+                // lengths that overflow or underflow f64
+                sform(diag(1e200), "huge.nii", "is degenerate");
+                sform(diag(1e-200), "tiny.nii", "axis 0 has the length 0");
+            }
+            for (q, name) in [
+                ([0.8, 0.8, 0.0], "long.nii"),
+                ([f64::NAN, 0.0, 0.0], "qnan.nii"),
+            ] {
+                let s = Spec {
+                    qform: 1,
+                    quatern: q,
+                    ..Spec::default()
+                };
+                let s = if v2 { s.nifti2() } else { s };
+                let m = err(&s.write(d.path(), name, &bytes));
+                assert!(
+                    m.contains("'quatern_b/quatern_c/quatern_d'") && m.contains("unit quaternion"),
+                    "{m}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn header_image_pairs() {
+        let d = tempfile::tempdir().unwrap();
+        let (want, bytes, _) = typed(512, true);
+        let s = Spec {
+            big: true,
+            datatype: 512,
             ..Spec::default()
         }
-        .write(d.path(), "e.nii", &data);
-        assert_eq!(
-            values(&read(&p, &ReadOptions::default()).unwrap().samples),
-            raw8
+        .pair();
+        // Letter case and compression variants, opened by either name.
+        for (h, i) in [
+            ("UP.HDR", "UP.IMG"),
+            ("Mix.Hdr", "Mix.Img"),
+            ("low.hdr", "low.IMG"),
+            ("m.hdr", "m.img.gz"),
+            ("n.HDR.GZ", "n.IMG"),
+            ("o.hdr.gz", "o.img.GZ"),
+        ] {
+            for v2 in [false, true] {
+                let s = if v2 { s.clone().nifti2() } else { s.clone() };
+                let sub = d.path().join(format!("{h}{v2}"));
+                std::fs::create_dir(&sub).unwrap();
+                let (hp, ip) = s.write_pair(&sub, h, i, &bytes);
+                for p in [&hp, &ip] {
+                    assert_eq!(values(&ok(p).samples), want, "{}", p.display());
+                }
+            }
+        }
+        // vox_offset counts in the image file.
+        let mut data = vec![7u8; 16];
+        data.extend(&bytes);
+        let (h, _) = Spec {
+            vox_offset: 16.0,
+            ..s.clone()
+        }
+        .write_pair(d.path(), "off.hdr", "off.img", &data);
+        assert_eq!(values(&ok(&h).samples), want);
+        // A missing partner names the file looked for.
+        let lonely = put_file(d.path(), "lonely.hdr", &s.header());
+        let m = err_naming(&lonely, &d.path().join("lonely.img"));
+        assert!(
+            m.contains("cannot open: no such file") && m.contains("lonely.hdr keeps its samples"),
+            "{m}"
         );
-        // load() builds a CC volume
-        let v = load(&p, &LoadOptions::default()).unwrap();
-        assert_eq!(v.dims(), [2, 3, 2]);
+        let orphan = put_file(d.path(), "orphan.img.gz", &bytes);
+        let m = err_naming(&orphan, &d.path().join("orphan.hdr.gz"));
+        assert!(m.contains("needs its .hdr header"), "{m}");
+        // Truncated, overlong and corrupt image files name the image file.
+        let (h, i) = s.write_pair(d.path(), "t.hdr", "t.img", &bytes[..23]);
+        let m = err_naming(&h, &i);
+        assert!(m.contains("need 24 bytes, got 23"), "{m}");
+        let (h, i) = s.write_pair(d.path(), "l.hdr", "l.img", &[0u8; 25]);
+        assert!(err_naming(&h, &i).contains("data too long"));
+        let (h, i) = s.write_pair(d.path(), "c.hdr", "c.img.gz", &bytes);
+        let gz = std::fs::read(&i).unwrap();
+        std::fs::write(&i, &gz[..gz.len() - 6]).unwrap();
+        err_naming(&h, &i);
+        std::fs::write(&i, b"\x1f\x8b\x08\x00garbage garbage").unwrap();
+        assert!(err_naming(&h, &i).contains("gzip data is corrupt"));
+        let (h, _) = Spec {
+            vox_offset: -4.0,
+            ..s.clone().nifti2()
+        }
+        .write_pair(d.path(), "neg.hdr", "neg.img", &bytes);
+        assert!(err(&h).contains("'vox_offset': is -4; a header/image pair needs"));
+        // A pair header named .nii is refused; a single-file header named .hdr keeps its
+        // samples inside.
+        for v2 in [false, true] {
+            let p = if v2 { s.clone().nifti2() } else { s.clone() };
+            let m = err(&put_file(d.path(), "pair.nii", &p.header()));
+            assert!(
+                m.contains("header/image pair") && m.contains("name it .hdr"),
+                "{m}"
+            );
+            let single = Spec {
+                big: true,
+                datatype: 512,
+                ..Spec::default()
+            };
+            let single = if v2 { single.nifti2() } else { single };
+            let h = single.write(d.path(), "inside.hdr", &bytes);
+            assert_eq!(values(&ok(&h).samples), want);
+        }
+    }
+
+    #[test]
+    fn analyze_pairs_read_in_file_axis_order() {
+        let d = tempfile::tempdir().unwrap();
+        let (raw, bytes, _) = typed(4, false);
+        // No magic: Analyze 7.5. Bytes where NIfTI keeps qform/sform are Analyze's orient and
+        // originator fields and change nothing; funused1/2 are SPM's scale and intercept.
+        let s = Spec {
+            datatype: 4,
+            pixdim: [0.0, 1.5, 2.0, 2.5],
+            magic: Some(b"\0\0\0\0"),
+            qform: 1,
+            qoffset: [5.0, 6.0, 7.0],
+            sform: 1,
+            srow: srow_t([8.0, 9.0, 10.0]),
+            slope: 2.0,
+            inter: f64::NAN,
+            ..Spec::default()
+        }
+        .pair();
+        let (h, i) = s.write_pair(d.path(), "an.hdr", "an.img", &bytes);
+        for p in [&h, &i] {
+            let v = ok(p);
+            assert_eq!(v.spacing, [1.5, 2.0, 2.5]);
+            assert_eq!(v.origin, [0.0; 3]);
+            assert_eq!(v.direction, IDENTITY);
+            assert_eq!(
+                values(&v.samples),
+                raw.iter().map(|x| 2.0 * x).collect::<Vec<_>>()
+            );
+        }
+        // The same header in a .nii is not NIfTI.
+        let m = err(&put_file(d.path(), "an.nii", &s.header()));
+        assert!(
+            m.contains("'magic': is \"\"") && m.contains("Analyze 7.5"),
+            "{m}"
+        );
+        // Analyze needs a pixdim (it has no other geometry).
+        let (h, _) = Spec {
+            pixdim: [0.0, 1.0, f64::NAN, 1.0],
+            ..s.clone()
+        }
+        .write_pair(d.path(), "nan.hdr", "nan.img", &bytes);
+        assert!(err(&h).contains("'pixdim[2]': is NaN"));
     }
 
     #[test]
     fn bad_inputs_are_clear_errors() {
         let d = tempfile::tempdir().unwrap();
         let ok = [0u8; 12];
-        let cases: Vec<(Spec, &[u8], &str)> = vec![
-            (
-                Spec {
-                    sizeof_hdr: 540,
-                    ..Spec::default()
-                },
-                &ok,
-                "NIfTI-2",
-            ),
-            (
-                Spec {
-                    sizeof_hdr: 100,
-                    ..Spec::default()
-                },
-                &ok,
-                "not 348 in either byte order",
-            ),
-            (
-                Spec {
-                    magic: *b"ni1\0",
-                    ..Spec::default()
-                },
-                &ok,
-                "header/image pair",
-            ),
-            (
-                Spec {
-                    magic: *b"xyz\0",
-                    ..Spec::default()
-                },
-                &ok,
-                "'magic': is \"xyz\"",
-            ),
-            (
-                Spec {
-                    dim: [2, 4, 3, 1, 1, 1, 1, 1],
-                    ..Spec::default()
-                },
-                &ok,
-                "a 2D image",
-            ),
-            (
-                Spec {
-                    dim: [9, 4, 3, 1, 1, 1, 1, 1],
-                    ..Spec::default()
-                },
-                &ok,
-                "dim[0] is 9",
-            ),
-            (
-                Spec {
-                    dim: [3, 2, 0, 2, 1, 1, 1, 1],
-                    ..Spec::default()
-                },
-                &ok,
-                "dim[2] is 0",
-            ),
-            (
-                Spec {
-                    dim: [3, 2, -3, 2, 1, 1, 1, 1],
-                    ..Spec::default()
-                },
-                &ok,
-                "dim[2] is -3",
-            ),
-            (
-                Spec {
-                    dim: [4, 2, 3, 1, 2, 1, 1, 1],
-                    ..Spec::default()
-                },
-                &ok,
-                "4D series of 2 volumes",
-            ),
-            (
-                Spec {
-                    dim: [5, 2, 3, 1, 1, 3, 1, 1],
-                    ..Spec::default()
-                },
-                &ok,
-                "3 values per voxel",
-            ),
-            (
-                Spec {
-                    dim: [3, 32767, 32767, 32767, 1, 1, 1, 1],
-                    ..Spec::default()
-                },
-                &ok,
-                "more than the 2147483647",
-            ),
-            (
-                Spec {
-                    datatype: 32,
-                    ..Spec::default()
-                },
-                &ok,
-                "datatype 32 (complex64)",
-            ),
-            (
-                Spec {
-                    datatype: 3,
-                    ..Spec::default()
-                },
-                &ok,
-                "3 is not a NIfTI-1 datatype",
-            ),
-            (
-                Spec {
-                    pixdim: [1.0, 1.0, 0.0, 1.0],
-                    ..Spec::default()
-                },
-                &ok,
-                "'pixdim[2]': is 0",
-            ),
-            (
-                Spec {
-                    pixdim: [1.0, 1.0, 1.0, f32::INFINITY],
-                    ..Spec::default()
-                },
-                &ok,
-                "'pixdim[3]': is inf",
-            ),
-            (
-                Spec {
-                    vox_offset: 100.0,
-                    ..Spec::default()
-                },
-                &ok,
-                "'vox_offset': is 100",
-            ),
-            (
-                Spec {
-                    vox_offset: 352.5,
-                    ..Spec::default()
-                },
-                &ok,
-                "'vox_offset': is 352.5",
-            ),
-            (
-                Spec {
-                    slope: 2.0,
-                    inter: f32::NAN,
-                    ..Spec::default()
-                },
-                &ok,
-                "'scl_inter': is NaN",
-            ),
-            (
-                Spec {
-                    qform: 1,
-                    qoffset: [f32::INFINITY, 0.0, 0.0],
-                    ..Spec::default()
-                },
-                &ok,
-                "not finite",
-            ),
-            (Spec::default(), &ok[..11], "need 364 bytes, got 363"),
-            (Spec::default(), &[0u8; 13], "data too long"),
-            (
-                Spec {
-                    vox_offset: 1000.0,
-                    ..Spec::default()
-                },
-                &ok,
-                "need 1012 bytes, got 364",
-            ),
-        ];
-        for (i, (s, data, want)) in cases.iter().enumerate() {
-            for name in [format!("bad{i}.nii"), format!("bad{i}.nii.gz")] {
-                let p = s.write(d.path(), &name, data);
-                let m = err(&p);
-                assert!(m.contains(want), "{name}: {m}");
+        for v2 in [false, true] {
+            let base = if v2 {
+                Spec::default().nifti2()
+            } else {
+                Spec::default()
+            };
+            let hb = if v2 { 544 } else { 352 };
+            let huge_dim = if v2 { 1 << 40 } else { 32767 };
+            let with = |f: &dyn Fn(&mut Spec)| {
+                let mut s = base.clone();
+                f(&mut s);
+                s
+            };
+            let cases: Vec<(Spec, &[u8], String)> = vec![
+                (
+                    with(&|s| s.sizeof_hdr = 100),
+                    &ok,
+                    "is 100, not 348 (NIfTI-1) or 540 (NIfTI-2) in either byte order".into(),
+                ),
+                (
+                    with(&|s| s.magic = Some(b"xyz\0")),
+                    &ok,
+                    "'magic': is \"xyz\"".into(),
+                ),
+                (
+                    with(&|s| s.dim = [2, 4, 3, 1, 1, 1, 1, 1]),
+                    &ok,
+                    "a 2D image".into(),
+                ),
+                (
+                    with(&|s| s.dim = [9, 4, 3, 1, 1, 1, 1, 1]),
+                    &ok,
+                    "dim[0] is 9".into(),
+                ),
+                (
+                    with(&|s| s.dim = [3, 2, 0, 2, 1, 1, 1, 1]),
+                    &ok,
+                    "dim[2] is 0".into(),
+                ),
+                (
+                    with(&|s| s.dim = [3, 2, -3, 2, 1, 1, 1, 1]),
+                    &ok,
+                    "dim[2] is -3".into(),
+                ),
+                (
+                    with(&|s| s.dim = [4, 2, 3, 1, 2, 1, 1, 1]),
+                    &ok,
+                    "4D series of 2 volumes".into(),
+                ),
+                (
+                    with(&|s| s.dim = [5, 2, 3, 1, 1, 3, 1, 1]),
+                    &ok,
+                    "3 values per voxel".into(),
+                ),
+                (
+                    with(&|s| s.dim = [3, huge_dim, huge_dim, huge_dim, 1, 1, 1, 1]),
+                    &ok,
+                    "more than the 2147483647".into(),
+                ),
+                (
+                    with(&|s| s.datatype = 32),
+                    &ok,
+                    "datatype 32 (complex64)".into(),
+                ),
+                (
+                    with(&|s| s.datatype = 3),
+                    &ok,
+                    "3 is not a NIfTI datatype".into(),
+                ),
+                (
+                    with(&|s| s.pixdim = [1.0, 1.0, 0.0, 1.0]),
+                    &ok,
+                    "'pixdim[2]': is 0".into(),
+                ),
+                (
+                    with(&|s| s.pixdim = [1.0, 1.0, 1.0, f64::INFINITY]),
+                    &ok,
+                    "'pixdim[3]': is inf".into(),
+                ),
+                (
+                    with(&|s| s.vox_offset = 100.0),
+                    &ok,
+                    format!(
+                        "'vox_offset': is 100; a single-file NIfTI-{} needs an integer of at least {hb}",
+                        if v2 { 2 } else { 1 }
+                    ),
+                ),
+                (
+                    with(&|s| {
+                        s.slope = 2.0;
+                        s.inter = f64::NAN;
+                    }),
+                    &ok,
+                    "'scl_inter': is NaN".into(),
+                ),
+                (
+                    with(&|s| {
+                        s.qform = 1;
+                        s.qoffset = [f64::INFINITY, 0.0, 0.0];
+                    }),
+                    &ok,
+                    "'qoffset_x/qoffset_y/qoffset_z': the origin [inf, 0.0, 0.0] is not finite"
+                        .into(),
+                ),
+                (
+                    base.clone(),
+                    &ok[..11],
+                    format!("need {} bytes, got {}", hb + 12, hb + 11),
+                ),
+                (base.clone(), &[0u8; 13], "data too long".into()),
+                (
+                    with(&|s| s.vox_offset = 1000.0),
+                    &ok,
+                    format!("need 1012 bytes, got {}", hb + 12),
+                ),
+            ];
+            for (i, (s, data, want)) in cases.iter().enumerate() {
+                for name in [format!("bad{v2}{i}.nii"), format!("bad{v2}{i}.nii.gz")] {
+                    let p = s.write(d.path(), &name, data);
+                    let m = err(&p);
+                    assert!(m.contains(want.as_str()), "{name}: {m}");
+                }
             }
+        }
+        // NIfTI-1 only: a non-integer vox_offset; NIfTI-2 only: its magic.
+        let p = Spec {
+            vox_offset: 352.5,
+            ..Spec::default()
+        }
+        .write(d.path(), "half.nii", &ok);
+        assert!(err(&p).contains("'vox_offset': is 352.5"));
+        for (magic, want) in [
+            (&b"n+2\0\n\x1a\n\0"[..], "text-mode"),
+            (
+                b"n+1\0\r\n\x1a\n",
+                "'magic': is \"n+1\", not \"n+2\" or \"ni2\"",
+            ),
+        ] {
+            let p = Spec {
+                magic: Some(magic),
+                ..Spec::default().nifti2()
+            }
+            .write(d.path(), "magic2.nii", &ok);
+            let m = err(&p);
+            assert!(m.contains(want), "{m}");
         }
         // Short files, a corrupt gzip stream.
         let p = d.path().join("short.nii");
         std::fs::write(&p, [0u8; 100]).unwrap();
         assert!(err(&p).contains("NIfTI-1 header fields need 348 bytes, got 100"));
+        let p = d.path().join("short2.nii");
+        std::fs::write(&p, &Spec::default().nifti2().header()[..400]).unwrap();
+        assert!(err(&p).contains("NIfTI-2 header fields need 540 bytes, got 400"));
         let p = d.path().join("corrupt.nii.gz");
         std::fs::write(&p, b"\x1f\x8b\x08\x00garbage garbage").unwrap();
         assert!(err(&p).contains("gzip data is corrupt"));
@@ -826,6 +1772,21 @@ mod tests {
         let p = d.path().join("trunc.nii.gz");
         std::fs::write(&p, &b[..b.len() - 10]).unwrap();
         err(&p);
+        // The memory limit is checked before anything is read.
+        let p = Spec {
+            dim: [3, 1000, 1000, 100, 1, 1, 1, 1],
+            ..Spec::default().nifti2()
+        }
+        .write(d.path(), "mem.nii", &ok);
+        let e = read(
+            &p,
+            &ReadOptions {
+                max_bytes: 1 << 20,
+                raw: None,
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(e, IoError::MemoryLimit { .. }), "{e}");
         // NaN samples are a volume error naming the file.
         let nan: Vec<u8> = (0..12).flat_map(|_| f32::NAN.to_le_bytes()).collect();
         let p = Spec {
@@ -840,26 +1801,73 @@ mod tests {
         );
     }
 
+    /// Reads a pair from bytes, the way [`read`] does from files.
+    fn read_pair_bytes(hdr: &[u8], img: &[u8]) -> Result<RawVolume, IoError> {
+        let mut r = hdr;
+        let opts = ReadOptions::default();
+        let p = plan(&read_header(&mut r, "m.hdr", false, true)?, "m.hdr", &opts)?;
+        if p.pair {
+            read_samples(&p, img, 0, "m.img", img.len() as u64, false)
+        } else {
+            read_samples(
+                &p,
+                r,
+                p.version.header_bytes(),
+                "m.hdr",
+                hdr.len() as u64,
+                false,
+            )
+        }
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
         #[test]
         fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..800)) {
             let _ = read_from(&bytes[..], "random.nii", bytes.len() as u64, false, &ReadOptions::default());
+            let _ = read_pair_bytes(&bytes, &bytes);
+        }
+
+        #[test]
+        fn random_nifti2_bodies_never_panic(
+            bytes in proptest::collection::vec(any::<u8>(), 0..700),
+            big in any::<bool>(),
+        ) {
+            let mut b = bytes;
+            b.resize(b.len().max(4), 0);
+            let sizeof = if big { 540i32.to_be_bytes() } else { 540i32.to_le_bytes() };
+            b[..4].copy_from_slice(&sizeof);
+            let _ = read_from(&b[..], "random2.nii", b.len() as u64, false, &ReadOptions::default());
         }
 
         #[test]
         fn mutated_headers_never_panic(
-            edits in proptest::collection::vec((0usize..352, any::<u8>()), 1..8),
+            edits in proptest::collection::vec((0usize..548, any::<u8>()), 1..8),
             big in any::<bool>(),
+            v2 in any::<bool>(),
+            pair in any::<bool>(),
             extra in 0usize..40,
         ) {
-            let mut b = Spec { big, datatype: 4, ..Spec::default() }.header();
-            for (pos, byte) in edits {
-                b[pos] = byte;
+            let mut s = Spec { big, datatype: 4, qform: 1, sform: 1, ..Spec::default() };
+            if pair {
+                s = s.pair();
             }
-            b.extend(std::iter::repeat_n(3u8, 24 + extra));
-            let _ = read_from(&b[..], "mutated.nii", b.len() as u64, false, &ReadOptions::default());
+            if v2 {
+                s = s.nifti2();
+            }
+            let mut b = s.header();
+            let len = b.len();
+            for (pos, byte) in edits {
+                b[pos % len] = byte;
+            }
+            let data = vec![3u8; 24 + extra];
+            if pair {
+                let _ = read_pair_bytes(&b, &data);
+            } else {
+                b.extend(&data);
+                let _ = read_from(&b[..], "mutated.nii", b.len() as u64, false, &ReadOptions::default());
+            }
         }
     }
 }
