@@ -211,7 +211,10 @@ fn every_shared_volume_renders() {
         ("iron_protein/ironProt.vtk", &[]),
         ("hydrogen_atom/hydrogenatom.dat", &[]),
         ("stent/stent.npz", &[]),
-        ("hydrogen_atom/hydrogenatom.raw", &["--dims", "128,128,128", "--type", "u8"]),
+        (
+            "hydrogen_atom/hydrogenatom.raw",
+            &["--dims", "128,128,128", "--type", "u8"],
+        ),
     ];
     for (i, (f, extra)) in files.iter().enumerate() {
         let png = out.path().join(format!("{i}.png"));
@@ -223,10 +226,17 @@ fn every_shared_volume_renders() {
             .arg(&png)
             .output()
             .unwrap();
-        assert!(o.status.success(), "{f}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{f}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let img = bravais::compare::read_png(&png).unwrap();
         assert_eq!((img.width, img.height), (40, 32), "{f}");
         let px: Vec<&[u8]> = img.data.chunks(3).collect();
-        assert!(px.iter().any(|p| *p != px[0]), "{f}: the render is one flat colour");
+        assert!(
+            px.iter().any(|p| *p != px[0]),
+            "{f}: the render is one flat colour"
+        );
     }
 }
