@@ -79,7 +79,10 @@ fn marschner_lobb_survives_cc_to_bcc_to_cc_at_the_equal_quality_count() {
     let rep = &r["report"];
     assert_eq!(rep["to_lattice"], "bcc");
     let to = rep["to_samples"].as_u64().unwrap() as f64;
-    assert!((to / n as f64 - 0.7071).abs() < 0.02, "{to} of {n}");
+    assert!(
+        (to / n as f64 - std::f64::consts::FRAC_1_SQRT_2).abs() < 0.02,
+        "{to} of {n}"
+    );
     let reported = rep["round_trip"]["rmse"].as_f64().unwrap();
     // The BCC file reads back as BCC and says so.
     let info = json(&ok(&["info", s(&bcc), "--json"]));

@@ -181,7 +181,7 @@ impl Prefilter {
 /// coset (each coset is a Cartesian grid sampling the same function), the kernel sampled at the
 /// coset spacing, cut at 3σ and normalised to sum 1, edges clamped.
 pub fn gaussian(src: &Volume, sigma: f64) -> Volume {
-    if !(sigma > 0.0) {
+    if sigma.is_nan() || sigma <= 0.0 {
         return src.clone();
     }
     let dims = src.dims();
