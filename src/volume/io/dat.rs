@@ -39,37 +39,12 @@ use std::fs::File;
 use std::io::{self, Read, Seek, SeekFrom};
 use std::path::Path;
 
+use super::decode::{excerpt, malformed, unsupported};
 use super::{Elem, IoError, RawVolume, ReadOptions, check_size, decode, describe};
 use crate::volume::frame;
 
 /// Longest text header bravais reads.
 const MAX_HEADER_BYTES: u64 = 1 << 20;
-
-fn malformed(file: &str, place: impl Into<String>, reason: impl Into<String>) -> IoError {
-    IoError::Malformed {
-        file: file.to_string(),
-        place: place.into(),
-        reason: reason.into(),
-    }
-}
-
-fn unsupported(file: &str, feature: impl Into<String>, hint: impl Into<String>) -> IoError {
-    IoError::Unsupported {
-        file: file.to_string(),
-        feature: feature.into(),
-        hint: hint.into(),
-    }
-}
-
-/// A short, printable excerpt of a header line for messages.
-fn excerpt(s: &str) -> String {
-    let t: String = s.chars().take(60).collect();
-    if t.len() < s.len() {
-        format!("{t:?}…")
-    } else {
-        format!("{t:?}")
-    }
-}
 
 /// One `Key: value` line.
 struct Field {

@@ -207,6 +207,42 @@ pub(crate) fn check_size(
     Ok(count)
 }
 
+/// A [`IoError::Malformed`] for `file`: what is wrong (`reason`) and where (`place`).
+pub(crate) fn malformed(
+    file: &str,
+    place: impl Into<String>,
+    reason: impl Into<String>,
+) -> IoError {
+    IoError::Malformed {
+        file: file.to_string(),
+        place: place.into(),
+        reason: reason.into(),
+    }
+}
+
+/// A [`IoError::Unsupported`] for `file`: the feature bravais does not read, and what to do.
+pub(crate) fn unsupported(
+    file: &str,
+    feature: impl Into<String>,
+    hint: impl Into<String>,
+) -> IoError {
+    IoError::Unsupported {
+        file: file.to_string(),
+        feature: feature.into(),
+        hint: hint.into(),
+    }
+}
+
+/// A short, printable excerpt of a header line for messages.
+pub(crate) fn excerpt(s: &str) -> String {
+    let t: String = s.chars().take(60).collect();
+    if t.len() < s.len() {
+        format!("{t:?}…")
+    } else {
+        format!("{t:?}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

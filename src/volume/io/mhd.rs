@@ -43,6 +43,7 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::{MultiGzDecoder, ZlibDecoder};
 
+use super::decode::{excerpt, malformed, unsupported};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -61,32 +62,6 @@ const MAX_FILES: u64 = 1 << 20;
 /// The hint for features that ITK converts away.
 const CONVERT_HINT: &str = "convert the image, e.g. with SimpleITK: \
     sitk.WriteImage(sitk.ReadImage('IN.mhd'), 'OUT.mha')";
-
-fn malformed(file: &str, place: impl Into<String>, reason: impl Into<String>) -> IoError {
-    IoError::Malformed {
-        file: file.to_string(),
-        place: place.into(),
-        reason: reason.into(),
-    }
-}
-
-fn unsupported(file: &str, feature: impl Into<String>, hint: impl Into<String>) -> IoError {
-    IoError::Unsupported {
-        file: file.to_string(),
-        feature: feature.into(),
-        hint: hint.into(),
-    }
-}
-
-/// A short, printable excerpt of a header line for messages.
-fn excerpt(s: &str) -> String {
-    let t: String = s.chars().take(60).collect();
-    if t.len() < s.len() {
-        format!("{t:?}…")
-    } else {
-        format!("{t:?}")
-    }
-}
 
 /// One `Key = Value` line.
 struct Field {

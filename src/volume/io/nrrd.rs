@@ -34,6 +34,7 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
+use super::decode::{excerpt, malformed, unsupported};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode,
     describe, read_exact_stream,
@@ -94,32 +95,6 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
         opts,
     };
     p.finish(list, data_offset)
-}
-
-fn malformed(file: &str, place: impl Into<String>, reason: impl Into<String>) -> IoError {
-    IoError::Malformed {
-        file: file.to_string(),
-        place: place.into(),
-        reason: reason.into(),
-    }
-}
-
-fn unsupported(file: &str, feature: impl Into<String>, hint: impl Into<String>) -> IoError {
-    IoError::Unsupported {
-        file: file.to_string(),
-        feature: feature.into(),
-        hint: hint.into(),
-    }
-}
-
-/// A short, printable excerpt of a header line for messages.
-fn excerpt(s: &str) -> String {
-    let t: String = s.chars().take(60).collect();
-    if t.len() < s.len() {
-        format!("{t:?}…")
-    } else {
-        format!("{t:?}")
-    }
 }
 
 /// Lower-case, spaces and underscores removed: the key fields are matched on.

@@ -32,6 +32,7 @@ use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
+use super::decode::{excerpt, malformed, unsupported};
 use super::{Elem, IoError, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode, describe};
 use crate::volume::RawSamples;
 use crate::volume::frame::IDENTITY;
@@ -49,32 +50,6 @@ const MAX_TOKEN: usize = 256;
 const RESAMPLE_HINT: &str = "bravais reads regular grids only; resample the data onto image data \
     (e.g. ParaView's 'Resample To Image' or vtkResampleToImage) and save it as legacy VTK \
     STRUCTURED_POINTS, NRRD or MetaImage";
-
-fn malformed(file: &str, place: impl Into<String>, reason: impl Into<String>) -> IoError {
-    IoError::Malformed {
-        file: file.to_string(),
-        place: place.into(),
-        reason: reason.into(),
-    }
-}
-
-fn unsupported(file: &str, feature: impl Into<String>, hint: impl Into<String>) -> IoError {
-    IoError::Unsupported {
-        file: file.to_string(),
-        feature: feature.into(),
-        hint: hint.into(),
-    }
-}
-
-/// A short, printable excerpt of a header line for messages.
-fn excerpt(s: &str) -> String {
-    let t: String = s.chars().take(60).collect();
-    if t.len() < s.len() {
-        format!("{t:?}…")
-    } else {
-        format!("{t:?}")
-    }
-}
 
 /// Reads a legacy VTK `STRUCTURED_POINTS` file.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
