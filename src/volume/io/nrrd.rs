@@ -34,7 +34,7 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
-use super::decode::{excerpt, malformed, unsupported};
+use super::decode::{excerpt, malformed, printf_name, unsupported};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode,
     describe, read_exact_stream,
@@ -333,75 +333,6 @@ fn parse_vectors(v: &str) -> Result<Vec<Option<Vec<f64>>>, String> {
                 excerpt(s)
             ));
         }
-    }
-    Ok(out)
-}
-
-/// Expands a printf-style file name with one integer conversion (`%d`, `%03d`, `%i`, `%u`).
-fn printf_name(fmt: &str, n: i64) -> Result<String, String> {
-    let mut out = String::new();
-    let mut chars = fmt.chars().peekable();
-    let mut conversions = 0;
-    while let Some(c) = chars.next() {
-        if c != '%' {
-            out.push(c);
-            continue;
-        }
-        if chars.peek() == Some(&'%') {
-            chars.next();
-            out.push('%');
-            continue;
-        }
-        let (mut zero, mut left) = (false, false);
-        while let Some(&f) = chars.peek() {
-            match f {
-                '0' => zero = true,
-                '-' => left = true,
-                '+' | ' ' => {}
-                _ => break,
-            }
-            chars.next();
-        }
-        let mut width = 0usize;
-        while let Some(d) = chars.peek().and_then(|c| c.to_digit(10)) {
-            width = width.saturating_mul(10).saturating_add(d as usize).min(64);
-            chars.next();
-        }
-        while matches!(chars.peek(), Some('l' | 'h')) {
-            chars.next();
-        }
-        match chars.next() {
-            Some('d' | 'i' | 'u') => {}
-            other => {
-                return Err(format!(
-                    "the file name format has an unsupported conversion '%{}' (use %d, e.g. %03d)",
-                    other.map(String::from).unwrap_or_default()
-                ));
-            }
-        }
-        conversions += 1;
-        let digits = n.unsigned_abs().to_string();
-        let sign = if n < 0 { "-" } else { "" };
-        let len = sign.len() + digits.len();
-        let pad = width.saturating_sub(len);
-        if left {
-            out.push_str(sign);
-            out.push_str(&digits);
-            out.extend(std::iter::repeat_n(' ', pad));
-        } else if zero {
-            out.push_str(sign);
-            out.extend(std::iter::repeat_n('0', pad));
-            out.push_str(&digits);
-        } else {
-            out.extend(std::iter::repeat_n(' ', pad));
-            out.push_str(sign);
-            out.push_str(&digits);
-        }
-    }
-    if conversions != 1 {
-        return Err(format!(
-            "the file name format must hold exactly one integer conversion like %d, it holds {conversions}"
-        ));
     }
     Ok(out)
 }
