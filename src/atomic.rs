@@ -4,11 +4,80 @@
 //! temporary file in the target's own directory, is flushed and synced, and is then renamed over
 //! the target: a reader sees the old file or the whole new one, never a part. On failure the
 //! temporary file is removed.
+//!
+//! **Interrupts.** A temporary file is registered as *pending* before it is created and
+//! unregistered once it is renamed or removed; an output that is only whole together with a
+//! later one (the data file of a detached NRRD header) is registered with [`Pending`] until that
+//! one is in place. [`clean_up_on_interrupt`] starts a thread that, on SIGINT, SIGTERM or SIGHUP,
+//! removes every pending file and exits with `128 + signal` (130 for Ctrl-C), so an interrupted
+//! `render` or `convert` leaves no partial output behind (tests/interrupt.rs).
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Files to remove if the process is interrupted.
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn pending() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    PENDING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A file that is removed if the process is interrupted while this guard lives (drop it once
+/// the file is complete and consistent with its companions).
+#[must_use = "the file is only protected while the guard lives"]
+pub struct Pending(PathBuf);
+
+impl Pending {
+    /// Registers `path`.
+    pub fn new(path: &Path) -> Pending {
+        pending().push(path.to_path_buf());
+        Pending(path.to_path_buf())
+    }
+}
+
+impl Drop for Pending {
+    fn drop(&mut self) {
+        let mut p = pending();
+        if let Some(i) = p.iter().rposition(|q| *q == self.0) {
+            p.swap_remove(i);
+        }
+    }
+}
+
+/// Removes every pending file and exits with `code`. The registry stays locked, so no new
+/// temporary file can be started meanwhile.
+fn remove_pending_and_exit(code: i32) -> ! {
+    let p = pending();
+    for f in p.iter() {
+        let _ = std::fs::remove_file(f);
+    }
+    std::process::exit(code)
+}
+
+/// Installs the interrupt handler (see the module documentation). Call it once, early, in a
+/// command that writes files; the terminal viewer has its own.
+#[cfg(unix)]
+pub fn clean_up_on_interrupt() -> io::Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])?;
+    std::thread::Builder::new()
+        .name("bravais-interrupt".into())
+        .spawn(move || {
+            if let Some(sig) = signals.forever().next() {
+                remove_pending_and_exit(128 + sig);
+            }
+        })?;
+    Ok(())
+}
+
+/// Installs the interrupt handler (nothing to do where there are no Unix signals).
+#[cfg(not(unix))]
+pub fn clean_up_on_interrupt() -> io::Result<()> {
+    Ok(())
+}
 
 /// Writes `path` through `fill`, which writes the whole content into the writer it is given.
 pub fn write_with(
@@ -30,6 +99,7 @@ pub fn write_with(
         std::process::id(),
         NEXT.fetch_add(1, Ordering::Relaxed)
     ));
+    let guard = Pending::new(&tmp);
     let result = (|| {
         let mut out = BufWriter::new(File::create(&tmp)?);
         fill(&mut out)?;
@@ -40,6 +110,7 @@ pub fn write_with(
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
+    drop(guard);
     result
 }
 

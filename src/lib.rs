@@ -21,6 +21,8 @@ pub mod atomic;
 pub mod compare;
 pub mod convert;
 pub mod gpu;
+#[doc(hidden)]
+pub mod harness;
 pub mod lattice;
 pub mod pipeline;
 pub mod profile;

@@ -301,6 +301,10 @@ struct ReadArgs {
     /// Headerless raw data: sample spacing per axis (default 1,1,1).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple::<f64>)]
     spacing: Option<[f64; 3]>,
+    /// NaN and infinite samples: error (the default: refuse the file, naming the first), or
+    /// replace them with zero, min or max (of the finite samples) or a number.
+    #[arg(long, value_name = "POLICY", value_parser = str::parse::<io::NonFinite>)]
+    non_finite: Option<io::NonFinite>,
 }
 
 impl ReadArgs {
@@ -310,6 +314,9 @@ impl ReadArgs {
         let mut o = io::ReadOptions::default();
         if let Some(m) = self.max_memory {
             o.max_bytes = m;
+        }
+        if let Some(n) = self.non_finite {
+            o.non_finite = n;
         }
         o.raw = match (self.dims, self.elem) {
             (Some(dims), Some(elem)) => Some(io::RawSpec {
@@ -382,6 +389,13 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     }
     let cli = Cli::parse();
+    // Ctrl-C removes half-written outputs (the viewer restores the terminal itself).
+    if !matches!(cli.command, Command::View(_))
+        && let Err(e) = bravais::atomic::clean_up_on_interrupt()
+    {
+        eprintln!("bravais: error: cannot install the interrupt handler: {e}");
+        return ExitCode::from(2);
+    }
     let r = match cli.command {
         Command::Render(a) => match render(*a) {
             Ok(code) => return code,
@@ -438,6 +452,13 @@ fn render(a: RenderCmd) -> CliResult<ExitCode> {
     };
     let scene = build_scene(&a.render)?;
     render_scene(scene, &a.render, cpu, gpu, a.max_abs)
+}
+
+/// Prints the plan's warnings on stderr.
+fn warn(plan: &bravais::scene::Plan) {
+    for w in &plan.warnings {
+        eprintln!("bravais: warning: {w}");
+    }
 }
 
 /// `path` with `-suffix` before its extension (`out.png` → `out-gpu.png`).
@@ -529,6 +550,10 @@ fn build_scene(a: &RenderArgs) -> CliResult<Scene> {
     set!(c.roll, a.roll);
     set!(scene.lighting.shading, a.shading);
     scene.read = a.read.options()?;
+    if a.read.non_finite.is_some() {
+        // The command line wins over the scene's `volume.non_finite`.
+        scene.volume.non_finite = None;
+    }
     Ok(scene)
 }
 
@@ -545,6 +570,7 @@ fn render_scene(
         .build()
         .map_err(|e| format!("cannot start {threads} worker threads: {e}"))?;
     let plan = pool.install(|| scene.plan())?;
+    warn(&plan);
     // Open the GPU before anything is written, so that a missing adapter leaves no output.
     let gpu = on_gpu.then(bravais::gpu::Gpu::new).transpose()?;
     let write = |image: &bravais::render::Framebuffer, path: &std::path::Path| {
@@ -664,6 +690,7 @@ fn profile_cmd(a: ProfileArgs) -> CliResult<()> {
     }
     let scene = build_scene(&a.render)?;
     let mut plan = scene.plan()?;
+    warn(&plan);
     let p = bravais::profile::profile(&mut plan, a.runs);
     if a.render.json {
         println!("{}", serde_json::to_string(&p)?);

@@ -20,7 +20,7 @@ use crate::recon::build::{self, ReconError};
 use crate::recon::{FilterKind, GradientMethod};
 use crate::render::skip::{self, SkipGrid};
 use crate::render::{
-    Camera, ControlPoint, Domain, Mode, Phong, Projection, RenderSettings, TransferFunction,
+    self, Camera, ControlPoint, Domain, Mode, Phong, Projection, RenderSettings, TransferFunction,
 };
 use crate::volume::io::{self, IoError, LoadOptions};
 use crate::volume::macrocell::MacrocellGrid;
@@ -68,6 +68,9 @@ pub struct VolumeSpec {
     pub bricks: Option<usize>,
     /// Normalisation of file values: `data` (default: data min..max → 0..1) or `type`.
     pub normalize: Option<String>,
+    /// NaN and infinite samples of a file: `error` (default), `zero`, `min`, `max` or a number
+    /// as a string ([`io::NonFinite`]).
+    pub non_finite: Option<String>,
 }
 
 /// `[render]`: how to reconstruct and integrate.
@@ -188,6 +191,9 @@ pub struct Plan {
     pub macrocells: Option<MacrocellGrid>,
     /// The skip grid derived from the macrocells and the transfer function or isovalue.
     pub skip: Option<SkipGrid>,
+    /// Where the render will differ from what the scene asked (a capped step, say); the command
+    /// line prints each as `bravais: warning: …`.
+    pub warnings: Vec<String>,
 }
 
 impl Plan {
@@ -393,10 +399,20 @@ impl Scene {
                 if v.lattice.is_some() || v.samples.is_some() {
                     return Err(invalid("volume: lattice and samples apply to synthetic signals; a file brings its own lattice".into()));
                 }
+                let mut read = self.read.clone();
+                if v.non_finite.is_some() {
+                    read.non_finite = parse_with(
+                        l,
+                        "volume.non_finite",
+                        v.non_finite.as_deref(),
+                        read.non_finite,
+                        str::parse,
+                    )?;
+                }
                 let opts = LoadOptions {
                     normalize,
                     layout,
-                    read: self.read.clone(),
+                    read,
                 };
                 let vol = io::load(&path, &opts)?;
                 (vol, None)
@@ -478,8 +494,18 @@ impl Scene {
             path: label.clone(),
             message,
         };
+        // A file's volume is rendered with its origin at 0: only its position relative to the
+        // camera, which orbits its centre, shows, and f32 positions near a far origin (UTM
+        // coordinates, say: 5e6 with steps of 0.5) would lose the voxel grid. A synthetic
+        // signal stays where it is defined, since the analytic filter evaluates it there.
+        let volume = if signal.is_none() {
+            volume.with_origin([0.0; 3])
+        } else {
+            volume
+        };
         let filter = filter.unwrap_or(FilterKind::default_for(volume.lattice()));
-        build::check(filter, volume.lattice(), signal.is_some())?;
+        build::check(filter, volume.lattice(), signal.is_some())
+            .map_err(|e| invalid(format!("render.filter: {e}")))?;
 
         let to_norm = |x: f64| if raw_values { volume.to_normalized(x) } else { x } as f32;
         let iso = to_norm(
@@ -487,9 +513,9 @@ impl Scene {
                 .unwrap_or(if raw_values { volume.to_raw(0.5) } else { 0.5 }),
         );
         let step = r.step.unwrap_or(0.5);
-        if !(step.is_finite() && (0.01..=16.0).contains(&step)) {
+        if !(step.is_finite() && step > 0.0) {
             return Err(invalid(format!(
-                "render.step: {step} is out of range (0.01 to 16, a fraction of the CC-equivalent spacing)"
+                "render.step: {step} must be a positive number (a fraction of the CC-equivalent spacing)"
             )));
         }
         let [width, height] = r.size.unwrap_or([512, 512]);
@@ -534,9 +560,9 @@ impl Scene {
                 camera.distance
             )));
         }
-        if !(camera.fov_deg > 0.0 && camera.fov_deg < 179.0) {
+        if !(camera.fov_deg > 0.0 && camera.fov_deg < 180.0) {
             return Err(invalid(format!(
-                "camera.fov: {} must be between 0 and 179 degrees",
+                "camera.fov: {} must be between 0 and 180 degrees (both excluded)",
                 camera.fov_deg
             )));
         }
@@ -588,7 +614,7 @@ impl Scene {
             )));
         }
 
-        let (lo, hi) = volume.bounds();
+        let (lo, hi) = volume.render_bounds();
         let domain = Domain::new(
             glam::DVec3::from(lo).as_vec3(),
             glam::DVec3::from(hi).as_vec3(),
@@ -651,6 +677,12 @@ impl Scene {
         if skip.is_some() {
             effects.push("empty-space-skipping");
         }
+        // The renderer's own checks, so that a plan always renders (never a panic later).
+        domain
+            .validate()
+            .and_then(|()| settings.validate())
+            .map_err(|e| invalid(format!("cannot render: {e}")))?;
+        let warnings = step_warnings(&settings, &domain);
         Ok(Plan {
             volume,
             signal,
@@ -666,8 +698,32 @@ impl Scene {
             effects,
             macrocells,
             skip,
+            warnings,
         })
     }
+}
+
+/// What the renderer will do differently from what the scene asked about the step: a step so
+/// fine that it is capped at [`render::MAX_SAMPLES_PER_RAY`] samples per ray, or one longer than
+/// the whole box (each ray then takes at most one sample).
+fn step_warnings(settings: &RenderSettings, domain: &Domain) -> Vec<String> {
+    let mut w = Vec::new();
+    if let Some(taken) = settings.step_capped(domain) {
+        w.push(format!(
+            "render.step: {} of the spacing would take more than {} samples per ray; using {taken:.3e} instead",
+            settings.step,
+            render::MAX_SAMPLES_PER_RAY
+        ));
+    }
+    let diagonal = 2.0 * domain.radius();
+    if settings.world_step(domain) > diagonal {
+        w.push(format!(
+            "render.step: {} of the spacing is longer than the volume's diagonal ({} spacings); each ray takes at most one sample",
+            settings.step,
+            diagonal / domain.h_cc
+        ));
+    }
+    w
 }
 
 /// A default transfer function per mode: a grey ramp for MIP/MinIP/average, a warm

@@ -13,7 +13,10 @@
 //! with [`GpuError::TooLarge`].
 //!
 //! The camera view, the opacity-correction form and the other per-frame constants are derived on
-//! the CPU by the same code the CPU renderer uses and passed in a uniform block.
+//! the CPU by the same code the CPU renderer uses and passed in a read-only storage buffer. Not
+//! a uniform block: lavapipe inlines uniform values into the shader and recompiles it for every
+//! new set (about 90 s of LLVM each on this 2-core machine), where a storage buffer keeps one
+//! compiled shader for every frame and scene.
 
 use std::time::Instant;
 
@@ -281,7 +284,7 @@ impl Gpu {
                 s.transfer.points.len() as u32,
                 u32::from(view.projection == Projection::Orthographic),
                 signal,
-                0,
+                view.rebase.to_bits(),
             ],
             fault: [
                 match fault {
@@ -311,7 +314,7 @@ impl Gpu {
         let params_buf = init(
             "params",
             bytemuck::bytes_of(&params),
-            wgpu::BufferUsages::UNIFORM,
+            wgpu::BufferUsages::STORAGE,
         );
         // A binding may not be empty: a volume always has samples, and a transfer function points.
         let field_bufs: Vec<wgpu::Buffer> = fields

@@ -27,6 +27,16 @@
 //! * Orthographic: parallel rays `dir = forward` from `eye + h·(u·right + v·up)` with the view
 //!   half-height `h = D·R·tan(α/2)`, which frames the volume as the perspective view does at the
 //!   centre plane.
+//!
+//! **Far cameras.** Both ray families pass through the centre plane (through `c`, normal to
+//! `forward`) at `P = c + h·(u·right + v·up)`. When the eye is more than `2R` from the centre,
+//! the ray starts at `o = P − dir·2R/(dir·forward)` instead (on the plane at depth `2R` in front
+//! of `c`: still outside the bounding sphere, so no part of the volume is lost) rather than at the
+//! eye. The line is the same, but `o` and the ray parameters stay of the size of `R`. A ray from
+//! an eye at `10⁶ R` would otherwise have `t ≈ 10⁶ R`, where `f32` steps are `2⁻⁴ R` apart: its
+//! samples would be rounded onto a coarse grid, and the `f32` error of `dir`, `10⁻⁷`, would move
+//! it sideways by `0.1 R` at the volume. Rebased, both errors are about `10⁻⁷ R`
+//! (docs/STABILITY.md). An eye within `2R` (near or inside the volume) is the origin itself.
 
 use std::fmt;
 use std::str::FromStr;
@@ -140,6 +150,12 @@ impl Camera {
         let dist = self.distance * domain.radius();
         View {
             eye: domain.center() + to_volume * w * dist,
+            center: domain.center(),
+            rebase: if dist > 2.0 * domain.radius() {
+                2.0 * domain.radius()
+            } else {
+                0.0
+            },
             forward: to_volume * forward,
             right: to_volume * right,
             up: to_volume * up,
@@ -162,8 +178,14 @@ pub struct View {
     pub projection: Projection,
     /// `tan(fov/2)`.
     pub tan_half: f32,
-    /// Orthographic view half-height `D·R·tan(fov/2)` (world units).
+    /// Orthographic view half-height `D·R·tan(fov/2)` (world units); for both projections the
+    /// half-height of the image at the centre plane.
     pub half_height: f32,
+    /// The domain centre `c`.
+    pub center: Vec3,
+    /// `2R` when the eye is farther than that from `c` (rays then start on the plane at depth
+    /// `2R` in front of `c`, see the module documentation), else 0 (rays start at the eye).
+    pub rebase: f32,
     width: f32,
     height: f32,
 }
@@ -180,16 +202,21 @@ impl View {
         let u = (2.0 * sx / self.width - 1.0) * (self.width / self.height);
         let v = 1.0 - 2.0 * sy / self.height;
         let offset = self.right * u + self.up * v;
-        match self.projection {
-            Projection::Perspective => Ray {
-                origin: self.eye,
-                dir: (self.forward + offset * self.tan_half).normalize(),
-            },
-            Projection::Orthographic => Ray {
-                origin: self.eye + offset * self.half_height,
-                dir: self.forward,
-            },
-        }
+        let dir = match self.projection {
+            Projection::Perspective => (self.forward + offset * self.tan_half).normalize(),
+            Projection::Orthographic => self.forward,
+        };
+        let origin = if self.rebase > 0.0 {
+            // P on the centre plane, then back along the ray to depth 2R in front of c.
+            let p = self.center + offset * self.half_height;
+            p - dir * (self.rebase / dir.dot(self.forward))
+        } else {
+            match self.projection {
+                Projection::Perspective => self.eye,
+                Projection::Orthographic => self.eye + offset * self.half_height,
+            }
+        };
+        Ray { origin, dir }
     }
 }
 

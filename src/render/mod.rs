@@ -144,6 +144,11 @@ impl Domain {
     }
 }
 
+/// Most samples one ray takes: [`RenderSettings::world_step`] coarsens a finer step to
+/// `2R / MAX_SAMPLES_PER_RAY`, so a frame's work stays bounded by `pixels × 65 536` however small
+/// the requested step (`1e-4` of a voxel on a 64³ volume would be 1.1 million per ray).
+pub const MAX_SAMPLES_PER_RAY: u32 = 1 << 16;
+
 /// Everything a frame needs besides the field and the domain.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {
@@ -198,9 +203,24 @@ impl RenderSettings {
         }
     }
 
-    /// The world step `Δs = step · h_cc`.
+    /// The world step `Δs = max(step · h_cc, 2R / N)`, with `N` = [`MAX_SAMPLES_PER_RAY`] and
+    /// `2R` the box diagonal: no ray, whatever its path through the box, takes more than `N`
+    /// samples. A finer step than that is capped ([`RenderSettings::step_capped`] tells, and
+    /// the plan warns).
     pub fn world_step(&self, domain: &Domain) -> f32 {
-        self.step * domain.h_cc
+        (self.step * domain.h_cc).max(self.min_world_step(domain))
+    }
+
+    /// `2R / N`: the finest world step [`RenderSettings::world_step`] allows.
+    fn min_world_step(&self, domain: &Domain) -> f32 {
+        2.0 * domain.radius() / MAX_SAMPLES_PER_RAY as f32
+    }
+
+    /// The step actually taken, as a fraction of `h_cc`, when the requested one is finer than
+    /// [`MAX_SAMPLES_PER_RAY`] samples across the box allows; `None` when the request stands.
+    pub fn step_capped(&self, domain: &Domain) -> Option<f32> {
+        let min = self.min_world_step(domain);
+        (self.step * domain.h_cc < min).then(|| min / domain.h_cc)
     }
 
     /// The opacity unit: [`RenderSettings::opacity_unit`] or `h_cc`.

@@ -283,6 +283,14 @@ pub enum Normalize {
     Fixed(f64, f64),
 }
 
+/// Smallest sample spacing a volume may have (world units).
+pub const MIN_SPACING: f64 = 1e-12;
+/// Largest sample spacing a volume may have (world units).
+pub const MAX_SPACING: f64 = 1e12;
+/// Largest extent along an axis, and largest origin coordinate (world units): `f32` squares of
+/// it stay finite (`1e30 < 3.4e38`).
+pub const MAX_EXTENT: f64 = 1e15;
+
 /// Errors constructing a volume.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum VolumeError {
@@ -299,16 +307,34 @@ pub enum VolumeError {
     EmptyDims([usize; 3]),
     #[error("volume has {0} samples, more than bravais can index (2^31)")]
     TooLarge(usize),
-    #[error("spacing {0:?} must be finite and positive along every axis")]
+    #[error(
+        "spacing {0:?} must be finite, positive and between 1e-12 and 1e12 on every axis (rendering is in f32; give the file other units)"
+    )]
     BadSpacing([f64; 3]),
-    #[error("origin {0:?} must be finite")]
+    #[error("origin {0:?} must be finite and within ±1e15")]
     BadOrigin([f64; 3]),
+    #[error(
+        "volume spans {0:e} world units along an axis, more than the 1e15 bravais renders in f32; give the file other units"
+    )]
+    TooWide(f64),
     #[error("{lattice} volumes need isotropic spacing, got {spacing:?}")]
     Anisotropic { lattice: Lattice, spacing: [f64; 3] },
     #[error(
-        "volume holds {count} non-finite samples (NaN or infinity), the first at index {first}"
+        "volume holds {count} non-finite samples (NaN or infinity); the first, {value}, is sample ({}, {}, {}){} (index {first} in file order); replace them with --non-finite zero|min|max|VALUE",
+        at[0], at[1], at[2],
+        if *cosets > 1 { format!(" of coset {coset}") } else { String::new() }
     )]
-    NonFinite { count: usize, first: usize },
+    NonFinite {
+        count: usize,
+        /// Index of the first in the samples as given (coset-major, x fastest).
+        first: usize,
+        /// Its value (NaN, inf or -inf).
+        value: f64,
+        /// Its coset and sample coordinates.
+        coset: usize,
+        at: [usize; 3],
+        cosets: usize,
+    },
 }
 
 /// Samples of one lattice with their geometry and value range.
@@ -348,11 +374,23 @@ impl Volume {
         if dims.contains(&0) {
             return Err(VolumeError::EmptyDims(dims));
         }
-        if spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+        // The renderer works in f32: these ranges keep every box corner, the squared box
+        // diagonal (radius) and h_cc = (volume per sample)^(1/3) finite and normal
+        // (docs/STABILITY.md); fuzzing found NIfTI and raw files outside them.
+        if spacing
+            .iter()
+            .any(|s| !(MIN_SPACING..=MAX_SPACING).contains(s))
+        {
             return Err(VolumeError::BadSpacing(spacing));
         }
-        if origin.iter().any(|o| !o.is_finite()) {
+        if origin.iter().any(|o| !(o.abs() <= MAX_EXTENT)) {
             return Err(VolumeError::BadOrigin(origin));
+        }
+        if let Some(w) = (0..3)
+            .map(|k| spacing[k] * dims[k] as f64)
+            .find(|w| *w > MAX_EXTENT)
+        {
+            return Err(VolumeError::TooWide(w));
         }
         if lattice != Lattice::Cc
             && ((spacing[0] - spacing[1]).abs() > 1e-9 * spacing[0]
@@ -396,9 +434,18 @@ impl Volume {
             hi = hi.max(v);
         }
         if bad > 0 {
+            let r = first_bad % per;
             return Err(VolumeError::NonFinite {
                 count: bad,
                 first: first_bad,
+                value: raw.get(first_bad),
+                coset: first_bad / per,
+                at: [
+                    r % dims[0],
+                    (r / dims[0]) % dims[1],
+                    r / (dims[0] * dims[1]),
+                ],
+                cosets,
             });
         }
         let voxel_type = raw.voxel_type();
@@ -517,10 +564,25 @@ impl Volume {
     }
 
     /// World-space box spanned by coset 0: `[origin, origin + spacing ⊙ (dims − 1)]`.
-    /// Rays are clipped to this box.
     pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
         let hi = [0, 1, 2].map(|k| self.origin[k] + self.spacing[k] * (self.dims[k] - 1) as f64);
         (self.origin, hi)
+    }
+
+    /// The box rays are clipped to: [`Volume::bounds`], except that an axis with a single
+    /// sample, where that box has no thickness, spans one spacing centred on the sample,
+    /// `[o − h/2, o + h/2]`. So a single slice renders as a slab one spacing thick and a
+    /// 1×1×1 volume as a cube of its one value (clamp-to-edge reconstruction), instead of a box
+    /// of zero volume that no ray can see (docs/STABILITY.md).
+    pub fn render_bounds(&self) -> ([f64; 3], [f64; 3]) {
+        let (mut lo, mut hi) = self.bounds();
+        for k in 0..3 {
+            if self.dims[k] == 1 {
+                lo[k] -= 0.5 * self.spacing[k];
+                hi[k] += 0.5 * self.spacing[k];
+            }
+        }
+        (lo, hi)
     }
 
     /// The stored samples (compact or `f32`, [`samples`]) and their decoding.
@@ -721,6 +783,13 @@ impl Volume {
         self.frame = frame::nearest_orthogonal(axes);
         self
     }
+
+    /// The same samples with coset-0 sample (0,0,0) at `origin` (a translation: the lattice,
+    /// its spacing and frame stay).
+    pub fn with_origin(mut self, origin: [f64; 3]) -> Volume {
+        self.origin = origin;
+        self
+    }
 }
 
 #[cfg(test)]
@@ -837,19 +906,34 @@ mod tests {
             mk(Lattice::Bcc, [2, 2, 1], [1.0, 2.0, 1.0]),
             Err(VolumeError::Anisotropic { .. })
         ));
-        let nan = RawSamples::F32(vec![0.0, f32::NAN, 1.0, 2.0]);
+        let nan = RawSamples::F32(vec![0.0, 1.0, 1.0, 2.0, 0.0, f32::INFINITY, f32::NAN, 2.0]);
         let e = Volume::new(
-            Lattice::Cc,
-            [4, 1, 1],
+            Lattice::Bcc,
+            [2, 2, 1],
             [1.0; 3],
             [0.0; 3],
             Layout::Separate,
             &nan,
             Normalize::DataRange,
-        );
+        )
+        .unwrap_err();
         assert_eq!(
-            e.unwrap_err(),
-            VolumeError::NonFinite { count: 1, first: 1 }
+            e,
+            VolumeError::NonFinite {
+                count: 2,
+                first: 5,
+                value: f64::INFINITY,
+                coset: 1,
+                at: [1, 0, 0],
+                cosets: 2
+            }
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.contains("2 non-finite")
+                && msg.contains("inf, is sample (1, 0, 0) of coset 1 (index 5")
+                && msg.contains("--non-finite"),
+            "{msg}"
         );
     }
 }

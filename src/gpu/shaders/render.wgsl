@@ -22,11 +22,12 @@ struct Params {
     size: vec4<u32>,       // width, height, mode, filter
     dims: vec4<u32>,       // samples per axis of one coset, cosets
     flags: vec4<u32>,      // gradient method, shading, jitter, frame
-    more: vec4<u32>,       // transfer points, projection, signal, 0
+    more: vec4<u32>,       // transfer points, projection, signal, bits of View::rebase
     fault: vec4<u32>,      // injected fault (tests only), opacity form, max samples per ray, 0
 }
 
-@group(0) @binding(0) var<uniform> P: Params;
+// A storage buffer, not a uniform: see the note on lavapipe in src/gpu/mod.rs.
+@group(0) @binding(0) var<storage, read> P: Params;
 // The fields, each coset-major and x-fastest (the order of Volume::for_each_index): the value,
 // and the precomputed gradient's ∂x, ∂y, ∂z (without precomputed gradients the host binds the
 // value there too). One binding each, so each may fill the adapter's binding limit.
@@ -203,8 +204,28 @@ fn opacity(a: f32) -> f32 {
             }
             return a / d;
         }
-        default: { return 1.0 - exp(r * log(1.0 - a)); }
+        default: { return -expm1(r * ln1p(-a)); }
     }
+}
+
+// ln(1 + x) and e^x − 1 to full relative precision near 0, as Rust's ln_1p / exp_m1: WGSL has
+// neither, and 1 − exp(r·log(1 − a)) cancels for the small opacities of fine steps (lavapipe's
+// exp and log are also only ~1e-6 exact, so at r = 1e-3 the corrected opacity was off by
+// several percent per sample and whole images came out dark; tests/hard_cases.rs,
+// step_of_1e_4_voxel_is_capped_with_a_warning). Below |x| = 1/64 the Taylor series to x⁴ is
+// within 2⁻²⁴ relative (the next terms are x⁵/5 and x⁵/120).
+fn ln1p(x: f32) -> f32 {
+    if abs(x) < 0.015625 {
+        return x * (1.0 - x * (0.5 - x * (1.0 / 3.0 - x * 0.25)));
+    }
+    return log(1.0 + x);
+}
+
+fn expm1(x: f32) -> f32 {
+    if abs(x) < 0.015625 {
+        return x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0))));
+    }
+    return exp(x) - 1.0;
 }
 
 // Phong::headlight: n·L = |∇f·V|/|∇f| (the headlight's L = V), a degenerate gradient lit as
@@ -259,10 +280,21 @@ fn pixel_ray(x: u32, y: u32) -> Ray {
     let u = (2.0 * sx / w - 1.0) * (w / h);
     let v = 1.0 - 2.0 * sy / h;
     let offset = P.right.xyz * u + P.up.xyz * v;
+    var dir = normalize(P.forward.xyz + offset * P.eye.w);
     if P.more.y == 1u {
-        return Ray(P.eye.xyz + offset * P.forward.w, P.forward.xyz);
+        dir = P.forward.xyz;
     }
-    return Ray(P.eye.xyz, normalize(P.forward.xyz + offset * P.eye.w));
+    // Far eye (more.w = bits of 2R): start on the plane at depth 2R in front of the centre.
+    let rebase = bitcast<f32>(P.more.w);
+    if rebase > 0.0 {
+        let c = 0.5 * (P.dmin.xyz + P.dmax.xyz);
+        let p = c + offset * P.forward.w;
+        return Ray(p - dir * (rebase / dot(dir, P.forward.xyz)), dir);
+    }
+    if P.more.y == 1u {
+        return Ray(P.eye.xyz + offset * P.forward.w, dir);
+    }
+    return Ray(P.eye.xyz, dir);
 }
 
 // ray::clip_box: the slab method with parallel axes decided directly; x: t_near, y: t_far,

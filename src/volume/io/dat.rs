@@ -839,6 +839,7 @@ mod tests {
             &ReadOptions {
                 max_bytes: 4,
                 raw: None,
+                non_finite: Default::default(),
             },
         );
         assert!(m.contains("over the limit of 4"), "{m}");
@@ -955,6 +956,7 @@ mod tests {
             &ReadOptions {
                 max_bytes: 1 << 20,
                 raw: None,
+                non_finite: Default::default(),
             },
         );
         assert!(m.contains("over the limit of 1048576"), "{m}");

@@ -347,6 +347,7 @@ mod tests {
         let opts = ReadOptions {
             max_bytes: 1000,
             raw: None,
+            non_finite: Default::default(),
         };
         assert_eq!(
             check_size(p, &[10, 10, 10], Elem::U8, &opts, "x").unwrap(),

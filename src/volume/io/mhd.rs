@@ -1327,6 +1327,7 @@ mod tests {
             &ReadOptions {
                 max_bytes: 1 << 20,
                 raw: None,
+                non_finite: Default::default(),
             },
         );
         assert!(m.contains("over the limit of 1048576"), "{m}");

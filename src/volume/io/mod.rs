@@ -173,6 +173,99 @@ pub struct ReadOptions {
     pub max_bytes: u64,
     /// Read the file as headerless raw data with this layout, whatever its name.
     pub raw: Option<RawSpec>,
+    /// What to do with NaN and infinite samples.
+    pub non_finite: NonFinite,
+}
+
+/// What loading does with non-finite (NaN, ±∞) samples of a floating-point file.
+///
+/// bravais normalises values by the data range and interpolates them: one NaN would spread to
+/// every ray that passes near it, and one infinity would flatten the whole range. So the default
+/// refuses such a file, with the count and the position of the first; replacing is an explicit
+/// choice (`--non-finite`, or `volume.non_finite` in a scene).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum NonFinite {
+    /// Refuse the file ([`crate::volume::VolumeError::NonFinite`]).
+    #[default]
+    Reject,
+    /// Replace each with this raw value.
+    Value(f64),
+    /// Replace each with the smallest finite sample.
+    Min,
+    /// Replace each with the largest finite sample.
+    Max,
+}
+
+impl std::str::FromStr for NonFinite {
+    type Err = String;
+    /// `error`, `zero`, `min`, `max` or a finite number.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "error" | "reject" => Ok(NonFinite::Reject),
+            "zero" => Ok(NonFinite::Value(0.0)),
+            "min" => Ok(NonFinite::Min),
+            "max" => Ok(NonFinite::Max),
+            t => match t.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(NonFinite::Value(v)),
+                _ => Err(format!(
+                    "'{s}' is not a replacement for non-finite samples (expected error, zero, min, max or a finite number)"
+                )),
+            },
+        }
+    }
+}
+
+impl NonFinite {
+    /// `samples` with every non-finite value replaced as `self` says, and how many were; the
+    /// samples untouched for [`NonFinite::Reject`], for integer types, or when all are finite.
+    /// A volume with no finite sample at all takes 0 for `min`/`max`.
+    pub fn apply(self, samples: RawSamples) -> (RawSamples, usize) {
+        fn fix<T: Copy + PartialOrd>(v: &mut [T], ok: impl Fn(T) -> bool, with: T) -> usize {
+            let mut n = 0;
+            for x in v.iter_mut().filter(|x| !ok(**x)) {
+                *x = with;
+                n += 1;
+            }
+            n
+        }
+        fn pick<T: Copy + PartialOrd + Into<f64>>(
+            v: &[T],
+            ok: impl Fn(T) -> bool,
+            how: NonFinite,
+        ) -> f64 {
+            let finite = v.iter().copied().filter(|x| ok(*x)).map(Into::into);
+            match how {
+                NonFinite::Value(x) => x,
+                NonFinite::Min => finite
+                    .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x))))
+                    .unwrap_or(0.0),
+                NonFinite::Max => finite
+                    .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+                    .unwrap_or(0.0),
+                NonFinite::Reject => unreachable!("reject replaces nothing"),
+            }
+        }
+        match (self, samples) {
+            (NonFinite::Reject, s) => (s, 0),
+            (how, RawSamples::F32(mut v)) => {
+                if v.iter().all(|x| x.is_finite()) {
+                    return (RawSamples::F32(v), 0);
+                }
+                let with = pick(&v, f32::is_finite, how) as f32;
+                let n = fix(&mut v, f32::is_finite, with);
+                (RawSamples::F32(v), n)
+            }
+            (how, RawSamples::F64(mut v)) => {
+                if v.iter().all(|x| x.is_finite()) {
+                    return (RawSamples::F64(v), 0);
+                }
+                let with = pick(&v, f64::is_finite, how);
+                let n = fix(&mut v, f64::is_finite, with);
+                (RawSamples::F64(v), n)
+            }
+            (_, s) => (s, 0),
+        }
+    }
 }
 
 impl Default for ReadOptions {
@@ -186,6 +279,7 @@ impl Default for ReadOptions {
         ReadOptions {
             max_bytes,
             raw: None,
+            non_finite: NonFinite::Reject,
         }
     }
 }
@@ -353,6 +447,7 @@ impl RawVolume {
             }
             _ => self.samples,
         };
+        let (samples, _replaced) = opts.read.non_finite.apply(samples);
         Volume::new(
             self.lattice,
             self.dims,

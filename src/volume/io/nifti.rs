@@ -1783,6 +1783,7 @@ mod tests {
             &ReadOptions {
                 max_bytes: 1 << 20,
                 raw: None,
+                non_finite: Default::default(),
             },
         )
         .unwrap_err();

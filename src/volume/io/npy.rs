@@ -1251,6 +1251,7 @@ mod tests {
         let small = ReadOptions {
             max_bytes: 1 << 20,
             raw: None,
+            non_finite: Default::default(),
         };
         let m = err_with(&p, &small);
         assert!(
@@ -1261,6 +1262,7 @@ mod tests {
         let big = ReadOptions {
             max_bytes: 1 << 40,
             raw: None,
+            non_finite: Default::default(),
         };
         assert!(err_with(&p, &big).contains("data too short"));
         let z = zip_of(&[("arr_0.npy", &b)], CompressionMethod::Deflated);

@@ -388,6 +388,7 @@ mod tests {
         let small = ReadOptions {
             max_bytes: 1 << 20,
             raw: None,
+            non_finite: Default::default(),
         };
         let m = err(&p, &spec([1024, 1024, 1024], Elem::F32, false), &small);
         assert!(

@@ -1301,6 +1301,7 @@ mod tests {
         let opts = ReadOptions {
             max_bytes: 1 << 20,
             raw: None,
+            non_finite: Default::default(),
         };
         let p = binary(
             d.path(),

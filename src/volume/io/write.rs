@@ -223,6 +223,8 @@ pub fn write_nrrd(path: &Path, vol: &RawVolume, opts: &WriteOptions) -> Result<(
             .unwrap_or_default()
             .to_string_lossy()
             .into_owned();
+        // The data file alone is a partial output: removed on interrupt until its header is in.
+        let _data_pending = atomic::Pending::new(&data);
         atomic::write_with(&data, |w| write_data(w, &vol.samples, opts.gzip))
             .map_err(werr(&data))?;
         let h = header(vol, opts.gzip, Some(&name));

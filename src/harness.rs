@@ -1,0 +1,322 @@
+//! The fuzzing harness: what the cargo-fuzz targets in `fuzz/` run on every input, and what
+//! `tests/fuzz_regressions.rs` runs on every input those targets ever crashed on.
+//!
+//! [`run`] takes arbitrary bytes, turns them into the files one reader opens (or into a scene),
+//! runs bravais on them as the command line would, and panics only when bravais breaks one of
+//! its promises about bad input (docs/STABILITY.md):
+//!
+//! - a reader either returns a volume or an error, never panics, and never allocates past the
+//!   memory limit (the harness sets [`MAX_BYTES`]; libFuzzer's RSS limit catches a breach);
+//! - an error is one line that names the file it was given;
+//! - a volume it returns renders (a tiny default-scene frame) with every pixel finite, colour
+//!   non-negative and alpha in `[0, 1]`;
+//! - a scene either fails to parse or plan with a one-line message, or renders such a frame.
+//!
+//! Detached formats need two files, so an input that contains [`SPLIT`] is cut there: the bytes
+//! before it are the header, the bytes after it the data file `d.raw` (the seed corpus headers
+//! name it). Gzip variants are made by the harness compressing the fuzzed bytes, so the fuzzer
+//! explores the decoder behind the compression rather than the deflate format itself; one mode
+//! per reader writes the bytes as they are under a `.gz` name to reach the corrupt-stream path.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use crate::pipeline;
+use crate::render::Framebuffer;
+use crate::scene::Scene;
+use crate::volume::io::{self, Elem, LoadOptions, RawSpec, ReadOptions};
+use crate::volume::synth::{self, Signal};
+use crate::volume::{Layout, Volume};
+
+/// Memory limit given to the readers under fuzzing (`--max-memory 64M`).
+pub const MAX_BYTES: u64 = 64 << 20;
+
+/// Volumes up to this many samples are rendered after they load (larger ones only load).
+pub const MAX_RENDER_SAMPLES: usize = 1 << 16;
+
+/// Where an input is cut into header and data file.
+pub const SPLIT: &[u8] = b"\n--bravais-fuzz-data--\n";
+
+/// One fuzz target: a reader, or the scene parser and planner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Target {
+    Nrrd,
+    Nifti,
+    Vtk,
+    Mhd,
+    Dat,
+    Npy,
+    Raw,
+    Scene,
+}
+
+impl Target {
+    /// Every target, in the order of `fuzz/Cargo.toml`.
+    pub const ALL: [Target; 8] = [
+        Target::Nrrd,
+        Target::Nifti,
+        Target::Vtk,
+        Target::Mhd,
+        Target::Dat,
+        Target::Npy,
+        Target::Raw,
+        Target::Scene,
+    ];
+
+    /// The target's name (its binary in `fuzz/`, its folder of regression inputs).
+    pub fn name(self) -> &'static str {
+        match self {
+            Target::Nrrd => "nrrd",
+            Target::Nifti => "nifti",
+            Target::Vtk => "vtk",
+            Target::Mhd => "mhd",
+            Target::Dat => "dat",
+            Target::Npy => "npy",
+            Target::Raw => "raw",
+            Target::Scene => "scene",
+        }
+    }
+}
+
+/// Runs `target` on `data` (see the module documentation for what it checks).
+pub fn run(target: Target, data: &[u8]) {
+    let (head, tail) = split(data);
+    match target {
+        Target::Nrrd => match tail {
+            Some(t) => read(&[("v.nhdr", head), ("d.raw", t)], "v.nhdr", None),
+            None => read(&[("v.nrrd", data)], "v.nrrd", None),
+        },
+        Target::Vtk => read(&[("v.vtk", data)], "v.vtk", None),
+        Target::Mhd => match tail {
+            Some(t) => read(&[("v.mhd", head), ("d.raw", t)], "v.mhd", None),
+            None => read(&[("v.mha", data)], "v.mha", None),
+        },
+        Target::Dat => match tail {
+            Some(t) => read(&[("v.dat", head), ("d.raw", t)], "v.dat", None),
+            None => read(&[("v.dat", data)], "v.dat", None),
+        },
+        Target::Nifti => {
+            let Some((&mode, rest)) = data.split_first() else {
+                return;
+            };
+            let (head, tail) = split(rest);
+            match (mode % 4, tail) {
+                (0, _) => read(&[("v.nii", rest)], "v.nii", None),
+                (1, _) => read(&[("v.nii.gz", &gzip(rest))], "v.nii.gz", None),
+                (2, Some(t)) => read(&[("v.hdr", head), ("v.img", t)], "v.hdr", None),
+                (2, None) => read(&[("v.hdr", rest)], "v.hdr", None),
+                (_, _) => read(&[("v.nii.gz", rest)], "v.nii.gz", None),
+            }
+        }
+        Target::Npy => {
+            let Some((&mode, rest)) = data.split_first() else {
+                return;
+            };
+            match mode % 3 {
+                0 => read(&[("v.npy", rest)], "v.npy", None),
+                1 => read(&[("v.npz", &npz(rest))], "v.npz", None),
+                _ => read(&[("v.npz", rest)], "v.npz", None),
+            }
+        }
+        Target::Raw => {
+            let Some((spec, gz, rest)) = raw_spec(data) else {
+                return;
+            };
+            if gz {
+                read(&[("v.raw.gz", &gzip(rest))], "v.raw.gz", Some(spec));
+            } else {
+                read(&[("v.raw", rest)], "v.raw", Some(spec));
+            }
+        }
+        Target::Scene => scene(data),
+    }
+}
+
+/// `data` cut at the first [`SPLIT`]: `(head, Some(tail))`, or `(data, None)` without one.
+fn split(data: &[u8]) -> (&[u8], Option<&[u8]>) {
+    match data.windows(SPLIT.len()).position(|w| w == SPLIT) {
+        Some(i) => (&data[..i], Some(&data[i + SPLIT.len()..])),
+        None => (data, None),
+    }
+}
+
+fn gzip(bytes: &[u8]) -> Vec<u8> {
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    e.write_all(bytes).expect("gzip into memory");
+    e.finish().expect("gzip into memory")
+}
+
+/// An `.npz` archive holding `bytes` as its member `arr_0.npy` (deflated).
+fn npz(bytes: &[u8]) -> Vec<u8> {
+    let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    w.start_file("arr_0.npy", opts).expect("zip into memory");
+    w.write_all(bytes).expect("zip into memory");
+    w.finish().expect("zip into memory").into_inner()
+}
+
+/// The headerless-raw layout from the first 10 bytes: dims `0..=9` per axis, the element type,
+/// byte order, an offset `0..16`, a spacing per axis from a list of good and bad values, and
+/// whether the file is gzipped. The rest is the file.
+fn raw_spec(data: &[u8]) -> Option<(RawSpec, bool, &[u8])> {
+    if data.len() < 10 {
+        return None;
+    }
+    const ELEMS: [Elem; 8] = [
+        Elem::U8,
+        Elem::I8,
+        Elem::U16,
+        Elem::I16,
+        Elem::U32,
+        Elem::I32,
+        Elem::F32,
+        Elem::F64,
+    ];
+    const SPACINGS: [f64; 8] = [1.0, 0.5, 1e-30, 1e30, 0.0, -1.0, f64::NAN, f64::INFINITY];
+    let spec = RawSpec {
+        dims: [0, 1, 2].map(|k| (data[k] % 10) as usize),
+        elem: ELEMS[(data[3] % 8) as usize],
+        big_endian: data[4] & 1 == 1,
+        offset: (data[5] % 16) as u64,
+        spacing: [6, 7, 8].map(|k| SPACINGS[(data[k] % 8) as usize]),
+    };
+    Some((spec, data[9] & 1 == 1, &data[10..]))
+}
+
+/// This process's scratch folder (removed and made afresh on first use).
+fn scratch() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let base = if Path::new("/dev/shm").is_dir() {
+            PathBuf::from("/dev/shm")
+        } else {
+            std::env::temp_dir()
+        };
+        let d = base.join(format!("bravais-fuzz-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).expect("fuzz scratch folder");
+        d
+    })
+}
+
+/// Writes `files` into the scratch folder (alone), opens `open` as the CLI would, and checks the
+/// outcome.
+fn read(files: &[(&str, &[u8])], open: &str, raw: Option<RawSpec>) {
+    let dir = scratch();
+    for entry in std::fs::read_dir(dir)
+        .expect("list fuzz scratch folder")
+        .flatten()
+    {
+        let _ = std::fs::remove_file(entry.path());
+    }
+    for (name, bytes) in files {
+        std::fs::write(dir.join(name), bytes).expect("write fuzz input");
+    }
+    let path = dir.join(open);
+    let opts = LoadOptions {
+        read: ReadOptions {
+            max_bytes: MAX_BYTES,
+            raw,
+            non_finite: Default::default(),
+        },
+        ..LoadOptions::default()
+    };
+    match io::load(&path, &opts) {
+        Ok(volume) => render_small(volume),
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(!msg.contains('\n'), "error spans lines: {msg:?}");
+            // It names the file opened, or (detached data) the data file and then that one.
+            assert!(
+                msg.contains(&dir.display().to_string()),
+                "error does not name the file: {msg:?}"
+            );
+        }
+    }
+}
+
+/// Renders `volume` with the default scene at 6×6 (small volumes only) and checks the pixels.
+fn render_small(volume: Volume) {
+    if volume.sample_count() > MAX_RENDER_SAMPLES {
+        return;
+    }
+    let mut scene = Scene::default_scene();
+    scene.render.size = Some([6, 6]);
+    match scene.plan_volume(volume, None) {
+        Ok(plan) => check_frame(&pipeline::render_plan(&plan).image),
+        Err(e) => panic!("a volume that loaded must plan with the default scene: {e}"),
+    }
+}
+
+/// Every pixel finite, colour non-negative, alpha in `[0, 1]`.
+pub fn check_frame(fb: &Framebuffer) {
+    for (i, p) in fb.pixels.iter().enumerate() {
+        assert!(
+            p.iter().all(|c| c.is_finite()) && p[..3].iter().all(|&c| c >= 0.0),
+            "pixel {i} is {p:?}"
+        );
+        assert!((0.0..=1.0).contains(&p[3]), "pixel {i} alpha {}", p[3]);
+    }
+}
+
+/// A scene from `data`: parse it; plan it around its own synthetic volume when that is small,
+/// else around a small ML volume (files are not opened); render it at most 8×8 with a step of
+/// at least 0.1.
+fn scene(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let scene = match Scene::parse(text) {
+        Ok(s) => s,
+        Err(msg) => {
+            assert!(!msg.contains('\n'), "parse error spans lines: {msg:?}");
+            assert!(!msg.is_empty(), "empty parse error");
+            return;
+        }
+    };
+    let small = scene.volume.path.is_none()
+        && scene.volume.signal.is_some()
+        && scene.volume.samples.is_some_and(|n| n <= 4096);
+    let loaded = if small {
+        scene.load_volume()
+    } else {
+        synth::sample_cube(
+            Signal::ML,
+            crate::lattice::Lattice::Bcc,
+            512,
+            Layout::Separate,
+        )
+        .map(|v| (v, Some(Signal::ML)))
+        .map_err(Into::into)
+    };
+    let (volume, signal) = match loaded {
+        Ok(v) => v,
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(
+                !msg.contains('\n') && !msg.is_empty(),
+                "volume error: {msg:?}"
+            );
+            return;
+        }
+    };
+    match scene.plan_volume(volume, signal) {
+        Ok(mut plan) => {
+            let s = &mut plan.settings;
+            s.width = s.width.min(8);
+            s.height = s.height.min(8);
+            s.step = s.step.max(0.1);
+            plan.refresh_skip();
+            check_frame(&pipeline::render_plan(&plan).image);
+        }
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(
+                !msg.contains('\n') && !msg.is_empty(),
+                "plan error: {msg:?}"
+            );
+        }
+    }
+}
