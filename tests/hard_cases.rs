@@ -738,9 +738,10 @@ fn isovalue_at_a_plateau_the_minimum_and_the_maximum() {
         // d = 0 counts as above: at iso = min every sample is above, so no crossing (the ray
         // starts inside); at the plateau the crossing is where the ramp falls below 0.5.
         let hits = fb.pixels.iter().filter(|p| p[3] > 0.0).count();
-        match iso {
-            x if x == 0.0 => assert_eq!(hits, 0, "iso = min: the whole volume is inside"),
-            _ => assert!(hits > 0 || iso == 1.0, "iso {iso}: nothing hit"),
+        if iso == 0.0 {
+            assert_eq!(hits, 0, "iso = min: the whole volume is inside");
+        } else if iso == 0.5 {
+            assert!(hits > 0, "iso at the plateau: nothing hit");
         }
     }
 }

@@ -383,7 +383,10 @@ impl Volume {
         {
             return Err(VolumeError::BadSpacing(spacing));
         }
-        if origin.iter().any(|o| !(o.abs() <= MAX_EXTENT)) {
+        if origin
+            .iter()
+            .any(|o| !(o.is_finite() && o.abs() <= MAX_EXTENT))
+        {
             return Err(VolumeError::BadOrigin(origin));
         }
         if let Some(w) = (0..3)
