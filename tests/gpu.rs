@@ -7,7 +7,6 @@
 //! Without one the tests skip with the reason, except under `CI=true`, where they fail.
 
 use std::path::PathBuf;
-use std::sync::OnceLock;
 
 use bravais::gpu::{Fault, Gpu};
 use bravais::pipeline::render_plan;
@@ -19,12 +18,7 @@ const MAX_ABS: u8 = 2;
 const MEAN_ABS: f64 = 0.25;
 
 fn gpu(test: &str) -> Option<&'static Gpu> {
-    static GPU: OnceLock<Result<Gpu, String>> = OnceLock::new();
-    let g = GPU.get_or_init(|| Gpu::new().map_err(|e| e.to_string()));
-    let why = g.as_ref().err().cloned().unwrap_or_default();
-    common::available(test, g.is_ok(), &why)
-        .then(|| g.as_ref().ok())
-        .flatten()
+    common::gpu(test)
 }
 
 /// One case of the matrix.

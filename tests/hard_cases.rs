@@ -6,8 +6,6 @@
 //! (`Gpu::Equal`: tests/gpu.rs's tolerance, 2/255 max; `Gpu::Mean`: cases where a ray may hit or
 //! miss by one rounding, mean 0.5/255 and at most 2 % of pixels over 2/255).
 
-use std::sync::OnceLock;
-
 use bravais::gpu::Gpu;
 use bravais::harness::check_frame;
 use bravais::lattice::Lattice;
@@ -33,12 +31,7 @@ enum GpuCmp {
 }
 
 fn gpu(test: &str) -> Option<&'static Gpu> {
-    static GPU: OnceLock<Result<Gpu, String>> = OnceLock::new();
-    let g = GPU.get_or_init(|| Gpu::new().map_err(|e| e.to_string()));
-    let why = g.as_ref().err().cloned().unwrap_or_default();
-    common::available(test, g.is_ok(), &why)
-        .then(|| g.as_ref().ok())
-        .flatten()
+    common::gpu(test)
 }
 
 /// A volume of `lattice` with `dims` per coset, spacing `h`, origin 0, values `f(coset, i, j, k)`

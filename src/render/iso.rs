@@ -25,7 +25,8 @@ pub const BISECTION_STEPS: u32 = 12;
 /// A ray's first isosurface hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
-    /// Ray parameter (world distance from the ray origin).
+    /// Ray parameter (world distance from the ray's origin, which for a far camera lies in
+    /// front of the eye: [`super::camera`], "Far cameras").
     pub t: f32,
     /// World position `r(t)`.
     pub point: Vec3,

@@ -208,14 +208,17 @@ fn iso_hits_lie_on_the_sphere() {
     assert!(hits > 50, "{hits}");
     assert_eq!(stats.iso_hits, hits);
     assert_eq!(stats.gradient_evals, 0);
-    // The centre ray hits the sphere's near pole: depth = eye distance − ½.
+    // The centre ray hits the sphere's near pole: depth from the eye = eye distance − ½ (the
+    // ray starts nearer than the eye, camera.rs "Far cameras", so depth is measured from the
+    // hit point, not taken from `t`).
     let hit = first_hit(&sphere, &domain, &s, 16, 16).unwrap();
-    let eye = s.camera.eye(&domain).length();
+    let eye = s.camera.eye(&domain);
+    let depth = (hit.point - eye).length();
     assert!(
-        (hit.t - (eye - 0.5)).abs() < 1e-3,
+        (depth - (eye.length() - 0.5)).abs() < 1e-3,
         "{} vs {}",
-        hit.t,
-        eye - 0.5
+        depth,
+        eye.length() - 0.5
     );
 
     // Shaded: one gradient per hit.

@@ -24,3 +24,15 @@ pub fn shared_data(test: &str) -> Option<PathBuf> {
     let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data"));
     available(test, dir.is_dir(), &format!("{} is absent", dir.display())).then_some(dir)
 }
+
+/// The GPU twin's device, opened once per test binary, when there is one (see [`available`]:
+/// without an adapter the test skips, or fails under `CI=true`).
+pub fn gpu(test: &str) -> Option<&'static bravais::gpu::Gpu> {
+    use std::sync::OnceLock;
+    static GPU: OnceLock<Result<bravais::gpu::Gpu, String>> = OnceLock::new();
+    let g = GPU.get_or_init(|| bravais::gpu::Gpu::new().map_err(|e| e.to_string()));
+    let why = g.as_ref().err().cloned().unwrap_or_default();
+    available(test, g.is_ok(), &why)
+        .then(|| g.as_ref().ok())
+        .flatten()
+}
