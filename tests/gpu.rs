@@ -210,13 +210,17 @@ fn run(test: &str, cases: &[Case], discontinuous: impl Fn(&Case) -> bool) {
 
 #[test]
 fn every_filter_and_mode_matches_the_cpu() {
-    run("gpu matrix", &matrix(), |_| false);
+    run("gpu matrix", &matrix(), |c| {
+        c.filter == "nearest" || (c.filter == "box-spline" && c.shaded)
+    });
 }
 
 /// Nearest neighbour is discontinuous across Voronoi faces: where a point lies within rounding of
-/// a face, one ulp decides which sample it takes. Its value-only images still match everywhere
-/// (the matrix), but a central difference of it, or an isosurface shaded by gradients
-/// reconstructed with it, can flip at such points: those cases may differ at isolated pixels.
+/// a face, one ulp decides which sample it takes, and the box spline's gradient jumps across its
+/// tetrahedron faces. The two backends compute sample positions from the same formulas, but the
+/// ray origin of a camera farther than 2R is itself computed (camera.rs, "Far cameras"), where
+/// the GPU compiler may fuse a multiply-add the CPU rounds twice: positions then differ by an
+/// ulp, and those cases may differ at isolated pixels (one in 16 384 in the matrix).
 const DISCONTINUOUS_SHARE: f64 = 0.01;
 
 #[test]
