@@ -201,16 +201,27 @@ fn rays_grazing_faces_edges_and_corners() {
             }
         }
     }
-    // A perspective ray that only touches a corner of the box: finite, and at most one sample.
+    // A 1×1 frame along the body diagonal: its one ray enters the unit box exactly at the corner
+    // (1, 1, 1) and leaves at (0, 0, 0); the closed box keeps it, and it crosses the full
+    // diagonal √3 of a constant volume.
     let s = scene(
-        "[render]\nmode = \"dvr\"\nsize = [1, 1]\n[camera]\nazimuth = 45\nelevation = 35.26439\ndistance = 3\nfov = 1\n",
+        "[render]\nmode = \"dvr\"\nsize = [1, 1]\ntermination = 1.0\n[camera]\nprojection = \"orthographic\"\n\
+         azimuth = 45\nelevation = 35.26439\ndistance = 3\nfov = 1\n\
+         [transfer]\npoints = [[0.0, 1, 1, 1, 0.1], [1.0, 1, 1, 1, 0.1]]\n",
     );
-    let mut q = plan(
+    let q = plan(
         &s,
         volume(Lattice::Cc, [2, 2, 2], [1.0; 3], |_, _, _, _| 0.7),
     );
-    q.settings.camera.azimuth_deg = 45.0;
-    render("rays_grazing_corner", &q, GpuCmp::Mean);
+    let a = render("rays_through_corners", &q, GpuCmp::Mean).pixel(0, 0)[3];
+    // Midpoint samples t_i = (i + ½)Δs ≤ √3: n of them, each of opacity 1 − 0.9^(Δs/h).
+    let ds = q.settings.world_step(&q.domain);
+    let n = ((3f32.sqrt() / ds - 0.5).floor() + 1.0).max(0.0);
+    let want = 1.0 - 0.9f32.powf(n * ds / q.domain.h_cc);
+    assert!(
+        (a - want).abs() < 1e-4,
+        "corner-to-corner ray: alpha {a}, want {want}"
+    );
 }
 
 #[test]
