@@ -16,7 +16,7 @@ use serde::Serialize;
 use crate::lattice::Lattice;
 use crate::recon::FilterKind;
 use crate::volume::io::{IoError, LoadOptions, RawVolume};
-use crate::volume::resample::{self, Grid, Prefilter, ResampleError, RoundTrip};
+use crate::prepare::resample::{self, Grid, Prefilter, ResampleError, RoundTrip};
 use crate::volume::{Layout, Normalize, RawSamples, Volume, VoxelType};
 
 /// What to convert to.

@@ -14,14 +14,10 @@
 //! `h_fcc = 4^(1/3)·h_cc` (§1.3). bravais expresses ray step lengths as fractions of `h_cc`, so
 //! CC, BCC and FCC volumes of equal sample count are marched with equal steps.
 
-use std::fmt;
-use std::str::FromStr;
-
-use serde::{Deserialize, Serialize};
+use crate::named::Named;
 
 /// A cubic sampling lattice.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Lattice {
     /// Cartesian cubic: one coset.
     Cc,
@@ -76,31 +72,37 @@ impl Lattice {
 
     /// The lowercase name used on the command line and in files.
     pub fn name(self) -> &'static str {
+        Named::name(self)
+    }
+}
+
+impl Named for Lattice {
+    const WHAT: &'static str = "lattice";
+    fn all() -> &'static [Self] {
+        &Self::ALL
+    }
+    fn name(self) -> &'static str {
         match self {
             Lattice::Cc => "cc",
             Lattice::Bcc => "bcc",
             Lattice::Fcc => "fcc",
         }
     }
-}
-
-impl fmt::Display for Lattice {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+    fn aliases(self) -> &'static [&'static str] {
+        match self {
+            Lattice::Cc => &["cartesian"],
+            _ => &[],
+        }
     }
-}
-
-impl FromStr for Lattice {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "cc" | "cartesian" => Ok(Lattice::Cc),
-            "bcc" => Ok(Lattice::Bcc),
-            "fcc" => Ok(Lattice::Fcc),
-            _ => Err(format!("unknown lattice '{s}' (expected cc, bcc or fcc)")),
+    fn help(self) -> &'static str {
+        match self {
+            Lattice::Cc => "Cartesian cubic (one coset)",
+            Lattice::Bcc => "body-centred cubic (two cosets)",
+            Lattice::Fcc => "face-centred cubic (four cosets)",
         }
     }
 }
+crate::named!(Lattice);
 
 /// Nearest lattice point in the scaled-integer ("half-unit") form of §1.1 and §4.
 ///

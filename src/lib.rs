@@ -24,7 +24,9 @@ pub mod gpu;
 #[doc(hidden)]
 pub mod harness;
 pub mod lattice;
+pub mod named;
 pub mod pipeline;
+pub mod prepare;
 pub mod profile;
 pub mod recon;
 pub mod render;

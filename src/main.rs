@@ -68,8 +68,8 @@ struct ConvertArgs {
     filter: Option<String>,
     /// Low-pass before resampling: none, gauss (width from the density change) or gauss:SIGMA
     /// (world units).
-    #[arg(long, default_value = "none", value_parser = str::parse::<bravais::volume::resample::Prefilter>)]
-    prefilter: bravais::volume::resample::Prefilter,
+    #[arg(long, default_value = "none", value_parser = str::parse::<bravais::prepare::resample::Prefilter>)]
+    prefilter: bravais::prepare::resample::Prefilter,
     /// Storage scheme written for BCC/FCC: separate or interleaved.
     #[arg(long)]
     layout: Option<String>,

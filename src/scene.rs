@@ -17,15 +17,16 @@ use serde::Deserialize;
 
 use crate::lattice::Lattice;
 use crate::recon::build::{self, ReconError};
-use crate::recon::{FilterKind, GradientMethod};
+use crate::recon::{Bound, FilterKind, GradientMethod};
 use crate::render::skip::{self, SkipGrid};
 use crate::render::{
     self, Camera, ControlPoint, Domain, Mode, Phong, Projection, RenderSettings, TransferFunction,
 };
 use crate::volume::io::{self, IoError, LoadOptions};
-use crate::volume::macrocell::MacrocellGrid;
+use crate::prepare::macrocell::MacrocellGrid;
 use crate::volume::synth::{self, Signal};
-use crate::volume::{Layout, Normalize, Volume, VolumeError, gradients};
+use crate::prepare::gradients;
+use crate::volume::{Layout, Normalize, Volume, VolumeError};
 
 /// The embedded default scene: Marschner–Lobb on BCC, DC-spline, shaded isosurface.
 pub const DEFAULT_SCENE: &str = include_str!("../assets/scenes/ml-bcc-iso.toml");
@@ -268,6 +269,9 @@ pub fn default_bricks(vol: &Volume) -> usize {
 /// The skip grid for `settings`: iso classes for iso; empty cells for DVR when the transfer
 /// function has a transparent range over the data; none for the projection modes.
 fn skip_grid(m: &MacrocellGrid, filter: FilterKind, settings: &RenderSettings) -> Option<SkipGrid> {
+    if filter.def().bound == Bound::None {
+        return None;
+    }
     let ranges = m.ranges_for(filter);
     match settings.mode {
         Mode::Iso => Some(SkipGrid::for_iso(

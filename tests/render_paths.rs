@@ -245,7 +245,7 @@ fn macrocell_ranges_bound_every_filter() {
     use bravais::recon::build::{Inputs, SamplerVisitor, dispatch};
     use bravais::recon::{FilterKind, GradientMethod, Sampler};
     use bravais::volume::Layout;
-    use bravais::volume::macrocell::MacrocellGrid;
+    use bravais::prepare::macrocell::MacrocellGrid;
     use bravais::volume::synth::sample_fn;
     use glam::Vec3;
 

@@ -22,20 +22,20 @@ use std::time::Instant;
 
 use wgpu::util::DeviceExt;
 
-use crate::lattice::Lattice;
-use crate::recon::{FilterKind, GradientMethod};
-use crate::render::integrate::{OpacityCorrection, OpacityForm};
-use crate::render::{Framebuffer, Mode, Projection};
+use crate::recon::GradientMethod;
+use crate::render::integrate::OpacityCorrection;
+use crate::render::{Framebuffer, Projection};
 use crate::scene::Plan;
 use crate::volume::Volume;
 use crate::volume::synth::Signal;
 
-/// The shader: the raycaster and the reconstruction filters, one module.
-pub const SHADER: &str = concat!(
-    include_str!("shaders/render.wgsl"),
-    "\n",
-    include_str!("shaders/filters.wgsl")
-);
+pub mod codes;
+
+/// The shader: the generated codes, the raycaster and the reconstruction filters, one module
+/// ([`codes::shader`]).
+pub fn shader() -> String {
+    codes::shader()
+}
 
 /// Largest number of samples along one ray (a guard against a runaway loop on the GPU).
 pub const MAX_SAMPLES_PER_RAY: u32 = 1 << 20;
@@ -61,6 +61,7 @@ pub enum GpuError {
 
 /// A deliberate mistake in the GPU path, for the test that shows the cross-check catches it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[repr(u32)]
 pub enum Fault {
     #[default]
     None,
@@ -68,6 +69,17 @@ pub enum Fault {
     CosetOffset,
     /// The opacity-correction exponent doubled.
     OpacityExponent,
+}
+
+impl Fault {
+    /// The name of its WGSL constant (`FAULT_…`).
+    fn wgsl_name(self) -> &'static str {
+        match self {
+            Fault::None => "NONE",
+            Fault::CosetOffset => "COSET",
+            Fault::OpacityExponent => "OPACITY",
+        }
+    }
 }
 
 /// A headless wgpu device.
@@ -108,42 +120,6 @@ struct Params {
     fault: [u32; 4],
 }
 
-/// The shader's filter code for `filter` on `lattice`.
-fn filter_code(filter: FilterKind, lattice: Lattice) -> Result<u32, GpuError> {
-    Ok(match (filter, lattice) {
-        (FilterKind::Nearest, Lattice::Cc) => 0,
-        (FilterKind::Trilinear, Lattice::Cc) => 1,
-        (FilterKind::Tricubic, Lattice::Cc) => 2,
-        (FilterKind::Nearest, Lattice::Bcc) => 3,
-        (FilterKind::DcSpline, Lattice::Bcc) => 4,
-        (FilterKind::BoxSpline, Lattice::Bcc) => 5,
-        (FilterKind::Nearest, Lattice::Fcc) => 6,
-        (FilterKind::DcSpline, Lattice::Fcc) => 7,
-        (FilterKind::Analytic, _) => 8,
-        (f, l) => return Err(GpuError::Other(format!("{f} does not exist on {l}"))),
-    })
-}
-
-/// The shader's code for the opacity-correction form (see `opacity` in render.wgsl).
-fn form_code(form: OpacityForm) -> u32 {
-    match form {
-        OpacityForm::Identity => 0,
-        OpacityForm::Square => 1,
-        OpacityForm::Root(k) => 1 + k as u32,
-        OpacityForm::General => 9,
-    }
-}
-
-fn mode_code(mode: Mode) -> u32 {
-    match mode {
-        Mode::Dvr => 0,
-        Mode::Mip => 1,
-        Mode::Minip => 2,
-        Mode::Average => 3,
-        Mode::Iso => 4,
-    }
-}
-
 /// Every sample of `vol` as `f32`, coset-major and x-fastest, as [`Volume::at`] reads it.
 fn samples(vol: &Volume, out: &mut Vec<f32>) {
     let [nx, ny, nz] = vol.dims();
@@ -182,7 +158,7 @@ impl Gpu {
         .map_err(|e| GpuError::Device(e.to_string()))?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("bravais raycaster"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+            source: wgpu::ShaderSource::Wgsl(shader().into()),
         });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("bravais raycaster"),
@@ -212,7 +188,7 @@ impl Gpu {
         let s = &plan.settings;
         let d = &plan.domain;
         let vol = &plan.volume;
-        let filter = filter_code(plan.filter, vol.lattice())?;
+        let filter = codes::filter_code(plan.filter, vol.lattice())?;
         // The fields: the value, and the precomputed gradient components when they are used.
         let mut fields = vec![Vec::with_capacity(vol.sample_count())];
         samples(vol, &mut fields[0]);
@@ -238,10 +214,10 @@ impl Gpu {
         let phong = s.shading.unwrap_or_default();
         let opacity = OpacityCorrection::new(s.world_step(d), s.opacity_unit(d));
         let grid = crate::recon::grid::Grid::of(vol);
-        let (signal, f_m, alpha) = match plan.signal {
-            Some(Signal::MarschnerLobb { f_m, alpha }) => (0, f_m as f32, alpha as f32),
-            Some(Signal::Sphere) => (1, 0.0, 0.0),
-            Some(Signal::Ramp) | None => (2, 0.0, 0.0),
+        let signal = codes::signal_code(plan.signal);
+        let (f_m, alpha) = match plan.signal {
+            Some(Signal::MarschnerLobb { f_m, alpha }) => (f_m as f32, alpha as f32),
+            _ => (0.0, 0.0),
         };
         let v4 = |v: glam::Vec3, w: f32| [v.x, v.y, v.z, w];
         let [nx, ny, nz] = vol.dims();
@@ -263,7 +239,7 @@ impl Gpu {
             misc: [s.termination, opacity.exponent(), f_m, alpha],
             background: [s.background[0], s.background[1], s.background[2], 0.0],
             iso_color: [s.iso_color[0], s.iso_color[1], s.iso_color[2], 0.0],
-            size: [s.width, s.height, mode_code(s.mode), filter],
+            size: [s.width, s.height, s.mode as u32, filter],
             dims: [
                 nx as u32,
                 ny as u32,
@@ -271,11 +247,7 @@ impl Gpu {
                 vol.lattice().cosets() as u32,
             ],
             flags: [
-                match plan.gradient {
-                    GradientMethod::Filter => 0,
-                    GradientMethod::Central => 1,
-                    GradientMethod::Precomputed => 2,
-                },
+                plan.gradient as u32,
                 u32::from(s.shading.is_some()),
                 u32::from(s.jitter),
                 s.frame,
@@ -287,12 +259,8 @@ impl Gpu {
                 view.rebase.to_bits(),
             ],
             fault: [
-                match fault {
-                    Fault::None => 0,
-                    Fault::CosetOffset => 1,
-                    Fault::OpacityExponent => 2,
-                },
-                form_code(opacity.form()),
+                fault as u32,
+                codes::form_code(opacity.form()),
                 MAX_SAMPLES_PER_RAY,
                 0,
             ],

@@ -8,13 +8,7 @@ use crate::lattice::Lattice;
 use crate::volume::Volume;
 use crate::volume::synth::Signal;
 
-use super::analytic::Analytic;
-use super::box_spline::BccBoxSpline;
-use super::cubic::Tricubic;
-use super::dc_spline::{BccDcSpline, FccDcSpline};
-use super::nearest::Nearest;
-use super::trilinear::Trilinear;
-use super::{CentralDifferences, FilterGradient, FilterKind, GradientMethod, Precomputed, Sampler};
+use super::{FilterKind, Sampler};
 
 /// Work to run with a concrete sampler type.
 pub trait SamplerVisitor {
@@ -43,7 +37,7 @@ pub fn check(filter: FilterKind, lattice: Lattice, has_signal: bool) -> Result<(
     if !filter.supports(lattice) {
         return Err(ReconError::NotOnLattice { filter, lattice });
     }
-    if filter == FilterKind::Analytic && !has_signal {
+    if filter.def().needs_signal && !has_signal {
         return Err(ReconError::AnalyticNeedsSignal);
     }
     Ok(())
@@ -59,55 +53,34 @@ pub struct Inputs<'a> {
     pub gradients: Option<&'a [Volume; 3]>,
 }
 
-/// Builds the sampler for `filter` and `gradient` and runs `v` with it.
-///
-/// The central-difference step is the volume's CC-equivalent spacing. For `analytic`, the
-/// `filter` and `precomputed` gradient methods both give the exact gradient of the signal.
-///
-/// # Panics
-/// If `gradient` is `Precomputed` and `inputs.gradients` is `None` (a caller bug).
-pub fn dispatch<V: SamplerVisitor>(
-    inputs: &Inputs<'_>,
-    filter: FilterKind,
-    gradient: GradientMethod,
-    v: V,
-) -> Result<V::Output, ReconError> {
-    let vol = inputs.volume;
-    check(filter, vol.lattice(), inputs.signal.is_some())?;
-    let delta = vol.cc_equivalent_spacing() as f32;
-    macro_rules! with_gradient {
-        ($make:path) => {
-            match gradient {
-                GradientMethod::Filter => v.visit(&FilterGradient($make(vol))),
-                GradientMethod::Central => v.visit(&CentralDifferences {
-                    field: $make(vol),
-                    delta,
-                }),
-                GradientMethod::Precomputed => {
-                    let g = inputs
-                        .gradients
-                        .expect("precomputed gradients requested but not computed");
-                    v.visit(&Precomputed {
-                        value: $make(vol),
-                        components: [$make(&g[0]), $make(&g[1]), $make(&g[2])],
-                    })
-                }
+/// The sampler of field constructor `$make` (`fn(&Volume) -> impl Field`) under `$gradient`,
+/// handed to visitor `$v`: the filter's derivative, central differences with step `$delta`, or
+/// the precomputed gradient components of `$inputs` reconstructed with the same filter.
+macro_rules! with_gradient {
+    ($inputs:expr, $gradient:expr, $delta:expr, $v:expr, $make:path) => {{
+        let vol = $inputs.volume;
+        match $gradient {
+            $crate::recon::GradientMethod::Filter => {
+                $v.visit(&$crate::recon::FilterGradient($make(vol)))
             }
-        };
-    }
-    Ok(match filter {
-        FilterKind::Nearest => with_gradient!(Nearest::new),
-        FilterKind::Trilinear => with_gradient!(Trilinear::new),
-        FilterKind::Tricubic => with_gradient!(Tricubic::new),
-        FilterKind::DcSpline if vol.lattice() == Lattice::Bcc => with_gradient!(BccDcSpline::new),
-        FilterKind::DcSpline => with_gradient!(FccDcSpline::new),
-        FilterKind::BoxSpline => with_gradient!(BccBoxSpline::new),
-        FilterKind::Analytic => {
-            let field = Analytic(inputs.signal.expect("checked above"));
-            match gradient {
-                GradientMethod::Central => v.visit(&CentralDifferences { field, delta }),
-                _ => v.visit(&FilterGradient(field)),
+            $crate::recon::GradientMethod::Central => {
+                $v.visit(&$crate::recon::CentralDifferences {
+                    field: $make(vol),
+                    delta: $delta,
+                })
+            }
+            $crate::recon::GradientMethod::Precomputed => {
+                let g = $inputs
+                    .gradients
+                    .expect("precomputed gradients requested but not computed");
+                $v.visit(&$crate::recon::Precomputed {
+                    value: $make(vol),
+                    components: [$make(&g[0]), $make(&g[1]), $make(&g[2])],
+                })
             }
         }
-    })
+    }};
 }
+pub(crate) use with_gradient;
+
+pub use super::dispatch;

@@ -1,17 +1,19 @@
-//! Reconstruction filters: from lattice samples to a continuous field (RECONSTRUCTION.md §2–§5).
+//! Reconstruction filters: from lattice samples to a continuous field (RECONSTRUCTION.md §2–§5),
+//! and **the filter table**, the one place where a filter is declared.
 //!
-//! Every filter implements [`Field`]: the reconstructed value at a world point, and the filter's
-//! own analytic derivative. Each is a plain scalar reference, tested against the mathematics
-//! (interpolation at lattice points, exact reproduction of linear functions, continuity,
-//! convergence order on Marschner–Lobb); faster versions are tested equal to these.
+//! A filter is one entry of [`FILTERS`] (a [`FilterDef`]: name, label, lattices, order,
+//! support margin, prefilter, derivative, GPU function) and one arm of [`dispatch`] naming the
+//! type that evaluates it (scalar reference and 8-lane kernel, through [`Field`]). Everything else
+//! reads the table: the command line and scene parser ([`crate::named`]), the study's rows and
+//! labels, the macrocell margin, the GPU codes and the WGSL dispatch (`gpu::codes`), and the test
+//! matrices. docs/ARCHITECTURE.md has the recipe for adding one.
+//!
+//! Every filter is a plain scalar reference, tested against the mathematics (interpolation at
+//! lattice points, exact reproduction of linear functions, continuity, convergence order on
+//! Marschner–Lobb); its packet kernel is tested equal to it.
 //!
 //! The renderer sees a [`Sampler`]: a field plus a gradient method, chosen by the scene
-//! ([`GradientMethod`]):
-//! * [`GradientMethod::Filter`] — the filter's analytic derivative;
-//! * [`GradientMethod::Central`] — central differences of the *reconstructed* field at
-//!   `p ± δ e_k` with `δ` the CC-equivalent spacing (6 extra reconstructions);
-//! * [`GradientMethod::Precomputed`] — a gradient estimated on the lattice itself (CC central
-//!   differences, BCC 8-neighbour, FCC 12-neighbour, §5.2) and reconstructed with the same filter.
+//! ([`GradientMethod`], §5.3).
 
 /// Implements [`Field`] for a filter type with `eval(p) -> (f32, Vec3)` (scalar value and
 /// gradient) and `eval8::<GRAD, K>(p) -> (F8, P8)` (the 8-lane kernel for storage kind `K`, read
@@ -50,151 +52,19 @@ pub mod cubic;
 pub mod dc_spline;
 pub mod grid;
 pub mod nearest;
+pub mod sampler;
 pub mod simd;
+#[cfg(test)]
+mod test_filter;
 pub mod trilinear;
 
-use std::fmt;
-use std::str::FromStr;
-
-use glam::Vec3;
+pub use sampler::{CentralDifferences, Field, FilterGradient, Precomputed, Sampler};
 
 use crate::lattice::Lattice;
-use simd::{F8, P8};
+use crate::named::Named;
+use build::{Inputs, ReconError, SamplerVisitor, with_gradient};
 
-/// A reconstructed scalar field.
-pub trait Field: Sync {
-    /// Value at world point `p`.
-    fn value(&self, p: Vec3) -> f32;
-    /// Value and the filter's analytic gradient at `p` (zero for nearest neighbour).
-    fn value_gradient(&self, p: Vec3) -> (f32, Vec3);
-    /// Values at 8 points (SIMD kernels override the lane-by-lane default).
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        simd::lanewise(p, |q| self.value(q))
-    }
-    /// Values and analytic gradients at 8 points.
-    #[inline]
-    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
-        let r = p.points().map(|q| self.value_gradient(q));
-        (F8::new(r.map(|v| v.0)), P8::from_points(&r.map(|v| v.1)))
-    }
-}
-
-/// What the renderer samples: a value, and a gradient by whichever method the scene chose.
-pub trait Sampler: Sync {
-    /// Value at `p`.
-    fn value(&self, p: Vec3) -> f32;
-    /// Gradient at `p`.
-    fn gradient(&self, p: Vec3) -> Vec3;
-    /// Values at 8 points.
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        simd::lanewise(p, |q| self.value(q))
-    }
-    /// Gradients at 8 points.
-    #[inline]
-    fn gradient8(&self, p: &P8) -> P8 {
-        simd::lanewise3(p, |q| self.gradient(q))
-    }
-}
-
-/// A field whose gradient is the filter's analytic derivative.
-pub struct FilterGradient<F>(pub F);
-
-impl<F: Field> Sampler for FilterGradient<F> {
-    #[inline]
-    fn value(&self, p: Vec3) -> f32 {
-        self.0.value(p)
-    }
-    #[inline]
-    fn gradient(&self, p: Vec3) -> Vec3 {
-        self.0.value_gradient(p).1
-    }
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        self.0.value8(p)
-    }
-    #[inline]
-    fn gradient8(&self, p: &P8) -> P8 {
-        self.0.value_gradient8(p).1
-    }
-}
-
-/// A field whose gradient is the central difference of the reconstruction:
-/// `g_k = (f(p + δe_k) − f(p − δe_k)) / 2δ`.
-pub struct CentralDifferences<F> {
-    pub field: F,
-    pub delta: f32,
-}
-
-impl<F: Field> Sampler for CentralDifferences<F> {
-    #[inline]
-    fn value(&self, p: Vec3) -> f32 {
-        self.field.value(p)
-    }
-    #[inline]
-    fn gradient(&self, p: Vec3) -> Vec3 {
-        let d = self.delta;
-        let f = |q: Vec3| self.field.value(q);
-        Vec3::new(
-            f(p + Vec3::X * d) - f(p - Vec3::X * d),
-            f(p + Vec3::Y * d) - f(p - Vec3::Y * d),
-            f(p + Vec3::Z * d) - f(p - Vec3::Z * d),
-        ) / (2.0 * d)
-    }
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        self.field.value8(p)
-    }
-    #[inline]
-    fn gradient8(&self, p: &P8) -> P8 {
-        let d = F8::splat(self.delta);
-        let f = |q: P8| self.field.value8(&q);
-        // The same operation order as the scalar path: (f(+) − f(−)) / 2δ.
-        let two_d = F8::splat(2.0 * self.delta);
-        P8 {
-            x: (f(P8 { x: p.x + d, ..*p }) - f(P8 { x: p.x - d, ..*p })) / two_d,
-            y: (f(P8 { y: p.y + d, ..*p }) - f(P8 { y: p.y - d, ..*p })) / two_d,
-            z: (f(P8 { z: p.z + d, ..*p }) - f(P8 { z: p.z - d, ..*p })) / two_d,
-        }
-    }
-}
-
-/// A field whose gradient components are three further fields: a gradient precomputed on the
-/// lattice and reconstructed with the same filter as the value.
-pub struct Precomputed<F> {
-    pub value: F,
-    pub components: [F; 3],
-}
-
-impl<F: Field> Sampler for Precomputed<F> {
-    #[inline]
-    fn value(&self, p: Vec3) -> f32 {
-        self.value.value(p)
-    }
-    #[inline]
-    fn gradient(&self, p: Vec3) -> Vec3 {
-        Vec3::new(
-            self.components[0].value(p),
-            self.components[1].value(p),
-            self.components[2].value(p),
-        )
-    }
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        self.value.value8(p)
-    }
-    #[inline]
-    fn gradient8(&self, p: &P8) -> P8 {
-        P8 {
-            x: self.components[0].value8(p),
-            y: self.components[1].value8(p),
-            z: self.components[2].value8(p),
-        }
-    }
-}
-
-/// Reconstruction filters by name.
+/// A reconstruction filter: a handle on its [`FilterDef`] in [`FILTERS`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FilterKind {
     /// Voronoi-nearest sample (any lattice).
@@ -209,92 +79,348 @@ pub enum FilterKind {
     BoxSpline,
     /// The exact synthetic signal (ground truth).
     Analytic,
+    /// A filter that exists only in the library's own tests: it proves that a table entry and a
+    /// [`dispatch`] arm are all a new filter needs (`recon::test_filter`).
+    #[cfg(test)]
+    TestNearest,
+}
+
+/// What a filter's own derivative is, when the scene asks for `gradient = "filter"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Derivative {
+    /// The analytic derivative of the reconstruction.
+    Analytic,
+    /// Zero almost everywhere (piecewise-constant reconstructions): shading needs `central` or
+    /// `precomputed` gradients, and the study measures central differences instead.
+    Zero,
+}
+
+/// How the samples under a macrocell bound the reconstructed field there (empty-space skipping,
+/// `prepare::macrocell`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Bound {
+    /// Non-negative weights: the field stays within the samples' range.
+    Convex,
+    /// Negative weights: the field stays within the range widened by `k` times its spread.
+    Overshoot(f32),
+    /// The samples do not bound the field (the exact signal): no skipping.
+    None,
+}
+
+/// One filter on one lattice: the WGSL function that evaluates it, if the GPU twin has one.
+#[derive(Clone, Copy, Debug)]
+pub struct OnLattice {
+    pub lattice: Lattice,
+    /// Name of the WGSL function in `gpu/shaders/filters.wgsl` (`fn(base, u) -> vec4`: value and
+    /// gradient in index units), or `None` when the GPU twin lacks it.
+    pub wgsl: Option<&'static str>,
+}
+
+/// Everything bravais knows about a filter, declared once.
+#[derive(Debug)]
+pub struct FilterDef {
+    pub kind: FilterKind,
+    /// Name on the command line, in scenes and in JSON.
+    pub name: &'static str,
+    /// Name in reports and charts (`bravais study`).
+    pub label: &'static str,
+    /// One line of CLI help.
+    pub help: &'static str,
+    /// The lattices it exists on, each with its GPU function.
+    pub on: &'static [OnLattice],
+    /// The lattices on which a scene that names no filter gets this one.
+    pub default_on: &'static [Lattice],
+    /// Approximation order: the error falls as `h^order` (RECONSTRUCTION.md §6).
+    pub order: u32,
+    /// How many coset index units beyond the cell `⌊u⌋` its support reads, on either side.
+    pub margin: i64,
+    /// How the samples bound the field (empty-space skipping).
+    pub bound: Bound,
+    /// Whether the samples must be prefiltered (coefficients computed) before it interpolates.
+    pub prefilter: bool,
+    /// Its own derivative.
+    pub derivative: Derivative,
+    /// Whether it needs the exact synthetic signal rather than samples (`analytic`).
+    pub needs_signal: bool,
+}
+
+const fn on(lattice: Lattice, wgsl: &'static str) -> OnLattice {
+    OnLattice {
+        lattice,
+        wgsl: Some(wgsl),
+    }
+}
+
+/// The filter table. Order is the order of help, error messages, the study and the viewer.
+pub const FILTERS: &[FilterDef] = &[
+    FilterDef {
+        kind: FilterKind::Nearest,
+        name: "nearest",
+        label: "nearest",
+        help: "the sample whose Voronoi cell holds the point (any lattice; order 1)",
+        on: &[
+            on(Lattice::Cc, "cc_nearest"),
+            on(Lattice::Bcc, "bcc_nearest"),
+            on(Lattice::Fcc, "fcc_nearest"),
+        ],
+        default_on: &[],
+        order: 1,
+        margin: 1,
+        bound: Bound::Convex,
+        prefilter: false,
+        derivative: Derivative::Zero,
+        needs_signal: false,
+    },
+    FilterDef {
+        kind: FilterKind::Trilinear,
+        name: "trilinear",
+        label: "trilinear",
+        help: "CC trilinear (8 samples, order 2)",
+        on: &[on(Lattice::Cc, "cc_trilinear")],
+        default_on: &[Lattice::Cc],
+        order: 2,
+        margin: 1,
+        bound: Bound::Convex,
+        prefilter: false,
+        derivative: Derivative::Analytic,
+        needs_signal: false,
+    },
+    FilterDef {
+        kind: FilterKind::Tricubic,
+        name: "tricubic",
+        label: "tricubic",
+        help: "CC tricubic Catmull-Rom (64 samples, C1, order 3)",
+        on: &[on(Lattice::Cc, "cc_tricubic")],
+        default_on: &[],
+        order: 3,
+        margin: 2,
+        // The negative weights sum to −1/16 on each side: ⅛ of the spread per axis, and
+        // (1 + 1/4)³ − 1 < 1 times the spread in 3D.
+        bound: Bound::Overshoot(1.0),
+        prefilter: false,
+        derivative: Derivative::Analytic,
+        needs_signal: false,
+    },
+    FilterDef {
+        kind: FilterKind::DcSpline,
+        name: "dc-spline",
+        label: "DC-spline",
+        help: "BCC and FCC DC-spline of Domonkos and Csébfalvi (order 2)",
+        on: &[
+            on(Lattice::Bcc, "bcc_dc_spline"),
+            on(Lattice::Fcc, "fcc_dc_spline"),
+        ],
+        default_on: &[Lattice::Bcc, Lattice::Fcc],
+        order: 2,
+        margin: 2,
+        bound: Bound::Convex,
+        prefilter: false,
+        derivative: Derivative::Analytic,
+        needs_signal: false,
+    },
+    FilterDef {
+        kind: FilterKind::BoxSpline,
+        name: "box-spline",
+        label: "box spline",
+        help: "BCC linear four-direction box spline (4 samples, order 2)",
+        on: &[on(Lattice::Bcc, "bcc_box_spline")],
+        default_on: &[],
+        order: 2,
+        margin: 2,
+        bound: Bound::Convex,
+        prefilter: false,
+        derivative: Derivative::Analytic,
+        needs_signal: false,
+    },
+    FilterDef {
+        kind: FilterKind::Analytic,
+        name: "analytic",
+        label: "analytic",
+        help: "the exact synthetic signal, the ground truth (synthetic signals only)",
+        on: &[
+            OnLattice {
+                lattice: Lattice::Cc,
+                wgsl: None,
+            },
+            OnLattice {
+                lattice: Lattice::Bcc,
+                wgsl: None,
+            },
+            OnLattice {
+                lattice: Lattice::Fcc,
+                wgsl: None,
+            },
+        ],
+        default_on: &[],
+        order: u32::MAX,
+        margin: 0,
+        bound: Bound::None,
+        prefilter: false,
+        derivative: Derivative::Analytic,
+        needs_signal: true,
+    },
+    #[cfg(test)]
+    test_filter::DEF,
+];
+
+/// Every filter, in table order ([`FILTERS`] lists them in the order of [`FilterKind`]).
+const ALL_FILTERS: [FilterKind; FILTERS.len()] = {
+    let mut all = [FilterKind::Nearest; FILTERS.len()];
+    let mut i = 0;
+    while i < FILTERS.len() {
+        all[i] = FILTERS[i].kind;
+        i += 1;
+    }
+    all
+};
+
+/// The largest support margin of any filter: what a macrocell must cover so that its range
+/// bounds every filter.
+pub const MAX_MARGIN: i64 = {
+    let mut m = 0;
+    let mut i = 0;
+    while i < FILTERS.len() {
+        if FILTERS[i].margin > m {
+            m = FILTERS[i].margin;
+        }
+        i += 1;
+    }
+    m
+};
+
+/// Builds the sampler for `filter` and `gradient` on `inputs` and runs `v` with it: the one
+/// `match` from a filter to the type that evaluates it.
+///
+/// The central-difference step is the volume's CC-equivalent spacing. For `analytic`, the
+/// `filter` and `precomputed` gradient methods both give the exact gradient of the signal.
+///
+/// # Panics
+/// If `gradient` is `Precomputed` and `inputs.gradients` is `None` (a caller bug).
+pub fn dispatch<V: SamplerVisitor>(
+    inputs: &Inputs<'_>,
+    filter: FilterKind,
+    gradient: GradientMethod,
+    v: V,
+) -> Result<V::Output, ReconError> {
+    let vol = inputs.volume;
+    build::check(filter, vol.lattice(), inputs.signal.is_some())?;
+    let delta = vol.cc_equivalent_spacing() as f32;
+    Ok(match (filter, vol.lattice()) {
+        (FilterKind::Nearest, _) => with_gradient!(inputs, gradient, delta, v, nearest::Nearest::new),
+        (FilterKind::Trilinear, _) => {
+            with_gradient!(inputs, gradient, delta, v, trilinear::Trilinear::new)
+        }
+        (FilterKind::Tricubic, _) => with_gradient!(inputs, gradient, delta, v, cubic::Tricubic::new),
+        (FilterKind::DcSpline, Lattice::Bcc) => {
+            with_gradient!(inputs, gradient, delta, v, dc_spline::BccDcSpline::new)
+        }
+        (FilterKind::DcSpline, _) => {
+            with_gradient!(inputs, gradient, delta, v, dc_spline::FccDcSpline::new)
+        }
+        (FilterKind::BoxSpline, _) => {
+            with_gradient!(inputs, gradient, delta, v, box_spline::BccBoxSpline::new)
+        }
+        #[cfg(test)]
+        (FilterKind::TestNearest, _) => {
+            with_gradient!(inputs, gradient, delta, v, test_filter::TestNearest::new)
+        }
+        (FilterKind::Analytic, _) => {
+            let field = analytic::Analytic(inputs.signal.expect("checked by build::check"));
+            match gradient {
+                GradientMethod::Central => v.visit(&CentralDifferences { field, delta }),
+                _ => v.visit(&FilterGradient(field)),
+            }
+        }
+    })
 }
 
 impl FilterKind {
-    /// Every filter name.
-    pub const ALL: [FilterKind; 6] = [
-        FilterKind::Nearest,
-        FilterKind::Trilinear,
-        FilterKind::Tricubic,
-        FilterKind::DcSpline,
-        FilterKind::BoxSpline,
-        FilterKind::Analytic,
-    ];
+    /// Every filter, in table order.
+    pub fn all() -> impl Iterator<Item = FilterKind> {
+        ALL_FILTERS.into_iter()
+    }
+
+    /// The filter's table entry ([`FILTERS`] is in the order of the enum, which a test checks).
+    pub fn def(self) -> &'static FilterDef {
+        &FILTERS[self as usize]
+    }
 
     /// Command-line name.
     pub fn name(self) -> &'static str {
-        match self {
-            FilterKind::Nearest => "nearest",
-            FilterKind::Trilinear => "trilinear",
-            FilterKind::Tricubic => "tricubic",
-            FilterKind::DcSpline => "dc-spline",
-            FilterKind::BoxSpline => "box-spline",
-            FilterKind::Analytic => "analytic",
-        }
+        self.def().name
+    }
+
+    /// Name in reports.
+    pub fn label(self) -> &'static str {
+        self.def().label
     }
 
     /// Whether the filter exists on `lattice` (`analytic` needs a synthetic signal as well).
     pub fn supports(self, lattice: Lattice) -> bool {
-        match self {
-            FilterKind::Nearest | FilterKind::Analytic => true,
-            FilterKind::Trilinear | FilterKind::Tricubic => lattice == Lattice::Cc,
-            FilterKind::DcSpline => lattice != Lattice::Cc,
-            FilterKind::BoxSpline => lattice == Lattice::Bcc,
-        }
+        self.def().on.iter().any(|o| o.lattice == lattice)
+    }
+
+    /// Whether it reconstructs from samples (every filter but the exact signal).
+    pub fn from_samples(self) -> bool {
+        !self.def().needs_signal
+    }
+
+    /// The filters on `lattice` that reconstruct from samples, in table order.
+    pub fn on_lattice(lattice: Lattice) -> impl Iterator<Item = FilterKind> {
+        FilterKind::all().filter(move |f| f.supports(lattice) && f.from_samples())
     }
 
     /// The filters available on `lattice`, by name.
     pub fn names_for(lattice: Lattice) -> Vec<&'static str> {
-        FilterKind::ALL
-            .iter()
+        FilterKind::all()
             .filter(|f| f.supports(lattice))
             .map(|f| f.name())
             .collect()
     }
 
-    /// The filter a scene gets when it names none: trilinear on CC, the DC-spline on BCC and FCC.
+    /// The filter a scene gets when it names none (trilinear on CC, the DC-spline on BCC and
+    /// FCC: [`FilterDef::default_on`]).
     pub fn default_for(lattice: Lattice) -> FilterKind {
-        match lattice {
-            Lattice::Cc => FilterKind::Trilinear,
-            Lattice::Bcc | Lattice::Fcc => FilterKind::DcSpline,
-        }
+        FilterKind::all()
+            .find(|f| f.def().default_on.contains(&lattice))
+            .expect("every lattice has a default filter")
+    }
+
+    /// The most accurate filter from samples on `lattice`: the highest order, the first in table
+    /// order among equals (tricubic on CC, the DC-spline on BCC and FCC). `bravais convert`
+    /// resamples with it.
+    pub fn most_accurate(lattice: Lattice) -> FilterKind {
+        FilterKind::on_lattice(lattice)
+            .fold(None::<FilterKind>, |best, f| match best {
+                Some(b) if b.order() >= f.order() => Some(b),
+                _ => Some(f),
+            })
+            .expect("every lattice has a filter")
     }
 
     /// Approximation order (how fast the error falls with the spacing), for tests and reports.
     pub fn order(self) -> u32 {
-        match self {
-            FilterKind::Nearest => 1,
-            FilterKind::Trilinear | FilterKind::DcSpline | FilterKind::BoxSpline => 2,
-            FilterKind::Tricubic => 3,
-            FilterKind::Analytic => u32::MAX,
-        }
+        self.def().order
     }
 }
 
-impl fmt::Display for FilterKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+impl Named for FilterKind {
+    const WHAT: &'static str = "filter";
+    fn all() -> &'static [Self] {
+        &ALL_FILTERS
+    }
+    fn name(self) -> &'static str {
+        self.def().name
+    }
+    fn help(self) -> &'static str {
+        self.def().help
     }
 }
-
-impl FromStr for FilterKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        FilterKind::ALL
-            .into_iter()
-            .find(|f| f.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown filter '{s}' (expected one of: {})",
-                    FilterKind::ALL.map(|f| f.name()).join(", ")
-                )
-            })
-    }
-}
+crate::named!(FilterKind);
 
 /// How gradients are computed (§5.3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[repr(u32)]
 pub enum GradientMethod {
     /// The filter's analytic derivative.
     #[default]
@@ -306,26 +432,45 @@ pub enum GradientMethod {
 }
 
 impl GradientMethod {
+    /// Every gradient method.
+    pub const ALL: [GradientMethod; 3] = [
+        GradientMethod::Filter,
+        GradientMethod::Central,
+        GradientMethod::Precomputed,
+    ];
+
     /// Name in scenes and on the command line.
     pub fn name(self) -> &'static str {
+        Named::name(self)
+    }
+}
+
+impl Named for GradientMethod {
+    const WHAT: &'static str = "gradient method";
+    fn all() -> &'static [Self] {
+        &Self::ALL
+    }
+    fn name(self) -> &'static str {
         match self {
             GradientMethod::Filter => "filter",
             GradientMethod::Central => "central",
             GradientMethod::Precomputed => "precomputed",
         }
     }
-}
-
-impl FromStr for GradientMethod {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "filter" | "analytic" => Ok(GradientMethod::Filter),
-            "central" => Ok(GradientMethod::Central),
-            "precomputed" => Ok(GradientMethod::Precomputed),
-            _ => Err(format!(
-                "unknown gradient method '{s}' (expected filter, central or precomputed)"
-            )),
+    fn aliases(self) -> &'static [&'static str] {
+        match self {
+            GradientMethod::Filter => &["analytic"],
+            _ => &[],
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            GradientMethod::Filter => "the filter's own derivative",
+            GradientMethod::Central => "central differences of the reconstruction",
+            GradientMethod::Precomputed => {
+                "estimated on the lattice once, reconstructed with the filter"
+            }
         }
     }
 }
+crate::named!(GradientMethod);

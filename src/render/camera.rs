@@ -38,13 +38,11 @@
 //! it sideways by `0.1 R` at the volume. Rebased, both errors are about `10⁻⁷ R`
 //! (docs/STABILITY.md). An eye within `2R` (near or inside the volume) is the origin itself.
 
-use std::fmt;
-use std::str::FromStr;
-
 use glam::Vec3;
 
 use super::Domain;
 use super::ray::Ray;
+use crate::named::Named;
 
 /// How pixel rays are formed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -57,33 +55,40 @@ pub enum Projection {
 }
 
 impl Projection {
+    /// Both projections.
+    pub const ALL: [Projection; 2] = [Projection::Perspective, Projection::Orthographic];
+
     /// Name in scenes and on the command line.
     pub fn name(self) -> &'static str {
+        Named::name(self)
+    }
+}
+
+impl Named for Projection {
+    const WHAT: &'static str = "projection";
+    fn all() -> &'static [Self] {
+        &Self::ALL
+    }
+    fn name(self) -> &'static str {
         match self {
             Projection::Perspective => "perspective",
             Projection::Orthographic => "orthographic",
         }
     }
-}
-
-impl fmt::Display for Projection {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+    fn aliases(self) -> &'static [&'static str] {
+        match self {
+            Projection::Perspective => &["persp"],
+            Projection::Orthographic => &["ortho"],
+        }
     }
-}
-
-impl FromStr for Projection {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "perspective" | "persp" => Ok(Projection::Perspective),
-            "orthographic" | "ortho" => Ok(Projection::Orthographic),
-            _ => Err(format!(
-                "unknown projection '{s}' (expected perspective or orthographic)"
-            )),
+    fn help(self) -> &'static str {
+        match self {
+            Projection::Perspective => "rays from the eye (field of view --fov)",
+            Projection::Orthographic => "parallel rays along the view direction",
         }
     }
 }
+crate::named!(Projection);
 
 /// An orbit camera about the domain centre (see the module documentation for the geometry).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -5,12 +5,10 @@
 //! and the transmittance `T` left over; the film composites it over the background
 //! (`C + T·bg`, alpha `1 − T`).
 //!
-//! Integrators are generic over the effects they simulate (`Dvr<SHADE>`, `Project<Max>`, …):
+//! Integrators are generic over the effects they simulate (`Dvr<FX>`, `Project<Max>`, …):
 //! each scene runs one monomorphised loop, and an effect the scene does not name (a gradient,
 //! shading) is not in that loop at all — no per-sample test of the settings.
 
-use std::fmt;
-use std::str::FromStr;
 
 use glam::Vec3;
 
@@ -18,6 +16,8 @@ use super::Stats;
 use super::march::Segment;
 use super::shade::Phong;
 use super::transfer::TransferFunction;
+use super::effects::SHADE;
+use crate::named::Named;
 use crate::recon::Sampler;
 
 /// Accumulated opacity at which a DVR ray stops (early ray termination).
@@ -25,8 +25,10 @@ pub const EARLY_TERMINATION_OPACITY: f32 = 0.99;
 
 use crate::recon::simd::F8;
 
-/// The rendering mode.
+/// The rendering mode: what an integrator does with the samples along a ray. Its table is
+/// [`Mode::ALL`] with the methods below; the GPU codes are its discriminants (`gpu::codes`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[repr(u32)]
 pub enum Mode {
     /// Direct volume rendering: front-to-back emission–absorption compositing.
     #[default]
@@ -47,6 +49,32 @@ impl Mode {
 
     /// Name in scenes and on the command line.
     pub fn name(self) -> &'static str {
+        Named::name(self)
+    }
+
+    /// Whether the mode shades (and so evaluates gradients when the scene turns shading on).
+    pub fn shades(self) -> bool {
+        matches!(self, Mode::Dvr | Mode::Iso)
+    }
+
+    /// Whether a scene in this mode shades when it does not say (isosurfaces do).
+    pub fn shaded_by_default(self) -> bool {
+        self == Mode::Iso
+    }
+
+    /// Whether the mode can skip empty space (DVR: transparent cells; iso: cells on one side of
+    /// the isovalue). The projections read every sample.
+    pub fn skips(self) -> bool {
+        matches!(self, Mode::Dvr | Mode::Iso)
+    }
+}
+
+impl Named for Mode {
+    const WHAT: &'static str = "mode";
+    fn all() -> &'static [Self] {
+        &Self::ALL
+    }
+    fn name(self) -> &'static str {
         match self {
             Mode::Dvr => "dvr",
             Mode::Mip => "mip",
@@ -55,28 +83,17 @@ impl Mode {
             Mode::Iso => "iso",
         }
     }
-}
-
-impl fmt::Display for Mode {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+    fn help(self) -> &'static str {
+        match self {
+            Mode::Dvr => "direct volume rendering (emission-absorption)",
+            Mode::Mip => "maximum intensity projection",
+            Mode::Minip => "minimum intensity projection",
+            Mode::Average => "mean value along the ray",
+            Mode::Iso => "first hit of the isosurface",
+        }
     }
 }
-
-impl FromStr for Mode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Mode::ALL
-            .into_iter()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown mode '{s}' (expected one of: {})",
-                    Mode::ALL.map(|m| m.name()).join(", ")
-                )
-            })
-    }
-}
+crate::named!(Mode);
 
 /// What a ray gathered: premultiplied colour `C` and remaining transmittance `T`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -264,19 +281,19 @@ impl OpacityCorrection {
 /// `1 − T ≥ termination` (default 0.99, [`EARLY_TERMINATION_OPACITY`]), counted in
 /// `stats.early_terminated`.
 ///
-/// With `SHADE`, `rgb` is replaced by its [`Phong`] headlight colour; the gradient is evaluated
-/// only for samples with `a' > 0` (the others contribute nothing). Without `SHADE` no gradient is
+/// With the `SHADE` kernel bit, `rgb` is replaced by its [`Phong`] headlight colour; the gradient is evaluated
+/// only for samples with `a' > 0` (the others contribute nothing). Without it no gradient is
 /// ever evaluated.
-pub struct Dvr<'a, const SHADE: bool> {
+pub struct Dvr<'a, const FX: u32> {
     pub transfer: &'a TransferFunction,
     pub opacity: OpacityCorrection,
     /// Accumulated opacity at which a ray stops ([`EARLY_TERMINATION_OPACITY`] by default).
     pub termination: f32,
-    /// Used only when `SHADE`.
+    /// Used only with the `SHADE` kernel bit.
     pub phong: Phong,
 }
 
-impl<const SHADE: bool> Integrator for Dvr<'_, SHADE> {
+impl<const FX: u32> Integrator for Dvr<'_, FX> {
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
         let to_eye = seg.to_eye();
@@ -288,7 +305,7 @@ impl<const SHADE: bool> Integrator for Dvr<'_, SHADE> {
             let a = self.opacity.apply(rgba.w);
             if a > 0.0 {
                 let mut rgb = rgba.truncate();
-                if SHADE {
+                if FX & SHADE != 0 {
                     stats.gradient_evals += 1;
                     rgb = self.phong.headlight(rgb, sampler.gradient(p), to_eye);
                 }

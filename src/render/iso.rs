@@ -14,6 +14,7 @@
 use glam::Vec3;
 
 use super::Stats;
+use super::effects::SHADE;
 use super::integrate::{Integrator, Radiance};
 use super::march::Segment;
 use super::shade::Phong;
@@ -78,28 +79,29 @@ pub(crate) fn bisect<S: Sampler>(
     0.5 * (a + b)
 }
 
-/// Isosurface rendering (see the module documentation); `SHADE` selects Phong lighting.
-pub struct Iso<const SHADE: bool> {
+/// Isosurface rendering (see the module documentation); the `SHADE` kernel bit of `FX` selects
+/// Phong lighting.
+pub struct Iso<const FX: u32> {
     pub iso: f32,
     pub color: Vec3,
-    /// Used only when `SHADE`.
+    /// Used only with the `SHADE` kernel bit.
     pub phong: Phong,
 }
 
-impl<const SHADE: bool> Integrator for Iso<SHADE> {
+impl<const FX: u32> Integrator for Iso<FX> {
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
         match first_crossing(sampler, seg, self.iso, stats) {
-            Some(hit) => shade_hit::<SHADE, S>(sampler, &hit, seg, self.color, &self.phong, stats),
+            Some(hit) => shade_hit::<FX, S>(sampler, &hit, seg, self.color, &self.phong, stats),
             None => Radiance::EMPTY,
         }
     }
 }
 
 /// The colour of an isosurface hit: Phong-lit `color` with one gradient evaluation when
-/// `SHADE`, flat `color` otherwise; opaque. Counts the hit (and the gradient).
+/// the `SHADE` kernel bit set, flat `color` otherwise; opaque. Counts the hit (and the gradient).
 #[inline]
-pub(crate) fn shade_hit<const SHADE: bool, S: Sampler>(
+pub(crate) fn shade_hit<const FX: u32, S: Sampler>(
     sampler: &S,
     hit: &Hit,
     seg: &Segment,
@@ -108,7 +110,7 @@ pub(crate) fn shade_hit<const SHADE: bool, S: Sampler>(
     stats: &mut Stats,
 ) -> Radiance {
     stats.iso_hits += 1;
-    let rgb = if SHADE {
+    let rgb = if FX & SHADE != 0 {
         stats.gradient_evals += 1;
         phong.headlight(color, sampler.gradient(hit.point), seg.to_eye())
     } else {

@@ -50,6 +50,7 @@
 //! ```
 
 pub mod camera;
+pub mod effects;
 pub mod film;
 pub mod integrate;
 pub mod iso;
@@ -181,6 +182,16 @@ pub struct RenderSettings {
 }
 
 impl RenderSettings {
+    /// The kernel bits the settings themselves select ([`effects::SHADE`] when shading is on;
+    /// skipping is added by the caller that has a skip grid).
+    pub fn kernel_bits(&self) -> u32 {
+        if self.shading.is_some() {
+            effects::SHADE
+        } else {
+            0
+        }
+    }
+
     /// Defaults around `transfer`: default [`Camera`], DVR, step ½, no shading, no jitter, frame 0,
     /// black background, opacity unit `h_cc`, iso 0.5 in light grey.
     pub fn new(width: u32, height: u32, transfer: TransferFunction) -> Self {
@@ -367,39 +378,9 @@ pub fn try_render_with<S: Sampler>(
         color,
         iso,
     } = Params::of(domain, settings);
-    let shade = settings.shading.is_some();
-    // One monomorphised kernel per (mode, shading, skipping): no per-sample branch on any of them.
-    macro_rules! dvr {
-        ($shade:literal, $skip:literal) => {
-            frame(
-                sampler,
-                domain,
-                settings,
-                &DvrPacket::<$shade, $skip> {
-                    transfer,
-                    opacity,
-                    termination,
-                    phong,
-                    skip,
-                },
-            )
-        };
-    }
-    macro_rules! iso {
-        ($shade:literal, $skip:literal) => {
-            frame(
-                sampler,
-                domain,
-                settings,
-                &IsoPacket::<$shade, $skip> {
-                    iso,
-                    color,
-                    phong,
-                    skip,
-                },
-            )
-        };
-    }
+    // One monomorphised kernel per mode and combination of kernel bits (shading, skipping): no
+    // per-sample branch on any of them.
+    let fx = settings.kernel_bits() | if skip.is_some() { effects::SKIP } else { 0 };
     let project = |m: Mode| {
         let t = transfer;
         match m {
@@ -432,16 +413,31 @@ pub fn try_render_with<S: Sampler>(
             ),
         }
     };
-    Ok(match (settings.mode, shade, skip.is_some()) {
-        (Mode::Dvr, false, false) => dvr!(false, false),
-        (Mode::Dvr, false, true) => dvr!(false, true),
-        (Mode::Dvr, true, false) => dvr!(true, false),
-        (Mode::Dvr, true, true) => dvr!(true, true),
-        (Mode::Iso, false, false) => iso!(false, false),
-        (Mode::Iso, false, true) => iso!(false, true),
-        (Mode::Iso, true, false) => iso!(true, false),
-        (Mode::Iso, true, true) => iso!(true, true),
-        (m, _, _) => project(m),
+    Ok(match settings.mode {
+        Mode::Dvr => crate::with_kernel!(fx, FX => frame(
+            sampler,
+            domain,
+            settings,
+            &DvrPacket::<FX> {
+                transfer,
+                opacity,
+                termination,
+                phong,
+                skip,
+            },
+        )),
+        Mode::Iso => crate::with_kernel!(fx, FX => frame(
+            sampler,
+            domain,
+            settings,
+            &IsoPacket::<FX> {
+                iso,
+                color,
+                phong,
+                skip,
+            },
+        )),
+        m => project(m),
     })
 }
 
@@ -485,44 +481,29 @@ fn reference_frame<S: Sampler>(
         color,
         iso,
     } = Params::of(domain, settings);
-    match (settings.mode, settings.shading.is_some()) {
-        (Mode::Dvr, false) => frame(
+    // Without skipping: only the shading bit.
+    let fx = settings.kernel_bits();
+    match settings.mode {
+        Mode::Dvr => crate::with_kernel!(fx, FX => frame(
             sampler,
             domain,
             settings,
-            &Dvr::<false> {
+            &Dvr::<FX> {
                 transfer,
                 opacity,
                 termination,
                 phong,
             },
-        ),
-        (Mode::Dvr, true) => frame(
+        )),
+        Mode::Iso => crate::with_kernel!(fx, FX => frame(
             sampler,
             domain,
             settings,
-            &Dvr::<true> {
-                transfer,
-                opacity,
-                termination,
-                phong,
-            },
-        ),
-        (Mode::Iso, false) => frame(
-            sampler,
-            domain,
-            settings,
-            &Iso::<false> { iso, color, phong },
-        ),
-        (Mode::Iso, true) => frame(
-            sampler,
-            domain,
-            settings,
-            &Iso::<true> { iso, color, phong },
-        ),
-        (Mode::Mip, _) => frame(sampler, domain, settings, &Project::<Max>::new(transfer)),
-        (Mode::Minip, _) => frame(sampler, domain, settings, &Project::<Min>::new(transfer)),
-        (Mode::Average, _) => frame(sampler, domain, settings, &Project::<Mean>::new(transfer)),
+            &Iso::<FX> { iso, color, phong },
+        )),
+        Mode::Mip => frame(sampler, domain, settings, &Project::<Max>::new(transfer)),
+        Mode::Minip => frame(sampler, domain, settings, &Project::<Min>::new(transfer)),
+        Mode::Average => frame(sampler, domain, settings, &Project::<Mean>::new(transfer)),
     }
 }
 

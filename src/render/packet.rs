@@ -9,7 +9,7 @@
 //! ([`super::integrate`], [`super::iso`]) stop at. They are the generic reference these kernels
 //! are tested against.
 //!
-//! With a [`SkipGrid`] (`SKIP`), a packet whose samples all lie in cells the grid decides is not
+//! With a [`SkipGrid`] (the `SKIP` kernel bit of `FX`, [`super::effects`]), a packet whose samples all lie in cells the grid decides is not
 //! reconstructed: in DVR those samples have zero opacity (and a packet whose first samples do
 //! starts after them); in iso their sign relative to the isovalue is known, so a crossing into
 //! or out of such a packet is still bracketed and found by the same bisection. Skipped samples
@@ -18,6 +18,7 @@
 use glam::Vec3;
 
 use super::Stats;
+use super::effects::{SHADE, SKIP};
 use super::integrate::{Integrator, OpacityCorrection, Radiance, Reduction};
 use super::iso::{Hit, bisect, shade_hit};
 use super::march::Segment;
@@ -52,16 +53,16 @@ fn all_in(grid: &SkipGrid, p: &P8, lanes: usize, class: u8) -> bool {
 }
 
 /// Packet DVR (see [`super::integrate::Dvr`] for the compositing rule).
-pub struct DvrPacket<'a, const SHADE: bool, const SKIP: bool> {
+pub struct DvrPacket<'a, const FX: u32> {
     pub transfer: &'a TransferFunction,
     pub opacity: OpacityCorrection,
     pub termination: f32,
     pub phong: Phong,
-    /// Required when `SKIP`.
+    /// Required with the `SKIP` kernel bit.
     pub skip: Option<&'a SkipGrid>,
 }
 
-impl<const SHADE: bool, const SKIP: bool> DvrPacket<'_, SHADE, SKIP> {
+impl<const FX: u32> DvrPacket<'_, FX> {
     /// Composites the packet at positions `p` (`lanes` of them live); `true` when the ray
     /// terminated.
     ///
@@ -92,7 +93,7 @@ impl<const SHADE: bool, const SKIP: bool> DvrPacket<'_, SHADE, SKIP> {
             return false;
         }
         let rgb = self.transfer.rgb8(v);
-        let rgb = if SHADE {
+        let rgb = if FX & SHADE != 0 {
             stats.gradient_evals += lanes as u64;
             self.phong.headlight8(rgb, &sampler.gradient8(p), to_eye)
         } else {
@@ -199,7 +200,7 @@ fn inclusive_product(x: F8) -> F8 {
     x * shift_in_ones::<4>(x)
 }
 
-impl<const SHADE: bool, const SKIP: bool> Integrator for DvrPacket<'_, SHADE, SKIP> {
+impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
     /// Every packet in ray order. With skipping, the cells of a packet's own 8 positions are
     /// looked up first (`leading_in`); a sample in an [`EMPTY`] cell has `a' = 0` (its value
     /// lies in its cell's range, on which the opacity is zero), so
@@ -224,7 +225,7 @@ impl<const SHADE: bool, const SKIP: bool> Integrator for DvrPacket<'_, SHADE, SK
             color: Vec3::ZERO,
             transmittance: 1.0,
         };
-        let grid = if SKIP {
+        let grid = if FX & SKIP != 0 {
             Some(self.skip.expect("SKIP needs a grid"))
         } else {
             None
@@ -260,15 +261,15 @@ impl<const SHADE: bool, const SKIP: bool> Integrator for DvrPacket<'_, SHADE, SK
 }
 
 /// Packet isosurface search (see [`super::iso`] for the crossing rule and the shading).
-pub struct IsoPacket<'a, const SHADE: bool, const SKIP: bool> {
+pub struct IsoPacket<'a, const FX: u32> {
     pub iso: f32,
     pub color: Vec3,
     pub phong: Phong,
-    /// Required when `SKIP`.
+    /// Required with the `SKIP` kernel bit.
     pub skip: Option<&'a SkipGrid>,
 }
 
-impl<const SHADE: bool, const SKIP: bool> IsoPacket<'_, SHADE, SKIP> {
+impl<const FX: u32> IsoPacket<'_, FX> {
     /// The first crossing along `seg`, as [`super::iso::first_crossing`] finds it.
     #[inline]
     pub fn first_crossing<S: Sampler>(
@@ -285,7 +286,7 @@ impl<const SHADE: bool, const SKIP: bool> IsoPacket<'_, SHADE, SKIP> {
             let (t, p) = seg.packet(i0);
             i0 += LANES as u32;
             let t = t.to_array();
-            if SKIP {
+            if FX & SKIP != 0 {
                 let grid = self.skip.expect("SKIP needs a grid");
                 let known = [BELOW, ABOVE]
                     .into_iter()
@@ -333,11 +334,11 @@ impl<const SHADE: bool, const SKIP: bool> IsoPacket<'_, SHADE, SKIP> {
     }
 }
 
-impl<const SHADE: bool, const SKIP: bool> Integrator for IsoPacket<'_, SHADE, SKIP> {
+impl<const FX: u32> Integrator for IsoPacket<'_, FX> {
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
         match self.first_crossing(sampler, seg, stats) {
-            Some(hit) => shade_hit::<SHADE, S>(sampler, &hit, seg, self.color, &self.phong, stats),
+            Some(hit) => shade_hit::<FX, S>(sampler, &hit, seg, self.color, &self.phong, stats),
             None => Radiance::EMPTY,
         }
     }

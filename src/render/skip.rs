@@ -1,7 +1,7 @@
 //! Empty-space skipping: which macrocells a ray may pass without sampling.
 //!
 //! A [`SkipGrid`] classifies each macrocell by the value range `[lo, hi]` that any reconstruction
-//! inside it can take (`volume::macrocell`):
+//! inside it can take (`prepare::macrocell`):
 //!
 //! * for DVR, a cell is [`EMPTY`] when the transfer function's opacity is zero on all of
 //!   `[lo, hi]` — a piecewise-linear opacity is zero on an interval exactly when it is zero at

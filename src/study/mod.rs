@@ -41,7 +41,7 @@ use crate::pipeline;
 use crate::profile::{self, Probe};
 use crate::recon::build::{Inputs, dispatch};
 use crate::recon::simd::P8;
-use crate::recon::{FilterKind, GradientMethod};
+use crate::recon::{Derivative, FilterKind, GradientMethod};
 use crate::scene::{self, Plan, Scene};
 use crate::volume::synth::{self, Signal};
 use crate::volume::{Layout, Volume};
@@ -115,23 +115,20 @@ pub struct Method {
 
 impl Method {
     /// Every filter on every lattice (without `analytic`, the ground truth), in the order of
-    /// [`Lattice::ALL`] and [`FilterKind::ALL`].
+    /// [`Lattice::ALL`] and the filter table.
     pub fn all() -> Vec<Method> {
         Lattice::ALL
             .into_iter()
             .flat_map(|lattice| {
-                FilterKind::ALL
-                    .into_iter()
-                    .filter(move |f| f.supports(lattice) && *f != FilterKind::Analytic)
-                    .map(move |filter| Method::new(lattice, filter))
+                FilterKind::on_lattice(lattice).map(move |filter| Method::new(lattice, filter))
             })
             .collect()
     }
 
-    /// `filter` on `lattice`; nearest neighbour shades with central differences (its own
-    /// derivative is zero), every other filter with its analytic derivative.
+    /// `filter` on `lattice`; a filter whose own derivative is zero (nearest neighbour) shades
+    /// with central differences, every other filter with its analytic derivative.
     pub fn new(lattice: Lattice, filter: FilterKind) -> Method {
-        let gradient = if filter == FilterKind::Nearest {
+        let gradient = if filter.def().derivative == Derivative::Zero {
             GradientMethod::Central
         } else {
             GradientMethod::Filter
@@ -145,15 +142,11 @@ impl Method {
 
     /// A label such as `BCC DC-spline`.
     pub fn label(&self) -> String {
-        let f = match self.filter {
-            FilterKind::Nearest => "nearest",
-            FilterKind::Trilinear => "trilinear",
-            FilterKind::Tricubic => "tricubic",
-            FilterKind::DcSpline => "DC-spline",
-            FilterKind::BoxSpline => "box spline",
-            FilterKind::Analytic => "analytic",
-        };
-        format!("{} {f}", self.lattice.to_string().to_uppercase())
+        format!(
+            "{} {}",
+            self.lattice.to_string().to_uppercase(),
+            self.filter.label()
+        )
     }
 }
 

@@ -109,10 +109,7 @@ pub struct App {
 impl App {
     /// A viewer on `lattice` starting at `camera` with `filter` and `mode`.
     pub fn new(lattice: Lattice, camera: Camera, filter: FilterKind, mode: Mode) -> App {
-        let filters = FilterKind::ALL
-            .into_iter()
-            .filter(|f| f.supports(lattice) && *f != FilterKind::Analytic)
-            .collect();
+        let filters = FilterKind::on_lattice(lattice).collect();
         App {
             lattice,
             camera,

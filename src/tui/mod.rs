@@ -42,7 +42,7 @@ use crate::pipeline::render_plan;
 use crate::recon::GradientMethod;
 use crate::render::{Camera, Mode, Phong, TransferFunction};
 use crate::scene::Plan;
-use crate::volume::gradients;
+use crate::prepare::gradients;
 use app::{Action, App, Shown};
 use graphics::{Graphics, Ladder};
 

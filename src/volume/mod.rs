@@ -21,10 +21,7 @@
 //! (OpenGL's `CLAMP_TO_EDGE`).
 
 pub mod frame;
-pub mod gradients;
 pub mod io;
-pub mod macrocell;
-pub mod resample;
 pub mod samples;
 pub mod synth;
 
@@ -33,11 +30,11 @@ use std::fmt;
 use serde::Serialize;
 
 use crate::lattice::Lattice;
+use crate::named::Named;
 pub use samples::{Decode, SampleSlice, Samples};
 
 /// How the cosets are stored (thesis terms, RECONSTRUCTION.md §1.4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Layout {
     /// One contiguous x-fastest array per coset.
     #[default]
@@ -59,33 +56,34 @@ impl Layout {
 }
 
 impl Layout {
+    /// Both storage schemes.
+    pub const ALL: [Layout; 2] = [Layout::Separate, Layout::Interleaved];
+
     /// The name used in scenes, on the command line and in bravais NRRD files.
     pub fn name(self) -> &'static str {
+        Named::name(self)
+    }
+}
+
+impl Named for Layout {
+    const WHAT: &'static str = "layout";
+    fn all() -> &'static [Self] {
+        &Self::ALL
+    }
+    fn name(self) -> &'static str {
         match self {
             Layout::Separate => "separate",
             Layout::Interleaved => "interleaved",
         }
     }
-}
-
-impl fmt::Display for Layout {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Layout {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "separate" => Ok(Layout::Separate),
-            "interleaved" => Ok(Layout::Interleaved),
-            _ => Err(format!(
-                "unknown layout '{s}' (expected separate or interleaved)"
-            )),
+    fn help(self) -> &'static str {
+        match self {
+            Layout::Separate => "one array per coset",
+            Layout::Interleaved => "the cosets' samples of one index side by side",
         }
     }
 }
+crate::named!(Layout);
 
 /// The element type the samples had in their source (file or synthetic signal).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

@@ -12,6 +12,7 @@
 use std::f64::consts::PI;
 
 use crate::lattice::Lattice;
+use crate::named::Named;
 use crate::volume::{Layout, Normalize, RawSamples, Volume, VolumeError};
 
 /// An analytic signal on `[−1, 1]³`.
@@ -32,27 +33,49 @@ impl Signal {
         alpha: 0.25,
     };
 
+    /// The signals by name (Marschner–Lobb with the standard parameters).
+    pub const ALL: [Signal; 3] = [Signal::ML, Signal::Sphere, Signal::Ramp];
+
     /// Parses `ml`, `sphere` or `ramp`.
     pub fn parse(s: &str) -> Result<Signal, String> {
-        match s {
-            "ml" | "marschner-lobb" => Ok(Signal::ML),
-            "sphere" => Ok(Signal::Sphere),
-            "ramp" => Ok(Signal::Ramp),
-            _ => Err(format!(
-                "unknown signal '{s}' (expected ml, sphere or ramp)"
-            )),
-        }
+        crate::named::parse(s)
     }
 
     /// Short name.
     pub fn name(&self) -> &'static str {
+        Named::name(*self)
+    }
+}
+
+impl Named for Signal {
+    const WHAT: &'static str = "signal";
+    fn all() -> &'static [Self] {
+        &Self::ALL
+    }
+    fn name(self) -> &'static str {
         match self {
             Signal::MarschnerLobb { .. } => "ml",
             Signal::Sphere => "sphere",
             Signal::Ramp => "ramp",
         }
     }
+    fn aliases(self) -> &'static [&'static str] {
+        match self {
+            Signal::MarschnerLobb { .. } => &["marschner-lobb"],
+            _ => &[],
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            Signal::MarschnerLobb { .. } => "Marschner-Lobb (f_M = 6, alpha = 0.25)",
+            Signal::Sphere => "radial ramp max(0, 1 - |p|)",
+            Signal::Ramp => "linear ramp 1/2 + (x + y + z)/6",
+        }
+    }
+}
+crate::named!(Signal);
 
+impl Signal {
     /// The signal's value at `p`.
     pub fn value(&self, p: [f64; 3]) -> f64 {
         let [x, y, z] = p;

@@ -3,13 +3,12 @@
 //! The coset-0 index space is cut into cubes of [`CELL`]³ index units. For each cube the grid
 //! stores the smallest and largest sample that *any* filter can read while reconstructing at a
 //! point inside it: every coset's samples whose index lies within the cube widened by
-//! [`MARGIN`] index units on every side. That margin covers the support of every lattice filter
-//! in bravais (RECONSTRUCTION.md §2–§4): trilinear reads `⌊u⌋ … ⌊u⌋+1`, Catmull-Rom
-//! `⌊u⌋−1 … ⌊u⌋+2`, the BCC DC-spline `round(u) ± 1` on coset 0 and `round(u) − 1 ± 1` on coset 1,
-//! the box spline and the FCC DC-spline at most one index beyond `⌊u⌋` or `round(u)` on each
-//! coset. All of them interpolate convexly (non-negative weights) except Catmull-Rom, whose
-//! overshoot is bounded by ⅛ of the local sample spread per axis; the range is widened by that
-//! bound for `tricubic` ([`MacrocellGrid::ranges_for`]).
+//! [`MARGIN`] index units on every side, the largest support margin in the filter table
+//! ([`FilterDef::margin`](crate::recon::FilterDef), RECONSTRUCTION.md §2–§4: trilinear reads
+//! `⌊u⌋ … ⌊u⌋+1`, Catmull-Rom `⌊u⌋−1 … ⌊u⌋+2`, the BCC DC-spline `round(u) ± 1` on coset 0 and
+//! `round(u) − 1 ± 1` on coset 1). A convex filter (non-negative weights) stays within that
+//! range; one that overshoots declares by how much ([`Bound::Overshoot`], Catmull-Rom's ⅛ of
+//! the local spread per axis), and [`MacrocellGrid::ranges_for`] widens the range by it.
 //!
 //! The grid depends on the volume alone; which cells are empty depends on the transfer function
 //! (or isovalue) and is derived from it in `render::skip`, so a new transfer function needs no
@@ -17,13 +16,13 @@
 
 use glam::Vec3;
 
-use crate::recon::FilterKind;
+use crate::recon::{Bound, FilterKind, MAX_MARGIN};
 use crate::volume::Volume;
 
 /// Macrocell edge in coset index units.
 pub const CELL: usize = 8;
 /// Extra index units read around each macrocell (covers every filter's support).
-pub const MARGIN: i64 = 2;
+pub const MARGIN: i64 = MAX_MARGIN;
 
 /// Per-macrocell `[min, max]` of the normalised samples, in world geometry.
 #[derive(Clone, Debug)]
@@ -78,20 +77,24 @@ impl MacrocellGrid {
         }
     }
 
-    /// The ranges widened for `filter`: Catmull-Rom can overshoot the samples by at most ⅛ of
-    /// their spread per axis (the negative weights sum to −1/16 on each side), so
-    /// `(1 + 1/4)³ − 1 < 1` times the spread bounds it in 3D; other filters are convex.
+    /// The ranges widened for `filter` by its [`Bound`]: unchanged for a convex filter,
+    /// `[lo − k·w, hi + k·w]` with `w = hi − lo` for one that overshoots by `k` spreads.
+    ///
+    /// # Panics
+    /// For a filter the samples do not bound ([`Bound::None`]: the exact signal), which no plan
+    /// skips for.
     pub fn ranges_for(&self, filter: FilterKind) -> Vec<[f32; 2]> {
-        match filter {
-            FilterKind::Tricubic => self
+        match filter.def().bound {
+            Bound::Convex => self.ranges.clone(),
+            Bound::Overshoot(k) => self
                 .ranges
                 .iter()
                 .map(|&[lo, hi]| {
-                    let w = hi - lo;
+                    let w = k * (hi - lo);
                     [lo - w, hi + w]
                 })
                 .collect(),
-            _ => self.ranges.clone(),
+            Bound::None => panic!("filter '{filter}' is not bounded by its samples"),
         }
     }
 }

@@ -1,0 +1,192 @@
+//! The effects a scene can call for, and the set of them a plan runs ("simulate only the effects
+//! a scene calls for", DESIGN.md).
+//!
+//! [`Effect`] is the table: one value per effect, with its name (the `effects` list of
+//! `render --json`) in the order that list prints. [`Effects`] is a set of them (one bit each).
+//! The effects that change the inner loop are also *kernel bits*: an integrator is compiled once
+//! per combination of them as a const parameter `FX` (`DvrPacket<FX>`, tested with
+//! `FX & SHADE != 0`), so an effect that is off costs nothing per sample, and
+//! [`with_kernel!`](crate::with_kernel) is the one place that turns a runtime set into that
+//! constant.
+
+use crate::named::Named;
+
+/// One effect.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum Effect {
+    /// Gradients are evaluated (the scene shades in a mode that shades).
+    Gradients,
+    /// Blinn–Phong headlight shading.
+    Shading,
+    /// The gradient is precomputed on the lattice before rendering.
+    PrecomputedGradients,
+    /// Ray starts jittered by a hash of the pixel.
+    Jitter,
+    /// Opacity corrected for the step length (DVR).
+    OpacityCorrection,
+    /// Rays stop at the termination opacity (DVR).
+    EarlyTermination,
+    /// Isosurface crossings refined by bisection.
+    Bisection,
+    /// Empty-space skipping over macrocells.
+    EmptySpaceSkipping,
+}
+
+impl Effect {
+    /// Every effect, in the order the `effects` list prints them.
+    pub const ALL: [Effect; 8] = [
+        Effect::Gradients,
+        Effect::Shading,
+        Effect::PrecomputedGradients,
+        Effect::Jitter,
+        Effect::OpacityCorrection,
+        Effect::EarlyTermination,
+        Effect::Bisection,
+        Effect::EmptySpaceSkipping,
+    ];
+
+    /// The effect's bit in an [`Effects`] set (and in a kernel's `FX`).
+    pub const fn bit(self) -> u32 {
+        1 << self as u32
+    }
+}
+
+impl Named for Effect {
+    const WHAT: &'static str = "effect";
+    fn all() -> &'static [Self] {
+        &Self::ALL
+    }
+    fn name(self) -> &'static str {
+        match self {
+            Effect::Gradients => "gradients",
+            Effect::Shading => "shading",
+            Effect::PrecomputedGradients => "precomputed-gradients",
+            Effect::Jitter => "jitter",
+            Effect::OpacityCorrection => "opacity-correction",
+            Effect::EarlyTermination => "early-termination",
+            Effect::Bisection => "bisection",
+            Effect::EmptySpaceSkipping => "empty-space-skipping",
+        }
+    }
+}
+crate::named!(Effect);
+
+/// Kernel bit: shade (evaluate gradients, light the colour).
+pub const SHADE: u32 = Effect::Shading.bit();
+/// Kernel bit: skip empty space with a skip grid.
+pub const SKIP: u32 = Effect::EmptySpaceSkipping.bit();
+/// Every kernel bit.
+pub const KERNEL_BITS: u32 = SHADE | SKIP;
+
+/// A set of effects.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Effects(u32);
+
+impl Effects {
+    /// The empty set.
+    pub const NONE: Effects = Effects(0);
+
+    /// Whether `e` is in the set.
+    pub fn contains(self, e: Effect) -> bool {
+        self.0 & e.bit() != 0
+    }
+
+    /// Adds or removes `e`.
+    pub fn set(&mut self, e: Effect, on: bool) {
+        if on {
+            self.0 |= e.bit();
+        } else {
+            self.0 &= !e.bit();
+        }
+    }
+
+    /// The effects in the set, in [`Effect::ALL`] order.
+    pub fn iter(self) -> impl Iterator<Item = Effect> {
+        Effect::ALL.into_iter().filter(move |e| self.contains(*e))
+    }
+
+    /// Their names, in [`Effect::ALL`] order.
+    pub fn names(self) -> Vec<&'static str> {
+        self.iter().map(Named::name).collect()
+    }
+
+    /// The kernel bits of the set ([`KERNEL_BITS`]): the `FX` of the kernel that runs it.
+    pub fn kernel(self) -> u32 {
+        self.0 & KERNEL_BITS
+    }
+}
+
+impl FromIterator<Effect> for Effects {
+    fn from_iter<I: IntoIterator<Item = Effect>>(it: I) -> Effects {
+        let mut s = Effects::NONE;
+        for e in it {
+            s.set(e, true);
+        }
+        s
+    }
+}
+
+impl serde::Serialize for Effects {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.names())
+    }
+}
+
+/// Runs `$body` with `$fx` (a runtime kernel-bit set, [`Effects::kernel`]) as the constant
+/// `$F`: one arm per combination of [`KERNEL_BITS`]. An effect that changes the inner loop adds
+/// its bit to `KERNEL_BITS` and its combinations here, and nowhere else.
+#[macro_export]
+macro_rules! with_kernel {
+    ($fx:expr, $F:ident => $body:expr) => {{
+        use $crate::render::effects::{SHADE, SKIP};
+        const NONE: u32 = 0;
+        const BOTH: u32 = SHADE | SKIP;
+        match $fx {
+            NONE => {
+                const $F: u32 = NONE;
+                $body
+            }
+            SHADE => {
+                const $F: u32 = SHADE;
+                $body
+            }
+            SKIP => {
+                const $F: u32 = SKIP;
+                $body
+            }
+            BOTH => {
+                const $F: u32 = BOTH;
+                $body
+            }
+            other => unreachable!("kernel bits {other:#x} outside KERNEL_BITS"),
+        }
+    }};
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn effects_are_named_once_and_listed_in_table_order() {
+        let all: Effects = Effect::ALL.into_iter().rev().collect();
+        assert_eq!(all.names(), crate::named::names::<Effect>());
+        let mut s = Effects::NONE;
+        s.set(Effect::Jitter, true);
+        s.set(Effect::Shading, true);
+        assert_eq!(s.names(), ["shading", "jitter"]);
+        assert_eq!(s.kernel(), SHADE);
+        s.set(Effect::Shading, false);
+        assert!(!s.contains(Effect::Shading) && s.kernel() == 0);
+    }
+
+    #[test]
+    fn every_kernel_combination_has_an_arm() {
+        for fx in 0..=KERNEL_BITS {
+            if fx & !KERNEL_BITS == 0 {
+                assert_eq!(with_kernel!(fx, F => F), fx);
+            }
+        }
+    }
+}
