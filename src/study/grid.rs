@@ -1,6 +1,6 @@
-//! The image grid: Marschner–Lobb rendered by every method beside the analytic ground truth,
-//! each render above its error heatmap, isosurface and DVR (after the thesis's Figure 4.3, with
-//! every method and a common error scale).
+//! The image grid, `grid-ml.png`: Marschner–Lobb rendered by every method beside the analytic
+//! ground truth, each render above its error heatmap, isosurface and DVR (after the thesis's
+//! Figure 4.3, with every method and a common error scale).
 //!
 //! Heatmap: per pixel the largest channel difference `d` (0..255) from the ground truth of the
 //! method's own lattice, through one colour ramp for all tiles (black 0, then purple, orange,
@@ -12,121 +12,66 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::{Method, StudyError};
+use super::draw::{FONT, label, write_png};
+use super::error::StudyError;
+use super::files::GRID;
+use super::grid_images::{GridImages, HEAT_FULL};
+use super::names::count_label;
 use crate::compare::Rgb8;
-use crate::lattice::Lattice;
 
-/// The difference (levels of 255) at which the heatmap saturates to white.
-pub const HEAT_FULL: u8 = 32;
-
-struct Column {
-    label: String,
-    iso: Rgb8,
-    iso_truth: Option<Rgb8>,
-    dvr: Rgb8,
-    dvr_truth: Option<Rgb8>,
-}
-
-/// The renders collected for the grid.
-#[derive(Default)]
-pub struct GridImages {
-    columns: Vec<Column>,
-}
-
-impl GridImages {
-    /// Whether nothing was collected.
-    pub fn is_empty(&self) -> bool {
-        self.columns.is_empty()
-    }
-
-    /// Adds one lattice's renders: its methods' images and the ground truth on its geometry (the
-    /// first lattice added also gives the ground-truth column).
-    pub fn add(
-        &mut self,
-        _lattice: Lattice,
-        methods: &[Method],
-        iso_truth: Rgb8,
-        iso: Vec<Rgb8>,
-        dvr_truth: Rgb8,
-        dvr: Vec<Rgb8>,
-    ) {
-        if self.columns.is_empty() {
-            self.columns.push(Column {
-                label: "analytic (truth)".into(),
-                iso: iso_truth.clone(),
-                iso_truth: None,
-                dvr: dvr_truth.clone(),
-                dvr_truth: None,
-            });
-        }
-        for ((m, i), d) in methods.iter().zip(iso).zip(dvr) {
-            self.columns.push(Column {
-                label: m.label(),
-                iso: i,
-                iso_truth: Some(iso_truth.clone()),
-                dvr: d,
-                dvr_truth: Some(dvr_truth.clone()),
-            });
+/// Writes the grid of `images` ([`GRID`]) into `dir` (nothing when empty); `count` is the
+/// sample count they were rendered at.
+pub fn write(images: &GridImages, dir: &Path, count: usize) -> Result<Option<PathBuf>, StudyError> {
+    let Some(first) = images.columns().first() else {
+        return Ok(None);
+    };
+    let size = first.iso.width;
+    let half = size >= 512;
+    let tile = if half { size / 2 } else { size };
+    let (head, side, gap) = (34u32, 110u32, 4u32);
+    let cols = images.columns().len() as u32;
+    let w = side + cols * (tile + gap);
+    let h = head + 4 * (tile + gap) + 30;
+    let mut img = Rgb8::filled(w, h, [255, 255, 255]);
+    for (c, col) in images.columns().iter().enumerate() {
+        let x0 = side + c as u32 * (tile + gap);
+        let tiles = [
+            shrink(&col.iso, half),
+            heat(&col.iso, col.iso_truth.as_ref(), half),
+            shrink(&col.dvr, half),
+            heat(&col.dvr, col.dvr_truth.as_ref(), half),
+        ];
+        for (r, t) in tiles.iter().enumerate() {
+            blit(&mut img, t, x0, head + r as u32 * (tile + gap));
         }
     }
-
-    /// Writes `grid-ml.png` into `dir` (nothing when empty).
-    pub fn write(&self, dir: &Path, count: usize) -> Result<Option<PathBuf>, StudyError> {
-        let Some(first) = self.columns.first() else {
-            return Ok(None);
-        };
-        let size = first.iso.width;
-        let half = size >= 512;
-        let tile = if half { size / 2 } else { size };
-        let (head, side, gap) = (34u32, 110u32, 4u32);
-        let cols = self.columns.len() as u32;
-        let w = side + cols * (tile + gap);
-        let h = head + 4 * (tile + gap) + 30;
-        let mut img = Rgb8::filled(w, h, [255, 255, 255]);
-        for (c, col) in self.columns.iter().enumerate() {
-            let x0 = side + c as u32 * (tile + gap);
-            let tiles = [
-                shrink(&col.iso, half),
-                heat(&col.iso, col.iso_truth.as_ref(), half),
-                shrink(&col.dvr, half),
-                heat(&col.dvr, col.dvr_truth.as_ref(), half),
-            ];
-            for (r, t) in tiles.iter().enumerate() {
-                blit(&mut img, t, x0, head + r as u32 * (tile + gap));
-            }
+    let path = dir.join(GRID);
+    let err = |e: String| StudyError::Plot {
+        path: path.clone(),
+        message: e,
+    };
+    label(&mut img, |root| {
+        let font = (FONT, 17).into_font().color(&BLACK);
+        for (c, col) in images.columns().iter().enumerate() {
+            let x = (side + c as u32 * (tile + gap) + 4) as i32;
+            root.draw_text(&col.label, &font, (x, 8)).map_err(|e| e.to_string())?;
         }
-        let path = dir.join("grid-ml.png");
-        let err = |e: String| StudyError::Plot {
-            path: path.clone(),
-            message: e,
-        };
-        super::plots::label(&mut img, |root| {
-            let font = (super::plots::FONT, 17).into_font().color(&BLACK);
-            for (c, col) in self.columns.iter().enumerate() {
-                let x = (side + c as u32 * (tile + gap) + 4) as i32;
-                root.draw_text(&col.label, &font, (x, 8)).map_err(|e| e.to_string())?;
-            }
-            let rows = ["iso", "iso error", "DVR", "DVR error"];
-            for (r, name) in rows.iter().enumerate() {
-                let y = (head + r as u32 * (tile + gap) + tile / 2) as i32;
-                root.draw_text(name, &font, (8, y)).map_err(|e| e.to_string())?;
-            }
-            let note = format!(
-                "Marschner–Lobb, {} samples per lattice, {size}×{size} renders{}; error: largest channel difference, black 0 to white ≥ {HEAT_FULL} of 255",
-                super::report::count_label(count as f64),
-                if half { " shown at half size" } else { "" }
-            );
-            root.draw_text(&note, &font, (8, (h - 24) as i32))
-                .map_err(|e| e.to_string())
-        })
-        .map_err(err)?;
-        crate::render::film::write_rgb8_png(&path, img.width, img.height, &img.data, true)
-            .map_err(|e| StudyError::Output {
-                path: path.clone(),
-                source: e,
-            })?;
-        Ok(Some(path))
-    }
+        let rows = ["iso", "iso error", "DVR", "DVR error"];
+        for (r, name) in rows.iter().enumerate() {
+            let y = (head + r as u32 * (tile + gap) + tile / 2) as i32;
+            root.draw_text(name, &font, (8, y)).map_err(|e| e.to_string())?;
+        }
+        let note = format!(
+            "Marschner–Lobb, {} samples per lattice, {size}×{size} renders{}; error: largest channel difference, black 0 to white ≥ {HEAT_FULL} of 255",
+            count_label(count as f64),
+            if half { " shown at half size" } else { "" }
+        );
+        root.draw_text(&note, &font, (8, (h - 24) as i32))
+            .map_err(|e| e.to_string())
+    })
+    .map_err(err)?;
+    write_png(&path, img.width, img.height, &img.data)?;
+    Ok(Some(path))
 }
 
 /// The render at tile size: itself, or 2×2 box-averaged.

@@ -23,217 +23,56 @@
 //!
 //! [`report`] turns the rows into `study.md` and `study.csv`, [`plots`] into charts, and
 //! [`grid`] into the side-by-side image grid with error heatmaps.
+//!
+//! Layers, each using only those above it in this list:
+//!
+//! * data: [`config`], [`method`], [`error`], [`names`], [`files`], [`fit`],
+//!   [`grid_images`], [`results`] (rows, the finished study, the queries over rows);
+//! * measurements: [`measure`] (value and gradient errors), [`renders`] (image errors, frame
+//!   times);
+//! * drawing: [`draw`] (font, plotters buffers, PNG);
+//! * outputs, independent of each other: [`report`], [`plots`], [`grid`];
+//! * this module: runs the measurements and calls the writers.
+//!
+//! [`profile::camera_packets`]: crate::profile::camera_packets
 
+pub mod config;
+pub mod draw;
+pub mod error;
+pub mod files;
 pub mod fit;
 pub mod grid;
+pub mod grid_images;
 pub mod measure;
+pub mod method;
+pub mod names;
 pub mod plots;
+pub mod renders;
 pub mod report;
+pub mod results;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use serde::Serialize;
+pub use config::Config;
+pub use error::StudyError;
+pub use method::Method;
+pub use renders::psnr_bound;
+pub use results::{Row, Study};
 
-use crate::compare::{self, Rgb8};
 use crate::lattice::Lattice;
-use crate::pipeline;
-use crate::profile::{self, Probe};
+use crate::profile::Probe;
+use crate::recon::FilterKind;
 use crate::recon::build::{Inputs, dispatch};
-use crate::recon::simd::P8;
-use crate::recon::{FilterKind, GradientMethod};
-use crate::scene::{self, Plan, Scene};
+use crate::scene;
+use crate::volume::Layout;
 use crate::volume::synth::{self, Signal};
-use crate::volume::{Layout, Volume};
+use files::Chart;
+use grid_images::GridImages;
+use renders::{Score, render_mode};
 
 /// Timed passes over the camera packets per method (round-robin over a lattice's methods).
 const COST_PASSES: usize = 7;
-
-/// What a study measures, and how finely.
-#[derive(Clone, Debug, Serialize)]
-pub struct Config {
-    /// `quick` or `full`.
-    pub name: &'static str,
-    /// Requested sample counts (every lattice, equal-density rule), ascending.
-    pub counts: Vec<usize>,
-    /// Signals by name (`ml`, `sphere`).
-    pub signals: Vec<&'static str>,
-    /// Side of the square renders, pixels.
-    pub size: u32,
-    /// Random probe points per accuracy measurement.
-    pub points: usize,
-    /// 8-sample camera-ray packets per cost measurement.
-    pub packets: usize,
-    /// The sample count whose Marschner–Lobb renders make the image grid.
-    pub grid_count: usize,
-    /// Seed of the probe points.
-    pub seed: u64,
-}
-
-impl Config {
-    /// The full study: 0.25 M to 32 M samples (doubling), 512×512 renders, 200 000 points.
-    pub fn full() -> Config {
-        Config {
-            name: "full",
-            counts: (0..8).map(|i| 250_000usize << i).collect(),
-            signals: vec!["ml", "sphere"],
-            size: 512,
-            points: 200_000,
-            packets: 100_000,
-            grid_count: 2_000_000,
-            seed: 1,
-        }
-    }
-
-    /// The quick study for CI: 0.5 M to 32 M samples (×4), 128×128 renders, 20 000 points.
-    ///
-    /// The densest counts stay high: Catmull-Rom's measured order on Marschner–Lobb is still
-    /// above 3 at a few million samples (its `h⁴` term is large for a signal of frequency 6), so
-    /// a fit over sparse counts would not show its asymptotic order.
-    pub fn quick() -> Config {
-        Config {
-            name: "quick",
-            counts: vec![500_000, 2_000_000, 8_000_000, 32_000_000],
-            signals: vec!["ml", "sphere"],
-            size: 128,
-            points: 20_000,
-            packets: 20_000,
-            grid_count: 2_000_000,
-            seed: 1,
-        }
-    }
-}
-
-/// One reconstruction method of the study: a filter on a lattice, with the gradient the study
-/// shades with.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Method {
-    pub lattice: Lattice,
-    pub filter: FilterKind,
-    pub gradient: GradientMethod,
-}
-
-impl Method {
-    /// Every filter on every lattice (without `analytic`, the ground truth), in the order of
-    /// [`Lattice::ALL`] and [`FilterKind::ALL`].
-    pub fn all() -> Vec<Method> {
-        Lattice::ALL
-            .into_iter()
-            .flat_map(|lattice| {
-                FilterKind::ALL
-                    .into_iter()
-                    .filter(move |f| f.supports(lattice) && *f != FilterKind::Analytic)
-                    .map(move |filter| Method::new(lattice, filter))
-            })
-            .collect()
-    }
-
-    /// `filter` on `lattice`; nearest neighbour shades with central differences (its own
-    /// derivative is zero), every other filter with its analytic derivative.
-    pub fn new(lattice: Lattice, filter: FilterKind) -> Method {
-        let gradient = if filter == FilterKind::Nearest {
-            GradientMethod::Central
-        } else {
-            GradientMethod::Filter
-        };
-        Method {
-            lattice,
-            filter,
-            gradient,
-        }
-    }
-
-    /// A label such as `BCC DC-spline`.
-    pub fn label(&self) -> String {
-        let f = match self.filter {
-            FilterKind::Nearest => "nearest",
-            FilterKind::Trilinear => "trilinear",
-            FilterKind::Tricubic => "tricubic",
-            FilterKind::DcSpline => "DC-spline",
-            FilterKind::BoxSpline => "box spline",
-            FilterKind::Analytic => "analytic",
-        };
-        format!("{} {f}", self.lattice.to_string().to_uppercase())
-    }
-}
-
-/// One measurement: one method on one volume. Every field is a column of `study.csv`.
-#[derive(Clone, Debug, Serialize)]
-pub struct Row {
-    pub signal: &'static str,
-    pub lattice: Lattice,
-    pub filter: &'static str,
-    pub method: String,
-    pub gradient: &'static str,
-    /// The requested sample count.
-    pub target_samples: usize,
-    /// Samples actually stored (all cosets).
-    pub samples: usize,
-    /// Coset spacing `h`.
-    pub spacing: f64,
-    /// CC-equivalent spacing `h_cc` (cube root of the volume per sample).
-    pub cc_spacing: f64,
-    /// Bytes of sample storage.
-    pub memory_bytes: usize,
-    pub points: usize,
-    pub rmse: f64,
-    pub max_error: f64,
-    /// Points whose exact gradient is large enough for an angle (≥ 1 % of its RMS).
-    pub gradient_points: usize,
-    pub gradient_angle_rms_deg: f64,
-    pub gradient_magnitude_rel: f64,
-    /// ns per value, 8-lane packets on camera rays, one thread.
-    pub ns_per_sample: f64,
-    /// ns per gradient, the same packets.
-    pub ns_per_gradient: f64,
-    pub image_size: u32,
-    /// Isosurface render vs the analytic one: RMSE over R, G, B (0..255).
-    pub iso_rmse: f64,
-    /// `10 log10(255²/MSE)`; identical images get the bound of a one-level difference in one
-    /// channel of one pixel (see [`psnr_bound`]), so every value is finite.
-    pub iso_psnr_db: f64,
-    pub dvr_rmse: f64,
-    pub dvr_psnr_db: f64,
-    /// Frame time, all cores, best of three renders.
-    pub iso_ms: f64,
-    pub dvr_ms: f64,
-}
-
-impl Row {
-    /// The row's method.
-    pub fn method(&self) -> Method {
-        Method::new(self.lattice, self.filter.parse().expect("a filter name"))
-    }
-}
-
-/// PSNR of a comparison; for identical images, the PSNR of the smallest possible difference
-/// (one level in one channel of one pixel): `10 log10(255² · 3N)`.
-pub fn psnr_bound(m: &compare::Metrics) -> f64 {
-    m.psnr_db
-        .unwrap_or_else(|| 10.0 * (255.0f64 * 255.0 * 3.0 * m.pixels as f64).log10())
-}
-
-/// A finished study.
-pub struct Study {
-    pub config: Config,
-    pub rows: Vec<Row>,
-    /// Wall time of the whole study, seconds.
-    pub seconds: f64,
-    /// The image grid's renders, for [`grid`].
-    pub grid: grid::GridImages,
-}
-
-/// Errors of `bravais study`.
-#[derive(Debug, thiserror::Error)]
-pub enum StudyError {
-    #[error("{}: cannot write the study here: {source} (choose another directory with -o DIR)", path.display())]
-    Output {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("{}: cannot draw the plot: {message}", path.display())]
-    Plot { path: PathBuf, message: String },
-}
 
 /// Progress reports: a message and the work done since the last report, in the units of
 /// [`work_total`].
@@ -258,101 +97,14 @@ fn work_unit(samples: usize) -> u64 {
     (samples as f64).cbrt().round().max(1.0) as u64
 }
 
-/// The scene of the study's renders: one view of the cube, shaded, in `mode`.
-fn scene(mode: &str, size: u32) -> Scene {
-    let text = format!(
-        "[render]\nmode = \"{mode}\"\niso = 0.5\nstep = 0.5\nsize = [{size}, {size}]\n\
-         [camera]\nazimuth = 30.0\nelevation = 30.0\ndistance = 2.3\nfov = 40.0\n\
-         [lighting]\nshading = \"phong\"\n"
-    );
-    Scene::parse(&text).expect("the study's scene is valid")
-}
-
-/// An image's RMSE and PSNR against the ground truth, and the frame's ms.
-type Score = (f64, f64, f64);
-
-/// One mode's renders on one volume: the analytic ground truth, then every method.
-struct ModeResult {
-    /// Per method (in order): image RMSE, PSNR, ms per frame.
-    per_method: Vec<Score>,
-    /// The analytic row: re-render vs ground truth, and its ms.
-    analytic: Score,
-    truth: Rgb8,
-    images: Vec<Rgb8>,
-    /// Camera-ray packets of this view, when asked for.
-    packets: Vec<P8>,
-    volume: Volume,
-}
-
-fn render_mode(
-    scene: &Scene,
-    volume: Volume,
-    signal: Signal,
-    methods: &[Method],
-    packets: Option<usize>,
-    on: OnProgress<'_>,
-    unit: u64,
-) -> ModeResult {
-    let mut plan: Plan = scene
-        .plan_volume(volume, Some(signal))
-        .expect("the study's scene plans on every lattice");
-    let rgb = |plan: &Plan| {
-        let f = pipeline::render_plan(plan);
-        let img = Rgb8 {
-            width: f.image.width,
-            height: f.image.height,
-            data: f.image.to_srgb8(),
-        };
-        (img, f.ms)
-    };
-    // Three renders: the first image, the fastest time, and the second image.
-    let timed = |plan: &Plan| {
-        let (img, ms1) = rgb(plan);
-        let (again, ms2) = rgb(plan);
-        let (_, ms3) = rgb(plan);
-        (img, ms1.min(ms2).min(ms3), again)
-    };
-    let cmp = |a: &Rgb8, b: &Rgb8| {
-        let m = compare::compare(a, Path::new("study"), b, Path::new("study"), 0)
-            .expect("the study's renders share one size");
-        (m.rmse, psnr_bound(&m))
-    };
-    plan.set_filter(FilterKind::Analytic, GradientMethod::Filter)
-        .expect("analytic exists on every lattice");
-    // The analytic row compares the second render with the first: the renderer's determinism.
-    let (truth, ms_a, again) = timed(&plan);
-    let (ra, pa) = cmp(&again, &truth);
-    let packets = packets.map(|n| profile::camera_packets(&plan.domain, &plan.settings, n));
-    on("analytic", unit);
-    let mut per_method = Vec::new();
-    let mut images = Vec::new();
-    for m in methods {
-        plan.set_filter(m.filter, m.gradient)
-            .expect("the method exists on its lattice");
-        let (img, ms, _) = timed(&plan);
-        let (r, p) = cmp(&img, &truth);
-        per_method.push((r, p, ms));
-        images.push(img);
-        on(&m.label(), unit);
-    }
-    ModeResult {
-        per_method,
-        analytic: (ra, pa, ms_a),
-        truth,
-        images,
-        packets: packets.unwrap_or_default(),
-        volume: plan.volume,
-    }
-}
-
 /// Runs the study (progress through `on`).
 pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
     let t0 = Instant::now();
-    let iso_scene = scene("iso", config.size);
-    let dvr_scene = scene("dvr", config.size);
+    let iso_scene = renders::scene("iso", config.size);
+    let dvr_scene = renders::scene("dvr", config.size);
     let points = crate::accuracy::probe_points(config.points, config.seed);
     let mut rows = Vec::new();
-    let mut grid = grid::GridImages::default();
+    let mut grid = GridImages::default();
     for &sname in &config.signals {
         let signal = Signal::parse(sname).expect("the study's signals exist");
         let exact = measure::Exact::at(signal, &points);
@@ -488,18 +240,18 @@ pub fn write(study: &Study, dir: &Path, command: &str) -> Result<Vec<PathBuf>, S
     };
     std::fs::create_dir_all(dir).map_err(|e| out(dir, e))?;
     let mut written = Vec::new();
-    let csv = dir.join("study.csv");
+    let csv = dir.join(files::CSV);
     crate::atomic::write(&csv, &report::csv(&study.rows)).map_err(|e| out(&csv, e))?;
     written.push(csv);
-    for (name, draw) in plots::ALL {
-        let path = dir.join(name);
-        draw(&study.rows, &path)?;
+    for chart in Chart::ALL {
+        let path = dir.join(chart.file());
+        plots::draw(chart, &study.rows, &path)?;
         written.push(path);
     }
-    if let Some(path) = study.grid.write(dir, study.config.grid_count)? {
+    if let Some(path) = grid::write(&study.grid, dir, study.config.grid_count)? {
         written.push(path);
     }
-    let md = dir.join("study.md");
+    let md = dir.join(files::MARKDOWN);
     let text = report::markdown(study, command);
     crate::atomic::write(&md, text.as_bytes()).map_err(|e| out(&md, e))?;
     written.push(md);

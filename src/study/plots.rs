@@ -1,44 +1,34 @@
-//! The study's charts, drawn with plotters into an RGB buffer and written as PNG.
-//!
-//! Text uses DejaVu Sans, embedded through the `dejavu` crate and registered with plotters'
-//! `ab_glyph` backend, so a chart looks the same on any machine (no system fonts are read).
+//! The study's charts ([`Chart`]), drawn with plotters into an RGB buffer and written as PNG
+//! (text in the embedded font of [`super::draw`]).
 
 use std::path::Path;
-use std::sync::Once;
 
 use plotters::prelude::*;
 
+use super::draw::{Area, FONT, fonts, write_png};
+use super::error::StudyError;
+use super::files::Chart;
 use super::fit::{densest_half, pareto_front};
-use super::report::{order, series};
-use super::{Method, Row, StudyError};
+use super::method::Method;
+use super::names::signal_title;
+use super::results::{Row, counts_of, methods_of, order, series};
 use crate::lattice::Lattice;
 
 /// A point of a chart from a row.
 type XY = fn(&Row) -> (f64, f64);
 
-/// A chart: its file name and the function that draws it.
-pub type Chart = (&'static str, fn(&[Row], &Path) -> Result<(), StudyError>);
-
-/// Every chart of the study.
-pub const ALL: [Chart; 4] = [
-    ("error-vs-cost.png", error_vs_cost),
-    ("error-vs-samples.png", error_vs_samples),
-    ("error-vs-frame.png", error_vs_frame),
-    ("gradient-vs-samples.png", gradient_vs_samples),
-];
+/// Draws `chart` of the rows into `path`.
+pub fn draw(chart: Chart, rows: &[Row], path: &Path) -> Result<(), StudyError> {
+    match chart {
+        Chart::ErrorVsCost => error_vs_cost(rows, path),
+        Chart::ErrorVsSamples => error_vs_samples(rows, path),
+        Chart::ErrorVsFrame => error_vs_frame(rows, path),
+        Chart::GradientVsSamples => gradient_vs_samples(rows, path),
+    }
+}
 
 const W: u32 = 1400;
 const H: u32 = 800;
-/// The font family the study registers (DejaVu Sans).
-pub const FONT: &str = "sans-serif";
-
-fn fonts() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular())
-            .unwrap_or_else(|_| panic!("the embedded DejaVu Sans is a valid font"));
-    });
-}
 
 /// A colour per method (the study's 8 methods, then a grey).
 fn colour(m: &Method) -> RGBColor {
@@ -57,13 +47,6 @@ fn colour(m: &Method) -> RGBColor {
         RGBColor(44, 160, 44),
     ];
     C.get(i).copied().unwrap_or(RGBColor(0, 0, 0))
-}
-
-fn plot_methods(rows: &[Row]) -> Vec<Method> {
-    Method::all()
-        .into_iter()
-        .filter(|m| rows.iter().any(|r| r.method() == *m))
-        .collect()
 }
 
 /// A log-scaled range covering `v` with a little room.
@@ -89,8 +72,6 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> StudyError {
     }
 }
 
-/// A plotters drawing area over an RGB buffer.
-pub type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 type LogChart<'a, 'b> =
     ChartContext<'a, BitMapBackend<'b>, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
 
@@ -191,18 +172,6 @@ fn legend<'a, 'b: 'a>(
         .map_err(|e| e.to_string())
 }
 
-/// Draws text (or anything) onto an existing image with plotters.
-pub fn label(
-    img: &mut crate::compare::Rgb8,
-    draw: impl FnOnce(&Area<'_>) -> Result<(), String>,
-) -> Result<(), String> {
-    fonts();
-    let (w, h) = (img.width, img.height);
-    let root = BitMapBackend::with_buffer(&mut img.data, (w, h)).into_drawing_area();
-    draw(&root)?;
-    root.present().map_err(|e| e.to_string())
-}
-
 /// Renders `draw` into a `W×H` buffer and writes it to `path`.
 fn chart_png(
     path: &Path,
@@ -216,10 +185,7 @@ fn chart_png(
         draw(&root).map_err(|e| plot_err(path, e))?;
         root.present().map_err(|e| plot_err(path, e))?;
     }
-    crate::render::film::write_rgb8_png(path, W, H, &buf, true).map_err(|e| StudyError::Output {
-        path: path.to_path_buf(),
-        source: e,
-    })
+    write_png(path, W, H, &buf)
 }
 
 /// A log-log panel of `signal`'s rows, one curve per method through the points `f(row)`,
@@ -242,7 +208,7 @@ fn method_panel<'a, 'b: 'a>(
     let x = log_range(sig.iter().map(|r| f(r).0));
     let y = log_range(sig.iter().map(|r| f(r).1));
     let mut chart = panel(area, title, x, y, x_desc, y_desc)?;
-    for m in plot_methods(rows) {
+    for m in methods_of(rows) {
         let pts: Vec<(f64, f64)> = series(rows, signal, &m).iter().map(|r| f(r)).collect();
         if !pts.is_empty() {
             curve(&mut chart, &m, &pts, label(&m))?;
@@ -294,21 +260,14 @@ fn error_vs_cost(rows: &[Row], path: &Path) -> Result<(), StudyError> {
 /// Value RMSE against sample count on log-log axes, one panel per signal, each method labelled
 /// with its measured order (fitted over the densest half of the counts).
 fn error_vs_samples(rows: &[Row], path: &Path) -> Result<(), StudyError> {
-    let mut counts: Vec<usize> = rows.iter().map(|r| r.target_samples).collect();
-    counts.sort_unstable();
-    counts.dedup();
-    let dense = densest_half(&counts);
+    let dense = densest_half(&counts_of(rows));
     chart_png(path, |root| {
         let panels = root.split_evenly((1, 2));
         for (area, sg) in panels.iter().zip(["ml", "sphere"]) {
             if !rows.iter().any(|r| r.signal == sg) {
                 continue;
             }
-            let title = if sg == "ml" {
-                "Marschner–Lobb"
-            } else {
-                "sphere"
-            };
+            let title = signal_title(sg);
             let mut chart = method_panel(
                 area,
                 rows,

@@ -3,8 +3,12 @@
 
 use std::fmt::Write as _;
 
-use super::fit::{densest_half, loglog_at, loglog_reach, loglog_slope, pareto_front};
-use super::{Method, Row, Study};
+use super::files::{Chart, GRID};
+use super::fit::{densest_half, loglog_at, loglog_reach, pareto_front};
+use super::grid_images::HEAT_FULL;
+use super::method::Method;
+use super::names::{count_label, signal_title};
+use super::results::{Row, Study, counts_of, methods_of, order, series};
 use crate::recon::FilterKind;
 
 /// One number of a row.
@@ -19,48 +23,12 @@ pub fn csv(rows: &[Row]) -> Vec<u8> {
     w.into_inner().expect("an in-memory CSV writer")
 }
 
-/// The methods of the rows, in study order (analytic last).
-fn methods(rows: &[Row]) -> Vec<Method> {
-    let mut out: Vec<Method> = Method::all();
-    out.retain(|m| rows.iter().any(|r| r.method() == *m));
-    out
-}
-
-/// One method's rows on one signal, by ascending sample count.
-pub fn series<'a>(rows: &'a [Row], signal: &str, m: &Method) -> Vec<&'a Row> {
-    let mut s: Vec<&Row> = rows
-        .iter()
-        .filter(|r| r.signal == signal && r.method() == *m)
-        .collect();
-    s.sort_by_key(|r| r.samples);
-    s
-}
-
-/// The measured order of `m` on `signal`: slope of log RMSE against log `h_cc` over the rows
-/// whose requested count is in `counts`.
-pub fn order(rows: &[Row], signal: &str, m: &Method, counts: &[usize]) -> Option<f64> {
-    let s: Vec<&Row> = series(rows, signal, m)
-        .into_iter()
-        .filter(|r| counts.contains(&r.target_samples))
-        .collect();
-    let h: Vec<f64> = s.iter().map(|r| r.cc_spacing).collect();
-    let e: Vec<f64> = s.iter().map(|r| r.rmse).collect();
-    loglog_slope(&h, &e)
-}
-
 /// The sample count at which `m` reaches `target` of `metric` (interpolated), if measured.
 fn samples_for(rows: &[Row], signal: &str, m: &Method, metric: Metric, target: f64) -> Option<f64> {
     let s = series(rows, signal, m);
     let n: Vec<f64> = s.iter().map(|r| r.samples as f64).collect();
     let e: Vec<f64> = s.iter().map(|r| metric(r)).collect();
     loglog_reach(&n, &e, target)
-}
-
-fn counts_of(rows: &[Row]) -> Vec<usize> {
-    let mut c: Vec<usize> = rows.iter().map(|r| r.target_samples).collect();
-    c.sort_unstable();
-    c.dedup();
-    c
 }
 
 fn signals_of(rows: &[Row]) -> Vec<&'static str> {
@@ -71,28 +39,6 @@ fn signals_of(rows: &[Row]) -> Vec<&'static str> {
         }
     }
     s
-}
-
-fn signal_title(s: &str) -> &'static str {
-    match s {
-        "ml" => "Marschner–Lobb",
-        "sphere" => "sphere",
-        _ => "ramp",
-    }
-}
-
-/// `1.25 M`, `250 k`.
-pub fn count_label(n: f64) -> String {
-    if n >= 1e6 {
-        let m = n / 1e6;
-        if (m - m.round()).abs() < 0.05 {
-            format!("{:.0} M", m)
-        } else {
-            format!("{m:.2} M")
-        }
-    } else {
-        format!("{:.0} k", n / 1e3)
-    }
 }
 
 fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
@@ -197,7 +143,7 @@ pub fn markdown(study: &Study, command: &str) -> String {
     }
     let _ = writeln!(s, "{}", head.trim_end());
     let _ = writeln!(s, "|---|---|{}", "---|---|".repeat(signals.len()));
-    for m in methods(rows) {
+    for m in methods_of(rows) {
         let mut line = format!("| {} | {} | ", m.label(), m.filter.order());
         for sg in &signals {
             let _ = write!(
@@ -225,7 +171,8 @@ pub fn markdown(study: &Study, command: &str) -> String {
     }
 
     let _ = writeln!(s, "## Plots\n");
-    for (name, _) in super::plots::ALL {
+    for chart in Chart::ALL {
+        let name = chart.file();
         let _ = writeln!(s, "![{name}]({name})\n");
     }
     if !study.grid.is_empty() {
@@ -233,9 +180,8 @@ pub fn markdown(study: &Study, command: &str) -> String {
             s,
             "## Images\n\nMarschner–Lobb at {} samples, every method beside the analytic ground \
              truth; under each render its error heatmap (largest channel difference, black 0, \
-             white ≥ {} levels of 255, one scale for all).\n\n![grid](grid-ml.png)\n",
+             white ≥ {HEAT_FULL} levels of 255, one scale for all).\n\n![grid]({GRID})\n",
             count_label(c.grid_count as f64),
-            super::grid::HEAT_FULL
         );
     }
     s
@@ -243,7 +189,7 @@ pub fn markdown(study: &Study, command: &str) -> String {
 
 /// Per accuracy level: the method that reaches it with the fastest iso frame.
 fn fastest(s: &mut String, rows: &[Row], signal: &str) {
-    let ms = methods(rows);
+    let ms = methods_of(rows);
     let lv = levels(
         rows.iter()
             .filter(|r| r.signal == signal && r.filter != "analytic")
@@ -409,7 +355,7 @@ fn table(s: &mut String, rows: &[Row], signal: &str) {
         })
         .collect();
     let front = pareto_front(&pts);
-    let mut ms = methods(rows);
+    let mut ms = methods_of(rows);
     for l in crate::lattice::Lattice::ALL {
         ms.push(Method::new(l, FilterKind::Analytic));
     }
@@ -455,12 +401,5 @@ mod tests {
             assert!((a / b - 1.0).abs() < 1e-12, "{l:?}");
         }
         assert!(levels(std::iter::empty()).is_empty());
-    }
-
-    #[test]
-    fn count_labels() {
-        assert_eq!(count_label(250_000.0), "250 k");
-        assert_eq!(count_label(2_000_000.0), "2 M");
-        assert_eq!(count_label(2_560_000.0), "2.56 M");
     }
 }
