@@ -14,20 +14,25 @@
 //! A [`scene::Scene`] (TOML) compiles to a [`scene::Plan`] that names only the effects the scene
 //! needs; [`pipeline::render_plan`] runs it. [`accuracy::measure`] compares a filter with the
 //! exact signal; [`gpu::Gpu`] renders the same plan with the WGSL twin, and [`compare`] measures
-//! how far one PNG is from another.
+//! how far one PNG is from another. [`overrides::Overrides`] merges command-line options over a
+//! scene, [`render_job::RenderJob`] renders it on the CPU, the GPU or both and writes the images,
+//! and [`cmd`] is the `bravais` command line (one module per command).
 
 pub mod accuracy;
 pub mod atomic;
+pub mod cmd;
 pub mod compare;
 pub mod convert;
 pub mod gpu;
 #[doc(hidden)]
 pub mod harness;
 pub mod lattice;
+pub mod overrides;
 pub mod pipeline;
 pub mod profile;
 pub mod recon;
 pub mod render;
+pub mod render_job;
 pub mod scene;
 pub mod study;
 pub mod tui;

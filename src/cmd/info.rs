@@ -1,0 +1,80 @@
+//! `bravais info`: describes a volume file (lattice, dims, voxel type, geometry, value range).
+
+use std::path::PathBuf;
+
+use clap::Args;
+use serde_json::json;
+
+use super::CmdResult;
+use super::args::ReadArgs;
+use crate::volume::io;
+
+/// `bravais info`: the file and how to read it.
+#[derive(Args)]
+pub struct InfoArgs {
+    /// Volume file.
+    pub file: PathBuf,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub read: ReadArgs,
+}
+
+/// Loads the file and prints its description.
+pub fn run(a: InfoArgs) -> CmdResult<()> {
+    let vol = io::load(&a.file, &a.read.load_options()?)?;
+    let (lo, hi) = vol.data_range();
+    if a.json {
+        let v = json!({
+            "file": a.file,
+            "lattice": vol.lattice(),
+            "dims": vol.dims(),
+            "cosets": vol.lattice().cosets(),
+            "voxel_type": vol.voxel_type(),
+            "spacing": vol.spacing(),
+            "origin": vol.origin(),
+            "axes": vol.frame(),
+            "min": lo,
+            "max": hi,
+            "bytes": vol.source_bytes(),
+            "stored_bytes": vol.storage_bytes(),
+            "samples": vol.sample_count(),
+        });
+        println!("{v}");
+        return Ok(());
+    }
+    let d = vol.dims();
+    let s = vol.spacing();
+    let o = vol.origin();
+    let cosets = vol.lattice().cosets();
+    println!("{}", a.file.display());
+    println!(
+        "  lattice     {} ({} coset{})",
+        vol.lattice(),
+        cosets,
+        if cosets > 1 { "s" } else { "" }
+    );
+    println!(
+        "  dims        {} x {} x {}{}",
+        d[0],
+        d[1],
+        d[2],
+        if cosets > 1 { " per coset" } else { "" }
+    );
+    println!("  voxel type  {}", vol.voxel_type());
+    println!("  spacing     {} {} {}", s[0], s[1], s[2]);
+    println!("  origin      {} {} {}", o[0], o[1], o[2]);
+    let f = vol.frame();
+    if !crate::volume::frame::is_identity(&f) {
+        let v = |a: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", a[0], a[1], a[2]);
+        println!("  axes        x {}  y {}  z {}", v(f[0]), v(f[1]), v(f[2]));
+    }
+    println!("  value range {lo} .. {hi}");
+    println!(
+        "  bytes       {} ({} in memory)",
+        vol.source_bytes(),
+        vol.storage_bytes()
+    );
+    Ok(())
+}

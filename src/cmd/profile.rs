@@ -1,0 +1,74 @@
+//! `bravais profile`: where a scene's frame time goes ([`crate::profile`]), as a table or JSON.
+
+use clap::Args;
+
+use super::CmdResult;
+use super::args::RenderArgs;
+
+/// `bravais profile`: the render options and the timed runs.
+#[derive(Args)]
+pub struct ProfileArgs {
+    #[command(flatten)]
+    pub render: RenderArgs,
+    /// Timed frames per thread count (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub runs: usize,
+}
+
+/// Profiles the scene and prints the measurements.
+pub fn run(a: ProfileArgs) -> CmdResult<()> {
+    if !(1..=100).contains(&a.runs) {
+        return Err(format!("--runs {} is out of range (1 to 100)", a.runs).into());
+    }
+    let scene = a.render.scene()?;
+    let mut plan = scene.plan()?;
+    super::warn(&plan);
+    let p = crate::profile::profile(&mut plan, a.runs);
+    if a.render.json {
+        println!("{}", serde_json::to_string(&p)?);
+        return Ok(());
+    }
+    println!(
+        "{}x{} {} {} ({} gradients) on {}; effects: {}",
+        p.width,
+        p.height,
+        p.mode,
+        p.filter,
+        p.gradient,
+        p.lattice,
+        p.effects.join(", ")
+    );
+    println!(
+        "  frame        {:.2} ms on 1 thread, {:.2} ms on 2 threads ({:.2}x)",
+        p.ms_1_thread, p.ms_2_threads, p.speedup_2_threads
+    );
+    println!(
+        "  rays         {} ({:.1} samples per ray)",
+        p.rays, p.samples_per_ray
+    );
+    println!(
+        "  samples      {} reconstructed, {} skipped by empty-space skipping ({:.1} %)",
+        p.samples,
+        p.skipped_samples,
+        100.0 * p.skipped_fraction
+    );
+    println!(
+        "  termination  {} rays stopped early, saving {} samples ({:.1} %)",
+        p.early_terminated_rays,
+        p.ert_saved_samples,
+        100.0 * p.ert_saved_fraction
+    );
+    println!("  gradients    {}", p.gradient_evals);
+    println!(
+        "  cost         {:.2} ns/sample, {:.2} ns/gradient, {:.2} ns/shade (8-lane packets along rays)",
+        p.ns_per_sample, p.ns_per_gradient, p.ns_per_shade
+    );
+    println!(
+        "  1-thread time: sampling {:.0} %, gradients {:.0} %, shading {:.0} %, marching/transfer/compositing {:.0} %",
+        100.0 * p.share_sampling,
+        100.0 * p.share_gradients,
+        100.0 * p.share_shading,
+        100.0 * p.share_other
+    );
+    Ok(())
+}

@@ -1,0 +1,126 @@
+//! `bravais render`: renders a scene on the CPU, the GPU or both ([`crate::render_job`]) and
+//! prints what it rendered, as text or one JSON object.
+
+use std::process::ExitCode;
+
+use clap::Args;
+use serde_json::json;
+
+use super::CmdResult;
+use super::args::RenderArgs;
+use crate::render_job::{Backend, RenderJob, Rendered};
+
+/// `bravais render`: the render options, the backend and its tolerance.
+#[derive(Args)]
+pub struct RenderCmd {
+    #[command(flatten)]
+    pub render: RenderArgs,
+    /// Backend: cpu (the reference), gpu (the WGSL twin through wgpu), or both (writes OUT and
+    /// OUT-gpu.png and a diff heatmap OUT-diff.png, prints the comparison, exits 1 beyond
+    /// --max-abs).
+    #[arg(long, default_value = "cpu")]
+    pub backend: String,
+    /// With --backend both: the largest per-channel difference (0..255) that still passes.
+    #[arg(long, value_name = "T", default_value_t = crate::compare::DEFAULT_TOLERANCE)]
+    pub max_abs: u8,
+}
+
+/// Renders and prints; exit 1 when both backends ran and differ beyond `--max-abs`.
+pub fn run(a: RenderCmd) -> CmdResult<ExitCode> {
+    let backend: Backend = a.backend.parse()?;
+    let scene = a.render.scene()?;
+    let job = RenderJob::new(&scene, a.render.threads)?;
+    super::warn(&job.plan);
+    let r = job.run(backend, &a.render.output, a.max_abs)?;
+    if a.render.json {
+        println!("{}", report_json(&job, &r)?);
+    } else {
+        print_text(&job, &r);
+    }
+    Ok(if r.within_tolerance() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// `--json`: the settings, then the counters of each backend that ran and the comparison.
+fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
+    let plan = &job.plan;
+    let s = &plan.settings;
+    let mut v = json!({
+        "backend": r.backend.name(),
+        "width": s.width,
+        "height": s.height,
+        "lattice": plan.volume.lattice(),
+        "filter": plan.filter.name(),
+        "gradient": plan.gradient.name(),
+        "mode": s.mode.name(),
+        "layout": plan.volume.layout(),
+        "bricks": plan.volume.brick(),
+        "volume_samples": plan.volume.sample_count(),
+        "step": s.step,
+        "effects": plan.effects,
+        "output": r.main_output(),
+    });
+    if let Some(f) = &r.cpu {
+        let stats = f.stats;
+        v["ms"] = json!(f.ms);
+        v["threads"] = json!(r.threads);
+        v["rays"] = json!(stats.rays);
+        v["samples"] = json!(stats.samples);
+        v["gradient_evals"] = json!(stats.gradient_evals);
+        v["early_terminated_rays"] = json!(stats.early_terminated);
+        v["skipped_samples"] = json!(stats.skipped_samples);
+        v["iso_hits"] = json!(stats.iso_hits);
+    }
+    if let Some(g) = &r.gpu {
+        v["adapter"] = json!(g.adapter);
+        v["gpu_ms"] = json!(g.frame.ms);
+        v["gpu_output"] = json!(r.gpu_output);
+    }
+    if let Some((diff, report)) = &r.comparison {
+        v["diff"] = json!(diff);
+        v["comparison"] = serde_json::to_value(&report.metrics)?;
+    }
+    Ok(v)
+}
+
+/// One line per backend that ran, then the comparison.
+fn print_text(job: &RenderJob, r: &Rendered) {
+    let plan = &job.plan;
+    let s = &plan.settings;
+    let what = format!(
+        "{}x{} {} {} on {}",
+        s.width,
+        s.height,
+        s.mode.name(),
+        plan.filter,
+        plan.volume.lattice()
+    );
+    if let Some(f) = &r.cpu {
+        println!(
+            "{}: {what} in {:.1} ms on the CPU ({} rays, {} samples, {} gradients)",
+            r.output.display(),
+            f.ms,
+            f.stats.rays,
+            f.stats.samples,
+            f.stats.gradient_evals
+        );
+    }
+    if let Some(g) = &r.gpu {
+        println!(
+            "{}: {what} in {:.1} ms on {}",
+            r.gpu_output.display(),
+            g.frame.ms,
+            g.adapter
+        );
+    }
+    if let Some((diff, report)) = &r.comparison {
+        println!(
+            "cpu vs gpu: {} (heatmap {})",
+            report.metrics.summary(),
+            diff.display()
+        );
+    }
+}

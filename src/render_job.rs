@@ -1,0 +1,231 @@
+//! One `bravais render`: a scene planned on a worker pool, rendered on the CPU, the GPU or both,
+//! written as PNG, and (with both) the two images compared.
+//!
+//! With both backends the CPU image goes to `OUT`, the GPU image to `OUT-gpu.png` and the
+//! heatmap of their per-pixel difference to `OUT-diff.png`; with one backend its image goes to
+//! `OUT`. The GPU is opened before anything is written, so that a missing adapter leaves no
+//! output.
+
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use crate::compare::{self, CompareError};
+use crate::gpu::{Gpu, GpuError, GpuFrame};
+use crate::pipeline::{self, Frame};
+use crate::render::Framebuffer;
+use crate::scene::{Plan, Scene, SceneError};
+
+/// Which renderer runs: the CPU reference, the WGSL twin through wgpu, or both (compared).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    Cpu,
+    Gpu,
+    Both,
+}
+
+impl Backend {
+    /// The name `--backend` takes and `--json` reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+            Backend::Both => "both",
+        }
+    }
+
+    /// Whether the CPU renders.
+    pub fn cpu(self) -> bool {
+        self != Backend::Gpu
+    }
+
+    /// Whether the GPU renders.
+    pub fn gpu(self) -> bool {
+        self != Backend::Cpu
+    }
+}
+
+impl FromStr for Backend {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Backend, String> {
+        match s {
+            "cpu" => Ok(Backend::Cpu),
+            "gpu" => Ok(Backend::Gpu),
+            "both" => Ok(Backend::Both),
+            b => Err(format!("unknown backend '{b}'; use cpu, gpu or both")),
+        }
+    }
+}
+
+/// Why a render job failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderJobError {
+    #[error("cannot start {threads} worker threads: {message}")]
+    Threads { threads: usize, message: String },
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error("{}: cannot write PNG: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Compare(#[from] CompareError),
+}
+
+/// A planned scene and the worker pool it renders on.
+pub struct RenderJob {
+    /// The compiled scene; its `warnings` are for the caller to show.
+    pub plan: Plan,
+    pool: rayon::ThreadPool,
+}
+
+/// A frame the GPU rendered, with the adapter that rendered it.
+pub struct GpuRendered {
+    /// The adapter's name and driver.
+    pub adapter: String,
+    pub frame: GpuFrame,
+}
+
+/// What a render job rendered and wrote.
+pub struct Rendered {
+    pub backend: Backend,
+    /// Worker threads of the CPU render.
+    pub threads: usize,
+    /// The CPU frame, written to `output`.
+    pub cpu: Option<Frame>,
+    /// The GPU frame, written to `gpu_output`.
+    pub gpu: Option<GpuRendered>,
+    /// `-o`: the CPU image (with the GPU alone, the GPU image).
+    pub output: PathBuf,
+    /// Where the GPU image went: `OUT-gpu.png` with both backends, else `output`.
+    pub gpu_output: PathBuf,
+    /// With both backends: the heatmap's path (`OUT-diff.png`) and the comparison.
+    pub comparison: Option<(PathBuf, compare::Report)>,
+}
+
+impl Rendered {
+    /// The image the render is reported by: the CPU's when it ran, else the GPU's.
+    pub fn main_output(&self) -> &Path {
+        if self.backend.cpu() {
+            &self.output
+        } else {
+            &self.gpu_output
+        }
+    }
+
+    /// False only when both backends ran and their images differ beyond the tolerance.
+    pub fn within_tolerance(&self) -> bool {
+        self.comparison
+            .as_ref()
+            .is_none_or(|(_, r)| r.metrics.within_tolerance)
+    }
+}
+
+impl RenderJob {
+    /// Plans `scene` on a pool of `threads` workers (`None`: all cores).
+    pub fn new(scene: &Scene, threads: Option<usize>) -> Result<RenderJob, RenderJobError> {
+        let threads = threads.unwrap_or(0);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| RenderJobError::Threads {
+                threads,
+                message: e.to_string(),
+            })?;
+        let plan = pool.install(|| scene.plan())?;
+        Ok(RenderJob { plan, pool })
+    }
+
+    /// Renders on `backend`, writes the images next to `output`, and with both backends
+    /// compares them with tolerance `max_abs` (writing the heatmap).
+    pub fn run(
+        &self,
+        backend: Backend,
+        output: &Path,
+        max_abs: u8,
+    ) -> Result<Rendered, RenderJobError> {
+        let gpu = backend.gpu().then(Gpu::new).transpose()?;
+        let cpu = backend
+            .cpu()
+            .then(|| self.pool.install(|| pipeline::render_plan(&self.plan)));
+        let gpu_output = if backend.cpu() {
+            with_suffix(output, "gpu")
+        } else {
+            output.to_path_buf()
+        };
+        let gpu = match gpu {
+            Some(g) => Some(GpuRendered {
+                frame: g.render(&self.plan)?,
+                adapter: g.adapter,
+            }),
+            None => None,
+        };
+        if let Some(f) = &cpu {
+            write(&f.image, output)?;
+        }
+        if let Some(g) = &gpu {
+            write(&g.frame.image, &gpu_output)?;
+        }
+        let comparison = if backend == Backend::Both {
+            let diff = with_suffix(output, "diff");
+            let report = compare::compare_files(output, &gpu_output, max_abs, Some(&diff))?;
+            Some((diff, report))
+        } else {
+            None
+        };
+        Ok(Rendered {
+            backend,
+            threads: self.pool.current_num_threads(),
+            cpu,
+            gpu,
+            output: output.to_path_buf(),
+            gpu_output,
+            comparison,
+        })
+    }
+}
+
+fn write(image: &Framebuffer, path: &Path) -> Result<(), RenderJobError> {
+    image
+        .write_png(path)
+        .map_err(|source| RenderJobError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// `path` with `-suffix` before its extension (`out.png` → `out-gpu.png`).
+pub fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
+    let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+    let ext = path
+        .extension()
+        .map_or(String::new(), |e| format!(".{}", e.to_string_lossy()));
+    path.with_file_name(format!("{stem}-{suffix}{ext}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suffixes_go_before_the_extension() {
+        assert_eq!(
+            with_suffix(Path::new("a/out.png"), "gpu"),
+            Path::new("a/out-gpu.png")
+        );
+        assert_eq!(with_suffix(Path::new("out"), "diff"), Path::new("out-diff"));
+    }
+
+    #[test]
+    fn backends_parse_by_name() {
+        for b in [Backend::Cpu, Backend::Gpu, Backend::Both] {
+            assert_eq!(b.name().parse::<Backend>(), Ok(b));
+        }
+        assert_eq!(
+            "vulkan".parse::<Backend>().unwrap_err(),
+            "unknown backend 'vulkan'; use cpu, gpu or both"
+        );
+    }
+}
