@@ -304,11 +304,10 @@ fn scene(data: &[u8]) {
     };
     match scene.plan_volume(volume, signal) {
         Ok(mut plan) => {
-            let s = &mut plan.settings;
-            s.width = s.width.min(8);
-            s.height = s.height.min(8);
-            s.step = s.step.max(0.1);
-            plan.refresh_skip();
+            let s = plan.settings();
+            let (w, h, step) = (s.width.min(8), s.height.min(8), s.step.max(0.1));
+            plan.set_size(w, h);
+            plan.set_step(step);
             check_frame(&pipeline::render_plan(&plan).image);
         }
         Err(e) => {

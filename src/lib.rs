@@ -28,7 +28,6 @@ pub mod gpu;
 pub mod harness;
 pub mod lattice;
 pub mod named;
-pub mod overrides;
 pub mod pipeline;
 pub mod prepare;
 pub mod profile;

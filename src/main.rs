@@ -3,7 +3,7 @@
 
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::Parser as _;
 
 use bravais::cmd::{self, Cli};
 
@@ -26,7 +26,14 @@ fn main() -> ExitCode {
         eprintln!("bravais: error: {e}");
         return ExitCode::from(2);
     }
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            eprintln!("bravais: error: {}", cmd::one_line(&e));
+            return ExitCode::from(2);
+        }
+        Err(e) => e.exit(),
+    };
     // Ctrl-C removes half-written outputs (the viewer restores the terminal itself).
     if cli.command.cleans_up_on_interrupt()
         && let Err(e) = bravais::atomic::clean_up_on_interrupt()

@@ -38,18 +38,18 @@ impl SamplerVisitor for Render<'_> {
 /// Renders `plan` on the current rayon pool.
 pub fn render_plan(plan: &Plan) -> Frame {
     let inputs = Inputs {
-        volume: &plan.volume,
-        signal: plan.signal,
-        gradients: plan.gradients.as_ref(),
+        volume: &plan.volume(),
+        signal: plan.signal(),
+        gradients: plan.gradients(),
     };
     dispatch(
         &inputs,
-        plan.filter,
-        plan.gradient,
+        plan.filter(),
+        plan.gradient(),
         Render {
-            domain: &plan.domain,
-            settings: &plan.settings,
-            skip: plan.skip.as_ref(),
+            domain: &plan.domain(),
+            settings: &plan.settings(),
+            skip: plan.skip(),
         },
     )
     .expect("the plan checked the filter against the lattice")

@@ -22,6 +22,7 @@ use glam::Vec3;
 use serde::Serialize;
 
 use crate::pipeline::{self, Frame};
+use crate::render::effects::Effects;
 use crate::recon::Sampler;
 use crate::recon::build::{Inputs, SamplerVisitor, dispatch};
 use crate::recon::simd::{F8, P8};
@@ -37,7 +38,7 @@ pub struct Profile {
     pub mode: String,
     pub width: u32,
     pub height: u32,
-    pub effects: Vec<&'static str>,
+    pub effects: Effects,
     pub ms_1_thread: f64,
     pub ms_2_threads: f64,
     pub speedup_2_threads: f64,
@@ -149,33 +150,34 @@ pub fn camera_packets(domain: &Domain, settings: &RenderSettings, n: usize) -> V
 pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
     let (ms1, stats) = frames(plan, 1, runs);
     let (ms2, _) = frames(plan, 2, runs);
-    let termination = plan.settings.termination;
-    plan.settings.termination = 1.0;
+    let termination = plan.settings().termination;
+    plan.set_termination(1.0);
     let (_, no_ert) = frames(plan, 1, 1);
-    plan.settings.termination = termination;
+    plan.set_termination(termination);
     // The same samples without gradients and shading (early termination and skipping depend
     // on opacity alone, so the sample set is unchanged).
-    let shading = plan.settings.shading.take();
+    let shading = plan.settings().shading;
+    plan.set_shading(None);
     let (ms_unshaded, _) = frames(plan, 1, runs);
-    plan.settings.shading = shading;
+    plan.set_shading(shading);
 
     let inputs = Inputs {
-        volume: &plan.volume,
-        signal: plan.signal,
-        gradients: plan.gradients.as_ref(),
+        volume: &plan.volume(),
+        signal: plan.signal(),
+        gradients: plan.gradients(),
     };
     let (ns_value, ns_grad) = dispatch(
         &inputs,
-        plan.filter,
-        plan.gradient,
+        plan.filter(),
+        plan.gradient(),
         Probe {
-            packets: &camera_packets(&plan.domain, &plan.settings, 100_000),
+            packets: &camera_packets(&plan.domain(), &plan.settings(), 100_000),
             passes: 3,
         },
     )
     .expect("the plan checked the filter");
     let ns_shade = {
-        let phong = plan.settings.shading.unwrap_or_default();
+        let phong = plan.settings().shading.unwrap_or_default();
         let g = P8::splat(Vec3::new(0.3, -0.5, 0.8));
         let base = [F8::splat(0.8), F8::splat(0.6), F8::splat(0.4)];
         let n = 200_000;
@@ -210,13 +212,13 @@ pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
     let share = |x: f64| (x / ns_frame).clamp(0.0, 1.0);
     let (s_samp, s_grad, s_shade) = (share(sampling), share(gradients), share(shading));
     Profile {
-        lattice: plan.volume.lattice().to_string(),
-        filter: plan.filter.name().into(),
-        gradient: plan.gradient.name().into(),
-        mode: plan.settings.mode.name().into(),
-        width: plan.settings.width,
-        height: plan.settings.height,
-        effects: plan.effects.clone(),
+        lattice: plan.volume().lattice().to_string(),
+        filter: plan.filter().name().into(),
+        gradient: plan.gradient().name().into(),
+        mode: plan.settings().mode.name().into(),
+        width: plan.settings().width,
+        height: plan.settings().height,
+        effects: plan.effects(),
         ms_1_thread: ms1,
         ms_2_threads: ms2,
         speedup_2_threads: ms1 / ms2,

@@ -121,9 +121,9 @@ fn render(test: &str, plan: &Plan, cmp: GpuCmp) -> Framebuffer {
 
 /// The CPU image of `plan` with the scalar reference integrators.
 fn reference(plan: &mut Plan) -> Framebuffer {
-    plan.settings.reference = true;
+    plan.set_reference(true);
     let fb = render_plan(plan).image;
-    plan.settings.reference = false;
+    plan.set_reference(false);
     check_frame(&fb);
     fb
 }

@@ -82,8 +82,21 @@ pub fn dispatch(cli: Cli) -> ExitCode {
 }
 
 /// Prints the plan's warnings on stderr.
+/// A command-line error in one line, like every other bravais error: clap's message with its
+/// `[possible values: …]` and tip, without the usage block and the pointer to `--help`.
+pub fn one_line(e: &clap::Error) -> String {
+    e.render()
+        .to_string()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:"))
+        .map(|l| l.strip_prefix("error: ").unwrap_or(l))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 pub fn warn(plan: &crate::scene::Plan) {
-    for w in &plan.warnings {
+    for w in plan.warnings() {
         eprintln!("bravais: warning: {w}");
     }
 }

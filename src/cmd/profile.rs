@@ -36,7 +36,7 @@ pub fn run(a: ProfileArgs) -> CmdResult<()> {
         p.filter,
         p.gradient,
         p.lattice,
-        p.effects.join(", ")
+        p.effects.names().join(", ")
     );
     println!(
         "  frame        {:.2} ms on 1 thread, {:.2} ms on 2 threads ({:.2}x)",

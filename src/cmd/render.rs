@@ -47,20 +47,20 @@ pub fn run(a: RenderCmd) -> CmdResult<ExitCode> {
 /// `--json`: the settings, then the counters of each backend that ran and the comparison.
 fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
     let plan = &job.plan;
-    let s = &plan.settings;
+    let s = &plan.settings();
     let mut v = json!({
         "backend": r.backend.name(),
         "width": s.width,
         "height": s.height,
-        "lattice": plan.volume.lattice(),
-        "filter": plan.filter.name(),
-        "gradient": plan.gradient.name(),
+        "lattice": plan.volume().lattice(),
+        "filter": plan.filter().name(),
+        "gradient": plan.gradient().name(),
         "mode": s.mode.name(),
-        "layout": plan.volume.layout(),
-        "bricks": plan.volume.brick(),
-        "volume_samples": plan.volume.sample_count(),
+        "layout": plan.volume().layout(),
+        "bricks": plan.volume().brick(),
+        "volume_samples": plan.volume().sample_count(),
         "step": s.step,
-        "effects": plan.effects,
+        "effects": plan.effects(),
         "output": r.main_output(),
     });
     if let Some(f) = &r.cpu {
@@ -89,14 +89,14 @@ fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
 /// One line per backend that ran, then the comparison.
 fn print_text(job: &RenderJob, r: &Rendered) {
     let plan = &job.plan;
-    let s = &plan.settings;
+    let s = &plan.settings();
     let what = format!(
         "{}x{} {} {} on {}",
         s.width,
         s.height,
         s.mode.name(),
-        plan.filter,
-        plan.volume.lattice()
+        plan.filter(),
+        plan.volume().lattice()
     );
     if let Some(f) = &r.cpu {
         println!(

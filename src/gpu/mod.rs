@@ -185,17 +185,16 @@ impl Gpu {
     /// Renders `plan` with a deliberate `fault` (tests only: the cross-check must catch it).
     pub fn render_with_fault(&self, plan: &Plan, fault: Fault) -> Result<GpuFrame, GpuError> {
         let t0 = Instant::now();
-        let s = &plan.settings;
-        let d = &plan.domain;
-        let vol = &plan.volume;
-        let filter = codes::filter_code(plan.filter, vol.lattice())?;
+        let s = &plan.settings();
+        let d = &plan.domain();
+        let vol = &plan.volume();
+        let filter = codes::filter_code(plan.filter(), vol.lattice())?;
         // The fields: the value, and the precomputed gradient components when they are used.
         let mut fields = vec![Vec::with_capacity(vol.sample_count())];
         samples(vol, &mut fields[0]);
-        if plan.gradient == GradientMethod::Precomputed {
+        if plan.gradient() == GradientMethod::Precomputed {
             let g = plan
-                .gradients
-                .as_ref()
+                .gradients()
                 .ok_or_else(|| GpuError::Other("precomputed gradients are missing".into()))?;
             for c in g {
                 let mut f = Vec::with_capacity(c.sample_count());
@@ -214,8 +213,8 @@ impl Gpu {
         let phong = s.shading.unwrap_or_default();
         let opacity = OpacityCorrection::new(s.world_step(d), s.opacity_unit(d));
         let grid = crate::recon::grid::Grid::of(vol);
-        let signal = codes::signal_code(plan.signal);
-        let (f_m, alpha) = match plan.signal {
+        let signal = codes::signal_code(plan.signal());
+        let (f_m, alpha) = match plan.signal() {
             Some(Signal::MarschnerLobb { f_m, alpha }) => (f_m as f32, alpha as f32),
             _ => (0.0, 0.0),
         };
@@ -247,7 +246,7 @@ impl Gpu {
                 vol.lattice().cosets() as u32,
             ],
             flags: [
-                plan.gradient as u32,
+                plan.gradient() as u32,
                 u32::from(s.shading.is_some()),
                 u32::from(s.jitter),
                 s.frame,

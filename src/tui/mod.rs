@@ -39,10 +39,8 @@ use ratatui::crossterm::execute;
 use ratatui::layout::Rect;
 
 use crate::pipeline::render_plan;
-use crate::recon::GradientMethod;
 use crate::render::{Camera, Mode, Phong, TransferFunction};
 use crate::scene::Plan;
-use crate::prepare::gradients;
 use app::{Action, App, Shown};
 use graphics::{Graphics, Ladder};
 
@@ -123,8 +121,8 @@ struct Done {
 
 /// Renders requests on `plan`, always the newest one waiting.
 fn worker(mut plan: Plan, rx: mpsc::Receiver<Request>, tx: mpsc::Sender<Done>) {
-    let phong = plan.settings.shading.unwrap_or_default();
-    let scene_size = (plan.settings.width, plan.settings.height);
+    let phong = plan.settings().shading.unwrap_or_default();
+    let scene_size = (plan.settings().width, plan.settings().height);
     let mut kitty_frames = 0usize;
     while let Ok(mut req) = rx.recv() {
         // Supersede: skip to the newest request, but never drop a save.
@@ -162,27 +160,24 @@ fn render(
     scene_size: (u32, u32),
     kitty_frames: &mut usize,
 ) -> Done {
-    let s = &mut plan.settings;
-    s.camera = req.camera;
-    s.mode = req.mode;
-    s.iso = req.iso;
-    s.transfer = req.transfer.clone();
-    s.step = req.step;
-    s.jitter = req.jitter;
-    s.shading = req.shading.then_some(phong);
-    let factor = if req.save.is_some() { 1 } else { req.factor };
-    (s.width, s.height) = if req.save.is_some() {
+    plan.set_camera(req.camera);
+    let (width, height) = if req.save.is_some() {
         scene_size
     } else {
-        Ladder { factor }.size(req.full)
+        Ladder { factor: req.factor }.size(req.full)
     };
-    if req.shading && plan.gradient == GradientMethod::Precomputed && plan.gradients.is_none() {
-        plan.gradients = Some(gradients::precompute(&plan.volume));
+    plan.set_size(width, height);
+    plan.set_mode(req.mode);
+    plan.set_iso(req.iso);
+    plan.set_transfer(req.transfer.clone());
+    plan.set_step(req.step);
+    plan.set_jitter(req.jitter);
+    plan.set_shading(req.shading.then_some(phong));
+    // The gradient method and the skip grid are re-derived with the filter.
+    if let Err(e) = plan.set_filter(req.filter, plan.asked_gradient()) {
+        unreachable!("the viewer offers only the lattice's filters: {e}");
     }
-    // The skip grid depends on the filter's support, the mode, the isovalue and the transfer
-    // function.
-    plan.filter = req.filter;
-    plan.refresh_skip();
+    let factor = if req.save.is_some() { 1 } else { req.factor };
     let frame = render_plan(plan);
     let done = |shown, encode_ms, saved| Done {
         shown,
@@ -271,15 +266,15 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
     // Ask the terminal before anything reads events from standard input.
     let term = graphics::detect(opts.graphics);
     let mut app = App::new(
-        plan.volume.lattice(),
-        plan.settings.camera,
-        plan.filter,
-        plan.settings.mode,
+        plan.volume().lattice(),
+        plan.settings().camera,
+        plan.filter(),
+        plan.settings().mode,
     )
-    .with_scene_transfer(plan.settings.transfer.clone());
-    app.iso = plan.settings.iso;
-    app.step = plan.settings.step;
-    app.shading = plan.settings.shading.is_some();
+    .with_scene_transfer(plan.settings().transfer.clone());
+    app.iso = plan.settings().iso;
+    app.step = plan.settings().step;
+    app.shading = plan.settings().shading.is_some();
     app.palette = halfblock::Palette::from_env();
     app.graphics = term.graphics;
     app.cell_px = term.cell_px;

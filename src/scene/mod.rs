@@ -15,21 +15,25 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+pub mod overrides;
+mod plan;
+
+pub use plan::Plan;
+
 use crate::lattice::Lattice;
+use crate::named::Named;
 use crate::recon::build::{self, ReconError};
-use crate::recon::{Bound, FilterKind, GradientMethod};
-use crate::render::skip::{self, SkipGrid};
+use crate::recon::{FilterKind, GradientMethod};
+use crate::render::shade::Shading;
 use crate::render::{
     self, Camera, ControlPoint, Domain, Mode, Phong, Projection, RenderSettings, TransferFunction,
 };
 use crate::volume::io::{self, IoError, LoadOptions};
-use crate::prepare::macrocell::MacrocellGrid;
 use crate::volume::synth::{self, Signal};
-use crate::prepare::gradients;
 use crate::volume::{Layout, Normalize, Volume, VolumeError};
 
 /// The embedded default scene: Marschner–Lobb on BCC, DC-spline, shaded isosurface.
-pub const DEFAULT_SCENE: &str = include_str!("../assets/scenes/ml-bcc-iso.toml");
+pub const DEFAULT_SCENE: &str = include_str!("../../assets/scenes/ml-bcc-iso.toml");
 
 /// Errors reading or planning a scene.
 #[derive(Debug, thiserror::Error)]
@@ -58,13 +62,13 @@ pub struct VolumeSpec {
     /// A volume file (relative paths are relative to the scene file).
     pub path: Option<PathBuf>,
     /// A synthetic signal: `ml`, `sphere` or `ramp`.
-    pub signal: Option<String>,
+    pub signal: Option<Signal>,
     /// Lattice for a synthetic signal (default `bcc`).
-    pub lattice: Option<String>,
+    pub lattice: Option<Lattice>,
     /// Approximate sample count for a synthetic signal (default 2 000 000).
     pub samples: Option<usize>,
-    /// Storage scheme: `separate` (default) or `interleaved`.
-    pub layout: Option<String>,
+    /// Storage scheme: `separate` or `interleaved` (default: [`Layout::default_for`]).
+    pub layout: Option<Layout>,
     /// Brick edge in samples (a power of two up to 64; 1 = linear storage, the default).
     pub bricks: Option<usize>,
     /// Normalisation of file values: `data` (default: data min..max → 0..1) or `type`.
@@ -78,9 +82,11 @@ pub struct VolumeSpec {
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RenderSpec {
-    pub filter: Option<String>,
-    pub gradient: Option<String>,
-    pub mode: Option<String>,
+    /// Default: [`FilterKind::default_for`] the lattice.
+    pub filter: Option<FilterKind>,
+    pub gradient: Option<GradientMethod>,
+    /// Default: `iso`.
+    pub mode: Option<Mode>,
     pub iso: Option<f64>,
     /// Step length as a fraction of the CC-equivalent spacing.
     pub step: Option<f32>,
@@ -92,7 +98,7 @@ pub struct RenderSpec {
     pub opacity_unit: Option<f32>,
     pub iso_color: Option<[f32; 3]>,
     /// Units of `iso` and of transfer-function values: `normalized` (default) or `raw`.
-    pub values: Option<String>,
+    pub values: Option<Values>,
     /// DVR early ray termination opacity (default 0.99; 1.0 turns it off).
     pub termination: Option<f32>,
     /// Empty-space skipping over macrocells (default true).
@@ -100,6 +106,35 @@ pub struct RenderSpec {
     /// Render with the scalar reference integrators (default false).
     pub reference: Option<bool>,
 }
+
+/// Units of `render.iso` and of transfer-function values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Values {
+    /// `[0, 1]` over the volume's normalisation range (the default).
+    Normalized,
+    /// The file's own values.
+    Raw,
+}
+
+impl Named for Values {
+    const WHAT: &'static str = "value units";
+    fn all() -> &'static [Self] {
+        &[Values::Normalized, Values::Raw]
+    }
+    fn name(self) -> &'static str {
+        match self {
+            Values::Normalized => "normalized",
+            Values::Raw => "raw",
+        }
+    }
+    fn aliases(self) -> &'static [&'static str] {
+        match self {
+            Values::Normalized => &["normalised"],
+            Values::Raw => &[],
+        }
+    }
+}
+crate::named!(Values);
 
 /// `[camera]`.
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -111,7 +146,7 @@ pub struct CameraSpec {
     pub distance: Option<f32>,
     pub fov: Option<f32>,
     /// `perspective` (default) or `orthographic`.
-    pub projection: Option<String>,
+    pub projection: Option<Projection>,
     /// Image rotation about the view direction, degrees (180: `−z` up).
     pub roll: Option<f32>,
 }
@@ -127,8 +162,8 @@ pub struct TransferSpec {
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LightingSpec {
-    /// `phong` or `none`.
-    pub shading: Option<String>,
+    /// `phong` or `none` (default: phong for isosurfaces, none otherwise).
+    pub shading: Option<Shading>,
     pub ambient: Option<f32>,
     pub diffuse: Option<f32>,
     pub specular: Option<f32>,
@@ -177,80 +212,6 @@ impl SceneOrigin {
     }
 }
 
-/// A scene compiled to the work it does.
-pub struct Plan {
-    pub volume: Volume,
-    pub signal: Option<Signal>,
-    pub filter: FilterKind,
-    pub gradient: GradientMethod,
-    pub gradients: Option<[Volume; 3]>,
-    pub domain: Domain,
-    pub settings: RenderSettings,
-    /// The effects that run, by name (`gradients`, `shading`, `jitter`, `early-termination`, …).
-    pub effects: Vec<&'static str>,
-    /// Macrocell value ranges, when a skip grid is worth having for this scene.
-    pub macrocells: Option<MacrocellGrid>,
-    /// The skip grid derived from the macrocells and the transfer function or isovalue.
-    pub skip: Option<SkipGrid>,
-    /// Where the render will differ from what the scene asked (a capped step, say); the command
-    /// line prints each as `bravais: warning: …`.
-    pub warnings: Vec<String>,
-}
-
-impl Plan {
-    /// Re-derives the skip grid after the transfer function or isovalue changed (no pass over
-    /// the volume: the macrocell ranges stay).
-    pub fn refresh_skip(&mut self) {
-        self.skip = self
-            .macrocells
-            .as_ref()
-            .and_then(|m| skip_grid(m, self.filter, &self.settings));
-    }
-}
-
-impl Plan {
-    /// Switches the plan to another filter and gradient method on the same volume, as
-    /// [`Scene::plan_volume`] would have planned it: the gradient method applies only when the
-    /// scene shades (lattice gradients are precomputed on first need), and the skip grid is
-    /// re-derived from the kept macrocell ranges (none for `analytic`, whose field the samples
-    /// do not bound; none either when the plan was made without macrocells).
-    pub fn set_filter(
-        &mut self,
-        filter: FilterKind,
-        gradient: GradientMethod,
-    ) -> Result<(), ReconError> {
-        build::check(filter, self.volume.lattice(), self.signal.is_some())?;
-        self.filter = filter;
-        let shades = self.effects.contains(&"shading");
-        self.gradient = if shades {
-            gradient
-        } else {
-            GradientMethod::Filter
-        };
-        if self.gradient == GradientMethod::Precomputed
-            && filter != FilterKind::Analytic
-            && self.gradients.is_none()
-        {
-            self.gradients = Some(gradients::precompute(&self.volume));
-        }
-        if filter == FilterKind::Analytic {
-            self.skip = None;
-        } else {
-            self.refresh_skip();
-        }
-        let mut effects = std::mem::take(&mut self.effects);
-        effects.retain(|e| !matches!(*e, "empty-space-skipping" | "precomputed-gradients"));
-        if self.gradient == GradientMethod::Precomputed && filter != FilterKind::Analytic {
-            effects.push("precomputed-gradients");
-        }
-        if self.skip.is_some() {
-            effects.push("empty-space-skipping");
-        }
-        self.effects = effects;
-        Ok(())
-    }
-}
-
 /// Storage bytes from which a volume is bricked when the scene names no brick size.
 pub const BRICK_FROM_BYTES: usize = 64 << 20;
 
@@ -263,35 +224,6 @@ pub fn default_bricks(vol: &Volume) -> usize {
         8
     } else {
         1
-    }
-}
-
-/// The skip grid for `settings`: iso classes for iso; empty cells for DVR when the transfer
-/// function has a transparent range over the data; none for the projection modes.
-fn skip_grid(m: &MacrocellGrid, filter: FilterKind, settings: &RenderSettings) -> Option<SkipGrid> {
-    if filter.def().bound == Bound::None {
-        return None;
-    }
-    let ranges = m.ranges_for(filter);
-    match settings.mode {
-        Mode::Iso => Some(SkipGrid::for_iso(
-            m.origin,
-            m.cell,
-            m.dims,
-            &ranges,
-            settings.iso,
-        )),
-        Mode::Dvr => {
-            let lo = ranges.iter().map(|r| r[0]).fold(f32::INFINITY, f32::min);
-            let hi = ranges
-                .iter()
-                .map(|r| r[1])
-                .fold(f32::NEG_INFINITY, f32::max);
-            skip::has_transparent_range(&settings.transfer, lo, hi).then(|| {
-                SkipGrid::for_transfer(m.origin, m.cell, m.dims, &ranges, &settings.transfer)
-            })
-        }
-        _ => None,
     }
 }
 
@@ -368,10 +300,7 @@ impl Scene {
         let label = self.origin.label();
         let l = label.as_str();
         let v = &self.volume;
-        let layout: Option<Layout> =
-            parse_with(l, "volume.layout", v.layout.as_deref(), None, |s| {
-                s.parse().map(Some)
-            })?;
+        let layout = v.layout;
         let normalize = parse_with(
             l,
             "volume.normalize",
@@ -421,15 +350,8 @@ impl Scene {
                 let vol = io::load(&path, &opts)?;
                 (vol, None)
             }
-            (None, Some(name)) => {
-                let signal = parse_with(l, "volume.signal", Some(name), Signal::ML, Signal::parse)?;
-                let lattice = parse_with(
-                    l,
-                    "volume.lattice",
-                    v.lattice.as_deref(),
-                    Lattice::Bcc,
-                    str::parse,
-                )?;
+            (None, &Some(signal)) => {
+                let lattice = v.lattice.unwrap_or(Lattice::Bcc);
                 let samples = v.samples.unwrap_or(2_000_000);
                 if !(64..=200_000_000).contains(&samples) {
                     return Err(invalid(format!(
@@ -467,33 +389,10 @@ impl Scene {
     /// exact signal, when it is synthetic): the scene's `[volume]` table is not read again.
     pub fn plan_volume(&self, volume: Volume, signal: Option<Signal>) -> Result<Plan, SceneError> {
         let label = self.origin.label();
-        let l = label.as_str();
         let r = &self.render;
-        let filter: Option<FilterKind> =
-            parse_with(l, "render.filter", r.filter.as_deref(), None, |s| {
-                s.parse().map(Some)
-            })?;
-        let gradient = parse_with(
-            l,
-            "render.gradient",
-            r.gradient.as_deref(),
-            GradientMethod::Filter,
-            str::parse,
-        )?;
-        let mode = parse_with(l, "render.mode", r.mode.as_deref(), Mode::Iso, str::parse)?;
-        let raw_values = parse_with(
-            l,
-            "render.values",
-            r.values.as_deref(),
-            false,
-            |s| match s {
-                "normalized" | "normalised" => Ok(false),
-                "raw" => Ok(true),
-                _ => Err(format!(
-                    "unknown value units '{s}' (expected normalized or raw)"
-                )),
-            },
-        )?;
+        let gradient = r.gradient.unwrap_or_default();
+        let mode = r.mode.unwrap_or(Mode::Iso);
+        let raw_values = r.values == Some(Values::Raw);
         let invalid = |message: String| SceneError::Invalid {
             path: label.clone(),
             message,
@@ -507,7 +406,9 @@ impl Scene {
         } else {
             volume
         };
-        let filter = filter.unwrap_or(FilterKind::default_for(volume.lattice()));
+        let filter = r
+            .filter
+            .unwrap_or(FilterKind::default_for(volume.lattice()));
         build::check(filter, volume.lattice(), signal.is_some())
             .map_err(|e| invalid(format!("render.filter: {e}")))?;
 
@@ -537,26 +438,14 @@ impl Scene {
         }
 
         let c = &self.camera;
-        let projection = parse_with(
-            l,
-            "camera.projection",
-            c.projection.as_deref(),
-            Projection::Perspective,
-            |s| match s {
-                "perspective" => Ok(Projection::Perspective),
-                "orthographic" | "ortho" => Ok(Projection::Orthographic),
-                _ => Err(format!(
-                    "unknown projection '{s}' (expected perspective or orthographic)"
-                )),
-            },
-        )?;
+        let d = Camera::default();
         let camera = Camera {
-            azimuth_deg: c.azimuth.unwrap_or(30.0),
-            elevation_deg: c.elevation.unwrap_or(20.0),
-            distance: c.distance.unwrap_or(3.0),
-            fov_deg: c.fov.unwrap_or(40.0),
-            projection,
-            roll_deg: c.roll.unwrap_or(0.0),
+            azimuth_deg: c.azimuth.unwrap_or(d.azimuth_deg),
+            elevation_deg: c.elevation.unwrap_or(d.elevation_deg),
+            distance: c.distance.unwrap_or(d.distance),
+            fov_deg: c.fov.unwrap_or(d.fov_deg),
+            projection: c.projection.unwrap_or(d.projection),
+            roll_deg: c.roll.unwrap_or(d.roll_deg),
         };
         if !(camera.distance.is_finite() && camera.distance > 0.0) {
             return Err(invalid(format!(
@@ -593,17 +482,10 @@ impl Scene {
             TransferFunction::new(points).map_err(|e| invalid(format!("transfer.points: {e}")))?;
 
         let lt = &self.lighting;
-        let shading_on = parse_with(
-            l,
-            "lighting.shading",
-            lt.shading.as_deref(),
-            mode == Mode::Iso,
-            |s| match s {
-                "phong" | "blinn-phong" => Ok(true),
-                "none" => Ok(false),
-                _ => Err(format!("unknown shading '{s}' (expected phong or none)")),
-            },
-        )?;
+        let shading_on = match lt.shading {
+            Some(s) => s == Shading::Phong,
+            None => mode.shaded_by_default(),
+        };
         let shading = shading_on.then(|| Phong {
             ambient: lt.ambient.unwrap_or(0.15),
             diffuse: lt.diffuse.unwrap_or(0.75),
@@ -611,7 +493,9 @@ impl Scene {
             shininess: lt.shininess.unwrap_or(32.0),
         });
         let jitter = r.jitter.unwrap_or(false);
-        let termination = r.termination.unwrap_or(0.99);
+        let termination = r
+            .termination
+            .unwrap_or(render::integrate::EARLY_TERMINATION_OPACITY);
         if !(termination > 0.0 && termination <= 1.0) {
             return Err(invalid(format!(
                 "render.termination: {termination} must be in (0, 1] (1 turns early ray termination off)"
@@ -625,32 +509,6 @@ impl Scene {
             volume.cc_equivalent_spacing() as f32,
         )
         .with_frame(volume.frame());
-        let needs_gradient = shading.is_some() && matches!(mode, Mode::Dvr | Mode::Iso);
-        let gradients = (needs_gradient
-            && gradient == GradientMethod::Precomputed
-            && filter != FilterKind::Analytic)
-            .then(|| gradients::precompute(&volume));
-        let mut effects = Vec::new();
-        if needs_gradient {
-            effects.push("gradients");
-            effects.push("shading");
-        }
-        if gradients.is_some() {
-            effects.push("precomputed-gradients");
-        }
-        if jitter {
-            effects.push("jitter");
-        }
-        match mode {
-            Mode::Dvr => {
-                effects.push("opacity-correction");
-                if termination < 1.0 {
-                    effects.push("early-termination");
-                }
-            }
-            Mode::Iso => effects.push("bisection"),
-            _ => {}
-        }
         let settings = RenderSettings {
             width,
             height,
@@ -668,66 +526,21 @@ impl Scene {
             termination,
             reference: r.reference.unwrap_or(false),
         };
-        // Empty-space skipping needs the samples to bound the field: not for `analytic`, and
-        // not for modes that read every sample.
-        let macrocells = (r.skip.unwrap_or(true)
-            && !settings.reference
-            && filter != FilterKind::Analytic
-            && matches!(mode, Mode::Dvr | Mode::Iso))
-        .then(|| MacrocellGrid::build(&volume));
-        let skip = macrocells
-            .as_ref()
-            .and_then(|m| skip_grid(m, filter, &settings));
-        if skip.is_some() {
-            effects.push("empty-space-skipping");
-        }
         // The renderer's own checks, so that a plan always renders (never a panic later).
         domain
             .validate()
             .and_then(|()| settings.validate())
             .map_err(|e| invalid(format!("cannot render: {e}")))?;
-        let warnings = step_warnings(&settings, &domain);
-        Ok(Plan {
+        Ok(Plan::new(
             volume,
             signal,
             filter,
-            gradient: if needs_gradient {
-                gradient
-            } else {
-                GradientMethod::Filter
-            },
-            gradients,
+            gradient,
             domain,
             settings,
-            effects,
-            macrocells,
-            skip,
-            warnings,
-        })
+            r.skip.unwrap_or(true),
+        ))
     }
-}
-
-/// What the renderer will do differently from what the scene asked about the step: a step so
-/// fine that it is capped at [`render::MAX_SAMPLES_PER_RAY`] samples per ray, or one longer than
-/// the whole box (each ray then takes at most one sample).
-fn step_warnings(settings: &RenderSettings, domain: &Domain) -> Vec<String> {
-    let mut w = Vec::new();
-    if let Some(taken) = settings.step_capped(domain) {
-        w.push(format!(
-            "render.step: {} of the spacing would take more than {} samples per ray; using {taken:.3e} instead",
-            settings.step,
-            render::MAX_SAMPLES_PER_RAY
-        ));
-    }
-    let diagonal = 2.0 * domain.radius();
-    if settings.world_step(domain) > diagonal {
-        w.push(format!(
-            "render.step: {} of the spacing is longer than the volume's diagonal ({} spacings); each ray takes at most one sample",
-            settings.step,
-            diagonal / domain.h_cc
-        ));
-    }
-    w
 }
 
 /// A default transfer function per mode: a grey ramp for MIP/MinIP/average, a warm

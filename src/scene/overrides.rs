@@ -11,12 +11,18 @@
 //! 5. The reader options come from the command line; `--non-finite` wins over the scene's
 //!    `volume.non_finite`.
 //!
-//! Values are kept as the strings the scene file holds; the scene's planning parses them.
+//! Values are the core types (a [`FilterKind`], a [`Mode`], …), parsed once by their tables.
 
 use std::path::PathBuf;
 
+use crate::lattice::Lattice;
+use crate::recon::{FilterKind, GradientMethod};
+use crate::render::shade::Shading;
+use crate::render::{Mode, Projection};
 use crate::scene::{Scene, SceneError};
+use crate::volume::Layout;
 use crate::volume::io::{self, Elem, NonFinite, RawSpec, ReadOptions};
+use crate::volume::synth::Signal;
 
 /// Why the overrides do not apply: contradictory options, or a scene file that does not read.
 #[derive(Debug, thiserror::Error)]
@@ -29,20 +35,44 @@ pub enum OverrideError {
 }
 
 /// How volume files are read, as given on the command line (`--max-memory`, the headerless raw
-/// layout, `--non-finite`); `None` is "not given".
-#[derive(Clone, Debug, Default)]
+/// layout, `--non-finite`); `None` is "not given". Also the clap arguments of every command that
+/// reads a volume.
+#[derive(clap::Args, Clone, Debug, Default)]
 pub struct ReadOverrides {
+    /// Most memory one volume's samples may take (e.g. 4G, 512M); checked against the file's
+    /// declared sizes before reading. Default: BRAVAIS_MAX_MEMORY, else half the physical memory.
+    #[arg(long, value_name = "BYTES", value_parser = io::parse_bytes)]
     pub max_memory: Option<u64>,
+    /// Headerless raw data: samples per axis, x fastest (e.g. 256,256,128).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple::<usize>)]
     pub dims: Option<[usize; 3]>,
+    /// Headerless raw data: voxel type (u8, i8, u16, i16, u32, i32, f32, f64).
+    #[arg(long = "type", value_name = "T", value_parser = parse_elem)]
     pub elem: Option<Elem>,
-    /// `little` or `big`.
+    /// Headerless raw data: byte order of multi-byte voxels (little or big).
+    #[arg(long, value_name = "little|big", value_parser = ["little", "big"])]
     pub endian: Option<String>,
+    /// Headerless raw data: bytes to skip at the start of the file.
+    #[arg(long, value_name = "BYTES")]
     pub offset: Option<u64>,
+    /// Headerless raw data: sample spacing per axis (default 1,1,1).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple::<f64>)]
     pub spacing: Option<[f64; 3]>,
+    /// NaN and infinite samples: error (the default: refuse the file, naming the first), or
+    /// replace them with zero, min or max (of the finite samples) or a number.
+    #[arg(long, value_name = "POLICY", value_parser = str::parse::<NonFinite>)]
     pub non_finite: Option<NonFinite>,
 }
 
 impl ReadOverrides {
+    /// Loading options with these reader options.
+    pub fn load_options(&self) -> Result<io::LoadOptions, String> {
+        Ok(io::LoadOptions {
+            read: self.options()?,
+            ..io::LoadOptions::default()
+        })
+    }
+
     /// The reader options these flags ask for; raw-layout flags without `--dims --type` are an
     /// error rather than silently ignored.
     pub fn options(&self) -> Result<ReadOptions, String> {
@@ -76,37 +106,115 @@ impl ReadOverrides {
 }
 
 /// The render options given on the command line; `None` (or `false`) is "keep the scene's".
-#[derive(Clone, Debug, Default)]
+/// Also the clap arguments of `render`, `view` and `profile`, so each option is defined once;
+/// its values are the core types, parsed by their tables ([`crate::named`]).
+#[derive(clap::Args, Clone, Debug, Default)]
 pub struct Overrides {
-    /// Scene file (TOML), or a volume file to show with the default scene's settings.
+    /// Scene file (TOML), or a volume file (any format `bravais info` reads) to show with the
+    /// default scene's settings; without it the embedded default scene renders.
     pub scene: Option<PathBuf>,
+    /// Volume file (NRRD, NIfTI, VTK, MetaImage, .dat, .npy/.npz, or raw with --dims/--type);
+    /// replaces the scene's volume.
+    #[arg(long)]
     pub volume: Option<PathBuf>,
-    pub signal: Option<String>,
-    pub lattice: Option<String>,
+    /// Synthetic signal; replaces the scene's volume.
+    #[arg(long)]
+    pub signal: Option<Signal>,
+    /// Lattice of a synthetic signal.
+    #[arg(long)]
+    pub lattice: Option<Lattice>,
+    /// Approximate sample count of a synthetic signal.
+    #[arg(long)]
     pub samples: Option<usize>,
-    pub layout: Option<String>,
+    /// Storage scheme of the cosets.
+    #[arg(long)]
+    pub layout: Option<Layout>,
+    /// Brick edge in samples (power of two up to 64; 1 = linear storage).
+    #[arg(long)]
     pub bricks: Option<usize>,
-    pub filter: Option<String>,
-    pub gradient: Option<String>,
-    pub mode: Option<String>,
+    /// Reconstruction filter (which exist on which lattice: `bravais render --help`).
+    #[arg(long)]
+    pub filter: Option<FilterKind>,
+    /// Gradient method, when the scene shades.
+    #[arg(long)]
+    pub gradient: Option<GradientMethod>,
+    /// Integration mode.
+    #[arg(long)]
+    pub mode: Option<Mode>,
+    /// Isovalue (in the scene's value units).
+    #[arg(long)]
     pub iso: Option<f64>,
+    /// Image size, WxH.
+    #[arg(long, value_parser = parse_size)]
     pub size: Option<[u32; 2]>,
+    /// Step length as a fraction of the CC-equivalent spacing.
+    #[arg(long)]
     pub step: Option<f32>,
+    /// Camera azimuth, degrees.
+    #[arg(long, allow_hyphen_values = true)]
     pub azimuth: Option<f32>,
+    /// Camera elevation, degrees.
+    #[arg(long, allow_hyphen_values = true)]
     pub elevation: Option<f32>,
+    /// Camera distance in bounding-sphere radii.
+    #[arg(long)]
     pub distance: Option<f32>,
+    /// Field of view, degrees.
+    #[arg(long)]
     pub fov: Option<f32>,
-    pub projection: Option<String>,
+    /// Projection.
+    #[arg(long)]
+    pub projection: Option<Projection>,
+    /// Image rotation about the view direction, degrees (180: -z up).
+    #[arg(long, allow_hyphen_values = true)]
     pub roll: Option<f32>,
-    pub shading: Option<String>,
-    /// Turn jitter on.
+    /// Shading.
+    #[arg(long)]
+    pub shading: Option<Shading>,
+    /// Jitter ray starts by a hash of the pixel.
+    #[arg(long)]
     pub jitter: bool,
+    /// DVR early ray termination opacity (default 0.99; 1 turns it off).
+    #[arg(long)]
     pub termination: Option<f32>,
     /// Turn empty-space skipping off.
+    #[arg(long)]
     pub no_skip: bool,
-    /// Turn the scalar reference integrators on.
+    /// Render with the scalar reference integrators (one sample at a time).
+    #[arg(long)]
     pub reference: bool,
+    #[command(flatten)]
     pub read: ReadOverrides,
+}
+
+/// `X,Y,Z`: three comma-separated numbers.
+pub fn parse_triple<T: std::str::FromStr>(s: &str) -> Result<[T; 3], String> {
+    let v: Vec<T> = s
+        .split(',')
+        .map(|p| p.trim().parse::<T>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' must be three comma-separated numbers, e.g. 256,256,128"))?;
+    <[T; 3]>::try_from(v).map_err(|_| format!("'{s}' must be exactly three numbers X,Y,Z"))
+}
+
+/// A voxel type name: u8, i8, u16, i16, u32, i32, f32 or f64.
+pub fn parse_elem(s: &str) -> Result<Elem, String> {
+    Elem::parse(s).ok_or_else(|| {
+        format!("unknown voxel type '{s}' (expected u8, i8, u16, i16, u32, i32, f32 or f64)")
+    })
+}
+
+/// An image size `WxH` (or `WXH`).
+pub fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("size '{s}' must be WxH, e.g. 512x512"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("size '{s}' must be WxH with positive integers"))
+    };
+    Ok([p(w)?, p(h)?])
 }
 
 impl Overrides {
@@ -210,17 +318,17 @@ mod tests {
     #[test]
     fn options_replace_the_default_scene() {
         let o = Overrides {
-            signal: Some("sphere".into()),
-            lattice: Some("fcc".into()),
-            mode: Some("mip".into()),
+            signal: Some(Signal::Sphere),
+            lattice: Some(Lattice::Fcc),
+            mode: Some(Mode::Mip),
             size: Some([32, 24]),
             no_skip: true,
             ..Overrides::default()
         };
         let s = o.build_scene().unwrap();
-        assert_eq!(s.volume.signal.as_deref(), Some("sphere"));
-        assert_eq!(s.volume.lattice.as_deref(), Some("fcc"));
-        assert_eq!(s.render.mode.as_deref(), Some("mip"));
+        assert_eq!(s.volume.signal, Some(Signal::Sphere));
+        assert_eq!(s.volume.lattice, Some(Lattice::Fcc));
+        assert_eq!(s.render.mode, Some(Mode::Mip));
         assert_eq!(s.render.size, Some([32, 24]));
         assert_eq!(s.render.skip, Some(false));
     }
@@ -257,7 +365,7 @@ mod tests {
         );
         let source = Overrides {
             volume: Some("b.nrrd".into()),
-            signal: Some("ml".into()),
+            signal: Some(Signal::ML),
             ..Overrides::default()
         };
         assert_eq!(
@@ -266,7 +374,7 @@ mod tests {
         );
         let lattice = Overrides {
             volume: Some("b.nrrd".into()),
-            lattice: Some("cc".into()),
+            lattice: Some(Lattice::Cc),
             ..Overrides::default()
         };
         assert!(

@@ -1,0 +1,279 @@
+//! A scene compiled to the work it does: the volume, the filter and gradient method, the render
+//! settings, and the effects that run.
+//!
+//! "Simulate only the effects a scene calls for": every rule that decides what runs lives in
+//! [`Plan::derive`] — gradients only when shading is on in a mode that shades, lattice gradients
+//! precomputed only when they are asked for *and* needed, macrocells and a skip grid only where
+//! the mode can skip and the samples bound the filter — and every change (the scene's own, the
+//! viewer's, the profiler's) goes through a method that re-derives them. So a plan's [`Effects`]
+//! are always what the renderer does.
+
+use crate::prepare::gradients;
+use crate::prepare::macrocell::MacrocellGrid;
+use crate::recon::build::{self, ReconError};
+use crate::recon::{Bound, FilterKind, GradientMethod};
+use crate::render::effects::{Effect, Effects};
+use crate::render::skip::{self, SkipGrid};
+use crate::render::{self, Camera, Domain, Mode, Phong, RenderSettings, TransferFunction};
+use crate::volume::Volume;
+use crate::volume::synth::Signal;
+
+/// A scene compiled to the work it does.
+pub struct Plan {
+    volume: Volume,
+    signal: Option<Signal>,
+    filter: FilterKind,
+    /// The gradient method the scene asked for; [`Plan::gradient`] is it while the plan shades.
+    asked_gradient: GradientMethod,
+    gradient: GradientMethod,
+    gradients: Option<[Volume; 3]>,
+    domain: Domain,
+    settings: RenderSettings,
+    /// Whether the scene allows empty-space skipping (`render.skip`).
+    skipping: bool,
+    macrocells: Option<MacrocellGrid>,
+    skip: Option<SkipGrid>,
+    effects: Effects,
+    warnings: Vec<String>,
+}
+
+impl Plan {
+    /// A plan of `settings` on `volume` (with `signal`, when it is synthetic) in `domain`, with
+    /// the scene's `filter`, its gradient method and whether it allows skipping; the rest is
+    /// derived.
+    pub(crate) fn new(
+        volume: Volume,
+        signal: Option<Signal>,
+        filter: FilterKind,
+        gradient: GradientMethod,
+        domain: Domain,
+        settings: RenderSettings,
+        skipping: bool,
+    ) -> Plan {
+        let mut plan = Plan {
+            volume,
+            signal,
+            filter,
+            asked_gradient: gradient,
+            gradient: GradientMethod::Filter,
+            gradients: None,
+            domain,
+            settings,
+            skipping,
+            macrocells: None,
+            skip: None,
+            effects: Effects::NONE,
+            warnings: Vec::new(),
+        };
+        plan.derive();
+        plan
+    }
+
+    /// Re-derives what runs from the plan's state: the gradient method in use, precomputed
+    /// gradients and macrocells on first need, the skip grid, the effects and the warnings.
+    fn derive(&mut self) {
+        let s = &self.settings;
+        let shades = s.shading.is_some() && s.mode.shades();
+        self.gradient = if shades {
+            self.asked_gradient
+        } else {
+            GradientMethod::Filter
+        };
+        let precomputed = self.gradient == GradientMethod::Precomputed && self.filter.from_samples();
+        if precomputed && self.gradients.is_none() {
+            self.gradients = Some(gradients::precompute(&self.volume));
+        }
+        // Empty-space skipping needs the samples to bound the field (not for `analytic`), and a
+        // mode that skips; the scalar reference path never skips.
+        let skips = self.skipping
+            && !s.reference
+            && self.filter.def().bound != Bound::None
+            && s.mode.skips();
+        if skips && self.macrocells.is_none() {
+            self.macrocells = Some(MacrocellGrid::build(&self.volume));
+        }
+        self.skip = if skips {
+            self.macrocells
+                .as_ref()
+                .and_then(|m| skip_grid(m, self.filter, s))
+        } else {
+            None
+        };
+        let mut e = Effects::NONE;
+        e.set(Effect::Gradients, shades);
+        e.set(Effect::Shading, shades);
+        e.set(Effect::PrecomputedGradients, precomputed);
+        e.set(Effect::Jitter, s.jitter);
+        e.set(Effect::OpacityCorrection, s.mode == Mode::Dvr);
+        e.set(
+            Effect::EarlyTermination,
+            s.mode == Mode::Dvr && s.termination < 1.0,
+        );
+        e.set(Effect::Bisection, s.mode == Mode::Iso);
+        e.set(Effect::EmptySpaceSkipping, self.skip.is_some());
+        self.effects = e;
+        self.warnings = step_warnings(s, &self.domain);
+    }
+
+    /// The volume.
+    pub fn volume(&self) -> &Volume {
+        &self.volume
+    }
+    /// The volume, taken out of the plan.
+    pub fn into_volume(self) -> Volume {
+        self.volume
+    }
+    /// The exact signal, when the volume is synthetic.
+    pub fn signal(&self) -> Option<Signal> {
+        self.signal
+    }
+    /// The reconstruction filter.
+    pub fn filter(&self) -> FilterKind {
+        self.filter
+    }
+    /// The gradient method in use (the scene's while the plan shades, else `filter`, unused).
+    pub fn gradient(&self) -> GradientMethod {
+        self.gradient
+    }
+    /// The gradient method the scene asked for (what shading uses once it is on).
+    pub fn asked_gradient(&self) -> GradientMethod {
+        self.asked_gradient
+    }
+    /// The precomputed gradient components, when [`Effect::PrecomputedGradients`] runs.
+    pub fn gradients(&self) -> Option<&[Volume; 3]> {
+        self.gradients.as_ref()
+    }
+    /// The world box rendered.
+    pub fn domain(&self) -> &Domain {
+        &self.domain
+    }
+    /// The render settings.
+    pub fn settings(&self) -> &RenderSettings {
+        &self.settings
+    }
+    /// The skip grid, when [`Effect::EmptySpaceSkipping`] runs.
+    pub fn skip(&self) -> Option<&SkipGrid> {
+        self.skip.as_ref()
+    }
+    /// The effects that run.
+    pub fn effects(&self) -> Effects {
+        self.effects
+    }
+    /// Where the render will differ from what the scene asked (a capped step, say); the command
+    /// line prints each as `bravais: warning: …`.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Switches to another filter and gradient method on the same volume, as the scene would have
+    /// planned it (the gradient method applies while the plan shades).
+    pub fn set_filter(
+        &mut self,
+        filter: FilterKind,
+        gradient: GradientMethod,
+    ) -> Result<(), ReconError> {
+        build::check(filter, self.volume.lattice(), self.signal.is_some())?;
+        self.filter = filter;
+        self.asked_gradient = gradient;
+        self.derive();
+        Ok(())
+    }
+
+    /// The camera (no effect changes).
+    pub fn set_camera(&mut self, camera: Camera) {
+        self.settings.camera = camera;
+    }
+    /// The image size in pixels (no effect changes).
+    pub fn set_size(&mut self, width: u32, height: u32) {
+        (self.settings.width, self.settings.height) = (width, height);
+    }
+    /// The mode.
+    pub fn set_mode(&mut self, mode: Mode) {
+        self.settings.mode = mode;
+        self.derive();
+    }
+    /// The isovalue (normalised).
+    pub fn set_iso(&mut self, iso: f32) {
+        self.settings.iso = iso;
+        self.derive();
+    }
+    /// The transfer function.
+    pub fn set_transfer(&mut self, transfer: TransferFunction) {
+        self.settings.transfer = transfer;
+        self.derive();
+    }
+    /// The step, as a fraction of the CC-equivalent spacing.
+    pub fn set_step(&mut self, step: f32) {
+        self.settings.step = step;
+        self.derive();
+    }
+    /// Jitter on or off.
+    pub fn set_jitter(&mut self, jitter: bool) {
+        self.settings.jitter = jitter;
+        self.derive();
+    }
+    /// Shading on (with these coefficients) or off.
+    pub fn set_shading(&mut self, shading: Option<Phong>) {
+        self.settings.shading = shading;
+        self.derive();
+    }
+    /// The early-termination opacity.
+    pub fn set_termination(&mut self, termination: f32) {
+        self.settings.termination = termination;
+        self.derive();
+    }
+    /// The scalar reference integrators on or off.
+    pub fn set_reference(&mut self, reference: bool) {
+        self.settings.reference = reference;
+        self.derive();
+    }
+}
+
+/// The skip grid for `settings`: iso classes for iso; empty cells for DVR when the transfer
+/// function has a transparent range over the data; none for the projection modes.
+fn skip_grid(m: &MacrocellGrid, filter: FilterKind, settings: &RenderSettings) -> Option<SkipGrid> {
+    let ranges = m.ranges_for(filter);
+    match settings.mode {
+        Mode::Iso => Some(SkipGrid::for_iso(
+            m.origin,
+            m.cell,
+            m.dims,
+            &ranges,
+            settings.iso,
+        )),
+        Mode::Dvr => {
+            let lo = ranges.iter().map(|r| r[0]).fold(f32::INFINITY, f32::min);
+            let hi = ranges
+                .iter()
+                .map(|r| r[1])
+                .fold(f32::NEG_INFINITY, f32::max);
+            skip::has_transparent_range(&settings.transfer, lo, hi).then(|| {
+                SkipGrid::for_transfer(m.origin, m.cell, m.dims, &ranges, &settings.transfer)
+            })
+        }
+        _ => None,
+    }
+}
+
+/// What the renderer will do differently from what the scene asked about the step: a step so
+/// fine that it is capped at [`render::MAX_SAMPLES_PER_RAY`] samples per ray, or one longer than
+/// the whole box (each ray then takes at most one sample).
+fn step_warnings(settings: &RenderSettings, domain: &Domain) -> Vec<String> {
+    let mut w = Vec::new();
+    if let Some(taken) = settings.step_capped(domain) {
+        w.push(format!(
+            "render.step: {} of the spacing would take more than {} samples per ray; using {taken:.3e} instead",
+            settings.step,
+            render::MAX_SAMPLES_PER_RAY
+        ));
+    }
+    let diagonal = 2.0 * domain.radius();
+    if settings.world_step(domain) > diagonal {
+        w.push(format!(
+            "render.step: {} of the spacing is longer than the volume's diagonal ({} spacings); each ray takes at most one sample",
+            settings.step,
+            diagonal / domain.h_cc
+        ));
+    }
+    w
+}
