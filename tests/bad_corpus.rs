@@ -11,7 +11,9 @@
 //! in the folder must have a case here, so a new file cannot go unchecked.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+
+mod common;
+use common::run::{bravais_env, file_error};
 
 /// `(file, file the message names, needle)`: the message must start with the named file and
 /// contain `needle`. A detached header's message names the data file that is wrong. Files used
@@ -162,32 +164,9 @@ fn corpus() -> PathBuf {
 
 /// Runs bravais with `args` in a fresh output folder and checks the failure (module doc).
 fn expect_failure(args: &[&str], names: &Path, needle: &str, out: &Path) {
-    let run = Command::new(env!("CARGO_BIN_EXE_bravais"))
-        .args(args)
-        .env("BRAVAIS_MAX_MEMORY", "256M")
-        .output()
-        .expect("run bravais");
-    let err = String::from_utf8_lossy(&run.stderr);
     let what = format!("bravais {}", args.join(" "));
-    assert_eq!(
-        run.status.code(),
-        Some(2),
-        "{what}: exit status; stderr: {err}"
-    );
-    assert!(!err.contains("panicked"), "{what}: panicked: {err}");
-    assert!(run.stdout.is_empty(), "{what}: printed on stdout");
-    let lines: Vec<&str> = err.lines().collect();
-    assert_eq!(lines.len(), 1, "{what}: want one error line, got: {err}");
-    let line = lines[0];
-    assert!(
-        line.starts_with(&format!("bravais: error: {}", names.display())),
-        "{what}: the message must start with the file name {}: {line}",
-        names.display()
-    );
-    assert!(
-        line.to_lowercase().contains(&needle.to_lowercase()),
-        "{what}: the message must say '{needle}': {line}"
-    );
+    let run = bravais_env(args, &[("BRAVAIS_MAX_MEMORY", "256M")]);
+    file_error(&run, &what, names, needle);
     let left: Vec<_> = std::fs::read_dir(out)
         .unwrap()
         .map(|e| e.unwrap().file_name())

@@ -3,7 +3,9 @@
 //! past the memory limit (`--max-memory`).
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+
+mod common;
+use common::run::{bravais, file_error, ok, refused, s};
 
 #[path = "bad_inputs/dat.rs"]
 mod dat;
@@ -36,31 +38,12 @@ pub fn put(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
 /// line on stderr, `bravais: error: ` followed by the file's path (`names`, default `file`),
 /// containing `needle` (case-insensitive), and nothing on stdout.
 pub fn expect_bad_named(file: &Path, names: &Path, extra: &[&str], needle: &str) {
-    let out = Command::new(env!("CARGO_BIN_EXE_bravais"))
-        .arg("info")
-        .arg(file)
-        .args(extra)
-        .output()
-        .expect("run bravais");
-    let err = String::from_utf8_lossy(&out.stderr);
-    let what = format!("{} {extra:?}", file.display());
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{what}: exit status, stderr: {err}"
-    );
-    assert!(!err.contains("panicked"), "{what}: panicked: {err}");
-    assert!(out.stdout.is_empty(), "{what}: printed on stdout");
-    let lines: Vec<&str> = err.lines().collect();
-    assert_eq!(lines.len(), 1, "{what}: want one error line, got: {err}");
-    let line = lines[0];
-    assert!(
-        line.starts_with(&format!("bravais: error: {}", names.display())),
-        "{what}: the message must start with the file name: {line}"
-    );
-    assert!(
-        line.to_lowercase().contains(&needle.to_lowercase()),
-        "{what}: the message must say '{needle}': {line}"
+    let out = bravais(&[&["info", s(file)], extra].concat());
+    file_error(
+        &out,
+        &format!("{} {extra:?}", file.display()),
+        names,
+        needle,
     );
 }
 

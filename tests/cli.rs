@@ -3,57 +3,20 @@
 //! that leave no output file behind.
 
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn bravais(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bravais"))
-        .args(args)
-        .output()
-        .expect("run bravais")
-}
-
-fn repo(rel: &str) -> String {
-    format!("{}/{rel}", env!("CARGO_MANIFEST_DIR"))
-}
 
 mod common;
+use common::run::{bravais, error_line, json, ok, png_size, repo};
 use common::shared_data;
-
-fn ok(out: &Output) -> String {
-    assert!(
-        out.status.success(),
-        "bravais failed ({:?}): {}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout.clone()).unwrap()
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    serde_json::from_str(ok(out).trim()).expect("one JSON object on stdout")
-}
-
-fn png_size(path: &Path) -> (u32, u32) {
-    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
-    let r = dec.read_info().unwrap();
-    (r.info().width, r.info().height)
-}
 
 /// A failing run: exit code 2, one line on stderr naming the problem, no output file.
 fn fails(args: &[&str], out_png: &Path, needle: &str) {
-    let out = bravais(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: stderr {err}");
+    let what = format!("{args:?}");
+    let err = error_line(&bravais(args), &what);
     assert!(
         err.contains(needle),
-        "{args:?}: '{err}' should mention '{needle}'"
+        "{what}: '{err}' should mention '{needle}'"
     );
-    assert_eq!(
-        err.trim().lines().count(),
-        1,
-        "{args:?}: one-line error, got '{err}'"
-    );
-    assert!(!out_png.exists(), "{args:?} left {}", out_png.display());
+    assert!(!out_png.exists(), "{what} left {}", out_png.display());
 }
 
 #[test]

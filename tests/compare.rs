@@ -5,18 +5,10 @@
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn bravais(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bravais"))
-        .args(args)
-        .output()
-        .expect("run bravais")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+mod common;
+use common::run::{bravais, error_line, parse_json, s, stdout};
 
 /// Writes an 8-bit RGB PNG of `w`x`h` pixels, all `base` except those in `changes`.
 fn write_rgb(path: &Path, w: u32, h: u32, base: [u8; 3], changes: &[(u32, u32, [u8; 3])]) {
@@ -48,29 +40,19 @@ fn code(out: &Output) -> Option<i32> {
     out.status.code()
 }
 
-fn stdout(out: &Output) -> String {
-    String::from_utf8(out.stdout.clone()).unwrap()
-}
-
+/// The JSON object on stdout, whatever the exit code (1 still reports).
 fn json(out: &Output) -> serde_json::Value {
-    serde_json::from_str(stdout(out).trim()).expect("one JSON object on stdout")
+    parse_json(&stdout(out))
 }
 
 /// A bad-input run: exit 2, one stderr line containing `needle`, nothing on stdout.
 fn bad_input(args: &[&str], needle: &str) {
-    let out = bravais(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(code(&out), Some(2), "{args:?}: stderr {err}");
-    assert_eq!(
-        err.trim().lines().count(),
-        1,
-        "{args:?}: one line, got '{err}'"
-    );
+    let what = format!("{args:?}");
+    let err = error_line(&bravais(args), &what);
     assert!(
         err.contains(needle),
-        "{args:?}: '{err}' should mention '{needle}'"
+        "{what}: '{err}' should mention '{needle}'"
     );
-    assert!(out.stdout.is_empty(), "{args:?}: stdout {}", stdout(&out));
 }
 
 #[test]

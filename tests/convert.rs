@@ -3,7 +3,7 @@
 //! what convert refuses.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 use bravais::lattice::Lattice;
 use bravais::volume::io::write::{WriteOptions, write_nrrd};
@@ -12,28 +12,8 @@ use bravais::volume::synth::{self, Signal};
 use bravais::volume::{Layout, RawSamples};
 
 mod common;
+use common::run::{bravais, json, ok, parse_json, refused, s, stdout};
 use common::{available, shared_data};
-
-fn bravais(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bravais"))
-        .args(args)
-        .output()
-        .expect("run bravais")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = bravais(args);
-    assert!(
-        o.status.success(),
-        "bravais {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 /// Marschner–Lobb on CC over [−1, 1]³ with about `n` samples, written as a float NRRD.
 fn ml_cc(dir: &Path, n: usize) -> (PathBuf, RawVolume) {
@@ -55,10 +35,6 @@ fn rmse(a: &RawSamples, b: &RawSamples) -> f64 {
     (se / a.len() as f64).sqrt()
 }
 
-fn json(out: &str) -> serde_json::Value {
-    serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{e}: {out}"))
-}
-
 #[test]
 fn marschner_lobb_survives_cc_to_bcc_to_cc_at_the_equal_quality_count() {
     let d = tempfile::tempdir().unwrap();
@@ -67,7 +43,7 @@ fn marschner_lobb_survives_cc_to_bcc_to_cc_at_the_equal_quality_count() {
     let back = d.path().join("ml-back.nrrd");
     let n = orig.samples.len();
     // CC -> BCC at the default count (1/sqrt 2), with the round-trip report.
-    let r = json(&ok(&[
+    let r = json(&bravais(&[
         "convert",
         s(&src),
         s(&bcc),
@@ -85,7 +61,7 @@ fn marschner_lobb_survives_cc_to_bcc_to_cc_at_the_equal_quality_count() {
     );
     let reported = rep["round_trip"]["rmse"].as_f64().unwrap();
     // The BCC file reads back as BCC and says so.
-    let info = json(&ok(&["info", s(&bcc), "--json"]));
+    let info = json(&bravais(&["info", s(&bcc), "--json"]));
     assert_eq!(info["lattice"], "bcc");
     assert_eq!(info["cosets"], 2);
     // Marschner–Lobb has values in [0, 1]; at 64³ the signal (f_M = 6) is near what the
@@ -94,7 +70,7 @@ fn marschner_lobb_survives_cc_to_bcc_to_cc_at_the_equal_quality_count() {
     assert!(reported < 0.03, "round-trip RMSE {reported}");
     // BCC -> CC at the original count: a CC grid over the BCC volume's box, as close to the
     // exact signal as the original samples were, within the round trip's loss.
-    ok(&[
+    ok(&bravais(&[
         "convert",
         s(&bcc),
         s(&back),
@@ -102,7 +78,7 @@ fn marschner_lobb_survives_cc_to_bcc_to_cc_at_the_equal_quality_count() {
         "cc",
         "--samples",
         &n.to_string(),
-    ]);
+    ]));
     let b = load_raw(&back, &ReadOptions::default()).unwrap();
     let rel = (b.samples.len() as f64 - n as f64).abs() / n as f64;
     assert!(rel < 0.05, "{} samples back, {n} asked", b.samples.len());
@@ -146,7 +122,7 @@ fn fcc_and_interleaved_bcc_round_trip_too() {
     ] {
         let mid = d.path().join(format!("ml-{lattice}-{layout}.nhdr"));
         let back = d.path().join(format!("ml-{lattice}-{layout}-back.nrrd"));
-        ok(&[
+        ok(&bravais(&[
             "convert",
             s(&src),
             s(&mid),
@@ -155,11 +131,11 @@ fn fcc_and_interleaved_bcc_round_trip_too() {
             "--layout",
             layout,
             "--gzip",
-        ]);
+        ]));
         let m = load_raw(&mid, &ReadOptions::default()).unwrap();
         assert_eq!(m.lattice.name(), lattice);
         assert_eq!(m.layout.name(), layout);
-        ok(&[
+        ok(&bravais(&[
             "convert",
             s(&mid),
             s(&back),
@@ -167,7 +143,7 @@ fn fcc_and_interleaved_bcc_round_trip_too() {
             "cc",
             "--samples",
             &n,
-        ]);
+        ]));
         let b = load_raw(&back, &ReadOptions::default()).unwrap();
         let e_mid = rmse_to_ml(&m);
         let e = rmse_to_ml(&b);
@@ -187,17 +163,17 @@ fn a_ct_on_bcc_renders_like_the_ct_on_cc() {
     let d = tempfile::tempdir().unwrap();
     let tooth = data.join("tooth/tooth.nhdr");
     let bcc = d.path().join("tooth-bcc.nrrd");
-    let out = ok(&[
+    let out = ok(&bravais(&[
         "convert",
         s(&tooth),
         s(&bcc),
         "--lattice",
         "bcc",
         "--report",
-    ]);
+    ]));
     assert!(out.contains("round trip cc -> bcc -> cc"), "{out}");
     let render = |vol: &Path, png: &Path| {
-        ok(&[
+        ok(&bravais(&[
             "render",
             "--volume",
             s(vol),
@@ -209,14 +185,14 @@ fn a_ct_on_bcc_renders_like_the_ct_on_cc() {
             "256x256",
             "-o",
             s(png),
-        ]);
+        ]));
     };
     let a = d.path().join("cc.png");
     let b = d.path().join("bcc.png");
     render(&tooth, &a);
     render(&bcc, &b);
     let c = bravais(&["compare", s(&a), s(&b), "--json", "--max-abs", "255"]);
-    let r = json(&String::from_utf8_lossy(&c.stdout));
+    let r = parse_json(&stdout(&c));
     let psnr = r["psnr_db"].as_f64().unwrap();
     // Measured (this revision): 27.8 dB.
     assert!(psnr > 25.0, "PSNR {psnr}");
@@ -263,7 +239,7 @@ fn teem_reads_bravais_bcc_and_fcc_files() {
         if gz {
             args.push("--gzip");
         }
-        ok(&args);
+        ok(&bravais(&args));
         // unu re-saves it (keeping key/value pairs); bravais reads Teem's file as the same volume.
         let teem = d.path().join(format!("{lattice}-teem.nrrd"));
         let o = Command::new(unu)
@@ -329,11 +305,11 @@ fn oriented_volumes_keep_their_frame_through_convert() {
     };
     let p = d.path().join("rot.nrrd");
     write_nrrd(&p, &v, &WriteOptions::default()).unwrap();
-    let info = json(&ok(&["info", s(&p), "--json"]));
+    let info = json(&bravais(&["info", s(&p), "--json"]));
     let axes = info["axes"].as_array().unwrap();
     assert!((axes[0][1].as_f64().unwrap() - s60).abs() < 1e-12, "{info}");
     let out = d.path().join("rot-fcc.nrrd");
-    ok(&["convert", s(&p), s(&out), "--lattice", "fcc"]);
+    ok(&bravais(&["convert", s(&p), s(&out), "--lattice", "fcc"]));
     let f = load_raw(&out, &ReadOptions::default()).unwrap();
     for a in 0..3 {
         for k in 0..3 {
@@ -362,9 +338,7 @@ fn convert_refuses_what_it_cannot_do_before_writing() {
         let out = d.path().join(args[0]);
         let mut full = vec!["convert", s(&src), s(&out)];
         full.extend(&args[1..]);
-        let o = bravais(&full);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        let err = refused(&bravais(&full), &format!("{args:?}"));
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!out.exists(), "{args:?} left {}", out.display());
     }

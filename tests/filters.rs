@@ -11,26 +11,8 @@ use bravais::volume::synth::{Signal, sample_box, sample_fn};
 use bravais::volume::{Layout, Volume, gradients};
 use glam::Vec3;
 
-/// Small deterministic RNG (xorshift64*), so failures reproduce.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-    fn point(&mut self, a: f64, b: f64) -> Vec3 {
-        Vec3::new(
-            self.range(a, b) as f32,
-            self.range(a, b) as f32,
-            self.range(a, b) as f32,
-        )
-    }
-}
+mod common;
+use common::rng::Rng;
 
 /// Evaluates value and gradient at each point with whatever sampler `dispatch` builds.
 struct Eval<'a>(&'a [Vec3]);
@@ -68,9 +50,9 @@ fn lattice_filters() -> Vec<(Lattice, FilterKind)> {
 
 /// A volume of random values in [0,1] with unit coset spacing, origin (0.25, −0.5, 0.125).
 fn random_volume(lattice: Lattice, n: usize, layout: Layout, seed: u64) -> Volume {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let vals: Vec<f64> = (0..lattice.cosets() * n * n * n)
-        .map(|_| rng.next())
+        .map(|_| rng.f64())
         .collect();
     let idx = std::cell::Cell::new(0usize);
     sample_fn(lattice, 1.0, [0.25, -0.5, 0.125], [n; 3], layout, |_| {
@@ -106,7 +88,7 @@ fn interpolating_filters_return_the_samples_at_lattice_points() {
 
 #[test]
 fn filters_of_order_two_or_more_reproduce_linear_functions() {
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     for (l, f) in lattice_filters() {
         if f.order() < 2 {
             continue;
@@ -143,7 +125,7 @@ fn filters_of_order_two_or_more_reproduce_linear_functions() {
 /// tetrahedron boundary the segment crosses would be far larger.
 #[test]
 fn filters_are_continuous_across_cell_octant_and_tetrahedron_boundaries() {
-    let mut rng = Rng(23);
+    let mut rng = Rng::new(23);
     for (l, f) in lattice_filters() {
         if f == FilterKind::Nearest {
             continue;
@@ -172,7 +154,7 @@ fn filters_are_continuous_across_cell_octant_and_tetrahedron_boundaries() {
 
 #[test]
 fn nearest_returns_the_voronoi_closest_sample() {
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     for l in Lattice::ALL {
         let vol = random_volume(l, 8, Layout::Separate, 3);
         let origin = Vec3::new(0.25, -0.5, 0.125);
@@ -214,7 +196,7 @@ fn ml_rmse(l: Lattice, f: FilterKind, h_cc: f64) -> f64 {
     let origin = [lo - 3.0 * h; 3];
     let n = ((hi - lo + 6.0 * h) / h).ceil() as usize + 1;
     let vol = sample_box(Signal::ML, l, h, origin, [n; 3], Layout::Separate).unwrap();
-    let mut rng = Rng(77);
+    let mut rng = Rng::new(77);
     let pts: Vec<Vec3> = (0..40_000).map(|_| rng.point(-0.3, 0.3)).collect();
     let vals = eval(&vol, f, &pts);
     let se: f64 = pts
@@ -242,7 +224,7 @@ fn marschner_lobb_error_falls_at_the_filter_order() {
 
 #[test]
 fn analytic_gradients_are_the_derivative_of_the_filter() {
-    let mut rng = Rng(41);
+    let mut rng = Rng::new(41);
     for (l, f) in lattice_filters() {
         if f == FilterKind::Nearest {
             continue;
@@ -329,7 +311,7 @@ fn precomputed_lattice_gradients_are_exact_on_quadratics() {
 
 #[test]
 fn separate_and_interleaved_storage_reconstruct_identically() {
-    let mut rng = Rng(8);
+    let mut rng = Rng::new(8);
     let pts: Vec<Vec3> = (0..2000)
         .map(|_| Vec3::new(0.25, -0.5, 0.125) + rng.point(0.0, 9.0))
         .collect();

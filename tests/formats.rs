@@ -6,6 +6,7 @@ use bravais::volume::io::{self, LoadOptions, ReadOptions, load_raw};
 use bravais::volume::{Normalize, VoxelType};
 
 mod common;
+use common::run::{bravais, ok, s};
 use common::shared_data;
 
 struct Expect {
@@ -218,19 +219,9 @@ fn every_shared_volume_renders() {
     ];
     for (i, (f, extra)) in files.iter().enumerate() {
         let png = out.path().join(format!("{i}.png"));
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_bravais"))
-            .arg("render")
-            .arg(dir.join(f))
-            .args(*extra)
-            .args(["--mode", "mip", "--size", "40x32", "-o"])
-            .arg(&png)
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "{f}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let input = dir.join(f);
+        let mode = ["--mode", "mip", "--size", "40x32", "-o", s(&png)];
+        ok(&bravais(&[&["render", s(&input)], *extra, &mode].concat()));
         let img = bravais::compare::read_png(&png).unwrap();
         assert_eq!((img.width, img.height), (40, 32), "{f}");
         let px: Vec<&[u8]> = img.data.chunks(3).collect();

@@ -13,6 +13,7 @@ use bravais::pipeline::render_plan;
 use bravais::scene::{Plan, Scene};
 
 mod common;
+use common::run::bravais_env;
 
 const MAX_ABS: u8 = 2;
 const MEAN_ABS: f64 = 0.25;
@@ -297,14 +298,6 @@ fn injected_gpu_faults_are_caught() {
     }
 }
 
-fn bravais(args: &[&str], envs: &[(&str, &str)]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_bravais"))
-        .args(args)
-        .envs(envs.iter().copied())
-        .output()
-        .unwrap()
-}
-
 #[test]
 fn render_backend_both_writes_both_images_and_compares_them() {
     if gpu("render --backend both").is_none() {
@@ -312,7 +305,7 @@ fn render_backend_both_writes_both_images_and_compares_them() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("f.png");
-    let o = bravais(
+    let o = bravais_env(
         &[
             "render",
             "--signal",
@@ -345,7 +338,7 @@ fn render_backend_both_writes_both_images_and_compares_them() {
     }
     // --backend gpu alone writes -o.
     let g = dir.path().join("g.png");
-    let o = bravais(
+    let o = bravais_env(
         &[
             "render",
             "--size",
@@ -391,7 +384,7 @@ fn no_adapter_and_unknown_backends_are_one_line_errors_and_leave_no_file() {
             "unknown backend 'quantum'",
         ),
     ] {
-        let r = bravais(&args, envs);
+        let r = bravais_env(&args, envs);
         let err = String::from_utf8_lossy(&r.stderr);
         let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("bravais:")).collect();
         assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");

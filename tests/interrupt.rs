@@ -8,6 +8,9 @@ use std::path::Path;
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
+mod common;
+use common::run::command;
+
 /// Waits until `dir` holds a file, then sends SIGINT to `child`; returns whether a file was
 /// seen before the child ended on its own.
 fn interrupt_when_writing(child: &mut Child, dir: &Path) -> bool {
@@ -59,7 +62,7 @@ fn ctrl_c_during_convert_leaves_nothing() {
         .collect();
     let raw = input.path().join("in.raw");
     std::fs::write(&raw, bytes).unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_bravais"))
+    let child = command()
         .arg("convert")
         .arg(&raw)
         .arg(out.path().join("out.nhdr"))
@@ -85,7 +88,7 @@ fn ctrl_c_during_convert_leaves_nothing() {
 fn ctrl_c_during_render_leaves_nothing() {
     let out = tempfile::tempdir().unwrap();
     // A large, cheap frame: the PNG takes a while to encode after the render.
-    let child = Command::new(env!("CARGO_BIN_EXE_bravais"))
+    let child = command()
         .args([
             "render",
             "--signal",

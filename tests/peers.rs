@@ -20,6 +20,7 @@ use bravais::volume::io::{LoadOptions, RawVolume, ReadOptions, load, load_raw};
 use bravais::volume::{Normalize, RawSamples, Volume, VoxelType};
 
 mod common;
+use common::rng::Rng;
 use common::{available, shared_data};
 
 fn load_both(path: &Path) -> (RawVolume, Volume) {
@@ -221,17 +222,10 @@ fn gz(b: &[u8]) -> Vec<u8> {
     e.finish().unwrap()
 }
 
-/// A deterministic pseudo-random sequence (no rand dependency).
+/// `n` pseudo-random 64-bit words from `seed` (non-zero).
 fn noise(n: usize, seed: u64) -> Vec<u64> {
-    let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    (0..n)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        })
-        .collect()
+    let mut rng = Rng::new(seed);
+    (0..n).map(|_| rng.next_u64()).collect()
 }
 
 /// Synthetic NRRDs in the forms bravais reads; returns the header paths.

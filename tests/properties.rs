@@ -27,6 +27,9 @@ use bravais::scene::{Plan, Scene};
 use bravais::volume::{Layout, Normalize, RawSamples, Volume};
 use proptest::prelude::*;
 
+mod common;
+use common::rng::Rng;
+
 fn cases() -> u32 {
     std::env::var("BRAVAIS_PROPTEST_CASES")
         .ok()
@@ -99,15 +102,8 @@ fn case() -> impl Strategy<Value = Case> {
                 seed,
             )| {
                 let n = dims.iter().product::<usize>() * lattice.cosets();
-                let mut x = seed | 1;
-                let values = (0..n)
-                    .map(|_| {
-                        x ^= x << 13;
-                        x ^= x >> 7;
-                        x ^= x << 17;
-                        (x >> 40) as f32 / (1u64 << 24) as f32
-                    })
-                    .collect();
+                let mut rng = Rng::new(seed | 1);
+                let values = (0..n).map(|_| rng.f32()).collect();
                 Case {
                     lattice,
                     filter,

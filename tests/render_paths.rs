@@ -6,6 +6,7 @@ mod common;
 
 use bravais::pipeline::{Frame, render_plan};
 use bravais::scene::Scene;
+use common::rng::Rng;
 
 fn scene(text: &str) -> Scene {
     Scene::parse(text).unwrap()
@@ -256,17 +257,11 @@ fn macrocell_ranges_bound_every_filter() {
             self.0.iter().map(|&p| s.value(p)).collect()
         }
     }
-    let mut state = 0x9e37_79b9_u64;
-    let mut rnd = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = Rng::new(0x9e37_79b9);
     for (lattice, filter) in FILTERS {
         let (l, f): (Lattice, FilterKind) = (lattice.parse().unwrap(), filter.parse().unwrap());
         let vals: Vec<f64> = (0..l.cosets() * 30 * 30 * 30)
-            .map(|_| rnd().powi(4))
+            .map(|_| rng.f64().powi(4))
             .collect();
         let k = std::cell::Cell::new(0);
         let vol = sample_fn(l, 0.1, [0.0; 3], [30; 3], Layout::Separate, |_| {
@@ -280,9 +275,9 @@ fn macrocell_ranges_bound_every_filter() {
         let pts: Vec<Vec3> = (0..200_000)
             .map(|_| {
                 Vec3::new(
-                    (lo[0] + rnd() * (hi[0] - lo[0])) as f32,
-                    (lo[1] + rnd() * (hi[1] - lo[1])) as f32,
-                    (lo[2] + rnd() * (hi[2] - lo[2])) as f32,
+                    rng.range(lo[0], hi[0]) as f32,
+                    rng.range(lo[1], hi[1]) as f32,
+                    rng.range(lo[2], hi[2]) as f32,
                 )
             })
             .collect();

@@ -21,31 +21,17 @@ use bravais::volume::synth::{Signal, sample_box, sample_fn};
 use bravais::volume::{Layout, Normalize, RawSamples, Volume, gradients};
 use glam::Vec3;
 
-/// Small deterministic RNG (xorshift64*), so failures reproduce.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-    fn below(&mut self, n: usize) -> usize {
-        ((self.next() * n as f64) as usize).min(n - 1)
-    }
-}
+mod common;
+use common::rng::Rng;
 
 const LAYOUTS: [Layout; 2] = [Layout::Separate, Layout::Interleaved];
 
 /// A volume of random values in [0,1], unit coset spacing, origin (0.25, −0.5, 0.125),
 /// non-cubic dims so that the axes' strides differ.
 fn random_volume(lattice: Lattice, dims: [usize; 3], layout: Layout, seed: u64) -> Volume {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let n = lattice.cosets() * dims[0] * dims[1] * dims[2];
-    let vals: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+    let vals: Vec<f64> = (0..n).map(|_| rng.f64()).collect();
     let idx = std::cell::Cell::new(0usize);
     sample_fn(lattice, 1.0, [0.25, -0.5, 0.125], dims, layout, |_| {
         let i = idx.get();
@@ -210,7 +196,7 @@ fn check_field(what: &str, f: &dyn Field, pts: &[Vec3], gradients: bool) {
 
 /// All point sets on one volume, every filter.
 fn check_volume(vol: &Volume, seed: u64) {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let inside = random_points(vol, &mut rng, 4000, 0.0, 0.0);
     let boundary = boundary_points(vol, &mut rng, 2000);
     let outside = random_points(vol, &mut rng, 2000, -6.0, 6.0);
@@ -240,10 +226,10 @@ fn packets_equal_scalar_on_random_volumes() {
 /// A volume of random 8- or 16-bit samples (stored compactly, decoded in registers), the full
 /// type range present so that the loads' masks and shifts see every bit.
 fn compact_volume(lattice: Lattice, dims: [usize; 3], layout: Layout, bits16: bool) -> Volume {
-    let mut rng = Rng(21 + bits16 as u64);
+    let mut rng = Rng::new(21 + bits16 as u64);
     let n = lattice.cosets() * dims[0] * dims[1] * dims[2];
     let top = if bits16 { 65535.0 } else { 255.0 };
-    let mut v: Vec<f64> = (0..n).map(|_| (rng.next() * top).round()).collect();
+    let mut v: Vec<f64> = (0..n).map(|_| (rng.f64() * top).round()).collect();
     v[0] = 0.0;
     v[n - 1] = top;
     let raw = if bits16 {
@@ -309,7 +295,7 @@ fn packets_equal_scalar_on_marschner_lobb() {
 fn packets_along_rays_equal_scalar() {
     for l in Lattice::ALL {
         let vol = random_volume(l, [10, 8, 9], Layout::Interleaved, 2);
-        let mut rng = Rng(4);
+        let mut rng = Rng::new(4);
         let mut pts = Vec::new();
         for _ in 0..200 {
             let o = random_points(&vol, &mut rng, 1, -2.0, 2.0)[0];
@@ -359,7 +345,7 @@ fn dispatched_samplers_match_scalar() {
         for layout in LAYOUTS {
             let vol = ml_volume(l, layout);
             let grads = gradients::precompute(&vol);
-            let mut rng = Rng(21);
+            let mut rng = Rng::new(21);
             let pts = random_points(&vol, &mut rng, 800, -1.0, 1.0);
             for f in FilterKind::ALL {
                 if !f.supports(l) {

@@ -13,7 +13,9 @@
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::process::Command;
+
+mod common;
+use common::run::{bravais, s};
 
 type Record = HashMap<String, String>;
 /// (signal, lattice, filter).
@@ -45,11 +47,7 @@ fn slope(pts: &[(f64, f64)]) -> f64 {
 #[test]
 fn quick_study_obeys_the_mathematics() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_bravais"))
-        .args(["study", "--quick", "-o"])
-        .arg(dir.path())
-        .output()
-        .expect("run bravais");
+    let out = bravais(&["study", "--quick", "-o", s(dir.path())]);
     assert!(
         out.status.success(),
         "study failed: {}",
@@ -233,11 +231,7 @@ fn an_unwritable_output_directory_is_refused_before_measuring() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("not-a-dir");
     std::fs::write(&file, b"x").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_bravais"))
-        .args(["study", "--quick", "-o"])
-        .arg(file.join("sub"))
-        .output()
-        .expect("run bravais");
+    let out = bravais(&["study", "--quick", "-o", s(&file.join("sub"))]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(

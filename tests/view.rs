@@ -9,8 +9,7 @@ use std::time::{Duration, Instant};
 
 mod common;
 use common::available;
-
-const BIN: &str = env!("CARGO_BIN_EXE_bravais");
+use common::run::{BIN, bravais, error_line};
 
 fn tmux(args: &[&str]) -> String {
     let out = Command::new("tmux").args(args).output().expect("tmux runs");
@@ -191,10 +190,7 @@ fn sigterm_quits_and_restores_the_terminal() {
 
 #[test]
 fn view_refuses_without_a_terminal() {
-    let out = Command::new(BIN).arg("view").output().unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    let err = error_line(&bravais(&["view"]), "view");
     assert!(
         err.contains("terminal") && err.contains("bravais render"),
         "{err}"

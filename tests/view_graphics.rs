@@ -8,13 +8,15 @@
 
 use std::io::{Read, Write};
 use std::os::fd::{FromRawFd, OwnedFd};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use base64::Engine as _;
 
-const BIN: &str = env!("CARGO_BIN_EXE_bravais");
+mod common;
+use common::run::{bravais, command};
+
 const COLS: u16 = 40;
 const ROWS: u16 = 11;
 const CELL: (u16, u16) = (8, 16);
@@ -55,7 +57,7 @@ fn openpty() -> (OwnedFd, OwnedFd) {
 
 fn run(answers: Answers, args: &[&str]) -> Run {
     let (master, slave) = openpty();
-    let mut cmd = Command::new(BIN);
+    let mut cmd = command();
     // Like a terminal emulator: the child leads a session whose controlling terminal is the pty.
     // SAFETY: setsid and ioctl are async-signal-safe; nothing else runs between fork and exec.
     unsafe {
@@ -280,10 +282,7 @@ fn forced_kitty_asks_nothing_and_takes_the_cell_size_from_the_window() {
 
 #[test]
 fn unknown_graphics_modes_are_refused() {
-    let out = Command::new(BIN)
-        .args(["view", "--graphics", "iterm"])
-        .output()
-        .unwrap();
+    let out = bravais(&["view", "--graphics", "iterm"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("iterm") && err.contains("kitty"), "{err}");

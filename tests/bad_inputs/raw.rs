@@ -10,15 +10,7 @@ use super::*;
 /// Runs `bravais info ARGS…` and checks that it fails with exit code 2 and one stderr line
 /// containing `needle`, for flag errors that are not about a file.
 fn expect_flag_error(args: &[&str], needle: &str) {
-    let out = Command::new(env!("CARGO_BIN_EXE_bravais"))
-        .arg("info")
-        .args(args)
-        .output()
-        .expect("run bravais");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: stderr: {err}");
-    assert!(!err.contains("panicked"), "{args:?}: {err}");
-    assert!(out.stdout.is_empty(), "{args:?}: printed on stdout");
+    let err = refused(&bravais(&[&["info"], args].concat()), &format!("{args:?}"));
     let line = err.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
     assert!(
         line.contains("error") && line.contains(needle),
@@ -47,17 +39,16 @@ fn too_long_suggests_offset() {
         "skip it with --offset 100",
     );
     // With the offset it reads.
-    let out = Command::new(env!("CARGO_BIN_EXE_bravais"))
-        .args(["info"])
-        .arg(&p)
-        .args(["--dims", "10,10,10", "--type", "u8", "--offset", "100"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ok(&bravais(&[
+        "info",
+        s(&p),
+        "--dims",
+        "10,10,10",
+        "--type",
+        "u8",
+        "--offset",
+        "100",
+    ]));
 }
 
 #[test]

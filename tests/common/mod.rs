@@ -1,8 +1,12 @@
-//! Shared by the integration tests: what to do when a prerequisite (the shared test data, a peer
-//! tool) is absent. A fresh clone has no `../shared`, so such tests skip with a message; under
-//! `CI=true` they fail instead, since CI must have everything.
+//! Shared by the integration tests: running the binary and reading its output ([`run`]), the one
+//! seeded random generator ([`rng`]), and what to do when a prerequisite (the shared test data, a
+//! peer tool, a GPU) is absent. A fresh clone has no `../shared`, so such tests skip with a
+//! message; under `CI=true` they fail instead, since CI must have everything.
 
 #![allow(dead_code)] // each test crate uses its own subset
+
+pub mod rng;
+pub mod run;
 
 use std::path::PathBuf;
 
