@@ -220,8 +220,8 @@ fn every_shared_volume_renders() {
     for (i, (f, extra)) in files.iter().enumerate() {
         let png = out.path().join(format!("{i}.png"));
         let input = dir.join(f);
-        let mode = ["--mode", "mip", "--size", "40x32", "-o", s(&png)];
-        ok(&bravais(&[&["render", s(&input)], *extra, &mode].concat()));
+        let rest = ["--mode", "mip", "--size", "40x32", "-o", s(&png)];
+        ok(&bravais(&[&["render", s(&input)], *extra, &rest].concat()));
         let img = bravais::compare::read_png(&png).unwrap();
         assert_eq!((img.width, img.height), (40, 32), "{f}");
         let px: Vec<&[u8]> = img.data.chunks(3).collect();
