@@ -14,9 +14,9 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::lattice::Lattice;
+use crate::prepare::resample::{self, Grid, Prefilter, ResampleError, RoundTrip};
 use crate::recon::FilterKind;
 use crate::volume::io::{IoError, LoadOptions, RawVolume};
-use crate::prepare::resample::{self, Grid, Prefilter, ResampleError, RoundTrip};
 use crate::volume::{Layout, Normalize, RawSamples, Volume, VoxelType};
 
 /// What to convert to.
@@ -73,12 +73,10 @@ pub struct ConvertReport {
     pub round_trip_filter: Option<&'static str>,
 }
 
-/// The default resampling filter of a lattice: the most accurate interpolating one.
+/// The default resampling filter of a lattice: the most accurate one in the filter table
+/// ([`FilterKind::most_accurate`]: tricubic on CC, the DC-spline on BCC and FCC).
 pub fn default_filter(lattice: Lattice) -> FilterKind {
-    match lattice {
-        Lattice::Cc => FilterKind::Tricubic,
-        Lattice::Bcc | Lattice::Fcc => FilterKind::DcSpline,
-    }
+    FilterKind::most_accurate(lattice)
 }
 
 /// The target grid `opts` asks for from `src`.

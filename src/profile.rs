@@ -22,10 +22,10 @@ use glam::Vec3;
 use serde::Serialize;
 
 use crate::pipeline::{self, Frame};
-use crate::render::effects::Effects;
 use crate::recon::Sampler;
 use crate::recon::build::{Inputs, SamplerVisitor, dispatch};
 use crate::recon::simd::{F8, P8};
+use crate::render::effects::Effects;
 use crate::render::{self, Domain, RenderSettings, Stats};
 use crate::scene::Plan;
 

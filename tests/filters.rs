@@ -5,10 +5,11 @@
 //! gradients exact on quadratics.
 
 use bravais::lattice::Lattice;
+use bravais::prepare::gradients;
 use bravais::recon::build::{Inputs, SamplerVisitor, dispatch};
 use bravais::recon::{FilterKind, GradientMethod, Sampler};
 use bravais::volume::synth::{Signal, sample_box, sample_fn};
-use bravais::volume::{Layout, Volume, gradients};
+use bravais::volume::{Layout, Volume};
 use glam::Vec3;
 
 mod common;
@@ -39,10 +40,8 @@ fn eval(vol: &Volume, filter: FilterKind, pts: &[Vec3]) -> Vec<(f32, Vec3)> {
 fn lattice_filters() -> Vec<(Lattice, FilterKind)> {
     let mut v = Vec::new();
     for l in Lattice::ALL {
-        for f in FilterKind::ALL {
-            if f != FilterKind::Analytic && f.supports(l) {
-                v.push((l, f));
-            }
+        for f in FilterKind::on_lattice(l) {
+            v.push((l, f));
         }
     }
     v

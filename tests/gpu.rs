@@ -48,15 +48,15 @@ impl Case {
 
     fn plan(&self) -> Plan {
         let mut s = Scene::default_scene();
-        s.volume.signal = Some("ml".into());
-        s.volume.lattice = Some(self.lattice.into());
+        s.volume.signal = Some("ml".parse().unwrap());
+        s.volume.lattice = Some(self.lattice.parse().unwrap());
         s.volume.samples = Some(24_000);
-        s.render.filter = Some(self.filter.into());
-        s.render.mode = Some(self.mode.into());
-        s.render.gradient = Some(self.gradient.into());
+        s.render.filter = Some(self.filter.parse().unwrap());
+        s.render.mode = Some(self.mode.parse().unwrap());
+        s.render.gradient = Some(self.gradient.parse().unwrap());
         s.render.size = Some([128, 128]);
         s.render.jitter = Some(self.jitter);
-        s.lighting.shading = Some(if self.shaded { "phong" } else { "none" }.into());
+        s.lighting.shading = Some(if self.shaded { "phong" } else { "none" }.parse().unwrap());
         s.plan().unwrap_or_else(|e| panic!("{}: {e}", self.name()))
     }
 }
@@ -136,24 +136,26 @@ fn cross_check(gpu: &Gpu, case: &Case, fault: Fault) -> Diff {
     d
 }
 
-const PAIRS: [(&str, &str); 11] = [
-    ("cc", "nearest"),
-    ("cc", "trilinear"),
-    ("cc", "tricubic"),
-    ("cc", "analytic"),
-    ("bcc", "nearest"),
-    ("bcc", "dc-spline"),
-    ("bcc", "box-spline"),
-    ("bcc", "analytic"),
-    ("fcc", "nearest"),
-    ("fcc", "dc-spline"),
-    ("fcc", "analytic"),
-];
+/// Every lattice/filter pair of the filter table that the GPU twin evaluates.
+fn pairs() -> Vec<(&'static str, &'static str)> {
+    use bravais::lattice::Lattice;
+    use bravais::recon::FilterKind;
+    let pairs: Vec<_> = Lattice::ALL
+        .into_iter()
+        .flat_map(|l| {
+            FilterKind::all()
+                .filter(move |f| bravais::gpu::codes::filter_code(*f, l).is_ok())
+                .map(move |f| (l.name(), f.name()))
+        })
+        .collect();
+    assert!(pairs.len() >= 11, "the GPU twin lost filters: {pairs:?}");
+    pairs
+}
 
 /// Every lattice/filter pair in every mode, with and without jitter; DVR and iso also shaded.
 fn matrix() -> Vec<Case> {
     let mut v = Vec::new();
-    for (lattice, filter) in PAIRS {
+    for (lattice, filter) in pairs() {
         for mode in ["dvr", "mip", "minip", "average", "iso"] {
             for jitter in [false, true] {
                 let shades: &[bool] = if matches!(mode, "dvr" | "iso") {
@@ -227,7 +229,7 @@ const DISCONTINUOUS_SHARE: f64 = 0.01;
 #[test]
 fn central_and_precomputed_gradients_match_the_cpu() {
     let mut cases = Vec::new();
-    for (lattice, filter) in PAIRS.into_iter().filter(|p| p.1 != "analytic") {
+    for (lattice, filter) in pairs().into_iter().filter(|p| p.1 != "analytic") {
         for gradient in ["central", "precomputed"] {
             for mode in ["dvr", "iso"] {
                 cases.push(Case {

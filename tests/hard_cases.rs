@@ -215,9 +215,9 @@ fn rays_grazing_faces_edges_and_corners() {
     );
     let a = render("rays_through_corners", &q, GpuCmp::Mean).pixel(0, 0)[3];
     // Midpoint samples t_i = (i + ½)Δs ≤ √3: n of them, each of opacity 1 − 0.9^(Δs/h).
-    let ds = q.settings.world_step(&q.domain);
+    let ds = q.settings().world_step(q.domain());
     let n = ((3f32.sqrt() / ds - 0.5).floor() + 1.0).max(0.0);
-    let want = 1.0 - 0.9f32.powf(n * ds / q.domain.h_cc);
+    let want = 1.0 - 0.9f32.powf(n * ds / q.domain().h_cc);
     assert!(
         (a - want).abs() < 1e-4,
         "corner-to-corner ray: alpha {a}, want {want}"
@@ -257,7 +257,7 @@ fn rays_along_the_axes() {
             if az == 0.0 && el == 0.0 && proj == "orthographic" {
                 // Along −x every ray meets the same samples, the first half a step inside the
                 // face x = 7, where the field is largest: one uniform value.
-                let ds = p.settings.world_step(&p.domain);
+                let ds = p.settings().world_step(p.domain());
                 let want = (7.0 - 0.5 * ds) / 7.0;
                 for px in &hit {
                     assert!((px[0] - want).abs() < 1e-4, "{name}: {px:?}, want {want}");
@@ -499,7 +499,8 @@ fn extremely_flat_anisotropic_spacing() {
             GpuCmp::Mean,
         );
         if name == "above" {
-            let per_sample = 1.0 - 0.5f32.powf(p.settings.world_step(&p.domain) / p.domain.h_cc);
+            let per_sample =
+                1.0 - 0.5f32.powf(p.settings().world_step(p.domain()) / p.domain().h_cc);
             for px in &fb.pixels {
                 assert!(
                     px[3] <= per_sample + 1e-5,
@@ -617,16 +618,16 @@ fn step_of_1e_4_voxel_is_capped_with_a_warning() {
     });
     let p = plan(&s, v);
     let taken = p
-        .settings
-        .step_capped(&p.domain)
+        .settings()
+        .step_capped(p.domain())
         .expect("step must be capped");
     assert!(taken > 1e-4, "taken step {taken}");
     assert!(
-        p.warnings
+        p.warnings()
             .iter()
             .any(|w| w.contains("render.step") && w.contains("samples per ray")),
         "warnings: {:?}",
-        p.warnings
+        p.warnings()
     );
     let f = render_plan(&p);
     check_frame(&f.image);
@@ -645,16 +646,16 @@ fn step_of_1e_4_voxel_is_capped_with_a_warning() {
             ((i ^ j ^ k) & 7) as f32 / 7.0
         }),
     );
-    assert!(mip.settings.step_capped(&mip.domain).is_some());
+    assert!(mip.settings().step_capped(mip.domain()).is_some());
     render("step_capped", &mip, GpuCmp::Equal);
-    mip.settings.reference = true;
+    mip.set_reference(true);
     check_frame(&render_plan(&mip).image);
     // A step inside the cap gives no warning.
     let p = plan(
         &scene("[render]\nstep = 0.5\n"),
         volume(Lattice::Cc, [8; 3], [1.0; 3], |_, _, _, _| 0.5),
     );
-    assert!(p.warnings.is_empty(), "{:?}", p.warnings);
+    assert!(p.warnings().is_empty(), "{:?}", p.warnings());
 }
 
 #[test]
@@ -665,11 +666,11 @@ fn step_larger_than_the_volume() {
     );
     let p = plan(&s, volume(Lattice::Cc, [8; 3], [1.0; 3], |_, _, _, _| 0.5));
     assert!(
-        p.warnings
+        p.warnings()
             .iter()
             .any(|w| w.contains("longer than the volume")),
         "{:?}",
-        p.warnings
+        p.warnings()
     );
     let f = render_plan(&p);
     check_frame(&f.image);
@@ -700,7 +701,7 @@ fn opacity_1_and_1e_7_at_extreme_step_ratios() {
             );
             let r = fb.pixel(3, 3);
             // The centre ray crosses x ∈ [0, 7]: n samples of step Δs.
-            let ds = p.settings.world_step(&p.domain) as f64;
+            let ds = f64::from(p.settings().world_step(p.domain()));
             let n = ((7.0 / ds - 0.5).floor() + 1.0).max(0.0);
             let exact = 1.0 - (1.0 - a as f64).powf(n * ds / unit as f64);
             let got = r[3] as f64;

@@ -215,7 +215,7 @@ proptest! {
     fn simd_draws_the_scalar_reference_image(c in case()) {
         let mut p = c.plan(1.0, 0.0, 0.99);
         let fast = render_plan(&p).image;
-        p.settings.reference = true;
+        p.set_reference(true);
         let reference = render_plan(&p).image;
         check_frame(&reference);
         let d = srgb_max_diff(&fast, &reference);
@@ -242,7 +242,7 @@ proptest! {
         c.points = vec![[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0, 1.0]];
         let p = c.plan(1.0, 0.0, 0.99);
         let image = render_plan(&p).image;
-        let inputs = Inputs { volume: &p.volume, signal: None, gradients: None };
+        let inputs = Inputs { volume: p.volume(), signal: None, gradients: None };
         struct Bound<'a>(&'a Plan, &'a Framebuffer);
         impl SamplerVisitor for Bound<'_> {
             type Output = Result<(), String>;
@@ -266,7 +266,7 @@ proptest! {
                 Ok(())
             }
         }
-        let r = dispatch(&inputs, p.filter, p.gradient, Bound(&p, &image)).unwrap();
+        let r = dispatch(&inputs, p.filter(), p.gradient(), Bound(&p, &image)).unwrap();
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
     }
 

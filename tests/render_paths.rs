@@ -5,6 +5,7 @@
 mod common;
 
 use bravais::pipeline::{Frame, render_plan};
+use bravais::render::effects::Effect;
 use bravais::scene::Scene;
 use common::rng::Rng;
 
@@ -48,20 +49,17 @@ fn sized(
     )
 }
 
-const FILTERS: [(&str, &str); 8] = [
-    ("cc", "nearest"),
-    ("cc", "trilinear"),
-    ("cc", "tricubic"),
-    ("bcc", "nearest"),
-    ("bcc", "dc-spline"),
-    ("bcc", "box-spline"),
-    ("fcc", "nearest"),
-    ("fcc", "dc-spline"),
-];
+/// Every lattice/filter pair of the filter table that reconstructs from samples.
+fn filters() -> Vec<(&'static str, &'static str)> {
+    bravais::lattice::Lattice::ALL
+        .into_iter()
+        .flat_map(|l| bravais::recon::FilterKind::on_lattice(l).map(move |f| (l.name(), f.name())))
+        .collect()
+}
 
 #[test]
 fn packet_kernels_draw_the_reference_image() {
-    for (lattice, filter) in FILTERS {
+    for (lattice, filter) in filters() {
         for mode in MODES {
             for (shading, gradient) in [
                 ("none", "filter"),
@@ -101,7 +99,7 @@ fn packet_kernels_draw_the_reference_image() {
 
 #[test]
 fn skipping_and_termination_do_not_change_the_image() {
-    for (lattice, filter) in FILTERS {
+    for (lattice, filter) in filters() {
         for mode in ["dvr", "iso"] {
             for signal in ["ml", "sphere"] {
                 // enough samples for several macrocells per axis on every lattice
@@ -178,7 +176,7 @@ fn skipping_on_a_real_ct_scan_keeps_the_image() {
 
 #[test]
 fn only_the_effects_a_scene_calls_for_do_work() {
-    for (lattice, filter) in FILTERS {
+    for (lattice, filter) in filters() {
         for mode in MODES {
             let f = render(
                 &synthetic(lattice, filter, "ml", mode, "")
@@ -211,11 +209,11 @@ fn only_the_effects_a_scene_calls_for_do_work() {
     )
     .plan()
     .unwrap();
-    assert!(opaque.skip.is_none() && !opaque.effects.contains(&"empty-space-skipping"));
+    assert!(opaque.skip().is_none() && !opaque.effects().contains(Effect::EmptySpaceSkipping));
     let mip = scene("[volume]\nsignal = \"ml\"\nsamples = 20000\n[render]\nmode = \"mip\"\n")
         .plan()
         .unwrap();
-    assert!(mip.macrocells.is_none());
+    assert!(mip.macrocells().is_none());
 }
 
 #[test]
@@ -243,10 +241,10 @@ fn early_termination_threshold_is_honoured() {
 #[test]
 fn macrocell_ranges_bound_every_filter() {
     use bravais::lattice::Lattice;
+    use bravais::prepare::macrocell::MacrocellGrid;
     use bravais::recon::build::{Inputs, SamplerVisitor, dispatch};
     use bravais::recon::{FilterKind, GradientMethod, Sampler};
     use bravais::volume::Layout;
-    use bravais::prepare::macrocell::MacrocellGrid;
     use bravais::volume::synth::sample_fn;
     use glam::Vec3;
 
@@ -258,7 +256,7 @@ fn macrocell_ranges_bound_every_filter() {
         }
     }
     let mut rng = Rng::new(0x9e37_79b9);
-    for (lattice, filter) in FILTERS {
+    for (lattice, filter) in filters() {
         let (l, f): (Lattice, FilterKind) = (lattice.parse().unwrap(), filter.parse().unwrap());
         let vals: Vec<f64> = (0..l.cosets() * 30 * 30 * 30)
             .map(|_| rng.f64().powi(4))

@@ -9,16 +9,13 @@
 //! values are compared, since the analytic gradients of C⁰ filters jump there.
 
 use bravais::lattice::Lattice;
-use bravais::recon::box_spline::BccBoxSpline;
-use bravais::recon::build::{Inputs, SamplerVisitor, dispatch};
-use bravais::recon::cubic::Tricubic;
-use bravais::recon::dc_spline::{BccDcSpline, FccDcSpline};
-use bravais::recon::nearest::Nearest;
+use bravais::prepare::gradients;
+use bravais::recon::build::{Inputs, dispatch};
+use bravais::recon::conformance::PacketsMatchScalar;
 use bravais::recon::simd::{self, F8, I8, P8};
-use bravais::recon::trilinear::Trilinear;
-use bravais::recon::{Field, FilterKind, GradientMethod, Sampler};
+use bravais::recon::{FilterKind, GradientMethod};
 use bravais::volume::synth::{Signal, sample_box, sample_fn};
-use bravais::volume::{Layout, Normalize, RawSamples, Volume, gradients};
+use bravais::volume::{Layout, Normalize, RawSamples, Volume};
 use glam::Vec3;
 
 mod common;
@@ -56,22 +53,25 @@ fn ml_volume(lattice: Lattice, layout: Layout) -> Volume {
     .unwrap()
 }
 
-/// Every lattice filter of `vol`, by name.
-fn fields(vol: &Volume) -> Vec<(&'static str, Box<dyn Field + '_>)> {
-    let mut v: Vec<(&'static str, Box<dyn Field + '_>)> =
-        vec![("nearest", Box::new(Nearest::new(vol)))];
-    match vol.lattice() {
-        Lattice::Cc => {
-            v.push(("trilinear", Box::new(Trilinear::new(vol))));
-            v.push(("tricubic", Box::new(Tricubic::new(vol))));
-        }
-        Lattice::Bcc => {
-            v.push(("dc-spline", Box::new(BccDcSpline::new(vol))));
-            v.push(("box-spline", Box::new(BccBoxSpline::new(vol))));
-        }
-        Lattice::Fcc => v.push(("dc-spline", Box::new(FccDcSpline::new(vol)))),
+/// Checks every filter of the table that exists on `vol`'s lattice (the exact signal aside):
+/// its packet values (and gradients, with `gradients`) against its scalar ones at `pts`.
+fn check_filters(vol: &Volume, what: &str, pts: &[Vec3], gradients: bool) {
+    let inputs = Inputs {
+        volume: vol,
+        signal: None,
+        gradients: None,
+    };
+    for f in FilterKind::on_lattice(vol.lattice()) {
+        let check = PacketsMatchScalar {
+            points: pts,
+            what: format!("{}/{f} {:?} {what}", vol.lattice(), vol.layout()),
+            gradients,
+            gradient_factor: 1.0,
+        };
+        dispatch(&inputs, f, GradientMethod::Filter, check)
+            .unwrap()
+            .unwrap_or_else(|e| panic!("{e}"));
     }
-    v
 }
 
 /// World point of coset-0 index coordinates `u`.
@@ -152,48 +152,6 @@ fn far_points(vol: &Volume, rng: &mut Rng) -> Vec<Vec3> {
     v
 }
 
-fn close(a: f32, b: f32, tol: f32) -> bool {
-    (a - b).abs() <= tol
-}
-
-/// Compares one filter's packet paths with its scalar paths on `pts` (a multiple of 8).
-fn check_field(what: &str, f: &dyn Field, pts: &[Vec3], gradients: bool) {
-    assert!(pts.len().is_multiple_of(8));
-    let mut worst_v = 0.0f32;
-    let mut worst_g = 0.0f32;
-    for chunk in pts.chunks_exact(8) {
-        let pk = P8::from_points(chunk.try_into().unwrap());
-        let v8 = f.value8(&pk).to_array();
-        let (vg8, g8) = f.value_gradient8(&pk);
-        let vg8 = vg8.to_array();
-        for (i, &p) in chunk.iter().enumerate() {
-            let v = f.value(p);
-            assert!(
-                close(v8[i], v, 1e-5),
-                "{what}: value8 {} != value {v} at {p:?} (lane {i})",
-                v8[i]
-            );
-            assert!(
-                close(vg8[i], v, 1e-5),
-                "{what}: value_gradient8 value {} != value {v} at {p:?}",
-                vg8[i]
-            );
-            worst_v = worst_v.max((v8[i] - v).abs());
-            if gradients {
-                let (_, g) = f.value_gradient(p);
-                let gs = g8.lane(i);
-                let tol = 1e-5 * g.length().max(1.0);
-                assert!(
-                    (gs - g).abs().max_element() <= tol,
-                    "{what}: gradient8 {gs:?} != gradient {g:?} at {p:?} (lane {i})"
-                );
-                worst_g = worst_g.max((gs - g).abs().max_element() / g.length().max(1.0));
-            }
-        }
-    }
-    assert!(worst_v.is_finite() && worst_g.is_finite());
-}
-
 /// All point sets on one volume, every filter.
 fn check_volume(vol: &Volume, seed: u64) {
     let mut rng = Rng::new(seed);
@@ -201,13 +159,10 @@ fn check_volume(vol: &Volume, seed: u64) {
     let boundary = boundary_points(vol, &mut rng, 2000);
     let outside = random_points(vol, &mut rng, 2000, -6.0, 6.0);
     let far = far_points(vol, &mut rng);
-    for (name, f) in fields(vol) {
-        let what = format!("{}/{name} {:?}", vol.lattice(), vol.layout());
-        check_field(&format!("{what} inside"), f.as_ref(), &inside, true);
-        check_field(&format!("{what} boundary"), f.as_ref(), &boundary, false);
-        check_field(&format!("{what} outside"), f.as_ref(), &outside, true);
-        check_field(&format!("{what} far"), f.as_ref(), &far, false);
-    }
+    check_filters(vol, "inside", &inside, true);
+    check_filters(vol, "boundary", &boundary, false);
+    check_filters(vol, "outside", &outside, true);
+    check_filters(vol, "far", &far, false);
 }
 
 #[test]
@@ -308,34 +263,7 @@ fn packets_along_rays_equal_scalar() {
             let t = F8::new(std::array::from_fn(|i| i as f32 * 0.5));
             pts.extend(P8::along(o, d, t).points());
         }
-        for (name, f) in fields(&vol) {
-            check_field(&format!("{l}/{name} rays"), f.as_ref(), &pts, true);
-        }
-    }
-}
-
-/// Value and gradient of the samplers `dispatch` builds, packet and scalar.
-struct Compare<'a>(&'a [Vec3], String);
-impl SamplerVisitor for Compare<'_> {
-    type Output = ();
-    fn visit<S: Sampler>(self, s: &S) {
-        for chunk in self.0.chunks_exact(8) {
-            let pk = P8::from_points(chunk.try_into().unwrap());
-            let v8 = s.value8(&pk).to_array();
-            let g8 = s.gradient8(&pk);
-            for (i, &p) in chunk.iter().enumerate() {
-                let (v, g) = (s.value(p), s.gradient(p));
-                assert!(close(v8[i], v, 1e-5), "{}: value8 at {p:?}", self.1);
-                let gs = g8.lane(i);
-                // central differences divide value differences by 2δ: allow for that
-                let tol = 1e-5 * g.length().max(1.0) * 4.0;
-                assert!(
-                    (gs - g).abs().max_element() <= tol,
-                    "{}: gradient8 {gs:?} != gradient {g:?} at {p:?}",
-                    self.1
-                );
-            }
-        }
+        check_filters(&vol, "rays", &pts, true);
     }
 }
 
@@ -347,10 +275,7 @@ fn dispatched_samplers_match_scalar() {
             let grads = gradients::precompute(&vol);
             let mut rng = Rng::new(21);
             let pts = random_points(&vol, &mut rng, 800, -1.0, 1.0);
-            for f in FilterKind::ALL {
-                if !f.supports(l) {
-                    continue;
-                }
+            for f in FilterKind::all().filter(|f| f.supports(l)) {
                 let inputs = Inputs {
                     volume: &vol,
                     signal: Some(Signal::ML),
@@ -361,8 +286,16 @@ fn dispatched_samplers_match_scalar() {
                     GradientMethod::Central,
                     GradientMethod::Precomputed,
                 ] {
-                    let what = format!("{l}/{f} {layout:?} {}", m.name());
-                    dispatch(&inputs, f, m, Compare(&pts, what)).unwrap();
+                    // Central differences divide value differences by 2δ: a wider tolerance.
+                    let check = PacketsMatchScalar {
+                        points: &pts,
+                        what: format!("{l}/{f} {layout:?} {}", m.name()),
+                        gradients: true,
+                        gradient_factor: 4.0,
+                    };
+                    dispatch(&inputs, f, m, check)
+                        .unwrap()
+                        .unwrap_or_else(|e| panic!("{e}"));
                 }
             }
         }

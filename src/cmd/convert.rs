@@ -9,10 +9,10 @@ use serde_json::json;
 use super::CmdResult;
 use super::args::{ReadArgs, parse_elem};
 use crate::convert::{self, ConvertOptions, ConvertReport};
+use crate::prepare::resample::Prefilter;
 use crate::volume::VoxelType;
 use crate::volume::io::write::{WriteOptions, write_nrrd};
 use crate::volume::io::{self, Elem};
-use crate::prepare::resample::Prefilter;
 
 /// `bravais convert`: input, output, the target grid and how the output is written.
 #[derive(Args)]

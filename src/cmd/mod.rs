@@ -89,7 +89,9 @@ pub fn one_line(e: &clap::Error) -> String {
         .to_string()
         .lines()
         .map(str::trim)
-        .filter(|l| !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:"))
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:")
+        })
         .map(|l| l.strip_prefix("error: ").unwrap_or(l))
         .collect::<Vec<_>>()
         .join(" ")
@@ -147,8 +149,8 @@ mod tests {
         let Command::Render(r) = cli.command else {
             panic!("not render")
         };
-        assert_eq!(r.render.size, Some([32, 16]));
-        assert_eq!(r.render.azimuth, Some(-30.0));
+        assert_eq!(r.render.scene.size, Some([32, 16]));
+        assert_eq!(r.render.scene.azimuth, Some(-30.0));
         assert_eq!(r.backend, "cpu");
         let view = Cli::try_parse_from(["bravais", "view"]).unwrap();
         assert!(!view.command.cleans_up_on_interrupt());

@@ -39,7 +39,9 @@ pub fn filter_code(filter: FilterKind, lattice: Lattice) -> Result<u32, GpuError
         .map(|i| i as u32)
         .ok_or_else(|| {
             GpuError::Other(if filter.supports(lattice) {
-                format!("filter '{filter}' on {lattice} has no GPU twin; render it with --backend cpu")
+                format!(
+                    "filter '{filter}' on {lattice} has no GPU twin; render it with --backend cpu"
+                )
             } else {
                 format!("{filter} does not exist on {lattice}")
             })
@@ -138,7 +140,10 @@ mod tests {
         let n = codes.len();
         codes.dedup();
         assert_eq!(codes.len(), n);
-        assert_eq!(filter_code(FilterKind::Analytic, Lattice::Bcc).unwrap(), n as u32);
+        assert_eq!(
+            filter_code(FilterKind::Analytic, Lattice::Bcc).unwrap(),
+            n as u32
+        );
     }
 
     #[test]

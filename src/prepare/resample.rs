@@ -430,15 +430,17 @@ mod tests {
 
     #[test]
     fn resampling_reproduces_a_linear_function_exactly() {
-        // Trilinear, DC-spline and box spline reproduce linear functions, so a ramp resampled to
-        // any lattice holds the ramp's values at the new points.
+        // Every filter of order 2 or more reproduces linear functions (trilinear here), so a ramp
+        // resampled to any lattice holds the ramp's values at the new points; and so does each
+        // such filter of the target lattice, on the way back.
         let ramp = Signal::Ramp;
         let src = synth::sample_cube(ramp, Lattice::Cc, 30_000, Layout::Separate).unwrap();
-        for (lattice, back) in [
-            (Lattice::Bcc, FilterKind::DcSpline),
-            (Lattice::Fcc, FilterKind::DcSpline),
-            (Lattice::Bcc, FilterKind::BoxSpline),
-        ] {
+        let linear = [Lattice::Bcc, Lattice::Fcc].into_iter().flat_map(|l| {
+            FilterKind::on_lattice(l)
+                .filter(|f| f.order() >= 2)
+                .map(move |f| (l, f))
+        });
+        for (lattice, back) in linear {
             let g = target_grid(&src, lattice, 20_000).unwrap();
             let v = resample(&src, &g, FilterKind::Trilinear, &|_| {}).unwrap();
             let per = g.dims.iter().product::<usize>();

@@ -48,6 +48,8 @@ pub(crate) use field_from_eval;
 pub mod analytic;
 pub mod box_spline;
 pub mod build;
+#[doc(hidden)]
+pub mod conformance;
 pub mod cubic;
 pub mod dc_spline;
 pub mod grid;
@@ -306,11 +308,15 @@ pub fn dispatch<V: SamplerVisitor>(
     build::check(filter, vol.lattice(), inputs.signal.is_some())?;
     let delta = vol.cc_equivalent_spacing() as f32;
     Ok(match (filter, vol.lattice()) {
-        (FilterKind::Nearest, _) => with_gradient!(inputs, gradient, delta, v, nearest::Nearest::new),
+        (FilterKind::Nearest, _) => {
+            with_gradient!(inputs, gradient, delta, v, nearest::Nearest::new)
+        }
         (FilterKind::Trilinear, _) => {
             with_gradient!(inputs, gradient, delta, v, trilinear::Trilinear::new)
         }
-        (FilterKind::Tricubic, _) => with_gradient!(inputs, gradient, delta, v, cubic::Tricubic::new),
+        (FilterKind::Tricubic, _) => {
+            with_gradient!(inputs, gradient, delta, v, cubic::Tricubic::new)
+        }
         (FilterKind::DcSpline, Lattice::Bcc) => {
             with_gradient!(inputs, gradient, delta, v, dc_spline::BccDcSpline::new)
         }
@@ -474,3 +480,42 @@ impl Named for GradientMethod {
     }
 }
 crate::named!(GradientMethod);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_is_in_enum_order_with_unique_names() {
+        for (i, d) in FILTERS.iter().enumerate() {
+            assert_eq!(d.kind as usize, i, "{} out of order", d.name);
+            assert_eq!(d.kind.def().name, d.name);
+        }
+        let mut names = crate::named::names::<FilterKind>();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), FILTERS.len());
+    }
+
+    #[test]
+    fn every_lattice_has_one_default_and_a_most_accurate_filter() {
+        for l in Lattice::ALL {
+            let defaults: Vec<_> = FilterKind::all()
+                .filter(|f| f.def().default_on.contains(&l))
+                .collect();
+            assert_eq!(defaults.len(), 1, "{l}: {defaults:?}");
+            assert!(defaults[0].supports(l));
+        }
+        assert_eq!(FilterKind::default_for(Lattice::Cc), FilterKind::Trilinear);
+        assert_eq!(FilterKind::default_for(Lattice::Bcc), FilterKind::DcSpline);
+        assert_eq!(FilterKind::most_accurate(Lattice::Cc), FilterKind::Tricubic);
+        assert_eq!(
+            FilterKind::most_accurate(Lattice::Bcc),
+            FilterKind::DcSpline
+        );
+        assert_eq!(
+            FilterKind::most_accurate(Lattice::Fcc),
+            FilterKind::DcSpline
+        );
+    }
+}

@@ -9,14 +9,13 @@
 //! each scene runs one monomorphised loop, and an effect the scene does not name (a gradient,
 //! shading) is not in that loop at all — no per-sample test of the settings.
 
-
 use glam::Vec3;
 
 use super::Stats;
+use super::effects::SHADE;
 use super::march::Segment;
 use super::shade::Phong;
 use super::transfer::TransferFunction;
-use super::effects::SHADE;
 use crate::named::Named;
 use crate::recon::Sampler;
 

@@ -79,7 +79,8 @@ impl Plan {
         } else {
             GradientMethod::Filter
         };
-        let precomputed = self.gradient == GradientMethod::Precomputed && self.filter.from_samples();
+        let precomputed =
+            self.gradient == GradientMethod::Precomputed && self.filter.from_samples();
         if precomputed && self.gradients.is_none() {
             self.gradients = Some(gradients::precompute(&self.volume));
         }
@@ -154,6 +155,10 @@ impl Plan {
     /// The skip grid, when [`Effect::EmptySpaceSkipping`] runs.
     pub fn skip(&self) -> Option<&SkipGrid> {
         self.skip.as_ref()
+    }
+    /// The macrocell value ranges, once a mode that skips has needed them.
+    pub fn macrocells(&self) -> Option<&MacrocellGrid> {
+        self.macrocells.as_ref()
     }
     /// The effects that run.
     pub fn effects(&self) -> Effects {

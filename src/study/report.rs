@@ -387,6 +387,34 @@ fn table(s: &mut String, rows: &[Row], signal: &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lattice::Lattice;
+
+    #[test]
+    fn equal_quality_pairs_come_from_the_table_orders() {
+        let pairs: Vec<(String, String)> = equal_quality_pairs()
+            .iter()
+            .map(|(a, b)| (a.label(), b.label()))
+            .collect();
+        // Every BCC and FCC filter from samples has a CC partner of its order, highest first.
+        let n: usize = [Lattice::Bcc, Lattice::Fcc]
+            .into_iter()
+            .map(|l| FilterKind::on_lattice(l).count())
+            .sum();
+        assert_eq!(pairs.len(), n);
+        assert_eq!(pairs[0], ("BCC DC-spline".into(), "CC trilinear".into()));
+        assert_eq!(
+            pairs.last().unwrap(),
+            &("FCC nearest".to_string(), "CC nearest".to_string())
+        );
+        let orders: Vec<u32> = equal_quality_pairs()
+            .iter()
+            .map(|(a, b)| {
+                assert_eq!(a.filter.order(), b.filter.order());
+                a.filter.order()
+            })
+            .collect();
+        assert!(orders.windows(2).all(|w| w[0] >= w[1]), "{orders:?}");
+    }
 
     #[test]
     fn levels_are_half_decades_inside_the_range() {

@@ -505,14 +505,18 @@ mod tests {
         assert_eq!(a.camera.distance, d);
         assert_eq!(a.camera.elevation_deg, a.home.elevation_deg);
         // filters valid on BCC, cycling
-        let seen: Vec<_> = (0..3)
+        let offered: Vec<_> = FilterKind::on_lattice(Lattice::Bcc).collect();
+        let mut seen: Vec<_> = (0..offered.len())
             .map(|_| {
                 a.key(key('f'));
                 a.filter
             })
             .collect();
-        assert!(seen.contains(&FilterKind::BoxSpline) && seen.contains(&FilterKind::Nearest));
-        assert!(seen.iter().all(|f| f.supports(Lattice::Bcc)));
+        seen.sort_by_key(|f| *f as usize);
+        assert_eq!(
+            seen, offered,
+            "every BCC filter of the table, once per cycle"
+        );
         a.key(key('m'));
         assert_eq!(a.mode, Mode::Dvr);
         a.key(key('s'));
