@@ -14,17 +14,17 @@
 //! `h_fcc = 4^(1/3)·h_cc` (§1.3). bravais expresses ray step lengths as fractions of `h_cc`, so
 //! CC, BCC and FCC volumes of equal sample count are marched with equal steps.
 
-use crate::named::Named;
-
-/// A cubic sampling lattice.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Lattice {
-    /// Cartesian cubic: one coset.
-    Cc,
-    /// Body-centred cubic: two cosets.
-    Bcc,
-    /// Face-centred cubic: four cosets.
-    Fcc,
+crate::named_enum! {
+    /// A cubic sampling lattice.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum Lattice("lattice") {
+        /// Cartesian cubic: one coset.
+        Cc = "cc" | "cartesian" => "Cartesian cubic (one coset)",
+        /// Body-centred cubic: two cosets.
+        Bcc = "bcc" => "body-centred cubic (two cosets)",
+        /// Face-centred cubic: four cosets.
+        Fcc = "fcc" => "face-centred cubic (four cosets)",
+    }
 }
 
 const CC_OFFSETS: [[f32; 3]; 1] = [[0.0, 0.0, 0.0]];
@@ -37,9 +37,6 @@ const FCC_OFFSETS: [[f32; 3]; 4] = [
 ];
 
 impl Lattice {
-    /// All lattices, in the order CC, BCC, FCC.
-    pub const ALL: [Lattice; 3] = [Lattice::Cc, Lattice::Bcc, Lattice::Fcc];
-
     /// Number of Cartesian cosets.
     pub fn cosets(self) -> usize {
         self.offsets().len()
@@ -69,40 +66,7 @@ impl Lattice {
     pub fn cc_equivalent(self, h: f64) -> f64 {
         h / self.spacing_factor()
     }
-
-    /// The lowercase name used on the command line and in files.
-    pub fn name(self) -> &'static str {
-        Named::name(self)
-    }
 }
-
-impl Named for Lattice {
-    const WHAT: &'static str = "lattice";
-    fn all() -> &'static [Self] {
-        &Self::ALL
-    }
-    fn name(self) -> &'static str {
-        match self {
-            Lattice::Cc => "cc",
-            Lattice::Bcc => "bcc",
-            Lattice::Fcc => "fcc",
-        }
-    }
-    fn aliases(self) -> &'static [&'static str] {
-        match self {
-            Lattice::Cc => &["cartesian"],
-            _ => &[],
-        }
-    }
-    fn help(self) -> &'static str {
-        match self {
-            Lattice::Cc => "Cartesian cubic (one coset)",
-            Lattice::Bcc => "body-centred cubic (two cosets)",
-            Lattice::Fcc => "face-centred cubic (four cosets)",
-        }
-    }
-}
-crate::named!(Lattice);
 
 /// Nearest lattice point in the scaled-integer ("half-unit") form of §1.1 and §4.
 ///

@@ -92,3 +92,69 @@ macro_rules! named {
         }
     };
 }
+
+/// Declares a [`Named`] enum from its table: each value with its name, aliases and help. It
+/// defines the enum, `ALL` (every value, in table order), an inherent `name()`, the [`Named`]
+/// impl and, through [`named!`](crate::named!), every trait that reads names.
+///
+/// ```ignore
+/// named_enum! {
+///     /// How pixel rays are formed.
+///     #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+///     pub enum Projection("projection") {
+///         #[default]
+///         Perspective = "perspective" | "persp" => "rays from the eye",
+///         Orthographic = "orthographic" | "ortho" => "parallel rays",
+///     }
+/// }
+/// ```
+#[macro_export]
+macro_rules! named_enum {
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $name:ident ($what:literal) {
+            $(
+                $(#[$vmeta:meta])*
+                $var:ident = $str:literal $(| $alias:literal)* => $help:literal
+            ),+ $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        $vis enum $name {
+            $( $(#[$vmeta])* $var, )+
+        }
+
+        impl $name {
+            /// Every value, in table order.
+            pub const ALL: [$name; [$(stringify!($var)),+].len()] = [$($name::$var),+];
+
+            /// The name on the command line, in scene files and in JSON.
+            pub fn name(self) -> &'static str {
+                $crate::named::Named::name(self)
+            }
+        }
+
+        impl $crate::named::Named for $name {
+            const WHAT: &'static str = $what;
+            fn all() -> &'static [Self] {
+                &Self::ALL
+            }
+            fn name(self) -> &'static str {
+                match self {
+                    $($name::$var => $str,)+
+                }
+            }
+            fn aliases(self) -> &'static [&'static str] {
+                match self {
+                    $($name::$var => &[$($alias),*],)+
+                }
+            }
+            fn help(self) -> &'static str {
+                match self {
+                    $($name::$var => $help,)+
+                }
+            }
+        }
+        $crate::named!($name);
+    };
+}

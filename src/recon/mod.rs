@@ -424,62 +424,20 @@ impl Named for FilterKind {
 }
 crate::named!(FilterKind);
 
-/// How gradients are computed (§5.3).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-#[repr(u32)]
-pub enum GradientMethod {
-    /// The filter's analytic derivative.
-    #[default]
-    Filter,
-    /// Central differences of the reconstructed field.
-    Central,
-    /// Precomputed on the lattice, reconstructed with the filter.
-    Precomputed,
-}
-
-impl GradientMethod {
-    /// Every gradient method.
-    pub const ALL: [GradientMethod; 3] = [
-        GradientMethod::Filter,
-        GradientMethod::Central,
-        GradientMethod::Precomputed,
-    ];
-
-    /// Name in scenes and on the command line.
-    pub fn name(self) -> &'static str {
-        Named::name(self)
+crate::named_enum! {
+    /// How gradients are computed (§5.3); the GPU codes are its discriminants.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+    #[repr(u32)]
+    pub enum GradientMethod("gradient method") {
+        /// The filter's analytic derivative.
+        #[default]
+        Filter = "filter" | "analytic" => "the filter's own derivative",
+        /// Central differences of the reconstructed field.
+        Central = "central" => "central differences of the reconstruction",
+        /// Precomputed on the lattice, reconstructed with the filter.
+        Precomputed = "precomputed" => "estimated on the lattice once, reconstructed with the filter",
     }
 }
-
-impl Named for GradientMethod {
-    const WHAT: &'static str = "gradient method";
-    fn all() -> &'static [Self] {
-        &Self::ALL
-    }
-    fn name(self) -> &'static str {
-        match self {
-            GradientMethod::Filter => "filter",
-            GradientMethod::Central => "central",
-            GradientMethod::Precomputed => "precomputed",
-        }
-    }
-    fn aliases(self) -> &'static [&'static str] {
-        match self {
-            GradientMethod::Filter => &["analytic"],
-            _ => &[],
-        }
-    }
-    fn help(self) -> &'static str {
-        match self {
-            GradientMethod::Filter => "the filter's own derivative",
-            GradientMethod::Central => "central differences of the reconstruction",
-            GradientMethod::Precomputed => {
-                "estimated on the lattice once, reconstructed with the filter"
-            }
-        }
-    }
-}
-crate::named!(GradientMethod);
 
 #[cfg(test)]
 mod tests {

@@ -42,53 +42,18 @@ use glam::Vec3;
 
 use super::Domain;
 use super::ray::Ray;
-use crate::named::Named;
 
-/// How pixel rays are formed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Projection {
-    /// Rays from the eye through the image plane (vertical field of view `fov_deg`).
-    #[default]
-    Perspective,
-    /// Parallel rays along the view direction.
-    Orthographic,
-}
-
-impl Projection {
-    /// Both projections.
-    pub const ALL: [Projection; 2] = [Projection::Perspective, Projection::Orthographic];
-
-    /// Name in scenes and on the command line.
-    pub fn name(self) -> &'static str {
-        Named::name(self)
+crate::named_enum! {
+    /// How pixel rays are formed.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+    pub enum Projection("projection") {
+        /// Rays from the eye through the image plane (vertical field of view `fov_deg`).
+        #[default]
+        Perspective = "perspective" | "persp" => "rays from the eye (field of view --fov)",
+        /// Parallel rays along the view direction.
+        Orthographic = "orthographic" | "ortho" => "parallel rays along the view direction",
     }
 }
-
-impl Named for Projection {
-    const WHAT: &'static str = "projection";
-    fn all() -> &'static [Self] {
-        &Self::ALL
-    }
-    fn name(self) -> &'static str {
-        match self {
-            Projection::Perspective => "perspective",
-            Projection::Orthographic => "orthographic",
-        }
-    }
-    fn aliases(self) -> &'static [&'static str] {
-        match self {
-            Projection::Perspective => &["persp"],
-            Projection::Orthographic => &["ortho"],
-        }
-    }
-    fn help(self) -> &'static str {
-        match self {
-            Projection::Perspective => "rays from the eye (field of view --fov)",
-            Projection::Orthographic => "parallel rays along the view direction",
-        }
-    }
-}
-crate::named!(Projection);
 
 /// An orbit camera about the domain centre (see the module documentation for the geometry).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -11,66 +11,36 @@
 
 use crate::named::Named;
 
-/// One effect.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u32)]
-pub enum Effect {
-    /// Gradients are evaluated (the scene shades in a mode that shades).
-    Gradients,
-    /// Blinn–Phong headlight shading.
-    Shading,
-    /// The gradient is precomputed on the lattice before rendering.
-    PrecomputedGradients,
-    /// Ray starts jittered by a hash of the pixel.
-    Jitter,
-    /// Opacity corrected for the step length (DVR).
-    OpacityCorrection,
-    /// Rays stop at the termination opacity (DVR).
-    EarlyTermination,
-    /// Isosurface crossings refined by bisection.
-    Bisection,
-    /// Empty-space skipping over macrocells.
-    EmptySpaceSkipping,
+crate::named_enum! {
+    /// One effect, named as the `effects` list of `render --json` prints it, in that order.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    #[repr(u32)]
+    pub enum Effect("effect") {
+        /// Gradients are evaluated (the scene shades in a mode that shades).
+        Gradients = "gradients" => "gradients are evaluated",
+        /// Blinn–Phong headlight shading.
+        Shading = "shading" => "Blinn-Phong headlight shading",
+        /// The gradient is precomputed on the lattice before rendering.
+        PrecomputedGradients = "precomputed-gradients" => "lattice gradients computed once",
+        /// Ray starts jittered by a hash of the pixel.
+        Jitter = "jitter" => "ray starts jittered by a hash of the pixel",
+        /// Opacity corrected for the step length (DVR).
+        OpacityCorrection = "opacity-correction" => "opacity corrected for the step length",
+        /// Rays stop at the termination opacity (DVR).
+        EarlyTermination = "early-termination" => "rays stop at the termination opacity",
+        /// Isosurface crossings refined by bisection.
+        Bisection = "bisection" => "isosurface crossings refined by bisection",
+        /// Empty-space skipping over macrocells.
+        EmptySpaceSkipping = "empty-space-skipping" => "empty space skipped over macrocells",
+    }
 }
 
 impl Effect {
-    /// Every effect, in the order the `effects` list prints them.
-    pub const ALL: [Effect; 8] = [
-        Effect::Gradients,
-        Effect::Shading,
-        Effect::PrecomputedGradients,
-        Effect::Jitter,
-        Effect::OpacityCorrection,
-        Effect::EarlyTermination,
-        Effect::Bisection,
-        Effect::EmptySpaceSkipping,
-    ];
-
     /// The effect's bit in an [`Effects`] set (and in a kernel's `FX`).
     pub const fn bit(self) -> u32 {
         1 << self as u32
     }
 }
-
-impl Named for Effect {
-    const WHAT: &'static str = "effect";
-    fn all() -> &'static [Self] {
-        &Self::ALL
-    }
-    fn name(self) -> &'static str {
-        match self {
-            Effect::Gradients => "gradients",
-            Effect::Shading => "shading",
-            Effect::PrecomputedGradients => "precomputed-gradients",
-            Effect::Jitter => "jitter",
-            Effect::OpacityCorrection => "opacity-correction",
-            Effect::EarlyTermination => "early-termination",
-            Effect::Bisection => "bisection",
-            Effect::EmptySpaceSkipping => "empty-space-skipping",
-        }
-    }
-}
-crate::named!(Effect);
 
 /// Kernel bit: shade (evaluate gradients, light the colour).
 pub const SHADE: u32 = Effect::Shading.bit();

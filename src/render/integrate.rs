@@ -16,7 +16,6 @@ use super::effects::SHADE;
 use super::march::Segment;
 use super::shade::Phong;
 use super::transfer::TransferFunction;
-use crate::named::Named;
 use crate::recon::Sampler;
 
 /// Accumulated opacity at which a DVR ray stops (early ray termination).
@@ -24,33 +23,27 @@ pub const EARLY_TERMINATION_OPACITY: f32 = 0.99;
 
 use crate::recon::simd::F8;
 
-/// The rendering mode: what an integrator does with the samples along a ray. Its table is
-/// [`Mode::ALL`] with the methods below; the GPU codes are its discriminants (`gpu::codes`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-#[repr(u32)]
-pub enum Mode {
-    /// Direct volume rendering: front-to-back emission–absorption compositing.
-    #[default]
-    Dvr,
-    /// Maximum intensity projection.
-    Mip,
-    /// Minimum intensity projection.
-    Minip,
-    /// Mean value along the ray.
-    Average,
-    /// First isosurface hit.
-    Iso,
+crate::named_enum! {
+    /// The rendering mode: what an integrator does with the samples along a ray. The GPU codes
+    /// are its discriminants (`gpu::codes`).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+    #[repr(u32)]
+    pub enum Mode("mode") {
+        /// Direct volume rendering: front-to-back emission–absorption compositing.
+        #[default]
+        Dvr = "dvr" => "direct volume rendering (emission-absorption)",
+        /// Maximum intensity projection.
+        Mip = "mip" => "maximum intensity projection",
+        /// Minimum intensity projection.
+        Minip = "minip" => "minimum intensity projection",
+        /// Mean value along the ray.
+        Average = "average" => "mean value along the ray",
+        /// First isosurface hit.
+        Iso = "iso" => "first hit of the isosurface",
+    }
 }
 
 impl Mode {
-    /// Every mode.
-    pub const ALL: [Mode; 5] = [Mode::Dvr, Mode::Mip, Mode::Minip, Mode::Average, Mode::Iso];
-
-    /// Name in scenes and on the command line.
-    pub fn name(self) -> &'static str {
-        Named::name(self)
-    }
-
     /// Whether the mode shades (and so evaluates gradients when the scene turns shading on).
     pub fn shades(self) -> bool {
         matches!(self, Mode::Dvr | Mode::Iso)
@@ -67,32 +60,6 @@ impl Mode {
         matches!(self, Mode::Dvr | Mode::Iso)
     }
 }
-
-impl Named for Mode {
-    const WHAT: &'static str = "mode";
-    fn all() -> &'static [Self] {
-        &Self::ALL
-    }
-    fn name(self) -> &'static str {
-        match self {
-            Mode::Dvr => "dvr",
-            Mode::Mip => "mip",
-            Mode::Minip => "minip",
-            Mode::Average => "average",
-            Mode::Iso => "iso",
-        }
-    }
-    fn help(self) -> &'static str {
-        match self {
-            Mode::Dvr => "direct volume rendering (emission-absorption)",
-            Mode::Mip => "maximum intensity projection",
-            Mode::Minip => "minimum intensity projection",
-            Mode::Average => "mean value along the ray",
-            Mode::Iso => "first hit of the isosurface",
-        }
-    }
-}
-crate::named!(Mode);
 
 /// What a ray gathered: premultiplied colour `C` and remaining transmittance `T`.
 #[derive(Clone, Copy, Debug, PartialEq)]

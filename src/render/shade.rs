@@ -22,40 +22,16 @@ use wide::f64x4 as F4d;
 
 use crate::recon::simd::{F8, P8};
 
-/// The shading model a scene names (`lighting.shading`, `--shading`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Shading {
-    /// No lighting: the transfer function's (or the isosurface's) colour as it is.
-    None,
-    /// Blinn–Phong headlight ([`Phong`]).
-    Phong,
-}
-
-impl crate::named::Named for Shading {
-    const WHAT: &'static str = "shading";
-    fn all() -> &'static [Self] {
-        &[Shading::None, Shading::Phong]
-    }
-    fn name(self) -> &'static str {
-        match self {
-            Shading::None => "none",
-            Shading::Phong => "phong",
-        }
-    }
-    fn aliases(self) -> &'static [&'static str] {
-        match self {
-            Shading::None => &[],
-            Shading::Phong => &["blinn-phong"],
-        }
-    }
-    fn help(self) -> &'static str {
-        match self {
-            Shading::None => "unlit colours",
-            Shading::Phong => "Blinn-Phong headlight (gradients evaluated)",
-        }
+crate::named_enum! {
+    /// The shading model a scene names (`lighting.shading`, `--shading`).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum Shading("shading") {
+        /// No lighting: the transfer function's (or the isosurface's) colour as it is.
+        None = "none" => "unlit colours",
+        /// Blinn–Phong headlight ([`Phong`]).
+        Phong = "phong" | "blinn-phong" => "Blinn-Phong headlight (gradients evaluated)",
     }
 }
-crate::named!(Shading);
 
 /// Blinn–Phong coefficients for a headlight (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -21,7 +21,6 @@ mod plan;
 pub use plan::Plan;
 
 use crate::lattice::Lattice;
-use crate::named::Named;
 use crate::recon::build::{self, ReconError};
 use crate::recon::{FilterKind, GradientMethod};
 use crate::render::shade::Shading;
@@ -107,34 +106,16 @@ pub struct RenderSpec {
     pub reference: Option<bool>,
 }
 
-/// Units of `render.iso` and of transfer-function values.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Values {
-    /// `[0, 1]` over the volume's normalisation range (the default).
-    Normalized,
-    /// The file's own values.
-    Raw,
-}
-
-impl Named for Values {
-    const WHAT: &'static str = "value units";
-    fn all() -> &'static [Self] {
-        &[Values::Normalized, Values::Raw]
-    }
-    fn name(self) -> &'static str {
-        match self {
-            Values::Normalized => "normalized",
-            Values::Raw => "raw",
-        }
-    }
-    fn aliases(self) -> &'static [&'static str] {
-        match self {
-            Values::Normalized => &["normalised"],
-            Values::Raw => &[],
-        }
+crate::named_enum! {
+    /// Units of `render.iso` and of transfer-function values.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum Values("value units") {
+        /// `[0, 1]` over the volume's normalisation range (the default).
+        Normalized = "normalized" | "normalised" => "0..1 over the volume's normalisation range",
+        /// The file's own values.
+        Raw = "raw" => "the file's own values",
     }
 }
-crate::named!(Values);
 
 /// `[camera]`.
 #[derive(Clone, Debug, Default, Deserialize)]

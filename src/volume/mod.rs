@@ -30,17 +30,18 @@ use std::fmt;
 use serde::Serialize;
 
 use crate::lattice::Lattice;
-use crate::named::Named;
 pub use samples::{Decode, SampleSlice, Samples};
 
-/// How the cosets are stored (thesis terms, RECONSTRUCTION.md §1.4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Layout {
-    /// One contiguous x-fastest array per coset.
-    #[default]
-    Separate,
-    /// The coset samples of one index adjacent.
-    Interleaved,
+crate::named_enum! {
+    /// How the cosets are stored (thesis terms, RECONSTRUCTION.md §1.4).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+    pub enum Layout("layout") {
+        /// One contiguous x-fastest array per coset.
+        #[default]
+        Separate = "separate" => "one array per coset",
+        /// The coset samples of one index adjacent.
+        Interleaved = "interleaved" => "the cosets' samples of one index side by side",
+    }
 }
 
 impl Layout {
@@ -54,36 +55,6 @@ impl Layout {
         }
     }
 }
-
-impl Layout {
-    /// Both storage schemes.
-    pub const ALL: [Layout; 2] = [Layout::Separate, Layout::Interleaved];
-
-    /// The name used in scenes, on the command line and in bravais NRRD files.
-    pub fn name(self) -> &'static str {
-        Named::name(self)
-    }
-}
-
-impl Named for Layout {
-    const WHAT: &'static str = "layout";
-    fn all() -> &'static [Self] {
-        &Self::ALL
-    }
-    fn name(self) -> &'static str {
-        match self {
-            Layout::Separate => "separate",
-            Layout::Interleaved => "interleaved",
-        }
-    }
-    fn help(self) -> &'static str {
-        match self {
-            Layout::Separate => "one array per coset",
-            Layout::Interleaved => "the cosets' samples of one index side by side",
-        }
-    }
-}
-crate::named!(Layout);
 
 /// The element type the samples had in their source (file or synthetic signal).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
