@@ -325,7 +325,10 @@ fn convert_refuses_what_it_cannot_do_before_writing() {
     let (src, _) = ml_cc(d.path(), 1000);
     for (args, needle) in [
         (vec!["out.png"], "name the output .nrrd"),
-        (vec!["out.nrrd", "--lattice", "hcp"], "unknown lattice"),
+        (
+            vec!["out.nrrd", "--lattice", "hcp"],
+            "invalid value 'hcp' for '--lattice",
+        ),
         (
             vec!["out.nrrd", "--lattice", "bcc", "--filter", "box-spline"],
             "box-spline",

@@ -11,15 +11,15 @@ use crate::volume::synth::Signal;
 /// `bravais accuracy`: the signal, lattice, filter and probe points.
 #[derive(Args)]
 pub struct AccuracyArgs {
-    /// Signal: ml or sphere (ramp too).
+    /// Signal.
     #[arg(long, default_value = "ml")]
-    pub signal: String,
-    /// Lattice: cc, bcc or fcc.
+    pub signal: Signal,
+    /// Lattice.
     #[arg(long)]
-    pub lattice: String,
+    pub lattice: Lattice,
     /// Filter.
     #[arg(long)]
-    pub filter: String,
+    pub filter: FilterKind,
     /// Approximate sample count over [-1,1]^3.
     #[arg(long)]
     pub samples: usize,
@@ -39,9 +39,7 @@ pub struct AccuracyArgs {
 
 /// Measures and prints one line (or one JSON object).
 pub fn run(a: AccuracyArgs) -> CmdResult<()> {
-    let signal = Signal::parse(&a.signal)?;
-    let lattice: Lattice = a.lattice.parse()?;
-    let filter: FilterKind = a.filter.parse()?;
+    let (signal, lattice, filter) = (a.signal, a.lattice, a.filter);
     if !(64..=200_000_000).contains(&a.samples) {
         return Err(format!("--samples {} is out of range (64 to 200000000)", a.samples).into());
     }

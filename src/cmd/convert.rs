@@ -9,7 +9,10 @@ use serde_json::json;
 use super::CmdResult;
 use super::args::{ReadArgs, parse_elem};
 use crate::convert::{self, ConvertOptions, ConvertReport};
+use crate::lattice::Lattice;
 use crate::prepare::resample::Prefilter;
+use crate::recon::FilterKind;
+use crate::volume::Layout;
 use crate::volume::VoxelType;
 use crate::volume::io::write::{WriteOptions, write_nrrd};
 use crate::volume::io::{self, Elem};
@@ -21,9 +24,9 @@ pub struct ConvertArgs {
     pub input: PathBuf,
     /// Output NRRD: .nrrd (attached data) or .nhdr (detached, data in NAME.raw[.gz]).
     pub output: PathBuf,
-    /// Target lattice: cc, bcc or fcc (default: the input's).
+    /// Target lattice (default: the input's).
     #[arg(long)]
-    pub lattice: Option<String>,
+    pub lattice: Option<Lattice>,
     /// Target sample count (default: the equal-quality count, BCC 1/sqrt(2) and FCC 0.77 of
     /// the CC count).
     #[arg(long, conflicts_with = "ratio")]
@@ -31,17 +34,17 @@ pub struct ConvertArgs {
     /// Target sample count as a multiple of the input's.
     #[arg(long)]
     pub ratio: Option<f64>,
-    /// Reconstruction filter on the input lattice (default: tricubic on CC, dc-spline on
-    /// BCC/FCC).
+    /// Reconstruction filter on the input lattice (default: the most accurate there, tricubic on
+    /// CC, dc-spline on BCC/FCC).
     #[arg(long)]
-    pub filter: Option<String>,
+    pub filter: Option<FilterKind>,
     /// Low-pass before resampling: none, gauss (width from the density change) or gauss:SIGMA
     /// (world units).
     #[arg(long, default_value = "none", value_parser = str::parse::<Prefilter>)]
     pub prefilter: Prefilter,
-    /// Storage scheme written for BCC/FCC: separate or interleaved.
+    /// Storage scheme written for BCC/FCC.
     #[arg(long)]
-    pub layout: Option<String>,
+    pub layout: Option<Layout>,
     /// Voxel type written: u8, i8, u16, i16, u32, i32, f32, f64 (default: the input's;
     /// integers are rounded and clamped).
     #[arg(long, value_name = "T")]
@@ -74,12 +77,12 @@ pub fn run(a: ConvertArgs) -> CmdResult<()> {
     }
     let voxel_type = a.output_type.as_deref().map(output_type).transpose()?;
     let opts = ConvertOptions {
-        lattice: a.lattice.as_deref().map(str::parse).transpose()?,
+        lattice: a.lattice,
         samples: a.samples,
         ratio: a.ratio,
-        filter: a.filter.as_deref().map(str::parse).transpose()?,
+        filter: a.filter,
         prefilter: a.prefilter,
-        layout: a.layout.as_deref().map(str::parse).transpose()?,
+        layout: a.layout,
         voxel_type,
         report: a.report,
     };

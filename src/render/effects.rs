@@ -113,24 +113,22 @@ macro_rules! with_kernel {
         const NONE: u32 = 0;
         const BOTH: u32 = SHADE | SKIP;
         match $fx {
-            NONE => {
-                const $F: u32 = NONE;
-                $body
-            }
-            SHADE => {
-                const $F: u32 = SHADE;
-                $body
-            }
-            SKIP => {
-                const $F: u32 = SKIP;
-                $body
-            }
-            BOTH => {
-                const $F: u32 = BOTH;
-                $body
-            }
+            NONE => $crate::kernel_arm!($F = NONE => $body),
+            SHADE => $crate::kernel_arm!($F = SHADE => $body),
+            SKIP => $crate::kernel_arm!($F = SKIP => $body),
+            BOTH => $crate::kernel_arm!($F = BOTH => $body),
             other => unreachable!("kernel bits {other:#x} outside KERNEL_BITS"),
         }
+    }};
+}
+
+/// One arm of [`with_kernel!`](crate::with_kernel): `$body` with `$F` the constant `$v`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! kernel_arm {
+    ($F:ident = $v:expr => $body:expr) => {{
+        const $F: u32 = $v;
+        $body
     }};
 }
 

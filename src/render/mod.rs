@@ -378,67 +378,43 @@ pub fn try_render_with<S: Sampler>(
         color,
         iso,
     } = Params::of(domain, settings);
+    let run = |i: &dyn FrameFn<S>| i.frame(sampler, domain, settings);
     // One monomorphised kernel per mode and combination of kernel bits (shading, skipping): no
     // per-sample branch on any of them.
     let fx = settings.kernel_bits() | if skip.is_some() { effects::SKIP } else { 0 };
-    let project = |m: Mode| {
-        let t = transfer;
-        match m {
-            Mode::Mip => frame(
-                sampler,
-                domain,
-                settings,
-                &ProjectPacket::<Max> {
-                    transfer: t,
-                    reduction: std::marker::PhantomData,
-                },
-            ),
-            Mode::Minip => frame(
-                sampler,
-                domain,
-                settings,
-                &ProjectPacket::<Min> {
-                    transfer: t,
-                    reduction: std::marker::PhantomData,
-                },
-            ),
-            _ => frame(
-                sampler,
-                domain,
-                settings,
-                &ProjectPacket::<Mean> {
-                    transfer: t,
-                    reduction: std::marker::PhantomData,
-                },
-            ),
-        }
-    };
     Ok(match settings.mode {
-        Mode::Dvr => crate::with_kernel!(fx, FX => frame(
-            sampler,
-            domain,
-            settings,
-            &DvrPacket::<FX> {
-                transfer,
-                opacity,
-                termination,
-                phong,
-                skip,
-            },
-        )),
-        Mode::Iso => crate::with_kernel!(fx, FX => frame(
-            sampler,
-            domain,
-            settings,
-            &IsoPacket::<FX> {
-                iso,
-                color,
-                phong,
-                skip,
-            },
-        )),
-        m => project(m),
+        Mode::Dvr => crate::with_kernel!(fx, FX => run(&DvrPacket::<FX> {
+            transfer, opacity, termination, phong, skip,
+        })),
+        Mode::Iso => {
+            crate::with_kernel!(fx, FX => run(&IsoPacket::<FX> { iso, color, phong, skip }))
+        }
+        Mode::Mip => run(&ProjectPacket::<Max>::new(transfer)),
+        Mode::Minip => run(&ProjectPacket::<Min>::new(transfer)),
+        Mode::Average => run(&ProjectPacket::<Mean>::new(transfer)),
     })
+}
+
+/// One frame with one integrator, behind a trait object so that one closure renders any of
+/// them (the sampler stays monomorphised inside each integrator's loop).
+trait FrameFn<S: Sampler> {
+    fn frame(
+        &self,
+        sampler: &S,
+        domain: &Domain,
+        settings: &RenderSettings,
+    ) -> (Framebuffer, Stats);
+}
+
+impl<S: Sampler, I: Integrator> FrameFn<S> for I {
+    fn frame(
+        &self,
+        sampler: &S,
+        domain: &Domain,
+        settings: &RenderSettings,
+    ) -> (Framebuffer, Stats) {
+        frame(sampler, domain, settings, self)
+    }
 }
 
 /// What every integrator is built from, derived once per frame from the settings.
@@ -481,29 +457,17 @@ fn reference_frame<S: Sampler>(
         color,
         iso,
     } = Params::of(domain, settings);
+    let run = |i: &dyn FrameFn<S>| i.frame(sampler, domain, settings);
     // Without skipping: only the shading bit.
     let fx = settings.kernel_bits();
     match settings.mode {
-        Mode::Dvr => crate::with_kernel!(fx, FX => frame(
-            sampler,
-            domain,
-            settings,
-            &Dvr::<FX> {
-                transfer,
-                opacity,
-                termination,
-                phong,
-            },
-        )),
-        Mode::Iso => crate::with_kernel!(fx, FX => frame(
-            sampler,
-            domain,
-            settings,
-            &Iso::<FX> { iso, color, phong },
-        )),
-        Mode::Mip => frame(sampler, domain, settings, &Project::<Max>::new(transfer)),
-        Mode::Minip => frame(sampler, domain, settings, &Project::<Min>::new(transfer)),
-        Mode::Average => frame(sampler, domain, settings, &Project::<Mean>::new(transfer)),
+        Mode::Dvr => crate::with_kernel!(fx, FX => run(&Dvr::<FX> {
+            transfer, opacity, termination, phong,
+        })),
+        Mode::Iso => crate::with_kernel!(fx, FX => run(&Iso::<FX> { iso, color, phong })),
+        Mode::Mip => run(&Project::<Max>::new(transfer)),
+        Mode::Minip => run(&Project::<Min>::new(transfer)),
+        Mode::Average => run(&Project::<Mean>::new(transfer)),
     }
 }
 

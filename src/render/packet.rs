@@ -350,6 +350,15 @@ pub struct ProjectPacket<'a, R> {
     pub reduction: std::marker::PhantomData<R>,
 }
 
+impl<'a, R> ProjectPacket<'a, R> {
+    pub fn new(transfer: &'a TransferFunction) -> Self {
+        ProjectPacket {
+            transfer,
+            reduction: std::marker::PhantomData,
+        }
+    }
+}
+
 impl<R: Reduction> Integrator for ProjectPacket<'_, R> {
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {

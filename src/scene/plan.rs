@@ -18,6 +18,19 @@ use crate::render::{self, Camera, Domain, Mode, Phong, RenderSettings, TransferF
 use crate::volume::Volume;
 use crate::volume::synth::Signal;
 
+/// Setters of render settings that can change what runs: each sets its field and re-derives.
+macro_rules! setters {
+    ($($(#[$doc:meta])* $set:ident($field:ident: $t:ty);)+) => {
+        $(
+            $(#[$doc])*
+            pub fn $set(&mut self, $field: $t) {
+                self.settings.$field = $field;
+                self.derive();
+            }
+        )+
+    };
+}
+
 /// A scene compiled to the work it does.
 pub struct Plan {
     volume: Volume,
@@ -192,45 +205,23 @@ impl Plan {
     pub fn set_size(&mut self, width: u32, height: u32) {
         (self.settings.width, self.settings.height) = (width, height);
     }
-    /// The mode.
-    pub fn set_mode(&mut self, mode: Mode) {
-        self.settings.mode = mode;
-        self.derive();
-    }
-    /// The isovalue (normalised).
-    pub fn set_iso(&mut self, iso: f32) {
-        self.settings.iso = iso;
-        self.derive();
-    }
-    /// The transfer function.
-    pub fn set_transfer(&mut self, transfer: TransferFunction) {
-        self.settings.transfer = transfer;
-        self.derive();
-    }
-    /// The step, as a fraction of the CC-equivalent spacing.
-    pub fn set_step(&mut self, step: f32) {
-        self.settings.step = step;
-        self.derive();
-    }
-    /// Jitter on or off.
-    pub fn set_jitter(&mut self, jitter: bool) {
-        self.settings.jitter = jitter;
-        self.derive();
-    }
-    /// Shading on (with these coefficients) or off.
-    pub fn set_shading(&mut self, shading: Option<Phong>) {
-        self.settings.shading = shading;
-        self.derive();
-    }
-    /// The early-termination opacity.
-    pub fn set_termination(&mut self, termination: f32) {
-        self.settings.termination = termination;
-        self.derive();
-    }
-    /// The scalar reference integrators on or off.
-    pub fn set_reference(&mut self, reference: bool) {
-        self.settings.reference = reference;
-        self.derive();
+    setters! {
+        /// The mode.
+        set_mode(mode: Mode);
+        /// The isovalue (normalised).
+        set_iso(iso: f32);
+        /// The transfer function.
+        set_transfer(transfer: TransferFunction);
+        /// The step, as a fraction of the CC-equivalent spacing.
+        set_step(step: f32);
+        /// Jitter on or off.
+        set_jitter(jitter: bool);
+        /// Shading on (with these coefficients) or off.
+        set_shading(shading: Option<Phong>);
+        /// The early-termination opacity.
+        set_termination(termination: f32);
+        /// The scalar reference integrators on or off.
+        set_reference(reference: bool);
     }
 }
 
