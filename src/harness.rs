@@ -141,20 +141,28 @@ fn split(data: &[u8]) -> (&[u8], Option<&[u8]>) {
     }
 }
 
-fn gzip(bytes: &[u8]) -> Vec<u8> {
+/// `bytes` gzip-compressed in memory (fast level); the reader tests make their `.gz` files
+/// with it too.
+pub(crate) fn gzip(bytes: &[u8]) -> Vec<u8> {
     let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
     e.write_all(bytes).expect("gzip into memory");
     e.finish().expect("gzip into memory")
 }
 
+/// A zip archive in memory of `members` (name, bytes), each stored or compressed by `method`.
+pub(crate) fn zip_of(members: &[(&str, &[u8])], method: zip::CompressionMethod) -> Vec<u8> {
+    let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts = zip::write::SimpleFileOptions::default().compression_method(method);
+    for (name, bytes) in members {
+        w.start_file(*name, opts).expect("zip into memory");
+        w.write_all(bytes).expect("zip into memory");
+    }
+    w.finish().expect("zip into memory").into_inner()
+}
+
 /// An `.npz` archive holding `bytes` as its member `arr_0.npy` (deflated).
 fn npz(bytes: &[u8]) -> Vec<u8> {
-    let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated);
-    w.start_file("arr_0.npy", opts).expect("zip into memory");
-    w.write_all(bytes).expect("zip into memory");
-    w.finish().expect("zip into memory").into_inner()
+    zip_of(&[("arr_0.npy", bytes)], zip::CompressionMethod::Deflated)
 }
 
 /// The headerless-raw layout from the first 10 bytes: dims `0..=9` per axis, the element type,

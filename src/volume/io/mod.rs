@@ -42,6 +42,8 @@ pub mod nifti;
 pub mod npy;
 pub mod nrrd;
 pub mod raw;
+#[cfg(test)]
+mod test_support;
 pub mod vtk;
 pub mod write;
 

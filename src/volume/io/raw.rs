@@ -158,15 +158,11 @@ fn volume(spec: &RawSpec, bytes: &[u8]) -> RawVolume {
 
 #[cfg(test)]
 mod tests {
-    use std::io::Write;
-    use std::path::PathBuf;
-
-    use flate2::Compression;
-    use flate2::write::GzEncoder;
     use proptest::prelude::*;
 
     use super::*;
-    use crate::volume::{RawSamples, VoxelType};
+    use crate::volume::VoxelType;
+    use crate::volume::io::test_support::{encoded, err_of, gz, limited, values, write};
 
     fn spec(dims: [usize; 3], elem: Elem, big_endian: bool) -> RawSpec {
         RawSpec {
@@ -178,51 +174,19 @@ mod tests {
         }
     }
 
-    fn gz(b: &[u8]) -> Vec<u8> {
-        let mut e = GzEncoder::new(Vec::new(), Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
-    }
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
-    }
-
+    /// The error of reading `p` as `s` says: one line that starts with the file's name.
     fn err(p: &Path, s: &RawSpec, opts: &ReadOptions) -> String {
-        match read(p, s, opts) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "{m}");
-                assert!(m.starts_with(&p.display().to_string()), "{m}");
-                m
-            }
-        }
+        let m = err_of(|p, o| read(p, s, o), p, opts);
+        assert!(m.starts_with(&p.display().to_string()), "{m}");
+        m
     }
 
     /// 24 values of each type and their bytes.
     fn typed(elem: Elem, big: bool) -> (Vec<f64>, Vec<u8>) {
         macro_rules! enc {
-            ($t:ty) => {{
-                let v: Vec<$t> = (0..24).map(|i| (i * 5 % 24) as $t).collect();
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b)
-            }};
+            ($t:ty) => {
+                encoded((0..24).map(|i| (i * 5 % 24) as $t).collect(), big)
+            };
         }
         match elem {
             Elem::U8 => enc!(u8),
@@ -385,11 +349,7 @@ mod tests {
             let m = err(&p, &sp, &o);
             assert!(m.contains(want), "want '{want}': {m}");
         }
-        let small = ReadOptions {
-            max_bytes: 1 << 20,
-            raw: None,
-            non_finite: Default::default(),
-        };
+        let small = limited(1 << 20);
         let m = err(&p, &spec([1024, 1024, 1024], Elem::F32, false), &small);
         assert!(
             m.contains("over the limit of 1048576") && m.contains("--max-memory"),
