@@ -583,40 +583,19 @@ impl Parser<'_> {
 
 #[cfg(test)]
 mod tests {
-    use std::path::PathBuf;
-
     use proptest::prelude::*;
 
     use super::*;
-    use crate::volume::RawSamples;
     use crate::volume::frame::IDENTITY;
+    use crate::volume::io::test_support::{encoded, err_of, limited, values, write};
     use crate::volume::io::{LoadOptions, load};
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
 
     fn err(p: &Path) -> String {
         err_with(p, &ReadOptions::default())
     }
 
     fn err_with(p: &Path, o: &ReadOptions) -> String {
-        match read(p, o) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "multi-line message: {m}");
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert!(m.contains(&name), "message does not name {name}: {m}");
-                m
-            }
-        }
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
+        err_of(read, p, o)
     }
 
     fn close(a: &[f64], b: &[f64]) -> bool {
@@ -626,20 +605,9 @@ mod tests {
     /// Values and their encoding for each format name.
     fn typed(ty: &str, big: bool) -> (Vec<f64>, Vec<u8>) {
         macro_rules! enc {
-            ($t:ty, $vals:expr) => {{
-                let v: Vec<$t> = $vals;
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b)
-            }};
+            ($t:ty, $vals:expr) => {
+                encoded::<$t>($vals, big)
+            };
         }
         match ty {
             "UCHAR" | "UINT8" => enc!(u8, vec![0, 1, 128, 255, 7, 9, 3, 2]),
@@ -834,14 +802,7 @@ mod tests {
             values(&v.samples),
             vec![0.0, 1000.0, 2000.0, 3000.0, 4000.0, 5000.0]
         );
-        let m = err_with(
-            &p,
-            &ReadOptions {
-                max_bytes: 4,
-                raw: None,
-                non_finite: Default::default(),
-            },
-        );
+        let m = err_with(&p, &limited(4));
         assert!(m.contains("over the limit of 4"), "{m}");
     }
 
@@ -951,14 +912,7 @@ mod tests {
             "mem.dat",
             b"ObjectFileName: eight.raw\nResolution: 1000 1000 1000\nFormat: FLOAT\n",
         );
-        let m = err_with(
-            &p,
-            &ReadOptions {
-                max_bytes: 1 << 20,
-                raw: None,
-                non_finite: Default::default(),
-            },
-        );
+        let m = err_with(&p, &limited(1 << 20));
         assert!(m.contains("over the limit of 1048576"), "{m}");
         let p = write(
             d.path(),

@@ -824,53 +824,18 @@ impl Source {
 
 #[cfg(test)]
 mod tests {
-    use std::io::Write;
-
-    use flate2::Compression;
-    use flate2::write::{GzEncoder, ZlibEncoder};
     use proptest::prelude::*;
 
     use super::*;
-    use crate::volume::RawSamples;
+    use crate::volume::io::test_support::{encoded, err_of, gz, limited, values, write, zlib};
     use crate::volume::io::{LoadOptions, load};
-
-    fn zlib(b: &[u8]) -> Vec<u8> {
-        let mut e = ZlibEncoder::new(Vec::new(), Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
-    }
-
-    fn gz(b: &[u8]) -> Vec<u8> {
-        let mut e = GzEncoder::new(Vec::new(), Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
-    }
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
 
     fn err(p: &Path) -> String {
         err_with(p, &ReadOptions::default())
     }
 
     fn err_with(p: &Path, o: &ReadOptions) -> String {
-        match read(p, o) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "multi-line message: {m}");
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert!(m.contains(&name), "message does not name {name}: {m}");
-                m
-            }
-        }
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
+        err_of(read, p, o)
     }
 
     /// An `.mha` with header `fields` (without ElementDataFile) and attached `data`.
@@ -883,20 +848,9 @@ mod tests {
     /// Values and their encoding for each MetaIO type.
     fn typed(ty: &str, big: bool) -> (Vec<f64>, Vec<u8>) {
         macro_rules! enc {
-            ($t:ty, $vals:expr) => {{
-                let v: Vec<$t> = $vals;
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b)
-            }};
+            ($t:ty, $vals:expr) => {
+                encoded::<$t>($vals, big)
+            };
         }
         match ty {
             "MET_UCHAR" => enc!(u8, vec![0, 1, 128, 255, 7, 9, 3, 2]),
@@ -1322,14 +1276,7 @@ mod tests {
             "NDims = 3\nDimSize = 1000 1000 1000\nElementType = MET_FLOAT",
             &[0u8; 8],
         );
-        let m = err_with(
-            &p,
-            &ReadOptions {
-                max_bytes: 1 << 20,
-                raw: None,
-                non_finite: Default::default(),
-            },
-        );
+        let m = err_with(&p, &limited(1 << 20));
         assert!(m.contains("over the limit of 1048576"), "{m}");
         // Header-level errors.
         let cases: [(&str, &[u8], &str); 6] = [

@@ -875,16 +875,14 @@ fn read_from<R: Read>(
 #[cfg(test)]
 mod tests {
     use std::f64::consts::FRAC_1_SQRT_2;
-    use std::io::Write;
     use std::path::PathBuf;
 
-    use flate2::Compression;
-    use flate2::write::GzEncoder;
     use proptest::prelude::*;
 
     use super::*;
+    use crate::volume::VoxelType;
+    use crate::volume::io::test_support::{encoded, gz, limited, values, write};
     use crate::volume::io::{LoadOptions, load};
-    use crate::volume::{RawSamples, VoxelType};
 
     /// The header fields the tests vary, for NIfTI-1 (narrowed on writing) and NIfTI-2.
     #[derive(Clone)]
@@ -1050,20 +1048,11 @@ mod tests {
 
     /// Writes `bytes` to `dir/name`, gzip-compressed when the name ends in `.gz` (any case).
     fn put_file(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let b = if name.to_ascii_lowercase().ends_with(".gz") {
-            let mut e = GzEncoder::new(Vec::new(), Compression::fast());
-            e.write_all(bytes).unwrap();
-            e.finish().unwrap()
+        if name.to_ascii_lowercase().ends_with(".gz") {
+            write(dir, name, &gz(bytes))
         } else {
-            bytes.to_vec()
-        };
-        let p = dir.join(name);
-        std::fs::write(&p, b).unwrap();
-        p
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
+            write(dir, name, bytes)
+        }
     }
 
     fn ok(p: &Path) -> RawVolume {
@@ -1128,18 +1117,8 @@ mod tests {
     fn typed(code: i16, big: bool) -> (Vec<f64>, Vec<u8>, VoxelType) {
         macro_rules! enc {
             ($t:ty, $vt:expr) => {{
-                let v: Vec<$t> = (0..12).map(|i| (i * 11 % 7) as $t).collect();
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b, $vt)
+                let (v, b) = encoded((0..12).map(|i| (i * 11 % 7) as $t).collect(), big);
+                (v, b, $vt)
             }};
         }
         match code {
@@ -1778,15 +1757,7 @@ mod tests {
             ..Spec::default().nifti2()
         }
         .write(d.path(), "mem.nii", &ok);
-        let e = read(
-            &p,
-            &ReadOptions {
-                max_bytes: 1 << 20,
-                raw: None,
-                non_finite: Default::default(),
-            },
-        )
-        .unwrap_err();
+        let e = read(&p, &limited(1 << 20)).unwrap_err();
         assert!(matches!(e, IoError::MemoryLimit { .. }), "{e}");
         // NaN samples are a volume error naming the file.
         let nan: Vec<u8> = (0..12).flat_map(|_| f32::NAN.to_le_bytes()).collect();

@@ -829,14 +829,14 @@ impl Parser {
 #[cfg(test)]
 mod tests {
     use std::io::{Cursor, Write};
-    use std::path::PathBuf;
 
     use proptest::prelude::*;
     use zip::write::SimpleFileOptions;
 
     use super::*;
+    use crate::volume::VoxelType;
+    use crate::volume::io::test_support::{encoded, err_of, limited, values, write, zip_of};
     use crate::volume::io::{LoadOptions, load};
-    use crate::volume::{RawSamples, VoxelType};
 
     /// A `.npy` file of format `major`.0 with header dict `dict` (padded like numpy) and `data`.
     fn npy(major: u8, dict: &str, data: &[u8]) -> Vec<u8> {
@@ -862,65 +862,25 @@ mod tests {
         format!("{{'descr': '{descr}', 'fortran_order': {f}, 'shape': {shape}, }}")
     }
 
-    /// A zip of `members` (name, bytes), each stored or deflated.
-    fn zip_of(members: &[(&str, &[u8])], method: CompressionMethod) -> Vec<u8> {
-        let mut w = zip::ZipWriter::new(Cursor::new(Vec::new()));
-        for (name, bytes) in members {
-            w.start_file(
-                *name,
-                SimpleFileOptions::default().compression_method(method),
-            )
-            .unwrap();
-            w.write_all(bytes).unwrap();
-        }
-        w.finish().unwrap().into_inner()
-    }
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
-    }
-
     fn err(p: &Path) -> String {
         err_with(p, &ReadOptions::default())
     }
 
     fn err_with(p: &Path, opts: &ReadOptions) -> String {
-        match read(p, opts) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "{m}");
-                assert!(
-                    m.starts_with(&p.display().to_string()),
-                    "message does not start with the file: {m}"
-                );
-                m
-            }
-        }
+        let m = err_of(read, p, opts);
+        assert!(
+            m.starts_with(&p.display().to_string()),
+            "message does not start with the file: {m}"
+        );
+        m
     }
 
     /// 60 distinct values of a numpy type (negative ones for signed types) and their bytes.
     fn typed(descr: &str, big: bool) -> (Vec<f64>, Vec<u8>, VoxelType) {
         macro_rules! enc {
             ($t:ty, $vt:expr, $f:expr) => {{
-                let v: Vec<$t> = (0..60).map(|i| $f(i) as $t).collect();
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b, $vt)
+                let (v, b) = encoded((0..60).map(|i| $f(i) as $t).collect(), big);
+                (v, b, $vt)
             }};
         }
         let u = |i: i32| i * 3 + 1;
@@ -1248,22 +1208,14 @@ mod tests {
         assert!(err(&p).contains("more than the 2147483647"));
         let b = npy(1, &dict("<f8", false, "(1000, 1000, 1000)"), &[0; 16]);
         let p = write(d.path(), "big.npy", &b);
-        let small = ReadOptions {
-            max_bytes: 1 << 20,
-            raw: None,
-            non_finite: Default::default(),
-        };
+        let small = limited(1 << 20);
         let m = err_with(&p, &small);
         assert!(
             m.contains("over the limit of 1048576") && m.contains("--max-memory"),
             "{m}"
         );
         // Within the limit, a file far too short is TooShort, not an allocation of its claim.
-        let big = ReadOptions {
-            max_bytes: 1 << 40,
-            raw: None,
-            non_finite: Default::default(),
-        };
+        let big = limited(1 << 40);
         assert!(err_with(&p, &big).contains("data too short"));
         let z = zip_of(&[("arr_0.npy", &b)], CompressionMethod::Deflated);
         let p = write(d.path(), "big.npz", &z);

@@ -1174,26 +1174,11 @@ fn parse_ascii(text: &str, elem: Elem, count: u64) -> Result<RawSamples, String>
 
 #[cfg(test)]
 mod tests {
-    use std::io::Write;
-
-    use flate2::Compression;
-    use flate2::write::GzEncoder;
     use proptest::prelude::*;
 
     use super::*;
+    use crate::volume::io::test_support::{encoded, err_of, gz, values, write};
     use crate::volume::io::{LoadOptions, load};
-
-    fn gz(b: &[u8]) -> Vec<u8> {
-        let mut e = GzEncoder::new(Vec::new(), Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
-    }
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
 
     /// An attached NRRD: `fields` (one per line) then the data.
     fn attached(dir: &Path, name: &str, fields: &str, data: &[u8]) -> PathBuf {
@@ -1203,39 +1188,15 @@ mod tests {
     }
 
     fn err(p: &Path) -> String {
-        match read(p, &ReadOptions::default()) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "multi-line message: {m}");
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert!(m.contains(&name), "message does not name {name}: {m}");
-                m
-            }
-        }
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
+        err_of(read, p, &ReadOptions::default())
     }
 
     /// Values and their encoding for each type name.
     fn typed(ty: &str, big: bool) -> (Vec<f64>, Vec<u8>) {
         macro_rules! enc {
-            ($t:ty, $vals:expr) => {{
-                let v: Vec<$t> = $vals;
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b)
-            }};
+            ($t:ty, $vals:expr) => {
+                encoded::<$t>($vals, big)
+            };
         }
         match ty {
             "uchar" | "unsigned char" | "uint8" | "uint8_t" => {

@@ -969,33 +969,15 @@ mod tests {
     use proptest::prelude::*;
 
     use super::*;
+    use crate::volume::io::test_support::{err_of, limited, values, write};
     use crate::volume::io::{LoadOptions, load};
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
 
     fn err(p: &Path) -> String {
         err_with(p, &ReadOptions::default())
     }
 
     fn err_with(p: &Path, o: &ReadOptions) -> String {
-        match read(p, o) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "multi-line message: {m}");
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert!(m.contains(&name), "message does not name {name}: {m}");
-                m
-            }
-        }
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
+        err_of(read, p, o)
     }
 
     /// A binary file with header lines `mid` between the dataset line and the data.
@@ -1298,11 +1280,7 @@ mod tests {
             let m = err(&p);
             assert!(m.contains(want), "{name}: {m}");
         }
-        let opts = ReadOptions {
-            max_bytes: 1 << 20,
-            raw: None,
-            non_finite: Default::default(),
-        };
+        let opts = limited(1 << 20);
         let p = binary(
             d.path(),
             "mem.vtk",
