@@ -587,16 +587,8 @@ mod tests {
 
     use super::*;
     use crate::volume::frame::IDENTITY;
-    use crate::volume::io::test_support::{encoded, err_of, limited, values, write};
+    use crate::volume::io::test_support::{encoded, err, err_with, limited, values, write};
     use crate::volume::io::{LoadOptions, load};
-
-    fn err(p: &Path) -> String {
-        err_with(p, &ReadOptions::default())
-    }
-
-    fn err_with(p: &Path, o: &ReadOptions) -> String {
-        err_of(read, p, o)
-    }
 
     fn close(a: &[f64], b: &[f64]) -> bool {
         a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
@@ -755,32 +747,41 @@ mod tests {
         assert_eq!((v.spacing, v.origin), ([2.0; 3], [5.0, 6.0, 7.0]));
         // Errors.
         assert!(
-            err(&dat("e1.dat", "BasisVector1: 1 0 0\nBasisVector3: 0 0 1\n"))
-                .contains("'BasisVector2' is missing")
+            err(
+                read,
+                &dat("e1.dat", "BasisVector1: 1 0 0\nBasisVector3: 0 0 1\n")
+            )
+            .contains("'BasisVector2' is missing")
         );
         assert!(
-            err(&dat(
-                "e2.dat",
-                "BasisVector1: 1 0 0\nBasisVector2: 2 0 0\nBasisVector3: 0 0 1\n"
-            ))
+            err(
+                read,
+                &dat(
+                    "e2.dat",
+                    "BasisVector1: 1 0 0\nBasisVector2: 2 0 0\nBasisVector3: 0 0 1\n"
+                )
+            )
             .contains("degenerate")
         );
-        assert!(err(&dat("e3.dat", "WorldVector4: 0 0 1 1\n")).contains("projective"));
-        assert!(err(&dat("e4.dat", "Offset: 1 2\n")).contains("has 2 values, expected 3"));
-        assert!(err(&dat("e5.dat", "Spacing: 1 0 1\n")).contains("value 2 is 0"));
+        assert!(err(read, &dat("e3.dat", "WorldVector4: 0 0 1 1\n")).contains("projective"));
+        assert!(err(read, &dat("e4.dat", "Offset: 1 2\n")).contains("has 2 values, expected 3"));
+        assert!(err(read, &dat("e5.dat", "Spacing: 1 0 1\n")).contains("value 2 is 0"));
         assert!(
-            err(&dat("e6.dat", "Spacing: 1 1 1\nSliceThickness: 2 2 2\n"))
-                .contains("are both given")
+            err(
+                read,
+                &dat("e6.dat", "Spacing: 1 1 1\nSliceThickness: 2 2 2\n")
+            )
+            .contains("are both given")
         );
         assert!(
-            err(&dat(
-                "e7.dat",
-                "Offset: 0 0 0\nTransformMatrix: row0 1 0 0 0\n"
-            ))
+            err(
+                read,
+                &dat("e7.dat", "Offset: 0 0 0\nTransformMatrix: row0 1 0 0 0\n")
+            )
             .contains("keep one of the two")
         );
         assert!(
-            err(&dat("e8.dat", "Offset: 0 x 0\n"))
+            err(read, &dat("e8.dat", "Offset: 0 x 0\n"))
                 .contains("value 2 (\"x\") is not a finite number")
         );
     }
@@ -802,7 +803,7 @@ mod tests {
             values(&v.samples),
             vec![0.0, 1000.0, 2000.0, 3000.0, 4000.0, 5000.0]
         );
-        let m = err_with(&p, &limited(4));
+        let m = err_with(read, &p, &limited(4));
         assert!(m.contains("over the limit of 4"), "{m}");
     }
 
@@ -904,7 +905,7 @@ mod tests {
         ];
         for (name, text, want) in cases {
             let p = write(d.path(), name, text.as_bytes());
-            let m = err(&p);
+            let m = err(read, &p);
             assert!(m.contains(want), "{name}: {m}");
         }
         let p = write(
@@ -912,32 +913,35 @@ mod tests {
             "mem.dat",
             b"ObjectFileName: eight.raw\nResolution: 1000 1000 1000\nFormat: FLOAT\n",
         );
-        let m = err_with(&p, &limited(1 << 20));
+        let m = err_with(read, &p, &limited(1 << 20));
         assert!(m.contains("over the limit of 1048576"), "{m}");
         let p = write(
             d.path(),
             "missing.dat",
             b"ObjectFileName: nowhere.raw\nResolution: 2 2 2\nFormat: UCHAR\n",
         );
-        let m = err(&p);
+        let m = err(read, &p);
         assert!(
             m.contains("nowhere.raw (data file of") && m.contains("cannot open"),
             "{m}"
         );
         let p = write(d.path(), "nocolon.dat", b"ObjectFileName eight.raw\n");
-        assert!(err(&p).contains("line 1: not a .dat header"));
+        assert!(err(read, &p).contains("line 1: not a .dat header"));
         let p = write(
             d.path(),
             "nocolon2.dat",
             b"Format: UCHAR\nResolution 2 2 2\n",
         );
-        assert!(err(&p).contains("line 2: expected 'Key: value'"));
+        assert!(err(read, &p).contains("line 2: expected 'Key: value'"));
         let p = write(d.path(), "nul.dat", b"ObjectFileName: a\0b\n");
-        assert!(err(&p).contains("NUL bytes"));
+        assert!(err(read, &p).contains("NUL bytes"));
         let p = write(d.path(), "empty.dat", b"");
-        assert!(err(&p).contains("'ObjectFileName' is missing"));
+        assert!(err(read, &p).contains("'ObjectFileName' is missing"));
         let big = vec![b'a'; (1 << 20) + 10];
-        assert!(err(&write(d.path(), "big.dat", &big)).contains("too long for a .dat text header"));
+        assert!(
+            err(read, &write(d.path(), "big.dat", &big))
+                .contains("too long for a .dat text header")
+        );
         // Non-finite samples are a volume error naming the file.
         write(d.path(), "nan.raw", &[0, 0, 0xc0, 0x7f, 0, 0, 0, 0]);
         let p = write(

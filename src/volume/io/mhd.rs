@@ -827,16 +827,10 @@ mod tests {
     use proptest::prelude::*;
 
     use super::*;
-    use crate::volume::io::test_support::{encoded, err_of, gz, limited, values, write, zlib};
+    use crate::volume::io::test_support::{
+        encoded, err, err_with, gz, limited, values, write, zlib,
+    };
     use crate::volume::io::{LoadOptions, load};
-
-    fn err(p: &Path) -> String {
-        err_with(p, &ReadOptions::default())
-    }
-
-    fn err_with(p: &Path, o: &ReadOptions) -> String {
-        err_of(read, p, o)
-    }
 
     /// An `.mha` with header `fields` (without ElementDataFile) and attached `data`.
     fn mha(dir: &Path, name: &str, fields: &str, data: &[u8]) -> PathBuf {
@@ -994,8 +988,12 @@ mod tests {
             ([1.0; 3], [0.0; 3], IDENTITY)
         );
         // Errors.
-        let bad =
-            |name: &str, extra: &str| err(&mha(d.path(), name, &format!("{base}\n{extra}"), &data));
+        let bad = |name: &str, extra: &str| {
+            err(
+                read,
+                &mha(d.path(), name, &format!("{base}\n{extra}"), &data),
+            )
+        };
         assert!(bad("d1.mha", "TransformMatrix = 1 0 0 1 0 0 0 0 1").contains("is degenerate"));
         assert!(
             bad("d2.mha", "TransformMatrix = 1 0 0 0 1 0").contains("has 6 values, expected 9")
@@ -1078,11 +1076,14 @@ mod tests {
         assert_eq!(values(&read(&p, &o).unwrap().samples), want);
         // Errors.
         let e = |name: &str, edf: &str| {
-            err(&write(
-                d.path(),
-                name,
-                format!("{base}\nElementDataFile = {edf}\n").as_bytes(),
-            ))
+            err(
+                read,
+                &write(
+                    d.path(),
+                    name,
+                    format!("{base}\nElementDataFile = {edf}\n").as_bytes(),
+                ),
+            )
         };
         assert!(
             e("l1.mhd", "LIST\nslices/s001.raw")
@@ -1100,17 +1101,23 @@ mod tests {
             "{m}"
         );
         assert!(e("h1.mhd", "pre.raw").contains("data too long"));
-        let m = err(&write(
-            d.path(),
-            "h2.mhd",
-            format!("{base}\nHeaderSize = -2\nElementDataFile = pre.raw\n").as_bytes(),
-        ));
+        let m = err(
+            read,
+            &write(
+                d.path(),
+                "h2.mhd",
+                format!("{base}\nHeaderSize = -2\nElementDataFile = pre.raw\n").as_bytes(),
+            ),
+        );
         assert!(m.contains("it must be -1 or a byte count"), "{m}");
-        let m = err(&write(
-            d.path(),
-            "h3.mhd",
-            format!("{base}\nHeaderSize = 100\nElementDataFile = pre.raw\n").as_bytes(),
-        ));
+        let m = err(
+            read,
+            &write(
+                d.path(),
+                "h3.mhd",
+                format!("{base}\nHeaderSize = 100\nElementDataFile = pre.raw\n").as_bytes(),
+            ),
+        );
         assert!(
             m.contains("after a header of 100 bytes need 12 bytes, got 0"),
             "{m}"
@@ -1226,7 +1233,7 @@ mod tests {
         ];
         for (name, fields, data, want) in cases {
             let p = mha(d.path(), name, fields, data);
-            let m = err(&p);
+            let m = err(read, &p);
             assert!(m.contains(want), "{name}: {m}");
         }
         // Compressed stream with too few or too many bytes once inflated, truncated stream.
@@ -1236,14 +1243,14 @@ mod tests {
             &format!("{good}\nCompressedData = True"),
             &zlib(&[1u8; 5]),
         );
-        assert!(err(&p).contains("need 8 bytes, got 5"));
+        assert!(err(read, &p).contains("need 8 bytes, got 5"));
         let p = mha(
             d.path(),
             "zlong.mha",
             &format!("{good}\nCompressedData = True"),
             &zlib(&[1u8; 9]),
         );
-        assert!(err(&p).contains("data too long"));
+        assert!(err(read, &p).contains("data too long"));
         let z = zlib(&[3u8; 8]);
         let p = mha(
             d.path(),
@@ -1251,7 +1258,7 @@ mod tests {
             &format!("{good}\nCompressedData = True"),
             &z[..3],
         );
-        err(&p);
+        err(read, &p);
         let p = mha(
             d.path(),
             "zextra.mha",
@@ -1261,14 +1268,14 @@ mod tests {
             ),
             &[&z[..], b"junk"].concat(),
         );
-        assert!(err(&p).contains("data too long"));
+        assert!(err(read, &p).contains("data too long"));
         let p = mha(
             d.path(),
             "hsz.mha",
             &format!("{good}\nCompressedData = True\nHeaderSize = -1"),
             &z,
         );
-        assert!(err(&p).contains("'HeaderSize = -1' with compressed data"));
+        assert!(err(read, &p).contains("'HeaderSize = -1' with compressed data"));
         // Memory limit.
         let p = mha(
             d.path(),
@@ -1276,7 +1283,7 @@ mod tests {
             "NDims = 3\nDimSize = 1000 1000 1000\nElementType = MET_FLOAT",
             &[0u8; 8],
         );
-        let m = err_with(&p, &limited(1 << 20));
+        let m = err_with(read, &p, &limited(1 << 20));
         assert!(m.contains("over the limit of 1048576"), "{m}");
         // Header-level errors.
         let cases: [(&str, &[u8], &str); 6] = [
@@ -1308,19 +1315,19 @@ mod tests {
             ),
         ];
         for (name, bytes, want) in cases {
-            let m = err(&write(d.path(), name, bytes));
+            let m = err(read, &write(d.path(), name, bytes));
             assert!(m.contains(want), "{name}: {m}");
         }
         let mut b = b"NDims = 3\n".to_vec();
         b.extend(std::iter::repeat_n(b'x', 70 << 10));
-        assert!(err(&write(d.path(), "longline.mhd", &b)).contains("line 2: is longer than"));
+        assert!(err(read, &write(d.path(), "longline.mhd", &b)).contains("line 2: is longer than"));
         // A missing detached data file names the data file and the header.
         let p = write(
             d.path(),
             "missing.mhd",
             format!("{good}\nElementDataFile = nowhere.raw\n").as_bytes(),
         );
-        let m = err(&p);
+        let m = err(read, &p);
         assert!(
             m.contains("nowhere.raw (data file of") && m.contains("cannot open"),
             "{m}"

@@ -835,7 +835,9 @@ mod tests {
 
     use super::*;
     use crate::volume::VoxelType;
-    use crate::volume::io::test_support::{encoded, err_of, limited, values, write, zip_of};
+    use crate::volume::io::test_support::{
+        encoded, err_with as one_line_err, limited, values, write, zip_of,
+    };
     use crate::volume::io::{LoadOptions, load};
 
     /// A `.npy` file of format `major`.0 with header dict `dict` (padded like numpy) and `data`.
@@ -867,7 +869,7 @@ mod tests {
     }
 
     fn err_with(p: &Path, opts: &ReadOptions) -> String {
-        let m = err_of(read, p, opts);
+        let m = one_line_err(read, p, opts);
         assert!(
             m.starts_with(&p.display().to_string()),
             "message does not start with the file: {m}"

@@ -1177,7 +1177,7 @@ mod tests {
     use proptest::prelude::*;
 
     use super::*;
-    use crate::volume::io::test_support::{encoded, err_of, gz, values, write};
+    use crate::volume::io::test_support::{encoded, err, gz, values, write};
     use crate::volume::io::{LoadOptions, load};
 
     /// An attached NRRD: `fields` (one per line) then the data.
@@ -1185,10 +1185,6 @@ mod tests {
         let mut b = format!("NRRD0004\n# a comment\nkey:=value\n{fields}\n\n").into_bytes();
         b.extend_from_slice(data);
         write(dir, name, &b)
-    }
-
-    fn err(p: &Path) -> String {
-        err_of(read, p, &ReadOptions::default())
     }
 
     /// Values and their encoding for each type name.
@@ -1330,28 +1326,28 @@ mod tests {
             "type: uchar\ndimension: 3\nsizes: 3 1 1\nencoding: txt",
             b"1 2",
         );
-        assert!(err(&p).contains("holds 2 values"));
+        assert!(err(read, &p).contains("holds 2 values"));
         let p = attached(
             d.path(),
             "l.nrrd",
             "type: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: ascii",
             b"1 2",
         );
-        assert!(err(&p).contains("more than the 1 values"));
+        assert!(err(read, &p).contains("more than the 1 values"));
         let p = attached(
             d.path(),
             "r.nrrd",
             "type: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: ascii",
             b"256",
         );
-        assert!(err(&p).contains("out of range for u8"));
+        assert!(err(read, &p).contains("out of range for u8"));
         let p = attached(
             d.path(),
             "x.nrrd",
             "type: int\ndimension: 3\nsizes: 1 1 1\nencoding: ascii",
             b"1.5",
         );
-        assert!(err(&p).contains("not an integer"));
+        assert!(err(read, &p).contains("not an integer"));
     }
 
     #[test]
@@ -1426,19 +1422,19 @@ mod tests {
             "bad1.nhdr",
             format!("{base}encoding: raw\ndata file: slices/s%03d.raw 1 2 1\n").as_bytes(),
         );
-        assert!(err(&h).contains("names 2 files, but the sizes need 3"));
+        assert!(err(read, &h).contains("names 2 files, but the sizes need 3"));
         let h = write(
             d.path(),
             "bad2.nhdr",
             format!("{base}encoding: raw\ndata file: slices/s%03d.raw 1 4 1 3\n").as_bytes(),
         );
-        assert!(err(&h).contains("need 1 files"));
+        assert!(err(read, &h).contains("need 1 files"));
         let h = write(
             d.path(),
             "bad3.nhdr",
             format!("{base}encoding: raw\ndata file: slices/x%d.raw 1 3 1\n").as_bytes(),
         );
-        let m = err(&h);
+        let m = err(read, &h);
         assert!(
             m.contains("x1.raw (data file of") && m.contains("cannot open"),
             "{m}"
@@ -1448,19 +1444,19 @@ mod tests {
             "bad4.nhdr",
             format!("{base}encoding: raw\ndata file: LIST\nslices/s001.raw\n").as_bytes(),
         );
-        assert!(err(&h).contains("lists 1 file names"));
+        assert!(err(read, &h).contains("lists 1 file names"));
         let h = write(
             d.path(),
             "bad5.nhdr",
             format!("{base}encoding: raw\ndata file: s%s 1 3 1\n").as_bytes(),
         );
-        assert!(err(&h).contains("unsupported conversion '%s'"));
+        assert!(err(read, &h).contains("unsupported conversion '%s'"));
         let h = write(
             d.path(),
             "bad6.nhdr",
             format!("{base}encoding: raw\ndata file: s%d 1 3 0\n").as_bytes(),
         );
-        assert!(err(&h).contains("has step 0"));
+        assert!(err(read, &h).contains("has step 0"));
     }
 
     #[test]
@@ -1478,7 +1474,7 @@ mod tests {
             "q.nhdr",
             b"NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 3\nendian: little\nencoding: raw\ndata file: q.%d 1 3 1\n",
         );
-        let m = err(&h);
+        let m = err(read, &h);
         assert!(
             m.contains("q.2 (data file of")
                 && m.contains("one of 3 files, each of 2×2 i16 samples need 8 bytes, got 6"),
@@ -1560,25 +1556,25 @@ mod tests {
             "e.nhdr",
             format!("{base}encoding: raw\nline skip: 5\ndata file: a.raw\n").as_bytes(),
         );
-        assert!(err(&h).contains("ends after 3 of the 5 lines"));
+        assert!(err(read, &h).contains("ends after 3 of the 5 lines"));
         let h = write(
             d.path(),
             "f.nhdr",
             format!("{base}encoding: gzip\nbyte skip: -1\ndata file: c.raw.gz\n").as_bytes(),
         );
-        assert!(err(&h).contains("byte skip: -1"));
+        assert!(err(read, &h).contains("byte skip: -1"));
         let h = write(
             d.path(),
             "g.nhdr",
             format!("{base}encoding: raw\nbyte skip: -2\ndata file: a.raw\n").as_bytes(),
         );
-        assert!(err(&h).contains("must be -1 or more"));
+        assert!(err(read, &h).contains("must be -1 or more"));
         let h = write(
             d.path(),
             "h.nhdr",
             format!("{base}encoding: raw\nbyte skip: 100\ndata file: a.raw\n").as_bytes(),
         );
-        assert!(err(&h).contains("data too short"));
+        assert!(err(read, &h).contains("data too short"));
     }
 
     #[test]
@@ -1630,50 +1626,69 @@ mod tests {
         );
         // Errors.
         assert!(
-            err(&with("b1.nrrd", "dimension: 3\nspacings: 1 0 1")).contains("finite and non-zero")
+            err(read, &with("b1.nrrd", "dimension: 3\nspacings: 1 0 1"))
+                .contains("finite and non-zero")
         );
-        assert!(err(&with("b2.nrrd", "dimension: 3\nspacings: 1 1 1\nspace dimension: 3\nspace directions: (1,0,0) (0,1,0) (0,0,1)")).contains("both given"));
+        assert!(err(read, &with("b2.nrrd", "dimension: 3\nspacings: 1 1 1\nspace dimension: 3\nspace directions: (1,0,0) (0,1,0) (0,0,1)")).contains("both given"));
         assert!(
-            err(&with(
-                "b3.nrrd",
-                "dimension: 3\nspace: LPS\nspace directions: (1,0) (0,1,0) (0,0,1)"
-            ))
+            err(
+                read,
+                &with(
+                    "b3.nrrd",
+                    "dimension: 3\nspace: LPS\nspace directions: (1,0) (0,1,0) (0,0,1)"
+                )
+            )
             .contains("vector 1 has 2 components")
         );
         assert!(
-            err(&with(
-                "b4.nrrd",
-                "dimension: 3\nspace: mars\nspace origin: (0,0,0)"
-            ))
+            err(
+                read,
+                &with(
+                    "b4.nrrd",
+                    "dimension: 3\nspace: mars\nspace origin: (0,0,0)"
+                )
+            )
             .contains("unknown space 'mars'")
         );
         assert!(
-            err(&with(
-                "b5.nrrd",
-                "dimension: 3\nspace directions: (1,0,0) (0,1,0)"
-            ))
+            err(
+                read,
+                &with("b5.nrrd", "dimension: 3\nspace directions: (1,0,0) (0,1,0)")
+            )
             .contains("has 2 entries but 'dimension' is 3")
         );
         assert!(
-            err(&with(
-                "b6.nrrd",
-                "dimension: 3\nspace directions: (1,0,0) (0,0,0) (0,0,1)"
-            ))
+            err(
+                read,
+                &with(
+                    "b6.nrrd",
+                    "dimension: 3\nspace directions: (1,0,0) (0,0,0) (0,0,1)"
+                )
+            )
             .contains("length 0")
         );
-        assert!(err(&with("b7.nrrd", "dimension: 3\nspace origin: (0,0,inf)")).contains("finite"));
         assert!(
-            err(&with(
-                "b8.nrrd",
-                "dimension: 3\nspace directions: (1,0,0 (0,1,0) (0,0,1)"
-            ))
+            err(
+                read,
+                &with("b7.nrrd", "dimension: 3\nspace origin: (0,0,inf)")
+            )
+            .contains("finite")
+        );
+        assert!(
+            err(
+                read,
+                &with(
+                    "b8.nrrd",
+                    "dimension: 3\nspace directions: (1,0,0 (0,1,0) (0,0,1)"
+                )
+            )
             .contains("not a number")
         );
         assert!(
-            err(&with(
-                "b9.nrrd",
-                "dimension: 3\nspace: RAS\nspace dimension: 2"
-            ))
+            err(
+                read,
+                &with("b9.nrrd", "dimension: 3\nspace: RAS\nspace dimension: 2")
+            )
             .contains("'space' implies 3")
         );
         let p = attached(
@@ -1682,7 +1697,7 @@ mod tests {
             "type: uchar\ndimension: 4\nsizes: 3 2 2 2\nencoding: raw",
             &[0u8; 24],
         );
-        assert!(err(&p).contains("4D array with sizes 3 2 2 2"));
+        assert!(err(read, &p).contains("4D array with sizes 3 2 2 2"));
     }
 
     #[test]
@@ -1785,7 +1800,7 @@ mod tests {
         ];
         for (name, fields, data, want) in cases {
             let p = attached(d.path(), name, fields, data);
-            let m = err(&p);
+            let m = err(read, &p);
             assert!(m.contains(want), "{name}: {m}");
         }
         // A truncated gzip stream.
@@ -1796,14 +1811,14 @@ mod tests {
             "type: uchar\ndimension: 3\nsizes: 1 1 2000000000\nencoding: raw\ndata file: f%d 1 2000000000 1",
             &[],
         );
-        assert!(err(&p).contains("2000000000 data files"));
+        assert!(err(read, &p).contains("2000000000 data files"));
         let p = attached(
             d.path(),
             "gztrunc.nrrd",
             "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip",
             &z[..z.len() - 6],
         );
-        err(&p);
+        err(read, &p);
         // A gzip stream holding too few bytes.
         let p = attached(
             d.path(),
@@ -1811,29 +1826,29 @@ mod tests {
             "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip",
             &gz(&[1u8; 5]),
         );
-        assert!(err(&p).contains("need 8 bytes, got 5"));
+        assert!(err(read, &p).contains("need 8 bytes, got 5"));
         // Bad magic, an empty file, a header without data, a line without colon.
         let p = write(d.path(), "magic.nrrd", b"NRRX0004\ntype: uchar\n");
-        assert!(err(&p).contains("not a NRRD file"));
+        assert!(err(read, &p).contains("not a NRRD file"));
         let p = write(d.path(), "v9.nrrd", b"NRRD0009\n");
-        assert!(err(&p).contains("NRRD format version"));
+        assert!(err(read, &p).contains("NRRD format version"));
         let p = write(d.path(), "empty.nhdr", b"");
-        assert!(err(&p).contains("not a NRRD file"));
+        assert!(err(read, &p).contains("not a NRRD file"));
         let p = write(
             d.path(),
             "nodata.nhdr",
             format!("NRRD0004\n{good}\n").as_bytes(),
         );
-        assert!(err(&p).contains("need 8 bytes, got 0"));
+        assert!(err(read, &p).contains("need 8 bytes, got 0"));
         let p = write(d.path(), "colon.nhdr", b"NRRD0004\ntype uchar\n");
-        assert!(err(&p).contains("line 2: expected 'field: value'"));
+        assert!(err(read, &p).contains("line 2: expected 'field: value'"));
         // A missing detached data file names the data file and the header.
         let p = write(
             d.path(),
             "missing.nhdr",
             format!("NRRD0004\n{good}\ndata file: nowhere.raw\n").as_bytes(),
         );
-        let m = err(&p);
+        let m = err(read, &p);
         assert!(
             m.contains("nowhere.raw (data file of") && m.contains("cannot open"),
             "{m}"
@@ -1845,7 +1860,7 @@ mod tests {
             "short.nhdr",
             format!("NRRD0004\n{good}\ndata file: short.raw\n").as_bytes(),
         );
-        let m = err(&p);
+        let m = err(read, &p);
         assert!(
             m.contains("short.raw (data file of")
                 && m.contains("2×2×2 u8 samples need 8 bytes, got 3"),
@@ -1858,7 +1873,7 @@ mod tests {
             "dir.nhdr",
             format!("NRRD0004\n{good}\ndata file: adir\n").as_bytes(),
         );
-        err(&p);
+        err(read, &p);
         // Non-finite samples are a volume error naming the file.
         let p = attached(
             d.path(),

@@ -162,7 +162,9 @@ mod tests {
 
     use super::*;
     use crate::volume::VoxelType;
-    use crate::volume::io::test_support::{encoded, err_of, gz, limited, values, write};
+    use crate::volume::io::test_support::{
+        encoded, err_with as one_line_err, gz, limited, values, write,
+    };
 
     fn spec(dims: [usize; 3], elem: Elem, big_endian: bool) -> RawSpec {
         RawSpec {
@@ -176,7 +178,7 @@ mod tests {
 
     /// The error of reading `p` as `s` says: one line that starts with the file's name.
     fn err(p: &Path, s: &RawSpec, opts: &ReadOptions) -> String {
-        let m = err_of(|p, o| read(p, s, o), p, opts);
+        let m = one_line_err(|p, o| read(p, s, o), p, opts);
         assert!(m.starts_with(&p.display().to_string()), "{m}");
         m
     }

@@ -45,8 +45,16 @@ pub(crate) fn limited(max_bytes: u64) -> ReadOptions {
 }
 
 /// The message of the error `read` (a reader's entry point, e.g. `nrrd::read`) must give for
-/// `p`: it is one line and names the file.
-pub(crate) fn err_of(
+/// `p` with default options: it is one line and names the file.
+pub(crate) fn err(
+    read: impl Fn(&Path, &ReadOptions) -> Result<RawVolume, IoError>,
+    p: &Path,
+) -> String {
+    err_with(read, p, &ReadOptions::default())
+}
+
+/// [`err`] with the read options `o`.
+pub(crate) fn err_with(
     read: impl Fn(&Path, &ReadOptions) -> Result<RawVolume, IoError>,
     p: &Path,
     o: &ReadOptions,

@@ -969,16 +969,8 @@ mod tests {
     use proptest::prelude::*;
 
     use super::*;
-    use crate::volume::io::test_support::{err_of, limited, values, write};
+    use crate::volume::io::test_support::{err, err_with, limited, values, write};
     use crate::volume::io::{LoadOptions, load};
-
-    fn err(p: &Path) -> String {
-        err_with(p, &ReadOptions::default())
-    }
-
-    fn err_with(p: &Path, o: &ReadOptions) -> String {
-        err_of(read, p, o)
-    }
 
     /// A binary file with header lines `mid` between the dataset line and the data.
     fn binary(dir: &Path, name: &str, mid: &str, data: &[u8]) -> PathBuf {
@@ -1277,7 +1269,7 @@ mod tests {
         ];
         for (name, mid, data, want) in cases {
             let p = binary(d.path(), name, mid, data);
-            let m = err(&p);
+            let m = err(read, &p);
             assert!(m.contains(want), "{name}: {m}");
         }
         let opts = limited(1 << 20);
@@ -1287,7 +1279,7 @@ mod tests {
             "DIMENSIONS 1000 1000 1000\nPOINT_DATA 1000000000\nSCALARS s float\n",
             &[0u8; 8],
         );
-        let m = err_with(&p, &opts);
+        let m = err_with(read, &p, &opts);
         assert!(m.contains("over the limit of 1048576"), "{m}");
         // Preamble errors.
         let cases: [(&str, &[u8], &str); 9] = [
@@ -1335,7 +1327,7 @@ mod tests {
         ];
         for (name, bytes, want) in cases {
             let p = write(d.path(), name, bytes);
-            let m = err(&p);
+            let m = err(read, &p);
             assert!(m.contains(want), "{name}: {m}");
         }
         // ASCII errors.
@@ -1349,16 +1341,18 @@ mod tests {
                 .as_bytes(),
             )
         };
-        assert!(err(&asc("a1.vtk", "1\n")).contains("ends after 1 of the 2 values"));
-        assert!(err(&asc("a2.vtk", "1 256\n")).contains("value 2 of SCALARS 's'"));
-        assert!(err(&asc("a3.vtk", "1 x\n")).contains("(\"x\") is not an integer from 0 to 255"));
-        assert!(err(&asc("a4.vtk", "LOOKUP_TABLE\n")).contains("names no table"));
+        assert!(err(read, &asc("a1.vtk", "1\n")).contains("ends after 1 of the 2 values"));
+        assert!(err(read, &asc("a2.vtk", "1 256\n")).contains("value 2 of SCALARS 's'"));
+        assert!(
+            err(read, &asc("a3.vtk", "1 x\n")).contains("(\"x\") is not an integer from 0 to 255")
+        );
+        assert!(err(read, &asc("a4.vtk", "LOOKUP_TABLE\n")).contains("names no table"));
         let long = "7".repeat(300);
-        assert!(err(&asc("a5.vtk", &long)).contains("longer than 256 characters"));
+        assert!(err(read, &asc("a5.vtk", &long)).contains("longer than 256 characters"));
         // A line longer than the cap.
         let mut b = b"# vtk DataFile Version 3.0\n".to_vec();
         b.extend(std::iter::repeat_n(b'x', 70 << 10));
-        assert!(err(&write(d.path(), "longline.vtk", &b)).contains("line 2: is longer than"));
+        assert!(err(read, &write(d.path(), "longline.vtk", &b)).contains("line 2: is longer than"));
         // Non-finite samples are a volume error naming the file.
         let p = binary(
             d.path(),
