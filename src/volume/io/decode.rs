@@ -334,6 +334,21 @@ mod tests {
     }
 
     #[test]
+    fn printf_names() {
+        assert_eq!(printf_name("q.%d", 7).unwrap(), "q.7");
+        assert_eq!(printf_name("q%03d.raw", 7).unwrap(), "q007.raw");
+        assert_eq!(printf_name("q%3d", -7).unwrap(), "q -7");
+        assert_eq!(printf_name("q%-3d|", 7).unwrap(), "q7  |");
+        assert_eq!(printf_name("100%%_%i", 2).unwrap(), "100%_2");
+        assert!(printf_name("none", 2).is_err());
+        assert!(printf_name("%d%d", 2).is_err());
+        assert!(printf_name("%", 2).is_err());
+        assert_eq!(printf_name("a%-4db", 7).unwrap(), "a7   b");
+        assert_eq!(printf_name("a%4d%%", -7).unwrap(), "a  -7%");
+        assert!(printf_name("a%d%d", 1).is_err());
+    }
+
+    #[test]
     fn absurd_sizes_are_refused() {
         let p = Path::new("h.nhdr");
         assert!(sample_count(p, &[1 << 40, 1 << 40, 1 << 40], "x").is_err());

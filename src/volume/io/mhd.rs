@@ -43,7 +43,8 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::{MultiGzDecoder, ZlibDecoder};
 
-use super::decode::{excerpt, malformed, printf_name, unsupported};
+use super::decode::{excerpt, malformed, unsupported};
+use super::header::{DataFiles, Field, Geometry, HeaderLines};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -56,22 +57,9 @@ const MAX_HEADER_BYTES: u64 = 16 << 20;
 /// Longest header line.
 const MAX_LINE: u64 = 64 << 10;
 
-/// Most data files one header may name.
-const MAX_FILES: u64 = 1 << 20;
-
 /// The hint for features that ITK converts away.
 const CONVERT_HINT: &str = "convert the image, e.g. with SimpleITK: \
     sitk.WriteImage(sitk.ReadImage('IN.mhd'), 'OUT.mha')";
-
-/// One `Key = Value` line.
-struct Field {
-    line: usize,
-    /// The canonical lower-case key (aliases mapped to one name).
-    key: &'static str,
-    /// The name as written, for messages.
-    name: String,
-    value: String,
-}
 
 /// The canonical key of a header key, `None` for keys bravais skips.
 fn canonical(name: &str) -> Option<&'static str> {
@@ -120,56 +108,19 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
 }
 
 fn read_header<R: BufRead>(r: &mut R, file: &str) -> Result<Header, IoError> {
-    let read_err = |source: io::Error| IoError::Read {
-        file: file.to_string(),
-        source,
-    };
-    let mut consumed = 0u64;
-    let mut line_no = 0usize;
-    let mut raw = Vec::new();
-    let mut next_line = |raw: &mut Vec<u8>,
-                         consumed: &mut u64,
-                         line_no: &mut usize|
-     -> Result<Option<String>, IoError> {
-        raw.clear();
-        let left = MAX_HEADER_BYTES.saturating_sub(*consumed).min(MAX_LINE + 1);
-        let n = r
-            .by_ref()
-            .take(left)
-            .read_until(b'\n', raw)
-            .map_err(read_err)?;
-        if n == 0 {
-            if left == 0 {
-                return Err(malformed(
-                    file,
-                    "header",
-                    format!("the header is longer than {MAX_HEADER_BYTES} bytes"),
-                ));
-            }
-            return Ok(None);
-        }
-        *consumed += n as u64;
-        *line_no += 1;
-        if raw.last() != Some(&b'\n') && n as u64 == left && left == MAX_LINE + 1 {
-            return Err(malformed(
-                file,
-                format!("line {line_no}"),
-                format!("is longer than {MAX_LINE} bytes; this is not a MetaImage header"),
-            ));
-        }
-        let mut s = &raw[..];
-        if s.last() == Some(&b'\n') {
-            s = &s[..s.len() - 1];
-        }
-        if s.last() == Some(&b'\r') {
-            s = &s[..s.len() - 1];
-        }
-        Ok(Some(String::from_utf8_lossy(s).into_owned()))
-    };
+    let too_long = format!("the header is longer than {MAX_HEADER_BYTES} bytes");
+    let mut lines = HeaderLines::new(
+        r,
+        file,
+        MAX_HEADER_BYTES,
+        &too_long,
+        Some((MAX_LINE, "a MetaImage header")),
+    );
 
     let mut fields: Vec<Field> = Vec::new();
     loop {
-        let Some(line) = next_line(&mut raw, &mut consumed, &mut line_no)? else {
+        let Some(line) = lines.next_line()? else {
+            let line_no = lines.line_no();
             return Err(malformed(
                 file,
                 "header",
@@ -181,6 +132,7 @@ fn read_header<R: BufRead>(r: &mut R, file: &str) -> Result<Header, IoError> {
                 },
             ));
         };
+        let line_no = lines.line_no();
         if line.trim().is_empty() {
             continue;
         }
@@ -216,7 +168,7 @@ fn read_header<R: BufRead>(r: &mut R, file: &str) -> Result<Header, IoError> {
         let last = key == "elementdatafile";
         fields.push(Field {
             line: line_no,
-            key,
+            key: key.to_string(),
             name,
             value,
         });
@@ -224,14 +176,14 @@ fn read_header<R: BufRead>(r: &mut R, file: &str) -> Result<Header, IoError> {
             break;
         }
     }
-    let data_offset = consumed;
+    let data_offset = lines.consumed();
     let mut list = Vec::new();
     let is_list = fields
         .last()
         .and_then(|f| f.value.split_whitespace().next())
         .is_some_and(|t| t.eq_ignore_ascii_case("list"));
     if is_list {
-        while let Some(line) = next_line(&mut raw, &mut consumed, &mut line_no)? {
+        while let Some(line) = lines.next_line()? {
             let name = line.trim();
             if !name.is_empty() {
                 list.push(name.to_string());
@@ -265,9 +217,6 @@ fn parse_type(v: &str) -> Result<Option<Elem>, ()> {
     }))
 }
 
-/// Spacing, origin and axis directions.
-type Geometry = ([f64; 3], [f64; 3], [[f64; 3]; 3]);
-
 /// Where the data bytes are.
 enum Data {
     /// In the header file, after the header.
@@ -289,11 +238,7 @@ impl Parser<'_> {
     }
 
     fn bad(&self, f: &Field, reason: impl Into<String>) -> IoError {
-        malformed(
-            self.file,
-            format!("line {}", f.line),
-            format!("'{}' {}", f.name, reason.into()),
-        )
+        f.bad(self.file, reason)
     }
 
     fn missing(&self, what: &str) -> IoError {
@@ -314,24 +259,7 @@ impl Parser<'_> {
 
     /// `n` finite numbers.
     fn numbers(&self, f: &Field, n: usize) -> Result<Vec<f64>, IoError> {
-        let toks: Vec<&str> = f.value.split_whitespace().collect();
-        if toks.len() != n {
-            return Err(self.bad(f, format!("has {} values, expected {n}", toks.len())));
-        }
-        toks.iter()
-            .enumerate()
-            .map(|(i, t)| {
-                t.parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        self.bad(
-                            f,
-                            format!("value {} ({}) is not a finite number", i + 1, excerpt(t)),
-                        )
-                    })
-            })
-            .collect()
+        f.numbers(self.file, &f.value, n)
     }
 
     fn finish(self) -> Result<RawVolume, IoError> {
@@ -584,48 +512,22 @@ impl Parser<'_> {
             .ok_or_else(|| self.missing("ElementDataFile"))?;
         let dir = self.path.parent().unwrap_or(Path::new(""));
         let toks: Vec<&str> = f.value.split_whitespace().collect();
-        let parse_subdim = |t: Option<&&str>| -> Result<usize, IoError> {
-            match t {
-                None => Ok(ndims - 1),
-                Some(t) => t
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|s| (1..=ndims).contains(s))
-                    .ok_or_else(|| {
-                        self.bad(
-                            f,
-                            format!(
-                                "has file dimension '{t}'; it must be an integer from 1 to {ndims}"
-                            ),
-                        )
-                    }),
-            }
+        let files = DataFiles {
+            file: self.file,
+            field: f,
+            dir,
+            sizes,
+            subdim_word: "file dimension",
+            sizes_need: "DimSize needs",
         };
-        let count_for = |subdim: usize| -> u64 { sizes[subdim..].iter().product() };
         match toks.first() {
             None => return Err(self.bad(f, "gives no file name")),
             Some(t) if t.eq_ignore_ascii_case("local") && toks.len() == 1 => {
                 return Ok(Data::Local);
             }
             Some(t) if t.eq_ignore_ascii_case("list") => {
-                if toks.len() > 2 {
-                    return Err(self.bad(f, "must be 'LIST' or 'LIST <file dimension>'"));
-                }
-                let subdim = parse_subdim(toks.get(1))?;
-                let want = count_for(subdim);
-                if self.h.list.len() as u64 != want {
-                    return Err(self.bad(
-                        f,
-                        format!(
-                            "lists {} file names, but DimSize needs {want} files of {subdim}D data",
-                            self.h.list.len()
-                        ),
-                    ));
-                }
-                return Ok(Data::Files {
-                    paths: self.h.list.iter().map(|n| dir.join(n)).collect(),
-                    subdim,
-                });
+                let (paths, subdim) = files.listed(&toks, &self.h.list)?;
+                return Ok(Data::Files { paths, subdim });
             }
             _ => {}
         }
@@ -636,7 +538,7 @@ impl Parser<'_> {
                 .take(3)
                 .map(|t| t.parse().ok())
                 .collect();
-            let (min, max, step) = match ints.as_slice() {
+            let range = match ints.as_slice() {
                 [Some(a), Some(b), Some(c)] if (4..=5).contains(&toks.len()) => (*a, *b, *c),
                 _ => {
                     return Err(self.bad(
@@ -645,40 +547,7 @@ impl Parser<'_> {
                     ));
                 }
             };
-            let subdim = parse_subdim(toks.get(4))?;
-            if step == 0 {
-                return Err(self.bad(f, "has step 0"));
-            }
-            let span = max as i128 - min as i128;
-            if span != 0 && (span < 0) != (step < 0) {
-                return Err(self.bad(
-                    f,
-                    format!("gives no file: counting from {min} to {max} in steps of {step}"),
-                ));
-            }
-            let count = span / step as i128 + 1;
-            let want = count_for(subdim);
-            if count != want as i128 {
-                return Err(self.bad(
-                    f,
-                    format!(
-                        "names {count} files, but DimSize needs {want} files of {subdim}D data"
-                    ),
-                ));
-            }
-            if count > MAX_FILES as i128 {
-                return Err(unsupported(
-                    self.file,
-                    format!("{count} data files (bravais reads at most {MAX_FILES})"),
-                    "join the files into fewer, larger ones",
-                ));
-            }
-            let mut paths = Vec::with_capacity(usize::try_from(count).unwrap_or(0));
-            for i in 0..count {
-                let n = min as i128 + i * step as i128;
-                let name = printf_name(toks[0], n as i64).map_err(|e| self.bad(f, e))?;
-                paths.push(dir.join(name));
-            }
+            let (paths, subdim) = files.numbered(toks[0], range, toks.get(4))?;
             return Ok(Data::Files { paths, subdim });
         }
         Ok(Data::Files {
@@ -1122,9 +991,6 @@ mod tests {
             m.contains("after a header of 100 bytes need 12 bytes, got 0"),
             "{m}"
         );
-        assert_eq!(printf_name("a%-4db", 7).unwrap(), "a7   b");
-        assert_eq!(printf_name("a%4d%%", -7).unwrap(), "a  -7%");
-        assert!(printf_name("a%d%d", 1).is_err());
     }
 
     #[test]

@@ -37,6 +37,7 @@
 
 pub mod dat;
 pub mod decode;
+mod header;
 pub mod mhd;
 pub mod nifti;
 pub mod npy;

@@ -34,7 +34,8 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
-use super::decode::{excerpt, malformed, printf_name, unsupported};
+use super::decode::{excerpt, malformed, unsupported};
+use super::header::{self, Field, Geometry, HeaderLines};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode,
     describe, read_exact_stream,
@@ -45,9 +46,6 @@ use crate::volume::{Layout, RawSamples};
 
 /// Longest header bravais reads (a `LIST` of many file names stays far below this).
 const MAX_HEADER_BYTES: u64 = 16 << 20;
-
-/// Most data files one header may name in the printf form.
-const MAX_FILES: u64 = 1 << 20;
 
 /// The hint for features that `unu` can convert away.
 const CONVERT_HINT: &str = "convert the file, e.g. `unu save -f nrrd -e gzip -i IN -o OUT.nrrd`";
@@ -67,15 +65,6 @@ enum DataFiles {
     Attached(Option<u64>),
     /// Separate files, each holding `sizes[0..subdim]` samples.
     Files { paths: Vec<PathBuf>, subdim: usize },
-}
-
-/// One `field: value` line.
-struct Field {
-    line: usize,
-    key: String,
-    /// The name as written, for messages.
-    name: String,
-    value: String,
 }
 
 /// Reads a NRRD file (`.nrrd` with attached or detached data, or a `.nhdr` detached header).
@@ -105,9 +94,6 @@ fn field_key(name: &str) -> String {
         .collect()
 }
 
-/// Spacing, origin and axis directions of a volume.
-type Geometry = ([f64; 3], [f64; 3], [[f64; 3]; 3]);
-
 /// The LIST form's file names with the line they came from, when present.
 type ListNames = Option<(usize, Vec<String>)>;
 
@@ -118,46 +104,11 @@ fn read_header<R: BufRead>(
     r: &mut R,
     file: &str,
 ) -> Result<(Vec<Field>, ListNames, Option<u64>), IoError> {
-    let read_err = |source: io::Error| IoError::Read {
-        file: file.to_string(),
-        source,
-    };
-    let mut consumed = 0u64;
-    let mut raw = Vec::new();
-    let mut next_line = |raw: &mut Vec<u8>,
-                         consumed: &mut u64|
-     -> Result<Option<String>, IoError> {
-        raw.clear();
-        let left = MAX_HEADER_BYTES.saturating_sub(*consumed);
-        let n = r
-            .by_ref()
-            .take(left)
-            .read_until(b'\n', raw)
-            .map_err(read_err)?;
-        if n == 0 {
-            if left == 0 {
-                return Err(malformed(
-                    file,
-                    "header",
-                    format!(
-                        "no empty line ends the header within its first {MAX_HEADER_BYTES} bytes"
-                    ),
-                ));
-            }
-            return Ok(None);
-        }
-        *consumed += n as u64;
-        let mut s = &raw[..];
-        if s.last() == Some(&b'\n') {
-            s = &s[..s.len() - 1];
-        }
-        if s.last() == Some(&b'\r') {
-            s = &s[..s.len() - 1];
-        }
-        Ok(Some(String::from_utf8_lossy(s).into_owned()))
-    };
+    let too_long =
+        format!("no empty line ends the header within its first {MAX_HEADER_BYTES} bytes");
+    let mut lines = HeaderLines::new(r, file, MAX_HEADER_BYTES, &too_long, None);
 
-    let magic = next_line(&mut raw, &mut consumed)?.unwrap_or_default();
+    let magic = lines.next_line()?.unwrap_or_default();
     let version = magic
         .strip_prefix("NRRD000")
         .and_then(|v| v.parse::<u8>().ok());
@@ -184,14 +135,13 @@ fn read_header<R: BufRead>(
 
     let mut fields: Vec<Field> = Vec::new();
     let mut list: Option<(usize, Vec<String>)> = None;
-    let mut line_no = 1usize;
     loop {
-        let Some(line) = next_line(&mut raw, &mut consumed)? else {
+        let Some(line) = lines.next_line()? else {
             return Ok((fields, list, None));
         };
-        line_no += 1;
+        let line_no = lines.line_no();
         if line.is_empty() {
-            return Ok((fields, list, Some(consumed)));
+            return Ok((fields, list, Some(lines.consumed())));
         }
         if let Some((_, names)) = list.as_mut() {
             // After `data file: LIST`, every line up to the end of the header is a file name.
@@ -350,11 +300,7 @@ impl Parser<'_> {
     }
 
     fn bad(&self, f: &Field, reason: impl Into<String>) -> IoError {
-        malformed(
-            self.file,
-            format!("line {}", f.line),
-            format!("'{}' {}", f.name, reason.into()),
-        )
+        f.bad(self.file, reason)
     }
 
     /// Splits a per-axis field and checks it has `dim` entries.
@@ -832,43 +778,18 @@ impl Parser<'_> {
             return Ok(DataFiles::Attached(data_offset));
         };
         let dir = self.path.parent().unwrap_or(Path::new(""));
-        let resolve = |name: &str| dir.join(name);
         let toks: Vec<&str> = f.value.split_whitespace().collect();
-        let parse_subdim = |t: Option<&&str>| -> Result<usize, IoError> {
-            match t {
-                None => Ok(dim - 1),
-                Some(t) => t
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|s| (1..=dim).contains(s))
-                    .ok_or_else(|| {
-                        self.bad(
-                            f,
-                            format!("has subdim '{t}'; it must be an integer from 1 to {dim}"),
-                        )
-                    }),
-            }
+        let files = header::DataFiles {
+            file: self.file,
+            field: f,
+            dir,
+            sizes,
+            subdim_word: "subdim",
+            sizes_need: "the sizes need",
         };
-        let count_for = |subdim: usize| -> u64 { sizes[subdim..].iter().product() };
         if let Some((_, names)) = list {
-            if toks.len() > 2 {
-                return Err(self.bad(f, "must be 'LIST' or 'LIST <subdim>'"));
-            }
-            let subdim = parse_subdim(toks.get(1))?;
-            let want = count_for(subdim);
-            if names.len() as u64 != want {
-                return Err(self.bad(
-                    f,
-                    format!(
-                        "lists {} file names, but the sizes need {want} files of {subdim}D data",
-                        names.len()
-                    ),
-                ));
-            }
-            return Ok(DataFiles::Files {
-                paths: names.iter().map(|n| resolve(n)).collect(),
-                subdim,
-            });
+            let (paths, subdim) = files.listed(&toks, &names)?;
+            return Ok(DataFiles::Files { paths, subdim });
         }
         let ints: Vec<Option<i64>> = toks
             .iter()
@@ -877,51 +798,18 @@ impl Parser<'_> {
             .map(|t| t.parse().ok())
             .collect();
         if (4..=5).contains(&toks.len()) && ints.iter().all(Option::is_some) {
-            let (min, max, step) = match ints.as_slice() {
+            let range = match ints.as_slice() {
                 [Some(a), Some(b), Some(c)] => (*a, *b, *c),
                 _ => return Err(self.bad(f, "must be 'format min max step [subdim]'")),
             };
-            let subdim = parse_subdim(toks.get(4))?;
-            if step == 0 {
-                return Err(self.bad(f, "has step 0"));
-            }
-            let span = max as i128 - min as i128;
-            if span != 0 && (span < 0) != (step < 0) {
-                return Err(self.bad(
-                    f,
-                    format!("gives no file: counting from {min} to {max} in steps of {step}"),
-                ));
-            }
-            let count = span / step as i128 + 1;
-            let want = count_for(subdim);
-            if count != want as i128 {
-                return Err(self.bad(
-                    f,
-                    format!(
-                        "names {count} files, but the sizes need {want} files of {subdim}D data"
-                    ),
-                ));
-            }
-            if count > MAX_FILES as i128 {
-                return Err(unsupported(
-                    self.file,
-                    format!("{count} data files (bravais reads at most {MAX_FILES})"),
-                    "join the files into fewer, larger ones",
-                ));
-            }
-            let mut paths = Vec::with_capacity(usize::try_from(count).unwrap_or(0));
-            for i in 0..count {
-                let n = min as i128 + i * step as i128;
-                let name = printf_name(toks[0], n as i64).map_err(|e| self.bad(f, e))?;
-                paths.push(resolve(&name));
-            }
+            let (paths, subdim) = files.numbered(toks[0], range, toks.get(4))?;
             return Ok(DataFiles::Files { paths, subdim });
         }
         if f.value.is_empty() {
             return Err(self.bad(f, "gives no file name"));
         }
         Ok(DataFiles::Files {
-            paths: vec![resolve(&f.value)],
+            paths: vec![dir.join(&f.value)],
             subdim: dim,
         })
     }
@@ -1480,18 +1368,6 @@ mod tests {
                 && m.contains("one of 3 files, each of 2×2 i16 samples need 8 bytes, got 6"),
             "{m}"
         );
-    }
-
-    #[test]
-    fn printf_names() {
-        assert_eq!(printf_name("q.%d", 7).unwrap(), "q.7");
-        assert_eq!(printf_name("q%03d.raw", 7).unwrap(), "q007.raw");
-        assert_eq!(printf_name("q%3d", -7).unwrap(), "q -7");
-        assert_eq!(printf_name("q%-3d|", 7).unwrap(), "q7  |");
-        assert_eq!(printf_name("100%%_%i", 2).unwrap(), "100%_2");
-        assert!(printf_name("none", 2).is_err());
-        assert!(printf_name("%d%d", 2).is_err());
-        assert!(printf_name("%", 2).is_err());
     }
 
     #[test]
