@@ -36,43 +36,29 @@
 //!   Voreen recognises them: by the file size being exactly `6 + 2·x·y·z`) are read as well.
 
 use std::fs::File;
-use std::io::{self, Read, Seek, SeekFrom};
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
-use super::decode::{excerpt, malformed, unsupported};
+use super::decode::{check_length, excerpt, malformed, open_sized, read_bytes, unsupported};
+use super::header::Field;
 use super::{Elem, IoError, RawVolume, ReadOptions, check_size, decode, describe};
 use crate::volume::frame;
 
 /// Longest text header bravais reads.
 const MAX_HEADER_BYTES: u64 = 1 << 20;
 
-/// One `Key: value` line.
-struct Field {
-    line: usize,
-    /// Lower-case key.
-    key: String,
-    /// The key as written.
-    name: String,
-    value: String,
-}
-
 /// Reads a `.dat` file: a Voreen/Inviwo text header, or an old volvis binary `.dat` volume.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
     let file = path.display().to_string();
-    let read_err = |source: io::Error| IoError::Read {
-        file: file.clone(),
-        source,
-    };
-    let mut f = File::open(path).map_err(|source| IoError::Open {
-        file: file.clone(),
-        source,
-    })?;
-    let len = f.metadata().map_err(read_err)?.len();
+    let (mut f, len) = open_sized(path, &file)?;
     let mut head = Vec::new();
     (&mut f)
         .take(MAX_HEADER_BYTES + 1)
         .read_to_end(&mut head)
-        .map_err(read_err)?;
+        .map_err(|source| IoError::Read {
+            file: file.clone(),
+            source,
+        })?;
     if let Some(v) = binary_volume(path, &file, &mut f, &head, len, opts)? {
         return Ok(v);
     }
@@ -114,15 +100,12 @@ fn binary_volume(
         return Ok(None);
     }
     let count = check_size(path, &d, Elem::U16, opts, "crop the volume")?;
-    let read_err = |source: io::Error| IoError::Read {
+    f.seek(SeekFrom::Start(6)).map_err(|source| IoError::Read {
         file: file.to_string(),
         source,
-    };
-    f.seek(SeekFrom::Start(6)).map_err(read_err)?;
-    // The size equals the file length: the allocation is bounded by the file's size.
-    let mut buf = vec![0u8; (count * 2) as usize];
-    f.read_exact(&mut buf).map_err(read_err)?;
-    let samples = decode(&buf, Elem::U16, false);
+    })?;
+    // The size equals the file length.
+    let samples = decode(&read_bytes(f, count * 2, file)?, Elem::U16, false);
     Ok(Some(RawVolume::cc(
         d.map(|x| x as usize),
         [1.0; 3],
@@ -251,33 +234,12 @@ impl Parser<'_> {
     }
 
     fn bad(&self, f: &Field, reason: impl Into<String>) -> IoError {
-        malformed(
-            self.file,
-            format!("line {}", f.line),
-            format!("'{}' {}", f.name, reason.into()),
-        )
+        f.bad(self.file, reason)
     }
 
-    /// `n` finite numbers.
+    /// `value` (of `f`) as `n` finite numbers.
     fn numbers(&self, f: &Field, value: &str, n: usize) -> Result<Vec<f64>, IoError> {
-        let toks: Vec<&str> = value.split_whitespace().collect();
-        if toks.len() != n {
-            return Err(self.bad(f, format!("has {} values, expected {n}", toks.len())));
-        }
-        toks.iter()
-            .enumerate()
-            .map(|(i, t)| {
-                t.parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        self.bad(
-                            f,
-                            format!("value {} ({}) is not a finite number", i + 1, excerpt(t)),
-                        )
-                    })
-            })
-            .collect()
+        f.numbers(self.file, value, n)
     }
 
     fn vec3(&self, keys: &[&str]) -> Result<Option<V3>, IoError> {
@@ -397,43 +359,20 @@ impl Parser<'_> {
         let dir = self.path.parent().unwrap_or(Path::new(""));
         let data_path = dir.join(&name_f.value);
         let shown = format!("{} (data file of {file})", data_path.display());
-        let read_err = |source: io::Error| IoError::Read {
-            file: shown.clone(),
-            source,
-        };
-        let mut f = File::open(&data_path).map_err(|source| IoError::Open {
-            file: shown.clone(),
-            source,
-        })?;
-        let len = f.metadata().map_err(read_err)?.len();
+        let (mut f, len) = open_sized(&data_path, &shown)?;
         let need = count * elem.size() as u64; // count ≤ 2^31: no overflow
         let what = if offset > 0 {
             format!("{} after a ByteOffset of {offset}", describe(&dims, elem))
         } else {
             describe(&dims, elem)
         };
-        let total = offset.saturating_add(need);
-        if len < total {
-            return Err(IoError::TooShort {
+        check_length(&shown, what, offset.saturating_add(need), len)?;
+        f.seek(SeekFrom::Start(offset))
+            .map_err(|source| IoError::Read {
                 file: shown.clone(),
-                what,
-                expected: total,
-                got: len,
-            });
-        }
-        if len > total {
-            return Err(IoError::TooLong {
-                file: shown.clone(),
-                what,
-                expected: total,
-                got: len,
-            });
-        }
-        f.seek(SeekFrom::Start(offset)).map_err(read_err)?;
-        // need ≤ the file's length: the allocation is bounded by the file's size.
-        let mut buf = vec![0u8; need as usize];
-        f.read_exact(&mut buf).map_err(read_err)?;
-        let samples = decode(&buf, elem, big_endian);
+                source,
+            })?;
+        let samples = decode(&read_bytes(&mut f, need, &shown)?, elem, big_endian);
         let mut v = RawVolume::cc(dims.map(|d| d as usize), spacing, origin, samples);
         v.direction = direction;
         Ok(v)

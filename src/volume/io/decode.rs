@@ -7,6 +7,7 @@
 //! read, so a lying header cannot make it allocate) and checks that nothing follows; [`decode`]
 //! turns the bytes into [`RawSamples`] in either byte order.
 
+use std::fs::File;
 use std::io::{self, Read};
 use std::path::Path;
 
@@ -154,6 +155,106 @@ pub(crate) fn read_exact_stream<R: Read>(
         });
     }
     Ok(buf)
+}
+
+/// Opens `path` (named `shown` in messages: the path, or a data file with its header) and
+/// returns it with its length.
+pub(crate) fn open_sized(path: &Path, shown: &str) -> Result<(File, u64), IoError> {
+    let f = File::open(path).map_err(|source| IoError::Open {
+        file: shown.to_string(),
+        source,
+    })?;
+    let len = f
+        .metadata()
+        .map_err(|source| IoError::Read {
+            file: shown.to_string(),
+            source,
+        })?
+        .len();
+    Ok((f, len))
+}
+
+/// Checks that `got` bytes of `file` are the `expected` bytes of `what`: fewer are
+/// [`IoError::TooShort`], more [`IoError::TooLong`].
+pub(crate) fn check_length(
+    file: &str,
+    what: String,
+    expected: u64,
+    got: u64,
+) -> Result<(), IoError> {
+    if got < expected {
+        return Err(IoError::TooShort {
+            file: file.to_string(),
+            what,
+            expected,
+            got,
+        });
+    }
+    if got > expected {
+        return Err(IoError::TooLong {
+            file: file.to_string(),
+            what,
+            expected,
+            got,
+        });
+    }
+    Ok(())
+}
+
+/// Where the last `need` of `avail` bytes of `file` start (NRRD's `byte skip: -1`, MetaImage's
+/// `HeaderSize = -1`: the data are the end of the file, after a header of unknown size).
+pub(crate) fn last_bytes(file: &str, what: &str, need: u64, avail: u64) -> Result<u64, IoError> {
+    if avail < need {
+        return Err(IoError::TooShort {
+            file: file.to_string(),
+            what: what.to_string(),
+            expected: need,
+            got: avail,
+        });
+    }
+    Ok(avail - need)
+}
+
+/// Reads the next `need` bytes of `file`, which the caller has checked the file holds (so the
+/// allocation is bounded by the file's size).
+pub(crate) fn read_bytes<R: Read>(r: &mut R, need: u64, file: &str) -> Result<Vec<u8>, IoError> {
+    let mut buf = vec![0u8; need as usize];
+    r.read_exact(&mut buf).map_err(|source| IoError::Read {
+        file: file.to_string(),
+        source,
+    })?;
+    Ok(buf)
+}
+
+/// A size error of a payload that follows `skip` bytes of its file (a header, an offset) made
+/// into one for the whole file: sizes count the skipped bytes too and `what` names both.
+/// Other errors pass unchanged.
+pub(crate) fn past_header(e: IoError, skip: u64, what: &str) -> IoError {
+    match e {
+        IoError::TooShort {
+            file,
+            expected,
+            got,
+            ..
+        } => IoError::TooShort {
+            file,
+            what: what.to_string(),
+            expected: expected + skip,
+            got: got + skip,
+        },
+        IoError::TooLong {
+            file,
+            expected,
+            got,
+            ..
+        } => IoError::TooLong {
+            file,
+            what: what.to_string(),
+            expected: expected + skip,
+            got: got.saturating_add(skip),
+        },
+        e => e,
+    }
 }
 
 /// Largest expansion factor of deflate (about 1032:1); bounds what a gzip file can hold.

@@ -43,7 +43,7 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::{MultiGzDecoder, ZlibDecoder};
 
-use super::decode::{excerpt, malformed, unsupported};
+use super::decode::{check_length, excerpt, last_bytes, malformed, open_sized, unsupported};
 use super::header::{DataFiles, Field, Geometry, HeaderLines};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
@@ -597,46 +597,18 @@ impl Source {
             file: shown.to_string(),
             source,
         };
-        let f = File::open(path).map_err(|source| IoError::Open {
-            file: shown.to_string(),
-            source,
-        })?;
-        let len = f.metadata().map_err(read_err)?.len();
+        let (f, len) = open_sized(path, shown)?;
         let mut r = BufReader::with_capacity(1 << 16, f);
         if !self.compressed {
             let start = if self.header_size == -1 {
-                if len < need {
-                    return Err(IoError::TooShort {
-                        file: shown.to_string(),
-                        what: what.to_string(),
-                        expected: need,
-                        got: len,
-                    });
-                }
-                len - need
+                last_bytes(shown, what, need, len)?
             } else {
-                let avail = len.saturating_sub(start);
                 let what = if self.header_size > 0 {
                     format!("{what} after a header of {start} bytes")
                 } else {
                     what.to_string()
                 };
-                if avail < need {
-                    return Err(IoError::TooShort {
-                        file: shown.to_string(),
-                        what,
-                        expected: need,
-                        got: avail,
-                    });
-                }
-                if avail > need {
-                    return Err(IoError::TooLong {
-                        file: shown.to_string(),
-                        what,
-                        expected: need,
-                        got: avail,
-                    });
-                }
+                check_length(shown, what, need, len.saturating_sub(start))?;
                 start
             };
             r.seek(SeekFrom::Start(start)).map_err(read_err)?;

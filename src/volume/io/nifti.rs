@@ -62,12 +62,12 @@
 //! * Gzip files may hold several concatenated gzip members (read with `MultiGzDecoder`). Of a
 //!   `.hdr` only the header is read; anything after it (extensions) is ignored.
 
-use std::fs::File;
 use std::io::{self, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
+use super::decode::{open_sized, past_header};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -147,17 +147,7 @@ struct Source {
 
 fn open(path: &Path) -> Result<Source, IoError> {
     let file = path.display().to_string();
-    let f = File::open(path).map_err(|source| IoError::Open {
-        file: file.clone(),
-        source,
-    })?;
-    let len = f
-        .metadata()
-        .map_err(|source| IoError::Read {
-            file: file.clone(),
-            source,
-        })?
-        .len();
+    let (f, len) = open_sized(path, &file)?;
     let gz = path
         .file_name()
         .map(|n| n.to_string_lossy().to_ascii_lowercase().ends_with(".gz"))
@@ -762,32 +752,9 @@ fn read_samples<R: Read>(
         });
     }
     let cap = max_len.saturating_sub(vox);
-    let bytes = read_exact_stream(r, need, cap, file, &what, gz).map_err(|e| match e {
-        // Report sizes for the whole file, not just the data part.
-        IoError::TooShort {
-            file,
-            what,
-            expected,
-            got,
-        } => IoError::TooShort {
-            file,
-            what: format!("vox_offset {vox} and {what}"),
-            expected: expected + vox,
-            got: got + vox,
-        },
-        IoError::TooLong {
-            file,
-            what,
-            expected,
-            got,
-        } => IoError::TooLong {
-            file,
-            what: format!("vox_offset {vox} and {what}"),
-            expected: expected + vox,
-            got: got + vox,
-        },
-        e => e,
-    })?;
+    // Sizes are reported for the whole file, not just the data part.
+    let bytes = read_exact_stream(r, need, cap, file, &what, gz)
+        .map_err(|e| past_header(e, vox, &format!("vox_offset {vox} and {what}")))?;
     let mut samples = decode(&bytes, p.elem, p.big);
     drop(bytes);
     if let Some((s, i)) = p.scale {

@@ -31,13 +31,13 @@
 //!   member: `file.npz (member arr_0.npy): …`. Other zip compression methods and encrypted
 //!   members are refused.
 
-use std::fs::File;
 use std::io::{self, BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
 use zip::result::ZipError;
 use zip::{CompressionMethod, ZipArchive};
 
+use super::decode::{open_sized, past_header};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -59,15 +59,11 @@ const CONVERT_HINT: &str = "save a numeric array, e.g. np.save(path, arr.astype(
 /// Reads a `.npy` file or the first array (`arr_0.npy`) of a `.npz` archive.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
     let file = path.display().to_string();
-    let mut f = File::open(path).map_err(|source| IoError::Open {
-        file: file.clone(),
-        source,
-    })?;
+    let (mut f, len) = open_sized(path, &file)?;
     let read_err = |source| IoError::Read {
         file: file.clone(),
         source,
     };
-    let len = f.metadata().map_err(read_err)?.len();
     let mut head = [0u8; 6];
     let got = read_full(&mut f, &mut head).map_err(read_err)?;
     let head = &head[..got];
@@ -351,32 +347,9 @@ fn read_npy<R: Read>(
     let need = count * h.elem.size() as u64;
     let off = data_offset as u64;
     let cap = max_len.saturating_sub(off);
-    let bytes = read_exact_stream(r, need, cap, file, &what, gzip).map_err(|e| match e {
-        // Report sizes for the whole array file, header included.
-        IoError::TooShort {
-            file,
-            what,
-            expected,
-            got,
-        } => IoError::TooShort {
-            file,
-            what: format!("the {off}-byte header and {what}"),
-            expected: expected + off,
-            got: got + off,
-        },
-        IoError::TooLong {
-            file,
-            what,
-            expected,
-            got,
-        } => IoError::TooLong {
-            file,
-            what: format!("the {off}-byte header and {what}"),
-            expected: expected + off,
-            got: got.saturating_add(off),
-        },
-        e => e,
-    })?;
+    // Sizes are reported for the whole array file, header included.
+    let bytes = read_exact_stream(r, need, cap, file, &what, gzip)
+        .map_err(|e| past_header(e, off, &format!("the {off}-byte header and {what}")))?;
     let samples = decode(&bytes, h.elem, h.big_endian);
     drop(bytes);
     Ok(RawVolume::cc(

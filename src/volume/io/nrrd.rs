@@ -34,7 +34,9 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
-use super::decode::{excerpt, malformed, unsupported};
+use super::decode::{
+    check_length, excerpt, last_bytes, malformed, open_sized, read_bytes, unsupported,
+};
 use super::header::{self, Field, Geometry, HeaderLines};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode,
@@ -877,11 +879,7 @@ impl Source<'_> {
             file: shown.to_string(),
             source,
         };
-        let f = File::open(path).map_err(|source| IoError::Open {
-            file: shown.to_string(),
-            source,
-        })?;
-        let len = f.metadata().map_err(read_err)?.len();
+        let (f, len) = open_sized(path, shown)?;
         let mut r = BufReader::with_capacity(1 << 16, f);
         r.seek(SeekFrom::Start(start)).map_err(read_err)?;
         for i in 0..self.line_skip {
@@ -902,46 +900,19 @@ impl Source<'_> {
         match self.encoding {
             Encoding::Raw => {
                 let skip = if self.byte_skip < 0 {
-                    if avail < need {
-                        return Err(IoError::TooShort {
-                            file: shown.to_string(),
-                            what: self.what.to_string(),
-                            expected: need,
-                            got: avail,
-                        });
-                    }
-                    avail - need
+                    last_bytes(shown, &self.what, need, avail)?
                 } else {
                     let bs = self.byte_skip as u64;
-                    let total = bs.saturating_add(need);
                     let what = if bs > 0 {
                         format!("{} after a byte skip of {bs}", self.what)
                     } else {
                         self.what.to_string()
                     };
-                    if avail < total {
-                        return Err(IoError::TooShort {
-                            file: shown.to_string(),
-                            what,
-                            expected: total,
-                            got: avail,
-                        });
-                    }
-                    if avail > total {
-                        return Err(IoError::TooLong {
-                            file: shown.to_string(),
-                            what,
-                            expected: total,
-                            got: avail,
-                        });
-                    }
+                    check_length(shown, what, bs.saturating_add(need), avail)?;
                     bs
                 };
                 r.seek(SeekFrom::Current(skip as i64)).map_err(read_err)?;
-                // need ≤ avail: the allocation is bounded by the file's size.
-                let mut buf = vec![0u8; need as usize];
-                r.read_exact(&mut buf).map_err(read_err)?;
-                Ok(Payload::Bytes(buf))
+                Ok(Payload::Bytes(read_bytes(&mut r, need, shown)?))
             }
             Encoding::Gzip => {
                 let mut dec = MultiGzDecoder::new(r);

@@ -13,12 +13,12 @@
 //! * Every axis needs at least one sample; the spacing must be positive and finite. The origin
 //!   is 0 and the axes are axis-aligned.
 
-use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read};
 use std::path::Path;
 
 use flate2::read::MultiGzDecoder;
 
+use super::decode::open_sized;
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -80,15 +80,11 @@ pub fn read(path: &Path, spec: &RawSpec, opts: &ReadOptions) -> Result<RawVolume
         hint: "give the size of the header to skip in bytes".into(),
     })?;
 
-    let f = File::open(path).map_err(|source| IoError::Open {
-        file: file.clone(),
-        source,
-    })?;
+    let (f, len) = open_sized(path, &file)?;
     let read_err = |source| IoError::Read {
         file: file.clone(),
         source,
     };
-    let len = f.metadata().map_err(read_err)?.len();
     let mut r = BufReader::with_capacity(1 << 16, f);
     let gz_name = path
         .file_name()
@@ -114,6 +110,12 @@ pub fn read(path: &Path, spec: &RawSpec, opts: &ReadOptions) -> Result<RawVolume
         expected,
         got,
     };
+    // Sizes in messages count the offset too.
+    let whole_file = |e| match e {
+        IoError::TooShort { got, .. } => short(got + off),
+        IoError::TooLong { got, .. } => long(got.saturating_add(off)),
+        e => e,
+    };
 
     if !gzip {
         // The size is known: refuse a wrong one before reading anything.
@@ -124,11 +126,7 @@ pub fn read(path: &Path, spec: &RawSpec, opts: &ReadOptions) -> Result<RawVolume
             return Err(long(len));
         }
         io::copy(&mut (&mut r).take(off), &mut io::sink()).map_err(read_err)?;
-        let bytes = read_exact_stream(r, need, need, &file, &desc, false).map_err(|e| match e {
-            IoError::TooShort { got, .. } => short(got + off),
-            IoError::TooLong { got, .. } => long(got.saturating_add(off)),
-            e => e,
-        })?;
+        let bytes = read_exact_stream(r, need, need, &file, &desc, false).map_err(whole_file)?;
         return Ok(volume(spec, &bytes));
     }
 
@@ -139,11 +137,7 @@ pub fn read(path: &Path, spec: &RawSpec, opts: &ReadOptions) -> Result<RawVolume
         return Err(short(skipped));
     }
     let cap = len.saturating_mul(MAX_DEFLATE_RATIO);
-    let bytes = read_exact_stream(z, need, cap, &file, &desc, true).map_err(|e| match e {
-        IoError::TooShort { got, .. } => short(got + off),
-        IoError::TooLong { got, .. } => long(got.saturating_add(off)),
-        e => e,
-    })?;
+    let bytes = read_exact_stream(z, need, cap, &file, &desc, true).map_err(whole_file)?;
     Ok(volume(spec, &bytes))
 }
 

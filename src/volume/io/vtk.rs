@@ -32,7 +32,7 @@ use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
-use super::decode::{excerpt, malformed, unsupported};
+use super::decode::{excerpt, malformed, open_sized, read_bytes, unsupported};
 use super::{Elem, IoError, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode, describe};
 use crate::volume::RawSamples;
 use crate::volume::frame::IDENTITY;
@@ -54,17 +54,7 @@ const RESAMPLE_HINT: &str = "bravais reads regular grids only; resample the data
 /// Reads a legacy VTK `STRUCTURED_POINTS` file.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
     let file = path.display().to_string();
-    let f = File::open(path).map_err(|source| IoError::Open {
-        file: file.clone(),
-        source,
-    })?;
-    let len = f
-        .metadata()
-        .map_err(|source| IoError::Read {
-            file: file.clone(),
-            source,
-        })?
-        .len();
+    let (f, len) = open_sized(path, &file)?;
     let mut lx = Lexer {
         r: BufReader::with_capacity(1 << 16, f),
         file,
@@ -922,13 +912,11 @@ impl Reader<'_> {
                     got: avail,
                 });
             }
-            // need ≤ avail: the allocation is bounded by the file's size.
-            let mut buf = vec![0u8; need as usize];
-            self.lx
-                .r
-                .read_exact(&mut buf)
-                .map_err(|e| self.lx.read_err(e))?;
-            decode(&buf, elem, true)
+            decode(
+                &read_bytes(&mut self.lx.r, need, &self.lx.file)?,
+                elem,
+                true,
+            )
         } else {
             self.lx
                 .ascii(count, elem, &format!("SCALARS '{name}' ({what})"))?
