@@ -41,7 +41,7 @@ use std::path::Path;
 
 use super::decode::{check_length, excerpt, malformed, open_sized, read_bytes, unsupported};
 use super::header::Field;
-use super::{Elem, IoError, RawVolume, ReadOptions, check_size, decode, describe};
+use super::{Elem, Geometry, IoError, RawVolume, ReadOptions, check_size, decode, describe};
 use crate::volume::frame;
 
 /// Longest text header bravais reads.
@@ -353,7 +353,7 @@ impl Parser<'_> {
                 .parse::<u64>()
                 .map_err(|_| self.bad(f, format!("is '{}', not a byte count", f.value)))?,
         };
-        let (spacing, origin, direction) = self.geometry(dims)?;
+        let geometry = self.geometry(dims)?;
 
         // The data file.
         let dir = self.path.parent().unwrap_or(Path::new(""));
@@ -373,13 +373,11 @@ impl Parser<'_> {
                 source,
             })?;
         let samples = decode(&read_bytes(&mut f, need, &shown)?, elem, big_endian);
-        let mut v = RawVolume::cc(dims.map(|d| d as usize), spacing, origin, samples);
-        v.direction = direction;
-        Ok(v)
+        Ok(RawVolume::placed(dims, geometry, samples))
     }
 
     /// Spacing, origin and axis directions (see the module documentation).
-    fn geometry(&self, dims: [u64; 3]) -> Result<(V3, V3, [V3; 3]), IoError> {
+    fn geometry(&self, dims: [u64; 3]) -> Result<Geometry, IoError> {
         let basis = [
             self.vec3(&["basisvector1"])?,
             self.vec3(&["basisvector2"])?,

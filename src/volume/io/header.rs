@@ -21,9 +21,6 @@ use super::decode::{excerpt, malformed, printf_name, unsupported};
 /// Most data files one header may name in the numbered form.
 pub(crate) const MAX_FILES: u64 = 1 << 20;
 
-/// Spacing, origin and axis directions (rows: the world vector of each file axis) of a volume.
-pub(crate) type Geometry = ([f64; 3], [f64; 3], [[f64; 3]; 3]);
-
 /// One header field.
 pub(crate) struct Field {
     /// The line it is on (1-based).

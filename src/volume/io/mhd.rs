@@ -44,10 +44,10 @@ use std::path::{Path, PathBuf};
 use flate2::read::{MultiGzDecoder, ZlibDecoder};
 
 use super::decode::{check_length, excerpt, last_bytes, malformed, open_sized, unsupported};
-use super::header::{DataFiles, Field, Geometry, HeaderLines};
+use super::header::{DataFiles, Field, HeaderLines};
 use super::{
-    Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
-    read_exact_stream,
+    Elem, Geometry, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode,
+    describe, read_exact_stream,
 };
 use crate::volume::frame::{self, IDENTITY};
 
@@ -398,7 +398,7 @@ impl Parser<'_> {
             ));
         }
 
-        let (spacing, origin, direction) = self.geometry(ndims)?;
+        let geometry = self.geometry(ndims)?;
         let data = self.data_files(ndims, &sizes)?;
         let what = describe(&sizes[..3], elem);
         let src = Source {
@@ -451,10 +451,11 @@ impl Parser<'_> {
             }
         }
         let samples = decode(&bytes, elem, big_endian);
-        let dims = [sizes[0], sizes[1], sizes[2]].map(|d| d as usize);
-        let mut v = RawVolume::cc(dims, spacing, origin, samples);
-        v.direction = direction;
-        Ok(v)
+        Ok(RawVolume::placed(
+            [sizes[0], sizes[1], sizes[2]],
+            geometry,
+            samples,
+        ))
     }
 
     /// Spacing, origin and axis directions of the first three axes.

@@ -15,6 +15,13 @@
 //! returns the samples as stored in the file ([`RawVolume`]), which is what the cross-checks
 //! against Teem and nibabel compare. [`write`] writes NRRD ([`write::write_nrrd`]).
 //!
+//! Each reader parses its own header in its own file; what they share is beside them:
+//! [`decode`] (element types, size checks before allocating, opening data files, exact payload
+//! sizes, size errors reported for the whole file, sample decoding) and `header` (the fields,
+//! header lines and `LIST`/numbered data files of the text headers: NRRD, MetaImage, `.dat`).
+//! `RawVolume::placed` builds what a header declares. The readers' unit tests share
+//! `test_support`.
+//!
 //! Common rules of every reader:
 //!
 //! * Axis order is x fastest, then y, then z, exactly as stored; no axis is permuted.
@@ -393,6 +400,10 @@ impl fmt::Display for Format {
     }
 }
 
+/// Spacing, origin and axis directions (row `a`: the world-space unit vector of file axis `a`)
+/// of a volume, as a reader takes them from its header.
+pub(crate) type Geometry = ([f64; 3], [f64; 3], [[f64; 3]; 3]);
+
 /// A volume as stored in a file: samples in file order and the geometry the file declares.
 #[derive(Clone, Debug)]
 pub struct RawVolume {
@@ -424,6 +435,15 @@ impl RawVolume {
             origin,
             direction: IDENTITY,
             samples,
+        }
+    }
+
+    /// A CC volume of the sizes a header declares, placed as its `geometry` says.
+    pub(crate) fn placed(dims: [u64; 3], geometry: Geometry, samples: RawSamples) -> Self {
+        let (spacing, origin, direction) = geometry;
+        RawVolume {
+            direction,
+            ..RawVolume::cc(dims.map(|d| d as usize), spacing, origin, samples)
         }
     }
 

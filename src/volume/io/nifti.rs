@@ -760,9 +760,11 @@ fn read_samples<R: Read>(
     if let Some((s, i)) = p.scale {
         samples = samples.rescaled(s, i);
     }
-    let mut v = RawVolume::cc(p.sizes.map(|d| d as usize), p.spacing, p.origin, samples);
-    v.direction = p.direction;
-    Ok(v)
+    Ok(RawVolume::placed(
+        p.sizes,
+        (p.spacing, p.origin, p.direction),
+        samples,
+    ))
 }
 
 /// Reads a NIfTI-1, NIfTI-2 or Analyze 7.5 file: a single file (`.nii`, `.nii.gz`) or either

@@ -37,10 +37,10 @@ use flate2::read::MultiGzDecoder;
 use super::decode::{
     check_length, excerpt, last_bytes, malformed, open_sized, read_bytes, unsupported,
 };
-use super::header::{self, Field, Geometry, HeaderLines};
+use super::header::{self, Field, HeaderLines};
 use super::{
-    Elem, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode,
-    describe, read_exact_stream,
+    Elem, Geometry, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size,
+    decode, describe, read_exact_stream,
 };
 use crate::lattice::Lattice;
 use crate::volume::frame;

@@ -944,9 +944,11 @@ impl Reader<'_> {
                 direction[a][a] = -1.0;
             }
         }
-        let mut v = RawVolume::cc(dims.map(|d| d as usize), spacing, origin, samples);
-        v.direction = direction;
-        Ok(v)
+        Ok(RawVolume::placed(
+            dims,
+            (spacing, origin, direction),
+            samples,
+        ))
     }
 }
 
