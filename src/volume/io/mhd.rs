@@ -943,23 +943,13 @@ mod tests {
             "{m}"
         );
         assert!(e("h1.mhd", "pre.raw").contains("data too long"));
-        let m = err(
-            read,
-            &write(
-                d.path(),
-                "h2.mhd",
-                format!("{base}\nHeaderSize = -2\nElementDataFile = pre.raw\n").as_bytes(),
-            ),
-        );
+        let with_header_size = |name: &str, size: i64| {
+            let h = format!("{base}\nHeaderSize = {size}\nElementDataFile = pre.raw\n");
+            err(read, &write(d.path(), name, h.as_bytes()))
+        };
+        let m = with_header_size("h2.mhd", -2);
         assert!(m.contains("it must be -1 or a byte count"), "{m}");
-        let m = err(
-            read,
-            &write(
-                d.path(),
-                "h3.mhd",
-                format!("{base}\nHeaderSize = 100\nElementDataFile = pre.raw\n").as_bytes(),
-            ),
-        );
+        let m = with_header_size("h3.mhd", 100);
         assert!(
             m.contains("after a header of 100 bytes need 12 bytes, got 0"),
             "{m}"
