@@ -36,43 +36,29 @@
 //!   Voreen recognises them: by the file size being exactly `6 + 2·x·y·z`) are read as well.
 
 use std::fs::File;
-use std::io::{self, Read, Seek, SeekFrom};
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
-use super::decode::{excerpt, malformed, unsupported};
-use super::{Elem, IoError, RawVolume, ReadOptions, check_size, decode, describe};
+use super::decode::{check_length, excerpt, malformed, open_sized, read_bytes, unsupported};
+use super::header::Field;
+use super::{Elem, Geometry, IoError, RawVolume, ReadOptions, check_size, decode, describe};
 use crate::volume::frame;
 
 /// Longest text header bravais reads.
 const MAX_HEADER_BYTES: u64 = 1 << 20;
 
-/// One `Key: value` line.
-struct Field {
-    line: usize,
-    /// Lower-case key.
-    key: String,
-    /// The key as written.
-    name: String,
-    value: String,
-}
-
 /// Reads a `.dat` file: a Voreen/Inviwo text header, or an old volvis binary `.dat` volume.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
     let file = path.display().to_string();
-    let read_err = |source: io::Error| IoError::Read {
-        file: file.clone(),
-        source,
-    };
-    let mut f = File::open(path).map_err(|source| IoError::Open {
-        file: file.clone(),
-        source,
-    })?;
-    let len = f.metadata().map_err(read_err)?.len();
+    let (mut f, len) = open_sized(path, &file)?;
     let mut head = Vec::new();
     (&mut f)
         .take(MAX_HEADER_BYTES + 1)
         .read_to_end(&mut head)
-        .map_err(read_err)?;
+        .map_err(|source| IoError::Read {
+            file: file.clone(),
+            source,
+        })?;
     if let Some(v) = binary_volume(path, &file, &mut f, &head, len, opts)? {
         return Ok(v);
     }
@@ -114,15 +100,12 @@ fn binary_volume(
         return Ok(None);
     }
     let count = check_size(path, &d, Elem::U16, opts, "crop the volume")?;
-    let read_err = |source: io::Error| IoError::Read {
+    f.seek(SeekFrom::Start(6)).map_err(|source| IoError::Read {
         file: file.to_string(),
         source,
-    };
-    f.seek(SeekFrom::Start(6)).map_err(read_err)?;
-    // The size equals the file length: the allocation is bounded by the file's size.
-    let mut buf = vec![0u8; (count * 2) as usize];
-    f.read_exact(&mut buf).map_err(read_err)?;
-    let samples = decode(&buf, Elem::U16, false);
+    })?;
+    // The size equals the file length.
+    let samples = decode(&read_bytes(f, count * 2, file)?, Elem::U16, false);
     Ok(Some(RawVolume::cc(
         d.map(|x| x as usize),
         [1.0; 3],
@@ -251,33 +234,12 @@ impl Parser<'_> {
     }
 
     fn bad(&self, f: &Field, reason: impl Into<String>) -> IoError {
-        malformed(
-            self.file,
-            format!("line {}", f.line),
-            format!("'{}' {}", f.name, reason.into()),
-        )
+        f.bad(self.file, reason)
     }
 
-    /// `n` finite numbers.
+    /// `value` (of `f`) as `n` finite numbers.
     fn numbers(&self, f: &Field, value: &str, n: usize) -> Result<Vec<f64>, IoError> {
-        let toks: Vec<&str> = value.split_whitespace().collect();
-        if toks.len() != n {
-            return Err(self.bad(f, format!("has {} values, expected {n}", toks.len())));
-        }
-        toks.iter()
-            .enumerate()
-            .map(|(i, t)| {
-                t.parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        self.bad(
-                            f,
-                            format!("value {} ({}) is not a finite number", i + 1, excerpt(t)),
-                        )
-                    })
-            })
-            .collect()
+        f.numbers(self.file, value, n)
     }
 
     fn vec3(&self, keys: &[&str]) -> Result<Option<V3>, IoError> {
@@ -391,56 +353,31 @@ impl Parser<'_> {
                 .parse::<u64>()
                 .map_err(|_| self.bad(f, format!("is '{}', not a byte count", f.value)))?,
         };
-        let (spacing, origin, direction) = self.geometry(dims)?;
+        let geometry = self.geometry(dims)?;
 
         // The data file.
         let dir = self.path.parent().unwrap_or(Path::new(""));
         let data_path = dir.join(&name_f.value);
         let shown = format!("{} (data file of {file})", data_path.display());
-        let read_err = |source: io::Error| IoError::Read {
-            file: shown.clone(),
-            source,
-        };
-        let mut f = File::open(&data_path).map_err(|source| IoError::Open {
-            file: shown.clone(),
-            source,
-        })?;
-        let len = f.metadata().map_err(read_err)?.len();
+        let (mut f, len) = open_sized(&data_path, &shown)?;
         let need = count * elem.size() as u64; // count ≤ 2^31: no overflow
         let what = if offset > 0 {
             format!("{} after a ByteOffset of {offset}", describe(&dims, elem))
         } else {
             describe(&dims, elem)
         };
-        let total = offset.saturating_add(need);
-        if len < total {
-            return Err(IoError::TooShort {
+        check_length(&shown, what, offset.saturating_add(need), len)?;
+        f.seek(SeekFrom::Start(offset))
+            .map_err(|source| IoError::Read {
                 file: shown.clone(),
-                what,
-                expected: total,
-                got: len,
-            });
-        }
-        if len > total {
-            return Err(IoError::TooLong {
-                file: shown.clone(),
-                what,
-                expected: total,
-                got: len,
-            });
-        }
-        f.seek(SeekFrom::Start(offset)).map_err(read_err)?;
-        // need ≤ the file's length: the allocation is bounded by the file's size.
-        let mut buf = vec![0u8; need as usize];
-        f.read_exact(&mut buf).map_err(read_err)?;
-        let samples = decode(&buf, elem, big_endian);
-        let mut v = RawVolume::cc(dims.map(|d| d as usize), spacing, origin, samples);
-        v.direction = direction;
-        Ok(v)
+                source,
+            })?;
+        let samples = decode(&read_bytes(&mut f, need, &shown)?, elem, big_endian);
+        Ok(RawVolume::placed(dims, geometry, samples))
     }
 
     /// Spacing, origin and axis directions (see the module documentation).
-    fn geometry(&self, dims: [u64; 3]) -> Result<(V3, V3, [V3; 3]), IoError> {
+    fn geometry(&self, dims: [u64; 3]) -> Result<Geometry, IoError> {
         let basis = [
             self.vec3(&["basisvector1"])?,
             self.vec3(&["basisvector2"])?,
@@ -583,41 +520,12 @@ impl Parser<'_> {
 
 #[cfg(test)]
 mod tests {
-    use std::path::PathBuf;
-
     use proptest::prelude::*;
 
     use super::*;
-    use crate::volume::RawSamples;
     use crate::volume::frame::IDENTITY;
+    use crate::volume::io::test_support::{encoded, err, err_with, limited, values, write};
     use crate::volume::io::{LoadOptions, load};
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
-
-    fn err(p: &Path) -> String {
-        err_with(p, &ReadOptions::default())
-    }
-
-    fn err_with(p: &Path, o: &ReadOptions) -> String {
-        match read(p, o) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "multi-line message: {m}");
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert!(m.contains(&name), "message does not name {name}: {m}");
-                m
-            }
-        }
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
-    }
 
     fn close(a: &[f64], b: &[f64]) -> bool {
         a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
@@ -626,20 +534,9 @@ mod tests {
     /// Values and their encoding for each format name.
     fn typed(ty: &str, big: bool) -> (Vec<f64>, Vec<u8>) {
         macro_rules! enc {
-            ($t:ty, $vals:expr) => {{
-                let v: Vec<$t> = $vals;
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b)
-            }};
+            ($t:ty, $vals:expr) => {
+                encoded::<$t>($vals, big)
+            };
         }
         match ty {
             "UCHAR" | "UINT8" => enc!(u8, vec![0, 1, 128, 255, 7, 9, 3, 2]),
@@ -787,32 +684,41 @@ mod tests {
         assert_eq!((v.spacing, v.origin), ([2.0; 3], [5.0, 6.0, 7.0]));
         // Errors.
         assert!(
-            err(&dat("e1.dat", "BasisVector1: 1 0 0\nBasisVector3: 0 0 1\n"))
-                .contains("'BasisVector2' is missing")
+            err(
+                read,
+                &dat("e1.dat", "BasisVector1: 1 0 0\nBasisVector3: 0 0 1\n")
+            )
+            .contains("'BasisVector2' is missing")
         );
         assert!(
-            err(&dat(
-                "e2.dat",
-                "BasisVector1: 1 0 0\nBasisVector2: 2 0 0\nBasisVector3: 0 0 1\n"
-            ))
+            err(
+                read,
+                &dat(
+                    "e2.dat",
+                    "BasisVector1: 1 0 0\nBasisVector2: 2 0 0\nBasisVector3: 0 0 1\n"
+                )
+            )
             .contains("degenerate")
         );
-        assert!(err(&dat("e3.dat", "WorldVector4: 0 0 1 1\n")).contains("projective"));
-        assert!(err(&dat("e4.dat", "Offset: 1 2\n")).contains("has 2 values, expected 3"));
-        assert!(err(&dat("e5.dat", "Spacing: 1 0 1\n")).contains("value 2 is 0"));
+        assert!(err(read, &dat("e3.dat", "WorldVector4: 0 0 1 1\n")).contains("projective"));
+        assert!(err(read, &dat("e4.dat", "Offset: 1 2\n")).contains("has 2 values, expected 3"));
+        assert!(err(read, &dat("e5.dat", "Spacing: 1 0 1\n")).contains("value 2 is 0"));
         assert!(
-            err(&dat("e6.dat", "Spacing: 1 1 1\nSliceThickness: 2 2 2\n"))
-                .contains("are both given")
+            err(
+                read,
+                &dat("e6.dat", "Spacing: 1 1 1\nSliceThickness: 2 2 2\n")
+            )
+            .contains("are both given")
         );
         assert!(
-            err(&dat(
-                "e7.dat",
-                "Offset: 0 0 0\nTransformMatrix: row0 1 0 0 0\n"
-            ))
+            err(
+                read,
+                &dat("e7.dat", "Offset: 0 0 0\nTransformMatrix: row0 1 0 0 0\n")
+            )
             .contains("keep one of the two")
         );
         assert!(
-            err(&dat("e8.dat", "Offset: 0 x 0\n"))
+            err(read, &dat("e8.dat", "Offset: 0 x 0\n"))
                 .contains("value 2 (\"x\") is not a finite number")
         );
     }
@@ -834,14 +740,7 @@ mod tests {
             values(&v.samples),
             vec![0.0, 1000.0, 2000.0, 3000.0, 4000.0, 5000.0]
         );
-        let m = err_with(
-            &p,
-            &ReadOptions {
-                max_bytes: 4,
-                raw: None,
-                non_finite: Default::default(),
-            },
-        );
+        let m = err_with(read, &p, &limited(4));
         assert!(m.contains("over the limit of 4"), "{m}");
     }
 
@@ -943,7 +842,7 @@ mod tests {
         ];
         for (name, text, want) in cases {
             let p = write(d.path(), name, text.as_bytes());
-            let m = err(&p);
+            let m = err(read, &p);
             assert!(m.contains(want), "{name}: {m}");
         }
         let p = write(
@@ -951,39 +850,35 @@ mod tests {
             "mem.dat",
             b"ObjectFileName: eight.raw\nResolution: 1000 1000 1000\nFormat: FLOAT\n",
         );
-        let m = err_with(
-            &p,
-            &ReadOptions {
-                max_bytes: 1 << 20,
-                raw: None,
-                non_finite: Default::default(),
-            },
-        );
+        let m = err_with(read, &p, &limited(1 << 20));
         assert!(m.contains("over the limit of 1048576"), "{m}");
         let p = write(
             d.path(),
             "missing.dat",
             b"ObjectFileName: nowhere.raw\nResolution: 2 2 2\nFormat: UCHAR\n",
         );
-        let m = err(&p);
+        let m = err(read, &p);
         assert!(
             m.contains("nowhere.raw (data file of") && m.contains("cannot open"),
             "{m}"
         );
         let p = write(d.path(), "nocolon.dat", b"ObjectFileName eight.raw\n");
-        assert!(err(&p).contains("line 1: not a .dat header"));
+        assert!(err(read, &p).contains("line 1: not a .dat header"));
         let p = write(
             d.path(),
             "nocolon2.dat",
             b"Format: UCHAR\nResolution 2 2 2\n",
         );
-        assert!(err(&p).contains("line 2: expected 'Key: value'"));
+        assert!(err(read, &p).contains("line 2: expected 'Key: value'"));
         let p = write(d.path(), "nul.dat", b"ObjectFileName: a\0b\n");
-        assert!(err(&p).contains("NUL bytes"));
+        assert!(err(read, &p).contains("NUL bytes"));
         let p = write(d.path(), "empty.dat", b"");
-        assert!(err(&p).contains("'ObjectFileName' is missing"));
+        assert!(err(read, &p).contains("'ObjectFileName' is missing"));
         let big = vec![b'a'; (1 << 20) + 10];
-        assert!(err(&write(d.path(), "big.dat", &big)).contains("too long for a .dat text header"));
+        assert!(
+            err(read, &write(d.path(), "big.dat", &big))
+                .contains("too long for a .dat text header")
+        );
         // Non-finite samples are a volume error naming the file.
         write(d.path(), "nan.raw", &[0, 0, 0xc0, 0x7f, 0, 0, 0, 0]);
         let p = write(

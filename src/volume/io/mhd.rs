@@ -43,10 +43,11 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::{MultiGzDecoder, ZlibDecoder};
 
-use super::decode::{excerpt, malformed, printf_name, unsupported};
+use super::decode::{check_length, excerpt, last_bytes, malformed, open_sized, unsupported};
+use super::header::{DataFiles, Field, HeaderLines};
 use super::{
-    Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
-    read_exact_stream,
+    Elem, Geometry, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode,
+    describe, read_exact_stream,
 };
 use crate::volume::frame::{self, IDENTITY};
 
@@ -56,22 +57,9 @@ const MAX_HEADER_BYTES: u64 = 16 << 20;
 /// Longest header line.
 const MAX_LINE: u64 = 64 << 10;
 
-/// Most data files one header may name.
-const MAX_FILES: u64 = 1 << 20;
-
 /// The hint for features that ITK converts away.
 const CONVERT_HINT: &str = "convert the image, e.g. with SimpleITK: \
     sitk.WriteImage(sitk.ReadImage('IN.mhd'), 'OUT.mha')";
-
-/// One `Key = Value` line.
-struct Field {
-    line: usize,
-    /// The canonical lower-case key (aliases mapped to one name).
-    key: &'static str,
-    /// The name as written, for messages.
-    name: String,
-    value: String,
-}
 
 /// The canonical key of a header key, `None` for keys bravais skips.
 fn canonical(name: &str) -> Option<&'static str> {
@@ -120,56 +108,19 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
 }
 
 fn read_header<R: BufRead>(r: &mut R, file: &str) -> Result<Header, IoError> {
-    let read_err = |source: io::Error| IoError::Read {
-        file: file.to_string(),
-        source,
-    };
-    let mut consumed = 0u64;
-    let mut line_no = 0usize;
-    let mut raw = Vec::new();
-    let mut next_line = |raw: &mut Vec<u8>,
-                         consumed: &mut u64,
-                         line_no: &mut usize|
-     -> Result<Option<String>, IoError> {
-        raw.clear();
-        let left = MAX_HEADER_BYTES.saturating_sub(*consumed).min(MAX_LINE + 1);
-        let n = r
-            .by_ref()
-            .take(left)
-            .read_until(b'\n', raw)
-            .map_err(read_err)?;
-        if n == 0 {
-            if left == 0 {
-                return Err(malformed(
-                    file,
-                    "header",
-                    format!("the header is longer than {MAX_HEADER_BYTES} bytes"),
-                ));
-            }
-            return Ok(None);
-        }
-        *consumed += n as u64;
-        *line_no += 1;
-        if raw.last() != Some(&b'\n') && n as u64 == left && left == MAX_LINE + 1 {
-            return Err(malformed(
-                file,
-                format!("line {line_no}"),
-                format!("is longer than {MAX_LINE} bytes; this is not a MetaImage header"),
-            ));
-        }
-        let mut s = &raw[..];
-        if s.last() == Some(&b'\n') {
-            s = &s[..s.len() - 1];
-        }
-        if s.last() == Some(&b'\r') {
-            s = &s[..s.len() - 1];
-        }
-        Ok(Some(String::from_utf8_lossy(s).into_owned()))
-    };
+    let too_long = format!("the header is longer than {MAX_HEADER_BYTES} bytes");
+    let mut lines = HeaderLines::new(
+        r,
+        file,
+        MAX_HEADER_BYTES,
+        &too_long,
+        Some((MAX_LINE, "a MetaImage header")),
+    );
 
     let mut fields: Vec<Field> = Vec::new();
     loop {
-        let Some(line) = next_line(&mut raw, &mut consumed, &mut line_no)? else {
+        let Some(line) = lines.next_line()? else {
+            let line_no = lines.line_no();
             return Err(malformed(
                 file,
                 "header",
@@ -181,6 +132,7 @@ fn read_header<R: BufRead>(r: &mut R, file: &str) -> Result<Header, IoError> {
                 },
             ));
         };
+        let line_no = lines.line_no();
         if line.trim().is_empty() {
             continue;
         }
@@ -216,7 +168,7 @@ fn read_header<R: BufRead>(r: &mut R, file: &str) -> Result<Header, IoError> {
         let last = key == "elementdatafile";
         fields.push(Field {
             line: line_no,
-            key,
+            key: key.to_string(),
             name,
             value,
         });
@@ -224,14 +176,14 @@ fn read_header<R: BufRead>(r: &mut R, file: &str) -> Result<Header, IoError> {
             break;
         }
     }
-    let data_offset = consumed;
+    let data_offset = lines.consumed();
     let mut list = Vec::new();
     let is_list = fields
         .last()
         .and_then(|f| f.value.split_whitespace().next())
         .is_some_and(|t| t.eq_ignore_ascii_case("list"));
     if is_list {
-        while let Some(line) = next_line(&mut raw, &mut consumed, &mut line_no)? {
+        while let Some(line) = lines.next_line()? {
             let name = line.trim();
             if !name.is_empty() {
                 list.push(name.to_string());
@@ -265,9 +217,6 @@ fn parse_type(v: &str) -> Result<Option<Elem>, ()> {
     }))
 }
 
-/// Spacing, origin and axis directions.
-type Geometry = ([f64; 3], [f64; 3], [[f64; 3]; 3]);
-
 /// Where the data bytes are.
 enum Data {
     /// In the header file, after the header.
@@ -289,11 +238,7 @@ impl Parser<'_> {
     }
 
     fn bad(&self, f: &Field, reason: impl Into<String>) -> IoError {
-        malformed(
-            self.file,
-            format!("line {}", f.line),
-            format!("'{}' {}", f.name, reason.into()),
-        )
+        f.bad(self.file, reason)
     }
 
     fn missing(&self, what: &str) -> IoError {
@@ -314,24 +259,7 @@ impl Parser<'_> {
 
     /// `n` finite numbers.
     fn numbers(&self, f: &Field, n: usize) -> Result<Vec<f64>, IoError> {
-        let toks: Vec<&str> = f.value.split_whitespace().collect();
-        if toks.len() != n {
-            return Err(self.bad(f, format!("has {} values, expected {n}", toks.len())));
-        }
-        toks.iter()
-            .enumerate()
-            .map(|(i, t)| {
-                t.parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        self.bad(
-                            f,
-                            format!("value {} ({}) is not a finite number", i + 1, excerpt(t)),
-                        )
-                    })
-            })
-            .collect()
+        f.numbers(self.file, &f.value, n)
     }
 
     fn finish(self) -> Result<RawVolume, IoError> {
@@ -470,7 +398,7 @@ impl Parser<'_> {
             ));
         }
 
-        let (spacing, origin, direction) = self.geometry(ndims)?;
+        let geometry = self.geometry(ndims)?;
         let data = self.data_files(ndims, &sizes)?;
         let what = describe(&sizes[..3], elem);
         let src = Source {
@@ -523,10 +451,11 @@ impl Parser<'_> {
             }
         }
         let samples = decode(&bytes, elem, big_endian);
-        let dims = [sizes[0], sizes[1], sizes[2]].map(|d| d as usize);
-        let mut v = RawVolume::cc(dims, spacing, origin, samples);
-        v.direction = direction;
-        Ok(v)
+        Ok(RawVolume::placed(
+            [sizes[0], sizes[1], sizes[2]],
+            geometry,
+            samples,
+        ))
     }
 
     /// Spacing, origin and axis directions of the first three axes.
@@ -584,48 +513,22 @@ impl Parser<'_> {
             .ok_or_else(|| self.missing("ElementDataFile"))?;
         let dir = self.path.parent().unwrap_or(Path::new(""));
         let toks: Vec<&str> = f.value.split_whitespace().collect();
-        let parse_subdim = |t: Option<&&str>| -> Result<usize, IoError> {
-            match t {
-                None => Ok(ndims - 1),
-                Some(t) => t
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|s| (1..=ndims).contains(s))
-                    .ok_or_else(|| {
-                        self.bad(
-                            f,
-                            format!(
-                                "has file dimension '{t}'; it must be an integer from 1 to {ndims}"
-                            ),
-                        )
-                    }),
-            }
+        let files = DataFiles {
+            file: self.file,
+            field: f,
+            dir,
+            sizes,
+            subdim_word: "file dimension",
+            sizes_need: "DimSize needs",
         };
-        let count_for = |subdim: usize| -> u64 { sizes[subdim..].iter().product() };
         match toks.first() {
             None => return Err(self.bad(f, "gives no file name")),
             Some(t) if t.eq_ignore_ascii_case("local") && toks.len() == 1 => {
                 return Ok(Data::Local);
             }
             Some(t) if t.eq_ignore_ascii_case("list") => {
-                if toks.len() > 2 {
-                    return Err(self.bad(f, "must be 'LIST' or 'LIST <file dimension>'"));
-                }
-                let subdim = parse_subdim(toks.get(1))?;
-                let want = count_for(subdim);
-                if self.h.list.len() as u64 != want {
-                    return Err(self.bad(
-                        f,
-                        format!(
-                            "lists {} file names, but DimSize needs {want} files of {subdim}D data",
-                            self.h.list.len()
-                        ),
-                    ));
-                }
-                return Ok(Data::Files {
-                    paths: self.h.list.iter().map(|n| dir.join(n)).collect(),
-                    subdim,
-                });
+                let (paths, subdim) = files.listed(&toks, &self.h.list)?;
+                return Ok(Data::Files { paths, subdim });
             }
             _ => {}
         }
@@ -636,7 +539,7 @@ impl Parser<'_> {
                 .take(3)
                 .map(|t| t.parse().ok())
                 .collect();
-            let (min, max, step) = match ints.as_slice() {
+            let range = match ints.as_slice() {
                 [Some(a), Some(b), Some(c)] if (4..=5).contains(&toks.len()) => (*a, *b, *c),
                 _ => {
                     return Err(self.bad(
@@ -645,40 +548,7 @@ impl Parser<'_> {
                     ));
                 }
             };
-            let subdim = parse_subdim(toks.get(4))?;
-            if step == 0 {
-                return Err(self.bad(f, "has step 0"));
-            }
-            let span = max as i128 - min as i128;
-            if span != 0 && (span < 0) != (step < 0) {
-                return Err(self.bad(
-                    f,
-                    format!("gives no file: counting from {min} to {max} in steps of {step}"),
-                ));
-            }
-            let count = span / step as i128 + 1;
-            let want = count_for(subdim);
-            if count != want as i128 {
-                return Err(self.bad(
-                    f,
-                    format!(
-                        "names {count} files, but DimSize needs {want} files of {subdim}D data"
-                    ),
-                ));
-            }
-            if count > MAX_FILES as i128 {
-                return Err(unsupported(
-                    self.file,
-                    format!("{count} data files (bravais reads at most {MAX_FILES})"),
-                    "join the files into fewer, larger ones",
-                ));
-            }
-            let mut paths = Vec::with_capacity(usize::try_from(count).unwrap_or(0));
-            for i in 0..count {
-                let n = min as i128 + i * step as i128;
-                let name = printf_name(toks[0], n as i64).map_err(|e| self.bad(f, e))?;
-                paths.push(dir.join(name));
-            }
+            let (paths, subdim) = files.numbered(toks[0], range, toks.get(4))?;
             return Ok(Data::Files { paths, subdim });
         }
         Ok(Data::Files {
@@ -728,46 +598,18 @@ impl Source {
             file: shown.to_string(),
             source,
         };
-        let f = File::open(path).map_err(|source| IoError::Open {
-            file: shown.to_string(),
-            source,
-        })?;
-        let len = f.metadata().map_err(read_err)?.len();
+        let (f, len) = open_sized(path, shown)?;
         let mut r = BufReader::with_capacity(1 << 16, f);
         if !self.compressed {
             let start = if self.header_size == -1 {
-                if len < need {
-                    return Err(IoError::TooShort {
-                        file: shown.to_string(),
-                        what: what.to_string(),
-                        expected: need,
-                        got: len,
-                    });
-                }
-                len - need
+                last_bytes(shown, what, need, len)?
             } else {
-                let avail = len.saturating_sub(start);
                 let what = if self.header_size > 0 {
                     format!("{what} after a header of {start} bytes")
                 } else {
                     what.to_string()
                 };
-                if avail < need {
-                    return Err(IoError::TooShort {
-                        file: shown.to_string(),
-                        what,
-                        expected: need,
-                        got: avail,
-                    });
-                }
-                if avail > need {
-                    return Err(IoError::TooLong {
-                        file: shown.to_string(),
-                        what,
-                        expected: need,
-                        got: avail,
-                    });
-                }
+                check_length(shown, what, need, len.saturating_sub(start))?;
                 start
             };
             r.seek(SeekFrom::Start(start)).map_err(read_err)?;
@@ -824,54 +666,13 @@ impl Source {
 
 #[cfg(test)]
 mod tests {
-    use std::io::Write;
-
-    use flate2::Compression;
-    use flate2::write::{GzEncoder, ZlibEncoder};
     use proptest::prelude::*;
 
     use super::*;
-    use crate::volume::RawSamples;
+    use crate::volume::io::test_support::{
+        encoded, err, err_with, gz, limited, values, write, zlib,
+    };
     use crate::volume::io::{LoadOptions, load};
-
-    fn zlib(b: &[u8]) -> Vec<u8> {
-        let mut e = ZlibEncoder::new(Vec::new(), Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
-    }
-
-    fn gz(b: &[u8]) -> Vec<u8> {
-        let mut e = GzEncoder::new(Vec::new(), Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
-    }
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
-
-    fn err(p: &Path) -> String {
-        err_with(p, &ReadOptions::default())
-    }
-
-    fn err_with(p: &Path, o: &ReadOptions) -> String {
-        match read(p, o) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "multi-line message: {m}");
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert!(m.contains(&name), "message does not name {name}: {m}");
-                m
-            }
-        }
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
-    }
 
     /// An `.mha` with header `fields` (without ElementDataFile) and attached `data`.
     fn mha(dir: &Path, name: &str, fields: &str, data: &[u8]) -> PathBuf {
@@ -883,20 +684,9 @@ mod tests {
     /// Values and their encoding for each MetaIO type.
     fn typed(ty: &str, big: bool) -> (Vec<f64>, Vec<u8>) {
         macro_rules! enc {
-            ($t:ty, $vals:expr) => {{
-                let v: Vec<$t> = $vals;
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b)
-            }};
+            ($t:ty, $vals:expr) => {
+                encoded::<$t>($vals, big)
+            };
         }
         match ty {
             "MET_UCHAR" => enc!(u8, vec![0, 1, 128, 255, 7, 9, 3, 2]),
@@ -1040,8 +830,12 @@ mod tests {
             ([1.0; 3], [0.0; 3], IDENTITY)
         );
         // Errors.
-        let bad =
-            |name: &str, extra: &str| err(&mha(d.path(), name, &format!("{base}\n{extra}"), &data));
+        let bad = |name: &str, extra: &str| {
+            err(
+                read,
+                &mha(d.path(), name, &format!("{base}\n{extra}"), &data),
+            )
+        };
         assert!(bad("d1.mha", "TransformMatrix = 1 0 0 1 0 0 0 0 1").contains("is degenerate"));
         assert!(
             bad("d2.mha", "TransformMatrix = 1 0 0 0 1 0").contains("has 6 values, expected 9")
@@ -1124,11 +918,14 @@ mod tests {
         assert_eq!(values(&read(&p, &o).unwrap().samples), want);
         // Errors.
         let e = |name: &str, edf: &str| {
-            err(&write(
-                d.path(),
-                name,
-                format!("{base}\nElementDataFile = {edf}\n").as_bytes(),
-            ))
+            err(
+                read,
+                &write(
+                    d.path(),
+                    name,
+                    format!("{base}\nElementDataFile = {edf}\n").as_bytes(),
+                ),
+            )
         };
         assert!(
             e("l1.mhd", "LIST\nslices/s001.raw")
@@ -1146,24 +943,17 @@ mod tests {
             "{m}"
         );
         assert!(e("h1.mhd", "pre.raw").contains("data too long"));
-        let m = err(&write(
-            d.path(),
-            "h2.mhd",
-            format!("{base}\nHeaderSize = -2\nElementDataFile = pre.raw\n").as_bytes(),
-        ));
+        let with_header_size = |name: &str, size: i64| {
+            let h = format!("{base}\nHeaderSize = {size}\nElementDataFile = pre.raw\n");
+            err(read, &write(d.path(), name, h.as_bytes()))
+        };
+        let m = with_header_size("h2.mhd", -2);
         assert!(m.contains("it must be -1 or a byte count"), "{m}");
-        let m = err(&write(
-            d.path(),
-            "h3.mhd",
-            format!("{base}\nHeaderSize = 100\nElementDataFile = pre.raw\n").as_bytes(),
-        ));
+        let m = with_header_size("h3.mhd", 100);
         assert!(
             m.contains("after a header of 100 bytes need 12 bytes, got 0"),
             "{m}"
         );
-        assert_eq!(printf_name("a%-4db", 7).unwrap(), "a7   b");
-        assert_eq!(printf_name("a%4d%%", -7).unwrap(), "a  -7%");
-        assert!(printf_name("a%d%d", 1).is_err());
     }
 
     #[test]
@@ -1272,7 +1062,7 @@ mod tests {
         ];
         for (name, fields, data, want) in cases {
             let p = mha(d.path(), name, fields, data);
-            let m = err(&p);
+            let m = err(read, &p);
             assert!(m.contains(want), "{name}: {m}");
         }
         // Compressed stream with too few or too many bytes once inflated, truncated stream.
@@ -1282,14 +1072,14 @@ mod tests {
             &format!("{good}\nCompressedData = True"),
             &zlib(&[1u8; 5]),
         );
-        assert!(err(&p).contains("need 8 bytes, got 5"));
+        assert!(err(read, &p).contains("need 8 bytes, got 5"));
         let p = mha(
             d.path(),
             "zlong.mha",
             &format!("{good}\nCompressedData = True"),
             &zlib(&[1u8; 9]),
         );
-        assert!(err(&p).contains("data too long"));
+        assert!(err(read, &p).contains("data too long"));
         let z = zlib(&[3u8; 8]);
         let p = mha(
             d.path(),
@@ -1297,7 +1087,7 @@ mod tests {
             &format!("{good}\nCompressedData = True"),
             &z[..3],
         );
-        err(&p);
+        err(read, &p);
         let p = mha(
             d.path(),
             "zextra.mha",
@@ -1307,14 +1097,14 @@ mod tests {
             ),
             &[&z[..], b"junk"].concat(),
         );
-        assert!(err(&p).contains("data too long"));
+        assert!(err(read, &p).contains("data too long"));
         let p = mha(
             d.path(),
             "hsz.mha",
             &format!("{good}\nCompressedData = True\nHeaderSize = -1"),
             &z,
         );
-        assert!(err(&p).contains("'HeaderSize = -1' with compressed data"));
+        assert!(err(read, &p).contains("'HeaderSize = -1' with compressed data"));
         // Memory limit.
         let p = mha(
             d.path(),
@@ -1322,14 +1112,7 @@ mod tests {
             "NDims = 3\nDimSize = 1000 1000 1000\nElementType = MET_FLOAT",
             &[0u8; 8],
         );
-        let m = err_with(
-            &p,
-            &ReadOptions {
-                max_bytes: 1 << 20,
-                raw: None,
-                non_finite: Default::default(),
-            },
-        );
+        let m = err_with(read, &p, &limited(1 << 20));
         assert!(m.contains("over the limit of 1048576"), "{m}");
         // Header-level errors.
         let cases: [(&str, &[u8], &str); 6] = [
@@ -1361,19 +1144,19 @@ mod tests {
             ),
         ];
         for (name, bytes, want) in cases {
-            let m = err(&write(d.path(), name, bytes));
+            let m = err(read, &write(d.path(), name, bytes));
             assert!(m.contains(want), "{name}: {m}");
         }
         let mut b = b"NDims = 3\n".to_vec();
         b.extend(std::iter::repeat_n(b'x', 70 << 10));
-        assert!(err(&write(d.path(), "longline.mhd", &b)).contains("line 2: is longer than"));
+        assert!(err(read, &write(d.path(), "longline.mhd", &b)).contains("line 2: is longer than"));
         // A missing detached data file names the data file and the header.
         let p = write(
             d.path(),
             "missing.mhd",
             format!("{good}\nElementDataFile = nowhere.raw\n").as_bytes(),
         );
-        let m = err(&p);
+        let m = err(read, &p);
         assert!(
             m.contains("nowhere.raw (data file of") && m.contains("cannot open"),
             "{m}"

@@ -62,12 +62,12 @@
 //! * Gzip files may hold several concatenated gzip members (read with `MultiGzDecoder`). Of a
 //!   `.hdr` only the header is read; anything after it (extensions) is ignored.
 
-use std::fs::File;
 use std::io::{self, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
+use super::decode::{open_sized, past_header};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -147,17 +147,7 @@ struct Source {
 
 fn open(path: &Path) -> Result<Source, IoError> {
     let file = path.display().to_string();
-    let f = File::open(path).map_err(|source| IoError::Open {
-        file: file.clone(),
-        source,
-    })?;
-    let len = f
-        .metadata()
-        .map_err(|source| IoError::Read {
-            file: file.clone(),
-            source,
-        })?
-        .len();
+    let (f, len) = open_sized(path, &file)?;
     let gz = path
         .file_name()
         .map(|n| n.to_string_lossy().to_ascii_lowercase().ends_with(".gz"))
@@ -762,40 +752,19 @@ fn read_samples<R: Read>(
         });
     }
     let cap = max_len.saturating_sub(vox);
-    let bytes = read_exact_stream(r, need, cap, file, &what, gz).map_err(|e| match e {
-        // Report sizes for the whole file, not just the data part.
-        IoError::TooShort {
-            file,
-            what,
-            expected,
-            got,
-        } => IoError::TooShort {
-            file,
-            what: format!("vox_offset {vox} and {what}"),
-            expected: expected + vox,
-            got: got + vox,
-        },
-        IoError::TooLong {
-            file,
-            what,
-            expected,
-            got,
-        } => IoError::TooLong {
-            file,
-            what: format!("vox_offset {vox} and {what}"),
-            expected: expected + vox,
-            got: got + vox,
-        },
-        e => e,
-    })?;
+    // Sizes are reported for the whole file, not just the data part.
+    let bytes = read_exact_stream(r, need, cap, file, &what, gz)
+        .map_err(|e| past_header(e, vox, &format!("vox_offset {vox} and {what}")))?;
     let mut samples = decode(&bytes, p.elem, p.big);
     drop(bytes);
     if let Some((s, i)) = p.scale {
         samples = samples.rescaled(s, i);
     }
-    let mut v = RawVolume::cc(p.sizes.map(|d| d as usize), p.spacing, p.origin, samples);
-    v.direction = p.direction;
-    Ok(v)
+    Ok(RawVolume::placed(
+        p.sizes,
+        (p.spacing, p.origin, p.direction),
+        samples,
+    ))
 }
 
 /// Reads a NIfTI-1, NIfTI-2 or Analyze 7.5 file: a single file (`.nii`, `.nii.gz`) or either
@@ -875,16 +844,14 @@ fn read_from<R: Read>(
 #[cfg(test)]
 mod tests {
     use std::f64::consts::FRAC_1_SQRT_2;
-    use std::io::Write;
     use std::path::PathBuf;
 
-    use flate2::Compression;
-    use flate2::write::GzEncoder;
     use proptest::prelude::*;
 
     use super::*;
+    use crate::volume::VoxelType;
+    use crate::volume::io::test_support::{encoded, gz, limited, values, write};
     use crate::volume::io::{LoadOptions, load};
-    use crate::volume::{RawSamples, VoxelType};
 
     /// The header fields the tests vary, for NIfTI-1 (narrowed on writing) and NIfTI-2.
     #[derive(Clone)]
@@ -1050,20 +1017,11 @@ mod tests {
 
     /// Writes `bytes` to `dir/name`, gzip-compressed when the name ends in `.gz` (any case).
     fn put_file(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let b = if name.to_ascii_lowercase().ends_with(".gz") {
-            let mut e = GzEncoder::new(Vec::new(), Compression::fast());
-            e.write_all(bytes).unwrap();
-            e.finish().unwrap()
+        if name.to_ascii_lowercase().ends_with(".gz") {
+            write(dir, name, &gz(bytes))
         } else {
-            bytes.to_vec()
-        };
-        let p = dir.join(name);
-        std::fs::write(&p, b).unwrap();
-        p
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
+            write(dir, name, bytes)
+        }
     }
 
     fn ok(p: &Path) -> RawVolume {
@@ -1128,18 +1086,8 @@ mod tests {
     fn typed(code: i16, big: bool) -> (Vec<f64>, Vec<u8>, VoxelType) {
         macro_rules! enc {
             ($t:ty, $vt:expr) => {{
-                let v: Vec<$t> = (0..12).map(|i| (i * 11 % 7) as $t).collect();
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b, $vt)
+                let (v, b) = encoded((0..12).map(|i| (i * 11 % 7) as $t).collect(), big);
+                (v, b, $vt)
             }};
         }
         match code {
@@ -1778,15 +1726,7 @@ mod tests {
             ..Spec::default().nifti2()
         }
         .write(d.path(), "mem.nii", &ok);
-        let e = read(
-            &p,
-            &ReadOptions {
-                max_bytes: 1 << 20,
-                raw: None,
-                non_finite: Default::default(),
-            },
-        )
-        .unwrap_err();
+        let e = read(&p, &limited(1 << 20)).unwrap_err();
         assert!(matches!(e, IoError::MemoryLimit { .. }), "{e}");
         // NaN samples are a volume error naming the file.
         let nan: Vec<u8> = (0..12).flat_map(|_| f32::NAN.to_le_bytes()).collect();

@@ -34,10 +34,13 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
-use super::decode::{excerpt, malformed, printf_name, unsupported};
+use super::decode::{
+    check_length, excerpt, last_bytes, malformed, open_sized, read_bytes, unsupported,
+};
+use super::header::{self, Field, HeaderLines};
 use super::{
-    Elem, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode,
-    describe, read_exact_stream,
+    Elem, Geometry, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size,
+    decode, describe, read_exact_stream,
 };
 use crate::lattice::Lattice;
 use crate::volume::frame;
@@ -45,9 +48,6 @@ use crate::volume::{Layout, RawSamples};
 
 /// Longest header bravais reads (a `LIST` of many file names stays far below this).
 const MAX_HEADER_BYTES: u64 = 16 << 20;
-
-/// Most data files one header may name in the printf form.
-const MAX_FILES: u64 = 1 << 20;
 
 /// The hint for features that `unu` can convert away.
 const CONVERT_HINT: &str = "convert the file, e.g. `unu save -f nrrd -e gzip -i IN -o OUT.nrrd`";
@@ -67,15 +67,6 @@ enum DataFiles {
     Attached(Option<u64>),
     /// Separate files, each holding `sizes[0..subdim]` samples.
     Files { paths: Vec<PathBuf>, subdim: usize },
-}
-
-/// One `field: value` line.
-struct Field {
-    line: usize,
-    key: String,
-    /// The name as written, for messages.
-    name: String,
-    value: String,
 }
 
 /// Reads a NRRD file (`.nrrd` with attached or detached data, or a `.nhdr` detached header).
@@ -105,9 +96,6 @@ fn field_key(name: &str) -> String {
         .collect()
 }
 
-/// Spacing, origin and axis directions of a volume.
-type Geometry = ([f64; 3], [f64; 3], [[f64; 3]; 3]);
-
 /// The LIST form's file names with the line they came from, when present.
 type ListNames = Option<(usize, Vec<String>)>;
 
@@ -118,46 +106,11 @@ fn read_header<R: BufRead>(
     r: &mut R,
     file: &str,
 ) -> Result<(Vec<Field>, ListNames, Option<u64>), IoError> {
-    let read_err = |source: io::Error| IoError::Read {
-        file: file.to_string(),
-        source,
-    };
-    let mut consumed = 0u64;
-    let mut raw = Vec::new();
-    let mut next_line = |raw: &mut Vec<u8>,
-                         consumed: &mut u64|
-     -> Result<Option<String>, IoError> {
-        raw.clear();
-        let left = MAX_HEADER_BYTES.saturating_sub(*consumed);
-        let n = r
-            .by_ref()
-            .take(left)
-            .read_until(b'\n', raw)
-            .map_err(read_err)?;
-        if n == 0 {
-            if left == 0 {
-                return Err(malformed(
-                    file,
-                    "header",
-                    format!(
-                        "no empty line ends the header within its first {MAX_HEADER_BYTES} bytes"
-                    ),
-                ));
-            }
-            return Ok(None);
-        }
-        *consumed += n as u64;
-        let mut s = &raw[..];
-        if s.last() == Some(&b'\n') {
-            s = &s[..s.len() - 1];
-        }
-        if s.last() == Some(&b'\r') {
-            s = &s[..s.len() - 1];
-        }
-        Ok(Some(String::from_utf8_lossy(s).into_owned()))
-    };
+    let too_long =
+        format!("no empty line ends the header within its first {MAX_HEADER_BYTES} bytes");
+    let mut lines = HeaderLines::new(r, file, MAX_HEADER_BYTES, &too_long, None);
 
-    let magic = next_line(&mut raw, &mut consumed)?.unwrap_or_default();
+    let magic = lines.next_line()?.unwrap_or_default();
     let version = magic
         .strip_prefix("NRRD000")
         .and_then(|v| v.parse::<u8>().ok());
@@ -184,14 +137,13 @@ fn read_header<R: BufRead>(
 
     let mut fields: Vec<Field> = Vec::new();
     let mut list: Option<(usize, Vec<String>)> = None;
-    let mut line_no = 1usize;
     loop {
-        let Some(line) = next_line(&mut raw, &mut consumed)? else {
+        let Some(line) = lines.next_line()? else {
             return Ok((fields, list, None));
         };
-        line_no += 1;
+        let line_no = lines.line_no();
         if line.is_empty() {
-            return Ok((fields, list, Some(consumed)));
+            return Ok((fields, list, Some(lines.consumed())));
         }
         if let Some((_, names)) = list.as_mut() {
             // After `data file: LIST`, every line up to the end of the header is a file name.
@@ -350,11 +302,7 @@ impl Parser<'_> {
     }
 
     fn bad(&self, f: &Field, reason: impl Into<String>) -> IoError {
-        malformed(
-            self.file,
-            format!("line {}", f.line),
-            format!("'{}' {}", f.name, reason.into()),
-        )
+        f.bad(self.file, reason)
     }
 
     /// Splits a per-axis field and checks it has `dim` entries.
@@ -832,43 +780,18 @@ impl Parser<'_> {
             return Ok(DataFiles::Attached(data_offset));
         };
         let dir = self.path.parent().unwrap_or(Path::new(""));
-        let resolve = |name: &str| dir.join(name);
         let toks: Vec<&str> = f.value.split_whitespace().collect();
-        let parse_subdim = |t: Option<&&str>| -> Result<usize, IoError> {
-            match t {
-                None => Ok(dim - 1),
-                Some(t) => t
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|s| (1..=dim).contains(s))
-                    .ok_or_else(|| {
-                        self.bad(
-                            f,
-                            format!("has subdim '{t}'; it must be an integer from 1 to {dim}"),
-                        )
-                    }),
-            }
+        let files = header::DataFiles {
+            file: self.file,
+            field: f,
+            dir,
+            sizes,
+            subdim_word: "subdim",
+            sizes_need: "the sizes need",
         };
-        let count_for = |subdim: usize| -> u64 { sizes[subdim..].iter().product() };
         if let Some((_, names)) = list {
-            if toks.len() > 2 {
-                return Err(self.bad(f, "must be 'LIST' or 'LIST <subdim>'"));
-            }
-            let subdim = parse_subdim(toks.get(1))?;
-            let want = count_for(subdim);
-            if names.len() as u64 != want {
-                return Err(self.bad(
-                    f,
-                    format!(
-                        "lists {} file names, but the sizes need {want} files of {subdim}D data",
-                        names.len()
-                    ),
-                ));
-            }
-            return Ok(DataFiles::Files {
-                paths: names.iter().map(|n| resolve(n)).collect(),
-                subdim,
-            });
+            let (paths, subdim) = files.listed(&toks, &names)?;
+            return Ok(DataFiles::Files { paths, subdim });
         }
         let ints: Vec<Option<i64>> = toks
             .iter()
@@ -877,51 +800,18 @@ impl Parser<'_> {
             .map(|t| t.parse().ok())
             .collect();
         if (4..=5).contains(&toks.len()) && ints.iter().all(Option::is_some) {
-            let (min, max, step) = match ints.as_slice() {
+            let range = match ints.as_slice() {
                 [Some(a), Some(b), Some(c)] => (*a, *b, *c),
                 _ => return Err(self.bad(f, "must be 'format min max step [subdim]'")),
             };
-            let subdim = parse_subdim(toks.get(4))?;
-            if step == 0 {
-                return Err(self.bad(f, "has step 0"));
-            }
-            let span = max as i128 - min as i128;
-            if span != 0 && (span < 0) != (step < 0) {
-                return Err(self.bad(
-                    f,
-                    format!("gives no file: counting from {min} to {max} in steps of {step}"),
-                ));
-            }
-            let count = span / step as i128 + 1;
-            let want = count_for(subdim);
-            if count != want as i128 {
-                return Err(self.bad(
-                    f,
-                    format!(
-                        "names {count} files, but the sizes need {want} files of {subdim}D data"
-                    ),
-                ));
-            }
-            if count > MAX_FILES as i128 {
-                return Err(unsupported(
-                    self.file,
-                    format!("{count} data files (bravais reads at most {MAX_FILES})"),
-                    "join the files into fewer, larger ones",
-                ));
-            }
-            let mut paths = Vec::with_capacity(usize::try_from(count).unwrap_or(0));
-            for i in 0..count {
-                let n = min as i128 + i * step as i128;
-                let name = printf_name(toks[0], n as i64).map_err(|e| self.bad(f, e))?;
-                paths.push(resolve(&name));
-            }
+            let (paths, subdim) = files.numbered(toks[0], range, toks.get(4))?;
             return Ok(DataFiles::Files { paths, subdim });
         }
         if f.value.is_empty() {
             return Err(self.bad(f, "gives no file name"));
         }
         Ok(DataFiles::Files {
-            paths: vec![resolve(&f.value)],
+            paths: vec![dir.join(&f.value)],
             subdim: dim,
         })
     }
@@ -989,11 +879,7 @@ impl Source<'_> {
             file: shown.to_string(),
             source,
         };
-        let f = File::open(path).map_err(|source| IoError::Open {
-            file: shown.to_string(),
-            source,
-        })?;
-        let len = f.metadata().map_err(read_err)?.len();
+        let (f, len) = open_sized(path, shown)?;
         let mut r = BufReader::with_capacity(1 << 16, f);
         r.seek(SeekFrom::Start(start)).map_err(read_err)?;
         for i in 0..self.line_skip {
@@ -1014,46 +900,19 @@ impl Source<'_> {
         match self.encoding {
             Encoding::Raw => {
                 let skip = if self.byte_skip < 0 {
-                    if avail < need {
-                        return Err(IoError::TooShort {
-                            file: shown.to_string(),
-                            what: self.what.to_string(),
-                            expected: need,
-                            got: avail,
-                        });
-                    }
-                    avail - need
+                    last_bytes(shown, &self.what, need, avail)?
                 } else {
                     let bs = self.byte_skip as u64;
-                    let total = bs.saturating_add(need);
                     let what = if bs > 0 {
                         format!("{} after a byte skip of {bs}", self.what)
                     } else {
                         self.what.to_string()
                     };
-                    if avail < total {
-                        return Err(IoError::TooShort {
-                            file: shown.to_string(),
-                            what,
-                            expected: total,
-                            got: avail,
-                        });
-                    }
-                    if avail > total {
-                        return Err(IoError::TooLong {
-                            file: shown.to_string(),
-                            what,
-                            expected: total,
-                            got: avail,
-                        });
-                    }
+                    check_length(shown, what, bs.saturating_add(need), avail)?;
                     bs
                 };
                 r.seek(SeekFrom::Current(skip as i64)).map_err(read_err)?;
-                // need ≤ avail: the allocation is bounded by the file's size.
-                let mut buf = vec![0u8; need as usize];
-                r.read_exact(&mut buf).map_err(read_err)?;
-                Ok(Payload::Bytes(buf))
+                Ok(Payload::Bytes(read_bytes(&mut r, need, shown)?))
             }
             Encoding::Gzip => {
                 let mut dec = MultiGzDecoder::new(r);
@@ -1174,26 +1033,11 @@ fn parse_ascii(text: &str, elem: Elem, count: u64) -> Result<RawSamples, String>
 
 #[cfg(test)]
 mod tests {
-    use std::io::Write;
-
-    use flate2::Compression;
-    use flate2::write::GzEncoder;
     use proptest::prelude::*;
 
     use super::*;
+    use crate::volume::io::test_support::{encoded, err, gz, values, write};
     use crate::volume::io::{LoadOptions, load};
-
-    fn gz(b: &[u8]) -> Vec<u8> {
-        let mut e = GzEncoder::new(Vec::new(), Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
-    }
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
 
     /// An attached NRRD: `fields` (one per line) then the data.
     fn attached(dir: &Path, name: &str, fields: &str, data: &[u8]) -> PathBuf {
@@ -1202,40 +1046,12 @@ mod tests {
         write(dir, name, &b)
     }
 
-    fn err(p: &Path) -> String {
-        match read(p, &ReadOptions::default()) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "multi-line message: {m}");
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert!(m.contains(&name), "message does not name {name}: {m}");
-                m
-            }
-        }
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
-    }
-
     /// Values and their encoding for each type name.
     fn typed(ty: &str, big: bool) -> (Vec<f64>, Vec<u8>) {
         macro_rules! enc {
-            ($t:ty, $vals:expr) => {{
-                let v: Vec<$t> = $vals;
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b)
-            }};
+            ($t:ty, $vals:expr) => {
+                encoded::<$t>($vals, big)
+            };
         }
         match ty {
             "uchar" | "unsigned char" | "uint8" | "uint8_t" => {
@@ -1369,28 +1185,28 @@ mod tests {
             "type: uchar\ndimension: 3\nsizes: 3 1 1\nencoding: txt",
             b"1 2",
         );
-        assert!(err(&p).contains("holds 2 values"));
+        assert!(err(read, &p).contains("holds 2 values"));
         let p = attached(
             d.path(),
             "l.nrrd",
             "type: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: ascii",
             b"1 2",
         );
-        assert!(err(&p).contains("more than the 1 values"));
+        assert!(err(read, &p).contains("more than the 1 values"));
         let p = attached(
             d.path(),
             "r.nrrd",
             "type: uchar\ndimension: 3\nsizes: 1 1 1\nencoding: ascii",
             b"256",
         );
-        assert!(err(&p).contains("out of range for u8"));
+        assert!(err(read, &p).contains("out of range for u8"));
         let p = attached(
             d.path(),
             "x.nrrd",
             "type: int\ndimension: 3\nsizes: 1 1 1\nencoding: ascii",
             b"1.5",
         );
-        assert!(err(&p).contains("not an integer"));
+        assert!(err(read, &p).contains("not an integer"));
     }
 
     #[test]
@@ -1465,19 +1281,19 @@ mod tests {
             "bad1.nhdr",
             format!("{base}encoding: raw\ndata file: slices/s%03d.raw 1 2 1\n").as_bytes(),
         );
-        assert!(err(&h).contains("names 2 files, but the sizes need 3"));
+        assert!(err(read, &h).contains("names 2 files, but the sizes need 3"));
         let h = write(
             d.path(),
             "bad2.nhdr",
             format!("{base}encoding: raw\ndata file: slices/s%03d.raw 1 4 1 3\n").as_bytes(),
         );
-        assert!(err(&h).contains("need 1 files"));
+        assert!(err(read, &h).contains("need 1 files"));
         let h = write(
             d.path(),
             "bad3.nhdr",
             format!("{base}encoding: raw\ndata file: slices/x%d.raw 1 3 1\n").as_bytes(),
         );
-        let m = err(&h);
+        let m = err(read, &h);
         assert!(
             m.contains("x1.raw (data file of") && m.contains("cannot open"),
             "{m}"
@@ -1487,19 +1303,19 @@ mod tests {
             "bad4.nhdr",
             format!("{base}encoding: raw\ndata file: LIST\nslices/s001.raw\n").as_bytes(),
         );
-        assert!(err(&h).contains("lists 1 file names"));
+        assert!(err(read, &h).contains("lists 1 file names"));
         let h = write(
             d.path(),
             "bad5.nhdr",
             format!("{base}encoding: raw\ndata file: s%s 1 3 1\n").as_bytes(),
         );
-        assert!(err(&h).contains("unsupported conversion '%s'"));
+        assert!(err(read, &h).contains("unsupported conversion '%s'"));
         let h = write(
             d.path(),
             "bad6.nhdr",
             format!("{base}encoding: raw\ndata file: s%d 1 3 0\n").as_bytes(),
         );
-        assert!(err(&h).contains("has step 0"));
+        assert!(err(read, &h).contains("has step 0"));
     }
 
     #[test]
@@ -1517,24 +1333,12 @@ mod tests {
             "q.nhdr",
             b"NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 3\nendian: little\nencoding: raw\ndata file: q.%d 1 3 1\n",
         );
-        let m = err(&h);
+        let m = err(read, &h);
         assert!(
             m.contains("q.2 (data file of")
                 && m.contains("one of 3 files, each of 2×2 i16 samples need 8 bytes, got 6"),
             "{m}"
         );
-    }
-
-    #[test]
-    fn printf_names() {
-        assert_eq!(printf_name("q.%d", 7).unwrap(), "q.7");
-        assert_eq!(printf_name("q%03d.raw", 7).unwrap(), "q007.raw");
-        assert_eq!(printf_name("q%3d", -7).unwrap(), "q -7");
-        assert_eq!(printf_name("q%-3d|", 7).unwrap(), "q7  |");
-        assert_eq!(printf_name("100%%_%i", 2).unwrap(), "100%_2");
-        assert!(printf_name("none", 2).is_err());
-        assert!(printf_name("%d%d", 2).is_err());
-        assert!(printf_name("%", 2).is_err());
     }
 
     #[test]
@@ -1599,25 +1403,25 @@ mod tests {
             "e.nhdr",
             format!("{base}encoding: raw\nline skip: 5\ndata file: a.raw\n").as_bytes(),
         );
-        assert!(err(&h).contains("ends after 3 of the 5 lines"));
+        assert!(err(read, &h).contains("ends after 3 of the 5 lines"));
         let h = write(
             d.path(),
             "f.nhdr",
             format!("{base}encoding: gzip\nbyte skip: -1\ndata file: c.raw.gz\n").as_bytes(),
         );
-        assert!(err(&h).contains("byte skip: -1"));
+        assert!(err(read, &h).contains("byte skip: -1"));
         let h = write(
             d.path(),
             "g.nhdr",
             format!("{base}encoding: raw\nbyte skip: -2\ndata file: a.raw\n").as_bytes(),
         );
-        assert!(err(&h).contains("must be -1 or more"));
+        assert!(err(read, &h).contains("must be -1 or more"));
         let h = write(
             d.path(),
             "h.nhdr",
             format!("{base}encoding: raw\nbyte skip: 100\ndata file: a.raw\n").as_bytes(),
         );
-        assert!(err(&h).contains("data too short"));
+        assert!(err(read, &h).contains("data too short"));
     }
 
     #[test]
@@ -1669,50 +1473,69 @@ mod tests {
         );
         // Errors.
         assert!(
-            err(&with("b1.nrrd", "dimension: 3\nspacings: 1 0 1")).contains("finite and non-zero")
+            err(read, &with("b1.nrrd", "dimension: 3\nspacings: 1 0 1"))
+                .contains("finite and non-zero")
         );
-        assert!(err(&with("b2.nrrd", "dimension: 3\nspacings: 1 1 1\nspace dimension: 3\nspace directions: (1,0,0) (0,1,0) (0,0,1)")).contains("both given"));
+        assert!(err(read, &with("b2.nrrd", "dimension: 3\nspacings: 1 1 1\nspace dimension: 3\nspace directions: (1,0,0) (0,1,0) (0,0,1)")).contains("both given"));
         assert!(
-            err(&with(
-                "b3.nrrd",
-                "dimension: 3\nspace: LPS\nspace directions: (1,0) (0,1,0) (0,0,1)"
-            ))
+            err(
+                read,
+                &with(
+                    "b3.nrrd",
+                    "dimension: 3\nspace: LPS\nspace directions: (1,0) (0,1,0) (0,0,1)"
+                )
+            )
             .contains("vector 1 has 2 components")
         );
         assert!(
-            err(&with(
-                "b4.nrrd",
-                "dimension: 3\nspace: mars\nspace origin: (0,0,0)"
-            ))
+            err(
+                read,
+                &with(
+                    "b4.nrrd",
+                    "dimension: 3\nspace: mars\nspace origin: (0,0,0)"
+                )
+            )
             .contains("unknown space 'mars'")
         );
         assert!(
-            err(&with(
-                "b5.nrrd",
-                "dimension: 3\nspace directions: (1,0,0) (0,1,0)"
-            ))
+            err(
+                read,
+                &with("b5.nrrd", "dimension: 3\nspace directions: (1,0,0) (0,1,0)")
+            )
             .contains("has 2 entries but 'dimension' is 3")
         );
         assert!(
-            err(&with(
-                "b6.nrrd",
-                "dimension: 3\nspace directions: (1,0,0) (0,0,0) (0,0,1)"
-            ))
+            err(
+                read,
+                &with(
+                    "b6.nrrd",
+                    "dimension: 3\nspace directions: (1,0,0) (0,0,0) (0,0,1)"
+                )
+            )
             .contains("length 0")
         );
-        assert!(err(&with("b7.nrrd", "dimension: 3\nspace origin: (0,0,inf)")).contains("finite"));
         assert!(
-            err(&with(
-                "b8.nrrd",
-                "dimension: 3\nspace directions: (1,0,0 (0,1,0) (0,0,1)"
-            ))
+            err(
+                read,
+                &with("b7.nrrd", "dimension: 3\nspace origin: (0,0,inf)")
+            )
+            .contains("finite")
+        );
+        assert!(
+            err(
+                read,
+                &with(
+                    "b8.nrrd",
+                    "dimension: 3\nspace directions: (1,0,0 (0,1,0) (0,0,1)"
+                )
+            )
             .contains("not a number")
         );
         assert!(
-            err(&with(
-                "b9.nrrd",
-                "dimension: 3\nspace: RAS\nspace dimension: 2"
-            ))
+            err(
+                read,
+                &with("b9.nrrd", "dimension: 3\nspace: RAS\nspace dimension: 2")
+            )
             .contains("'space' implies 3")
         );
         let p = attached(
@@ -1721,7 +1544,7 @@ mod tests {
             "type: uchar\ndimension: 4\nsizes: 3 2 2 2\nencoding: raw",
             &[0u8; 24],
         );
-        assert!(err(&p).contains("4D array with sizes 3 2 2 2"));
+        assert!(err(read, &p).contains("4D array with sizes 3 2 2 2"));
     }
 
     #[test]
@@ -1824,7 +1647,7 @@ mod tests {
         ];
         for (name, fields, data, want) in cases {
             let p = attached(d.path(), name, fields, data);
-            let m = err(&p);
+            let m = err(read, &p);
             assert!(m.contains(want), "{name}: {m}");
         }
         // A truncated gzip stream.
@@ -1835,14 +1658,14 @@ mod tests {
             "type: uchar\ndimension: 3\nsizes: 1 1 2000000000\nencoding: raw\ndata file: f%d 1 2000000000 1",
             &[],
         );
-        assert!(err(&p).contains("2000000000 data files"));
+        assert!(err(read, &p).contains("2000000000 data files"));
         let p = attached(
             d.path(),
             "gztrunc.nrrd",
             "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip",
             &z[..z.len() - 6],
         );
-        err(&p);
+        err(read, &p);
         // A gzip stream holding too few bytes.
         let p = attached(
             d.path(),
@@ -1850,29 +1673,29 @@ mod tests {
             "type: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip",
             &gz(&[1u8; 5]),
         );
-        assert!(err(&p).contains("need 8 bytes, got 5"));
+        assert!(err(read, &p).contains("need 8 bytes, got 5"));
         // Bad magic, an empty file, a header without data, a line without colon.
         let p = write(d.path(), "magic.nrrd", b"NRRX0004\ntype: uchar\n");
-        assert!(err(&p).contains("not a NRRD file"));
+        assert!(err(read, &p).contains("not a NRRD file"));
         let p = write(d.path(), "v9.nrrd", b"NRRD0009\n");
-        assert!(err(&p).contains("NRRD format version"));
+        assert!(err(read, &p).contains("NRRD format version"));
         let p = write(d.path(), "empty.nhdr", b"");
-        assert!(err(&p).contains("not a NRRD file"));
+        assert!(err(read, &p).contains("not a NRRD file"));
         let p = write(
             d.path(),
             "nodata.nhdr",
             format!("NRRD0004\n{good}\n").as_bytes(),
         );
-        assert!(err(&p).contains("need 8 bytes, got 0"));
+        assert!(err(read, &p).contains("need 8 bytes, got 0"));
         let p = write(d.path(), "colon.nhdr", b"NRRD0004\ntype uchar\n");
-        assert!(err(&p).contains("line 2: expected 'field: value'"));
+        assert!(err(read, &p).contains("line 2: expected 'field: value'"));
         // A missing detached data file names the data file and the header.
         let p = write(
             d.path(),
             "missing.nhdr",
             format!("NRRD0004\n{good}\ndata file: nowhere.raw\n").as_bytes(),
         );
-        let m = err(&p);
+        let m = err(read, &p);
         assert!(
             m.contains("nowhere.raw (data file of") && m.contains("cannot open"),
             "{m}"
@@ -1884,7 +1707,7 @@ mod tests {
             "short.nhdr",
             format!("NRRD0004\n{good}\ndata file: short.raw\n").as_bytes(),
         );
-        let m = err(&p);
+        let m = err(read, &p);
         assert!(
             m.contains("short.raw (data file of")
                 && m.contains("2×2×2 u8 samples need 8 bytes, got 3"),
@@ -1897,7 +1720,7 @@ mod tests {
             "dir.nhdr",
             format!("NRRD0004\n{good}\ndata file: adir\n").as_bytes(),
         );
-        err(&p);
+        err(read, &p);
         // Non-finite samples are a volume error naming the file.
         let p = attached(
             d.path(),

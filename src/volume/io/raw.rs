@@ -13,12 +13,12 @@
 //! * Every axis needs at least one sample; the spacing must be positive and finite. The origin
 //!   is 0 and the axes are axis-aligned.
 
-use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read};
 use std::path::Path;
 
 use flate2::read::MultiGzDecoder;
 
+use super::decode::open_sized;
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -80,15 +80,11 @@ pub fn read(path: &Path, spec: &RawSpec, opts: &ReadOptions) -> Result<RawVolume
         hint: "give the size of the header to skip in bytes".into(),
     })?;
 
-    let f = File::open(path).map_err(|source| IoError::Open {
-        file: file.clone(),
-        source,
-    })?;
+    let (f, len) = open_sized(path, &file)?;
     let read_err = |source| IoError::Read {
         file: file.clone(),
         source,
     };
-    let len = f.metadata().map_err(read_err)?.len();
     let mut r = BufReader::with_capacity(1 << 16, f);
     let gz_name = path
         .file_name()
@@ -114,6 +110,12 @@ pub fn read(path: &Path, spec: &RawSpec, opts: &ReadOptions) -> Result<RawVolume
         expected,
         got,
     };
+    // Sizes in messages count the offset too.
+    let whole_file = |e| match e {
+        IoError::TooShort { got, .. } => short(got + off),
+        IoError::TooLong { got, .. } => long(got.saturating_add(off)),
+        e => e,
+    };
 
     if !gzip {
         // The size is known: refuse a wrong one before reading anything.
@@ -124,11 +126,7 @@ pub fn read(path: &Path, spec: &RawSpec, opts: &ReadOptions) -> Result<RawVolume
             return Err(long(len));
         }
         io::copy(&mut (&mut r).take(off), &mut io::sink()).map_err(read_err)?;
-        let bytes = read_exact_stream(r, need, need, &file, &desc, false).map_err(|e| match e {
-            IoError::TooShort { got, .. } => short(got + off),
-            IoError::TooLong { got, .. } => long(got.saturating_add(off)),
-            e => e,
-        })?;
+        let bytes = read_exact_stream(r, need, need, &file, &desc, false).map_err(whole_file)?;
         return Ok(volume(spec, &bytes));
     }
 
@@ -139,11 +137,7 @@ pub fn read(path: &Path, spec: &RawSpec, opts: &ReadOptions) -> Result<RawVolume
         return Err(short(skipped));
     }
     let cap = len.saturating_mul(MAX_DEFLATE_RATIO);
-    let bytes = read_exact_stream(z, need, cap, &file, &desc, true).map_err(|e| match e {
-        IoError::TooShort { got, .. } => short(got + off),
-        IoError::TooLong { got, .. } => long(got.saturating_add(off)),
-        e => e,
-    })?;
+    let bytes = read_exact_stream(z, need, cap, &file, &desc, true).map_err(whole_file)?;
     Ok(volume(spec, &bytes))
 }
 
@@ -158,15 +152,13 @@ fn volume(spec: &RawSpec, bytes: &[u8]) -> RawVolume {
 
 #[cfg(test)]
 mod tests {
-    use std::io::Write;
-    use std::path::PathBuf;
-
-    use flate2::Compression;
-    use flate2::write::GzEncoder;
     use proptest::prelude::*;
 
     use super::*;
-    use crate::volume::{RawSamples, VoxelType};
+    use crate::volume::VoxelType;
+    use crate::volume::io::test_support::{
+        encoded, err_with as one_line_err, gz, limited, values, write,
+    };
 
     fn spec(dims: [usize; 3], elem: Elem, big_endian: bool) -> RawSpec {
         RawSpec {
@@ -178,51 +170,19 @@ mod tests {
         }
     }
 
-    fn gz(b: &[u8]) -> Vec<u8> {
-        let mut e = GzEncoder::new(Vec::new(), Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
-    }
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
-    }
-
+    /// The error of reading `p` as `s` says: one line that starts with the file's name.
     fn err(p: &Path, s: &RawSpec, opts: &ReadOptions) -> String {
-        match read(p, s, opts) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "{m}");
-                assert!(m.starts_with(&p.display().to_string()), "{m}");
-                m
-            }
-        }
+        let m = one_line_err(|p, o| read(p, s, o), p, opts);
+        assert!(m.starts_with(&p.display().to_string()), "{m}");
+        m
     }
 
     /// 24 values of each type and their bytes.
     fn typed(elem: Elem, big: bool) -> (Vec<f64>, Vec<u8>) {
         macro_rules! enc {
-            ($t:ty) => {{
-                let v: Vec<$t> = (0..24).map(|i| (i * 5 % 24) as $t).collect();
-                let b = v
-                    .iter()
-                    .flat_map(|x| {
-                        if big {
-                            x.to_be_bytes().to_vec()
-                        } else {
-                            x.to_le_bytes().to_vec()
-                        }
-                    })
-                    .collect();
-                (v.iter().map(|&x| x as f64).collect(), b)
-            }};
+            ($t:ty) => {
+                encoded((0..24).map(|i| (i * 5 % 24) as $t).collect(), big)
+            };
         }
         match elem {
             Elem::U8 => enc!(u8),
@@ -385,11 +345,7 @@ mod tests {
             let m = err(&p, &sp, &o);
             assert!(m.contains(want), "want '{want}': {m}");
         }
-        let small = ReadOptions {
-            max_bytes: 1 << 20,
-            raw: None,
-            non_finite: Default::default(),
-        };
+        let small = limited(1 << 20);
         let m = err(&p, &spec([1024, 1024, 1024], Elem::F32, false), &small);
         assert!(
             m.contains("over the limit of 1048576") && m.contains("--max-memory"),

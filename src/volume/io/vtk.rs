@@ -32,7 +32,7 @@ use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
-use super::decode::{excerpt, malformed, unsupported};
+use super::decode::{excerpt, malformed, open_sized, read_bytes, unsupported};
 use super::{Elem, IoError, MAX_SAMPLES, RawVolume, ReadOptions, check_size, decode, describe};
 use crate::volume::RawSamples;
 use crate::volume::frame::IDENTITY;
@@ -54,17 +54,7 @@ const RESAMPLE_HINT: &str = "bravais reads regular grids only; resample the data
 /// Reads a legacy VTK `STRUCTURED_POINTS` file.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
     let file = path.display().to_string();
-    let f = File::open(path).map_err(|source| IoError::Open {
-        file: file.clone(),
-        source,
-    })?;
-    let len = f
-        .metadata()
-        .map_err(|source| IoError::Read {
-            file: file.clone(),
-            source,
-        })?
-        .len();
+    let (f, len) = open_sized(path, &file)?;
     let mut lx = Lexer {
         r: BufReader::with_capacity(1 << 16, f),
         file,
@@ -922,13 +912,11 @@ impl Reader<'_> {
                     got: avail,
                 });
             }
-            // need ≤ avail: the allocation is bounded by the file's size.
-            let mut buf = vec![0u8; need as usize];
-            self.lx
-                .r
-                .read_exact(&mut buf)
-                .map_err(|e| self.lx.read_err(e))?;
-            decode(&buf, elem, true)
+            decode(
+                &read_bytes(&mut self.lx.r, need, &self.lx.file)?,
+                elem,
+                true,
+            )
         } else {
             self.lx
                 .ascii(count, elem, &format!("SCALARS '{name}' ({what})"))?
@@ -956,9 +944,11 @@ impl Reader<'_> {
                 direction[a][a] = -1.0;
             }
         }
-        let mut v = RawVolume::cc(dims.map(|d| d as usize), spacing, origin, samples);
-        v.direction = direction;
-        Ok(v)
+        Ok(RawVolume::placed(
+            dims,
+            (spacing, origin, direction),
+            samples,
+        ))
     }
 }
 
@@ -969,34 +959,8 @@ mod tests {
     use proptest::prelude::*;
 
     use super::*;
+    use crate::volume::io::test_support::{err, err_with, limited, values, write};
     use crate::volume::io::{LoadOptions, load};
-
-    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
-
-    fn err(p: &Path) -> String {
-        err_with(p, &ReadOptions::default())
-    }
-
-    fn err_with(p: &Path, o: &ReadOptions) -> String {
-        match read(p, o) {
-            Ok(_) => panic!("{} read without error", p.display()),
-            Err(e) => {
-                let m = e.to_string();
-                assert!(!m.contains('\n'), "multi-line message: {m}");
-                let name = p.file_name().unwrap().to_string_lossy().into_owned();
-                assert!(m.contains(&name), "message does not name {name}: {m}");
-                m
-            }
-        }
-    }
-
-    fn values(s: &RawSamples) -> Vec<f64> {
-        (0..s.len()).map(|i| s.get(i)).collect()
-    }
 
     /// A binary file with header lines `mid` between the dataset line and the data.
     fn binary(dir: &Path, name: &str, mid: &str, data: &[u8]) -> PathBuf {
@@ -1295,21 +1259,17 @@ mod tests {
         ];
         for (name, mid, data, want) in cases {
             let p = binary(d.path(), name, mid, data);
-            let m = err(&p);
+            let m = err(read, &p);
             assert!(m.contains(want), "{name}: {m}");
         }
-        let opts = ReadOptions {
-            max_bytes: 1 << 20,
-            raw: None,
-            non_finite: Default::default(),
-        };
+        let opts = limited(1 << 20);
         let p = binary(
             d.path(),
             "mem.vtk",
             "DIMENSIONS 1000 1000 1000\nPOINT_DATA 1000000000\nSCALARS s float\n",
             &[0u8; 8],
         );
-        let m = err_with(&p, &opts);
+        let m = err_with(read, &p, &opts);
         assert!(m.contains("over the limit of 1048576"), "{m}");
         // Preamble errors.
         let cases: [(&str, &[u8], &str); 9] = [
@@ -1357,7 +1317,7 @@ mod tests {
         ];
         for (name, bytes, want) in cases {
             let p = write(d.path(), name, bytes);
-            let m = err(&p);
+            let m = err(read, &p);
             assert!(m.contains(want), "{name}: {m}");
         }
         // ASCII errors.
@@ -1371,16 +1331,18 @@ mod tests {
                 .as_bytes(),
             )
         };
-        assert!(err(&asc("a1.vtk", "1\n")).contains("ends after 1 of the 2 values"));
-        assert!(err(&asc("a2.vtk", "1 256\n")).contains("value 2 of SCALARS 's'"));
-        assert!(err(&asc("a3.vtk", "1 x\n")).contains("(\"x\") is not an integer from 0 to 255"));
-        assert!(err(&asc("a4.vtk", "LOOKUP_TABLE\n")).contains("names no table"));
+        assert!(err(read, &asc("a1.vtk", "1\n")).contains("ends after 1 of the 2 values"));
+        assert!(err(read, &asc("a2.vtk", "1 256\n")).contains("value 2 of SCALARS 's'"));
+        assert!(
+            err(read, &asc("a3.vtk", "1 x\n")).contains("(\"x\") is not an integer from 0 to 255")
+        );
+        assert!(err(read, &asc("a4.vtk", "LOOKUP_TABLE\n")).contains("names no table"));
         let long = "7".repeat(300);
-        assert!(err(&asc("a5.vtk", &long)).contains("longer than 256 characters"));
+        assert!(err(read, &asc("a5.vtk", &long)).contains("longer than 256 characters"));
         // A line longer than the cap.
         let mut b = b"# vtk DataFile Version 3.0\n".to_vec();
         b.extend(std::iter::repeat_n(b'x', 70 << 10));
-        assert!(err(&write(d.path(), "longline.vtk", &b)).contains("line 2: is longer than"));
+        assert!(err(read, &write(d.path(), "longline.vtk", &b)).contains("line 2: is longer than"));
         // Non-finite samples are a volume error naming the file.
         let p = binary(
             d.path(),
