@@ -153,114 +153,141 @@ const fn on(lattice: Lattice, wgsl: &'static str) -> OnLattice {
     }
 }
 
+/// `const fn with_field(self, field) -> Self` for each listed field of [`FilterDef`].
+macro_rules! withs {
+    ($($with:ident($field:ident: $t:ty);)+) => {
+        $(
+            #[doc = concat!("The entry with `", stringify!($field), "` set.")]
+            pub const fn $with(mut self, $field: $t) -> Self {
+                self.$field = $field;
+                self
+            }
+        )+
+    };
+}
+
+impl FilterDef {
+    /// An entry with the most common properties — order 2, a margin of 2, convex, no prefilter,
+    /// its own analytic derivative, from samples, no lattice's default — which the `with_`
+    /// methods change.
+    pub const fn new(
+        kind: FilterKind,
+        name: &'static str,
+        label: &'static str,
+        help: &'static str,
+        on: &'static [OnLattice],
+    ) -> FilterDef {
+        FilterDef {
+            kind,
+            name,
+            label,
+            help,
+            on,
+            default_on: &[],
+            order: 2,
+            margin: 2,
+            bound: Bound::Convex,
+            prefilter: false,
+            derivative: Derivative::Analytic,
+            needs_signal: false,
+        }
+    }
+    withs! {
+        with_default_on(default_on: &'static [Lattice]);
+        with_order(order: u32);
+        with_margin(margin: i64);
+        with_bound(bound: Bound);
+        with_derivative(derivative: Derivative);
+    }
+
+    /// The exact signal instead of samples: no samples bound it, nothing to skip.
+    pub const fn from_signal(mut self) -> Self {
+        self.needs_signal = true;
+        self.bound = Bound::None;
+        self.margin = 0;
+        self.order = u32::MAX;
+        self
+    }
+}
+
+/// Every lattice, with no GPU function (the exact signal is evaluated by the shader itself).
+const ANY_LATTICE: &[OnLattice] = &[
+    OnLattice {
+        lattice: Lattice::Cc,
+        wgsl: None,
+    },
+    OnLattice {
+        lattice: Lattice::Bcc,
+        wgsl: None,
+    },
+    OnLattice {
+        lattice: Lattice::Fcc,
+        wgsl: None,
+    },
+];
+
 /// The filter table. Order is the order of help, error messages, the study and the viewer.
 pub const FILTERS: &[FilterDef] = &[
-    FilterDef {
-        kind: FilterKind::Nearest,
-        name: "nearest",
-        label: "nearest",
-        help: "the sample whose Voronoi cell holds the point (any lattice; order 1)",
-        on: &[
+    FilterDef::new(
+        FilterKind::Nearest,
+        "nearest",
+        "nearest",
+        "the sample whose Voronoi cell holds the point (any lattice; order 1)",
+        &[
             on(Lattice::Cc, "cc_nearest"),
             on(Lattice::Bcc, "bcc_nearest"),
             on(Lattice::Fcc, "fcc_nearest"),
         ],
-        default_on: &[],
-        order: 1,
-        margin: 1,
-        bound: Bound::Convex,
-        prefilter: false,
-        derivative: Derivative::Zero,
-        needs_signal: false,
-    },
-    FilterDef {
-        kind: FilterKind::Trilinear,
-        name: "trilinear",
-        label: "trilinear",
-        help: "CC trilinear (8 samples, order 2)",
-        on: &[on(Lattice::Cc, "cc_trilinear")],
-        default_on: &[Lattice::Cc],
-        order: 2,
-        margin: 1,
-        bound: Bound::Convex,
-        prefilter: false,
-        derivative: Derivative::Analytic,
-        needs_signal: false,
-    },
-    FilterDef {
-        kind: FilterKind::Tricubic,
-        name: "tricubic",
-        label: "tricubic",
-        help: "CC tricubic Catmull-Rom (64 samples, C1, order 3)",
-        on: &[on(Lattice::Cc, "cc_tricubic")],
-        default_on: &[],
-        order: 3,
-        margin: 2,
-        // The negative weights sum to −1/16 on each side: ⅛ of the spread per axis, and
-        // (1 + 1/4)³ − 1 < 1 times the spread in 3D.
-        bound: Bound::Overshoot(1.0),
-        prefilter: false,
-        derivative: Derivative::Analytic,
-        needs_signal: false,
-    },
-    FilterDef {
-        kind: FilterKind::DcSpline,
-        name: "dc-spline",
-        label: "DC-spline",
-        help: "BCC and FCC DC-spline of Domonkos and Csébfalvi (order 2)",
-        on: &[
+    )
+    .with_order(1)
+    .with_margin(1)
+    .with_derivative(Derivative::Zero),
+    FilterDef::new(
+        FilterKind::Trilinear,
+        "trilinear",
+        "trilinear",
+        "CC trilinear (8 samples, order 2)",
+        &[on(Lattice::Cc, "cc_trilinear")],
+    )
+    .with_default_on(&[Lattice::Cc])
+    .with_margin(1),
+    // Catmull-Rom's negative weights sum to −1/16 on each side: ⅛ of the spread per axis, and
+    // (1 + 1/4)³ − 1 < 1 times the spread in 3D.
+    FilterDef::new(
+        FilterKind::Tricubic,
+        "tricubic",
+        "tricubic",
+        "CC tricubic Catmull-Rom (64 samples, C1, order 3)",
+        &[on(Lattice::Cc, "cc_tricubic")],
+    )
+    .with_order(3)
+    .with_bound(Bound::Overshoot(1.0)),
+    FilterDef::new(
+        FilterKind::DcSpline,
+        "dc-spline",
+        "DC-spline",
+        "BCC and FCC DC-spline of Domonkos and Csébfalvi (order 2)",
+        &[
             on(Lattice::Bcc, "bcc_dc_spline"),
             on(Lattice::Fcc, "fcc_dc_spline"),
         ],
-        default_on: &[Lattice::Bcc, Lattice::Fcc],
-        order: 2,
-        margin: 2,
-        bound: Bound::Convex,
-        prefilter: false,
-        derivative: Derivative::Analytic,
-        needs_signal: false,
-    },
-    FilterDef {
-        kind: FilterKind::BoxSpline,
-        name: "box-spline",
-        label: "box spline",
-        help: "BCC linear four-direction box spline (4 samples, order 2)",
-        on: &[on(Lattice::Bcc, "bcc_box_spline")],
-        default_on: &[],
-        order: 2,
-        margin: 2,
-        bound: Bound::Convex,
-        prefilter: false,
-        derivative: Derivative::Analytic,
-        needs_signal: false,
-    },
-    FilterDef {
-        kind: FilterKind::Analytic,
-        name: "analytic",
-        label: "analytic",
-        help: "the exact synthetic signal, the ground truth (synthetic signals only)",
-        on: &[
-            OnLattice {
-                lattice: Lattice::Cc,
-                wgsl: None,
-            },
-            OnLattice {
-                lattice: Lattice::Bcc,
-                wgsl: None,
-            },
-            OnLattice {
-                lattice: Lattice::Fcc,
-                wgsl: None,
-            },
-        ],
-        default_on: &[],
-        order: u32::MAX,
-        margin: 0,
-        bound: Bound::None,
-        prefilter: false,
-        derivative: Derivative::Analytic,
-        needs_signal: true,
-    },
+    )
+    .with_default_on(&[Lattice::Bcc, Lattice::Fcc]),
+    FilterDef::new(
+        FilterKind::BoxSpline,
+        "box-spline",
+        "box spline",
+        "BCC linear four-direction box spline (4 samples, order 2)",
+        &[on(Lattice::Bcc, "bcc_box_spline")],
+    ),
+    FilterDef::new(
+        FilterKind::Analytic,
+        "analytic",
+        "analytic",
+        "the exact synthetic signal, the ground truth (synthetic signals only)",
+        ANY_LATTICE,
+    )
+    .from_signal(),
     #[cfg(test)]
     test_filter::DEF,
 ];

@@ -9,28 +9,24 @@
 use glam::Vec3;
 
 use super::grid::Grid;
-use super::{Bound, Derivative, Field, FilterDef, FilterKind, OnLattice};
+use super::{Derivative, Field, FilterDef, FilterKind, OnLattice};
 use crate::lattice::Lattice;
 use crate::volume::Volume;
 
 /// The table entry.
-pub const DEF: FilterDef = FilterDef {
-    kind: FilterKind::TestNearest,
-    name: "test-nearest",
-    label: "test nearest",
-    help: "CC nearest neighbour, for the library's own tests",
-    on: &[OnLattice {
+pub const DEF: FilterDef = FilterDef::new(
+    FilterKind::TestNearest,
+    "test-nearest",
+    "test nearest",
+    "CC nearest neighbour, for the library's own tests",
+    &[OnLattice {
         lattice: Lattice::Cc,
         wgsl: None,
     }],
-    default_on: &[],
-    order: 1,
-    margin: 1,
-    bound: Bound::Convex,
-    prefilter: false,
-    derivative: Derivative::Zero,
-    needs_signal: false,
-};
+)
+.with_order(1)
+.with_margin(1)
+.with_derivative(Derivative::Zero);
 
 /// CC nearest neighbour.
 pub struct TestNearest<'a> {

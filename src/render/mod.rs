@@ -367,8 +367,9 @@ pub fn try_render_with<S: Sampler>(
 ) -> Result<(Framebuffer, Stats), SettingsError> {
     domain.validate()?;
     settings.validate()?;
+    let params = Params::of(domain, settings);
     if settings.reference {
-        return Ok(reference_frame(sampler, domain, settings));
+        return Ok(reference_frame(sampler, domain, settings, params));
     }
     let Params {
         transfer,
@@ -377,7 +378,7 @@ pub fn try_render_with<S: Sampler>(
         termination,
         color,
         iso,
-    } = Params::of(domain, settings);
+    } = params;
     let run = |i: &dyn FrameFn<S>| i.frame(sampler, domain, settings);
     // One monomorphised kernel per mode and combination of kernel bits (shading, skipping): no
     // per-sample branch on any of them.
@@ -389,9 +390,9 @@ pub fn try_render_with<S: Sampler>(
         Mode::Iso => {
             crate::with_kernel!(fx, FX => run(&IsoPacket::<FX> { iso, color, phong, skip }))
         }
-        Mode::Mip => run(&ProjectPacket::<Max>::new(transfer)),
-        Mode::Minip => run(&ProjectPacket::<Min>::new(transfer)),
-        Mode::Average => run(&ProjectPacket::<Mean>::new(transfer)),
+        Mode::Mip => run(&ProjectPacket(Project::<Max>::new(transfer))),
+        Mode::Minip => run(&ProjectPacket(Project::<Min>::new(transfer))),
+        Mode::Average => run(&ProjectPacket(Project::<Mean>::new(transfer))),
     })
 }
 
@@ -448,26 +449,22 @@ fn reference_frame<S: Sampler>(
     sampler: &S,
     domain: &Domain,
     settings: &RenderSettings,
+    params: Params<'_>,
 ) -> (Framebuffer, Stats) {
-    let Params {
-        transfer,
-        phong,
-        opacity,
-        termination,
-        color,
-        iso,
-    } = Params::of(domain, settings);
+    let p = params;
     let run = |i: &dyn FrameFn<S>| i.frame(sampler, domain, settings);
     // Without skipping: only the shading bit.
     let fx = settings.kernel_bits();
     match settings.mode {
         Mode::Dvr => crate::with_kernel!(fx, FX => run(&Dvr::<FX> {
-            transfer, opacity, termination, phong,
+            transfer: p.transfer, opacity: p.opacity, termination: p.termination, phong: p.phong,
         })),
-        Mode::Iso => crate::with_kernel!(fx, FX => run(&Iso::<FX> { iso, color, phong })),
-        Mode::Mip => run(&Project::<Max>::new(transfer)),
-        Mode::Minip => run(&Project::<Min>::new(transfer)),
-        Mode::Average => run(&Project::<Mean>::new(transfer)),
+        Mode::Iso => {
+            crate::with_kernel!(fx, FX => run(&Iso::<FX> { iso: p.iso, color: p.color, phong: p.phong }))
+        }
+        Mode::Mip => run(&Project::<Max>::new(p.transfer)),
+        Mode::Minip => run(&Project::<Min>::new(p.transfer)),
+        Mode::Average => run(&Project::<Mean>::new(p.transfer)),
     }
 }
 

@@ -19,7 +19,7 @@ use glam::Vec3;
 
 use super::Stats;
 use super::effects::{SHADE, SKIP};
-use super::integrate::{Integrator, OpacityCorrection, Radiance, Reduction};
+use super::integrate::{Integrator, OpacityCorrection, Project, Radiance, Reduction};
 use super::iso::{Hit, bisect, shade_hit};
 use super::march::Segment;
 use super::shade::Phong;
@@ -344,20 +344,8 @@ impl<const FX: u32> Integrator for IsoPacket<'_, FX> {
     }
 }
 
-/// Packet MIP / MinIP / average (see [`super::integrate::Project`]).
-pub struct ProjectPacket<'a, R> {
-    pub transfer: &'a TransferFunction,
-    pub reduction: std::marker::PhantomData<R>,
-}
-
-impl<'a, R> ProjectPacket<'a, R> {
-    pub fn new(transfer: &'a TransferFunction) -> Self {
-        ProjectPacket {
-            transfer,
-            reduction: std::marker::PhantomData,
-        }
-    }
-}
+/// Packet MIP / MinIP / average: the same projection as [`Project`], 8 samples at a time.
+pub struct ProjectPacket<'a, R>(pub Project<'a, R>);
 
 impl<R: Reduction> Integrator for ProjectPacket<'_, R> {
     #[inline]
@@ -371,7 +359,7 @@ impl<R: Reduction> Integrator for ProjectPacket<'_, R> {
             .step_by(LANES)
             .map(|i0| (sampler.value8(&seg.packet(i0).1), live(n, i0)));
         let v = R::reduce_packets(packets);
-        let rgba = self.transfer.eval_vec(v);
+        let rgba = self.0.transfer.eval_vec(v);
         Radiance::straight(rgba.truncate(), rgba.w)
     }
 }

@@ -354,36 +354,37 @@ mod tests {
 
     #[test]
     fn contradictions_are_refused_with_their_messages() {
-        let both = Overrides {
-            scene: Some("a.nrrd".into()),
+        let volume = Overrides {
             volume: Some("b.nrrd".into()),
             ..Overrides::default()
         };
-        assert_eq!(
-            both.build_scene().unwrap_err().to_string(),
-            "a.nrrd is a volume file; give it or --volume, not both"
-        );
-        let source = Overrides {
-            volume: Some("b.nrrd".into()),
-            signal: Some(Signal::ML),
-            ..Overrides::default()
-        };
-        assert_eq!(
-            source.build_scene().unwrap_err().to_string(),
-            "give either --volume or --signal, not both"
-        );
-        let lattice = Overrides {
-            volume: Some("b.nrrd".into()),
-            lattice: Some(Lattice::Cc),
-            ..Overrides::default()
-        };
-        assert!(
-            lattice
-                .build_scene()
-                .unwrap_err()
-                .to_string()
-                .starts_with("--lattice and --samples apply to synthetic signals")
-        );
+        let cases = [
+            (
+                Overrides {
+                    scene: Some("a.nrrd".into()),
+                    ..volume.clone()
+                },
+                "a.nrrd is a volume file; give it or --volume, not both",
+            ),
+            (
+                Overrides {
+                    signal: Some(Signal::ML),
+                    ..volume.clone()
+                },
+                "give either --volume or --signal, not both",
+            ),
+            (
+                Overrides {
+                    lattice: Some(Lattice::Cc),
+                    ..volume.clone()
+                },
+                "--lattice and --samples apply to synthetic signals",
+            ),
+        ];
+        for (o, want) in cases {
+            let e = o.build_scene().unwrap_err().to_string();
+            assert!(e.starts_with(want), "{e}");
+        }
         let raw = ReadOverrides {
             offset: Some(4),
             ..ReadOverrides::default()
