@@ -38,7 +38,7 @@ impl SamplerVisitor for Render<'_> {
 /// Renders `plan` on the current rayon pool.
 pub fn render_plan(plan: &Plan) -> Frame {
     let inputs = Inputs {
-        volume: &plan.volume(),
+        volume: plan.volume(),
         signal: plan.signal(),
         gradients: plan.gradients(),
     };
@@ -47,8 +47,8 @@ pub fn render_plan(plan: &Plan) -> Frame {
         plan.filter(),
         plan.gradient(),
         Render {
-            domain: &plan.domain(),
-            settings: &plan.settings(),
+            domain: plan.domain(),
+            settings: plan.settings(),
             skip: plan.skip(),
         },
     )

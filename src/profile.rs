@@ -162,7 +162,7 @@ pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
     plan.set_shading(shading);
 
     let inputs = Inputs {
-        volume: &plan.volume(),
+        volume: plan.volume(),
         signal: plan.signal(),
         gradients: plan.gradients(),
     };
@@ -171,7 +171,7 @@ pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
         plan.filter(),
         plan.gradient(),
         Probe {
-            packets: &camera_packets(&plan.domain(), &plan.settings(), 100_000),
+            packets: &camera_packets(plan.domain(), plan.settings(), 100_000),
             passes: 3,
         },
     )

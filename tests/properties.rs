@@ -248,8 +248,8 @@ proptest! {
             type Output = Result<(), String>;
             fn visit<S: Sampler>(self, s: &S) -> Self::Output {
                 let (plan, image) = (self.0, self.1);
-                let st = &plan.settings();
-                let d = &plan.domain();
+                let st = plan.settings();
+                let d = plan.domain();
                 let view = st.camera.view(d, st.width, st.height);
                 for y in 0..st.height {
                     for x in 0..st.width {

@@ -47,7 +47,7 @@ pub fn run(a: RenderCmd) -> CmdResult<ExitCode> {
 /// `--json`: the settings, then the counters of each backend that ran and the comparison.
 fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
     let plan = &job.plan;
-    let s = &plan.settings();
+    let s = plan.settings();
     let mut v = json!({
         "backend": r.backend.name(),
         "width": s.width,
@@ -89,7 +89,7 @@ fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
 /// One line per backend that ran, then the comparison.
 fn print_text(job: &RenderJob, r: &Rendered) {
     let plan = &job.plan;
-    let s = &plan.settings();
+    let s = plan.settings();
     let what = format!(
         "{}x{} {} {} on {}",
         s.width,

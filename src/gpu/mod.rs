@@ -185,9 +185,9 @@ impl Gpu {
     /// Renders `plan` with a deliberate `fault` (tests only: the cross-check must catch it).
     pub fn render_with_fault(&self, plan: &Plan, fault: Fault) -> Result<GpuFrame, GpuError> {
         let t0 = Instant::now();
-        let s = &plan.settings();
-        let d = &plan.domain();
-        let vol = &plan.volume();
+        let s = plan.settings();
+        let d = plan.domain();
+        let vol = plan.volume();
         let filter = codes::filter_code(plan.filter(), vol.lattice())?;
         // The fields: the value, and the precomputed gradient components when they are used.
         let mut fields = vec![Vec::with_capacity(vol.sample_count())];

@@ -41,7 +41,8 @@ impl SamplerVisitor for PacketsMatchScalar<'_> {
             let g8 = self.gradients.then(|| s.gradient8(&pk));
             for (i, &p) in chunk.iter().enumerate() {
                 let v = s.value(p);
-                if !((v8[i] - v).abs() <= 1e-5) {
+                let close = (v8[i] - v).abs() <= 1e-5;
+                if !close {
                     return Err(format!(
                         "{}: value8 {} != value {v} at {p:?} (lane {i})",
                         self.what, v8[i]
@@ -51,7 +52,8 @@ impl SamplerVisitor for PacketsMatchScalar<'_> {
                     let g = s.gradient(p);
                     let gs = g8.lane(i);
                     let tol = 1e-5 * self.gradient_factor * g.length().max(1.0);
-                    if !((gs - g).abs().max_element() <= tol) {
+                    let close = (gs - g).abs().max_element() <= tol;
+                    if !close {
                         return Err(format!(
                             "{}: gradient8 {gs:?} != gradient {g:?} at {p:?} (lane {i})",
                             self.what

@@ -93,7 +93,7 @@ pub fn render_mode(
     // The analytic row compares the second render with the first: the renderer's determinism.
     let (truth, ms_a, again) = timed(&plan);
     let (ra, pa) = cmp(&again, &truth);
-    let packets = packets.map(|n| profile::camera_packets(&plan.domain(), &plan.settings(), n));
+    let packets = packets.map(|n| profile::camera_packets(plan.domain(), plan.settings(), n));
     on("analytic", unit);
     let mut per_method = Vec::new();
     let mut images = Vec::new();
