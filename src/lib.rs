@@ -6,15 +6,20 @@
 //! ```text
 //! volume file / synthetic signal      volume::{io, synth}
 //!    -> Volume     lattice geometry, separate or interleaved storage, value range   (volume)
-//!    -> Sampler    reconstruction filter + gradient method                           (recon)
-//!    -> render     camera rays, box clip, march, integrate, shade, tiles, film      (render)
-//!    -> PNG
+//!    -> prepare    lattice gradients, macrocell ranges, resampling                  (prepare)
+//!    -> Sampler    reconstruction filter (the table) + gradient method              (recon)
+//!    -> render     camera rays, box clip, march, integrate, effects, tiles, film    (render)
+//!    -> PNG, terminal frame, comparison
 //! ```
+//!
+//! Every named concept (lattice, filter, mode, effect, …) is declared once as a table
+//! ([`named`], [`recon::FILTERS`]) that the command line, the scene parser, the GPU codes, the
+//! study and the test matrices read; docs/ARCHITECTURE.md has the module map and the recipes.
 //!
 //! A [`scene::Scene`] (TOML) compiles to a [`scene::Plan`] that names only the effects the scene
 //! needs; [`pipeline::render_plan`] runs it. [`accuracy::measure`] compares a filter with the
 //! exact signal; [`gpu::Gpu`] renders the same plan with the WGSL twin, and [`compare`] measures
-//! how far one PNG is from another. [`overrides::Overrides`] merges command-line options over a
+//! how far one PNG is from another. [`scene::overrides::Overrides`] merges command-line options over a
 //! scene, [`render_job::RenderJob`] renders it on the CPU, the GPU or both and writes the images,
 //! and [`cmd`] is the `bravais` command line (one module per command).
 

@@ -7,7 +7,7 @@
 use bravais::lattice::Lattice;
 use bravais::prepare::gradients;
 use bravais::recon::build::{Inputs, SamplerVisitor, dispatch};
-use bravais::recon::{FilterKind, GradientMethod, Sampler};
+use bravais::recon::{Derivative, FilterKind, GradientMethod, Sampler};
 use bravais::volume::synth::{Signal, sample_box, sample_fn};
 use bravais::volume::{Layout, Volume};
 use glam::Vec3;
@@ -125,8 +125,9 @@ fn filters_of_order_two_or_more_reproduce_linear_functions() {
 #[test]
 fn filters_are_continuous_across_cell_octant_and_tetrahedron_boundaries() {
     let mut rng = Rng::new(23);
+    // Piecewise-constant filters (a zero derivative) jump at every cell face.
     for (l, f) in lattice_filters() {
-        if f == FilterKind::Nearest {
+        if f.def().derivative == Derivative::Zero {
             continue;
         }
         let vol = random_volume(l, 12, Layout::Interleaved, 99);
@@ -224,8 +225,9 @@ fn marschner_lobb_error_falls_at_the_filter_order() {
 #[test]
 fn analytic_gradients_are_the_derivative_of_the_filter() {
     let mut rng = Rng::new(41);
+    // Piecewise-constant filters (a zero derivative) jump at every cell face.
     for (l, f) in lattice_filters() {
-        if f == FilterKind::Nearest {
+        if f.def().derivative == Derivative::Zero {
             continue;
         }
         let vol = sample_box(

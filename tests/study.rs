@@ -54,6 +54,31 @@ fn quick_study_obeys_the_mathematics() {
         String::from_utf8_lossy(&out.stderr)
     );
 
+    // The charts are a function of the rows: `--replot` redraws them from study.csv alone, byte
+    // for byte.
+    let charts = [
+        "error-vs-cost.png",
+        "error-vs-samples.png",
+        "error-vs-frame.png",
+        "gradient-vs-samples.png",
+    ];
+    let drawn: Vec<Vec<u8>> = charts
+        .iter()
+        .map(|c| std::fs::read(dir.path().join(c)).expect("the study drew its chart"))
+        .collect();
+    let again = bravais(&["study", "--replot", s(dir.path())]);
+    assert!(
+        again.status.success(),
+        "replot failed: {}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    for (c, d) in charts.iter().zip(&drawn) {
+        assert!(
+            std::fs::read(dir.path().join(c)).unwrap() == *d,
+            "{c}: --replot drew another chart than the run"
+        );
+    }
+
     let mut rd = csv::Reader::from_path(dir.path().join("study.csv")).expect("study.csv");
     let rows: Vec<Record> = rd.deserialize().map(|r| r.expect("a CSV row")).collect();
     assert!(!rows.is_empty());
@@ -131,12 +156,13 @@ fn quick_study_obeys_the_mathematics() {
         }
         let tail: Vec<(f64, f64)> = s[s.len() - dense..].iter().map(|p| (p.1, p.2)).collect();
         let k = slope(&tail);
-        let order = match filter.as_str() {
-            "nearest" => 1.0,
-            "trilinear" | "dc-spline" | "box-spline" => 2.0,
-            "tricubic" => 3.0,
-            f => panic!("a filter the test does not know: {f} (give it its order)"),
-        };
+        // The order the filter table declares for it.
+        let order = f64::from(
+            filter
+                .parse::<bravais::recon::FilterKind>()
+                .unwrap_or_else(|e| panic!("{e}"))
+                .order(),
+        );
         let expect = match signal.as_str() {
             "ml" => order,
             "sphere" => f64::min(order, 1.5),

@@ -17,10 +17,20 @@ pub struct StudyArgs {
     /// Output directory (created when missing; files in it are replaced).
     #[arg(short, long, default_value = "study")]
     pub output: PathBuf,
+    /// Measure nothing: redraw the charts of the study in DIR from its study.csv.
+    #[arg(long, value_name = "DIR", conflicts_with = "quick")]
+    pub replot: Option<PathBuf>,
 }
 
 /// Runs the study and lists the files it wrote.
 pub fn run(a: StudyArgs) -> CmdResult<()> {
+    if let Some(dir) = &a.replot {
+        println!("charts of {} redrawn from its study.csv:", dir.display());
+        for p in study::replot::replot(dir)? {
+            println!("  {}", p.display());
+        }
+        return Ok(());
+    }
     let config = if a.quick {
         study::Config::quick()
     } else {

@@ -1,4 +1,5 @@
-//! The errors of `bravais study`: an output that cannot be written, a chart that cannot be drawn.
+//! The errors of `bravais study`: an output that cannot be written, a chart that cannot be drawn,
+//! a study that cannot be read back (`--replot`).
 
 use std::path::PathBuf;
 
@@ -12,4 +13,6 @@ pub enum StudyError {
     },
     #[error("{}: cannot draw the plot: {message}", path.display())]
     Plot { path: PathBuf, message: String },
+    #[error("{}: cannot read the study: {message}", path.display())]
+    Input { path: PathBuf, message: String },
 }

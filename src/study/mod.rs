@@ -48,6 +48,7 @@ pub mod method;
 pub mod names;
 pub mod plots;
 pub mod renders;
+pub mod replot;
 pub mod report;
 pub mod results;
 
