@@ -47,12 +47,12 @@ pub struct Phong {
 }
 
 impl Default for Phong {
-    /// `k_a = 0.3, k_d = 0.7, k_s = 0.25, shininess = 32`: `k_a + k_d = 1`, so a surface facing
-    /// the viewer keeps its transfer-function colour, plus a highlight.
+    /// `k_a = 0.15, k_d = 0.75, k_s = 0.25, shininess = 32`: what a scene's `[lighting]` gets for
+    /// each key it leaves out, and what the viewer lights with when it turns shading on.
     fn default() -> Self {
         Phong {
-            ambient: 0.3,
-            diffuse: 0.7,
+            ambient: 0.15,
+            diffuse: 0.75,
             specular: 0.25,
             shininess: 32.0,
         }

@@ -467,11 +467,12 @@ impl Scene {
             Some(s) => s == Shading::Phong,
             None => mode.shaded_by_default(),
         };
+        let lit = Phong::default();
         let shading = shading_on.then(|| Phong {
-            ambient: lt.ambient.unwrap_or(0.15),
-            diffuse: lt.diffuse.unwrap_or(0.75),
-            specular: lt.specular.unwrap_or(0.25),
-            shininess: lt.shininess.unwrap_or(32.0),
+            ambient: lt.ambient.unwrap_or(lit.ambient),
+            diffuse: lt.diffuse.unwrap_or(lit.diffuse),
+            specular: lt.specular.unwrap_or(lit.specular),
+            shininess: lt.shininess.unwrap_or(lit.shininess),
         });
         let jitter = r.jitter.unwrap_or(false);
         let termination = r
