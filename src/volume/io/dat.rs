@@ -520,12 +520,12 @@ impl Parser<'_> {
 
 #[cfg(test)]
 mod tests {
-    use proptest::prelude::*;
-
     use super::*;
     use crate::volume::frame::IDENTITY;
-    use crate::volume::io::test_support::{encoded, err, err_with, limited, values, write};
-    use crate::volume::io::{LoadOptions, load};
+    use crate::volume::io::test_support::{
+        encoded, err, err_with, fuzz_mutated, fuzz_random_bytes, limited, refuses_non_finite,
+        values, write,
+    };
 
     fn close(a: &[f64], b: &[f64]) -> bool {
         a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
@@ -886,44 +886,19 @@ mod tests {
             "nan.dat",
             b"ObjectFileName: nan.raw\nResolution: 1 1 2\nFormat: FLOAT\n",
         );
-        let m = load(&p, &LoadOptions::default()).unwrap_err().to_string();
-        assert!(m.contains("nan.dat") && m.contains("non-finite"), "{m}");
+        refuses_non_finite(&p);
     }
 
     const VALID: &str = "RawFile: d.raw\nResolution: 2 3 2\nFormat: UINT16\nByteOrder: BigEndian\nByteOffset: 2\nBasisVector1: 2 0 0\nBasisVector2: 0 3 0\nBasisVector3: 0 0 2\nOffset: -1 -1 -1\nWorldVector1: 1 0 0 0\nWorldVector4: 0 0 0 1\nSequences: 1\n";
 
-    proptest! {
-        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
-
-        #[test]
-        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400), head in any::<bool>()) {
-            let d = tempfile::tempdir().unwrap();
-            write(d.path(), "d.raw", &[1u8; 26]);
-            let mut b = if head { b"RawFile: d.raw\n".to_vec() } else { Vec::new() };
-            b.extend(bytes);
-            let p = write(d.path(), "r.dat", &b);
-            let _ = read(&p, &ReadOptions::default());
-        }
-
-        #[test]
-        fn mutated_headers_never_panic(
-            edits in proptest::collection::vec((0usize..300, any::<u8>(), 0u8..3), 1..6),
-            extra in 0usize..4,
-        ) {
-            let d = tempfile::tempdir().unwrap();
-            write(d.path(), "d.raw", &vec![1u8; 26 + extra]);
-            let mut h = VALID.as_bytes().to_vec();
-            for (pos, byte, kind) in edits {
-                let pos = pos % (h.len() + 1);
-                match kind {
-                    0 if pos < h.len() => h[pos] = byte,
-                    1 if pos < h.len() => { h.remove(pos); }
-                    _ => h.insert(pos, byte),
-                }
-            }
-            let p = write(d.path(), "m.dat", &h);
-            let _ = read(&p, &ReadOptions::default());
-            let _ = load(&p, &LoadOptions::default());
-        }
+    #[test]
+    fn fuzzed_files_never_panic() {
+        fuzz_random_bytes(read, "r.dat", &[b"", b"RawFile: d.raw\n"], |d| {
+            write(d, "d.raw", &[1u8; 26]);
+        });
+        fuzz_mutated(read, "m.dat", 4, |_, extra, d| {
+            write(d, "d.raw", &vec![1u8; 26 + extra]);
+            (VALID.as_bytes().to_vec(), Vec::new())
+        });
     }
 }

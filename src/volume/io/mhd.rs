@@ -666,13 +666,11 @@ impl Source {
 
 #[cfg(test)]
 mod tests {
-    use proptest::prelude::*;
-
     use super::*;
     use crate::volume::io::test_support::{
-        encoded, err, err_with, gz, limited, values, write, zlib,
+        encoded, err, err_with, fuzz_mutated, fuzz_random_bytes, gz, limited, refuses_long_line,
+        refuses_non_finite, values, write, zlib,
     };
-    use crate::volume::io::{LoadOptions, load};
 
     /// An `.mha` with header `fields` (without ElementDataFile) and attached `data`.
     fn mha(dir: &Path, name: &str, fields: &str, data: &[u8]) -> PathBuf {
@@ -1147,9 +1145,7 @@ mod tests {
             let m = err(read, &write(d.path(), name, bytes));
             assert!(m.contains(want), "{name}: {m}");
         }
-        let mut b = b"NDims = 3\n".to_vec();
-        b.extend(std::iter::repeat_n(b'x', 70 << 10));
-        assert!(err(read, &write(d.path(), "longline.mhd", &b)).contains("line 2: is longer than"));
+        refuses_long_line(read, d.path(), "longline.mhd", "NDims = 3");
         // A missing detached data file names the data file and the header.
         let p = write(
             d.path(),
@@ -1168,52 +1164,27 @@ mod tests {
             "NDims = 3\nDimSize = 1 1 2\nElementType = MET_FLOAT",
             &[0, 0, 0xc0, 0x7f, 0, 0, 0, 0],
         );
-        let m = load(&p, &LoadOptions::default()).unwrap_err().to_string();
-        assert!(m.contains("nan.mha") && m.contains("non-finite"), "{m}");
+        refuses_non_finite(&p);
     }
 
     const VALID: &str = "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = False\nTransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = 0 0 0\nElementSpacing = 1 2 3\nDimSize = 2 3 2\nElementType = MET_SHORT\nElementDataFile = LOCAL\n";
 
-    proptest! {
-        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
-
-        #[test]
-        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400), head in any::<bool>()) {
-            let d = tempfile::tempdir().unwrap();
-            let mut b = if head { b"ObjectType = Image\nNDims = 3\n".to_vec() } else { Vec::new() };
-            b.extend(bytes);
-            let p = write(d.path(), "r.mha", &b);
-            let _ = read(&p, &ReadOptions::default());
-        }
-
-        #[test]
-        fn mutated_headers_never_panic(
-            edits in proptest::collection::vec((0usize..400, any::<u8>(), 0u8..3), 1..6),
-            extra in 0usize..30,
-            compressed in any::<bool>(),
-        ) {
-            let d = tempfile::tempdir().unwrap();
-            let mut h = if compressed {
-                VALID.replace("CompressedData = False", "CompressedData = True").into_bytes()
-            } else {
-                VALID.as_bytes().to_vec()
-            };
-            for (pos, byte, kind) in edits {
-                let pos = pos % (h.len() + 1);
-                match kind {
-                    0 if pos < h.len() => h[pos] = byte,
-                    1 if pos < h.len() => { h.remove(pos); }
-                    _ => h.insert(pos, byte),
-                }
-            }
+    #[test]
+    fn fuzzed_files_never_panic() {
+        fuzz_random_bytes(
+            read,
+            "r.mha",
+            &[b"", b"ObjectType = Image\nNDims = 3\n"],
+            |_| {},
+        );
+        fuzz_mutated(read, "m.mha", 30, |compressed, extra, _| {
+            let data = vec![7u8; 24 + extra];
             if compressed {
-                h.extend(zlib(&vec![7u8; 24 + extra]));
+                let h = VALID.replace("CompressedData = False", "CompressedData = True");
+                (h.into_bytes(), zlib(&data))
             } else {
-                h.extend(std::iter::repeat_n(7u8, 24 + extra));
+                (VALID.as_bytes().to_vec(), data)
             }
-            let p = write(d.path(), "m.mha", &h);
-            let _ = read(&p, &ReadOptions::default());
-            let _ = load(&p, &LoadOptions::default());
-        }
+        });
     }
 }

@@ -850,7 +850,9 @@ mod tests {
 
     use super::*;
     use crate::volume::VoxelType;
-    use crate::volume::io::test_support::{encoded, gz, limited, values, write};
+    use crate::volume::io::test_support::{
+        encoded, gz, limited, refuses_non_finite, values, write,
+    };
     use crate::volume::io::{LoadOptions, load};
 
     /// The header fields the tests vary, for NIfTI-1 (narrowed on writing) and NIfTI-2.
@@ -1735,11 +1737,7 @@ mod tests {
             ..Spec::default()
         }
         .write(d.path(), "nan.nii", &nan);
-        let m = load(&p, &LoadOptions::default()).unwrap_err().to_string();
-        assert!(
-            m.starts_with(&p.display().to_string()) && m.contains("non-finite"),
-            "{m}"
-        );
+        refuses_non_finite(&p);
     }
 
     /// Reads a pair from bytes, the way [`read`] does from files.

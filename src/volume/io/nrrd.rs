@@ -1033,10 +1033,10 @@ fn parse_ascii(text: &str, elem: Elem, count: u64) -> Result<RawSamples, String>
 
 #[cfg(test)]
 mod tests {
-    use proptest::prelude::*;
-
     use super::*;
-    use crate::volume::io::test_support::{encoded, err, gz, values, write};
+    use crate::volume::io::test_support::{
+        encoded, err, fuzz_mutated, fuzz_random_bytes, gz, refuses_non_finite, values, write,
+    };
     use crate::volume::io::{LoadOptions, load};
 
     /// An attached NRRD: `fields` (one per line) then the data.
@@ -1728,8 +1728,7 @@ mod tests {
             "type: float\ndimension: 3\nsizes: 1 1 2\nendian: little\nencoding: raw",
             &[0, 0, 0xc0, 0x7f, 0, 0, 0, 0],
         );
-        let m = load(&p, &LoadOptions::default()).unwrap_err().to_string();
-        assert!(m.contains("nan.nrrd") && m.contains("non-finite"), "{m}");
+        refuses_non_finite(&p);
     }
 
     #[test]
@@ -1748,37 +1747,11 @@ mod tests {
 
     const VALID: &str = "NRRD0004\ntype: short\ndimension: 3\nsizes: 2 3 2\nspace: RAS\nspace directions: (1,0,0) (0,2,0) (0,0,3)\nspace origin: (1,2,3)\nendian: big\nencoding: raw\nbyte skip: 0\n\n";
 
-    proptest! {
-        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
-
-        #[test]
-        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400), magic in any::<bool>()) {
-            let d = tempfile::tempdir().unwrap();
-            let mut b = if magic { b"NRRD0004\n".to_vec() } else { Vec::new() };
-            b.extend(bytes);
-            let p = write(d.path(), "r.nrrd", &b);
-            let _ = read(&p, &ReadOptions::default());
-        }
-
-        #[test]
-        fn mutated_headers_never_panic(
-            edits in proptest::collection::vec((0usize..400, any::<u8>(), 0u8..3), 1..6),
-            extra in 0usize..30,
-        ) {
-            let d = tempfile::tempdir().unwrap();
-            let mut h = VALID.as_bytes().to_vec();
-            for (pos, byte, kind) in edits {
-                let pos = pos % (h.len() + 1);
-                match kind {
-                    0 if pos < h.len() => h[pos] = byte,
-                    1 if pos < h.len() => { h.remove(pos); }
-                    _ => h.insert(pos, byte),
-                }
-            }
-            h.extend(std::iter::repeat_n(7u8, 24 + extra));
-            let p = write(d.path(), "m.nrrd", &h);
-            let _ = read(&p, &ReadOptions::default());
-            let _ = load(&p, &LoadOptions::default());
-        }
+    #[test]
+    fn fuzzed_files_never_panic() {
+        fuzz_random_bytes(read, "r.nrrd", &[b"", b"NRRD0004\n"], |_| {});
+        fuzz_mutated(read, "m.nrrd", 30, |_, extra, _| {
+            (VALID.as_bytes().to_vec(), vec![7u8; 24 + extra])
+        });
     }
 }

@@ -1,15 +1,22 @@
 //! What the unit tests of every reader share: files in a temporary folder, compressed payloads,
-//! samples as numbers, encoded test values, and the promise every error message keeps (one line
-//! that names the file).
+//! samples as numbers, encoded test values, the promise every error message keeps (one line
+//! that names the file), the checks every reader gets (non-finite samples, overlong header
+//! lines) and the fuzz tests of the file readers.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use flate2::Compression;
 use flate2::write::ZlibEncoder;
+use proptest::collection::vec;
+use proptest::prelude::*;
+use proptest::test_runner::TestRunner;
 
-use super::{IoError, RawVolume, ReadOptions};
+use super::{IoError, LoadOptions, RawVolume, ReadOptions, load};
 use crate::volume::RawSamples;
+
+/// A reader's entry point, e.g. `nrrd::read`.
+pub(crate) type Reader = fn(&Path, &ReadOptions) -> Result<RawVolume, IoError>;
 
 /// `bytes` gzip-compressed in memory (the fuzzing harness makes its `.gz` inputs the same way).
 pub(crate) use crate::harness::gzip as gz;
@@ -101,4 +108,88 @@ pub(crate) fn encoded<T: Sample>(v: Vec<T>, big: bool) -> (Vec<f64>, Vec<u8>) {
         v.iter().map(|x| x.value()).collect(),
         v.iter().flat_map(|x| x.bytes(big)).collect(),
     )
+}
+
+/// Checks that [`load`] refuses `p` (a file whose samples include a NaN or an infinity) with a
+/// volume error that starts with the file's path and says `non-finite`.
+pub(crate) fn refuses_non_finite(p: &Path) {
+    let m = load(p, &LoadOptions::default()).unwrap_err().to_string();
+    assert!(
+        m.starts_with(&p.display().to_string()) && m.contains("non-finite"),
+        "{m}"
+    );
+}
+
+/// Checks that `read` refuses `dir/name`, the line `first` followed by a 70 KiB line, at line 2
+/// for being longer than the header line cap.
+pub(crate) fn refuses_long_line(read: Reader, dir: &Path, name: &str, first: &str) {
+    let mut b = format!("{first}\n").into_bytes();
+    b.extend(std::iter::repeat_n(b'x', 70 << 10));
+    let m = err(read, &write(dir, name, &b));
+    assert!(m.contains("line 2: is longer than"), "{m}");
+}
+
+/// Writes `bytes` to `dir/name` and reads it with `read` and with [`load`]: whatever the bytes,
+/// both must return, never panic.
+fn survives(read: Reader, dir: &Path, name: &str, bytes: &[u8]) {
+    let p = write(dir, name, bytes);
+    let _ = read(&p, &ReadOptions::default());
+    let _ = load(&p, &LoadOptions::default());
+}
+
+/// A property test of 200 cases over the inputs `strategy` draws, each run by `case` in a fresh
+/// temporary folder; panics with the smallest failing input found.
+fn fuzz<S: Strategy>(strategy: S, case: impl Fn(S::Value, &Path)) {
+    TestRunner::new(ProptestConfig::with_cases(200))
+        .run(&strategy, |v| {
+            let d = tempfile::tempdir().unwrap();
+            case(v, d.path());
+            Ok(())
+        })
+        .unwrap();
+}
+
+/// Fuzzes a file reader with random bytes (0 to 399 of them) after one of `heads` (include
+/// `b""` for pure noise), written as `name` in a folder `setup` prepares (e.g. with the data
+/// file a header names).
+pub(crate) fn fuzz_random_bytes(read: Reader, name: &str, heads: &[&[u8]], setup: fn(&Path)) {
+    fuzz(
+        (vec(any::<u8>(), 0..400), 0..heads.len()),
+        |(bytes, h), dir| {
+            setup(dir);
+            survives(read, dir, name, &[heads[h], &bytes].concat());
+        },
+    );
+}
+
+/// Fuzzes a file reader with mutated good files, written as `name`: `valid(variant, extra,
+/// dir)` makes a good file as the bytes to mutate and a tail kept as it is (`extra` in
+/// `0..max_extra` varies the data's length; `dir` is the folder, for data files the header
+/// names), and 1 to 5 edits each overwrite, remove or insert a byte of the first part (at a
+/// position `0..400` modulo its length plus one).
+pub(crate) fn fuzz_mutated(
+    read: Reader,
+    name: &str,
+    max_extra: usize,
+    valid: impl Fn(bool, usize, &Path) -> (Vec<u8>, Vec<u8>),
+) {
+    let edits = vec((0usize..400, any::<u8>(), 0u8..3), 1..6);
+    fuzz(
+        (edits, 0..max_extra, any::<bool>()),
+        |(edits, extra, variant), dir| {
+            let (mut h, tail) = valid(variant, extra, dir);
+            for (pos, byte, kind) in edits {
+                let pos = pos % (h.len() + 1);
+                match kind {
+                    0 if pos < h.len() => h[pos] = byte,
+                    1 if pos < h.len() => {
+                        h.remove(pos);
+                    }
+                    _ => h.insert(pos, byte),
+                }
+            }
+            h.extend(tail);
+            survives(read, dir, name, &h);
+        },
+    );
 }

@@ -956,11 +956,11 @@ impl Reader<'_> {
 mod tests {
     use std::path::PathBuf;
 
-    use proptest::prelude::*;
-
     use super::*;
-    use crate::volume::io::test_support::{err, err_with, limited, values, write};
-    use crate::volume::io::{LoadOptions, load};
+    use crate::volume::io::test_support::{
+        err, err_with, fuzz_mutated, fuzz_random_bytes, limited, refuses_long_line,
+        refuses_non_finite, values, write,
+    };
 
     /// A binary file with header lines `mid` between the dataset line and the data.
     fn binary(dir: &Path, name: &str, mid: &str, data: &[u8]) -> PathBuf {
@@ -1340,9 +1340,7 @@ mod tests {
         let long = "7".repeat(300);
         assert!(err(read, &asc("a5.vtk", &long)).contains("longer than 256 characters"));
         // A line longer than the cap.
-        let mut b = b"# vtk DataFile Version 3.0\n".to_vec();
-        b.extend(std::iter::repeat_n(b'x', 70 << 10));
-        assert!(err(read, &write(d.path(), "longline.vtk", &b)).contains("line 2: is longer than"));
+        refuses_long_line(read, d.path(), "longline.vtk", "# vtk DataFile Version 3.0");
         // Non-finite samples are a volume error naming the file.
         let p = binary(
             d.path(),
@@ -1350,55 +1348,34 @@ mod tests {
             "DIMENSIONS 2 1 1\nPOINT_DATA 2\nSCALARS s float\n",
             &[0x7f, 0xc0, 0, 0, 0, 0, 0, 0],
         );
-        let m = load(&p, &LoadOptions::default()).unwrap_err().to_string();
-        assert!(m.contains("nanvals.vtk") && m.contains("non-finite"), "{m}");
+        refuses_non_finite(&p);
     }
 
     const VALID: &str = "# vtk DataFile Version 3.0\nvalid\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 2 3 2\nSPACING 1 2 3\nORIGIN 1 2 3\nCELL_DATA 2\nVECTORS v float\n";
 
-    proptest! {
-        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
-
-        #[test]
-        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400), magic in 0u8..3) {
-            let d = tempfile::tempdir().unwrap();
-            let mut b = match magic {
-                0 => Vec::new(),
-                1 => b"# vtk DataFile Version 3.0\nt\nBINARY\nDATASET STRUCTURED_POINTS\n".to_vec(),
-                _ => b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET STRUCTURED_POINTS\n".to_vec(),
-            };
-            b.extend(bytes);
-            let p = write(d.path(), "r.vtk", &b);
-            let _ = read(&p, &ReadOptions::default());
-        }
-
-        #[test]
-        fn mutated_headers_never_panic(
-            edits in proptest::collection::vec((0usize..400, any::<u8>(), 0u8..3), 1..6),
-            extra in 0usize..30,
-            ascii in any::<bool>(),
-        ) {
-            let d = tempfile::tempdir().unwrap();
-            let mut h = VALID.as_bytes().to_vec();
-            let mut data = vec![0u8; 24];
-            data.extend_from_slice(b"\nPOINT_DATA 12\nSCALARS s short 1\nLOOKUP_TABLE default\n");
-            data.extend(std::iter::repeat_n(7u8, 24 + extra));
+    #[test]
+    fn fuzzed_files_never_panic() {
+        let heads: [&[u8]; 3] = [
+            b"",
+            b"# vtk DataFile Version 3.0\nt\nBINARY\nDATASET STRUCTURED_POINTS\n",
+            b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET STRUCTURED_POINTS\n",
+        ];
+        fuzz_random_bytes(read, "r.vtk", &heads, |_| {});
+        // The whole file is mutated, header and data.
+        fuzz_mutated(read, "m.vtk", 30, |ascii, extra, _| {
+            let mut h;
             if ascii {
                 h = VALID.replace("BINARY", "ASCII").into_bytes();
-                data = b"1 2 3 4 5 6\nPOINT_DATA 12\nSCALARS s short\n1 2 3 4 5 6 7 8 9 10 11 12 13\n".to_vec();
+                h.extend(
+                    b"1 2 3 4 5 6\nPOINT_DATA 12\nSCALARS s short\n1 2 3 4 5 6 7 8 9 10 11 12 13\n",
+                );
+            } else {
+                h = VALID.as_bytes().to_vec();
+                h.extend([0u8; 24]);
+                h.extend(b"\nPOINT_DATA 12\nSCALARS s short 1\nLOOKUP_TABLE default\n");
+                h.extend(std::iter::repeat_n(7u8, 24 + extra));
             }
-            h.extend(data);
-            for (pos, byte, kind) in edits {
-                let pos = pos % (h.len() + 1);
-                match kind {
-                    0 if pos < h.len() => h[pos] = byte,
-                    1 if pos < h.len() => { h.remove(pos); }
-                    _ => h.insert(pos, byte),
-                }
-            }
-            let p = write(d.path(), "m.vtk", &h);
-            let _ = read(&p, &ReadOptions::default());
-            let _ = load(&p, &LoadOptions::default());
-        }
+            (h, Vec::new())
+        });
     }
 }
