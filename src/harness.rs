@@ -172,16 +172,8 @@ fn raw_spec(data: &[u8]) -> Option<(RawSpec, bool, &[u8])> {
     if data.len() < 10 {
         return None;
     }
-    const ELEMS: [Elem; 8] = [
-        Elem::U8,
-        Elem::I8,
-        Elem::U16,
-        Elem::I16,
-        Elem::U32,
-        Elem::I32,
-        Elem::F32,
-        Elem::F64,
-    ];
+    use Elem::*;
+    const ELEMS: [Elem; 8] = [U8, I8, U16, I16, U32, I32, F32, F64];
     const SPACINGS: [f64; 8] = [1.0, 0.5, 1e-30, 1e30, 0.0, -1.0, f64::NAN, f64::INFINITY];
     let spec = RawSpec {
         dims: [0, 1, 2].map(|k| (data[k] % 10) as usize),

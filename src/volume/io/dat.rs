@@ -523,7 +523,7 @@ mod tests {
     use super::*;
     use crate::volume::frame::IDENTITY;
     use crate::volume::io::test_support::{
-        encoded, err, err_with, fuzz_mutated, fuzz_random_bytes, limited, refuses_non_finite,
+        encoded, err, err_with, fuzz_mutated, fuzz_random_bytes, limited, ramp, refuses_non_finite,
         values, write,
     };
 
@@ -624,10 +624,7 @@ mod tests {
             v.direction,
             [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]
         );
-        assert_eq!(
-            values(&v.samples),
-            (0..24).map(f64::from).collect::<Vec<_>>()
-        );
+        assert_eq!(values(&v.samples), ramp(24));
         // Voreen's TransformMatrix: rows of the physical-to-world matrix.
         let p = write(
             d.path(),

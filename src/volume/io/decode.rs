@@ -122,6 +122,21 @@ pub(crate) fn describe(dims: &[u64], elem: Elem) -> String {
     )
 }
 
+/// Reads into `buf` until it is full or the stream ends; returns the bytes read (fewer than
+/// `buf.len()` only at the end of the stream).
+pub(crate) fn read_full<R: Read>(r: &mut R, buf: &mut [u8]) -> io::Result<usize> {
+    let mut got = 0;
+    while got < buf.len() {
+        match r.read(&mut buf[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(got)
+}
+
 /// Reads exactly `need` bytes from a decompressing reader, then checks that the stream ends.
 /// `cap_hint` bounds the initial allocation (the buffer grows only with bytes actually read).
 pub(crate) fn read_exact_stream<R: Read>(

@@ -669,7 +669,7 @@ mod tests {
     use super::*;
     use crate::volume::io::test_support::{
         encoded, err, err_with, fuzz_mutated, fuzz_random_bytes, gz, limited, refuses_long_line,
-        refuses_non_finite, values, write, zlib,
+        refuses_non_finite, samples, values, write, zlib,
     };
 
     /// An `.mha` with header `fields` (without ElementDataFile) and attached `data`.
@@ -758,10 +758,7 @@ mod tests {
                     &format!("{fields}\nCompressedData = True"),
                     &z,
                 );
-                assert_eq!(
-                    values(&read(&p, &ReadOptions::default()).unwrap().samples),
-                    want
-                );
+                assert_eq!(samples(read, &p), want);
             }
         }
     }

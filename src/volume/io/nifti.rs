@@ -67,7 +67,7 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
-use super::decode::{open_sized, past_header};
+use super::decode::{open_sized, past_header, read_full};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -283,18 +283,9 @@ impl Fields<'_> {
     field!(f64, f64);
 }
 
-/// Reads into `buf` until it is full or the stream ends; returns the bytes read.
+/// Reads into `buf` until it is full or the stream ends ([`read_full`]); returns the bytes read.
 fn fill<R: Read>(r: &mut R, buf: &mut [u8], file: &str, gz: bool) -> Result<usize, IoError> {
-    let mut got = 0;
-    while got < buf.len() {
-        match r.read(&mut buf[got..]) {
-            Ok(0) => break,
-            Ok(n) => got += n,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(IoError::stream(file, gz, e)),
-        }
-    }
-    Ok(got)
+    read_full(r, buf).map_err(|e| IoError::stream(file, gz, e))
 }
 
 fn malformed(file: &str, field: &str, reason: String) -> IoError {

@@ -37,7 +37,7 @@ use std::path::Path;
 use zip::result::ZipError;
 use zip::{CompressionMethod, ZipArchive};
 
-use super::decode::{open_sized, past_header};
+use super::decode::{open_sized, past_header, read_full};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -122,20 +122,6 @@ fn excerpt(b: &[u8]) -> String {
 /// A message text on one line (zip and io errors are not ours).
 fn one_line(s: impl std::fmt::Display) -> String {
     s.to_string().replace(['\n', '\r'], " ")
-}
-
-/// Reads into `buf` until it is full or the stream ends; returns the bytes read.
-fn read_full<R: Read>(r: &mut R, buf: &mut [u8]) -> io::Result<usize> {
-    let mut got = 0;
-    while got < buf.len() {
-        match r.read(&mut buf[got..]) {
-            Ok(0) => break,
-            Ok(n) => got += n,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(got)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -809,7 +795,7 @@ mod tests {
     use super::*;
     use crate::volume::VoxelType;
     use crate::volume::io::test_support::{
-        encoded, err_with as one_line_err, limited, values, write, zip_of,
+        encoded, err_with as one_line_err, limited, samples, values, write, zip_of,
     };
     use crate::volume::io::{LoadOptions, load};
 
@@ -911,10 +897,7 @@ mod tests {
                 "n.npy",
                 &npy(1, &dict(descr, false, "(5, 4, 3)"), &bytes),
             );
-            assert_eq!(
-                values(&read(&p, &ReadOptions::default()).unwrap().samples),
-                want
-            );
+            assert_eq!(samples(read, &p), want);
         }
     }
 
@@ -973,20 +956,14 @@ mod tests {
                 "two.npz",
                 &zip_of(&[("arr_1.npy", &b), ("arr_0.npy", &a)], method),
             );
-            assert_eq!(
-                values(&read(&p, &ReadOptions::default()).unwrap().samples),
-                want
-            );
+            assert_eq!(samples(read, &p), want);
             // Else the first file member.
             let p = write(
                 d.path(),
                 "first.npz",
                 &zip_of(&[("x.npy", &a), ("y.npy", &b)], method),
             );
-            assert_eq!(
-                values(&read(&p, &ReadOptions::default()).unwrap().samples),
-                want
-            );
+            assert_eq!(samples(read, &p), want);
             // The kind comes from the content: a zip named .npy, an npy named .npz.
             let p = write(d.path(), "zip.npy", &zip_of(&[("arr_0.npy", &a)], method));
             assert_eq!(read(&p, &ReadOptions::default()).unwrap().dims, [3, 4, 5]);
@@ -1001,10 +978,7 @@ mod tests {
             .unwrap();
         w.write_all(&a).unwrap();
         let p = write(d.path(), "dir.npz", &w.finish().unwrap().into_inner());
-        assert_eq!(
-            values(&read(&p, &ReadOptions::default()).unwrap().samples),
-            want
-        );
+        assert_eq!(samples(read, &p), want);
     }
 
     #[test]

@@ -1035,7 +1035,8 @@ fn parse_ascii(text: &str, elem: Elem, count: u64) -> Result<RawSamples, String>
 mod tests {
     use super::*;
     use crate::volume::io::test_support::{
-        encoded, err, fuzz_mutated, fuzz_random_bytes, gz, refuses_non_finite, values, write,
+        encoded, err, fuzz_mutated, fuzz_random_bytes, gz, refuses_non_finite, samples, values,
+        write,
     };
     use crate::volume::io::{LoadOptions, load};
 
@@ -1135,11 +1136,7 @@ mod tests {
                         "t.nhdr",
                         format!("NRRD0005\n{fields}\ndata file: t.data\n").as_bytes(),
                     );
-                    assert_eq!(
-                        values(&read(&h, &ReadOptions::default()).unwrap().samples),
-                        want,
-                        "{ty} {enc} detached"
-                    );
+                    assert_eq!(samples(read, &h), want, "{ty} {enc} detached");
                 }
             }
         }
@@ -1165,20 +1162,14 @@ mod tests {
             "type: short\ndimension: 3\nsizes: 2 2 1\nencoding: ascii",
             b"1 -2\n3,  4\n",
         );
-        assert_eq!(
-            values(&read(&p, &ReadOptions::default()).unwrap().samples),
-            vec![1.0, -2.0, 3.0, 4.0]
-        );
+        assert_eq!(samples(read, &p), vec![1.0, -2.0, 3.0, 4.0]);
         let p = attached(
             d.path(),
             "f.nrrd",
             "type: float\ndimension: 3\nsizes: 3 1 1\nencoding: text",
             b"1.5 2e3 -0.25",
         );
-        assert_eq!(
-            values(&read(&p, &ReadOptions::default()).unwrap().samples),
-            vec![1.5, 2000.0, -0.25]
-        );
+        assert_eq!(samples(read, &p), vec![1.5, 2000.0, -0.25]);
         let p = attached(
             d.path(),
             "s.nrrd",
@@ -1234,20 +1225,14 @@ mod tests {
             "p.nhdr",
             format!("{base}encoding: raw\ndata file: slices/s%03d.raw 1 3 1\n").as_bytes(),
         );
-        assert_eq!(
-            values(&read(&h, &ReadOptions::default()).unwrap().samples),
-            want
-        );
+        assert_eq!(samples(read, &h), want);
         // Counting down, gzip, explicit subdim 2.
         let h = write(
             d.path(),
             "q.nhdr",
             format!("{base}encoding: gzip\ndatafile: slices/g%d.raw.gz 5 1 -2 2\n").as_bytes(),
         );
-        assert_eq!(
-            values(&read(&h, &ReadOptions::default()).unwrap().samples),
-            want
-        );
+        assert_eq!(samples(read, &h), want);
         // LIST form, names on the following lines; an absolute name too.
         let abs = sub.join("s003.raw");
         let h = write(
@@ -1259,10 +1244,7 @@ mod tests {
             )
             .as_bytes(),
         );
-        assert_eq!(
-            values(&read(&h, &ReadOptions::default()).unwrap().samples),
-            want
-        );
+        assert_eq!(samples(read, &h), want);
         // LIST with subdim 3: one file holding everything.
         let all: Vec<u8> = (0..3).flat_map(slice).collect();
         write(&sub, "all.raw", &all);
@@ -1271,10 +1253,7 @@ mod tests {
             "l3.nhdr",
             format!("{base}encoding: raw\ndata file: LIST 3\nslices/all.raw\n").as_bytes(),
         );
-        assert_eq!(
-            values(&read(&h, &ReadOptions::default()).unwrap().samples),
-            want
-        );
+        assert_eq!(samples(read, &h), want);
         // Wrong counts and missing files are errors naming the file.
         let h = write(
             d.path(),
@@ -1353,10 +1332,7 @@ mod tests {
             format!("{base}encoding: raw\nline skip: 2\nbyte skip: 2\ndata file: a.raw\n")
                 .as_bytes(),
         );
-        assert_eq!(
-            values(&read(&h, &ReadOptions::default()).unwrap().samples),
-            vec![1.0, 2.0, 3.0, 4.0]
-        );
+        assert_eq!(samples(read, &h), vec![1.0, 2.0, 3.0, 4.0]);
         // byte skip -1: the data are the last bytes
         write(
             d.path(),
@@ -1368,10 +1344,7 @@ mod tests {
             "b.nhdr",
             format!("{base}encoding: raw\nbyte skip: -1\ndata file: b.raw\n").as_bytes(),
         );
-        assert_eq!(
-            values(&read(&h, &ReadOptions::default()).unwrap().samples),
-            vec![1.0, 2.0, 3.0, 4.0]
-        );
+        assert_eq!(samples(read, &h), vec![1.0, 2.0, 3.0, 4.0]);
         // gzip: the line skip is in the file, the byte skip in the decompressed stream
         let mut c = b"text line\n".to_vec();
         c.extend(gz(b"SKIP\x01\x02\x03\x04"));
@@ -1382,10 +1355,7 @@ mod tests {
             format!("{base}encoding: gzip\nlineskip: 1\nbyteskip: 4\ndatafile: c.raw.gz\n")
                 .as_bytes(),
         );
-        assert_eq!(
-            values(&read(&h, &ReadOptions::default()).unwrap().samples),
-            vec![1.0, 2.0, 3.0, 4.0]
-        );
+        assert_eq!(samples(read, &h), vec![1.0, 2.0, 3.0, 4.0]);
         // attached with byte skip
         let p = attached(
             d.path(),
@@ -1393,10 +1363,7 @@ mod tests {
             &format!("{}encoding: raw\nbyte skip: 3", &base[9..]),
             b"abc\x01\x02\x03\x04",
         );
-        assert_eq!(
-            values(&read(&p, &ReadOptions::default()).unwrap().samples),
-            vec![1.0, 2.0, 3.0, 4.0]
-        );
+        assert_eq!(samples(read, &p), vec![1.0, 2.0, 3.0, 4.0]);
         // errors
         let h = write(
             d.path(),
@@ -1739,10 +1706,7 @@ mod tests {
             "crlf.nrrd",
             b"NRRD0004\r\ntype: uchar\r\ndimension: 3\r\nsizes: 1 1 2\r\nencoding: raw\r\n\r\n\x05\x06",
         );
-        assert_eq!(
-            values(&read(&p, &ReadOptions::default()).unwrap().samples),
-            vec![5.0, 6.0]
-        );
+        assert_eq!(samples(read, &p), vec![5.0, 6.0]);
     }
 
     const VALID: &str = "NRRD0004\ntype: short\ndimension: 3\nsizes: 2 3 2\nspace: RAS\nspace directions: (1,0,0) (0,2,0) (0,0,3)\nspace origin: (1,2,3)\nendian: big\nencoding: raw\nbyte skip: 0\n\n";

@@ -18,7 +18,7 @@ use std::path::Path;
 
 use flate2::read::MultiGzDecoder;
 
-use super::decode::open_sized;
+use super::decode::{open_sized, unsupported};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -42,26 +42,28 @@ pub struct RawSpec {
 /// Reads a headerless raw file laid out as `spec` says.
 pub fn read(path: &Path, spec: &RawSpec, opts: &ReadOptions) -> Result<RawVolume, IoError> {
     let file = path.display().to_string();
-    let triple = |v: [String; 3]| v.join(",");
-    if spec.dims.contains(&0) {
-        return Err(IoError::Unsupported {
-            file,
-            feature: format!(
-                "--dims {} (an axis of 0 samples)",
-                triple(spec.dims.map(|d| d.to_string()))
-            ),
-            hint: "give every axis at least 1 sample".into(),
-        });
-    }
-    if spec.spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-        return Err(IoError::Unsupported {
-            file,
-            feature: format!(
-                "--spacing {} (a spacing that is not positive and finite)",
-                triple(spec.spacing.map(|s| s.to_string()))
-            ),
-            hint: "give positive sample spacings, e.g. --spacing 1,1,2.5".into(),
-        });
+    // Layouts no file can have: (refused, option, its value, why, what to do).
+    let refusals = [
+        (
+            spec.dims.contains(&0),
+            "--dims",
+            spec.dims.map(|d| d.to_string()),
+            "an axis of 0 samples",
+            "give every axis at least 1 sample",
+        ),
+        (
+            spec.spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)),
+            "--spacing",
+            spec.spacing.map(|s| s.to_string()),
+            "a spacing that is not positive and finite",
+            "give positive sample spacings, e.g. --spacing 1,1,2.5",
+        ),
+    ];
+    for (refused, option, value, why, hint) in refusals {
+        if refused {
+            let feature = format!("{option} {} ({why})", value.join(","));
+            return Err(unsupported(&file, feature, hint));
+        }
     }
     let sizes = spec.dims.map(|d| d as u64);
     let count = check_size(
@@ -198,18 +200,8 @@ mod tests {
         }
     }
 
-    const ELEMS: [Elem; 10] = [
-        Elem::U8,
-        Elem::I8,
-        Elem::U16,
-        Elem::I16,
-        Elem::U32,
-        Elem::I32,
-        Elem::U64,
-        Elem::I64,
-        Elem::F32,
-        Elem::F64,
-    ];
+    use Elem::*;
+    const ELEMS: [Elem; 10] = [U8, I8, U16, I16, U32, I32, U64, I64, F32, F64];
 
     #[test]
     fn every_type_both_byte_orders_plain_and_gzip_with_offset() {

@@ -42,6 +42,16 @@ pub(crate) fn values(s: &RawSamples) -> Vec<f64> {
     (0..s.len()).map(|i| s.get(i)).collect()
 }
 
+/// The samples `read` gives for `p` with default options, as numbers in storage order.
+pub(crate) fn samples(read: Reader, p: &Path) -> Vec<f64> {
+    values(&read(p, &ReadOptions::default()).unwrap().samples)
+}
+
+/// `0, 1, …, n − 1` as numbers: the samples of a file of `n` bytes `0..n` read as `u8`.
+pub(crate) fn ramp(n: u8) -> Vec<f64> {
+    (0..n).map(f64::from).collect()
+}
+
 /// Default read options with the memory limit `max_bytes`.
 pub(crate) fn limited(max_bytes: u64) -> ReadOptions {
     ReadOptions {

@@ -958,7 +958,7 @@ mod tests {
 
     use super::*;
     use crate::volume::io::test_support::{
-        err, err_with, fuzz_mutated, fuzz_random_bytes, limited, refuses_long_line,
+        err, err_with, fuzz_mutated, fuzz_random_bytes, limited, ramp, refuses_long_line,
         refuses_non_finite, values, write,
     };
 
@@ -1090,10 +1090,7 @@ mod tests {
             v.direction,
             [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]
         );
-        assert_eq!(
-            values(&v.samples),
-            (0..24).map(f64::from).collect::<Vec<_>>()
-        );
+        assert_eq!(values(&v.samples), ramp(24));
         // EXTENT shifts the origin; data without a lookup table line; trailing arrays.
         let mut tail = data.clone();
         tail.extend_from_slice(b"\nVECTORS v float\n");
