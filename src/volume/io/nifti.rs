@@ -67,7 +67,7 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
-use super::decode::{open_sized, past_header};
+use super::decode::{open_sized, past_header, read_full};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
     read_exact_stream,
@@ -283,18 +283,9 @@ impl Fields<'_> {
     field!(f64, f64);
 }
 
-/// Reads into `buf` until it is full or the stream ends; returns the bytes read.
+/// Reads into `buf` until it is full or the stream ends ([`read_full`]); returns the bytes read.
 fn fill<R: Read>(r: &mut R, buf: &mut [u8], file: &str, gz: bool) -> Result<usize, IoError> {
-    let mut got = 0;
-    while got < buf.len() {
-        match r.read(&mut buf[got..]) {
-            Ok(0) => break,
-            Ok(n) => got += n,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(IoError::stream(file, gz, e)),
-        }
-    }
-    Ok(got)
+    read_full(r, buf).map_err(|e| IoError::stream(file, gz, e))
 }
 
 fn malformed(file: &str, field: &str, reason: String) -> IoError {
@@ -850,7 +841,9 @@ mod tests {
 
     use super::*;
     use crate::volume::VoxelType;
-    use crate::volume::io::test_support::{encoded, gz, limited, values, write};
+    use crate::volume::io::test_support::{
+        encoded, gz, limited, refuses_non_finite, values, write,
+    };
     use crate::volume::io::{LoadOptions, load};
 
     /// The header fields the tests vary, for NIfTI-1 (narrowed on writing) and NIfTI-2.
@@ -1735,11 +1728,7 @@ mod tests {
             ..Spec::default()
         }
         .write(d.path(), "nan.nii", &nan);
-        let m = load(&p, &LoadOptions::default()).unwrap_err().to_string();
-        assert!(
-            m.starts_with(&p.display().to_string()) && m.contains("non-finite"),
-            "{m}"
-        );
+        refuses_non_finite(&p);
     }
 
     /// Reads a pair from bytes, the way [`read`] does from files.
