@@ -30,29 +30,18 @@
 
 use glam::Vec3;
 
-use super::grid::{Grid, Grid8, at_half_units};
+use super::grid::{Grid8, at_half_units};
 use super::simd::{F8, I8, P8, mask_i};
-use crate::volume::Volume;
 
 const GEN: [[i64; 3]; 3] = [[1, 1, -1], [1, -1, 1], [-1, 1, 1]];
 
-/// Linear box spline on a BCC volume.
-pub struct BccBoxSpline<'a> {
-    vol: &'a Volume,
-    grid: Grid,
-    g8: Grid8<'a>,
+super::grid::grid_filter! {
+    /// Linear box spline on a BCC volume.
+    BccBoxSpline,
+    "The linear box spline on `vol`, which must be BCC."
 }
 
 impl<'a> BccBoxSpline<'a> {
-    /// The linear box spline on `vol`, which must be BCC.
-    pub fn new(vol: &'a Volume) -> Self {
-        BccBoxSpline {
-            vol,
-            grid: Grid::of(vol),
-            g8: Grid8::of(vol),
-        }
-    }
-
     /// The sample at half-unit BCC points `P` (all coordinates of one parity) of each lane.
     #[inline(always)]
     fn at8<const K: u8>(&self, p: &[I8; 3]) -> F8 {

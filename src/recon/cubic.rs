@@ -24,9 +24,8 @@
 use glam::Vec3;
 
 use super::Field;
-use super::grid::{Grid, Grid8};
+use super::grid::Grid8;
 use super::simd::{F8, I8, P8, mask_f};
-use crate::volume::Volume;
 
 /// Catmull-Rom weights and their derivatives at `t ∈ [0,1)`.
 #[inline(always)]
@@ -71,23 +70,13 @@ pub fn catmull_rom8(t: F8) -> ([F8; 4], [F8; 4]) {
     )
 }
 
-/// Tricubic Catmull-Rom on a CC volume.
-pub struct Tricubic<'a> {
-    vol: &'a Volume,
-    grid: Grid,
-    g8: Grid8<'a>,
+super::grid::grid_filter! {
+    /// Tricubic Catmull-Rom on a CC volume.
+    Tricubic,
+    "Tricubic Catmull-Rom on `vol`, which must be CC."
 }
 
 impl<'a> Tricubic<'a> {
-    /// Tricubic Catmull-Rom on `vol`, which must be CC.
-    pub fn new(vol: &'a Volume) -> Self {
-        Tricubic {
-            vol,
-            grid: Grid::of(vol),
-            g8: Grid8::of(vol),
-        }
-    }
-
     /// Packet kernel (see the module documentation).
     #[inline(always)]
     fn eval8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {

@@ -16,35 +16,64 @@
 
 use glam::Vec3;
 
-use super::grid::{Grid, Grid8, at_half_units, trilinear_corners, trilinear_corners8};
+use super::grid::{Grid8, at_half_units, trilinear_corners, trilinear_corners8};
 use super::simd::{self, F8, I8, P8, mask_i};
-use crate::volume::Volume;
 
-/// Packet form of [`octant`]: `v₀`, the orientation `s` as `±1` and as an integer mask
-/// (all ones where `s = −1`), and `t`.
-#[inline(always)]
-fn octant8(u: &P8) -> ([F8; 3], [F8; 3], [I8; 3], P8) {
-    let v0 = [simd::round(u.x), simd::round(u.y), simd::round(u.z)];
-    let d = [u.x - v0[0], u.y - v0[1], u.z - v0[2]];
-    let neg = d.map(|d| d.simd_lt(F8::ZERO));
-    let s = neg.map(|n| n.select(-F8::ONE, F8::ONE));
-    let two = F8::splat(2.0);
-    let t = P8 {
-        x: (d[0] * two).abs(),
-        y: (d[1] * two).abs(),
-        z: (d[2] * two).abs(),
-    };
-    (v0, s, neg.map(mask_i), t)
+/// The octant of [`octant`] for 8 points, with the integer forms the kernels index with.
+struct Octant8 {
+    /// `v₀ = round(u)`, as integers ([`Grid8::int`]).
+    v0: [I8; 3],
+    /// The orientation `s` as `±1`.
+    s: [F8; 3],
+    /// `s` as integer `±1`.
+    si: [I8; 3],
+    /// All ones where `s = −1`.
+    neg: [I8; 3],
+    /// Local coordinates `t`.
+    t: P8,
 }
 
-/// The DC-spline gradient `dt ⊙ s · 2 ⊙ (1/h)` (the scalar operation order).
-#[inline(always)]
-fn scale_gradient(dt: &P8, s: &[F8; 3], inv_h: &P8) -> P8 {
-    let two = F8::splat(2.0);
-    P8 {
-        x: dt.x * s[0] * two * inv_h.x,
-        y: dt.y * s[1] * two * inv_h.y,
-        z: dt.z * s[2] * two * inv_h.z,
+impl Octant8 {
+    /// Packet form of [`octant`] at world points `p`, same operation order.
+    #[inline(always)]
+    fn of(g: &Grid8, p: &P8) -> Octant8 {
+        let u = g.to_index(p);
+        let v0 = [simd::round(u.x), simd::round(u.y), simd::round(u.z)];
+        let d = [u.x - v0[0], u.y - v0[1], u.z - v0[2]];
+        let neg = d.map(|d| d.simd_lt(F8::ZERO));
+        let s = neg.map(|n| n.select(-F8::ONE, F8::ONE));
+        let two = F8::splat(2.0);
+        let t = P8 {
+            x: (d[0] * two).abs(),
+            y: (d[1] * two).abs(),
+            z: (d[2] * two).abs(),
+        };
+        let neg = neg.map(mask_i);
+        Octant8 {
+            v0: v0.map(Grid8::int),
+            s,
+            // 1 + 2·neg (neg = −1 where s < 0)
+            si: neg.map(|n| I8::ONE + n + n),
+            neg,
+            t,
+        }
+    }
+
+    /// The trilinear blend of corners `c[x + 2y + 4z]` and, with `GRAD`, its world gradient
+    /// `dt ⊙ s · 2 ⊙ (1/h)` (the scalar operation order).
+    #[inline(always)]
+    fn blend<const GRAD: bool>(&self, c: &[F8; 8], inv_h: &P8) -> (F8, P8) {
+        let (f, dt) = trilinear_corners8::<GRAD>(c, &self.t);
+        if !GRAD {
+            return (f, dt);
+        }
+        let (s, two) = (&self.s, F8::splat(2.0));
+        let g = P8 {
+            x: dt.x * s[0] * two * inv_h.x,
+            y: dt.y * s[1] * two * inv_h.y,
+            z: dt.z * s[2] * two * inv_h.z,
+        };
+        (f, g)
     }
 }
 
@@ -59,40 +88,27 @@ fn octant(u: Vec3) -> (Vec3, Vec3, Vec3) {
     (v0, s, (d * 2.0).abs())
 }
 
-/// BCC DC-spline, evaluated with 8 loads (§2.2).
-///
-/// In the octant from `v₀` (coset 0) to `v₁ = v₀ + s/2` (coset 1, index `i₁ = v₀ + (s − 1)/2`),
-/// the corners are: `A = C₀[v₀]` at `t = 0`; `B = C₁[i₁]` at `t = (1,1,1)`; the three mixed
-/// points next to `v₀`, `X_k = ½(A + C₀[v₀ + s_k e_k])` at `t = e_k`; and the three next to
-/// `v₁`, `Y_k = ½(B + C₁[i₁ − s_k e_k])` at `t = (1,1,1) − e_k`. Each mixed point is the mean of
-/// its two nearest BCC samples, at distance `h/2` along one axis.
-pub struct BccDcSpline<'a> {
-    vol: &'a Volume,
-    grid: Grid,
-    g8: Grid8<'a>,
+super::grid::grid_filter! {
+    /// BCC DC-spline, evaluated with 8 loads (§2.2).
+    ///
+    /// In the octant from `v₀` (coset 0) to `v₁ = v₀ + s/2` (coset 1, index `i₁ = v₀ + (s − 1)/2`),
+    /// the corners are: `A = C₀[v₀]` at `t = 0`; `B = C₁[i₁]` at `t = (1,1,1)`; the three mixed
+    /// points next to `v₀`, `X_k = ½(A + C₀[v₀ + s_k e_k])` at `t = e_k`; and the three next to
+    /// `v₁`, `Y_k = ½(B + C₁[i₁ − s_k e_k])` at `t = (1,1,1) − e_k`. Each mixed point is the mean of
+    /// its two nearest BCC samples, at distance `h/2` along one axis.
+    BccDcSpline,
+    "The DC-spline on `vol`, which must be BCC."
 }
 
 impl<'a> BccDcSpline<'a> {
-    /// The DC-spline on `vol`, which must be BCC.
-    pub fn new(vol: &'a Volume) -> Self {
-        BccDcSpline {
-            vol,
-            grid: Grid::of(vol),
-            g8: Grid8::of(vol),
-        }
-    }
-
     /// Packet kernel: the 8 loads of [`BccDcSpline::eval`] per lane, then the same trilinear
     /// blend. Coset-0 indices are `v₀` and `v₀ + s_k e_k`, coset-1 indices `i₁ = v₀ + (s − 1)/2`
     /// (`v₀` plus the `s < 0` mask) and `i₁ − s_k e_k`.
     #[inline(always)]
     fn eval8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {
         let g = &self.g8;
-        let u = g.to_index(p);
-        let (v0f, sf, neg, t) = octant8(&u);
-        let v0 = v0f.map(Grid8::int);
-        // s as ±1 in I8: 1 + 2·neg (neg = −1 where s < 0)
-        let s = neg.map(|n| I8::ONE + n + n);
+        let o = Octant8::of(g, p);
+        let (v0, s, neg) = (o.v0, o.si, o.neg);
         let i1 = [v0[0] + neg[0], v0[1] + neg[1], v0[2] + neg[2]];
         let (ax0, ay0, az0) = (g.ax::<0>(v0[0]), g.ax::<1>(v0[1]), g.ax::<2>(v0[2]));
         let (ax1, ay1, az1) = (
@@ -117,11 +133,7 @@ impl<'a> BccDcSpline<'a> {
         let yy = half * (b + g.load::<K>(c1, bx0, by1, bz0));
         let yz = half * (b + g.load::<K>(c1, bx0, by0, bz1));
         let c = [a, xx, xy, yz, xz, yy, yx, b];
-        let (f, dt) = trilinear_corners8::<GRAD>(&c, &t);
-        if !GRAD {
-            return (f, dt);
-        }
-        (f, scale_gradient(&dt, &sf, g.inv_h()))
+        o.blend::<GRAD>(&c, g.inv_h())
     }
 
     #[inline(always)]
@@ -151,28 +163,18 @@ impl<'a> BccDcSpline<'a> {
 
 super::field_from_eval!(BccDcSpline);
 
-/// FCC DC-spline (§2.3).
-///
-/// In half-units `U = 2u`, the octant from the nearest coset-0 point `v₀ = 2·round(U/2)` has
-/// corners `P = v₀ + s ⊙ q`, `q ∈ {0,1}³`. Even-sum corners are FCC samples; odd-sum corners are
-/// the octahedral holes, each the mean of its 6 axis neighbours at distance `h/2`, all FCC
-/// samples: `H(P) = ⅙ Σ_{±e_k} F(P ± e_k)`. The 4 holes touch 16 distinct samples, 4 per coset.
-pub struct FccDcSpline<'a> {
-    vol: &'a Volume,
-    grid: Grid,
-    g8: Grid8<'a>,
+super::grid::grid_filter! {
+    /// FCC DC-spline (§2.3).
+    ///
+    /// In half-units `U = 2u`, the octant from the nearest coset-0 point `v₀ = 2·round(U/2)` has
+    /// corners `P = v₀ + s ⊙ q`, `q ∈ {0,1}³`. Even-sum corners are FCC samples; odd-sum corners are
+    /// the octahedral holes, each the mean of its 6 axis neighbours at distance `h/2`, all FCC
+    /// samples: `H(P) = ⅙ Σ_{±e_k} F(P ± e_k)`. The 4 holes touch 16 distinct samples, 4 per coset.
+    FccDcSpline,
+    "The DC-spline on `vol`, which must be FCC."
 }
 
 impl<'a> FccDcSpline<'a> {
-    /// The DC-spline on `vol`, which must be FCC.
-    pub fn new(vol: &'a Volume) -> Self {
-        FccDcSpline {
-            vol,
-            grid: Grid::of(vol),
-            g8: Grid8::of(vol),
-        }
-    }
-
     /// Packet kernel: the 16 distinct samples of [`FccDcSpline::eval`] per lane (4 per coset;
     /// RECONSTRUCTION.md §2.3), the holes as the same pairwise sums, then the same trilinear
     /// blend.
@@ -183,10 +185,8 @@ impl<'a> FccDcSpline<'a> {
     #[inline(always)]
     fn eval8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {
         let g = &self.g8;
-        let u = g.to_index(p);
-        let (v0f, sf, neg, t) = octant8(&u);
-        let m = v0f.map(Grid8::int);
-        let s = neg.map(|n| I8::ONE + n + n);
+        let o = Octant8::of(g, p);
+        let (m, s) = (o.v0, o.si);
         // coset index of 2m + s·q along each axis, for q = -1, 0, 1, 2
         let at = |k: usize, q: i32| {
             let pk = m[k] + m[k] + s[k] * I8::splat(q);
@@ -225,11 +225,7 @@ impl<'a> FccDcSpline<'a> {
         let h001 = ((c101 + cm01) + (c011 + c0m1) + (c002 + c000)) * sixth;
         let h111 = ((c211 + c011) + (c121 + c101) + (c112 + c110)) * sixth;
         let c = [c000, h100, h010, c110, h001, c101, c011, h111];
-        let (val, dt) = trilinear_corners8::<GRAD>(&c, &t);
-        if !GRAD {
-            return (val, dt);
-        }
-        (val, scale_gradient(&dt, &sf, g.inv_h()))
+        o.blend::<GRAD>(&c, g.inv_h())
     }
 
     #[inline(always)]

@@ -46,6 +46,32 @@ impl Grid {
     }
 }
 
+/// Declares filter `$name<'a>` on a volume: the volume `vol` with its scalar [`Grid`] `grid` and
+/// packet [`Grid8`] `g8` (what the kernels and `field_from_eval!` read), and `new(vol)` with the
+/// doc line `$new_doc`. The attributes (the filter's documentation) go on the struct.
+macro_rules! grid_filter {
+    ($(#[$attr:meta])* $name:ident, $new_doc:literal) => {
+        $(#[$attr])*
+        pub struct $name<'a> {
+            vol: &'a $crate::volume::Volume,
+            grid: $crate::recon::grid::Grid,
+            g8: $crate::recon::grid::Grid8<'a>,
+        }
+
+        impl<'a> $name<'a> {
+            #[doc = $new_doc]
+            pub fn new(vol: &'a $crate::volume::Volume) -> Self {
+                $name {
+                    vol,
+                    grid: $crate::recon::grid::Grid::of(vol),
+                    g8: $crate::recon::grid::Grid8::of(vol),
+                }
+            }
+        }
+    };
+}
+pub(crate) use grid_filter;
+
 /// The sample at half-unit lattice point `p` of a BCC or FCC volume (CC: all-even `p`).
 #[inline(always)]
 pub fn at_half_units(vol: &Volume, p: [i64; 3]) -> f32 {

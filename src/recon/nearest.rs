@@ -19,28 +19,17 @@
 use glam::Vec3;
 
 use super::Field;
-use super::grid::{Grid, Grid8};
+use super::grid::Grid8;
 use super::simd::{self, F8, I8, P8, mask_i};
 use crate::lattice::{Lattice, fcc_coset_of};
-use crate::volume::Volume;
 
-/// Voronoi-nearest sample.
-pub struct Nearest<'a> {
-    vol: &'a Volume,
-    grid: Grid,
-    g8: Grid8<'a>,
+super::grid::grid_filter! {
+    /// Voronoi-nearest sample.
+    Nearest,
+    "Nearest neighbour on `vol` (any lattice)."
 }
 
 impl<'a> Nearest<'a> {
-    /// Nearest neighbour on `vol` (any lattice).
-    pub fn new(vol: &'a Volume) -> Self {
-        Nearest {
-            vol,
-            grid: Grid::of(vol),
-            g8: Grid8::of(vol),
-        }
-    }
-
     /// The nearest samples of 8 points (the packet form of [`Nearest::nearest_sample`]).
     #[inline(always)]
     fn value8_kernel<const K: u8>(&self, p: &P8) -> F8 {

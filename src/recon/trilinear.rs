@@ -13,27 +13,16 @@
 use glam::Vec3;
 
 use super::Field;
-use super::grid::{Grid, Grid8, trilinear_corners, trilinear_corners8};
+use super::grid::{Grid8, trilinear_corners, trilinear_corners8};
 use super::simd::{F8, I8, P8};
-use crate::volume::Volume;
 
-/// Trilinear on a CC volume.
-pub struct Trilinear<'a> {
-    vol: &'a Volume,
-    grid: Grid,
-    g8: Grid8<'a>,
+super::grid::grid_filter! {
+    /// Trilinear on a CC volume.
+    Trilinear,
+    "Trilinear on `vol`, which must be CC."
 }
 
 impl<'a> Trilinear<'a> {
-    /// Trilinear on `vol`, which must be CC.
-    pub fn new(vol: &'a Volume) -> Self {
-        Trilinear {
-            vol,
-            grid: Grid::of(vol),
-            g8: Grid8::of(vol),
-        }
-    }
-
     /// The 8 cell corners `c[x + 2y + 4z]` and local coordinates of each lane.
     #[inline(always)]
     fn corners8<const K: u8>(&self, p: &P8) -> ([F8; 8], P8) {
