@@ -273,6 +273,21 @@ impl SamplerVisitor for Fill<'_> {
     }
 }
 
+/// Runs `v` with `filter` on `vol` alone (no signal, no precomputed gradients) and the filter's
+/// own derivative.
+fn with_filter<V: SamplerVisitor>(
+    vol: &Volume,
+    filter: FilterKind,
+    v: V,
+) -> Result<V::Output, ReconError> {
+    let inputs = Inputs {
+        volume: vol,
+        signal: None,
+        gradients: None,
+    };
+    build::dispatch(&inputs, filter, GradientMethod::Filter, v)
+}
+
 /// The normalised values of `src` reconstructed with `filter` at every point of `grid`, coset
 /// by coset, x fastest. `progress` is called with the number of samples done after each slice.
 pub fn resample(
@@ -282,15 +297,9 @@ pub fn resample(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<f32>, ResampleError> {
     let mut out = vec![0.0f32; grid.samples()];
-    let inputs = Inputs {
-        volume: src,
-        signal: None,
-        gradients: None,
-    };
-    build::dispatch(
-        &inputs,
+    with_filter(
+        src,
         filter,
-        GradientMethod::Filter,
         Fill {
             grid,
             out: &mut out,
@@ -347,15 +356,9 @@ pub fn round_trip(
                 });
         }
     }
-    let inputs = Inputs {
-        volume: converted,
-        signal: None,
-        gradients: None,
-    };
-    build::dispatch(
-        &inputs,
+    with_filter(
+        converted,
         filter,
-        GradientMethod::Filter,
         At {
             src,
             out: &mut back,

@@ -21,6 +21,8 @@
 //! elements once per packet instead of shuffling the samples in every row: bit-identical inside
 //! the volume, a few ulps off at the clamped edges (the folded weights are summed first).
 
+use std::ops::{AddAssign, Mul};
+
 use glam::Vec3;
 
 use super::Field;
@@ -68,6 +70,44 @@ pub fn catmull_rom8(t: F8) -> ([F8; 4], [F8; 4]) {
             k(0.5) * (k(3.0) * t2 - k(2.0) * t),
         ],
     )
+}
+
+/// The y and z sums of the tensor product, shared by the scalar and packet kernels (one
+/// operation order): `f = Σ_c w_z[c] Σ_b w_y[b] r(b, c)` over the x-row sums `(r, r′) = row(b, c)`
+/// (`Σ_a w_a v_a`, `Σ_a w′_a v_a`), and with `GRAD` the index-space gradient
+/// `(Σ_c w_z Σ_b w_y r′, Σ_c w_z Σ_b w′_y r, Σ_c w′_z Σ_b w_y r)` (zero without).
+/// `w = [w_y, w′_y, w_z, w′_z]`.
+#[inline(always)]
+fn blend_yz<T, const GRAD: bool>(
+    w: [[T; 4]; 4],
+    mut row: impl FnMut(usize, usize) -> (T, T),
+) -> (T, [T; 3])
+where
+    T: Copy + Default + AddAssign + Mul<Output = T>,
+{
+    let [wy, dwy, wz, dwz] = w;
+    let mut f = T::default();
+    let mut gr = [T::default(); 3];
+    for c in 0..4 {
+        let mut fz = T::default();
+        let mut gx = T::default();
+        let mut gy = T::default();
+        for b in 0..4 {
+            let (r, dr) = row(b, c);
+            fz += wy[b] * r;
+            if GRAD {
+                gx += wy[b] * dr;
+                gy += dwy[b] * r;
+            }
+        }
+        f += wz[c] * fz;
+        if GRAD {
+            gr[0] += wz[c] * gx;
+            gr[1] += wz[c] * gy;
+            gr[2] += dwz[c] * fz;
+        }
+    }
+    (f, gr)
 }
 
 super::grid::grid_filter! {
@@ -124,27 +164,7 @@ impl<'a> Tricubic<'a> {
             }
             (r, dr)
         };
-        let mut f = F8::ZERO;
-        let mut gr = [F8::ZERO; 3];
-        for c in 0..4 {
-            let mut fz = F8::ZERO;
-            let mut gx = F8::ZERO;
-            let mut gy = F8::ZERO;
-            for b in 0..4 {
-                let (r, dr) = row(ys[b], zs[c]);
-                fz += wy[b] * r;
-                if GRAD {
-                    gx += wy[b] * dr;
-                    gy += dwy[b] * r;
-                }
-            }
-            f += wz[c] * fz;
-            if GRAD {
-                gr[0] += wz[c] * gx;
-                gr[1] += wz[c] * gy;
-                gr[2] += dwz[c] * fz;
-            }
-        }
+        let (f, gr) = blend_yz::<F8, GRAD>([wy, dwy, wz, dwz], |b, c| row(ys[b], zs[c]));
         let s = g.inv_h();
         (
             f,
@@ -165,36 +185,22 @@ impl<'a> Tricubic<'a> {
         let (wx, dwx) = catmull_rom(t.x);
         let (wy, dwy) = catmull_rom(t.y);
         let (wz, dwz) = catmull_rom(t.z);
-        let mut f = 0.0f32;
-        let mut g = Vec3::ZERO;
-        for c in 0..4 {
-            let mut fz = 0.0f32;
-            let mut gx = 0.0f32;
-            let mut gy = 0.0f32;
-            for b in 0..4 {
-                let mut row = 0.0f32;
-                let mut drow = 0.0f32;
-                for a in 0..4 {
-                    let v = self
-                        .vol
-                        .at(0, x0 - 1 + a as i64, y0 - 1 + b as i64, z0 - 1 + c as i64);
-                    row += wx[a] * v;
-                    if GRAD {
-                        drow += dwx[a] * v;
-                    }
-                }
-                fz += wy[b] * row;
+        let row = |b: usize, c: usize| {
+            let mut row = 0.0f32;
+            let mut drow = 0.0f32;
+            for a in 0..4 {
+                let v = self
+                    .vol
+                    .at(0, x0 - 1 + a as i64, y0 - 1 + b as i64, z0 - 1 + c as i64);
+                row += wx[a] * v;
                 if GRAD {
-                    gx += wy[b] * drow;
-                    gy += dwy[b] * row;
+                    drow += dwx[a] * v;
                 }
             }
-            f += wz[c] * fz;
-            if GRAD {
-                g += Vec3::new(wz[c] * gx, wz[c] * gy, dwz[c] * fz);
-            }
-        }
-        (f, g * self.grid.inv_h)
+            (row, drow)
+        };
+        let (f, g) = blend_yz::<f32, GRAD>([wy, dwy, wz, dwz], row);
+        (f, Vec3::from_array(g) * self.grid.inv_h)
     }
 }
 

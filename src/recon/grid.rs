@@ -8,6 +8,8 @@
 //! [`Grid8`] is the packet form for the SIMD kernels: the same world → index map on 8 points,
 //! and the storage address of clamped integer indices in either [`Layout`].
 
+use std::ops::{Add, Mul, Sub};
+
 use glam::Vec3;
 
 use super::simd::{
@@ -89,60 +91,52 @@ pub fn at_half_units(vol: &Volume, p: [i64; 3]) -> f32 {
 }
 
 /// Trilinear interpolation of corner values `c[x + 2y + 4z]` at local coordinates `t ∈ [0,1]³`,
-/// with its gradient with respect to `t`.
+/// and with `GRAD` its gradient with respect to `t`: `∂f/∂t_x` is the bilinear `(t_y, t_z)`
+/// interpolation of the x-differences, and likewise. One operation order for scalars and packets,
+/// so [`trilinear_corners`] and [`trilinear_corners8`] are bit-identical lane by lane.
 #[inline(always)]
-pub fn trilinear_corners(c: &[f32; 8], t: Vec3) -> (f32, Vec3) {
-    let lerp = |a: f32, b: f32, s: f32| a + (b - a) * s;
+fn trilinear<T, const GRAD: bool>(c: &[T; 8], t: [T; 3]) -> (T, Option<[T; 3]>)
+where
+    T: Copy + Add<Output = T> + Sub<Output = T> + Mul<Output = T>,
+{
+    let lerp = |a: T, b: T, s: T| a + (b - a) * s;
     // along x
-    let x00 = lerp(c[0], c[1], t.x);
-    let x10 = lerp(c[2], c[3], t.x);
-    let x01 = lerp(c[4], c[5], t.x);
-    let x11 = lerp(c[6], c[7], t.x);
+    let x00 = lerp(c[0], c[1], t[0]);
+    let x10 = lerp(c[2], c[3], t[0]);
+    let x01 = lerp(c[4], c[5], t[0]);
+    let x11 = lerp(c[6], c[7], t[0]);
     // along y
-    let y0 = lerp(x00, x10, t.y);
-    let y1 = lerp(x01, x11, t.y);
-    let f = lerp(y0, y1, t.z);
-    // ∂f/∂t_x: bilinear (t_y, t_z) interpolation of the x-differences, and likewise.
-    let dx00 = c[1] - c[0];
-    let dx10 = c[3] - c[2];
-    let dx01 = c[5] - c[4];
-    let dx11 = c[7] - c[6];
-    let dx = lerp(lerp(dx00, dx10, t.y), lerp(dx01, dx11, t.y), t.z);
-    let dy = lerp(x10 - x00, x11 - x01, t.z);
-    let dz = y1 - y0;
-    (f, Vec3::new(dx, dy, dz))
-}
-
-/// Packet form of [`trilinear_corners`], with the same operation order (so the results are
-/// bit-identical lane by lane). The gradient is only computed when `GRAD` is set.
-#[inline(always)]
-pub fn trilinear_corners8<const GRAD: bool>(c: &[F8; 8], t: &P8) -> (F8, P8) {
-    let lerp = |a: F8, b: F8, s: F8| a + (b - a) * s;
-    let x00 = lerp(c[0], c[1], t.x);
-    let x10 = lerp(c[2], c[3], t.x);
-    let x01 = lerp(c[4], c[5], t.x);
-    let x11 = lerp(c[6], c[7], t.x);
-    let y0 = lerp(x00, x10, t.y);
-    let y1 = lerp(x01, x11, t.y);
-    let f = lerp(y0, y1, t.z);
+    let y0 = lerp(x00, x10, t[1]);
+    let y1 = lerp(x01, x11, t[1]);
+    let f = lerp(y0, y1, t[2]);
     if !GRAD {
-        return (f, P8::splat(Vec3::ZERO));
+        return (f, None);
     }
     let dx00 = c[1] - c[0];
     let dx10 = c[3] - c[2];
     let dx01 = c[5] - c[4];
     let dx11 = c[7] - c[6];
-    let dx = lerp(lerp(dx00, dx10, t.y), lerp(dx01, dx11, t.y), t.z);
-    let dy = lerp(x10 - x00, x11 - x01, t.z);
+    let dx = lerp(lerp(dx00, dx10, t[1]), lerp(dx01, dx11, t[1]), t[2]);
+    let dy = lerp(x10 - x00, x11 - x01, t[2]);
     let dz = y1 - y0;
-    (
-        f,
-        P8 {
-            x: dx,
-            y: dy,
-            z: dz,
-        },
-    )
+    (f, Some([dx, dy, dz]))
+}
+
+/// Trilinear interpolation of corner values `c[x + 2y + 4z]` at local coordinates `t ∈ [0,1]³`,
+/// with its gradient with respect to `t`.
+#[inline(always)]
+pub fn trilinear_corners(c: &[f32; 8], t: Vec3) -> (f32, Vec3) {
+    let (f, d) = trilinear::<f32, true>(c, t.to_array());
+    (f, d.map_or(Vec3::ZERO, Vec3::from_array))
+}
+
+/// Packet form of [`trilinear_corners`], with the same operation order (so the results are
+/// bit-identical lane by lane). The gradient is only computed when `GRAD` is set (zero if not).
+#[inline(always)]
+pub fn trilinear_corners8<const GRAD: bool>(c: &[F8; 8], t: &P8) -> (F8, P8) {
+    let (f, d) = trilinear::<F8, GRAD>(c, [t.x, t.y, t.z]);
+    let [x, y, z] = d.unwrap_or([F8::ZERO; 3]);
+    (f, P8 { x, y, z })
 }
 
 /// Storage kind `f32` (the `K` parameter of [`Grid8`]'s loads).

@@ -48,21 +48,28 @@ pub trait Sampler: Sync {
     }
 }
 
+/// The `value` and `value8` of a [`Sampler`] whose values are those of its field `self.$f`.
+macro_rules! value_from {
+    ($f:tt) => {
+        #[inline]
+        fn value(&self, p: Vec3) -> f32 {
+            self.$f.value(p)
+        }
+        #[inline]
+        fn value8(&self, p: &P8) -> F8 {
+            self.$f.value8(p)
+        }
+    };
+}
+
 /// A field whose gradient is the filter's analytic derivative.
 pub struct FilterGradient<F>(pub F);
 
 impl<F: Field> Sampler for FilterGradient<F> {
-    #[inline]
-    fn value(&self, p: Vec3) -> f32 {
-        self.0.value(p)
-    }
+    value_from!(0);
     #[inline]
     fn gradient(&self, p: Vec3) -> Vec3 {
         self.0.value_gradient(p).1
-    }
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        self.0.value8(p)
     }
     #[inline]
     fn gradient8(&self, p: &P8) -> P8 {
@@ -78,10 +85,7 @@ pub struct CentralDifferences<F> {
 }
 
 impl<F: Field> Sampler for CentralDifferences<F> {
-    #[inline]
-    fn value(&self, p: Vec3) -> f32 {
-        self.field.value(p)
-    }
+    value_from!(field);
     #[inline]
     fn gradient(&self, p: Vec3) -> Vec3 {
         let d = self.delta;
@@ -91,10 +95,6 @@ impl<F: Field> Sampler for CentralDifferences<F> {
             f(p + Vec3::Y * d) - f(p - Vec3::Y * d),
             f(p + Vec3::Z * d) - f(p - Vec3::Z * d),
         ) / (2.0 * d)
-    }
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        self.field.value8(p)
     }
     #[inline]
     fn gradient8(&self, p: &P8) -> P8 {
@@ -118,10 +118,7 @@ pub struct Precomputed<F> {
 }
 
 impl<F: Field> Sampler for Precomputed<F> {
-    #[inline]
-    fn value(&self, p: Vec3) -> f32 {
-        self.value.value(p)
-    }
+    value_from!(value);
     #[inline]
     fn gradient(&self, p: Vec3) -> Vec3 {
         Vec3::new(
@@ -129,10 +126,6 @@ impl<F: Field> Sampler for Precomputed<F> {
             self.components[1].value(p),
             self.components[2].value(p),
         )
-    }
-    #[inline]
-    fn value8(&self, p: &P8) -> F8 {
-        self.value.value8(p)
     }
     #[inline]
     fn gradient8(&self, p: &P8) -> P8 {

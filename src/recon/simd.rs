@@ -249,41 +249,33 @@ pub trait Compact: Copy {
     unsafe fn quad(data: &[Self], i: usize) -> u64;
 }
 
-impl Compact for u8 {
-    const BITS: i32 = 8;
-    #[inline(always)]
-    fn widen(self) -> i32 {
-        self as i32
-    }
-    #[inline(always)]
-    unsafe fn pair(data: &[u8], i: usize) -> i32 {
-        // SAFETY: the caller guarantees `i + 1 < len`.
-        u16::from_le(unsafe { (data.as_ptr().add(i) as *const u16).read_unaligned() }) as i32
-    }
-    #[inline(always)]
-    unsafe fn quad(data: &[u8], i: usize) -> u64 {
-        // SAFETY: the caller guarantees `i + 3 < len`.
-        u32::from_le(unsafe { (data.as_ptr().add(i) as *const u32).read_unaligned() }) as u64
-    }
+/// [`Compact`] for `$t` (`$bits` bits), whose pairs and quads are read as one little-endian
+/// `$pair` and `$quad`.
+macro_rules! compact {
+    ($t:ty, $bits:expr, $pair:ty, $quad:ty) => {
+        impl Compact for $t {
+            const BITS: i32 = $bits;
+            #[inline(always)]
+            fn widen(self) -> i32 {
+                self as i32
+            }
+            #[inline(always)]
+            unsafe fn pair(data: &[$t], i: usize) -> i32 {
+                // SAFETY: the caller guarantees `i + 1 < len`.
+                <$pair>::from_le(unsafe { (data.as_ptr().add(i) as *const $pair).read_unaligned() })
+                    as i32
+            }
+            #[inline(always)]
+            unsafe fn quad(data: &[$t], i: usize) -> u64 {
+                // SAFETY: the caller guarantees `i + 3 < len`.
+                <$quad>::from_le(unsafe { (data.as_ptr().add(i) as *const $quad).read_unaligned() })
+                    as u64
+            }
+        }
+    };
 }
-
-impl Compact for u16 {
-    const BITS: i32 = 16;
-    #[inline(always)]
-    fn widen(self) -> i32 {
-        self as i32
-    }
-    #[inline(always)]
-    unsafe fn pair(data: &[u16], i: usize) -> i32 {
-        // SAFETY: the caller guarantees `i + 1 < len`.
-        u32::from_le(unsafe { (data.as_ptr().add(i) as *const u32).read_unaligned() }) as i32
-    }
-    #[inline(always)]
-    unsafe fn quad(data: &[u16], i: usize) -> u64 {
-        // SAFETY: the caller guarantees `i + 3 < len`.
-        u64::from_le(unsafe { (data.as_ptr().add(i) as *const u64).read_unaligned() })
-    }
-}
+compact!(u8, 8, u16, u32);
+compact!(u16, 16, u32, u64);
 
 /// `data[idx[i]]` for each lane of a compact array, as `f32`.
 ///

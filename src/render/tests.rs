@@ -44,6 +44,14 @@ fn axis_view(settings: &mut RenderSettings) {
     };
 }
 
+/// A `width` × `height` render in `mode` through the identity transfer function
+/// (`rgba = (v, v, v, v)`).
+fn identity(width: u32, height: u32, mode: Mode) -> RenderSettings {
+    let mut s = RenderSettings::new(width, height, TransferFunction::ramp(0.0, 1.0).unwrap());
+    s.mode = mode;
+    s
+}
+
 /// A transfer function that hides low values: samples below 0.3 have zero opacity.
 fn hiding_low_values() -> TransferFunction {
     TransferFunction::new(vec![
@@ -144,8 +152,7 @@ const EARLY: f32 = integrate::EARLY_TERMINATION_OPACITY;
 fn mip_of_the_sphere_is_its_maximum_along_the_ray() {
     let domain = cube(2.0 / 64.0);
     let sphere = Analytic(Signal::Sphere);
-    let mut s = RenderSettings::new(31, 21, TransferFunction::ramp(0.0, 1.0).unwrap());
-    s.mode = Mode::Mip;
+    let s = identity(31, 21, Mode::Mip);
     let (fb, stats) = render(&sphere, &domain, &s);
     assert_eq!(stats.gradient_evals, 0);
     let view = s.camera.view(&domain, s.width, s.height);
@@ -171,10 +178,9 @@ fn mip_of_the_sphere_is_its_maximum_along_the_ray() {
 #[test]
 fn minip_and_average_of_a_linear_ramp() {
     let domain = cube(0.1);
-    let mut s = RenderSettings::new(9, 9, TransferFunction::ramp(0.0, 1.0).unwrap());
+    let mut s = identity(9, 9, Mode::Average);
     axis_view(&mut s);
     // Along the centre ray (y = z = 0, x from 1 down to −1): f = ½ + x/6.
-    s.mode = Mode::Average;
     let (fb, _) = render(&Analytic(Signal::Ramp), &domain, &s);
     assert!((fb.pixel(4, 4)[3] - 0.5).abs() < 1e-5);
     s.mode = Mode::Minip;
@@ -187,8 +193,7 @@ fn minip_and_average_of_a_linear_ramp() {
 fn iso_hits_lie_on_the_sphere() {
     let domain = cube(2.0 / 64.0);
     let sphere = Analytic(Signal::Sphere);
-    let mut s = RenderSettings::new(33, 33, TransferFunction::ramp(0.0, 1.0).unwrap());
-    s.mode = Mode::Iso;
+    let mut s = identity(33, 33, Mode::Iso);
     s.iso = 0.5;
     s.background = [0.1, 0.2, 0.3];
     let (fb, stats) = render(&sphere, &domain, &s);

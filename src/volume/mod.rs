@@ -768,15 +768,32 @@ impl Volume {
 mod tests {
     use super::*;
 
+    /// `Volume::new` with separate storage at the origin.
+    fn separate(
+        lattice: Lattice,
+        dims: [usize; 3],
+        spacing: [f64; 3],
+        raw: &RawSamples,
+        normalize: Normalize,
+    ) -> Result<Volume, VolumeError> {
+        Volume::new(
+            lattice,
+            dims,
+            spacing,
+            [0.0; 3],
+            Layout::Separate,
+            raw,
+            normalize,
+        )
+    }
+
     #[test]
     fn layouts_hold_the_same_samples() {
         let raw = RawSamples::U16((0..2 * 3 * 4 * 5).map(|v| v as u16).collect());
-        let sep = Volume::new(
+        let sep = separate(
             Lattice::Bcc,
             [3, 4, 5],
             [1.0; 3],
-            [0.0; 3],
-            Layout::Separate,
             &raw,
             Normalize::Fixed(0.0, 1.0),
         )
@@ -821,16 +838,7 @@ mod tests {
     #[test]
     fn normalisation_modes() {
         let raw = RawSamples::U8(vec![10, 20, 30, 40]);
-        let v = Volume::new(
-            Lattice::Cc,
-            [4, 1, 1],
-            [1.0; 3],
-            [0.0; 3],
-            Layout::Separate,
-            &raw,
-            Normalize::DataRange,
-        )
-        .unwrap();
+        let v = separate(Lattice::Cc, [4, 1, 1], [1.0; 3], &raw, Normalize::DataRange).unwrap();
         assert!(v.is_compact());
         let want = [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0];
         for (got, want) in v.values().iter().zip(want) {
@@ -839,33 +847,14 @@ mod tests {
         // The ends decode exactly.
         assert_eq!((v.value(0), v.value(3)), (0.0, 1.0));
         assert_eq!(v.to_raw(1.0), 40.0);
-        let t = Volume::new(
-            Lattice::Cc,
-            [4, 1, 1],
-            [1.0; 3],
-            [0.0; 3],
-            Layout::Separate,
-            &raw,
-            Normalize::TypeRange,
-        )
-        .unwrap();
+        let t = separate(Lattice::Cc, [4, 1, 1], [1.0; 3], &raw, Normalize::TypeRange).unwrap();
         assert!((t.value(3) - 40.0 / 255.0).abs() < 1e-7);
     }
 
     #[test]
     fn rejects_bad_geometry() {
         let raw = RawSamples::F32(vec![0.0; 8]);
-        let mk = |l, d, s: [f64; 3]| {
-            Volume::new(
-                l,
-                d,
-                s,
-                [0.0; 3],
-                Layout::Separate,
-                &raw,
-                Normalize::DataRange,
-            )
-        };
+        let mk = |l, d, s: [f64; 3]| separate(l, d, s, &raw, Normalize::DataRange);
         assert!(matches!(
             mk(Lattice::Cc, [2, 2, 3], [1.0; 3]),
             Err(VolumeError::SampleCount { .. })
@@ -879,12 +868,10 @@ mod tests {
             Err(VolumeError::Anisotropic { .. })
         ));
         let nan = RawSamples::F32(vec![0.0, 1.0, 1.0, 2.0, 0.0, f32::INFINITY, f32::NAN, 2.0]);
-        let e = Volume::new(
+        let e = separate(
             Lattice::Bcc,
             [2, 2, 1],
             [1.0; 3],
-            [0.0; 3],
-            Layout::Separate,
             &nan,
             Normalize::DataRange,
         )
