@@ -132,7 +132,7 @@ def pick_offscreen_backend() -> str:
 
 
 # ---------------------------------------------------------------------------------------------
-# The scene, with bravais's defaults (src/scene.rs)
+# The scene, with bravais's defaults (src/scene/mod.rs)
 
 
 class SceneError(Exception):
