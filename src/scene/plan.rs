@@ -197,6 +197,11 @@ impl Plan {
         Ok(())
     }
 
+    /// Several render settings changed at once (the viewer's next frame), re-derived once.
+    pub fn change(&mut self, f: impl FnOnce(&mut RenderSettings)) {
+        f(&mut self.settings);
+        self.derive();
+    }
     /// The camera (no effect changes).
     pub fn set_camera(&mut self, camera: Camera) {
         self.settings.camera = camera;

@@ -160,23 +160,25 @@ fn render(
     scene_size: (u32, u32),
     kitty_frames: &mut usize,
 ) -> Done {
-    plan.set_camera(req.camera);
-    let (width, height) = if req.save.is_some() {
-        scene_size
-    } else {
-        Ladder { factor: req.factor }.size(req.full)
-    };
-    plan.set_size(width, height);
-    plan.set_mode(req.mode);
-    plan.set_iso(req.iso);
-    plan.set_transfer(req.transfer.clone());
-    plan.set_step(req.step);
-    plan.set_jitter(req.jitter);
-    plan.set_shading(req.shading.then_some(phong));
-    // The gradient method and the skip grid are re-derived with the filter.
+    // The filter first, then every setting in one change: the skip grid, the gradient method
+    // and the effects are re-derived once for the frame, not once per setting.
     if let Err(e) = plan.set_filter(req.filter, plan.asked_gradient()) {
         unreachable!("the viewer offers only the lattice's filters: {e}");
     }
+    plan.change(|s| {
+        s.camera = req.camera;
+        (s.width, s.height) = if req.save.is_some() {
+            scene_size
+        } else {
+            Ladder { factor: req.factor }.size(req.full)
+        };
+        s.mode = req.mode;
+        s.iso = req.iso;
+        s.transfer = req.transfer.clone();
+        s.step = req.step;
+        s.jitter = req.jitter;
+        s.shading = req.shading.then_some(phong);
+    });
     let factor = if req.save.is_some() { 1 } else { req.factor };
     let frame = render_plan(plan);
     let done = |shown, encode_ms, saved| Done {
