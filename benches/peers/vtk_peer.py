@@ -1,23 +1,36 @@
 #!/usr/bin/env python3
 """bravais against a real peer: VTK's vtkFixedPointVolumeRayCastMapper, side by side.
 
-Reads one bravais DVR scene (TOML), sets up the same render in VTK (same volume, geometry,
-camera, transfer function, opacity unit, sample distance, Blinn-Phong headlight, background,
-image size, thread count), times both renderers interleaved in one run, writes both images and
+Reads bravais DVR scenes (TOML), sets up the same render in VTK (same volume, placement in
+world space, camera, transfer function, opacity unit, sample distance, Blinn-Phong headlight,
+background, image size, thread count), times both renderers interleaved, writes both images and
 prints one JSON object with the timings and the PSNR between the two pictures.
 
-    python3 benches/peers/vtk_peer.py [--scene assets/scenes/engine-dvr.toml] [--runs 5]
+    python3 benches/peers/vtk_peer.py [--scene SCENE.toml ...] [--all] [--runs 5]
                                       [--bravais target/release/bravais] [--out /tmp/vtk_peer]
+
+No --scene: assets/scenes/engine-dvr.toml; --scene may be repeated; --all: engine-dvr.toml and
+every scene in benches/peers/scenes/. The scenes run one after the other, each timed VTK,
+bravais, VTK, bravais, ... With one scene the JSON object is that scene's result and its images
+go to --out; with several the object holds the results in a list under "scenes" and each
+scene's images go to --out/<scene file stem>/. A short table of the main numbers goes to stderr.
 
 Needs: Python >= 3.11 (tomllib), `pip install vtk numpy nibabel`, and an off-screen OpenGL for
 VTK's window (the fixed-point mapper casts rays on the CPU, but VTK still draws its image through
 an OpenGL window): on Debian `apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri` (EGL,
 surfaceless Mesa), or `libosmesa6` (OSMesa). See benches/peers/README.md.
 
-Conventions matched (see src/render/camera.rs, integrate.rs, shade.rs, film.rs, scene.rs):
-  * volume: x fastest, axis-aligned; spacing = pixdim[1..3]; origin = qform offset when
-    qform_code > 0, else sform translation when sform_code > 0, else 0. The box is the coset-0
-    box [origin, origin + spacing*(dims-1)], which is also VTK's image-data bounds.
+Conventions matched (see src/volume/io/nifti.rs, nrrd.rs, src/volume/frame.rs,
+src/render/camera.rs, integrate.rs, shade.rs, film.rs, src/scene/mod.rs):
+  * volume: x fastest, as stored. Each file gives a spacing, an origin and the world-space unit
+    vector of each axis (NIfTI: the sform when sform_code > 0, else the qform when
+    qform_code > 0, else pixdim and no orientation; NRRD: `spacings`, or the `space directions`
+    vectors' lengths and directions, and `space origin`).
+  * placement: bravais keeps the box [origin, origin + spacing*(dims-1)] axis-aligned in the
+    volume's own frame F (the nearest orthogonal matrix to the axis vectors, columns = axes) and
+    turns the camera into that frame, which is the same as placing the point p of that box at
+    F*p in the world. VTK gets exactly that: the image data has the same origin and spacing, and
+    the vtkVolume the user matrix F (no translation).
   * values: bravais normalises by the data's min..max ("data") or the type's range ("type");
     transfer values in "normalized" units are mapped back to raw with that mapping, "raw" ones
     are used as they are.
@@ -25,9 +38,9 @@ Conventions matched (see src/render/camera.rs, integrate.rs, shade.rs, film.rs, 
     CC-equivalent spacing) -> VTK SetScalarOpacityUnitDistance(opacity_unit).
   * step: step * h_cc world units -> VTK SetSampleDistance, no automatic adjustment,
     ImageSampleDistance 1 (one ray per pixel).
-  * camera: eye = c + D*R*(cos el cos az, cos el sin az, sin el), R = half the box diagonal,
-    focal point = box centre, view up = bravais's `up` (z for roll 0), vertical view angle = fov;
-    orthographic: parallel scale = D*R*tan(fov/2).
+  * camera, in world space: eye = c + D*R*(cos el cos az, cos el sin az, sin el), c = the box
+    centre F*(lo + hi)/2, R = half the box diagonal, focal point = c, view up = bravais's `up`
+    (z for roll 0), vertical view angle = fov; orthographic: parallel scale = D*R*tan(fov/2).
   * shading: Blinn-Phong, one headlight of intensity 1 with white ambient/diffuse/specular
     colour, two-sided, the scene's ambient/diffuse/specular/shininess.
   * colour: bravais writes sRGB-encoded 8-bit PNGs, VTK writes its linear values straight to
@@ -38,6 +51,7 @@ Conventions matched (see src/render/camera.rs, integrate.rs, shade.rs, film.rs, 
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import math
 import os
@@ -49,6 +63,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 try:
     import tomllib
@@ -61,6 +76,8 @@ except ModuleNotFoundError:
     sys.exit("vtk_peer: numpy is missing (pip install numpy)")
 
 REPO = Path(__file__).resolve().parents[2]
+DEFAULT_SCENE = REPO / "assets/scenes/engine-dvr.toml"
+PEER_SCENES = REPO / "benches/peers/scenes"
 
 # Keep Mesa's own rasteriser threads (it only draws VTK's finished image as one textured quad)
 # to the same budget; set before VTK loads libGL.
@@ -189,11 +206,48 @@ def load_scene(path: Path) -> dict:
     }
 
 
-def load_volume(path: Path):
-    """The volume as bravais reads it: (array [x, y, z], spacing, origin)."""
+class Volume(NamedTuple):
+    """A volume file as bravais reads it (src/volume/io/mod.rs, RawVolume)."""
+
+    data: np.ndarray  # indexed [x, y, z]
+    spacing: list[float]
+    origin: list[float]
+    axes: np.ndarray  # rows: the world-space unit vectors of axes x, y, z (maybe sheared)
+
+
+def load_volume(path: Path) -> Volume:
     name = path.name.lower()
-    if not (name.endswith(".nii") or name.endswith(".nii.gz")):
-        raise SceneError(f"{path}: the peer reads NIfTI-1 (.nii, .nii.gz) only")
+    if name.endswith((".nii", ".nii.gz")):
+        vol = read_nifti(path)
+    elif name.endswith((".nrrd", ".nhdr")):
+        vol = read_nrrd(path)
+    else:
+        raise SceneError(f"{path}: the peer reads NIfTI-1 (.nii, .nii.gz) and NRRD (.nrrd, .nhdr)")
+    if vol.data.ndim != 3:
+        raise SceneError(f"{path}: expected a 3-D volume, got shape {vol.data.shape}")
+    if min(vol.data.shape) < 2:
+        # bravais renders a single-sample axis as a slab one spacing thick; VTK does not.
+        raise SceneError(f"{path}: every axis needs at least 2 samples, got {vol.data.shape}")
+    return vol
+
+
+def quaternion_rotation(b: float, c: float, d: float):
+    """The NIfTI qform rotation of the unit quaternion (a, b, c, d),
+    a = sqrt(1 - b² - c² - d²)."""
+    a = math.sqrt(max(0.0, 1.0 - (b * b + c * c + d * d)))
+    return np.array([
+        [a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c)],
+        [2 * (b * c + a * d), a * a + c * c - b * b - d * d, 2 * (c * d - a * b)],
+        [2 * (b * d - a * c), 2 * (c * d + a * b), a * a + d * d - c * c - b * b],
+    ])
+
+
+def read_nifti(path: Path) -> Volume:
+    """NIfTI geometry from one affine, as src/volume/io/nifti.rs (and nibabel's img.affine)
+    chooses it: the sform when sform_code > 0 (spacing = column lengths, axes = the columns
+    normalised, origin = the translation), else the qform when qform_code > 0 (spacing =
+    |pixdim[1..3]|, axes = the rotation's columns, z negated when qfac = pixdim[0] < 0, origin =
+    qoffset), else |pixdim[1..3]|, no rotation and origin 0."""
     try:
         import nibabel as nib
     except ModuleNotFoundError:
@@ -201,16 +255,124 @@ def load_volume(path: Path):
     img = nib.load(str(path))
     hdr = img.header
     data = np.asanyarray(img.dataobj)  # applies scl_slope/scl_inter like bravais
-    if data.ndim != 3:
-        raise SceneError(f"{path}: expected a 3-D volume, got shape {data.shape}")
-    spacing = [float(x) for x in hdr["pixdim"][1:4]]
+    if data.ndim > 3 and all(n == 1 for n in data.shape[3:]):
+        data = data.reshape(data.shape[:3])  # one time point, one value per voxel
+    pixdim = [abs(float(x)) for x in hdr["pixdim"][1:4]]
+    if int(hdr["sform_code"]) > 0:
+        affine = hdr.get_sform()
+        spacing = np.linalg.norm(affine[:3, :3], axis=0)
+        return Volume(data, spacing.tolist(), affine[:3, 3].tolist(),
+                      (affine[:3, :3] / spacing).T)
     if int(hdr["qform_code"]) > 0:
-        origin = [float(hdr["qoffset_x"]), float(hdr["qoffset_y"]), float(hdr["qoffset_z"])]
-    elif int(hdr["sform_code"]) > 0:
-        origin = [float(hdr["srow_x"][3]), float(hdr["srow_y"][3]), float(hdr["srow_z"][3])]
+        axes = quaternion_rotation(*(float(hdr[k]) for k in ("quatern_b", "quatern_c",
+                                                              "quatern_d"))).T
+        if float(hdr["pixdim"][0]) < 0:
+            axes[2] = -axes[2]
+        origin = [float(hdr[k]) for k in ("qoffset_x", "qoffset_y", "qoffset_z")]
+        return Volume(data, pixdim, origin, axes)
+    return Volume(data, pixdim, [0.0, 0.0, 0.0], np.eye(3))
+
+
+# NRRD element types, spelled as Teem does, lower case without spaces and underscores.
+NRRD_TYPES = {
+    **dict.fromkeys(["signedchar", "int8", "int8t"], "i1"),
+    **dict.fromkeys(["uchar", "unsignedchar", "uint8", "uint8t"], "u1"),
+    **dict.fromkeys(["short", "shortint", "signedshort", "signedshortint", "int16", "int16t"],
+                    "i2"),
+    **dict.fromkeys(["ushort", "unsignedshort", "unsignedshortint", "uint16", "uint16t"], "u2"),
+    **dict.fromkeys(["int", "signedint", "int32", "int32t"], "i4"),
+    **dict.fromkeys(["uint", "unsignedint", "uint32", "uint32t"], "u4"),
+    "float": "f4",
+    "double": "f8",
+}
+
+
+def read_nrrd(path: Path) -> Volume:
+    """The NRRD subset the peer scenes use, read as src/volume/io/nrrd.rs reads it: 3 axes, raw
+    or gzip data attached or in detached files (one name, or the form `fmt min max step`),
+    spacing = `spacings` (nan = 1) or the `space directions` vectors' lengths, axes = those
+    vectors normalised (else none), origin = `space origin` (nan components 0; default 0)."""
+    raw = path.read_bytes()
+    lines = raw.split(b"\n")
+    if not lines[0].startswith(b"NRRD"):
+        raise SceneError(f"{path}: not a NRRD file (no NRRD000x magic)")
+    fields: dict[str, str] = {}
+    offset = len(lines[0]) + 1
+    for line in lines[1:]:
+        offset += len(line) + 1
+        text = line.decode("latin-1").rstrip("\r")
+        if not text:
+            break
+        if text.startswith("#") or ":=" in text:
+            continue
+        key, _, value = text.partition(":")
+        fields[re.sub(r"[\s_]", "", key.lower())] = value.strip()
+
+    def need(key: str) -> str:
+        if key not in fields:
+            raise SceneError(f"{path}: NRRD field '{key}' is missing")
+        return fields[key]
+
+    for key in ("lineskip", "byteskip"):
+        if fields.get(key, "0") != "0":
+            raise SceneError(f"{path}: NRRD '{key}' is not supported by the peer")
+    if need("dimension") != "3":
+        raise SceneError(f"{path}: the peer reads 3-D NRRD only")
+    dims = [int(x) for x in need("sizes").split()]
+    kind = NRRD_TYPES.get(re.sub(r"[\s_]", "", need("type").lower()))
+    if kind is None:
+        raise SceneError(f"{path}: NRRD type '{fields['type']}' is not supported by the peer")
+    order = "<" if kind[1] == "1" or fields.get("endian", "little") == "little" else ">"
+    encoding = need("encoding")
+    if encoding not in ("raw", "gzip", "gz"):
+        raise SceneError(f"{path}: NRRD encoding '{encoding}' is not supported by the peer")
+
+    where = fields.get("datafile")
+    if where is None:
+        chunks = [raw[offset:]]
     else:
-        origin = [0.0, 0.0, 0.0]
-    return data, spacing, origin
+        toks = where.split()
+        if toks[0] == "LIST" or len(toks) not in (1, 4, 5):
+            raise SceneError(f"{path}: NRRD 'data file: {where}' is not supported by the peer")
+        if len(toks) == 1:
+            names = toks
+        else:
+            lo, hi, step = (int(t) for t in toks[1:4])
+            names = [toks[0] % i for i in range(lo, hi + (1 if step > 0 else -1), step)]
+        chunks = [(path.parent / n).read_bytes() for n in names]
+    if encoding != "raw":
+        chunks = [gzip.decompress(c) for c in chunks]
+    flat = np.frombuffer(b"".join(chunks), dtype=order + kind)
+    if flat.size != math.prod(dims):
+        raise SceneError(f"{path}: {flat.size} samples in the data, sizes {dims} need "
+                         f"{math.prod(dims)}")
+    data = flat.reshape(dims[::-1]).T  # x fastest in the file: a [x, y, z] view of it
+
+    spacing, axes = [1.0, 1.0, 1.0], np.eye(3)
+    if "spacings" in fields:
+        spacing = [1.0 if math.isnan(float(t)) else abs(float(t))
+                   for t in fields["spacings"].split()]
+    if "spacedirections" in fields:
+        vecs = [[float(c) for c in v.split(",")]
+                for v in re.findall(r"\(([^)]*)\)", fields["spacedirections"])]
+        if len(vecs) != 3 or any(len(v) != 3 for v in vecs):
+            raise SceneError(f"{path}: NRRD 'space directions' needs three 3-D vectors")
+        spacing = [math.hypot(*v) for v in vecs]
+        axes = np.array([[c / n for c in v] for v, n in zip(vecs, spacing)])
+    origin = [0.0, 0.0, 0.0]
+    if "spaceorigin" in fields:
+        origin = [0.0 if math.isnan(float(c)) else float(c)
+                  for c in fields["spaceorigin"].strip("() ").split(",")[:3]]
+    return Volume(data, spacing, origin, axes)
+
+
+def nearest_orthogonal(axes):
+    """bravais's volume frame (src/volume/frame.rs): the axis vectors scaled to unit length, then
+    the nearest orthogonal matrix, the polar factor U*Vt of their SVD (the same matrix as
+    bravais's Newton iteration; a reflection stays a reflection). Rows are the axes."""
+    unit = axes / np.linalg.norm(axes, axis=1, keepdims=True)
+    u, _, vt = np.linalg.svd(unit)
+    return u @ vt
 
 
 def value_range(data, normalize: str):
@@ -222,10 +384,9 @@ def value_range(data, normalize: str):
     return float(data.min()), float(data.max())
 
 
-def orbit_view(sc: dict, lo, hi):
-    """bravais's camera (src/render/camera.rs): eye, focal point, up, and the ortho half-height."""
-    c = [(a + b) / 2 for a, b in zip(lo, hi)]
-    radius = 0.5 * math.dist(lo, hi)
+def orbit_view(sc: dict, center, radius: float):
+    """bravais's camera (src/render/camera.rs) in world space about the box centre `center`:
+    eye, focal point, up, and the ortho half-height."""
     az, el, roll = (math.radians(sc[k]) for k in ("azimuth", "elevation", "roll"))
     w = [math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)]
     fwd = [-x for x in w]
@@ -235,9 +396,9 @@ def orbit_view(sc: dict, lo, hi):
            right0[0] * fwd[1] - right0[1] * fwd[0]]
     up = [u * math.cos(roll) - r * math.sin(roll) for u, r in zip(up0, right0)]
     dist = sc["distance"] * radius
-    eye = [ci + wi * dist for ci, wi in zip(c, w)]
+    eye = [ci + wi * dist for ci, wi in zip(center, w)]
     half_height = dist * math.tan(math.radians(sc["fov"]) / 2)
-    return eye, c, up, half_height
+    return eye, list(center), up, half_height
 
 
 # ---------------------------------------------------------------------------------------------
@@ -250,10 +411,13 @@ class VtkScene:
         from vtkmodules.util.numpy_support import numpy_to_vtk
 
         self.vtk = vtk
-        data, spacing, origin = load_volume(sc["volume"])
+        vol = load_volume(sc["volume"])
+        data, spacing, origin = vol.data, vol.spacing, vol.origin
         dims = data.shape
-        lo = origin
-        hi = [o + s * (n - 1) for o, s, n in zip(origin, spacing, dims)]
+        # The box in the volume's frame, and the frame (columns: world vectors of the axes).
+        lo = np.array(origin)
+        hi = lo + np.array(spacing) * (np.array(dims) - 1)
+        frame = nearest_orthogonal(vol.axes).T
         h_cc = (spacing[0] * spacing[1] * spacing[2]) ** (1.0 / 3.0)
         vmin, vmax = value_range(data, sc["normalize"])
 
@@ -261,8 +425,9 @@ class VtkScene:
         image.SetDimensions(*dims)
         image.SetSpacing(*spacing)
         image.SetOrigin(*origin)
-        # x fastest, as stored: Fortran order of the [x, y, z] array.
-        flat = np.ascontiguousarray(data.ravel(order="F"))
+        # x fastest, as stored: Fortran order of the [x, y, z] array. VTK copies the bytes as
+        # they are, so big-endian samples (tooth.raw) are swapped to the machine's order first.
+        flat = np.ascontiguousarray(data.ravel(order="F"), dtype=data.dtype.newbyteorder("="))
         arr = numpy_to_vtk(flat, deep=True)
         arr.SetName("scalars")
         image.GetPointData().SetScalars(arr)
@@ -307,8 +472,6 @@ class VtkScene:
         else:
             prop.ShadeOff()
 
-        vtk.vtkMultiThreader.SetGlobalMaximumNumberOfThreads(threads)
-        vtk.vtkMultiThreader.SetGlobalDefaultNumberOfThreads(threads)
         mapper = vtk.vtkFixedPointVolumeRayCastMapper()
         mapper.SetInputData(image)
         mapper.SetNumberOfThreads(threads)
@@ -324,6 +487,14 @@ class VtkScene:
         volume = vtk.vtkVolume()
         volume.SetMapper(mapper)
         volume.SetProperty(prop)
+        # bravais's placement: box point p (volume frame) -> world frame*p. The fixed-point
+        # mapper ignores vtkImageData's direction matrix but honours the prop's matrix, and
+        # shades in the volume's coordinates with the headlight carried along by it.
+        placement = vtk.vtkMatrix4x4()
+        for r in range(3):
+            for c in range(3):
+                placement.SetElement(r, c, float(frame[r, c]))
+        volume.SetUserMatrix(placement)
 
         ren = vtk.vtkRenderer()
         ren.SetBackground(*sc["background"])
@@ -340,7 +511,9 @@ class VtkScene:
         light.SetSpecularColor(1.0, 1.0, 1.0)
         ren.AddLight(light)
 
-        eye, focal, up, half_height = orbit_view(sc, lo, hi)
+        center = frame @ ((lo + hi) / 2)
+        radius = 0.5 * float(np.linalg.norm(hi - lo))
+        eye, focal, up, half_height = orbit_view(sc, center.tolist(), radius)
         cam = vtk.vtkCamera()
         cam.SetPosition(*eye)
         cam.SetFocalPoint(*focal)
@@ -350,7 +523,7 @@ class VtkScene:
             cam.ParallelProjectionOn()
             cam.SetParallelScale(half_height)
         ren.SetActiveCamera(cam)
-        ren.ResetCameraClippingRange(*[v for pair in zip(lo, hi) for v in pair])
+        ren.ResetCameraClippingRange(volume.GetBounds())
 
         win = vtk.vtkRenderWindow()
         win.SetOffScreenRendering(1)
@@ -358,12 +531,8 @@ class VtkScene:
         win.SetSize(*sc["size"])
         win.AddRenderer(ren)
         self.win = win
-        self.ren = ren
         self.backend = win.GetClassName()
-        self.dims = list(dims)
-        self.bounds = (lo, hi)
-        self.value_range = (vmin, vmax)
-        self.camera = {"eye": eye, "focal": focal, "up": up}
+        self.frame = frame
 
     def render_ms(self) -> tuple[float, float]:
         """One renWin.Render(): wall milliseconds, and the mapper's own TimeToDraw in ms."""
@@ -385,6 +554,10 @@ class VtkScene:
         w, h, _ = img.GetDimensions()
         px = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)[:, :, :3]
         return np.flipud(px).copy()  # VTK images start at the bottom row
+
+    def close(self) -> None:
+        """Releases the window's GL context before the next scene opens its own."""
+        self.win.Finalize()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -474,49 +647,31 @@ def machine() -> dict:
     return {"cpu": model, "nproc": os.cpu_count(), "system": platform.platform()}
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scene", type=Path, default=REPO / "assets/scenes/engine-dvr.toml")
-    ap.add_argument("--bravais", type=Path, default=REPO / "target/release/bravais")
-    ap.add_argument("--runs", type=int, default=5, help="timed renders per side (median)")
-    ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--out", type=Path, default=Path("/tmp/vtk_peer"))
-    args = ap.parse_args()
-    if args.runs < 1 or args.threads < 1:
-        ap.error("--runs and --threads must be at least 1")
-    exe = args.bravais if args.bravais.exists() else shutil.which(str(args.bravais))
-    if not exe or not Path(exe).exists():
-        sys.exit(f"vtk_peer: no bravais binary at {args.bravais} (cargo build --release)")
-    exe = Path(exe)
-    scene_path = args.scene.resolve()
+def compare_scene(scene_path: Path, sc: dict, exe: Path, runs: int, threads: int,
+                  out: Path) -> dict:
+    """Times one scene on both sides, interleaved, writes the images to `out` and returns the
+    scene's part of the JSON result."""
+    out.mkdir(parents=True, exist_ok=True)
+    bravais_png = out / "bravais.png"
     try:
-        sc = load_scene(scene_path)
-    except (SceneError, OSError, tomllib.TOMLDecodeError) as e:
-        sys.exit(f"vtk_peer: {e}")
-
-    backend = pick_offscreen_backend()
-    import vtk
-
-    args.out.mkdir(parents=True, exist_ok=True)
-    bravais_png = args.out / "bravais.png"
-    try:
-        vs = VtkScene(sc, args.threads)
+        vs = VtkScene(sc, threads)
     except SceneError as e:
         sys.exit(f"vtk_peer: {e}")
 
     # Warm-up, both sides: VTK's first render also estimates and encodes the gradients and builds
     # its tables (reported as vtk_first_ms); bravais's run warms the file cache.
     first_wall, _ = vs.render_ms()
-    warm = run_bravais(exe, scene_path, args.threads, bravais_png)
+    warm = run_bravais(exe, scene_path, threads, bravais_png)
 
     vtk_wall, vtk_draw, bravais_ms = [], [], []
-    for _ in range(args.runs):  # interleaved, so both see the same machine load
+    for _ in range(runs):  # interleaved, so both see the same machine load
         wall, draw = vs.render_ms()
         vtk_wall.append(wall)
         vtk_draw.append(draw)
-        bravais_ms.append(float(run_bravais(exe, scene_path, args.threads, bravais_png)["ms"]))
+        bravais_ms.append(float(run_bravais(exe, scene_path, threads, bravais_png)["ms"]))
 
     vtk_lin8 = vs.grab()
+    vs.close()
     h, w, _ = vtk_lin8.shape
     if [w, h] != sc["size"]:
         sys.exit(f"vtk_peer: VTK produced {w}x{h}, expected {sc['size'][0]}x{sc['size'][1]}")
@@ -531,39 +686,103 @@ def main() -> int:
     p_all, p_fg, n_fg = compare(bravais_lin8, vtk_lin8, bg_lin8)
     p_srgb = psnr(bravais_srgb8, vtk_srgb8)
 
-    write_png(args.out / "vtk.png", vtk_lin8)             # what VTK wrote: linear 8-bit
-    write_png(args.out / "vtk_srgb.png", vtk_srgb8)       # VTK, sRGB-encoded, to view beside bravais
-    write_png(args.out / "bravais_linear.png", bravais_lin8)  # bravais in VTK's space
+    write_png(out / "vtk.png", vtk_lin8)             # what VTK wrote: linear 8-bit
+    write_png(out / "vtk_srgb.png", vtk_srgb8)       # VTK, sRGB-encoded, to view beside bravais
+    write_png(out / "bravais_linear.png", bravais_lin8)  # bravais in VTK's space
     diff = np.abs(bravais_lin8.astype(np.int16) - vtk_lin8.astype(np.int16))
-    write_png(args.out / "diff_x4.png", np.clip(diff * 4, 0, 255).astype(np.uint8))
-    write_png(args.out / "side_by_side.png", np.concatenate([bravais_srgb8, vtk_srgb8], axis=1))
+    write_png(out / "diff_x4.png", np.clip(diff * 4, 0, 255).astype(np.uint8))
+    write_png(out / "side_by_side.png", np.concatenate([bravais_srgb8, vtk_srgb8], axis=1))
 
     vtk_ms = statistics.median(vtk_wall)
     br_ms = statistics.median(bravais_ms)
-    result = {
+    return {
+        "scene": str(scene_path),
         "vtk_ms": round(vtk_ms, 2),
         "bravais_ms": round(br_ms, 2),
         "ratio": round(vtk_ms / br_ms, 3),
         "psnr_db": round(p_all, 2),
         "psnr_foreground_db": round(p_fg, 2),
-        "psnr_space": "linear 8-bit (bravais sRGB decoded with the exact EOTF, rounded)",
         "psnr_srgb_db": round(p_srgb, 2),
         "foreground_pixels": n_fg,
-        "threads": args.threads,
         "size": f"{w}x{h}",
-        "runs": args.runs,
-        "vtk_version": vtk.vtkVersion.GetVTKVersion(),
-        "vtk_window": backend,
+        "frame": [[round(float(v), 6) for v in row] for row in vs.frame],
         "vtk_first_ms": round(first_wall, 2),
         "vtk_mapper_ms": round(statistics.median(vtk_draw), 2),
         "vtk_ms_all": [round(x, 2) for x in vtk_wall],
         "bravais_ms_all": [round(x, 2) for x in bravais_ms],
         "bravais_samples": warm.get("samples"),
-        "scene": str(scene_path),
-        "out": str(args.out),
+        "out": str(out),
+    }
+
+
+def print_table(results: list[dict]) -> None:
+    """The scenes' main numbers, for a reader, on stderr (stdout holds the JSON)."""
+    rows = [("scene", "vtk ms", "bravais ms", "vtk/bravais", "PSNR dB", "fg PSNR dB")]
+    rows += [(Path(r["scene"]).name, f"{r['vtk_ms']:.1f}", f"{r['bravais_ms']:.1f}",
+              f"{r['ratio']:.3f}", f"{r['psnr_db']:.2f}", f"{r['psnr_foreground_db']:.2f}")
+             for r in results]
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    for row in rows:
+        print("  ".join([row[0].ljust(widths[0])] +
+                        [c.rjust(wd) for c, wd in zip(row[1:], widths[1:])]), file=sys.stderr)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scene", type=Path, action="append",
+                    help="a bravais DVR scene; repeat for several (default: engine-dvr.toml)")
+    ap.add_argument("--all", action="store_true",
+                    help="engine-dvr.toml and every scene in benches/peers/scenes/")
+    ap.add_argument("--bravais", type=Path, default=REPO / "target/release/bravais")
+    ap.add_argument("--runs", type=int, default=5, help="timed renders per side (median)")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=Path("/tmp/vtk_peer"),
+                    help="output folder (with several scenes: one subfolder per scene)")
+    args = ap.parse_args()
+    if args.runs < 1 or args.threads < 1:
+        ap.error("--runs and --threads must be at least 1")
+    if args.all and args.scene:
+        ap.error("--all and --scene exclude each other")
+    if args.all:
+        paths = [DEFAULT_SCENE, *sorted(PEER_SCENES.glob("*.toml"))]
+    else:
+        paths = args.scene or [DEFAULT_SCENE]
+    paths = [p.resolve() for p in paths]
+    stems = [p.stem for p in paths]
+    if len(set(stems)) != len(stems):
+        ap.error(f"two scenes share a file name (their output folders would collide): {stems}")
+    exe = args.bravais if args.bravais.exists() else shutil.which(str(args.bravais))
+    if not exe or not Path(exe).exists():
+        sys.exit(f"vtk_peer: no bravais binary at {args.bravais} (cargo build --release)")
+    exe = Path(exe)
+    try:
+        scenes = [load_scene(p) for p in paths]
+    except (SceneError, OSError, tomllib.TOMLDecodeError) as e:
+        sys.exit(f"vtk_peer: {e}")
+
+    backend = pick_offscreen_backend()
+    import vtk
+
+    vtk.vtkMultiThreader.SetGlobalMaximumNumberOfThreads(args.threads)
+    vtk.vtkMultiThreader.SetGlobalDefaultNumberOfThreads(args.threads)
+    single = len(paths) == 1
+    results = [compare_scene(p, sc, exe, args.runs, args.threads,
+                             args.out if single else args.out / p.stem)
+               for p, sc in zip(paths, scenes)]
+
+    shared = {
+        "psnr_space": "linear 8-bit (bravais sRGB decoded with the exact EOTF, rounded)",
+        "threads": args.threads,
+        "runs": args.runs,
+        "vtk_version": vtk.vtkVersion.GetVTKVersion(),
+        "vtk_window": backend,
         "machine": machine(),
     }
-    print(json.dumps(result))
+    print_table(results)
+    if single:
+        print(json.dumps({**results[0], **shared}))
+    else:
+        print(json.dumps({"scenes": results, **shared, "out": str(args.out)}))
     return 0
 
 
