@@ -126,6 +126,7 @@ fn run_on(
         volume: vol,
         signal: None,
         gradients: None,
+        records: None,
     };
     let run = Run {
         bencher,

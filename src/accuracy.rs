@@ -123,6 +123,7 @@ pub fn measure(
         volume: &vol,
         signal: Some(signal),
         gradients: None,
+        records: None,
     };
     let (vals, ns) = dispatch(
         &inputs,

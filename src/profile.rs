@@ -165,6 +165,7 @@ pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
         volume: plan.volume(),
         signal: plan.signal(),
         gradients: plan.gradients(),
+        records: plan.records(),
     };
     let (ns_value, ns_grad) = dispatch(
         &inputs,

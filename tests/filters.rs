@@ -32,6 +32,7 @@ fn eval(vol: &Volume, filter: FilterKind, pts: &[Vec3]) -> Vec<(f32, Vec3)> {
         volume: vol,
         signal: None,
         gradients: None,
+        records: None,
     };
     dispatch(&inputs, filter, GradientMethod::Filter, Eval(pts)).unwrap()
 }

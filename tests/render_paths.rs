@@ -283,6 +283,7 @@ fn macrocell_ranges_bound_every_filter() {
             volume: &vol,
             signal: None,
             gradients: None,
+            records: None,
         };
         let values = dispatch(&inputs, f, GradientMethod::Filter, Values(&pts)).unwrap();
         for (p, v) in pts.iter().zip(values) {
@@ -355,5 +356,113 @@ fn an_oriented_volume_renders_like_its_samples_laid_out_along_the_world_axes() {
         );
         // and the turn is visible: the axis-aligned original looks different
         assert!(max_diff(&t, &p) > 20, "{mode}: the frame changed nothing");
+    }
+}
+
+/// PSNR of two 8-bit sRGB images, in dB (infinite when they are equal).
+fn psnr(a: &Frame, b: &Frame) -> f64 {
+    let (a, b) = (a.image.to_srgb8(), b.image.to_srgb8());
+    let mse = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (*x as f64 - *y as f64).powi(2))
+        .sum::<f64>()
+        / a.len() as f64;
+    10.0 * (255.0f64.powi(2) / mse).log10()
+}
+
+/// `plan` rendered on a pool of `threads` threads.
+fn on_threads(plan: &bravais::scene::Plan, threads: usize) -> Frame {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| render_plan(plan))
+}
+
+/// The classification table and voxel records against the exact evaluation (`table = false`,
+/// `records = false`): each on its own and both together stay within PSNR 45 dB of the exact
+/// image (the bound BENCHMARKS.md §7 documents), and every variant draws bit-identical pixels on
+/// 1 and 2 threads. On synthetic DVR scenes of every filter (table only: their samples are
+/// `f32`) and, where `../shared` is present, on the 8-bit engine CT (4-byte records) and the
+/// 16-bit tooth CT (8-byte records).
+#[test]
+fn tables_and_records_keep_the_image_within_their_bound_on_any_thread_count() {
+    let mut scenes: Vec<(String, String)> = filters()
+        .into_iter()
+        .map(|(lattice, filter)| {
+            let base = sized(
+                lattice,
+                filter,
+                "ml",
+                "dvr",
+                "gradient = \"precomputed\"",
+                60_000,
+            );
+            (
+                format!("{lattice} {filter}"),
+                format!("{base}[lighting]\nshading = \"phong\"\n"),
+            )
+        })
+        .collect();
+    let real = common::shared_data("tables_and_records_keep_the_image");
+    if let Some(data) = &real {
+        for (name, path, ramp) in [
+            (
+                "engine",
+                "engine/engine.nii.gz",
+                "[0.25, 0.0, 0.0, 0.0, 0.0], [0.5, 0.4, 0.5, 0.7, 0.05], [1.0, 1.0, 0.6, 0.2, 0.8]",
+            ),
+            (
+                "tooth",
+                "tooth/tooth.nhdr",
+                "[0.3, 0.0, 0.0, 0.0, 0.0], [0.5, 0.9, 0.7, 0.5, 0.1], [1.0, 1.0, 1.0, 0.9, 0.9]",
+            ),
+        ] {
+            let text = format!(
+                "[volume]\npath = \"{}\"\n[render]\nfilter = \"trilinear\"\nmode = \"dvr\"\ngradient = \"precomputed\"\nsize = [96, 80]\n\
+                 [transfer]\npoints = [[0.0, 0.0, 0.0, 0.0, 0.0], {ramp}]\n[lighting]\nshading = \"phong\"\n",
+                data.join(path).display()
+            );
+            scenes.push((name.to_string(), text));
+        }
+    }
+    for (name, text) in &scenes {
+        let variant = |table: bool, records: bool| {
+            let t = text.replace(
+                "[render]\n",
+                &format!("[render]\ntable = {table}\nrecords = {records}\n"),
+            );
+            scene(&t).plan().unwrap()
+        };
+        let exact = variant(false, false);
+        assert!(!exact.effects().contains(Effect::TransferTable));
+        let reference = on_threads(&exact, 2);
+        for (table, records) in [(true, false), (false, true), (true, true)] {
+            let plan = variant(table, records);
+            assert_eq!(
+                plan.effects().contains(Effect::TransferTable),
+                table,
+                "{name}"
+            );
+            if real.is_some() && !name.contains(' ') {
+                assert_eq!(
+                    plan.effects().contains(Effect::VoxelRecords),
+                    records,
+                    "{name}"
+                );
+            }
+            let (one, two) = (on_threads(&plan, 1), on_threads(&plan, 2));
+            assert_eq!(
+                one.image.pixels, two.image.pixels,
+                "{name}: 1 and 2 threads differ"
+            );
+            assert_eq!(one.stats, two.stats, "{name}");
+            let p = psnr(&two, &reference);
+            assert!(
+                p >= 45.0,
+                "{name} table {table} records {records}: PSNR {p:.1} dB"
+            );
+        }
     }
 }

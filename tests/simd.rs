@@ -60,6 +60,7 @@ fn check_filters(vol: &Volume, what: &str, pts: &[Vec3], gradients: bool) {
         volume: vol,
         signal: None,
         gradients: None,
+        records: None,
     };
     for f in FilterKind::on_lattice(vol.lattice()) {
         let check = PacketsMatchScalar {
@@ -280,6 +281,7 @@ fn dispatched_samplers_match_scalar() {
                     volume: &vol,
                     signal: Some(Signal::ML),
                     gradients: Some(&grads),
+                    records: None,
                 };
                 for m in [
                     GradientMethod::Filter,
@@ -410,4 +412,71 @@ fn pair_and_quad_loads() {
             assert_eq!(q16[j].to_array()[l], b16[i + j] as f32, "u16 quad {j}");
         }
     }
+}
+
+/// Voxel records (`prepare::records`, `recon::records`) on 8-bit (4-byte records) and 16-bit
+/// (8-byte records) CC volumes: the packet value equals the trilinear scalar reference and the
+/// packet gradient the records' scalar gradient (both to 1e-5); the record gradient is within
+/// `Records::gradient_bound` of the precomputed gradient it quantises, on random, boundary,
+/// outside and far points.
+#[test]
+fn voxel_records_match_their_references_within_the_quantisation_bound() {
+    use bravais::prepare::records::Records;
+    use bravais::recon::records::RecordTrilinear;
+    use bravais::recon::trilinear::Trilinear;
+    use bravais::recon::{Field, Precomputed, Sampler};
+    for bits16 in [false, true] {
+        for dims in [[7, 9, 8], [2, 3, 5], [16, 5, 6]] {
+            let vol = compact_volume(Lattice::Cc, dims, Layout::Separate, bits16);
+            let g = gradients::precompute(&vol);
+            let rec = Records::build(&vol, &g).expect("records apply to compact CC volumes");
+            assert_eq!(rec.record_bytes(), if bits16 { 8 } else { 4 });
+            let sampler = RecordTrilinear::new(&vol, &rec);
+            let exact = Precomputed {
+                value: Trilinear::new(&vol),
+                components: [0, 1, 2].map(|k| Trilinear::new(&g[k])),
+            };
+            let bound = rec.gradient_bound();
+            assert!(bound.iter().all(|&b| b > 0.0));
+            let mut rng = Rng::new(31 + bits16 as u64);
+            let mut pts = random_points(&vol, &mut rng, 2000, 0.0, 0.0);
+            pts.extend(boundary_points(&vol, &mut rng, 1000));
+            pts.extend(random_points(&vol, &mut rng, 1000, -3.0, 3.0));
+            pts.extend(far_points(&vol, &mut rng));
+            for chunk in pts.chunks_exact(8) {
+                let p8 = P8::from_points(chunk.try_into().unwrap());
+                let (v8, g8) = sampler.value_gradient8(&p8);
+                assert_eq!(v8.to_array(), sampler.value8(&p8).to_array());
+                for (l, &p) in chunk.iter().enumerate() {
+                    let what = format!("{}-bit {dims:?} at {p:?}", if bits16 { 16 } else { 8 });
+                    let v = exact.value.value(p);
+                    assert_eq!(sampler.value(p), v);
+                    assert!((v8.to_array()[l] - v).abs() <= 1e-5, "{what}: value");
+                    let gs = sampler.gradient(p);
+                    let gp = g8.lane(l);
+                    let tol = 1e-5 * gs.length().max(1.0);
+                    assert!((gp - gs).abs().max_element() <= tol, "{what}: {gp} vs {gs}");
+                    let ge = exact.gradient(p);
+                    for k in 0..3 {
+                        let slack = 1e-5 * ge[k].abs().max(1.0);
+                        assert!(
+                            (gs[k] - ge[k]).abs() <= bound[k] + slack,
+                            "{what}: component {k} {} vs {} (bound {})",
+                            gs[k],
+                            ge[k],
+                            bound[k]
+                        );
+                    }
+                }
+            }
+        }
+    }
+    // Records apply to compact CC volumes in linear storage only.
+    let cc = compact_volume(Lattice::Cc, [7, 9, 8], Layout::Separate, false);
+    let bricked = cc.with_bricks(4);
+    assert!(Records::build(&bricked, &gradients::precompute(&bricked)).is_none());
+    let bcc = compact_volume(Lattice::Bcc, [7, 9, 8], Layout::Separate, false);
+    assert!(Records::build(&bcc, &gradients::precompute(&bcc)).is_none());
+    let f32s = random_volume(Lattice::Cc, [7, 9, 8], Layout::Separate, 3);
+    assert!(Records::build(&f32s, &gradients::precompute(&f32s)).is_none());
 }

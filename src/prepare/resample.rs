@@ -284,6 +284,7 @@ fn with_filter<V: SamplerVisitor>(
         volume: vol,
         signal: None,
         gradients: None,
+        records: None,
     };
     build::dispatch(&inputs, filter, GradientMethod::Filter, v)
 }

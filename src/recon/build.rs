@@ -5,6 +5,7 @@
 //! is the one `match` that picks the combination and hands it to a [`SamplerVisitor`].
 
 use crate::lattice::Lattice;
+use crate::prepare::records::Records;
 use crate::volume::Volume;
 use crate::volume::synth::Signal;
 
@@ -51,6 +52,9 @@ pub struct Inputs<'a> {
     pub signal: Option<Signal>,
     /// Precomputed gradient components (needed for [`GradientMethod::Precomputed`]).
     pub gradients: Option<&'a [Volume; 3]>,
+    /// Voxel records of the volume and its precomputed gradients: the trilinear sampler with
+    /// precomputed gradients reads these instead of four arrays.
+    pub records: Option<&'a Records>,
 }
 
 /// The sampler of field constructor `$make` (`fn(&Volume) -> impl Field`) under `$gradient`,

@@ -398,12 +398,9 @@ impl<'a> Grid8<'a> {
     /// Unless [`Grid8::has_pairs`].
     #[inline(always)]
     pub fn load_x_pair<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> (F8, F8) {
-        assert!(self.pairs);
         debug_assert_eq!(K, self.kind);
-        let start = x.max(I8::ZERO).min(I8::splat(self.nx - 2));
-        // SAFETY: `start + 1 ≤ n_x − 1` and x is contiguous (`pairs`), so both elements are
-        // in-range samples of the row.
-        let idx = (y.0 + z.0) + start;
+        let idx = self.x_pair_index(x, y, z);
+        // SAFETY: `x_pair_index` names two in-range samples of a contiguous row.
         let (lo, hi) = unsafe {
             match K {
                 F32 => gather_pairs(self.f32s, idx),
@@ -420,6 +417,37 @@ impl<'a> Grid8<'a> {
         let below = mask_f(x.simd_lt(I8::ZERO));
         let above = mask_f(x.simd_ge(I8::splat(self.nx - 1)));
         (above.select(hi, lo), below.select(lo, hi))
+    }
+
+    /// The storage index of the x-pair [`Grid8::load_x_pair`] reads for x-index `x` of the rows
+    /// `y`, `z`: the pair starts at `clamp(x, 0, n_x − 2)`, so it and its successor are in-range
+    /// samples of the row (what another array in the same storage order, such as voxel records,
+    /// may read at this index).
+    ///
+    /// # Panics
+    /// Unless [`Grid8::has_pairs`].
+    #[inline(always)]
+    pub fn x_pair_index(&self, x: I8, y: Ax<1>, z: Ax<2>) -> I8 {
+        assert!(self.pairs);
+        (y.0 + z.0) + x.max(I8::ZERO).min(I8::splat(self.nx - 2))
+    }
+
+    /// The corners at `x` and `x + 1` from the pair read at [`Grid8::x_pair_index`] (`lo`, `hi`,
+    /// any number of channels): at the edges, where the two clamped indices coincide, both
+    /// take the one element of the pair they name (as [`Grid8::load_x_pair`] does).
+    #[inline(always)]
+    pub fn x_pair_edges<const N: usize>(
+        &self,
+        x: I8,
+        lo: [I8; N],
+        hi: [I8; N],
+    ) -> ([I8; N], [I8; N]) {
+        let below = x.simd_lt(I8::ZERO);
+        let above = x.simd_ge(I8::splat(self.nx - 1));
+        (
+            std::array::from_fn(|k| above.select(hi[k], lo[k])),
+            std::array::from_fn(|k| below.select(lo[k], hi[k])),
+        )
     }
 
     /// Coset-0 samples at x-indices `s .. s + 4` of the rows `y`, `z`, with

@@ -54,6 +54,7 @@ pub mod cubic;
 pub mod dc_spline;
 pub mod grid;
 pub mod nearest;
+pub mod records;
 pub mod sampler;
 pub mod simd;
 #[cfg(test)]
@@ -337,6 +338,12 @@ pub fn dispatch<V: SamplerVisitor>(
     Ok(match (filter, vol.lattice()) {
         (FilterKind::Nearest, _) => {
             with_gradient!(inputs, gradient, delta, v, nearest::Nearest::new)
+        }
+        (FilterKind::Trilinear, _)
+            if gradient == GradientMethod::Precomputed && inputs.records.is_some() =>
+        {
+            let rec = inputs.records.expect("matched");
+            v.visit(&records::RecordTrilinear::new(vol, rec))
         }
         (FilterKind::Trilinear, _) => {
             with_gradient!(inputs, gradient, delta, v, trilinear::Trilinear::new)

@@ -46,6 +46,16 @@ pub trait Sampler: Sync {
     fn gradient8(&self, p: &P8) -> P8 {
         simd::lanewise3(p, |q| self.gradient(q))
     }
+    /// Whether [`Sampler::value_gradient8`] shares its loads between the value and the gradient
+    /// (voxel records): an integrator that may shade then asks for both at once, and leaves
+    /// the compiler to drop the gradient's arithmetic where the packet turns out transparent.
+    const FUSED: bool = false;
+    /// Values and gradients at 8 points (equal to [`Sampler::value8`] and
+    /// [`Sampler::gradient8`]).
+    #[inline]
+    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
+        (self.value8(p), self.gradient8(p))
+    }
 }
 
 /// The `value` and `value8` of a [`Sampler`] whose values are those of its field `self.$f`.

@@ -122,6 +122,7 @@ mod tests {
             volume: &vol,
             signal: None,
             gradients: None,
+            records: None,
         };
         // The loop of tests/simd.rs: every filter of the table on the lattice.
         let checked: Vec<FilterKind> = FilterKind::on_lattice(Lattice::Cc)

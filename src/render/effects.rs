@@ -32,6 +32,10 @@ crate::named_enum! {
         Bisection = "bisection" => "isosurface crossings refined by bisection",
         /// Empty-space skipping over macrocells.
         EmptySpaceSkipping = "empty-space-skipping" => "empty space skipped over macrocells",
+        /// Classification through a per-frame table of corrected, premultiplied colour (DVR).
+        TransferTable = "transfer-table" => "classification through a per-frame premultiplied table",
+        /// Value and precomputed gradient read as one voxel record per corner.
+        VoxelRecords = "voxel-records" => "value and gradient packed in one record per voxel",
     }
 }
 

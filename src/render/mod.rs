@@ -60,6 +60,7 @@ pub mod presets;
 pub mod ray;
 pub mod shade;
 pub mod skip;
+pub mod table;
 pub mod tiles;
 pub mod transfer;
 
@@ -85,6 +86,7 @@ use integrate::{Dvr, Integrator, Max, Mean, Min, OpacityCorrection, Project};
 use iso::Iso;
 use packet::{DvrPacket, IsoPacket, ProjectPacket};
 pub use skip::SkipGrid;
+pub use table::TransferTable;
 
 /// The box rays are clipped to, and the CC-equivalent sample spacing `h_cc` (world units: the cube
 /// root of the volume per sample) that sets the step length and the default opacity unit.
@@ -179,6 +181,9 @@ pub struct RenderSettings {
     pub termination: f32,
     /// Use the scalar reference integrators (one sample at a time) instead of the packet kernels.
     pub reference: bool,
+    /// Packet DVR classifies through a per-frame [`TransferTable`] (the reference path never
+    /// does).
+    pub table: bool,
 }
 
 impl RenderSettings {
@@ -211,6 +216,7 @@ impl RenderSettings {
             iso_color: [0.85; 3],
             termination: integrate::EARLY_TERMINATION_OPACITY,
             reference: false,
+            table: true,
         }
     }
 
@@ -354,16 +360,19 @@ pub fn try_render<S: Sampler>(
     domain: &Domain,
     settings: &RenderSettings,
 ) -> Result<(Framebuffer, Stats), SettingsError> {
-    try_render_with(sampler, domain, settings, None)
+    try_render_with(sampler, domain, settings, None, None)
 }
 
 /// Renders with empty-space skipping from `skip` (DVR and iso; ignored by the other modes and
-/// by the scalar reference path).
+/// by the scalar reference path) and DVR classification through `table` (which must be the
+/// table of `settings`' transfer function and step; ignored by the other modes and the
+/// reference path).
 pub fn try_render_with<S: Sampler>(
     sampler: &S,
     domain: &Domain,
     settings: &RenderSettings,
     skip: Option<&SkipGrid>,
+    table: Option<&TransferTable>,
 ) -> Result<(Framebuffer, Stats), SettingsError> {
     domain.validate()?;
     settings.validate()?;
@@ -385,7 +394,7 @@ pub fn try_render_with<S: Sampler>(
     let fx = settings.kernel_bits() | if skip.is_some() { effects::SKIP } else { 0 };
     Ok(match settings.mode {
         Mode::Dvr => crate::with_kernel!(fx, FX => run(&DvrPacket::<FX> {
-            transfer, opacity, termination, phong, skip,
+            transfer, opacity, table, termination, phong, skip,
         })),
         Mode::Iso => {
             crate::with_kernel!(fx, FX => run(&IsoPacket::<FX> { iso, color, phong, skip }))
@@ -419,17 +428,17 @@ impl<S: Sampler, I: Integrator> FrameFn<S> for I {
 }
 
 /// What every integrator is built from, derived once per frame from the settings.
-struct Params<'a> {
-    transfer: &'a TransferFunction,
+pub(crate) struct Params<'a> {
+    pub(crate) transfer: &'a TransferFunction,
     phong: Phong,
-    opacity: OpacityCorrection,
+    pub(crate) opacity: OpacityCorrection,
     termination: f32,
     color: Vec3,
     iso: f32,
 }
 
 impl<'a> Params<'a> {
-    fn of(domain: &Domain, settings: &'a RenderSettings) -> Params<'a> {
+    pub(crate) fn of(domain: &Domain, settings: &'a RenderSettings) -> Params<'a> {
         Params {
             transfer: &settings.transfer,
             phong: settings.shading.unwrap_or_default(),

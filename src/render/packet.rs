@@ -24,6 +24,7 @@ use super::iso::{Hit, bisect, shade_hit};
 use super::march::Segment;
 use super::shade::Phong;
 use super::skip::{ABOVE, BELOW, EMPTY, SkipGrid};
+use super::table::TransferTable;
 use super::transfer::TransferFunction;
 use crate::recon::Sampler;
 use crate::recon::simd::{F8, LANES, P8};
@@ -56,6 +57,9 @@ fn all_in(grid: &SkipGrid, p: &P8, lanes: usize, class: u8) -> bool {
 pub struct DvrPacket<'a, const FX: u32> {
     pub transfer: &'a TransferFunction,
     pub opacity: OpacityCorrection,
+    /// Classification by table ([`super::table`]) instead of `transfer` and `opacity`: one
+    /// branch per packet on a frame constant.
+    pub table: Option<&'a TransferTable>,
     pub termination: f32,
     pub phong: Phong,
     /// Required with the `SKIP` kernel bit.
@@ -66,11 +70,14 @@ impl<const FX: u32> DvrPacket<'_, FX> {
     /// Composites the packet at positions `p` (`lanes` of them live); `true` when the ray
     /// terminated.
     ///
-    /// Work is done in order of need: the opacity channel of the transfer function first (a
-    /// packet with no opaque live lane needs no colour, correction, gradient or compositing),
-    /// then the opacity correction, then the colour channels (the opacity is not interpolated
-    /// twice), the gradient and shading, and the compositing of all lanes at once
-    /// ([`DvrPacket::composite`]).
+    /// Work is done in order of need: the (corrected) opacity first — a packet with no opaque
+    /// live lane needs no colour, gradient or compositing — then the colour, the gradient and
+    /// shading, and the compositing of all lanes at once ([`DvrPacket::composite`]). Exactly,
+    /// the opacity channel of the transfer function is interpolated, then corrected, then the
+    /// colour channels are interpolated (the opacity is not interpolated twice); by table, the
+    /// corrected opacity and the premultiplied colour are read ([`TransferTable`]). A sampler
+    /// whose value and gradient share their loads ([`Sampler::FUSED`], voxel records) is asked
+    /// for both at once when the packet shades.
     #[inline(always)]
     fn packet<S: Sampler>(
         &self,
@@ -82,28 +89,46 @@ impl<const FX: u32> DvrPacket<'_, FX> {
         stats: &mut Stats,
     ) -> bool {
         stats.samples += lanes as u64;
-        let v = sampler.value8(p);
-        let live = (1u32 << lanes) - 1;
-        let a = self.transfer.alpha8(v);
-        if a.simd_gt(F8::ZERO).to_bitmask() & live == 0 {
-            return false;
-        }
-        let alpha = self.opacity.apply8(a);
-        if alpha.simd_gt(F8::ZERO).to_bitmask() & live == 0 {
-            return false;
-        }
-        let rgb = self.transfer.rgb8(v);
-        let rgb = if FX & SHADE != 0 {
-            stats.gradient_evals += lanes as u64;
-            self.phong.headlight8(rgb, &sampler.gradient8(p), to_eye)
+        let fused = S::FUSED && FX & SHADE != 0;
+        let (v, g) = if fused {
+            let (v, g) = sampler.value_gradient8(p);
+            (v, Some(g))
         } else {
-            rgb
+            (sampler.value8(p), None)
         };
-        self.composite(alpha, rgb, lanes, acc, stats)
+        let live = (1u32 << lanes) - 1;
+        let opaque = |a: F8| a.simd_gt(F8::ZERO).to_bitmask() & live != 0;
+        let (alpha, premult) = if let Some(table) = self.table {
+            let alpha = table.alpha8(v);
+            if !opaque(alpha) {
+                return false;
+            }
+            (alpha, table.premultiplied8(v))
+        } else {
+            let a = self.transfer.alpha8(v);
+            if !opaque(a) {
+                return false;
+            }
+            let alpha = self.opacity.apply8(a);
+            if !opaque(alpha) {
+                return false;
+            }
+            (alpha, self.transfer.rgb8(v).map(|c| alpha * c))
+        };
+        let premult = if FX & SHADE != 0 {
+            stats.gradient_evals += lanes as u64;
+            let g = g.unwrap_or_else(|| sampler.gradient8(p));
+            self.phong
+                .headlight8_premultiplied(premult, alpha, &g, to_eye)
+        } else {
+            premult
+        };
+        self.composite(alpha, premult, lanes, acc, stats)
     }
 
     /// Front-to-back compositing of the first `lanes` lanes of a packet in registers, equal (in
     /// exact arithmetic) to compositing them one by one as [`super::integrate::Dvr`] does.
+    /// The colour comes premultiplied, `a_l·c_l`.
     ///
     /// One by one, lane `l` with corrected opacity `a_l` and colour `c_l` does
     /// `C ← C + T·a_l·c_l`, `T ← T·(1 − a_l)`, so with `T` the transmittance before the packet
@@ -131,7 +156,7 @@ impl<const FX: u32> DvrPacket<'_, FX> {
     fn composite(
         &self,
         alpha: F8,
-        rgb: [F8; 3],
+        premult: [F8; 3],
         lanes: usize,
         acc: &mut Radiance,
         stats: &mut Stats,
@@ -151,11 +176,11 @@ impl<const FX: u32> DvrPacket<'_, FX> {
             lanes - 1
         };
         let kept = F8::new(LANE_INDEX).simd_le(F8::splat(last as f32));
-        let w = kept.select(before * alpha, F8::ZERO);
+        let w = kept.select(before, F8::ZERO);
         acc.color += Vec3::new(
-            (w * rgb[0]).reduce_add(),
-            (w * rgb[1]).reduce_add(),
-            (w * rgb[2]).reduce_add(),
+            (w * premult[0]).reduce_add(),
+            (w * premult[1]).reduce_add(),
+            (w * premult[2]).reduce_add(),
         );
         acc.transmittance = after.as_array()[last];
         if stop != 0 {
@@ -201,23 +226,24 @@ fn inclusive_product(x: F8) -> F8 {
 }
 
 impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
-    /// Every packet in ray order. With skipping, the cells of a packet's own 8 positions are
-    /// looked up first (`leading_in`); a sample in an [`EMPTY`] cell has `a' = 0` (its value
-    /// lies in its cell's range, on which the opacity is zero), so
+    /// Every packet in ray order. With skipping, the skip grid's distance field is read at each
+    /// packet's first sample ([`SkipGrid::distance_lane0`]), one scalar lookup:
     ///
-    /// * a packet whose live samples are all in empty cells is skipped whole;
-    /// * a packet whose first `k > 0` samples are in empty cells skips those `k` and restarts
-    ///   at sample `i0 + k`, whose cell is not empty, so that packet is reconstructed without a
-    ///   second lookup — packets begin where the non-empty space begins, as they would after
-    ///   walking the cells, and none is spent on a few samples at the end of an empty run;
-    /// * any other packet is reconstructed and composited.
+    /// * distance `d ≥ 2`: the next `⌊(d − 1)·reach⌋` samples ([`SkipGrid::reach`]) all lie in
+    ///   empty cells, where `a' = 0` (a sample's value lies in its cell's range, on which the
+    ///   opacity is zero), and are skipped in one jump — a whole run of empty cells per lookup;
+    /// * `d = 1` (an empty cell next to content): the cells of the packet's 8 positions are
+    ///   looked up (`leading_in`); a packet whose live samples are all in empty cells is skipped
+    ///   whole, one whose first `k > 0` samples are restarts at sample `i0 + k` (whose cell is
+    ///   not empty), so packets begin where the non-empty space begins;
+    /// * `d = 0`: the first sample's cell is not empty and the packet is reconstructed.
     ///
-    /// Every sample is thus reconstructed or counted skipped exactly once. In empty space the
-    /// next packet's positions depend only on `i0 + 8`, so consecutive lookups overlap in the
-    /// pipeline. (A walk from cell exit to cell exit, the previous scheme, takes fewer steps but
-    /// each step waits for the last one's exit through a chain of about 90 cycles of dependent
-    /// scalar operations — position, floor, cell bounds, exit parameter, sample index; on the
-    /// engine and tooth scenes it measured 20–35 % slower per frame.)
+    /// Every sample is thus reconstructed or counted skipped exactly once, and every skipped
+    /// sample lies in an empty cell, so skipping never changes the image. (Walking cell by cell
+    /// to each exit, an earlier scheme, waits about 90 cycles per cell on a chain of dependent
+    /// scalar operations; a per-packet lookup of 8 cells, the next, pays that lookup for every
+    /// packet of empty space. The distance field jumps runs of cells at one lookup each:
+    /// BENCHMARKS.md §7.)
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
         let n = seg.count();
@@ -230,24 +256,35 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
         } else {
             None
         };
+        // Samples per cell width along this ray, with a margin for the rounding of positions.
+        let reach = grid.map_or(0.0, |g| g.reach(seg.ray.dir, seg.step) * (1.0 - 1e-4));
         let mut i0 = 0;
         while i0 < n {
             let mut lanes = live(n, i0);
             let (_, mut p) = seg.packet(i0);
             if let Some(grid) = grid {
-                match leading_in(grid, &p, lanes, EMPTY) {
-                    k if k == lanes => {
-                        stats.skipped_samples += lanes as u64;
-                        i0 += LANES as u32;
-                        continue;
-                    }
-                    0 => {}
-                    k => {
-                        // start the packet at its first sample that matters
-                        stats.skipped_samples += k as u64;
-                        i0 += k as u32;
-                        lanes = live(n, i0);
-                        p = seg.packet(i0).1;
+                let d = grid.distance_lane0(&p);
+                if d >= 2 {
+                    let jump = (((d - 1) as f32 * reach) as u32).clamp(1, n - i0);
+                    stats.skipped_samples += jump as u64;
+                    i0 += jump;
+                    continue;
+                }
+                if d == 1 {
+                    match leading_in(grid, &p, lanes, EMPTY) {
+                        k if k == lanes => {
+                            stats.skipped_samples += lanes as u64;
+                            i0 += LANES as u32;
+                            continue;
+                        }
+                        0 => {}
+                        k => {
+                            // start the packet at its first sample that matters
+                            stats.skipped_samples += k as u64;
+                            i0 += k as u32;
+                            lanes = live(n, i0);
+                            p = seg.packet(i0).1;
+                        }
                     }
                 }
             }

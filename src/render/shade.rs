@@ -84,6 +84,14 @@ impl Phong {
     /// an integer shininess; otherwise `wide`'s `pow`, within a few ulp of `powf`).
     #[inline]
     pub fn headlight8(&self, base: [F8; 3], g: &P8, to_eye: Vec3) -> [F8; 3] {
+        let [lit, spec] = self.light8(g, to_eye);
+        base.map(|b| b * lit + spec)
+    }
+
+    /// The diffuse factor `lit` and specular term `spec` of [`Phong::headlight8`]
+    /// (`colour = base·lit + spec`).
+    #[inline(always)]
+    fn light8(&self, g: &P8, to_eye: Vec3) -> [F8; 2] {
         let len = (g.x * g.x + g.y * g.y + g.z * g.z).sqrt();
         let dot = g.x * F8::splat(to_eye.x) + g.y * F8::splat(to_eye.y) + g.z * F8::splat(to_eye.z);
         let n_dot_l = (dot / len).abs().min(F8::ONE);
@@ -95,7 +103,23 @@ impl Phong {
             F8::splat(self.ambient + self.diffuse),
             F8::splat(self.ambient) + F8::splat(self.diffuse) * n_dot_l,
         );
-        base.map(|b| b * lit + spec)
+        [lit, spec]
+    }
+
+    /// [`Phong::headlight8`] of a premultiplied colour `a·base` with opacity `a`: the lit colour
+    /// times `a`, `(a·base)·lit + a·spec` (equal in exact arithmetic; the specular highlight is
+    /// white, so it is weighted by the opacity alone).
+    #[inline]
+    pub fn headlight8_premultiplied(
+        &self,
+        premult: [F8; 3],
+        alpha: F8,
+        g: &P8,
+        to_eye: Vec3,
+    ) -> [F8; 3] {
+        let [lit, spec] = self.light8(g, to_eye);
+        let spec = alpha * spec;
+        premult.map(|b| b * lit + spec)
     }
 }
 

@@ -37,17 +37,65 @@ pub struct SkipGrid {
     inv_cell: Vec3,
     dims: [i32; 3],
     class: Vec<u8>,
+    /// DVR: per cell, the Chebyshev distance in cells to the nearest cell that is not
+    /// [`EMPTY`] (0 for those cells themselves, at most [`MAX_DISTANCE`]); see
+    /// [`SkipGrid::distance_at`]. All zero for iso grids.
+    distance: Vec<u8>,
 }
+
+/// The largest distance [`SkipGrid::distance_at`] reports (runs of empty cells longer than this
+/// are jumped in several steps).
+pub const MAX_DISTANCE: u8 = 64;
 
 impl SkipGrid {
     fn with(origin: Vec3, cell: Vec3, dims: [u32; 3], class: Vec<u8>) -> SkipGrid {
+        let n = class.len();
         SkipGrid {
             origin,
             cell,
             inv_cell: cell.recip(),
             dims: dims.map(|d| d as i32),
             class,
+            distance: vec![0; n],
         }
+    }
+
+    /// Fills [`SkipGrid::distance`] from the classes: the chessboard distance transform by the
+    /// two-pass chamfer method with the 3×3×3 mask of unit weights (Rosenfeld & Pfaltz 1966;
+    /// exact for the L∞ metric). A forward raster pass takes `d(c) = min(d(c), 1 + d(n))` over
+    /// the 13 neighbours `n` that precede `c`, a backward pass over the 13 that follow; cells
+    /// outside the grid count as empty (no ray samples there).
+    fn with_distances(mut self) -> SkipGrid {
+        let [nx, ny, nz] = self.dims;
+        let at = |x: i32, y: i32, z: i32| (x + nx * (y + ny * z)) as usize;
+        let mut d: Vec<u8> = self
+            .class
+            .iter()
+            .map(|&c| if c == EMPTY { MAX_DISTANCE } else { 0 })
+            .collect();
+        let offsets: Vec<(i32, i32, i32)> = (-1..=1)
+            .flat_map(|z| (-1..=1).flat_map(move |y| (-1..=1).map(move |x| (x, y, z))))
+            .filter(|&(x, y, z)| (z, y, x) < (0, 0, 0))
+            .collect();
+        let mut pass = |cells: &mut dyn Iterator<Item = (i32, i32, i32)>, sign: i32| {
+            for (x, y, z) in cells {
+                let mut best = d[at(x, y, z)];
+                for &(dx, dy, dz) in &offsets {
+                    let (a, b, c) = (x + sign * dx, y + sign * dy, z + sign * dz);
+                    if (0..nx).contains(&a) && (0..ny).contains(&b) && (0..nz).contains(&c) {
+                        best = best.min(d[at(a, b, c)].saturating_add(1));
+                    }
+                }
+                d[at(x, y, z)] = best;
+            }
+        };
+        let forward =
+            (0..nz).flat_map(|z| (0..ny).flat_map(move |y| (0..nx).map(move |x| (x, y, z))));
+        pass(&mut forward.clone(), 1);
+        let mut backward = forward.collect::<Vec<_>>().into_iter().rev();
+        pass(&mut backward, -1);
+        self.distance = d;
+        self
     }
 
     /// DVR classes: [`EMPTY`] where `transfer` has zero opacity over the cell's range.
@@ -68,7 +116,7 @@ impl SkipGrid {
                 }
             })
             .collect();
-        SkipGrid::with(origin, cell, dims, class)
+        SkipGrid::with(origin, cell, dims, class).with_distances()
     }
 
     /// Iso classes: [`BELOW`] / [`ABOVE`] where the isosurface cannot cross the cell.
@@ -102,6 +150,12 @@ impl SkipGrid {
     /// The class of the cell containing each lane of `p` (lanes outside the grid clamp to it).
     #[inline(always)]
     pub fn classes(&self, p: &P8) -> [u8; 8] {
+        self.cells(p).to_array().map(|i| self.class[i as usize])
+    }
+
+    /// The index of the cell containing each lane of `p` (clamped to the grid).
+    #[inline(always)]
+    fn cells(&self, p: &P8) -> I8 {
         let cell = |v: F8, o: f32, inv: f32, n: i32| {
             ((v - F8::splat(o)) * F8::splat(inv))
                 .floor()
@@ -112,8 +166,25 @@ impl SkipGrid {
         let cx = cell(p.x, self.origin.x, self.inv_cell.x, self.dims[0]);
         let cy = cell(p.y, self.origin.y, self.inv_cell.y, self.dims[1]);
         let cz = cell(p.z, self.origin.z, self.inv_cell.z, self.dims[2]);
-        let lin = cx + I8::splat(self.dims[0]) * (cy + I8::splat(self.dims[1]) * cz);
-        lin.to_array().map(|i| self.class[i as usize])
+        cx + I8::splat(self.dims[0]) * (cy + I8::splat(self.dims[1]) * cz)
+    }
+
+    /// The distance (in cells, Chebyshev) from the cell containing lane 0 of `p` — the cell
+    /// [`SkipGrid::classes`] finds for it — to the nearest cell that is not [`EMPTY`]: every
+    /// cell whose index differs from this one's by less than the distance on every axis is
+    /// empty, and distance 0 means lane 0's own cell is not empty.
+    #[inline(always)]
+    pub fn distance_lane0(&self, p: &P8) -> u8 {
+        self.distance[self.cells(p).as_array()[0] as usize]
+    }
+
+    /// Samples a ray with unit direction `dir` and world step `step` can advance while moving
+    /// less than one cell along every axis: `min_a(cell_a / |dir_a|) / step`. From a sample in
+    /// a cell at distance `d ≥ 1`, the next `⌊(d − 1)·reach⌋` samples stay within `d − 1` cells
+    /// on every axis, so in empty cells.
+    #[inline]
+    pub fn reach(&self, dir: Vec3, step: f32) -> f32 {
+        (self.cell / dir.abs()).min_element() / step
     }
 
     /// The class of the cell containing `p`.

@@ -104,6 +104,11 @@ pub struct RenderSpec {
     pub skip: Option<bool>,
     /// Render with the scalar reference integrators (default false).
     pub reference: Option<bool>,
+    /// DVR classification through a per-frame table (default true; false evaluates the transfer
+    /// function exactly at every sample).
+    pub table: Option<bool>,
+    /// Voxel records for precomputed gradients where they apply (default true).
+    pub records: Option<bool>,
 }
 
 crate::named_enum! {
@@ -507,6 +512,7 @@ impl Scene {
             iso_color: r.iso_color.unwrap_or([0.92, 0.85, 0.72]),
             termination,
             reference: r.reference.unwrap_or(false),
+            table: r.table.unwrap_or(true),
         };
         // The renderer's own checks, so that a plan always renders (never a panic later).
         domain
@@ -521,6 +527,7 @@ impl Scene {
             domain,
             settings,
             r.skip.unwrap_or(true),
+            r.records.unwrap_or(true),
         ))
     }
 }

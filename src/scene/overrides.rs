@@ -180,6 +180,12 @@ pub struct Overrides {
     /// Turn empty-space skipping off.
     #[arg(long)]
     pub no_skip: bool,
+    /// Evaluate the transfer function exactly at every DVR sample (no per-frame table).
+    #[arg(long)]
+    pub no_table: bool,
+    /// Read precomputed gradients from their own arrays (no voxel records).
+    #[arg(long)]
+    pub no_records: bool,
     /// Render with the scalar reference integrators (one sample at a time).
     #[arg(long)]
     pub reference: bool,
@@ -290,6 +296,12 @@ impl Overrides {
         set!(r.termination, self.termination);
         if self.no_skip {
             r.skip = Some(false);
+        }
+        if self.no_table {
+            r.table = Some(false);
+        }
+        if self.no_records {
+            r.records = Some(false);
         }
         if self.reference {
             r.reference = Some(true);

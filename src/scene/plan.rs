@@ -10,10 +10,12 @@
 
 use crate::prepare::gradients;
 use crate::prepare::macrocell::MacrocellGrid;
+use crate::prepare::records::Records;
 use crate::recon::build::{self, ReconError};
 use crate::recon::{Bound, FilterKind, GradientMethod};
 use crate::render::effects::{Effect, Effects};
 use crate::render::skip::{self, SkipGrid};
+use crate::render::table::TransferTable;
 use crate::render::{self, Camera, Domain, Mode, Phong, RenderSettings, TransferFunction};
 use crate::volume::Volume;
 use crate::volume::synth::Signal;
@@ -40,12 +42,20 @@ pub struct Plan {
     asked_gradient: GradientMethod,
     gradient: GradientMethod,
     gradients: Option<[Volume; 3]>,
+    /// Whether the scene allows voxel records (`render.records`).
+    recording: bool,
+    /// The records, once built (kept while a change turns them off).
+    records: Option<Records>,
+    /// Whether the renderer reads the records (derived).
+    reads_records: bool,
     domain: Domain,
     settings: RenderSettings,
     /// Whether the scene allows empty-space skipping (`render.skip`).
     skipping: bool,
     macrocells: Option<MacrocellGrid>,
     skip: Option<SkipGrid>,
+    /// The DVR classification table of the current transfer function and step.
+    table: Option<TransferTable>,
     effects: Effects,
     warnings: Vec<String>,
 }
@@ -62,6 +72,7 @@ impl Plan {
         domain: Domain,
         settings: RenderSettings,
         skipping: bool,
+        recording: bool,
     ) -> Plan {
         let mut plan = Plan {
             volume,
@@ -70,11 +81,15 @@ impl Plan {
             asked_gradient: gradient,
             gradient: GradientMethod::Filter,
             gradients: None,
+            recording,
+            records: None,
+            reads_records: false,
             domain,
             settings,
             skipping,
             macrocells: None,
             skip: None,
+            table: None,
             effects: Effects::NONE,
             warnings: Vec::new(),
         };
@@ -97,6 +112,16 @@ impl Plan {
         if precomputed && self.gradients.is_none() {
             self.gradients = Some(gradients::precompute(&self.volume));
         }
+        // Voxel records serve the trilinear kernel with precomputed gradients (on CC volumes of
+        // compact samples, `Records::build`); the scalar reference path reads the gradients'
+        // own arrays, unquantised.
+        let records =
+            self.recording && precomputed && !s.reference && self.filter == FilterKind::Trilinear;
+        if records && self.records.is_none() {
+            let g = self.gradients.as_ref().expect("precomputed above");
+            self.records = Records::build(&self.volume, g);
+        }
+        self.reads_records = records && self.records.is_some();
         // Empty-space skipping needs the samples to bound the field (not for `analytic`), and a
         // mode that skips; the scalar reference path never skips.
         let skips = self.skipping
@@ -113,6 +138,15 @@ impl Plan {
         } else {
             None
         };
+        // The table folds the step's opacity correction in, so it is rebuilt with every change
+        // (a few thousand exact evaluations); a transfer function it cannot follow closely
+        // enough (a step) is classified exactly.
+        self.table = (s.mode == Mode::Dvr && s.table && !s.reference)
+            .then(|| {
+                let p = render::Params::of(&self.domain, s);
+                TransferTable::build(p.transfer, &p.opacity)
+            })
+            .flatten();
         let mut e = Effects::NONE;
         e.set(Effect::Gradients, shades);
         e.set(Effect::Shading, shades);
@@ -125,6 +159,8 @@ impl Plan {
         );
         e.set(Effect::Bisection, s.mode == Mode::Iso);
         e.set(Effect::EmptySpaceSkipping, self.skip.is_some());
+        e.set(Effect::TransferTable, self.table.is_some());
+        e.set(Effect::VoxelRecords, self.reads_records);
         self.effects = e;
         self.warnings = step_warnings(s, &self.domain);
     }
@@ -156,6 +192,14 @@ impl Plan {
     /// The precomputed gradient components, when [`Effect::PrecomputedGradients`] runs.
     pub fn gradients(&self) -> Option<&[Volume; 3]> {
         self.gradients.as_ref()
+    }
+    /// The DVR classification table, when [`Effect::TransferTable`] runs.
+    pub fn table(&self) -> Option<&TransferTable> {
+        self.table.as_ref()
+    }
+    /// The voxel records, when [`Effect::VoxelRecords`] runs.
+    pub fn records(&self) -> Option<&Records> {
+        self.records.as_ref().filter(|_| self.reads_records)
     }
     /// The world box rendered.
     pub fn domain(&self) -> &Domain {

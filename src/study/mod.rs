@@ -139,6 +139,7 @@ pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
                     volume: &vol,
                     signal: Some(signal),
                     gradients: None,
+                    records: None,
                 };
                 let mut all: Vec<(Method, Score, Score)> = methods
                     .iter()
