@@ -388,6 +388,27 @@ fn on_threads(plan: &bravais::scene::Plan, threads: usize) -> Frame {
 /// 16-bit tooth CT (8-byte records).
 #[test]
 fn tables_and_records_keep_the_image_within_their_bound_on_any_thread_count() {
+    // Transfer functions of enough points for the plan to use a table (TABLE_MIN_POINTS).
+    let ramp = |from: f32, rgba: [f32; 4]| {
+        let n = bravais::render::table::TABLE_MIN_POINTS;
+        let points: Vec<String> = (0..=n)
+            .map(|i| {
+                let t = i as f32 / n as f32;
+                let v = from + (1.0 - from) * t;
+                let [r, g, b, a] = rgba;
+                format!(
+                    "[{v}, {}, {g}, {}, {}]",
+                    r * (0.5 + 0.5 * t),
+                    b * (1.0 - 0.5 * t),
+                    a * t * t
+                )
+            })
+            .collect();
+        format!(
+            "[transfer]\npoints = [[0.0, 0.0, 0.0, 0.0, 0.0], {}]\n",
+            points.join(", ")
+        )
+    };
     let mut scenes: Vec<(String, String)> = filters()
         .into_iter()
         .map(|(lattice, filter)| {
@@ -399,30 +420,25 @@ fn tables_and_records_keep_the_image_within_their_bound_on_any_thread_count() {
                 "gradient = \"precomputed\"",
                 60_000,
             );
+            let base = base.split("[transfer]").next().unwrap().to_string();
+            let tf = ramp(0.3, [1.0, 0.8, 0.6, 0.9]);
             (
                 format!("{lattice} {filter}"),
-                format!("{base}[lighting]\nshading = \"phong\"\n"),
+                format!("{base}{tf}[lighting]\nshading = \"phong\"\n"),
             )
         })
         .collect();
     let real = common::shared_data("tables_and_records_keep_the_image");
     if let Some(data) = &real {
-        for (name, path, ramp) in [
-            (
-                "engine",
-                "engine/engine.nii.gz",
-                "[0.25, 0.0, 0.0, 0.0, 0.0], [0.5, 0.4, 0.5, 0.7, 0.05], [1.0, 1.0, 0.6, 0.2, 0.8]",
-            ),
-            (
-                "tooth",
-                "tooth/tooth.nhdr",
-                "[0.3, 0.0, 0.0, 0.0, 0.0], [0.5, 0.9, 0.7, 0.5, 0.1], [1.0, 1.0, 1.0, 0.9, 0.9]",
-            ),
+        for (name, path, from) in [
+            ("engine", "engine/engine.nii.gz", 0.25),
+            ("tooth", "tooth/tooth.nhdr", 0.3),
         ] {
             let text = format!(
                 "[volume]\npath = \"{}\"\n[render]\nfilter = \"trilinear\"\nmode = \"dvr\"\ngradient = \"precomputed\"\nsize = [96, 80]\n\
-                 [transfer]\npoints = [[0.0, 0.0, 0.0, 0.0, 0.0], {ramp}]\n[lighting]\nshading = \"phong\"\n",
-                data.join(path).display()
+                 {}[lighting]\nshading = \"phong\"\n",
+                data.join(path).display(),
+                ramp(from, [1.0, 0.7, 0.4, 0.8])
             );
             scenes.push((name.to_string(), text));
         }

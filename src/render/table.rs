@@ -22,8 +22,8 @@
 //! from the exact evaluation at every control point and every cell midpoint (where those two
 //! maxima lie) and keeps the table only when that difference is at most [`TABLE_TOLERANCE`];
 //! a transfer function with a step (two points at one value) or one too sharp for `N` cells
-//! is evaluated exactly instead. `N` = [`TABLE_CELLS`] was chosen by measurement
-//! (BENCHMARKS.md §7).
+//! is evaluated exactly instead, and so is one with fewer than [`TABLE_MIN_POINTS`] points,
+//! whose exact scan is no slower than the lookup (BENCHMARKS.md §8).
 
 use super::integrate::OpacityCorrection;
 use super::transfer::TransferFunction;
@@ -31,6 +31,11 @@ use crate::recon::simd::{F8, gather_pairs, gather_quads};
 
 /// Cells of the table (`N`; `N + 1` entries).
 pub const TABLE_CELLS: usize = 4096;
+
+/// Fewest control points for which the plan classifies through a table: with fewer, the exact
+/// scan of the points is as fast or faster (measured on the engine scene: 6 points 2–10 %
+/// slower by table, 21 points 10 % faster; BENCHMARKS.md §8).
+pub const TABLE_MIN_POINTS: usize = 12;
 
 /// Largest difference, in any channel (`a'`, `a'·r`, `a'·g`, `a'·b`), between the table and
 /// the exact classification that a table may have (measured by [`TransferTable::build`]).

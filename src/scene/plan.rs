@@ -15,7 +15,7 @@ use crate::recon::build::{self, ReconError};
 use crate::recon::{Bound, FilterKind, GradientMethod};
 use crate::render::effects::{Effect, Effects};
 use crate::render::skip::{self, SkipGrid};
-use crate::render::table::TransferTable;
+use crate::render::table::{TABLE_MIN_POINTS, TransferTable};
 use crate::render::{self, Camera, Domain, Mode, Phong, RenderSettings, TransferFunction};
 use crate::volume::Volume;
 use crate::volume::synth::Signal;
@@ -140,8 +140,12 @@ impl Plan {
         };
         // The table folds the step's opacity correction in, so it is rebuilt with every change
         // (a few thousand exact evaluations); a transfer function it cannot follow closely
-        // enough (a step) is classified exactly.
-        self.table = (s.mode == Mode::Dvr && s.table && !s.reference)
+        // enough (a step), or with so few points that scanning them is no slower, is
+        // classified exactly.
+        self.table = (s.mode == Mode::Dvr
+            && s.table
+            && !s.reference
+            && s.transfer.points.len() >= TABLE_MIN_POINTS)
             .then(|| {
                 let p = render::Params::of(&self.domain, s);
                 TransferTable::build(p.transfer, &p.opacity)
