@@ -526,8 +526,10 @@ impl Scene {
             gradient,
             domain,
             settings,
-            r.skip.unwrap_or(true),
-            r.records.unwrap_or(true),
+            plan::Allowed {
+                skip: r.skip.unwrap_or(true),
+                records: r.records.unwrap_or(true),
+            },
         ))
     }
 }

@@ -33,6 +33,14 @@ macro_rules! setters {
     };
 }
 
+/// The speed-ups a scene allows (`render.skip`, `render.records`); the plan uses each where it
+/// applies.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Allowed {
+    pub skip: bool,
+    pub records: bool,
+}
+
 /// A scene compiled to the work it does.
 pub struct Plan {
     volume: Volume,
@@ -71,8 +79,7 @@ impl Plan {
         gradient: GradientMethod,
         domain: Domain,
         settings: RenderSettings,
-        skipping: bool,
-        recording: bool,
+        allowed: Allowed,
     ) -> Plan {
         let mut plan = Plan {
             volume,
@@ -81,12 +88,12 @@ impl Plan {
             asked_gradient: gradient,
             gradient: GradientMethod::Filter,
             gradients: None,
-            recording,
+            recording: allowed.records,
             records: None,
             reads_records: false,
             domain,
             settings,
-            skipping,
+            skipping: allowed.skip,
             macrocells: None,
             skip: None,
             table: None,
