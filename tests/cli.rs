@@ -152,7 +152,9 @@ fn output_is_bit_identical_on_one_and_two_threads() {
 }
 
 /// Bricked storage reads the same samples, so the image is the same bits as linear storage's,
-/// on a `u8` CT (compact samples) and on an FCC signal in interleaved storage.
+/// on a `u8` CT (compact samples) and on an FCC signal in interleaved storage. (The CT's linear
+/// storage would read voxel records, which bricked storage has not: `--no-records` compares the
+/// same gradient arrays.)
 #[test]
 fn bricked_storage_draws_the_same_image() {
     let dir = tempfile::tempdir().unwrap();
@@ -174,7 +176,7 @@ fn bricked_storage_draws_the_same_image() {
     ]];
     let engine = repo("assets/scenes/engine-dvr.toml");
     if shared_data("bricked_storage_draws_the_same_image").is_some() {
-        cases.push(vec![engine.as_str(), "--size", "96x96"]);
+        cases.push(vec![engine.as_str(), "--size", "96x96", "--no-records"]);
     }
     for (i, case) in cases.iter().enumerate() {
         let mut bytes = Vec::new();
