@@ -112,7 +112,17 @@ impl SamplerVisitor for Probe<'_> {
             best
         };
         let value = time(&|p| s.value8(p).reduce_add());
-        let grad = time(&|p| s.gradient8(p).x.reduce_add());
+        // A sampler whose value and gradient share their loads (voxel records) is timed as the
+        // renderer calls it: the gradient costs what the fused call adds to the value.
+        let grad = if S::FUSED {
+            let both = time(&|p| {
+                let (v, g) = s.value_gradient8(p);
+                v.reduce_add() + g.x.reduce_add()
+            });
+            (both - value).max(0.0)
+        } else {
+            time(&|p| s.gradient8(p).x.reduce_add())
+        };
         (value, grad)
     }
 }

@@ -414,17 +414,17 @@ fn pair_and_quad_loads() {
     }
 }
 
-/// Voxel records (`prepare::records`, `recon::records`) on 8-bit (4-byte records) and 16-bit
+/// Voxel records (`volume::records`, `recon::records`) on 8-bit (4-byte records) and 16-bit
 /// (8-byte records) CC volumes: the packet value equals the trilinear scalar reference and the
 /// packet gradient the records' scalar gradient (both to 1e-5); the record gradient is within
 /// `Records::gradient_bound` of the precomputed gradient it quantises, on random, boundary,
 /// outside and far points.
 #[test]
 fn voxel_records_match_their_references_within_the_quantisation_bound() {
-    use bravais::prepare::records::Records;
     use bravais::recon::records::RecordTrilinear;
     use bravais::recon::trilinear::Trilinear;
     use bravais::recon::{Field, Precomputed, Sampler};
+    use bravais::volume::records::Records;
     for bits16 in [false, true] {
         for dims in [[7, 9, 8], [2, 3, 5], [16, 5, 6]] {
             let vol = compact_volume(Lattice::Cc, dims, Layout::Separate, bits16);

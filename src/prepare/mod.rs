@@ -4,11 +4,9 @@
 //!
 //! * [`gradients`]: gradients estimated on the lattice itself (`gradient = "precomputed"`);
 //! * [`macrocell`]: per-cell value ranges that bound every filter, for empty-space skipping;
-//! * [`records`]: value and precomputed gradient packed per voxel, for one load per corner;
 //! * [`resample`]: a volume reconstructed with a filter at the points of another lattice
 //!   (`bravais convert`), with an optional Gaussian prefilter and the round-trip error.
 
 pub mod gradients;
 pub mod macrocell;
-pub mod records;
 pub mod resample;

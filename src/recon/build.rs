@@ -5,8 +5,8 @@
 //! is the one `match` that picks the combination and hands it to a [`SamplerVisitor`].
 
 use crate::lattice::Lattice;
-use crate::prepare::records::Records;
 use crate::volume::Volume;
+use crate::volume::records::Records;
 use crate::volume::synth::Signal;
 
 use super::{FilterKind, Sampler};

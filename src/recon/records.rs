@@ -1,4 +1,4 @@
-//! CC trilinear over voxel records (`prepare::records`): the value and the precomputed gradient
+//! CC trilinear over voxel records (`volume::records`): the value and the precomputed gradient
 //! reconstructed from one load per x-pair of cell corners.
 //!
 //! The cell, its local coordinates `t` and the clamped corner indices are those of
@@ -17,8 +17,8 @@ use super::grid::{Grid, Grid8, trilinear_corners, trilinear_corners8};
 use super::simd::{F8, I8, P8, gather_pairs, gather_quads};
 use super::trilinear::Trilinear;
 use super::{Field, Sampler};
-use crate::prepare::records::{RecordData, Records};
 use crate::volume::Volume;
+use crate::volume::records::{RecordData, Records};
 
 /// Trilinear value and record gradient of a CC volume with [`Records`].
 pub struct RecordTrilinear<'a> {

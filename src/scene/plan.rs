@@ -10,7 +10,6 @@
 
 use crate::prepare::gradients;
 use crate::prepare::macrocell::MacrocellGrid;
-use crate::prepare::records::Records;
 use crate::recon::build::{self, ReconError};
 use crate::recon::{Bound, FilterKind, GradientMethod};
 use crate::render::effects::{Effect, Effects};
@@ -18,6 +17,7 @@ use crate::render::skip::{self, SkipGrid};
 use crate::render::table::{TABLE_MIN_POINTS, TransferTable};
 use crate::render::{self, Camera, Domain, Mode, Phong, RenderSettings, TransferFunction};
 use crate::volume::Volume;
+use crate::volume::records::Records;
 use crate::volume::synth::Signal;
 
 /// Setters of render settings that can change what runs: each sets its field and re-derives.

@@ -22,6 +22,7 @@
 
 pub mod frame;
 pub mod io;
+pub mod records;
 pub mod samples;
 pub mod synth;
 

@@ -21,8 +21,8 @@
 //! Records exist for CC volumes of 8- or 16-bit samples in linear storage (the trilinear record
 //! kernel, `recon::records`); bricked, `f32`, BCC and FCC volumes keep separate arrays.
 
+use super::{Decode, SampleSlice, Volume};
 use crate::lattice::Lattice;
-use crate::volume::{Decode, SampleSlice, Volume};
 
 /// The packed records, one per voxel in the volume's own (linear, x-fastest) order.
 #[derive(Clone, Debug)]
