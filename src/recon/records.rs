@@ -111,7 +111,7 @@ impl<'a> RecordTrilinear<'a> {
                 match self.rec.data() {
                     RecordData::R4(d) => {
                         // (Two hardware gathers, `vpgatherdd` at `idx` and `idx + 1`, measured
-                        // 7 % slower per frame on Zen 3: BENCHMARKS.md §7.)
+                        // 7 % slower per frame on Zen 3: BENCHMARKS.md §8.)
                         let (a, b) = gather_pairs(wide::bytemuck::cast_slice(d), idx);
                         let w = |v: F8| channels4(wide::bytemuck::cast(v));
                         (w(a), w(b))

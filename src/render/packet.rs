@@ -243,7 +243,7 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
     /// to each exit, an earlier scheme, waits about 90 cycles per cell on a chain of dependent
     /// scalar operations; a per-packet lookup of 8 cells, the next, pays that lookup for every
     /// packet of empty space. The distance field jumps runs of cells at one lookup each:
-    /// BENCHMARKS.md §7.)
+    /// BENCHMARKS.md §8.)
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
         let n = seg.count();
