@@ -15,8 +15,10 @@
 //!   conversion hint. `endian` is required for raw and gzip data wider than one byte.
 //! * Geometry: spacing is `spacings` (a `nan` entry means unknown, i.e. 1; a negative spacing is
 //!   taken by magnitude), or the length of each `space directions` vector (a `none` entry means
-//!   spacing 1). Rotations and axis flips in `space directions` are **ignored**: bravais volumes
-//!   are axis-aligned, so the axes stay in file order and only their lengths are kept. The origin
+//!   spacing 1). The unit `space directions` are kept as the volume's axis directions
+//!   (`volume::frame`: snapped to the nearest rotation, a flip kept a flip, shear dropped); the
+//!   samples stay in file order in an axis-aligned box and the renderer turns the camera into
+//!   that frame. The origin
 //!   is `space origin` (its first three components; `nan` components count as 0), default 0.
 //!   `spacings` together with `space directions` is refused, as Teem does. Units are ignored.
 //! * Data location: attached after the header, or `data file` in its three forms: one file name
@@ -1406,7 +1408,8 @@ mod tests {
         let o = ReadOptions::default();
         let v = read(&with("s.nrrd", "dimension: 3\nspacings: 0.5 -2 nan"), &o).unwrap();
         assert_eq!(v.spacing, [0.5, 2.0, 1.0]);
-        // Rotated directions: spacing is each vector's length, the rotation is ignored.
+        // Rotated directions: spacing is each vector's length (the unit directions go to the
+        // volume's frame).
         let v = read(&with(
             "r.nrrd",
             "dimension: 3\nspace: right-anterior-superior\nspace directions: (0,0.6,0.8) ( -3 , 0 , 0 ) (0,0,1.5)\nspace origin: (1.5,-2,nan)",
