@@ -315,6 +315,28 @@ impl<'a> Grid8<'a> {
         }
     }
 
+    /// The trilinear cell of each lane: `u = (p − o)/h`, the integer x-index `⌊u_x⌋`, the
+    /// storage offsets of the rows `⌊u_y⌋ + {0, 1}` and slices `⌊u_z⌋ + {0, 1}` (clamped), and
+    /// the local coordinates `t = u − ⌊u⌋` (the scalar references' operation order).
+    #[inline(always)]
+    pub fn cell8(&self, p: &P8) -> (I8, [Ax<1>; 2], [Ax<2>; 2], P8) {
+        let u = self.to_index(p);
+        let i = P8 {
+            x: u.x.floor(),
+            y: u.y.floor(),
+            z: u.z.floor(),
+        };
+        let t = P8 {
+            x: u.x - i.x,
+            y: u.y - i.y,
+            z: u.z - i.z,
+        };
+        let (x, y, z) = (Grid8::int(i.x), Grid8::int(i.y), Grid8::int(i.z));
+        let ys = [self.ax::<1>(y), self.ax::<1>(y + I8::ONE)];
+        let zs = [self.ax::<2>(z), self.ax::<2>(z + I8::ONE)];
+        (x, ys, zs, t)
+    }
+
     /// The world-space scale `1/h` per axis.
     #[inline(always)]
     pub fn inv_h(&self) -> &P8 {

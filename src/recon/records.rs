@@ -85,20 +85,7 @@ impl<'a> RecordTrilinear<'a> {
     #[inline(always)]
     fn corners8(&self, p: &P8) -> ([[F8; 8]; 4], P8) {
         let g = &self.g8;
-        let u = g.to_index(p);
-        let i = P8 {
-            x: u.x.floor(),
-            y: u.y.floor(),
-            z: u.z.floor(),
-        };
-        let t = P8 {
-            x: u.x - i.x,
-            y: u.y - i.y,
-            z: u.z - i.z,
-        };
-        let (x, y, z) = (Grid8::int(i.x), Grid8::int(i.y), Grid8::int(i.z));
-        let (y0, y1) = (g.ax::<1>(y), g.ax::<1>(y + I8::ONE));
-        let (z0, z1) = (g.ax::<2>(z), g.ax::<2>(z + I8::ONE));
+        let (x, [y0, y1], [z0, z1], t) = g.cell8(p);
         let mut c = [[F8::ZERO; 8]; 4];
         for (row, (ys, zs)) in [(y0, z0), (y1, z0), (y0, z1), (y1, z1)]
             .into_iter()

@@ -8,12 +8,12 @@
 //! The packet kernel ([`Field::value8`]) is the same computation on 8 points with the same
 //! operation order, so it is bit-identical to the scalar reference: floor in `F8`, per-axis
 //! clamped indices in `I8`, and the two x-neighbours of each of the 4 rows read as one 64-bit pair
-//! per lane ([`Grid8::load_x_pair`]; 4 loads per point instead of 8).
+//! per lane ([`Grid8::load_x_pair`](super::grid::Grid8::load_x_pair); 4 loads per point instead of 8).
 
 use glam::Vec3;
 
 use super::Field;
-use super::grid::{Grid8, trilinear_corners, trilinear_corners8};
+use super::grid::{trilinear_corners, trilinear_corners8};
 use super::simd::{F8, I8, P8};
 
 super::grid::grid_filter! {
@@ -27,21 +27,8 @@ impl<'a> Trilinear<'a> {
     #[inline(always)]
     fn corners8<const K: u8>(&self, p: &P8) -> ([F8; 8], P8) {
         let g = &self.g8;
-        let u = g.to_index(p);
-        let i = P8 {
-            x: u.x.floor(),
-            y: u.y.floor(),
-            z: u.z.floor(),
-        };
-        let t = P8 {
-            x: u.x - i.x,
-            y: u.y - i.y,
-            z: u.z - i.z,
-        };
-        let (x, y, z) = (Grid8::int(i.x), Grid8::int(i.y), Grid8::int(i.z));
+        let (x, [y0, y1], [z0, z1], t) = g.cell8(p);
         let one = I8::ONE;
-        let (y0, y1) = (g.ax::<1>(y), g.ax::<1>(y + one));
-        let (z0, z1) = (g.ax::<2>(z), g.ax::<2>(z + one));
         let mut c = [F8::ZERO; 8];
         if g.has_pairs() {
             (c[0], c[1]) = g.load_x_pair::<K>(x, y0, z0);

@@ -53,7 +53,10 @@ impl Records {
         let n = vol.sample_count();
         let grad = |k: usize, i: usize| gradients[k].value(i);
         let max = |k: usize| (0..n).map(|i| grad(k, i).abs()).fold(0.0f32, f32::max);
-        let quantiser = |levels: f32| {
+        // Record `i` for `bits`-bit channels: the value code in the low channel, gradient
+        // component `k` as a two's-complement code in channel `k + 1`; and the scales `q_k`.
+        let pack = |bits: u32, value: &dyn Fn(usize) -> u64| {
+            let levels = ((1u64 << (bits - 1)) - 1) as f32;
             let q = [0, 1, 2].map(|k| {
                 let m = max(k);
                 if m > 0.0 && m.is_finite() {
@@ -62,31 +65,23 @@ impl Records {
                     1.0
                 }
             });
-            let code = move |k: usize, g: f32| (g / q[k]).round().clamp(-levels, levels) as i32;
-            (q, code)
+            let mask = (1u64 << bits) - 1;
+            let record = |i: usize| {
+                (0..3).fold(value(i), |r, k| {
+                    let code = (grad(k, i) / q[k]).round().clamp(-levels, levels) as i64;
+                    r | ((code as u64 & mask) << (bits * (k as u32 + 1)))
+                })
+            };
+            ((0..n).map(record).collect::<Vec<u64>>(), q)
         };
         let (data, grad_scale) = match samples {
             SampleSlice::U8(v) => {
-                let (q, code) = quantiser(i8::MAX as f32);
-                let rec = (0..n)
-                    .map(|i| {
-                        let g =
-                            |k: usize| (code(k, grad(k, i)) as i8 as u8 as u32) << (8 * (k + 1));
-                        v[i] as u32 | g(0) | g(1) | g(2)
-                    })
-                    .collect();
-                (RecordData::R4(rec), q)
+                let (r, q) = pack(8, &|i| v[i] as u64);
+                (RecordData::R4(r.into_iter().map(|w| w as u32).collect()), q)
             }
             SampleSlice::U16(v) => {
-                let (q, code) = quantiser(i16::MAX as f32);
-                let rec = (0..n)
-                    .map(|i| {
-                        let g =
-                            |k: usize| (code(k, grad(k, i)) as i16 as u16 as u64) << (16 * (k + 1));
-                        v[i] as u64 | g(0) | g(1) | g(2)
-                    })
-                    .collect();
-                (RecordData::R8(rec), q)
+                let (r, q) = pack(16, &|i| v[i] as u64);
+                (RecordData::R8(r), q)
             }
             SampleSlice::F32(_) => return None,
         };
@@ -124,14 +119,6 @@ impl Records {
         match self.data {
             RecordData::R4(_) => 4,
             RecordData::R8(_) => 8,
-        }
-    }
-
-    /// Bytes of the records.
-    pub fn bytes(&self) -> usize {
-        match &self.data {
-            RecordData::R4(v) => v.len() * 4,
-            RecordData::R8(v) => v.len() * 8,
         }
     }
 }
