@@ -19,7 +19,10 @@
 //! `s = clamp(i − 1, 0, n_x − 4)`. Where the row is clamped at an edge, sample `i − 1 + a` is
 //! element `clamp(i − 1 + a) − s` of the quad, so the weights are folded onto the four loaded
 //! elements once per packet instead of shuffling the samples in every row: bit-identical inside
-//! the volume, a few ulps off at the clamped edges (the folded weights are summed first).
+//! an `f32` volume, a few ulps off at the clamped edges (the folded weights are summed first).
+//! Compact (`u8`/`u16`) samples are blended as stored and decoded once per point
+//! ([`Grid8::decode`]: the weights sum to 1, their derivatives to 0), which differs from the
+//! reference's decode-then-blend by rounding only.
 
 use std::ops::{AddAssign, Mul};
 
@@ -149,10 +152,11 @@ impl<'a> Tricubic<'a> {
         let xs = off.map(|o| g.ax::<0>(x0 + o));
         let c0 = g.coset_const(0);
         let row = |y, z| {
+            // stored values, decoded once after the blend (`Grid8::decode`)
             let v = if quads {
-                g.load_x_quad::<K>(x0 + off[0], y, z)
+                g.load_x_quad_raw::<K>(x0 + off[0], y, z)
             } else {
-                xs.map(|x| g.load::<K>(c0, x, y, z))
+                xs.map(|x| g.load_raw::<K>(c0, x, y, z))
             };
             let mut r = F8::ZERO;
             let mut dr = F8::ZERO;
@@ -166,12 +170,13 @@ impl<'a> Tricubic<'a> {
         };
         let (f, gr) = blend_yz::<F8, GRAD>([wy, dwy, wz, dwz], |b, c| row(ys[b], zs[c]));
         let s = g.inv_h();
+        let d = |v: F8| g.decode_slope::<K>(v);
         (
-            f,
+            g.decode::<K>(f),
             P8 {
-                x: gr[0] * s.x,
-                y: gr[1] * s.y,
-                z: gr[2] * s.z,
+                x: d(gr[0]) * s.x,
+                y: d(gr[1]) * s.y,
+                z: d(gr[2]) * s.z,
             },
         )
     }
@@ -185,13 +190,21 @@ impl<'a> Tricubic<'a> {
         let (wx, dwx) = catmull_rom(t.x);
         let (wy, dwy) = catmull_rom(t.y);
         let (wz, dwz) = catmull_rom(t.z);
+        // The 64 samples `x0 − 1 + a`, `y0 − 1 + b`, `z0 − 1 + c` at `a + 4b + 16c`, read at once
+        // (`Volume::values_at`).
+        // (`Volume::axis_offset`: four clamped offsets per axis, summed per sample.)
+        let v = self.vol;
+        let xs: [usize; 4] = std::array::from_fn(|a| v.axis_offset(0, x0 - 1 + a as i64));
+        let ys: [usize; 4] = std::array::from_fn(|b| v.axis_offset(1, y0 - 1 + b as i64));
+        let zs: [usize; 4] = std::array::from_fn(|c| v.axis_offset(2, z0 - 1 + c as i64));
+        let s: [f32; 64] = v.values_at(std::array::from_fn(|n| {
+            xs[n & 3] + ys[(n >> 2) & 3] + zs[n >> 4]
+        }));
         let row = |b: usize, c: usize| {
             let mut row = 0.0f32;
             let mut drow = 0.0f32;
             for a in 0..4 {
-                let v = self
-                    .vol
-                    .at(0, x0 - 1 + a as i64, y0 - 1 + b as i64, z0 - 1 + c as i64);
+                let v = s[a + 4 * b + 16 * c];
                 row += wx[a] * v;
                 if GRAD {
                     drow += dwx[a] * v;

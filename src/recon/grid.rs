@@ -390,6 +390,12 @@ impl<'a> Grid8<'a> {
     /// The 8 samples at the given coset and clamped indices (scalar loads, [`gather`]).
     #[inline(always)]
     pub fn load<const K: u8>(&self, c: CosetOff, x: Ax<0>, y: Ax<1>, z: Ax<2>) -> F8 {
+        self.decode::<K>(self.load_raw::<K>(c, x, y, z))
+    }
+
+    /// [`Grid8::load`] without the decoding: the stored values ([`Grid8::decode`]).
+    #[inline(always)]
+    pub fn load_raw<const K: u8>(&self, c: CosetOff, x: Ax<0>, y: Ax<1>, z: Ax<2>) -> F8 {
         debug_assert_eq!(K, self.kind);
         // SAFETY: every term is a clamped index times its stride, or a coset below the coset
         // count times the coset stride, so the sum is `Volume::index` of an in-range sample.
@@ -398,16 +404,32 @@ impl<'a> Grid8<'a> {
         unsafe {
             match K {
                 F32 => gather(self.f32s, idx),
-                U8 => self.decode(gather_compact(self.u8s, idx)),
-                _ => self.decode(gather_compact(self.u16s, idx)),
+                U8 => gather_compact(self.u8s, idx),
+                _ => gather_compact(self.u16s, idx),
             }
         }
     }
 
-    /// Compact sample values → normalised values.
+    /// Stored values → normalised values, `u·scale + bias` (the identity for `f32` storage).
+    ///
+    /// Decoding is affine, so a filter whose weights sum to 1 may blend the stored values and
+    /// decode once: `Σ w_i (s u_i + b) = s Σ w_i u_i + b` (and a derivative, whose weights sum
+    /// to 0, is `s Σ w′_i u_i`, [`Grid8::decode_slope`]). Trilinear and tricubic do, which
+    /// saves one multiply-add per corner (64 per point for tricubic, the 16-bit regression of
+    /// BENCHMARKS.md §8); the result differs from decoding each corner by rounding only.
     #[inline(always)]
-    fn decode(&self, u: F8) -> F8 {
-        u * self.scale + self.bias
+    pub fn decode<const K: u8>(&self, u: F8) -> F8 {
+        if K == F32 {
+            u
+        } else {
+            u * self.scale + self.bias
+        }
+    }
+
+    /// The derivative form of [`Grid8::decode`]: `u·scale` (the identity for `f32` storage).
+    #[inline(always)]
+    pub fn decode_slope<const K: u8>(&self, u: F8) -> F8 {
+        if K == F32 { u } else { u * self.scale }
     }
 
     /// Coset-0 samples at x-indices `x` and `x + 1` (each clamped to `0..n_x`, as `Volume::at`
@@ -420,20 +442,21 @@ impl<'a> Grid8<'a> {
     /// Unless [`Grid8::has_pairs`].
     #[inline(always)]
     pub fn load_x_pair<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> (F8, F8) {
+        let (lo, hi) = self.load_x_pair_raw::<K>(x, y, z);
+        (self.decode::<K>(lo), self.decode::<K>(hi))
+    }
+
+    /// [`Grid8::load_x_pair`] without the decoding: the stored values ([`Grid8::decode`]).
+    #[inline(always)]
+    pub fn load_x_pair_raw<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> (F8, F8) {
         debug_assert_eq!(K, self.kind);
         let idx = self.x_pair_index(x, y, z);
         // SAFETY: `x_pair_index` names two in-range samples of a contiguous row.
         let (lo, hi) = unsafe {
             match K {
                 F32 => gather_pairs(self.f32s, idx),
-                U8 => {
-                    let (lo, hi) = gather_pairs_compact(self.u8s, idx);
-                    (self.decode(lo), self.decode(hi))
-                }
-                _ => {
-                    let (lo, hi) = gather_pairs_compact(self.u16s, idx);
-                    (self.decode(lo), self.decode(hi))
-                }
+                U8 => gather_pairs_compact(self.u8s, idx),
+                _ => gather_pairs_compact(self.u16s, idx),
             }
         };
         let below = mask_f(x.simd_lt(I8::ZERO));
@@ -480,6 +503,13 @@ impl<'a> Grid8<'a> {
     /// Unless [`Grid8::has_quads`].
     #[inline(always)]
     pub fn load_x_quad<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> [F8; 4] {
+        self.load_x_quad_raw::<K>(x, y, z)
+            .map(|u| self.decode::<K>(u))
+    }
+
+    /// [`Grid8::load_x_quad`] without the decoding: the stored values ([`Grid8::decode`]).
+    #[inline(always)]
+    pub fn load_x_quad_raw<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> [F8; 4] {
         assert!(self.quads);
         debug_assert_eq!(K, self.kind);
         let start = self.quad_start(x);
@@ -488,8 +518,8 @@ impl<'a> Grid8<'a> {
         unsafe {
             match K {
                 F32 => gather_quads(self.f32s, idx),
-                U8 => gather_quads_compact(self.u8s, idx).map(|u| self.decode(u)),
-                _ => gather_quads_compact(self.u16s, idx).map(|u| self.decode(u)),
+                U8 => gather_quads_compact(self.u8s, idx),
+                _ => gather_quads_compact(self.u16s, idx),
             }
         }
     }

@@ -4,9 +4,9 @@
 //! The cell, its local coordinates `t` and the clamped corner indices are those of
 //! [`Trilinear`]. Each of the cell's 4 x-rows is one load per lane — 8 bytes (two 4-byte
 //! records) or 16 bytes (two 8-byte records) — split in registers into the four channels of both
-//! corners. The value channel is decoded per corner (`u·scale + bias`) and blended in
-//! [`Trilinear`]'s operation order, so values are bit-identical to [`Trilinear`]'s (scalar and
-//! packet). Gradient component `k` is blended from the integer codes and scaled once,
+//! corners. The value channel is blended as stored and decoded once (`u·scale + bias`) in
+//! [`Trilinear`]'s packet order, so packet values are bit-identical to [`Trilinear`]'s packet
+//! values, and the scalar value is [`Trilinear`]'s scalar reference. Gradient component `k` is blended from the integer codes and scaled once,
 //! `g_k = q_k · trilinear(n_k)`: within [`Records::gradient_bound`] of
 //! [`Precomputed`](super::Precomputed) over [`Trilinear`] (the same blend of the unquantised
 //! components), and bit-identical between [`RecordTrilinear::gradient`] and the packet kernel.
@@ -122,12 +122,12 @@ impl<'a> RecordTrilinear<'a> {
         (c, t)
     }
 
-    /// The value from the value codes, in [`Trilinear`]'s order (decode, then blend).
+    /// The value from the value codes, in [`Trilinear`]'s packet order (blend, then decode).
     #[inline(always)]
     fn value_of(&self, codes: &[F8; 8], t: &P8) -> F8 {
         let d = self.rec.value_decode();
         let (s, b) = (F8::splat(d.scale), F8::splat(d.bias));
-        trilinear_corners8::<false>(&codes.map(|u| u * s + b), t).0
+        trilinear_corners8::<false>(codes, t).0 * s + b
     }
 
     /// The gradient from the gradient codes: blend, then scale by `q_k`.

@@ -228,6 +228,48 @@ fn transpose_quads(rows: [std::arch::x86_64::__m128; LANES]) -> [F8; 4] {
     }
 }
 
+/// Four consecutive `u16` at each of the 8 addresses `at` (lane `k`'s row), transposed into four
+/// vectors of `f32` (vector `j` = element `j` of every row), with the transpose done on the
+/// 16-bit words: rows `0 1 | 4 5` and `2 3 | 6 7` fill two registers (two 64-bit loads per
+/// 128-bit half), two rounds of word unpacks put element `j` of rows `0…3` (`4…7`) next to each
+/// other in each half, and an unpack with zero widens each group of four to `i32` in lane
+/// order: 14 shuffles and 4 conversions for 32 samples, against 20 shuffles and 8 conversions
+/// when each row is widened first (BENCHMARKS.md §8).
+///
+/// # Safety
+/// Each `at[k]` must point to 8 readable bytes.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+#[inline(always)]
+unsafe fn transpose_quads_u16(at: [*const u8; LANES]) -> [F8; 4] {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller guarantees 8 readable bytes at each address; the rest only touches
+    // registers (AVX2 is enabled at compile time).
+    unsafe {
+        let two = |a: *const u8, b: *const u8| {
+            let lo = _mm_loadl_epi64(a as *const __m128i);
+            _mm_castpd_si128(_mm_loadh_pd(_mm_castsi128_pd(lo), b as *const f64))
+        };
+        // words: x0 = [r0 r1 | r4 r5], x1 = [r2 r3 | r6 r7], 4 words per row
+        let x0 = _mm256_set_m128i(two(at[4], at[5]), two(at[0], at[1]));
+        let x1 = _mm256_set_m128i(two(at[6], at[7]), two(at[2], at[3]));
+        // per half: l = [a0 c0 a1 c1 a2 c2 a3 c3], h = [b0 d0 b1 d1 …] (a b c d = rows 0 1 2 3)
+        let l = _mm256_unpacklo_epi16(x0, x1);
+        let h = _mm256_unpackhi_epi16(x0, x1);
+        // m0 = [a0 b0 c0 d0 a1 b1 c1 d1], m1 = [a2 b2 c2 d2 a3 b3 c3 d3]
+        let m0 = _mm256_unpacklo_epi16(l, h);
+        let m1 = _mm256_unpackhi_epi16(l, h);
+        let z = _mm256_setzero_si256();
+        [
+            _mm256_unpacklo_epi16(m0, z),
+            _mm256_unpackhi_epi16(m0, z),
+            _mm256_unpacklo_epi16(m1, z),
+            _mm256_unpackhi_epi16(m1, z),
+        ]
+        .map(|e| _mm256_cvtepi32_ps(e))
+        .map(wide::bytemuck::cast)
+    }
+}
+
 /// Compact sample types read by the kernels and widened to `f32` in registers (ANCHORS.md §5:
 /// native `u8`/`u16` reads with in-register conversion beat `f32` copies of the volume, which
 /// move 2–4× the bytes). The result is the stored integer as `f32`; the caller applies the
@@ -322,20 +364,36 @@ pub unsafe fn gather_quads_compact<T: Compact>(data: &[T], idx: I8) -> [F8; 4] {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     {
         use std::arch::x86_64::*;
-        // One 32- or 64-bit load per lane, zero-extended to four i32 (pmovzx) and converted;
-        // then the same transpose as the f32 quads.
-        // SAFETY: the caller guarantees all four elements of every lane are in bounds; the
-        // intrinsics only touch registers (SSE4.1 and AVX2 are enabled at compile time).
-        let rows: [__m128; LANES] = std::array::from_fn(|k| unsafe {
-            let q = T::quad(data, i[k] as usize) as i64;
-            let wide = if T::BITS == 8 {
-                _mm_cvtepu8_epi32(_mm_cvtsi64_si128(q))
-            } else {
-                _mm_cvtepu16_epi32(_mm_cvtsi64_si128(q))
+        // One 32- or 64-bit load per lane straight into a vector register, zero-extended to
+        // four i32 (pmovzx); the integer rows are transposed by the f32 quads' shuffles (pure
+        // moves of 32-bit lanes), and each of the four results converted once, 8 lanes at a
+        // time. Converting each row before the transpose (8 conversions of 4 lanes, through a
+        // general register) made the 16-bit tricubic frame 20 % slower than the f32 one
+        // (BENCHMARKS.md §8).
+        // SAFETY: the caller guarantees all four elements of every lane are in bounds (the
+        // load reads exactly those 4 or 8 bytes); the other intrinsics only touch registers
+        // (SSE4.1 and AVX2 are enabled at compile time).
+        if T::BITS == 16 {
+            // SAFETY: as below (each load reads exactly the lane's 8 bytes).
+            return unsafe {
+                transpose_quads_u16(std::array::from_fn(|k| {
+                    data.as_ptr().add(i[k] as usize) as *const u8
+                }))
             };
-            _mm_cvtepi32_ps(wide)
+        }
+        let rows: [__m128; LANES] = std::array::from_fn(|k| unsafe {
+            let at = data.as_ptr().add(i[k] as usize);
+            let wide = if T::BITS == 8 {
+                _mm_cvtepu8_epi32(_mm_cvtsi32_si128((at as *const i32).read_unaligned()))
+            } else {
+                _mm_cvtepu16_epi32(_mm_loadl_epi64(at as *const __m128i))
+            };
+            _mm_castsi128_ps(wide)
         });
-        transpose_quads(rows)
+        transpose_quads(rows).map(|bits| {
+            let ints: I8 = wide::bytemuck::cast(bits);
+            ints.round_float()
+        })
     }
     #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
     {

@@ -639,13 +639,72 @@ impl Volume {
     /// Sample `(i, j, k)` of `coset`, clamping each index to `0..dims` (clamp-to-edge).
     #[inline(always)]
     pub fn at(&self, coset: usize, i: i64, j: i64, k: i64) -> f32 {
+        self.value(self.clamped_index(coset, i, j, k))
+    }
+
+    /// The storage index of sample `(i, j, k)` of `coset` with each index clamped to `0..dims`
+    /// (clamp-to-edge): what [`Volume::at`] reads.
+    #[inline(always)]
+    pub fn clamped_index(&self, coset: usize, i: i64, j: i64, k: i64) -> usize {
         let c = |v: i64, n: usize| v.clamp(0, n as i64 - 1) as usize;
-        self.value(self.index(
+        self.index(
             coset,
             c(i, self.dims[0]),
             c(j, self.dims[1]),
             c(k, self.dims[2]),
-        ))
+        )
+    }
+
+    /// The storage offset that index `v` along `axis` (0 = x, 1 = y, 2 = z), clamped to
+    /// `0..dims`, contributes to [`Volume::index`]: the storage index of `(c, i, j, k)` is
+    /// `coset_offset(c) + axis_offset(0, i) + axis_offset(1, j) + axis_offset(2, k)` in every
+    /// layout and brick size (the sums of [`Volume::spatial_index`], scaled by the coset count
+    /// when interleaved). The scalar filters compute each axis's few offsets once and add them
+    /// per corner, instead of clamping and indexing every corner (8 and 64 of them for
+    /// trilinear and tricubic).
+    #[inline(always)]
+    pub fn axis_offset(&self, axis: usize, v: i64) -> usize {
+        let v = v.clamp(0, self.dims[axis] as i64 - 1) as usize;
+        let unit = match self.layout {
+            Layout::Separate => 1,
+            Layout::Interleaved => self.lattice.cosets(),
+        };
+        let b = self.brick_shift;
+        let term = if b == 0 {
+            match axis {
+                0 => v,
+                1 => v * self.dims[0],
+                _ => v * self.dims[0] * self.dims[1],
+            }
+        } else {
+            let [bx, by, _] = self.brick_dims();
+            let bricks = match axis {
+                0 => 1,
+                1 => bx,
+                _ => bx * by,
+            };
+            (((v >> b) * bricks) << (3 * b)) + ((v & ((1 << b) - 1)) << (axis as u32 * b))
+        };
+        term * unit
+    }
+
+    /// The storage offset of coset `c` (see [`Volume::axis_offset`]); 0 for coset 0.
+    #[inline(always)]
+    pub fn coset_offset(&self, c: usize) -> usize {
+        match self.layout {
+            Layout::Separate => c * self.coset_stride(),
+            Layout::Interleaved => c,
+        }
+    }
+
+    /// Normalised samples at the storage indices `idx` ([`Volume::clamped_index`],
+    /// [`Volume::axis_offset`]), with the storage type matched once for all of them. The scalar
+    /// filters read their corners this way: per-corner clamping, indexing and a storage match
+    /// per read (as [`Volume::at`] does) kept the compiler from unrolling their corner loops and
+    /// made the CC references 2.7–6× slower (BENCHMARKS.md §8).
+    #[inline(always)]
+    pub fn values_at<const N: usize>(&self, idx: [usize; N]) -> [f32; N] {
+        self.data.decoded_n(idx, self.decode)
     }
 
     /// Calls `f(coset, i, j, k)` for every sample, coset-major and x-fastest.
@@ -834,6 +893,26 @@ mod tests {
         assert_eq!(b.spatial_index(0, 0, 2), 2 * 2 * 8);
         // clamp-to-edge
         assert_eq!(sep.at(1, -4, 9, 2), sep.at(1, 0, 3, 2));
+        // The per-axis offsets add up to the clamped storage index in every layout and brick
+        // size, in range and out of it.
+        for brick in [1, 2, 4] {
+            for v in [sep.with_bricks(brick), int.with_bricks(brick)] {
+                for c in 0..2 {
+                    for k in -2..7 {
+                        for j in -1..6 {
+                            for i in -2..5 {
+                                let sum = v.coset_offset(c)
+                                    + v.axis_offset(0, i)
+                                    + v.axis_offset(1, j)
+                                    + v.axis_offset(2, k);
+                                assert_eq!(sum, v.clamped_index(c, i, j, k));
+                                assert_eq!(v.values_at([sum])[0], v.at(c, i, j, k));
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -131,6 +131,16 @@ impl Samples {
         }
     }
 
+    /// Normalised samples at the indices `idx`, the storage type matched once for all of them.
+    #[inline(always)]
+    pub fn decoded_n<const N: usize>(&self, idx: [usize; N], d: Decode) -> [f32; N] {
+        match self {
+            Samples::F32(v) => idx.map(|i| v[i]),
+            Samples::U8(v) => idx.map(|i| v[i] as f32 * d.scale + d.bias),
+            Samples::U16(v) => idx.map(|i| v[i] as f32 * d.scale + d.bias),
+        }
+    }
+
     /// Normalised sample `i`.
     #[inline(always)]
     pub fn decoded(&self, i: usize, d: Decode) -> f32 {
