@@ -17,6 +17,11 @@
 //!   registers), rays only;
 //! * `large-bricks`: the `f32` volume in 8³ bricks, rays only.
 //!
+//! `beams` instead of `rays` (`cache` and `large`): packets *across* rays, one sample on each of
+//! 8 parallel rays of a 4 × 2 pixel block (lateral spacing ½ h_cc, the engine frame's pixel
+//! footprint), packet after packet stepping the 8 rays together by ½ h_cc: the other packet
+//! shape of issue 16's item 5, measured on the same kernels (BENCHMARKS.md §8).
+//!
 //! Run: `cargo bench --bench filters`.
 
 use std::sync::OnceLock;
@@ -148,7 +153,23 @@ fn run(bencher: divan::Bencher, case: &str, gradient: bool, packets: bool) {
 }
 
 /// Scenario × case, for the scalar-vs-SIMD benches.
-const SCENARIOS: [&str; 48] = [
+const SCENARIOS: [&str; 64] = [
+    "cache/beams/cc/nearest",
+    "cache/beams/cc/trilinear",
+    "cache/beams/cc/tricubic",
+    "cache/beams/bcc/nearest",
+    "cache/beams/bcc/dc-spline",
+    "cache/beams/bcc/box-spline",
+    "cache/beams/fcc/nearest",
+    "cache/beams/fcc/dc-spline",
+    "large/beams/cc/nearest",
+    "large/beams/cc/trilinear",
+    "large/beams/cc/tricubic",
+    "large/beams/bcc/nearest",
+    "large/beams/bcc/dc-spline",
+    "large/beams/bcc/box-spline",
+    "large/beams/fcc/nearest",
+    "large/beams/fcc/dc-spline",
     "large-u8/rays/cc/nearest",
     "large-u8/rays/cc/trilinear",
     "large-u8/rays/cc/tricubic",
@@ -253,10 +274,22 @@ fn large_bricked_volume(l: Lattice) -> &'static Volume {
     V[l as usize].get_or_init(|| large_volume(l).with_bricks(8))
 }
 
-/// Pools of points in `vol`'s box: fully random, or 8-point packets along random rays at step
-/// ½ h_cc (rays of 512 samples from random points in random directions, clipped to the box by
-/// reflection so every sample stays inside).
-fn pool(vol: &Volume, rays: bool, count: usize, seed: u64) -> Vec<Vec3> {
+/// How the points of a pool are arranged into 8-point packets.
+#[derive(Clone, Copy, PartialEq)]
+enum Pattern {
+    /// Fully random points.
+    Random,
+    /// 8 consecutive samples along one ray.
+    Rays,
+    /// One sample on each of 8 parallel rays of a 4 × 2 pixel block.
+    Beams,
+}
+
+/// Pools of points in `vol`'s box: fully random, 8-point packets along random rays at step
+/// ½ h_cc (rays of 512 samples from random points in random directions), or packets across
+/// 8 parallel rays ([`Pattern::Beams`]: 64 steps of a 4 × 2 block of rays ½ h_cc apart, step-major);
+/// every sample is folded into the box by reflection so it stays inside.
+fn pool(vol: &Volume, pattern: Pattern, count: usize, seed: u64) -> Vec<Vec3> {
     let (lo, hi) = vol.bounds();
     let (lo, hi) = (
         Vec3::from_array(lo.map(|v| v as f32)),
@@ -268,18 +301,30 @@ fn pool(vol: &Volume, rays: bool, count: usize, seed: u64) -> Vec<Vec3> {
     let step = 0.5 * vol.cc_equivalent_spacing() as f32;
     while out.len() < count {
         let p = Vec3::new(rnd(lo.x, hi.x), rnd(lo.y, hi.y), rnd(lo.z, hi.z));
-        if !rays {
+        if pattern == Pattern::Random {
             out.push(p);
             continue;
         }
-        let d = Vec3::new(rnd(-1.0, 1.0), rnd(-1.0, 1.0), rnd(-1.0, 1.0)).normalize_or(Vec3::X);
-        for k in 0..512 {
-            let q = p + d * (k as f32 * step);
-            // reflect into the box
+        // reflect into the box
+        let fold = |q: Vec3| {
             let w = hi - lo;
             let m = (q - lo).rem_euclid(2.0 * w);
-            let m = Vec3::select(m.cmpgt(w), 2.0 * w - m, m);
-            out.push(lo + m);
+            lo + Vec3::select(m.cmpgt(w), 2.0 * w - m, m)
+        };
+        let d = Vec3::new(rnd(-1.0, 1.0), rnd(-1.0, 1.0), rnd(-1.0, 1.0)).normalize_or(Vec3::X);
+        match pattern {
+            Pattern::Random => unreachable!("pushed above"),
+            Pattern::Rays => out.extend((0..512).map(|k| fold(p + d * (k as f32 * step)))),
+            Pattern::Beams => {
+                // Two directions across the ray: the pixel grid's axes.
+                let (u, v) = d.any_orthonormal_pair();
+                for k in 0..64 {
+                    for lane in 0..8 {
+                        let (i, j) = ((lane % 4) as f32, (lane / 4) as f32);
+                        out.push(fold(p + (d * k as f32 + u * i + v * j) * step));
+                    }
+                }
+            }
         }
     }
     out.truncate(count);
@@ -290,14 +335,18 @@ fn scenario(bencher: divan::Bencher, arg: &str, gradient: bool, packets: bool) {
     let mut it = arg.splitn(3, '/');
     let (where_, kind, case) = (it.next().unwrap(), it.next().unwrap(), it.next().unwrap());
     let (l, f) = parse_case(case);
-    let rays = kind == "rays";
+    let pattern = match kind {
+        "rays" => Pattern::Rays,
+        "beams" => Pattern::Beams,
+        _ => Pattern::Random,
+    };
     let (vol, count) = match where_ {
         "cache" => (cache_volume(l), BATCH),
         "large-u8" => (large_u8_volume(l), 1 << 20),
         "large-bricks" => (large_bricked_volume(l), 1 << 20),
         _ => (large_volume(l), 1 << 20),
     };
-    let pts = pool(vol, rays, count, 7);
+    let pts = pool(vol, pattern, count, 7);
     run_on(bencher, vol, f, &pts, gradient, packets);
 }
 

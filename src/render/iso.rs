@@ -19,6 +19,7 @@ use super::integrate::{Integrator, Radiance};
 use super::march::Segment;
 use super::shade::Phong;
 use crate::recon::Sampler;
+use crate::recon::simd::P8;
 
 /// Bisection iterations refining a crossing (each one sample).
 pub const BISECTION_STEPS: u32 = 12;
@@ -79,6 +80,58 @@ pub(crate) fn bisect<S: Sampler>(
     0.5 * (a + b)
 }
 
+/// [`bisect`] on 8-lane packets, with the same result wherever `value8` equals `value` (every
+/// filter on `f32` storage; compact storage differs by the decode's rounding,
+/// `recon/trilinear.rs`).
+///
+/// Each packet holds every midpoint that the next three halvings of `[a, b]` can visit: the
+/// midpoint `m`, the midpoints of `[a, m]` and `[m, b]`, and the four of their halves, each
+/// computed with the same expression `½(lo + hi)` as [`bisect`] would, so the walk down this
+/// tree takes the same three decisions on the same values. [`BISECTION_STEPS`] = 12 halvings
+/// are 4 packets instead of 12 scalar evaluations: the scalar refinement was 38 % of the
+/// headsq-iso frame (tricubic; BENCHMARKS.md §8). `stats.samples` still counts one sample per
+/// halving.
+pub(crate) fn bisect8<S: Sampler>(
+    sampler: &S,
+    seg: &Segment,
+    iso: f32,
+    (mut a, below_a): (f32, bool),
+    mut b: f32,
+    stats: &mut Stats,
+) -> f32 {
+    const LEVELS: u32 = 3;
+    const _: () = assert!(BISECTION_STEPS % LEVELS == 0);
+    for _ in 0..BISECTION_STEPS / LEVELS {
+        // The tree in heap order: node 1 is [a, b]'s midpoint, node n's halves are 2n and 2n + 1.
+        let mut lo = [0.0f32; 8];
+        let mut hi = [0.0f32; 8];
+        let mut t = [0.0f32; 8];
+        (lo[1], hi[1]) = (a, b);
+        for n in 1..8 {
+            t[n] = 0.5 * (lo[n] + hi[n]);
+            if n < 4 {
+                (lo[2 * n], hi[2 * n]) = (lo[n], t[n]);
+                (lo[2 * n + 1], hi[2 * n + 1]) = (t[n], hi[n]);
+            }
+        }
+        t[0] = t[1]; // an unused lane
+        let points: [Vec3; 8] = std::array::from_fn(|n| seg.ray.at(t[n]));
+        let v = sampler.value8(&P8::from_points(&points)).to_array();
+        let mut n = 1;
+        for _ in 0..LEVELS {
+            stats.samples += 1;
+            if (v[n] - iso < 0.0) == below_a {
+                a = t[n];
+                n = 2 * n + 1;
+            } else {
+                b = t[n];
+                n *= 2;
+            }
+        }
+    }
+    0.5 * (a + b)
+}
+
 /// Isosurface rendering (see the module documentation); the `SHADE` kernel bit of `FX` selects
 /// Phong lighting.
 pub struct Iso<const FX: u32> {
@@ -117,4 +170,58 @@ pub(crate) fn shade_hit<const FX: u32, S: Sampler>(
         color
     };
     Radiance::straight(rgb, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accuracy::SplitMix64;
+    use crate::lattice::Lattice;
+    use crate::recon::FilterGradient;
+    use crate::recon::{box_spline::BccBoxSpline, cubic::Tricubic};
+    use crate::render::ray::Ray;
+    use crate::volume::Layout;
+    use crate::volume::synth::{Signal, sample_cube};
+
+    /// [`bisect8`] takes the same decisions as [`bisect`] wherever `value8` equals `value`
+    /// (`f32` storage): the same hit, bit for bit, on random brackets of random rays through
+    /// Marschner–Lobb, and the same sample count.
+    fn same_as_scalar<S: Sampler>(s: &S) {
+        let mut r = SplitMix64(11);
+        let mut rnd = |a: f32, b: f32| a + (b - a) * r.next_f64() as f32;
+        let mut crossings = 0;
+        for _ in 0..3000 {
+            let origin = Vec3::new(rnd(-0.8, 0.8), rnd(-0.8, 0.8), rnd(-0.8, 0.8));
+            let dir =
+                Vec3::new(rnd(-1.0, 1.0), rnd(-1.0, 1.0), rnd(-1.0, 1.0)).normalize_or(Vec3::X);
+            let seg = Segment {
+                ray: Ray { origin, dir },
+                t_near: 0.0,
+                t_far: 0.6,
+                step: 0.05,
+                offset: 0.0,
+            };
+            let iso = 0.5;
+            let (a, b) = (rnd(0.0, 0.3), rnd(0.3, 0.6));
+            let below = |t: f32| s.value(seg.ray.at(t)) - iso < 0.0;
+            if below(a) == below(b) {
+                continue;
+            }
+            crossings += 1;
+            let (mut s1, mut s8) = (Stats::default(), Stats::default());
+            let t1 = bisect(s, &seg, iso, (a, below(a)), b, &mut s1);
+            let t8 = bisect8(s, &seg, iso, (a, below(a)), b, &mut s8);
+            assert_eq!(t1.to_bits(), t8.to_bits(), "bracket [{a}, {b}] on {seg:?}");
+            assert_eq!(s1.samples, s8.samples);
+        }
+        assert!(crossings > 200, "only {crossings} brackets held a crossing");
+    }
+
+    #[test]
+    fn packet_bisection_equals_scalar_bisection() {
+        let cc = sample_cube(Signal::ML, Lattice::Cc, 40_000, Layout::Separate).unwrap();
+        same_as_scalar(&FilterGradient(Tricubic::new(&cc)));
+        let bcc = sample_cube(Signal::ML, Lattice::Bcc, 40_000, Layout::Interleaved).unwrap();
+        same_as_scalar(&FilterGradient(BccBoxSpline::new(&bcc)));
+    }
 }

@@ -20,7 +20,7 @@ use glam::Vec3;
 use super::Stats;
 use super::effects::{SHADE, SKIP};
 use super::integrate::{Integrator, OpacityCorrection, Project, Radiance, Reduction};
-use super::iso::{Hit, bisect, shade_hit};
+use super::iso::{Hit, bisect8, shade_hit};
 use super::march::Segment;
 use super::shade::Phong;
 use super::skip::{ABOVE, BELOW, EMPTY, SkipGrid};
@@ -363,7 +363,7 @@ impl<const FX: u32> IsoPacket<'_, FX> {
         b: f32,
         stats: &mut Stats,
     ) -> Hit {
-        let t = bisect(sampler, seg, self.iso, a, b, stats);
+        let t = bisect8(sampler, seg, self.iso, a, b, stats);
         Hit {
             t,
             point: seg.ray.at(t),
