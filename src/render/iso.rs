@@ -100,7 +100,7 @@ pub(crate) fn bisect8<S: Sampler>(
     stats: &mut Stats,
 ) -> f32 {
     const LEVELS: u32 = 3;
-    const _: () = assert!(BISECTION_STEPS % LEVELS == 0);
+    const _: () = assert!(BISECTION_STEPS.is_multiple_of(LEVELS));
     for _ in 0..BISECTION_STEPS / LEVELS {
         // The tree in heap order: node 1 is [a, b]'s midpoint, node n's halves are 2n and 2n + 1.
         let mut lo = [0.0f32; 8];
