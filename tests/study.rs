@@ -223,12 +223,14 @@ fn quick_study_obeys_the_mathematics() {
         "## Measured approximation orders",
         "## Fastest method for each accuracy level (Marschner–Lobb)",
         "## Equal-quality sample counts (Marschner–Lobb)",
+        "## Equal-quality frame times (Marschner–Lobb)",
         "## Error against cost (Marschner–Lobb)",
         "## Error against cost (sphere)",
         "![grid](grid-ml.png)",
     ] {
         assert!(md.contains(heading), "study.md lacks {heading}");
     }
+    frame_ratios_follow_from_the_csv(&md, &rows);
     for png in [
         "error-vs-cost.png",
         "error-vs-samples.png",
@@ -265,4 +267,75 @@ fn an_unwritable_output_directory_is_refused_before_measuring() {
         "unclear error: {err}"
     );
     assert!(out.stdout.is_empty(), "nothing was measured or written");
+}
+
+/// `y` of the piecewise log-log line through `pts` (sorted by `x`) at `x`, or `None` outside.
+fn loglog(pts: &[(f64, f64)], x: f64) -> Option<f64> {
+    pts.windows(2).find_map(|w| {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        (x0 <= x && x <= x1).then(|| {
+            let t = if x1 > x0 {
+                (x / x0).ln() / (x1 / x0).ln()
+            } else {
+                0.0
+            };
+            (y0.ln() + t * (y1 / y0).ln()).exp()
+        })
+    })
+}
+
+/// The equal-quality frame-time table of the report, recomputed from `study.csv` for the BCC
+/// box spline against CC trilinear (the issue-16 comparison): at each CC count, the box
+/// spline's samples for CC's value RMSE (log-log in samples against RMSE), its iso frame time
+/// there (log-log in frame time against samples), divided by CC's frame.
+fn frame_ratios_follow_from_the_csv(md: &str, rows: &[Record]) {
+    let section = md
+        .split("## Equal-quality frame times (Marschner–Lobb)")
+        .nth(1)
+        .expect("the frame-time section");
+    let line = section
+        .lines()
+        .find(|l| l.starts_with("| BCC box spline vs CC trilinear |"))
+        .expect("a box-spline row in the frame-time table");
+    let cells: Vec<&str> = line.split('|').map(str::trim).skip(2).collect();
+    let series = |lattice: &str, filter: &str| {
+        let mut v: Vec<&Record> = rows
+            .iter()
+            .filter(|r| r["signal"] == "ml" && r["lattice"] == lattice && r["filter"] == filter)
+            .collect();
+        v.sort_by(|a, b| num(a, "samples").total_cmp(&num(b, "samples")));
+        v
+    };
+    let (cc, bx) = (series("cc", "trilinear"), series("bcc", "box-spline"));
+    // RMSE falls with samples: interpolate samples as a function of RMSE, ascending in RMSE.
+    let mut by_err: Vec<(f64, f64)> = bx
+        .iter()
+        .map(|r| (num(r, "rmse"), num(r, "samples")))
+        .collect();
+    by_err.reverse();
+    let frames: Vec<(f64, f64)> = bx
+        .iter()
+        .map(|r| (num(r, "samples"), num(r, "iso_ms")))
+        .collect();
+    let mut checked = 0;
+    for (r, cell) in cc.iter().zip(&cells) {
+        let want = loglog(&by_err, num(r, "rmse"))
+            .and_then(|n| loglog(&frames, n))
+            .map(|ms| format!("{:.2}", ms / num(r, "iso_ms")));
+        match want {
+            Some(w) => {
+                assert_eq!(
+                    *cell, w,
+                    "box spline vs trilinear at {} samples",
+                    r["samples"]
+                );
+                checked += 1;
+            }
+            None => assert_eq!(*cell, "–", "at {} samples", r["samples"]),
+        }
+    }
+    assert!(
+        checked >= 1,
+        "no count where the box spline reaches CC trilinear's error: {line}"
+    );
 }

@@ -271,9 +271,9 @@ fn equal_quality_pairs() -> Vec<(Method, Method)> {
     pairs
 }
 
-/// Samples needed for equal value RMSE (and equal iso-image RMSE), BCC and FCC against CC.
+/// Samples needed for equal value RMSE (and equal iso-image RMSE), BCC and FCC against CC, and
+/// the iso frame time at equal value RMSE.
 fn equal_quality(s: &mut String, rows: &[Row], signal: &str) {
-    let pairs = equal_quality_pairs();
     // Image errors of the sphere are a few pixels along the silhouette (PSNR ≥ 50 dB for the
     // linear filters): too few to rank methods by, so only Marschner–Lobb gets the image table.
     let mut metrics: Vec<(&str, Metric)> = vec![("value RMSE", |r| r.rmse)];
@@ -292,34 +292,71 @@ fn equal_quality(s: &mut String, rows: &[Row], signal: &str) {
          log-log; – where the other method's measured range does not reach that error.\n"
     );
     for (mname, metric) in metrics {
-        let counts = counts_of(rows);
-        let _ = write!(s, "| {mname} | ");
-        for n in &counts {
-            let _ = write!(s, "CC at {} | ", count_label(*n as f64));
+        pair_table(s, rows, signal, mname, |a, cc| {
+            Some(samples_for(rows, signal, a, metric, metric(cc))? / cc.samples as f64)
+        });
+    }
+    let _ = writeln!(
+        s,
+        "## Equal-quality frame times ({})\n",
+        signal_title(signal)
+    );
+    let _ = writeln!(
+        s,
+        "What the sample saving buys in time: the iso frame time of a method at the samples it \
+         needs for the value RMSE of its CC counterpart at each measured count (both interpolated \
+         in log-log between its measured counts), as a fraction of the CC method's iso frame at \
+         that count (below 1: the same accuracy in less time).\n"
+    );
+    pair_table(s, rows, signal, "iso frame at equal value RMSE", |a, cc| {
+        Some(frame_at_equal_error(rows, signal, a, cc)? / cc.iso_ms)
+    });
+}
+
+/// The iso frame time (ms) of method `a` at the samples it needs for the value RMSE of the
+/// measured row `cc`, interpolated in log-log; `None` outside `a`'s measured range.
+fn frame_at_equal_error(rows: &[Row], signal: &str, a: &Method, cc: &Row) -> Option<f64> {
+    let need = samples_for(rows, signal, a, |r| r.rmse, cc.rmse)?;
+    let ser = series(rows, signal, a);
+    let xs: Vec<f64> = ser.iter().map(|r| r.samples as f64).collect();
+    let ys: Vec<f64> = ser.iter().map(|r| r.iso_ms).collect();
+    loglog_at(&xs, &ys, need)
+}
+
+/// A table of [`equal_quality_pairs`] against the CC counts: `cell(method, CC row)` per pair
+/// and count, – where it is `None`.
+fn pair_table(
+    s: &mut String,
+    rows: &[Row],
+    signal: &str,
+    title: &str,
+    cell: impl Fn(&Method, &Row) -> Option<f64>,
+) {
+    let counts = counts_of(rows);
+    let _ = write!(s, "| {title} | ");
+    for n in &counts {
+        let _ = write!(s, "CC at {} | ", count_label(*n as f64));
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|---|{}", "---|".repeat(counts.len()));
+    for (a, b) in &equal_quality_pairs() {
+        let base = series(rows, signal, b);
+        if base.is_empty() || series(rows, signal, a).is_empty() {
+            continue;
         }
-        let _ = writeln!(s);
-        let _ = writeln!(s, "|---|{}", "---|".repeat(counts.len()));
-        for (a, b) in &pairs {
-            let base = series(rows, signal, b);
-            if base.is_empty() || series(rows, signal, a).is_empty() {
-                continue;
-            }
-            let _ = write!(s, "| {} vs {} | ", a.label(), b.label());
-            for n in &counts {
-                let cell = base
-                    .iter()
-                    .find(|r| r.target_samples == *n)
-                    .and_then(|r| {
-                        let need = samples_for(rows, signal, a, metric, metric(r))?;
-                        Some(format!("{:.2}", need / r.samples as f64))
-                    })
-                    .unwrap_or_else(|| "–".into());
-                let _ = write!(s, "{cell} | ");
-            }
-            let _ = writeln!(s);
+        let _ = write!(s, "| {} vs {} | ", a.label(), b.label());
+        for n in &counts {
+            let text = base
+                .iter()
+                .find(|r| r.target_samples == *n)
+                .and_then(|r| cell(a, r))
+                .map(|v| format!("{v:.2}"))
+                .unwrap_or_else(|| "–".into());
+            let _ = write!(s, "{text} | ");
         }
         let _ = writeln!(s);
     }
+    let _ = writeln!(s);
 }
 
 /// Every measurement of one signal.
