@@ -178,7 +178,7 @@ mod tests {
     use crate::accuracy::SplitMix64;
     use crate::lattice::Lattice;
     use crate::recon::FilterGradient;
-    use crate::recon::{box_spline::BccBoxSpline, cubic::Tricubic};
+    use crate::recon::{cubic::Tricubic, dc_spline::BccDcSpline};
     use crate::render::ray::Ray;
     use crate::volume::Layout;
     use crate::volume::synth::{Signal, sample_cube};
@@ -222,6 +222,6 @@ mod tests {
         let cc = sample_cube(Signal::ML, Lattice::Cc, 40_000, Layout::Separate).unwrap();
         same_as_scalar(&FilterGradient(Tricubic::new(&cc)));
         let bcc = sample_cube(Signal::ML, Lattice::Bcc, 40_000, Layout::Interleaved).unwrap();
-        same_as_scalar(&FilterGradient(BccBoxSpline::new(&bcc)));
+        same_as_scalar(&FilterGradient(BccDcSpline::new(&bcc)));
     }
 }
