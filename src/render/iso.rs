@@ -88,7 +88,7 @@ pub(crate) fn bisect<S: Sampler>(
 /// midpoint `m`, the midpoints of `[a, m]` and `[m, b]`, and the four of their halves, each
 /// computed with the same expression `½(lo + hi)` as [`bisect`] would, so the walk down this
 /// tree takes the same three decisions on the same values. [`BISECTION_STEPS`] = 12 halvings
-/// are 4 packets instead of 12 scalar evaluations: the scalar refinement was 38 % of the
+/// are 4 packets instead of 12 scalar evaluations: the scalar refinement was 29–38 % of the
 /// headsq-iso frame (tricubic; BENCHMARKS.md §8). `stats.samples` still counts one sample per
 /// halving.
 pub(crate) fn bisect8<S: Sampler>(
