@@ -15,7 +15,7 @@
 //!
 //! The packet kernel ([`Field::value8`]) computes the weights in `F8` with the same formulas and
 //! sums in the same order as the scalar reference. Each of the 16 rows `(y, z)` reads its four
-//! x-samples with one 128-bit load per lane ([`Grid8::load_x_quad`]) starting at
+//! x-samples with one 128-bit load per lane ([`Grid8::load_x_quad_raw`]) starting at
 //! `s = clamp(i − 1, 0, n_x − 4)`. Where the row is clamped at an edge, sample `i − 1 + a` is
 //! element `clamp(i − 1 + a) − s` of the quad, so the weights are folded onto the four loaded
 //! elements once per packet instead of shuffling the samples in every row: bit-identical inside
@@ -190,9 +190,9 @@ impl<'a> Tricubic<'a> {
         let (wx, dwx) = catmull_rom(t.x);
         let (wy, dwy) = catmull_rom(t.y);
         let (wz, dwz) = catmull_rom(t.z);
-        // The 64 samples `x0 − 1 + a`, `y0 − 1 + b`, `z0 − 1 + c` at `a + 4b + 16c`, read at once
+        // The 64 samples `x0 − 1 + a`, `y0 − 1 + b`, `z0 − 1 + c` at `a + 4b + 16c`: four clamped
+        // offsets per axis (`Volume::axis_offset`), summed per sample and read at once
         // (`Volume::values_at`).
-        // (`Volume::axis_offset`: four clamped offsets per axis, summed per sample.)
         let v = self.vol;
         let xs: [usize; 4] = std::array::from_fn(|a| v.axis_offset(0, x0 - 1 + a as i64));
         let ys: [usize; 4] = std::array::from_fn(|b| v.axis_offset(1, y0 - 1 + b as i64));

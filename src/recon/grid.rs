@@ -293,13 +293,13 @@ impl<'a> Grid8<'a> {
         self.kind
     }
 
-    /// Whether [`Grid8::load_x_pair`] may be used.
+    /// Whether [`Grid8::load_x_pair_raw`] may be used.
     #[inline(always)]
     pub fn has_pairs(&self) -> bool {
         self.pairs
     }
 
-    /// Whether [`Grid8::load_x_quad`] may be used.
+    /// Whether [`Grid8::load_x_quad_raw`] may be used.
     #[inline(always)]
     pub fn has_quads(&self) -> bool {
         self.quads
@@ -415,8 +415,8 @@ impl<'a> Grid8<'a> {
     /// Decoding is affine, so a filter whose weights sum to 1 may blend the stored values and
     /// decode once: `Σ w_i (s u_i + b) = s Σ w_i u_i + b` (and a derivative, whose weights sum
     /// to 0, is `s Σ w′_i u_i`, [`Grid8::decode_slope`]). Trilinear and tricubic do, which
-    /// saves one multiply-add per corner (64 per point for tricubic, the 16-bit regression of
-    /// BENCHMARKS.md §8); the result differs from decoding each corner by rounding only.
+    /// saves one multiply-add per corner (8 and 64 per point); the result differs from decoding
+    /// each corner by rounding only.
     #[inline(always)]
     pub fn decode<const K: u8>(&self, u: F8) -> F8 {
         if K == F32 {
@@ -433,20 +433,14 @@ impl<'a> Grid8<'a> {
     }
 
     /// Coset-0 samples at x-indices `x` and `x + 1` (each clamped to `0..n_x`, as `Volume::at`
-    /// does) of the rows `y`, `z`, read as one 64-bit pair per lane ([`gather_pairs`]).
+    /// does) of the rows `y`, `z`, read as one 64-bit pair per lane ([`gather_pairs`]), as
+    /// stored: the caller decodes the blend ([`Grid8::decode`]).
     ///
     /// The pair starts at `clamp(x, 0, n_x − 2)`; at the edges, where the two clamped indices
     /// coincide, the lane takes the one element of the pair both of them name.
     ///
     /// # Panics
     /// Unless [`Grid8::has_pairs`].
-    #[inline(always)]
-    pub fn load_x_pair<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> (F8, F8) {
-        let (lo, hi) = self.load_x_pair_raw::<K>(x, y, z);
-        (self.decode::<K>(lo), self.decode::<K>(hi))
-    }
-
-    /// [`Grid8::load_x_pair`] without the decoding: the stored values ([`Grid8::decode`]).
     #[inline(always)]
     pub fn load_x_pair_raw<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> (F8, F8) {
         debug_assert_eq!(K, self.kind);
@@ -464,7 +458,7 @@ impl<'a> Grid8<'a> {
         (above.select(hi, lo), below.select(lo, hi))
     }
 
-    /// The storage index of the x-pair [`Grid8::load_x_pair`] reads for x-index `x` of the rows
+    /// The storage index of the x-pair [`Grid8::load_x_pair_raw`] reads for x-index `x` of the rows
     /// `y`, `z`: the pair starts at `clamp(x, 0, n_x − 2)`, so it and its successor are in-range
     /// samples of the row (what another array in the same storage order, such as voxel records,
     /// may read at this index).
@@ -479,7 +473,7 @@ impl<'a> Grid8<'a> {
 
     /// The corners at `x` and `x + 1` from the pair read at [`Grid8::x_pair_index`] (`lo`, `hi`,
     /// any number of channels): at the edges, where the two clamped indices coincide, both
-    /// take the one element of the pair they name (as [`Grid8::load_x_pair`] does).
+    /// take the one element of the pair they name (as [`Grid8::load_x_pair_raw`] does).
     #[inline(always)]
     pub fn x_pair_edges<const N: usize>(
         &self,
@@ -496,18 +490,12 @@ impl<'a> Grid8<'a> {
     }
 
     /// Coset-0 samples at x-indices `s .. s + 4` of the rows `y`, `z`, with
-    /// `s = clamp(x, 0, n_x − 4)`, read as one 128-bit load per lane ([`gather_quads`]).
-    /// The caller maps clamped indices onto these four (see the tricubic kernel).
+    /// `s = clamp(x, 0, n_x − 4)`, read as one 128-bit load per lane ([`gather_quads`]), as
+    /// stored: the caller decodes the blend ([`Grid8::decode`]). The caller maps clamped
+    /// indices onto these four (see the tricubic kernel).
     ///
     /// # Panics
     /// Unless [`Grid8::has_quads`].
-    #[inline(always)]
-    pub fn load_x_quad<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> [F8; 4] {
-        self.load_x_quad_raw::<K>(x, y, z)
-            .map(|u| self.decode::<K>(u))
-    }
-
-    /// [`Grid8::load_x_quad`] without the decoding: the stored values ([`Grid8::decode`]).
     #[inline(always)]
     pub fn load_x_quad_raw<const K: u8>(&self, x: I8, y: Ax<1>, z: Ax<2>) -> [F8; 4] {
         assert!(self.quads);
@@ -524,7 +512,7 @@ impl<'a> Grid8<'a> {
         }
     }
 
-    /// The first x-index [`Grid8::load_x_quad`] reads for `x`.
+    /// The first x-index [`Grid8::load_x_quad_raw`] reads for `x`.
     #[inline(always)]
     pub fn quad_start(&self, x: I8) -> I8 {
         x.max(I8::ZERO).min(I8::splat(self.nx - 4))

@@ -6,10 +6,11 @@
 //! records) or 16 bytes (two 8-byte records) — split in registers into the four channels of both
 //! corners. The value channel is blended as stored and decoded once (`u·scale + bias`) in
 //! [`Trilinear`]'s packet order, so packet values are bit-identical to [`Trilinear`]'s packet
-//! values, and the scalar value is [`Trilinear`]'s scalar reference. Gradient component `k` is blended from the integer codes and scaled once,
-//! `g_k = q_k · trilinear(n_k)`: within [`Records::gradient_bound`] of
-//! [`Precomputed`](super::Precomputed) over [`Trilinear`] (the same blend of the unquantised
-//! components), and bit-identical between [`RecordTrilinear::gradient`] and the packet kernel.
+//! values, and the scalar value is [`Trilinear`]'s scalar reference. Gradient component `k` is
+//! blended from the integer codes and scaled once, `g_k = q_k · trilinear(n_k)`: within
+//! [`Records::gradient_bound`] of [`Precomputed`](super::Precomputed) over [`Trilinear`] (the
+//! same blend of the unquantised components), and bit-identical between
+//! [`RecordTrilinear::gradient`] and the packet kernel.
 
 use glam::Vec3;
 

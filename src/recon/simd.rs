@@ -233,8 +233,7 @@ fn transpose_quads(rows: [std::arch::x86_64::__m128; LANES]) -> [F8; 4] {
 /// 16-bit words: rows `0 1 | 4 5` and `2 3 | 6 7` fill two registers (two 64-bit loads per
 /// 128-bit half), two rounds of word unpacks put element `j` of rows `0…3` (`4…7`) next to each
 /// other in each half, and an unpack with zero widens each group of four to `i32` in lane
-/// order: 14 shuffles and 4 conversions for 32 samples, against 20 shuffles and 8 conversions
-/// when each row is widened first (BENCHMARKS.md §8).
+/// order: 4 conversions for 32 samples instead of one per row.
 ///
 /// # Safety
 /// Each `at[k]` must point to 8 readable bytes.
@@ -364,31 +363,23 @@ pub unsafe fn gather_quads_compact<T: Compact>(data: &[T], idx: I8) -> [F8; 4] {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     {
         use std::arch::x86_64::*;
-        // One 32- or 64-bit load per lane straight into a vector register, zero-extended to
-        // four i32 (pmovzx); the integer rows are transposed by the f32 quads' shuffles (pure
-        // moves of 32-bit lanes), and each of the four results converted once, 8 lanes at a
-        // time. Converting each row before the transpose (8 conversions of 4 lanes, through a
-        // general register) made the 16-bit tricubic frame 20 % slower than the f32 one
-        // (BENCHMARKS.md §8).
-        // SAFETY: the caller guarantees all four elements of every lane are in bounds (the
-        // load reads exactly those 4 or 8 bytes); the other intrinsics only touch registers
-        // (SSE4.1 and AVX2 are enabled at compile time).
+        // SAFETY (both branches): the caller guarantees all four elements of every lane are in
+        // bounds, and each load reads exactly those 4 or 8 bytes; the other intrinsics only
+        // touch registers (SSE4.1 and AVX2 are enabled at compile time).
         if T::BITS == 16 {
-            // SAFETY: as below (each load reads exactly the lane's 8 bytes).
             return unsafe {
                 transpose_quads_u16(std::array::from_fn(|k| {
                     data.as_ptr().add(i[k] as usize) as *const u8
                 }))
             };
         }
+        // 8-bit: one 32-bit load per lane straight into a vector register, zero-extended to
+        // four i32 (pmovzx); the integer rows are transposed by the f32 quads' shuffles (pure
+        // moves of 32-bit lanes), and each of the four results converted once, 8 lanes at a
+        // time, instead of converting every row.
         let rows: [__m128; LANES] = std::array::from_fn(|k| unsafe {
-            let at = data.as_ptr().add(i[k] as usize);
-            let wide = if T::BITS == 8 {
-                _mm_cvtepu8_epi32(_mm_cvtsi32_si128((at as *const i32).read_unaligned()))
-            } else {
-                _mm_cvtepu16_epi32(_mm_loadl_epi64(at as *const __m128i))
-            };
-            _mm_castsi128_ps(wide)
+            let at = data.as_ptr().add(i[k] as usize) as *const i32;
+            _mm_castsi128_ps(_mm_cvtepu8_epi32(_mm_cvtsi32_si128(at.read_unaligned())))
         });
         transpose_quads(rows).map(|bits| {
             let ints: I8 = wide::bytemuck::cast(bits);

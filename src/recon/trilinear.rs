@@ -8,7 +8,7 @@
 //! The packet kernel ([`Field::value8`]) is the same computation on 8 points with the same
 //! operation order, so on an `f32` volume it is bit-identical to the scalar reference: floor in
 //! `F8`, per-axis clamped indices in `I8`, and the two x-neighbours of each of the 4 rows read
-//! as one 64-bit pair per lane ([`Grid8::load_x_pair`](super::grid::Grid8::load_x_pair); 4 loads
+//! as one 64-bit pair per lane ([`Grid8::load_x_pair_raw`](super::grid::Grid8::load_x_pair_raw); 4 loads
 //! per point instead of 8). Compact (`u8`/`u16`) corners are blended as stored and decoded once
 //! per point ([`Grid8::decode`](super::grid::Grid8::decode): the blend's weights sum to 1), which
 //! differs from the reference's decode-then-blend by rounding only.
