@@ -16,7 +16,7 @@ use serde::Serialize;
 use crate::lattice::Lattice;
 use crate::prepare::resample::{self, Grid, Prefilter, ResampleError, RoundTrip};
 use crate::recon::FilterKind;
-use crate::volume::io::{IoError, LoadOptions, RawVolume};
+use crate::volume::io::{Frames, IoError, LoadOptions, RawVolume};
 use crate::volume::{Layout, Normalize, RawSamples, Volume, VoxelType};
 
 /// What to convert to.
@@ -80,7 +80,16 @@ pub fn default_filter(lattice: Lattice) -> FilterKind {
 }
 
 /// The target grid `opts` asks for from `src`.
+///
+/// A volume with no data ([`Volume::no_data`]) is refused: the resampling filters and the
+/// Gaussian prefilter would spread every NaN over their support.
 pub fn plan(src: &Volume, opts: &ConvertOptions) -> Result<Grid, ConvertError> {
+    if src.no_data() > 0 {
+        return Err(ConvertError::Options(format!(
+            "the volume has {} samples without data (NaN or infinite), which resampling would spread; replace them with --non-finite zero|min|max|VALUE",
+            src.no_data()
+        )));
+    }
     let to = opts.lattice.unwrap_or(src.lattice());
     let n = src.sample_count();
     let samples = match (opts.samples, opts.ratio) {
@@ -165,6 +174,7 @@ pub fn convert(
         origin: grid.origin,
         direction: src.frame(),
         samples,
+        frames: Frames::ONE,
     };
     let (round_trip, round_trip_filter) = if opts.report {
         let back = out.clone().into_volume(

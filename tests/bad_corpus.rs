@@ -44,7 +44,6 @@ const VOLUMES: &[(&str, &str, &str)] = &[
         "nrrd-bravais-mismatch.nrrd",
         "bravais.lattice",
     ),
-    ("nrrd-nan-values.nrrd", "nrrd-nan-values.nrrd", "non-finite"),
     ("nifti-truncated.nii", "nifti-truncated.nii", "348 bytes"),
     ("nifti-magic.nii", "nifti-magic.nii", "magic"),
     ("nifti-dim0.nii", "nifti-dim0.nii", "dim[0]"),
@@ -174,9 +173,18 @@ fn expect_failure(args: &[&str], names: &Path, needle: &str, out: &Path) {
     assert!(left.is_empty(), "{what}: left files behind: {left:?}");
 }
 
+/// Files that are valid but refused on request: `(file, extra arguments, needle)`. NaN samples
+/// are no data by default; `--non-finite error` refuses them.
+const REFUSED_ON_REQUEST: &[(&str, &[&str], &str)] = &[(
+    "nrrd-nan-values.nrrd",
+    &["--non-finite", "error"],
+    "non-finite",
+)];
+
 #[test]
 fn every_file_in_the_corpus_has_a_case() {
     let mut listed: Vec<&str> = VOLUMES.iter().map(|c| c.0).collect();
+    listed.extend(REFUSED_ON_REQUEST.iter().map(|c| c.0));
     // Files only scenes name.
     listed.extend(SCENES.iter().map(|c| c.0));
     let mut missing = Vec::new();
@@ -220,6 +228,45 @@ fn malformed_volume_files_fail_cleanly_everywhere() {
             &names,
             needle,
             out.path(),
+        );
+    }
+}
+
+#[test]
+fn files_refused_on_request_fail_cleanly_and_load_without_it() {
+    for (file, extra, needle) in REFUSED_ON_REQUEST {
+        let path = corpus().join(file);
+        let p = path.to_str().unwrap();
+        let out = tempfile::tempdir().unwrap();
+        let png = out.path().join("out.png");
+        let nrrd = out.path().join("out.nrrd");
+        expect_failure(&[&["info", p], *extra].concat(), &path, needle, out.path());
+        expect_failure(
+            &[
+                &["render", p, "-o", png.to_str().unwrap(), "--size", "8x8"],
+                *extra,
+            ]
+            .concat(),
+            &path,
+            needle,
+            out.path(),
+        );
+        expect_failure(
+            &[
+                &["convert", p, nrrd.to_str().unwrap(), "--lattice", "bcc"],
+                *extra,
+            ]
+            .concat(),
+            &path,
+            needle,
+            out.path(),
+        );
+        // Without the request the file opens: its NaN and infinity are no data.
+        let run = bravais_env(&["info", p], &[]);
+        assert!(
+            run.status.success(),
+            "{file}: {}",
+            String::from_utf8_lossy(&run.stderr)
         );
     }
 }

@@ -576,8 +576,20 @@ fn non_finite_voxels_are_refused_or_replaced() {
     s[20] = f32::INFINITY;
     s[21] = f32::NEG_INFINITY;
     let raw = || RawVolume::cc([3; 3], [1.0; 3], [0.0; 3], RawSamples::F32(s.clone()));
-    let e = raw()
+    // The default keeps them as no data, out of the value range.
+    let v = raw()
         .into_volume(std::path::Path::new("v.nrrd"), &LoadOptions::default())
+        .unwrap();
+    assert_eq!((v.no_data(), v.data_range()), (3, (0.25, 0.25)));
+    let reject = LoadOptions {
+        read: ReadOptions {
+            non_finite: NonFinite::Reject,
+            ..ReadOptions::default()
+        },
+        ..LoadOptions::default()
+    };
+    let e = raw()
+        .into_volume(std::path::Path::new("v.nrrd"), &reject)
         .unwrap_err()
         .to_string();
     assert!(
@@ -607,6 +619,103 @@ fn non_finite_voxels_are_refused_or_replaced() {
             assert_eq!(vals[i], want, "{how:?} at {i}");
         }
         degenerate("non_finite_replaced", || v.clone());
+    }
+}
+
+/// A volume of `lattice` whose samples at normalised x below `cut` are no data (NaN) and the
+/// others `f(x, y, z)` (positions in [0, 1]³ of the box).
+fn with_holes(lattice: Lattice, cut: f32, f: impl Fn(f32, f32, f32) -> f32) -> Volume {
+    let n = 20usize;
+    let dims = [n; 3];
+    let offsets = lattice.offsets();
+    let mut v = Vec::new();
+    for o in offsets.iter().take(lattice.cosets()) {
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    let p = [i, j, k].map(|a| a as f32 / (n - 1) as f32);
+                    let x = p[0] + o[0] as f32 / (n - 1) as f32;
+                    v.push(if x < cut { f32::NAN } else { f(x, p[1], p[2]) });
+                }
+            }
+        }
+    }
+    Volume::with_no_data(
+        lattice,
+        dims,
+        [1.0; 3],
+        [0.0; 3],
+        Layout::default_for(lattice),
+        &RawSamples::F32(v),
+        Normalize::Fixed(0.0, 1.0),
+    )
+    .expect("test volume")
+}
+
+/// The scenes of every mode, on a transfer function opaque at every value (so a no-data
+/// sample that were classified would show); DVR also with a 12-point function (the table) and
+/// precomputed gradients.
+fn every_mode() -> Vec<(&'static str, Scene)> {
+    let opaque = "[transfer]\npoints = [[0.0, 1, 0.5, 0.2, 0.4], [1.0, 1, 1, 1, 0.8]]\n";
+    let twelve: Vec<String> = (0..12)
+        .map(|i| format!("[{}, 1, 1, 1, 0.5]", i as f32 / 11.0))
+        .collect();
+    let twelve = format!("[transfer]\npoints = [{}]\n", twelve.join(", "));
+    let at = |mode: &str| format!("[render]\nmode = \"{mode}\"\nsize = [24, 24]\n");
+    vec![
+        ("dvr", scene(&format!("{}{opaque}", at("dvr")))),
+        (
+            "dvr table, precomputed gradients",
+            scene(&format!(
+                "{}gradient = \"precomputed\"\n[lighting]\nshading = \"phong\"\n{twelve}",
+                at("dvr")
+            )),
+        ),
+        ("mip", scene(&format!("{}{opaque}", at("mip")))),
+        ("minip", scene(&format!("{}{opaque}", at("minip")))),
+        ("average", scene(&format!("{}{opaque}", at("average")))),
+        ("iso", scene(&format!("{}iso = 0.5\n", at("iso")))),
+    ]
+}
+
+/// The CPU image, fast and reference paths; they must agree (within the usual packet/scalar
+/// rounding) and be finite.
+fn render_cpu(test: &str, mut p: Plan) -> Framebuffer {
+    let fast = render_plan(&p).image;
+    check_frame(&fast);
+    let slow = reference(&mut p);
+    let d = max_abs(&fast, &slow);
+    assert!(d <= 2e-3, "{test}: fast and reference paths differ by {d}");
+    fast
+}
+
+#[test]
+fn no_data_is_transparent_in_every_mode_and_never_a_surface() {
+    for lattice in [Lattice::Cc, Lattice::Bcc] {
+        // Nothing but no data: every mode shows the background only.
+        let none = with_holes(lattice, 2.0, |_, _, _| 0.0);
+        assert_eq!(none.no_data(), none.sample_count());
+        for (name, s) in every_mode() {
+            let test = format!("{lattice} all no data, {name}");
+            let fb = render_cpu(&test, plan(&s, none.clone()));
+            assert!(
+                fb.pixels.iter().all(|p| p[3] == 0.0),
+                "{test}: something was drawn"
+            );
+        }
+        // Half no data, the other half below the isovalue: the boundary of no data is no
+        // surface, and the half with data shows in the other modes.
+        let half = with_holes(lattice, 0.5, |x, y, z| 0.1 + 0.3 * x * y * z);
+        for (name, s) in every_mode() {
+            let test = format!("{lattice} half no data, {name}");
+            let fb = render_cpu(&test, plan(&s, half.clone()));
+            let drawn = fb.pixels.iter().filter(|p| p[3] > 0.0).count();
+            if name == "iso" {
+                assert_eq!(drawn, 0, "{test}: a surface at the edge of no data");
+            } else {
+                assert!(drawn > 0, "{test}: the data half is not drawn");
+            }
+        }
     }
 }
 

@@ -261,6 +261,32 @@ fn synthetic_nrrds(dir: &Path) -> Vec<PathBuf> {
     }
     out.push(w("list.nhdr", h.as_bytes()));
 
+    // int16 LE, `LIST 3`: two files, each a slab of 3 of the 6 slices (Teem splits the
+    // slowest axis into equal slabs when subdim is the dimension); and the printf form of the
+    // same with three slabs of 2 slices, gzip.
+    let v: Vec<u8> = noise(4 * 3 * 6, 30)
+        .iter()
+        .flat_map(|&x| (x as i16).to_le_bytes())
+        .collect();
+    let half = v.len() / 2;
+    w("slabs/a.raw", &v[..half]);
+    w("slabs/b.raw", &v[half..]);
+    out.push(w(
+        "list3.nhdr",
+        b"NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 6\nendian: little\nencoding: raw\ndata file: LIST 3\nslabs/a.raw\nslabs/b.raw\n",
+    ));
+    let third = v.len() / 3;
+    for k in 0..3 {
+        w(
+            &format!("slabs/t{k}.raw.gz"),
+            &gz(&v[k * third..(k + 1) * third]),
+        );
+    }
+    out.push(w(
+        "slabs3.nhdr",
+        b"NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 6\nendian: little\nencoding: gzip\ndata file: slabs/t%d.raw.gz 0 2 1 3\n",
+    ));
+
     // uint16 BE, printf form counting in steps of 2, each file gzip.
     for k in [0, 2, 4] {
         let s: Vec<u8> = noise(20, 20 + k)
@@ -478,6 +504,183 @@ fn compare_with_nibabel(files: &[PathBuf], scratch: &Path) {
             );
         }
     }
+}
+
+/// nibabel's own 4D example files: every frame bravais reads (`ReadOptions::frame`) equals
+/// nibabel's `get_fdata()[..., k]`, a frame past the end is a clear error, and `info` and
+/// `render` say how many frames there are.
+#[test]
+fn nibabel_bundled_4d_files_read_frame_by_frame() {
+    let test = "nibabel_bundled_4d_files_read_frame_by_frame";
+    if !available(
+        test,
+        nibabel_available(),
+        "python3 with nibabel and numpy is not available (pip install nibabel numpy)",
+    ) {
+        return;
+    }
+    let dir = run(Command::new("python3").arg(NIB_SCRIPT).arg("datadir"));
+    let dir = PathBuf::from(String::from_utf8(dir).unwrap().trim());
+    let scratch = tempfile::tempdir().unwrap();
+    let names = [
+        "functional.nii",
+        "example4d.nii.gz",
+        "example_nifti2.nii.gz",
+    ];
+    let mut cmd = Command::new("python3");
+    cmd.arg(NIB_SCRIPT).arg("dump");
+    for (i, n) in names.iter().enumerate() {
+        cmd.arg(dir.join(n))
+            .arg(scratch.path().join(format!("f{i}")));
+    }
+    run(&mut cmd);
+    for (i, n) in names.iter().enumerate() {
+        let path = dir.join(n);
+        let out = scratch.path().join(format!("f{i}"));
+        let meta: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.with_extension("json")).unwrap()).unwrap();
+        let shape: Vec<usize> = meta["shape"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().unwrap() as usize)
+            .collect();
+        assert_eq!(shape.len(), 4, "{n}: nibabel shape {shape:?}");
+        let want: Vec<f64> = std::fs::read(out.with_extension("f64"))
+            .unwrap()
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        let per = shape[0] * shape[1] * shape[2];
+        let frames = shape[3];
+        for k in [0, 1, frames - 1] {
+            let opts = ReadOptions {
+                frame: Some(k),
+                ..ReadOptions::default()
+            };
+            let raw = load_raw(&path, &opts).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(raw.dims.to_vec(), shape[..3].to_vec(), "{n}: dims");
+            assert_eq!((raw.frames.count, raw.frames.index), (frames, k), "{n}");
+            let ours = samples(&raw.samples);
+            let block = &want[k * per..(k + 1) * per];
+            let worst = ours
+                .iter()
+                .zip(block)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+                .fold(0.0f64, f64::max);
+            assert!(worst <= 1e-12, "{n} frame {k}: off by {worst:e}");
+        }
+        let past = ReadOptions {
+            frame: Some(frames),
+            ..ReadOptions::default()
+        };
+        let m = load_raw(&path, &past).unwrap_err().to_string();
+        assert!(
+            m.contains(&format!("has {frames} frame(s)")) && m.contains("--frame"),
+            "{m}"
+        );
+    }
+    let path = dir.join("example4d.nii.gz");
+    let info = Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .arg("info")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(
+        text.contains("frames      2 (0 to 1; this is frame 0"),
+        "{text}"
+    );
+    let png = scratch.path().join("f1.png");
+    let r = Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .args(["render", "--size", "32x32", "--frame", "1", "-o"])
+        .arg(&png)
+        .arg(&path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(
+        err.contains("holds 2 frames (0 to 1); rendering frame 1"),
+        "{err}"
+    );
+    let r = Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .args(["render", "--size", "32x32", "--frame", "2", "-o"])
+        .arg(scratch.path().join("f2.png"))
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("no frame 2") && err.lines().count() == 1,
+        "{err}"
+    );
+}
+
+/// nibabel's resampled MRI (NaN outside the field of view, as resampling tools write): it opens
+/// without options, its NaN are no data (counted once on stderr, out of the value range, which
+/// equals numpy's `nanmin`/`nanmax`), and `--non-finite error` still refuses it.
+#[test]
+fn nibabel_bundled_nan_file_opens_as_no_data() {
+    let test = "nibabel_bundled_nan_file_opens_as_no_data";
+    if !available(
+        test,
+        nibabel_available(),
+        "python3 with nibabel and numpy is not available (pip install nibabel numpy)",
+    ) {
+        return;
+    }
+    let dir = run(Command::new("python3").arg(NIB_SCRIPT).arg("datadir"));
+    let path =
+        PathBuf::from(String::from_utf8(dir).unwrap().trim()).join("resampled_anat_moved.nii");
+    let py = run(Command::new("python3").arg("-c").arg(format!(
+        "import nibabel, numpy; a = nibabel.load({:?}).get_fdata(); print(int(numpy.isnan(a).sum()), a.size, numpy.nanmin(a), numpy.nanmax(a))",
+        path.display().to_string()
+    )));
+    let py = String::from_utf8(py).unwrap();
+    let w: Vec<&str> = py.split_whitespace().collect();
+    let (nan, size): (usize, usize) = (w[0].parse().unwrap(), w[1].parse().unwrap());
+    let (lo, hi): (f64, f64) = (w[2].parse().unwrap(), w[3].parse().unwrap());
+    assert!(nan > 0, "{py}");
+    let info = Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .args(["info", "--json"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        info.status.success(),
+        "{}",
+        String::from_utf8_lossy(&info.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs().max(1.0);
+    assert!(
+        close(j["min"].as_f64().unwrap(), lo) && close(j["max"].as_f64().unwrap(), hi),
+        "{j} vs nibabel {lo}..{hi}"
+    );
+    assert_eq!(j["no_data"].as_u64(), Some(nan as u64), "{j}");
+    let scratch = tempfile::tempdir().unwrap();
+    for mode in ["dvr", "mip", "iso"] {
+        let png = scratch.path().join(format!("{mode}.png"));
+        let r = Command::new(env!("CARGO_BIN_EXE_bravais"))
+            .args(["render", "--size", "32x32", "--mode", mode, "-o"])
+            .arg(&png)
+            .arg(&path)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(r.status.success() && png.is_file(), "{mode}: {err}");
+        let note = format!("{nan} of {size} samples are NaN or infinite");
+        assert_eq!(err.matches(&note).count(), 1, "{mode}: {err}");
+    }
+    let r = Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .args(["info", "--non-finite", "error"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("non-finite"));
 }
 
 #[test]

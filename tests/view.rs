@@ -84,7 +84,9 @@ fn view_draws_half_blocks_orbits_saves_and_quits_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let exit_file = dir.path().join("exit");
     let cmd = format!(
-        "cd {} && COLORTERM=truecolor {BIN} view; echo VIEW_EXIT=$? > {}; echo restored; sleep 30",
+        // No COLORTERM (tmux 3.3 sets none, SSH forwards none): the viewer must still find
+        // 24-bit colour (`tui::colors`).
+        "cd {} && unset COLORTERM && {BIN} view; echo VIEW_EXIT=$? > {}; echo restored; sleep 30",
         dir.path().display(),
         exit_file.display()
     );
@@ -185,6 +187,31 @@ fn sigterm_quits_and_restores_the_terminal() {
             .unwrap()
             .success()
     );
+    exits_cleanly(&name, &exit_file);
+}
+
+#[test]
+fn colors_256_forces_the_palette() {
+    let dir = tempfile::tempdir().unwrap();
+    let exit_file = dir.path().join("exit");
+    let cmd = format!(
+        "cd {} && COLORTERM=truecolor {BIN} view --size 64x64 --colors 256; echo VIEW_EXIT=$? > {}; echo restored; sleep 30",
+        dir.path().display(),
+        exit_file.display()
+    );
+    let Some(session) = start("colors256", &cmd, 80, 24) else {
+        return;
+    };
+    let name = session.0.clone();
+    let first = wait(10, "half blocks", || {
+        let s = tmux(&["capture-pane", "-t", &name, "-p", "-e"]);
+        (s.contains("samples/ray") && s.contains('▀')).then_some(s)
+    });
+    assert!(
+        first.contains("\x1b[38;5;") && !first.contains("\x1b[38;2;"),
+        "not the 256-colour palette:\n{first}"
+    );
+    tmux(&["send-keys", "-t", &name, "q"]);
     exits_cleanly(&name, &exit_file);
 }
 

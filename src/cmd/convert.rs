@@ -87,7 +87,7 @@ pub fn run(a: ConvertArgs) -> CmdResult<()> {
         report: a.report,
     };
     let src = io::load(&a.input, &a.read.load_options()?)?;
-    let grid = convert::plan(&src, &opts)?;
+    let grid = convert::plan(&src, &opts).map_err(|e| format!("{}: {e}", a.input.display()))?;
     let bar = super::progress_bar(grid.samples() as u64, "");
     if grid.samples() < 1 << 20 {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());

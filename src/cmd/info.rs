@@ -40,6 +40,9 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             "bytes": vol.source_bytes(),
             "stored_bytes": vol.storage_bytes(),
             "samples": vol.sample_count(),
+            "no_data": vol.no_data(),
+            "frames": vol.frames().count,
+            "frame": vol.frames().index,
         });
         println!("{v}");
         return Ok(());
@@ -70,7 +73,22 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
         let v = |a: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", a[0], a[1], a[2]);
         println!("  axes        x {}  y {}  z {}", v(f[0]), v(f[1]), v(f[2]));
     }
+    let fr = vol.frames();
+    if fr.count > 1 {
+        println!(
+            "  frames      {} (0 to {}; this is frame {}, --frame N reads another)",
+            fr.count,
+            fr.count - 1,
+            fr.index
+        );
+    }
     println!("  value range {lo} .. {hi}");
+    if vol.no_data() > 0 {
+        println!(
+            "  no data     {} samples (NaN or infinite; transparent, never a surface)",
+            vol.no_data()
+        );
+    }
     println!(
         "  bytes       {} ({} in memory)",
         vol.source_bytes(),

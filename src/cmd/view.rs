@@ -13,6 +13,9 @@ pub struct ViewArgs {
     /// Graphics: auto (ask the terminal), halfblock, kitty or sixel.
     #[arg(long, default_value = "auto")]
     pub graphics: String,
+    /// Half-block colours: auto (COLORTERM, tmux, TERM, else ask the terminal), truecolor or 256.
+    #[arg(long, default_value = "auto")]
+    pub colors: String,
     /// Orbit by itself for N frames, then quit and print what it measured (JSON, on stderr).
     #[arg(long, value_name = "N")]
     pub benchmark: Option<usize>,
@@ -22,6 +25,7 @@ pub struct ViewArgs {
 pub fn run(a: ViewArgs) -> CmdResult<()> {
     use std::io::IsTerminal;
     let graphics: crate::tui::graphics::Choice = a.graphics.parse()?;
+    let colors: crate::tui::colors::ColorChoice = a.colors.parse()?;
     if a.benchmark == Some(0) || a.benchmark.is_some_and(|n| n > 1_000_000) {
         return Err("--benchmark takes a frame count from 1 to 1000000".into());
     }
@@ -33,6 +37,7 @@ pub fn run(a: ViewArgs) -> CmdResult<()> {
     let plan = scene.plan()?;
     let opts = crate::tui::Options {
         graphics,
+        colors,
         benchmark: a.benchmark,
     };
     if let Some(report) = crate::tui::run(plan, opts)? {

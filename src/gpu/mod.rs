@@ -55,6 +55,11 @@ pub enum GpuError {
          storage buffer; use a smaller volume or --backend cpu"
     )]
     TooLarge { need: u64, limit: u64 },
+    #[error(
+        "the volume has {0} samples without data (NaN), which the GPU twin does not render yet \
+         (WGSL does not keep NaN); use --backend cpu, or replace them with --non-finite zero|min|max|VALUE"
+    )]
+    NoData(usize),
     #[error("GPU: {0}")]
     Other(String),
 }
@@ -188,6 +193,9 @@ impl Gpu {
         let s = plan.settings();
         let d = plan.domain();
         let vol = plan.volume();
+        if vol.no_data() > 0 {
+            return Err(GpuError::NoData(vol.no_data()));
+        }
         let filter = codes::filter_code(plan.filter(), vol.lattice())?;
         // The fields: the value, and the precomputed gradient components when they are used.
         let mut fields = vec![Vec::with_capacity(vol.sample_count())];

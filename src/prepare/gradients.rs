@@ -49,12 +49,17 @@ fn first_neighbours(lattice: Lattice) -> Vec<[i64; 3]> {
 }
 
 /// The three gradient components of `vol`, each a volume of the same geometry and layout.
+///
+/// In a volume with no data ([`Volume::no_data`]), a neighbour without data is replaced by the
+/// sample itself (on CC: the one-sided difference, as at the border), and a sample without data
+/// gets a zero gradient, so gradients stay finite wherever the value is.
 pub fn precompute(vol: &Volume) -> [Volume; 3] {
     let lattice = vol.lattice();
     let h = vol.spacing();
     let dims = vol.dims();
     let nb = first_neighbours(lattice);
     let offsets = lattice.offsets();
+    let holes = vol.no_data() > 0;
     [0usize, 1, 2].map(|axis| {
         vol.map_samples(vol.is_compact(), |c, i, j, k| match lattice {
             Lattice::Cc => {
@@ -63,12 +68,25 @@ pub fn precompute(vol: &Volume) -> [Volume; 3] {
                 let (mut lo, mut hi) = (idx, idx);
                 lo[axis] = (idx[axis] - 1).max(0);
                 hi[axis] = (idx[axis] + 1).min(n - 1);
+                let at = |q: [i64; 3]| vol.at(0, q[0], q[1], q[2]);
+                let (mut a, mut b) = (at(lo), at(hi));
+                if holes {
+                    let centre = at(idx);
+                    if centre.is_nan() {
+                        return 0.0;
+                    }
+                    if a.is_nan() {
+                        (a, lo) = (centre, idx);
+                    }
+                    if b.is_nan() {
+                        (b, hi) = (centre, idx);
+                    }
+                }
                 let span = (hi[axis] - lo[axis]) as f64 * h[axis];
                 if span == 0.0 {
                     return 0.0;
                 }
-                let d = vol.at(0, hi[0], hi[1], hi[2]) - vol.at(0, lo[0], lo[1], lo[2]);
-                (d as f64 / span) as f32
+                ((b - a) as f64 / span) as f32
             }
             _ => {
                 // half-unit position of this sample: 2j + 2o_c
@@ -78,13 +96,24 @@ pub fn precompute(vol: &Volume) -> [Volume; 3] {
                     2 * j + (2.0 * o[1]) as i64,
                     2 * k + (2.0 * o[2]) as i64,
                 ];
+                let centre = if holes {
+                    let v = at_half_units(vol, base);
+                    if v.is_nan() {
+                        return 0.0;
+                    }
+                    v
+                } else {
+                    0.0
+                };
                 let mut acc = 0.0f64;
                 for d in &nb {
                     if d[axis] == 0 {
                         continue;
                     }
                     let q = [base[0] + d[0], base[1] + d[1], base[2] + d[2]];
-                    acc += d[axis] as f64 * at_half_units(vol, q) as f64;
+                    let v = at_half_units(vol, q);
+                    let v = if v.is_nan() { centre } else { v };
+                    acc += d[axis] as f64 * v as f64;
                 }
                 (acc / (4.0 * h[0])) as f32
             }

@@ -33,8 +33,11 @@ pub struct MacrocellGrid {
     pub cell: Vec3,
     /// Cells per axis.
     pub dims: [u32; 3],
-    /// `[min, max]` per cell, x fastest.
+    /// `[min, max]` per cell, x fastest, of the samples with data.
     pub ranges: Vec<[f32; 2]>,
+    /// Whether the footprint of a cell holds a sample without data (NaN,
+    /// [`Volume::no_data`]); empty for a volume without.
+    pub holes: Vec<bool>,
 }
 
 impl MacrocellGrid {
@@ -43,6 +46,7 @@ impl MacrocellGrid {
         let d = vol.dims();
         let cd = d.map(|n| n.div_ceil(CELL).max(1));
         let mut ranges = vec![[f32::INFINITY, f32::NEG_INFINITY]; cd[0] * cd[1] * cd[2]];
+        let mut holes = vec![false; if vol.no_data() > 0 { ranges.len() } else { 0 }];
         // Each sample widens every cell whose widened footprint contains its index.
         let cells_of = |i: usize, n_cells: usize| {
             let lo = (i as i64 - MARGIN).div_euclid(CELL as i64).max(0) as usize;
@@ -57,7 +61,12 @@ impl MacrocellGrid {
                         for ck in cells_of(k, cd[2]) {
                             for cj in cells_of(j, cd[1]) {
                                 for ci in cells_of(i, cd[0]) {
-                                    let r = &mut ranges[ci + cd[0] * (cj + cd[1] * ck)];
+                                    let cell = ci + cd[0] * (cj + cd[1] * ck);
+                                    if v.is_nan() {
+                                        holes[cell] = true;
+                                        continue;
+                                    }
+                                    let r = &mut ranges[cell];
                                     r[0] = r[0].min(v);
                                     r[1] = r[1].max(v);
                                 }
@@ -74,6 +83,7 @@ impl MacrocellGrid {
             cell: Vec3::new(h[0] as f32, h[1] as f32, h[2] as f32) * CELL as f32,
             dims: cd.map(|n| n as u32),
             ranges,
+            holes,
         }
     }
 

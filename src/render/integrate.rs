@@ -267,7 +267,11 @@ impl<const FX: u32> Integrator for Dvr<'_, FX> {
         let mut transmittance = 1.0f32;
         for (_, p) in seg.samples() {
             stats.samples += 1;
-            let rgba = self.transfer.eval_vec(sampler.value(p));
+            let v = sampler.value(p);
+            if v.is_nan() {
+                continue; // no data: transparent
+            }
+            let rgba = self.transfer.eval_vec(v);
             let a = self.opacity.apply(rgba.w);
             if a > 0.0 {
                 let mut rgb = rgba.truncate();
@@ -290,15 +294,21 @@ impl<const FX: u32> Integrator for Dvr<'_, FX> {
     }
 }
 
-/// A reduction of the sampled values along a ray, for the projection modes.
+/// A reduction of the sampled values along a ray, for the projection modes. No-data samples
+/// (NaN) are left out; a ray with no other sample reduces to a non-finite value (the identity
+/// of max or min, or `0/0` for the mean), which the projection shows as nothing.
 pub trait Reduction: Sync {
-    /// The reduced value of `values`, as `f32` (meaningless for no values; callers check).
+    /// The reduced value of the finite `values`, as `f32` (non-finite when there are none).
     fn reduce(values: impl Iterator<Item = f32>) -> f32;
     /// The reduction of 8-lane packets (`lanes` live lanes in the last one): by default the
-    /// lanes in ray order through [`Reduction::reduce`].
+    /// lanes in ray order through [`Reduction::reduce`], no-data lanes left out.
     #[inline]
     fn reduce_packets(packets: impl Iterator<Item = (F8, usize)>) -> f32 {
-        Self::reduce(packets.flat_map(|(v, lanes)| v.to_array().into_iter().take(lanes)))
+        Self::reduce(
+            packets
+                .flat_map(|(v, lanes)| v.to_array().into_iter().take(lanes))
+                .filter(|v| !v.is_nan()),
+        )
     }
 }
 
@@ -315,7 +325,8 @@ macro_rules! lanewise_extremum {
             fn reduce_packets(packets: impl Iterator<Item = (F8, usize)>) -> f32 {
                 let lane = F8::new([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
                 let acc = packets.fold(F8::splat($identity), |acc, (v, lanes)| {
-                    let live = lane.simd_lt(F8::splat(lanes as f32));
+                    // live lanes with data (NaN is no data)
+                    let live = lane.simd_lt(F8::splat(lanes as f32)) & v.simd_eq(v);
                     acc.$op(live.select(v, F8::splat($identity)))
                 });
                 acc.to_array().into_iter().fold($identity, f32::$op)
@@ -364,12 +375,17 @@ impl<R: Reduction> Integrator for Project<'_, R> {
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
         let mut n = 0u64;
-        let v = R::reduce(seg.samples().map(|(_, p)| {
-            n += 1;
-            sampler.value(p)
-        }));
+        let v = R::reduce(
+            seg.samples()
+                .map(|(_, p)| {
+                    n += 1;
+                    sampler.value(p)
+                })
+                .filter(|v| !v.is_nan()),
+        );
         stats.samples += n;
-        if n == 0 {
+        if n == 0 || !v.is_finite() {
+            // no sample, or none with data
             return Radiance::EMPTY;
         }
         let rgba = self.transfer.eval_vec(v);

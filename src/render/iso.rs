@@ -44,7 +44,13 @@ pub fn first_crossing<S: Sampler>(
     let mut prev: Option<(f32, bool)> = None;
     for (t, p) in seg.samples() {
         stats.samples += 1;
-        let below = sampler.value(p) - iso < 0.0;
+        let v = sampler.value(p);
+        if v.is_nan() {
+            // no data: no crossing into, out of or across it
+            prev = None;
+            continue;
+        }
+        let below = v - iso < 0.0;
         if let Some((t_prev, below_prev)) = prev
             && below != below_prev
         {

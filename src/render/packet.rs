@@ -96,16 +96,21 @@ impl<const FX: u32> DvrPacket<'_, FX> {
         } else {
             (sampler.value8(p), None)
         };
+        // No data (a NaN reconstruction, `Volume::with_no_data`): such a lane is classified at
+        // 0 and then given no opacity and no colour, so it composites as a transparent sample.
+        // For a volume without no data the mask is all ones and changes no bit.
+        let data = v.simd_eq(v);
+        let v = data.select(v, F8::ZERO);
         let live = (1u32 << lanes) - 1;
         let opaque = |a: F8| a.simd_gt(F8::ZERO).to_bitmask() & live != 0;
         let (alpha, premult) = if let Some(table) = self.table {
-            let alpha = table.alpha8(v);
+            let alpha = data.select(table.alpha8(v), F8::ZERO);
             if !opaque(alpha) {
                 return false;
             }
             (alpha, table.premultiplied8(v))
         } else {
-            let a = self.transfer.alpha8(v);
+            let a = data.select(self.transfer.alpha8(v), F8::ZERO);
             if !opaque(a) {
                 return false;
             }
@@ -115,6 +120,7 @@ impl<const FX: u32> DvrPacket<'_, FX> {
             }
             (alpha, self.transfer.rgb8(v).map(|c| alpha * c))
         };
+        let premult = premult.map(|c| data.select(c, F8::ZERO));
         let premult = if FX & SHADE != 0 {
             stats.gradient_evals += lanes as u64;
             let g = g.unwrap_or_else(|| sampler.gradient8(p));
@@ -343,6 +349,11 @@ impl<const FX: u32> IsoPacket<'_, FX> {
             stats.samples += lanes as u64;
             let v = sampler.value8(&p).to_array();
             for l in 0..lanes {
+                if v[l].is_nan() {
+                    // no data: no crossing into, out of or across it
+                    prev = None;
+                    continue;
+                }
                 let below = v[l] - self.iso < 0.0;
                 if let Some((t_prev, below_prev)) = prev
                     && below != below_prev
@@ -396,6 +407,9 @@ impl<R: Reduction> Integrator for ProjectPacket<'_, R> {
             .step_by(LANES)
             .map(|i0| (sampler.value8(&seg.packet(i0).1), live(n, i0)));
         let v = R::reduce_packets(packets);
+        if !v.is_finite() {
+            return Radiance::EMPTY; // every sample was no data
+        }
         let rgba = self.0.transfer.eval_vec(v);
         Radiance::straight(rgba.truncate(), rgba.w)
     }

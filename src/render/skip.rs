@@ -109,7 +109,9 @@ impl SkipGrid {
         let class = ranges
             .iter()
             .map(|&[lo, hi]| {
-                if transparent_on(transfer, lo, hi) {
+                // A cell with no sample with data (`MacrocellGrid::holes`; an empty range)
+                // reconstructs no data everywhere, which is transparent.
+                if lo > hi || transparent_on(transfer, lo, hi) {
                     EMPTY
                 } else {
                     MIXED

@@ -72,9 +72,11 @@ pub struct VolumeSpec {
     pub bricks: Option<usize>,
     /// Normalisation of file values: `data` (default: data min..max → 0..1) or `type`.
     pub normalize: Option<String>,
-    /// NaN and infinite samples of a file: `error` (default), `zero`, `min`, `max` or a number
-    /// as a string ([`io::NonFinite`]).
+    /// NaN and infinite samples of a file: `no-data` (default), `error`, `zero`, `min`, `max`
+    /// or a number as a string ([`io::NonFinite`]).
     pub non_finite: Option<String>,
+    /// Which 3D frame of a 4D file to read, from 0 (default 0).
+    pub frame: Option<usize>,
 }
 
 /// `[render]`: how to reconstruct and integrate.
@@ -328,6 +330,9 @@ impl Scene {
                         str::parse,
                     )?;
                 }
+                if v.frame.is_some() {
+                    read.frame = v.frame;
+                }
                 let opts = LoadOptions {
                     normalize,
                     layout,
@@ -337,6 +342,12 @@ impl Scene {
                 (vol, None)
             }
             (None, &Some(signal)) => {
+                if v.frame.is_some() {
+                    return Err(invalid(
+                        "volume.frame: a synthetic signal has one frame; frame applies to 4D files"
+                            .into(),
+                    ));
+                }
                 let lattice = v.lattice.unwrap_or(Lattice::Bcc);
                 let samples = v.samples.unwrap_or(2_000_000);
                 if !(64..=200_000_000).contains(&samples) {

@@ -58,10 +58,15 @@ pub struct ReadOverrides {
     /// Headerless raw data: sample spacing per axis (default 1,1,1).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple::<f64>)]
     pub spacing: Option<[f64; 3]>,
-    /// NaN and infinite samples: error (the default: refuse the file, naming the first), or
-    /// replace them with zero, min or max (of the finite samples) or a number.
+    /// NaN and infinite samples: no-data (the default: transparent, never a surface), error
+    /// (refuse the file, naming the first), or replace them with zero, min or max (of the
+    /// finite samples) or a number.
     #[arg(long, value_name = "POLICY", value_parser = str::parse::<NonFinite>)]
     pub non_finite: Option<NonFinite>,
+    /// Which 3D frame of a 4D file (time point, component) to read, from 0 (default 0;
+    /// `bravais info` lists the frames).
+    #[arg(long, value_name = "N")]
+    pub frame: Option<usize>,
 }
 
 impl ReadOverrides {
@@ -83,6 +88,7 @@ impl ReadOverrides {
         if let Some(n) = self.non_finite {
             o.non_finite = n;
         }
+        o.frame = self.frame;
         o.raw = match (self.dims, self.elem) {
             (Some(dims), Some(elem)) => Some(RawSpec {
                 dims,
@@ -318,6 +324,10 @@ impl Overrides {
         if self.read.non_finite.is_some() {
             // The command line wins over the scene's `volume.non_finite`.
             scene.volume.non_finite = None;
+        }
+        if self.read.frame.is_some() {
+            // and over its `volume.frame`.
+            scene.volume.frame = None;
         }
         Ok(())
     }

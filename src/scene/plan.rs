@@ -174,6 +174,7 @@ impl Plan {
         e.set(Effect::VoxelRecords, self.reads_records);
         self.effects = e;
         self.warnings = step_warnings(s, &self.domain);
+        self.warnings.extend(volume_notes(&self.volume));
     }
 
     /// The volume.
@@ -288,13 +289,20 @@ impl Plan {
 /// The skip grid for `settings`: iso classes for iso; empty cells for DVR when the transfer
 /// function has a transparent range over the data; none for the projection modes.
 fn skip_grid(m: &MacrocellGrid, filter: FilterKind, settings: &RenderSettings) -> Option<SkipGrid> {
-    let ranges = m.ranges_for(filter);
+    let mut ranges = m.ranges_for(filter);
     match settings.mode {
         Mode::Iso => Some(SkipGrid::for_iso(
             m.origin,
             m.cell,
             m.dims,
-            &ranges,
+            &{
+                // a cell that holds no data is never skipped: the march must see it, so that
+                // no crossing is found across it (`render::iso`)
+                for (r, _) in ranges.iter_mut().zip(&m.holes).filter(|(_, h)| **h) {
+                    *r = [f32::NEG_INFINITY, f32::INFINITY];
+                }
+                ranges
+            },
             settings.iso,
         )),
         Mode::Dvr => {
@@ -309,6 +317,29 @@ fn skip_grid(m: &MacrocellGrid, filter: FilterKind, settings: &RenderSettings) -
         }
         _ => None,
     }
+}
+
+/// What a user should know about the volume read: which frame of a 4D file it is, and how many
+/// samples are no data.
+fn volume_notes(volume: &Volume) -> Vec<String> {
+    let f = volume.frames();
+    let mut w = Vec::new();
+    if volume.no_data() > 0 {
+        w.push(format!(
+            "{} of {} samples are NaN or infinite and are treated as no data (transparent, never a surface; --non-finite error refuses such a file, --non-finite zero|min|max|VALUE replaces them)",
+            volume.no_data(),
+            volume.sample_count()
+        ));
+    }
+    if f.count > 1 {
+        w.push(format!(
+            "the file holds {} frames (0 to {}); rendering frame {} (--frame N, or volume.frame in a scene, picks another)",
+            f.count,
+            f.count - 1,
+            f.index
+        ));
+    }
+    w
 }
 
 /// What the renderer will do differently from what the scene asked about the step: a step so

@@ -6,8 +6,8 @@
 //! against the previous frame sends only the cells that changed (ANCHORS.md §3.2: a full
 //! repaint at 160×48 cells is about 250 KB, a diff of a still frame nothing).
 //!
-//! Without truecolour (`COLORTERM` not `truecolor`/`24bit`) colours are mapped to the xterm
-//! 256-colour palette: the 6×6×6 cube (levels 0, 95, 135, 175, 215, 255) or the 24-step grey ramp,
+//! Without truecolour ([`super::colors`] decides) colours are mapped to the xterm 256-colour
+//! palette: the 6×6×6 cube (levels 0, 95, 135, 175, 215, 255) or the 24-step grey ramp,
 //! whichever is nearer in sRGB.
 
 use ratatui::buffer::Buffer;
@@ -24,14 +24,6 @@ pub enum Palette {
 }
 
 impl Palette {
-    /// Truecolour when `COLORTERM` claims it, else 256 colours.
-    pub fn from_env() -> Palette {
-        match std::env::var("COLORTERM").as_deref() {
-            Ok("truecolor") | Ok("24bit") => Palette::TrueColor,
-            _ => Palette::Indexed256,
-        }
-    }
-
     /// The terminal colour for an sRGB8 pixel.
     pub fn color(self, [r, g, b]: [u8; 3]) -> Color {
         match self {

@@ -20,6 +20,7 @@
 //! `bravais render`.
 
 pub mod app;
+pub mod colors;
 pub mod graphics;
 pub mod halfblock;
 pub mod kitty;
@@ -60,6 +61,8 @@ pub enum ViewError {
 pub struct Options {
     /// Which graphics protocol (`--graphics`).
     pub graphics: graphics::Choice,
+    /// 24-bit or 256 colours for half blocks (`--colors`).
+    pub colors: colors::ColorChoice,
     /// Orbit by itself for this many frames, then quit and report (`--benchmark N`).
     pub benchmark: Option<usize>,
 }
@@ -277,7 +280,7 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
     app.iso = plan.settings().iso;
     app.step = plan.settings().step;
     app.shading = plan.settings().shading.is_some();
-    app.palette = halfblock::Palette::from_env();
+    app.palette = colors::detect(opts.colors);
     app.graphics = term.graphics;
     app.cell_px = term.cell_px;
 

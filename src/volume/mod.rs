@@ -197,6 +197,21 @@ impl RawSamples {
     }
 
     /// Coset-major (separate) samples reordered coset-fastest (interleaved).
+    /// Frame `index` of `count` frames: with `fastest`, the frame axis is the fastest one
+    /// (sample `j` of the frame is sample `j·count + index`, e.g. a vector component), else the
+    /// slowest (the frame is the `index`-th of `count` consecutive blocks, e.g. a time point).
+    /// `len()` must be a multiple of `count`.
+    pub fn frame(self, count: usize, index: usize, fastest: bool) -> RawSamples {
+        map_raw!(self, v => {
+            let n = v.len() / count;
+            if fastest {
+                v.iter().skip(index).step_by(count).copied().collect()
+            } else {
+                v[index * n..(index + 1) * n].to_vec()
+            }
+        })
+    }
+
     pub fn interleaved(self, cosets: usize) -> RawSamples {
         map_raw!(self, v => reorder(&v, cosets, false))
     }
@@ -307,6 +322,20 @@ pub enum VolumeError {
     },
 }
 
+/// Which of a file's 3D frames (time points, components) a volume holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Frames {
+    /// Frames in the file (at least 1).
+    pub count: usize,
+    /// The frame held, `0 ≤ index < count`.
+    pub index: usize,
+}
+
+impl Frames {
+    /// A 3D file: one frame.
+    pub const ONE: Frames = Frames { count: 1, index: 0 };
+}
+
 /// Samples of one lattice with their geometry and value range.
 #[derive(Clone, Debug)]
 pub struct Volume {
@@ -328,10 +357,15 @@ pub struct Volume {
     brick_shift: u32,
     /// World-space directions of the axes ([`frame`]); the identity for axis-aligned volumes.
     frame: frame::Axes,
+    /// Which frame of its file (a 4D series) the volume is.
+    frames: Frames,
+    /// Samples that are no data (NaN; [`Volume::with_no_data`]).
+    no_data: usize,
 }
 
 impl Volume {
-    /// Builds a volume from raw samples given coset-major, x-fastest (coset 0 first).
+    /// Builds a volume from raw samples given coset-major, x-fastest (coset 0 first); a
+    /// non-finite sample is [`VolumeError::NonFinite`].
     pub fn new(
         lattice: Lattice,
         dims: [usize; 3],
@@ -340,6 +374,38 @@ impl Volume {
         layout: Layout,
         raw: &RawSamples,
         normalize: Normalize,
+    ) -> Result<Volume, VolumeError> {
+        Volume::build(
+            lattice, dims, spacing, origin, layout, raw, normalize, false,
+        )
+    }
+
+    /// [`Volume::new`], keeping non-finite samples as *no data*: they are left out of the value
+    /// range and stored as NaN (floating-point samples are stored as `f32`, which keeps them),
+    /// so every reconstruction that reads one is NaN, which the integrators treat as no data
+    /// ([`crate::render`]). [`Volume::no_data`] counts them.
+    pub fn with_no_data(
+        lattice: Lattice,
+        dims: [usize; 3],
+        spacing: [f64; 3],
+        origin: [f64; 3],
+        layout: Layout,
+        raw: &RawSamples,
+        normalize: Normalize,
+    ) -> Result<Volume, VolumeError> {
+        Volume::build(lattice, dims, spacing, origin, layout, raw, normalize, true)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        lattice: Lattice,
+        dims: [usize; 3],
+        spacing: [f64; 3],
+        origin: [f64; 3],
+        layout: Layout,
+        raw: &RawSamples,
+        normalize: Normalize,
+        no_data: bool,
     ) -> Result<Volume, VolumeError> {
         if dims.contains(&0) {
             return Err(VolumeError::EmptyDims(dims));
@@ -406,7 +472,11 @@ impl Volume {
             lo = lo.min(v);
             hi = hi.max(v);
         }
-        if bad > 0 {
+        if bad == total {
+            // nothing but no data: an empty range at 0, every sample NaN
+            (lo, hi) = (0.0, 0.0);
+        }
+        if bad > 0 && !no_data {
             let r = first_bad % per;
             return Err(VolumeError::NonFinite {
                 count: bad,
@@ -467,7 +537,9 @@ impl Volume {
             data,
             decode,
             brick_shift: 0,
+            no_data: bad,
             frame: frame::IDENTITY,
+            frames: Frames::ONE,
         })
     }
 
@@ -800,6 +872,8 @@ impl Volume {
             decode,
             brick_shift: self.brick_shift,
             frame: self.frame,
+            frames: self.frames,
+            no_data: self.no_data,
         }
     }
 
@@ -808,6 +882,23 @@ impl Volume {
     /// `origin + Σₐ (p − origin)ₐ · frame[a]`.
     pub fn frame(&self) -> frame::Axes {
         self.frame
+    }
+
+    /// Which frame of its file the volume is ([`Frames::ONE`] for a 3D file or a synthetic
+    /// signal).
+    pub fn frames(&self) -> Frames {
+        self.frames
+    }
+
+    /// How many samples are no data (NaN; [`Volume::with_no_data`]); 0 for almost every volume.
+    pub fn no_data(&self) -> usize {
+        self.no_data
+    }
+
+    /// The same volume, marked as frame `frames.index` of `frames.count`.
+    pub fn with_frames(mut self, frames: Frames) -> Volume {
+        self.frames = frames;
+        self
     }
 
     /// The same volume oriented by `axes` (made orthogonal with [`frame::nearest_orthogonal`]).

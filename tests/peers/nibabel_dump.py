@@ -5,6 +5,7 @@
                                        nibabel, print the names to open (both names of a pair)
   nibabel_dump.py dump IN OUT [IN OUT ...]
                                        write OUT.json and OUT.f64 for each IN
+  nibabel_dump.py datadir              print the folder of nibabel's bundled test files
 
 OUT.f64 holds get_fdata() (scl_slope/scl_inter applied) as little-endian float64 in x-fastest
 (Fortran) order. OUT.json holds the shape, the voxel dtype, the scaling nibabel applied, and the
@@ -187,6 +188,8 @@ def dump(path, out):
 if __name__ == "__main__":
     if len(sys.argv) == 3 and sys.argv[1] == "make":
         make(sys.argv[2])
+    elif sys.argv[1:] == ["datadir"]:
+        print(os.path.join(os.path.dirname(nib.__file__), "tests", "data"))
     elif len(sys.argv) >= 4 and len(sys.argv) % 2 == 0 and sys.argv[1] == "dump":
         for i in range(2, len(sys.argv), 2):
             dump(sys.argv[i], sys.argv[i + 1])

@@ -140,33 +140,64 @@ pub(crate) fn read_full<R: Read>(r: &mut R, buf: &mut [u8]) -> io::Result<usize>
 /// Reads exactly `need` bytes from a decompressing reader, then checks that the stream ends.
 /// `cap_hint` bounds the initial allocation (the buffer grows only with bytes actually read).
 pub(crate) fn read_exact_stream<R: Read>(
-    mut r: R,
+    r: R,
     need: u64,
     cap_hint: u64,
     file: &str,
     what: &str,
     gzip: bool,
 ) -> Result<Vec<u8>, IoError> {
+    read_frame_stream(r, need, (0, 1), cap_hint, file, what, gzip)
+}
+
+/// Reads frame `frame` of `frames` consecutive frames of `frame_bytes` bytes each from a
+/// decompressing reader: the frames before it are skipped without being kept, the frame is
+/// read, and the frames after it are read through to check that the stream holds exactly
+/// `frames · frame_bytes` bytes (sizes in errors are those of the whole stream). Only one
+/// frame is ever in memory. `cap_hint` bounds the initial allocation.
+pub(crate) fn read_frame_stream<R: Read>(
+    mut r: R,
+    frame_bytes: u64,
+    (frame, frames): (u64, u64),
+    cap_hint: u64,
+    file: &str,
+    what: &str,
+    gzip: bool,
+) -> Result<Vec<u8>, IoError> {
     let err = |source| IoError::stream(file, gzip, source);
-    let cap = need.min(cap_hint).min(MAX_SAMPLES * 8);
-    let mut buf = Vec::with_capacity(usize::try_from(cap).unwrap_or(0));
-    (&mut r).take(need).read_to_end(&mut buf).map_err(err)?;
-    let got = buf.len() as u64;
-    if got < need {
-        return Err(IoError::TooShort {
-            file: file.to_string(),
-            what: what.to_string(),
-            expected: need,
-            got,
-        });
+    let total = frame_bytes.saturating_mul(frames);
+    let short = |got: u64| IoError::TooShort {
+        file: file.to_string(),
+        what: what.to_string(),
+        expected: total,
+        got,
+    };
+    let before = frame_bytes.saturating_mul(frame);
+    let skipped = io::copy(&mut (&mut r).take(before), &mut io::sink()).map_err(err)?;
+    if skipped < before {
+        return Err(short(skipped));
     }
-    let extra = io::copy(&mut r, &mut io::sink()).map_err(err)?;
-    if extra > 0 {
+    let cap = frame_bytes.min(cap_hint).min(MAX_SAMPLES * 8);
+    let mut buf = Vec::with_capacity(usize::try_from(cap).unwrap_or(0));
+    (&mut r)
+        .take(frame_bytes)
+        .read_to_end(&mut buf)
+        .map_err(err)?;
+    let got = before + buf.len() as u64;
+    if (buf.len() as u64) < frame_bytes {
+        return Err(short(got));
+    }
+    let rest = io::copy(&mut r, &mut io::sink()).map_err(err)?;
+    let got = got.saturating_add(rest);
+    if got < total {
+        return Err(short(got));
+    }
+    if got > total {
         return Err(IoError::TooLong {
             file: file.to_string(),
             what: what.to_string(),
-            expected: need,
-            got: need.saturating_add(extra),
+            expected: total,
+            got,
         });
     }
     Ok(buf)
@@ -479,6 +510,7 @@ mod tests {
             max_bytes: 1000,
             raw: None,
             non_finite: Default::default(),
+            frame: None,
         };
         assert_eq!(
             check_size(p, &[10, 10, 10], Elem::U8, &opts, "x").unwrap(),

@@ -169,6 +169,25 @@ pub(crate) struct DataFiles<'a> {
     pub subdim_word: &'a str,
     /// Who needs the files, in messages (`the sizes need`, `DimSize needs`).
     pub sizes_need: &'a str,
+    /// Whether files of the full dimension may split the data into equal slabs along its
+    /// slowest axis (NRRD, as Teem reads it: with `subdim` equal to the dimension, `N` files
+    /// each hold `sizes[dim−1]/N` slabs, and `N` must divide `sizes[dim−1]`).
+    pub split_slowest: bool,
+}
+
+/// The shape of the data in each of `files` files of `subdim`-dimensional data of an array of
+/// `sizes`: `sizes[..subdim]`, or with `subdim` equal to the dimension (the files split the
+/// slowest axis into equal slabs, [`DataFiles::split_slowest`]) the slowest size divided by
+/// `files`.
+pub(crate) fn file_shape(sizes: &[u64], subdim: usize, files: usize) -> Vec<u64> {
+    let mut shape = sizes[..subdim].to_vec();
+    if subdim == sizes.len()
+        && files > 1
+        && let Some(last) = shape.last_mut()
+    {
+        *last /= files as u64;
+    }
+    shape
 }
 
 impl DataFiles<'_> {
@@ -195,6 +214,33 @@ impl DataFiles<'_> {
         self.sizes[subdim..].iter().product()
     }
 
+    /// Checks that `count` files of `subdim`-dimensional data hold the array: exactly
+    /// [`DataFiles::count_for`] of them, or, with [`DataFiles::split_slowest`] and `subdim`
+    /// equal to the dimension, any count that divides the slowest size. `what` is the verb of
+    /// the message (`lists`, `names`).
+    fn check_count(&self, subdim: usize, count: u64, what: &str) -> Result<(), IoError> {
+        let dim = self.sizes.len();
+        if self.split_slowest && subdim == dim {
+            let slowest = self.sizes[dim - 1];
+            if count == 0 || slowest % count != 0 {
+                return Err(self.bad(format!(
+                    "{what} {count} files of {dim}D data, but they must split the slowest axis \
+                     ({slowest} slices) into equal slabs: give a number of files that divides {slowest}"
+                )));
+            }
+            return Ok(());
+        }
+        let want = self.count_for(subdim);
+        if count != want {
+            return Err(self.bad(format!(
+                "{what} {count} file{}, but {} {want} files of {subdim}D data",
+                if what == "lists" { " names" } else { "s" },
+                self.sizes_need
+            )));
+        }
+        Ok(())
+    }
+
     fn bad(&self, reason: impl Into<String>) -> IoError {
         self.field.bad(self.file, reason)
     }
@@ -209,14 +255,7 @@ impl DataFiles<'_> {
             return Err(self.bad(format!("must be 'LIST' or 'LIST <{}>'", self.subdim_word)));
         }
         let subdim = self.subdim(toks.get(1))?;
-        let want = self.count_for(subdim);
-        if names.len() as u64 != want {
-            return Err(self.bad(format!(
-                "lists {} file names, but {} {want} files of {subdim}D data",
-                names.len(),
-                self.sizes_need
-            )));
-        }
+        self.check_count(subdim, names.len() as u64, "lists")?;
         Ok((names.iter().map(|n| self.dir.join(n)).collect(), subdim))
     }
 
@@ -239,13 +278,7 @@ impl DataFiles<'_> {
             )));
         }
         let count = span / step as i128 + 1;
-        let want = self.count_for(subdim);
-        if count != want as i128 {
-            return Err(self.bad(format!(
-                "names {count} files, but {} {want} files of {subdim}D data",
-                self.sizes_need
-            )));
-        }
+        self.check_count(subdim, u64::try_from(count).unwrap_or(u64::MAX), "names")?;
         if count > MAX_FILES as i128 {
             return Err(unsupported(
                 self.file,

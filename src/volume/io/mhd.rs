@@ -520,6 +520,7 @@ impl Parser<'_> {
             sizes,
             subdim_word: "file dimension",
             sizes_need: "DimSize needs",
+            split_slowest: false,
         };
         match toks.first() {
             None => return Err(self.bad(f, "gives no file name")),

@@ -64,6 +64,7 @@ use std::io;
 use std::path::Path;
 
 use crate::lattice::Lattice;
+pub use crate::volume::Frames;
 use crate::volume::frame::{self, IDENTITY};
 use crate::volume::{Layout, Normalize, RawSamples, Volume, VolumeError};
 
@@ -136,6 +137,16 @@ pub enum IoError {
         #[source]
         source: io::Error,
     },
+    /// `--frame` names a frame the file does not have.
+    #[error(
+        "{file}: has {count} frame(s), numbered 0 to {}, so there is no frame {frame}; pick one with --frame",
+        count.saturating_sub(1)
+    )]
+    NoSuchFrame {
+        file: String,
+        frame: u64,
+        count: u64,
+    },
     /// The declared size would need more memory than the limit allows.
     #[error(
         "{file}: {what} need {need} bytes of memory, over the limit of {limit}; raise it with --max-memory or BRAVAIS_MAX_MEMORY (e.g. 16G), or crop the volume"
@@ -185,18 +196,25 @@ pub struct ReadOptions {
     pub raw: Option<RawSpec>,
     /// What to do with NaN and infinite samples.
     pub non_finite: NonFinite,
+    /// Which 3D frame of a 4D (or multi-component) file to read; `None` reads frame 0.
+    pub frame: Option<usize>,
 }
 
 /// What loading does with non-finite (NaN, ±∞) samples of a floating-point file.
 ///
-/// bravais normalises values by the data range and interpolates them: one NaN would spread to
-/// every ray that passes near it, and one infinity would flatten the whole range. So the default
-/// refuses such a file, with the count and the position of the first; replacing is an explicit
-/// choice (`--non-finite`, or `volume.non_finite` in a scene).
+/// Resampling and registration tools write NaN outside the field of view, so by default a
+/// non-finite sample means *no data* ([`NonFinite::NoData`]): it is left out of the value range
+/// (an infinity would otherwise flatten it), and the renderer treats every reconstruction that
+/// reads it as no data — transparent in DVR, left out of MIP/MinIP/average, never an isosurface
+/// crossing (`render` module documentation). The command line reports the count once. Refusing
+/// (`--non-finite error`) and replacing (`zero`, `min`, `max`, a value) are explicit choices
+/// (`--non-finite`, or `volume.non_finite` in a scene).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum NonFinite {
-    /// Refuse the file ([`crate::volume::VolumeError::NonFinite`]).
+    /// Keep them as no data (NaN; infinities become NaN too).
     #[default]
+    NoData,
+    /// Refuse the file ([`crate::volume::VolumeError::NonFinite`]).
     Reject,
     /// Replace each with this raw value.
     Value(f64),
@@ -208,9 +226,10 @@ pub enum NonFinite {
 
 impl std::str::FromStr for NonFinite {
     type Err = String;
-    /// `error`, `zero`, `min`, `max` or a finite number.
+    /// `no-data`, `error`, `zero`, `min`, `max` or a finite number.
     fn from_str(s: &str) -> Result<Self, String> {
         match s.trim() {
+            "no-data" | "nodata" | "nan" => Ok(NonFinite::NoData),
             "error" | "reject" => Ok(NonFinite::Reject),
             "zero" => Ok(NonFinite::Value(0.0)),
             "min" => Ok(NonFinite::Min),
@@ -218,7 +237,7 @@ impl std::str::FromStr for NonFinite {
             t => match t.parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(NonFinite::Value(v)),
                 _ => Err(format!(
-                    "'{s}' is not a replacement for non-finite samples (expected error, zero, min, max or a finite number)"
+                    "'{s}' is not a replacement for non-finite samples (expected no-data, error, zero, min, max or a finite number)"
                 )),
             },
         }
@@ -228,7 +247,8 @@ impl std::str::FromStr for NonFinite {
 impl NonFinite {
     /// `samples` with every non-finite value replaced as `self` says, and how many were; the
     /// samples untouched for [`NonFinite::Reject`], for integer types, or when all are finite.
-    /// A volume with no finite sample at all takes 0 for `min`/`max`.
+    /// A volume with no finite sample at all takes 0 for `min`/`max`; [`NonFinite::NoData`]
+    /// makes every non-finite sample NaN.
     pub fn apply(self, samples: RawSamples) -> (RawSamples, usize) {
         fn fix<T: Copy + PartialOrd>(v: &mut [T], ok: impl Fn(T) -> bool, with: T) -> usize {
             let mut n = 0;
@@ -245,6 +265,7 @@ impl NonFinite {
         ) -> f64 {
             let finite = v.iter().copied().filter(|x| ok(*x)).map(Into::into);
             match how {
+                NonFinite::NoData => f64::NAN,
                 NonFinite::Value(x) => x,
                 NonFinite::Min => finite
                     .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x))))
@@ -290,6 +311,7 @@ impl Default for ReadOptions {
             max_bytes,
             raw: None,
             non_finite: NonFinite::Reject,
+            frame: None,
         }
     }
 }
@@ -422,6 +444,27 @@ pub struct RawVolume {
     pub direction: [[f64; 3]; 3],
     /// The samples, x fastest, after any rescale the format defines (NIfTI `scl_slope`).
     pub samples: RawSamples,
+    /// The frames the file holds (time points, components: every axis past the three spatial
+    /// ones, flattened in file order) and the one read, [`ReadOptions::frame`]; `(1, 0)` for
+    /// a 3D file.
+    pub frames: Frames,
+}
+
+/// Frame [`ReadOptions::frame`] (0 when not given) of the `count` frames of `file`, or
+/// [`IoError::NoSuchFrame`].
+pub(crate) fn pick_frame(file: &Path, count: u64, opts: &ReadOptions) -> Result<Frames, IoError> {
+    let index = opts.frame.unwrap_or(0) as u64;
+    if index >= count {
+        return Err(IoError::NoSuchFrame {
+            file: file.display().to_string(),
+            frame: index,
+            count,
+        });
+    }
+    Ok(Frames {
+        count: count as usize,
+        index: index as usize,
+    })
 }
 
 impl RawVolume {
@@ -435,6 +478,7 @@ impl RawVolume {
             origin,
             direction: IDENTITY,
             samples,
+            frames: Frames::ONE,
         }
     }
 
@@ -470,8 +514,14 @@ impl RawVolume {
             }
             _ => self.samples,
         };
-        let (samples, _replaced) = opts.read.non_finite.apply(samples);
-        Volume::new(
+        let (samples, replaced) = opts.read.non_finite.apply(samples);
+        let no_data = opts.read.non_finite == NonFinite::NoData && replaced > 0;
+        let build = if no_data {
+            Volume::with_no_data
+        } else {
+            Volume::new
+        };
+        build(
             self.lattice,
             self.dims,
             self.spacing,
@@ -480,7 +530,7 @@ impl RawVolume {
             &samples,
             opts.normalize,
         )
-        .map(|v| v.with_frame(frame))
+        .map(|v| v.with_frame(frame).with_frames(self.frames))
         .map_err(|source| IoError::Volume {
             file: file.display().to_string(),
             source,

@@ -27,8 +27,10 @@
 //!   NIfTI magic is refused.
 //! * `datatype`: 2 u8, 4 i16, 8 i32, 16 f32, 64 f64, 256 i8, 512 u16, 768 u32; 1024 i64 and
 //!   1280 u64 are converted to `f64`. Complex, RGB and 128-bit types are refused.
-//! * `dim[0]` must be 3, or 4..7 with every extra dimension 1 (a single time point, one value
-//!   per voxel). `dim[1..=3]` are the sizes, x fastest.
+//! * `dim[0]` is 3 to 7. `dim[1..=3]` are the sizes, x fastest. The dimensions past the third
+//!   (time points, then components) make `dim[4]·…·dim[7]` frames, consecutive 3D blocks in the
+//!   file; [`ReadOptions::frame`] picks one (frame 0 by default), the others are skipped while
+//!   the stream is read and only one frame is ever in memory.
 //! * Geometry comes from **one** affine, chosen as nibabel's `get_best_affine` (`img.affine`)
 //!   chooses it, so origin, spacing and direction always agree with each other and with nibabel:
 //!   1. `sform_code > 0`: the sform (NIfTI-1 method 3). Origin = `srow_x[3], srow_y[3],
@@ -67,11 +69,12 @@ use std::path::{Path, PathBuf};
 
 use flate2::read::MultiGzDecoder;
 
+use super::decode::read_frame_stream;
 use super::decode::{open_sized, past_header, read_full};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
-    read_exact_stream,
 };
+use crate::volume::Frames;
 use crate::volume::frame::{self, Axes, IDENTITY};
 
 /// Size of the NIfTI-1 (and Analyze 7.5) header.
@@ -466,6 +469,8 @@ struct Plan {
     elem: Elem,
     /// Sample count (checked against the limits).
     count: u64,
+    /// The frames of a 4D+ file and the one read (`count` samples each).
+    frames: Frames,
     vox: u64,
     scale: Option<(f64, f64)>,
     spacing: [f64; 3],
@@ -501,20 +506,10 @@ fn plan(h: &Header, file: &str, opts: &ReadOptions) -> Result<Plan, IoError> {
             format!("dim[{i}] is {d}; every dimension needs at least 1 sample"),
         ));
     }
-    if nd >= 4 && dim[4] > 1 {
-        return Err(unsupported(
-            file,
-            format!("a 4D series of {} volumes (dim[4] = {})", dim[4], dim[4]),
-            "extract one volume, e.g. with `fslroi in out 0 1` or nibabel's `img.slicer[..., 0]`",
-        ));
-    }
-    if let Some(i) = (5..=nd).find(|&i| dim[i] > 1) {
-        return Err(unsupported(
-            file,
-            format!("{} values per voxel (dim[{i}] = {})", dim[i], dim[i]),
-            "bravais reads scalar volumes; extract one component",
-        ));
-    }
+    // Every dimension past the third (time, then components) is a frame axis; the frames are
+    // consecutive 3D blocks in file order (dim[4] fastest among them).
+    let frame_count = (4..=nd).map(|i| dim[i] as u64).product::<u64>();
+    let frames = super::pick_frame(Path::new(file), frame_count, opts)?;
     let sizes = [dim[1] as u64, dim[2] as u64, dim[3] as u64];
 
     let code = h.datatype;
@@ -606,6 +601,7 @@ fn plan(h: &Header, file: &str, opts: &ReadOptions) -> Result<Plan, IoError> {
         sizes,
         elem,
         count,
+        frames,
         vox,
         scale,
         spacing,
@@ -729,7 +725,11 @@ fn read_samples<R: Read>(
     gz: bool,
 ) -> Result<RawVolume, IoError> {
     let need = p.count * p.elem.size() as u64;
-    let what = describe(&p.sizes, p.elem);
+    let frames = p.frames.count as u64;
+    let what = match frames {
+        1 => describe(&p.sizes, p.elem),
+        n => format!("{n} frames of {}", describe(&p.sizes, p.elem)),
+    };
     let vox = p.vox;
     let skip = vox - consumed;
     let skipped = io::copy(&mut (&mut r).take(skip), &mut io::sink())
@@ -738,24 +738,24 @@ fn read_samples<R: Read>(
         return Err(IoError::TooShort {
             file: file.to_string(),
             what: format!("vox_offset {vox} and {what}"),
-            expected: vox.saturating_add(need),
+            expected: vox.saturating_add(need.saturating_mul(frames)),
             got: consumed + skipped,
         });
     }
     let cap = max_len.saturating_sub(vox);
     // Sizes are reported for the whole file, not just the data part.
-    let bytes = read_exact_stream(r, need, cap, file, &what, gz)
+    let frame = (p.frames.index as u64, frames);
+    let bytes = read_frame_stream(r, need, frame, cap, file, &what, gz)
         .map_err(|e| past_header(e, vox, &format!("vox_offset {vox} and {what}")))?;
     let mut samples = decode(&bytes, p.elem, p.big);
     drop(bytes);
     if let Some((s, i)) = p.scale {
         samples = samples.rescaled(s, i);
     }
-    Ok(RawVolume::placed(
-        p.sizes,
-        (p.spacing, p.origin, p.direction),
-        samples,
-    ))
+    Ok(RawVolume {
+        frames: p.frames,
+        ..RawVolume::placed(p.sizes, (p.spacing, p.origin, p.direction), samples)
+    })
 }
 
 /// Reads a NIfTI-1, NIfTI-2 or Analyze 7.5 file: a single file (`.nii`, `.nii.gz`) or either
@@ -1599,12 +1599,12 @@ mod tests {
                 (
                     with(&|s| s.dim = [4, 2, 3, 1, 2, 1, 1, 1]),
                     &ok,
-                    "4D series of 2 volumes".into(),
+                    "data too short: vox_offset".into(),
                 ),
                 (
                     with(&|s| s.dim = [5, 2, 3, 1, 1, 3, 1, 1]),
                     &ok,
-                    "3 values per voxel".into(),
+                    "3 frames of 2×3×1 ".into(),
                 ),
                 (
                     with(&|s| s.dim = [3, huge_dim, huge_dim, huge_dim, 1, 1, 1, 1]),

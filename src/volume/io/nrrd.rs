@@ -25,7 +25,9 @@
 //!   (relative names are relative to the header's folder), `LIST [subdim]` with one name per
 //!   following header line, and the printf form `fmt min max step [subdim]` (e.g.
 //!   `quarter.%d 1 93 1`). Each file holds `sizes[0]·…·sizes[subdim−1]` samples; `subdim`
-//!   defaults to `dimension − 1` (one slice per file).
+//!   defaults to `dimension − 1` (one slice per file). With `subdim` equal to the dimension,
+//!   `N` files split the slowest axis into `N` equal slabs (`N` must divide its size), as
+//!   Teem's `nrrdLoad` reads them.
 //! * `line skip` lines and then `byte skip` bytes are skipped in each data file; `byte skip: -1`
 //!   (raw only) means the data are the last bytes of the file. For gzip, the line skip applies to
 //!   the compressed file and the byte skip to the decompressed stream, as in Teem.
@@ -406,20 +408,16 @@ impl Parser<'_> {
             }
         } else if dim == 3 {
             [0, 1, 2]
-        } else if sizes[0] == 1 {
+        } else if self.frame_axis(&sizes) == 0 {
             [1, 2, 3]
-        } else if sizes[3] == 1 {
-            [0, 1, 2]
         } else {
-            return Err(unsupported(
-                file,
-                format!(
-                    "a 4D array with sizes {} (several values per voxel or several volumes)",
-                    sf.value
-                ),
-                "bravais reads one scalar 3D volume; the first or last axis must have size 1 \
-                 (extract one with `unu slice -a 0 -p 0`)",
-            ));
+            [0, 1, 2]
+        };
+        // A CC 4D array holds frames along its remaining axis (one frame when it has size 1).
+        let frame_axis = (0..dim).find(|a| !kept.contains(a));
+        let frames = match frame_axis {
+            Some(a) if lattice == Lattice::Cc => super::pick_frame(self.path, sizes[a], self.opts)?,
+            _ => super::pick_frame(self.path, 1, self.opts)?,
         };
         let total = check_size(
             self.path,
@@ -516,12 +514,13 @@ impl Parser<'_> {
                 src.read(self.path, file, off, total)?
             }
             DataFiles::Files { paths, subdim } => {
-                let per: u64 = sizes[..*subdim].iter().product();
+                let shape = header::file_shape(&sizes, *subdim, paths.len());
+                let per: u64 = shape.iter().product();
                 if paths.len() > 1 {
                     src.what = format!(
                         "one of {} files, each of {}",
                         paths.len(),
-                        describe(&sizes[..*subdim], elem)
+                        describe(&shape, elem)
                     );
                 }
                 let mut parts = Vec::with_capacity(paths.len());
@@ -536,6 +535,10 @@ impl Parser<'_> {
             Payload::Bytes(b) => decode(&b, elem, big_endian),
             Payload::Samples(s) => s,
         };
+        let samples = match frame_axis {
+            Some(a) if frames.count > 1 => samples.frame(frames.count, frames.index, a == 0),
+            _ => samples,
+        };
         let dims = dims_kept.map(|d| d as usize);
         Ok(RawVolume {
             lattice,
@@ -545,7 +548,47 @@ impl Parser<'_> {
             origin,
             direction,
             samples,
+            frames,
         })
+    }
+
+    /// The frame axis of a CC 4D array, the first or the last: the one of size 1 if either is
+    /// (a single frame); else the one whose `space directions` entry is `none`; else the one
+    /// whose `kinds` entry is not spatial (`domain`, `space`; e.g. `vector`, `list`, `time`);
+    /// else the last (slowest) axis, where a series of volumes keeps its time points.
+    fn frame_axis(&self, sizes: &[u64]) -> usize {
+        if sizes[0] == 1 {
+            return 0;
+        }
+        if sizes[3] == 1 {
+            return 3;
+        }
+        if let Some(f) = self.get("spacedirections")
+            && let Ok(vecs) = parse_vectors(&f.value)
+            && vecs.len() == 4
+        {
+            match (vecs[0].is_none(), vecs[3].is_none()) {
+                (true, false) => return 0,
+                (false, true) => return 3,
+                _ => {}
+            }
+        }
+        if let Some(f) = self.get("kinds") {
+            let toks: Vec<String> = f
+                .value
+                .split_whitespace()
+                .map(|t| t.to_ascii_lowercase())
+                .collect();
+            let spatial = |t: &String| matches!(t.as_str(), "domain" | "space");
+            if toks.len() == 4 {
+                match (spatial(&toks[0]), spatial(&toks[3])) {
+                    (false, true) => return 0,
+                    (true, false) => return 3,
+                    _ => {}
+                }
+            }
+        }
+        3
     }
 
     /// The value of the bravais key `bravais.NAME`, when given.
@@ -790,6 +833,7 @@ impl Parser<'_> {
             sizes,
             subdim_word: "subdim",
             sizes_need: "the sizes need",
+            split_slowest: true,
         };
         if let Some((_, names)) = list {
             let (paths, subdim) = files.listed(&toks, &names)?;
@@ -1037,8 +1081,8 @@ fn parse_ascii(text: &str, elem: Elem, count: u64) -> Result<RawSamples, String>
 mod tests {
     use super::*;
     use crate::volume::io::test_support::{
-        encoded, err, fuzz_mutated, fuzz_random_bytes, gz, refuses_non_finite, samples, values,
-        write,
+        encoded, err, err_with, fuzz_mutated, fuzz_random_bytes, gz, ramp, refuses_non_finite,
+        samples, values, write,
     };
     use crate::volume::io::{LoadOptions, load};
 
@@ -1203,6 +1247,71 @@ mod tests {
     }
 
     #[test]
+    fn four_d_frames_along_the_axis_the_header_marks() {
+        let d = tempfile::tempdir().unwrap();
+        let data: Vec<u8> = (0..12).collect();
+        let frame = |p: &Path, k: usize| {
+            let o = ReadOptions {
+                frame: Some(k),
+                ..ReadOptions::default()
+            };
+            let v = read(p, &o).unwrap_or_else(|e| panic!("{e}"));
+            (values(&v.samples), v.frames.count, v.dims)
+        };
+        // No hint: the last (slowest) axis, consecutive blocks.
+        let p = attached(
+            d.path(),
+            "t.nrrd",
+            "type: uchar\ndimension: 4\nsizes: 2 2 1 3\nencoding: raw",
+            &data,
+        );
+        assert_eq!(samples(read, &p), ramp(4));
+        assert_eq!(frame(&p, 2), (vec![8.0, 9.0, 10.0, 11.0], 3, [2, 2, 1]));
+        let m = err_with(
+            read,
+            &p,
+            &ReadOptions {
+                frame: Some(3),
+                ..ReadOptions::default()
+            },
+        );
+        assert!(
+            m.contains("has 3 frame(s), numbered 0 to 2, so there is no frame 3"),
+            "{m}"
+        );
+        // `kinds` marks the first axis as the components: every third sample.
+        let p = attached(
+            d.path(),
+            "k.nrrd",
+            "type: uchar\ndimension: 4\nsizes: 3 2 2 1\nkinds: 3-vector domain domain domain\nencoding: raw",
+            &data,
+        );
+        assert_eq!(frame(&p, 1), (vec![1.0, 4.0, 7.0, 10.0], 3, [2, 2, 1]));
+        // A `none` space direction marks it too, and the geometry is that of the other axes.
+        let p = attached(
+            d.path(),
+            "n.nrrd",
+            "type: uchar\ndimension: 4\nsizes: 2 3 2 1\nspace dimension: 3\nspace directions: none (2,0,0) (0,3,0) (0,0,4)\nencoding: raw",
+            &data,
+        );
+        assert_eq!(frame(&p, 1).0, vec![1.0, 3.0, 5.0, 7.0, 9.0, 11.0]);
+        let o = ReadOptions {
+            frame: Some(1),
+            ..ReadOptions::default()
+        };
+        assert_eq!(read(&p, &o).unwrap().spacing, [2.0, 3.0, 4.0]);
+        // A 3D file has one frame.
+        let p = attached(
+            d.path(),
+            "3.nrrd",
+            "type: uchar\ndimension: 3\nsizes: 2 3 2\nencoding: raw",
+            &data,
+        );
+        assert_eq!(frame(&p, 0).1, 1);
+        assert!(err_with(read, &p, &o).contains("has 1 frame(s)"));
+    }
+
+    #[test]
     fn multi_file_list_and_printf() {
         let d = tempfile::tempdir().unwrap();
         let sub = d.path().join("slices");
@@ -1268,7 +1377,21 @@ mod tests {
             "bad2.nhdr",
             format!("{base}encoding: raw\ndata file: slices/s%03d.raw 1 4 1 3\n").as_bytes(),
         );
-        assert!(err(read, &h).contains("need 1 files"));
+        let m = err(read, &h);
+        assert!(
+            m.contains("names 4 files of 3D data") && m.contains("divides 3"),
+            "{m}"
+        );
+        // Files of the full dimension split the slowest axis into equal slabs (Teem).
+        let h = write(
+            d.path(),
+            "slabs.nhdr",
+            format!(
+                "{base}encoding: raw\ndata file: LIST 3\nslices/s001.raw\nslices/s002.raw\nslices/s003.raw\n"
+            )
+            .as_bytes(),
+        );
+        assert_eq!(samples(read, &h), want);
         let h = write(
             d.path(),
             "bad3.nhdr",

@@ -12,7 +12,7 @@ use proptest::collection::vec;
 use proptest::prelude::*;
 use proptest::test_runner::TestRunner;
 
-use super::{IoError, LoadOptions, RawVolume, ReadOptions, load};
+use super::{IoError, LoadOptions, NonFinite, RawVolume, ReadOptions, load};
 use crate::volume::RawSamples;
 
 /// A reader's entry point, e.g. `nrrd::read`.
@@ -58,6 +58,7 @@ pub(crate) fn limited(max_bytes: u64) -> ReadOptions {
         max_bytes,
         raw: None,
         non_finite: Default::default(),
+        frame: None,
     }
 }
 
@@ -120,10 +121,22 @@ pub(crate) fn encoded<T: Sample>(v: Vec<T>, big: bool) -> (Vec<f64>, Vec<u8>) {
     )
 }
 
-/// Checks that [`load`] refuses `p` (a file whose samples include a NaN or an infinity) with a
-/// volume error that starts with the file's path and says `non-finite`.
+/// Checks that [`load`] of `p` (a file whose samples include a NaN or an infinity) keeps them as
+/// no data by default, and with [`NonFinite::Reject`] refuses the file with a volume error that
+/// starts with the file's path and says `non-finite`.
 pub(crate) fn refuses_non_finite(p: &Path) {
-    let m = load(p, &LoadOptions::default()).unwrap_err().to_string();
+    let v = load(p, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(v.no_data() > 0, "{}: no sample without data", p.display());
+    let (lo, hi) = v.data_range();
+    assert!(lo.is_finite() && hi.is_finite(), "range {lo}..{hi}");
+    let reject = LoadOptions {
+        read: ReadOptions {
+            non_finite: NonFinite::Reject,
+            ..ReadOptions::default()
+        },
+        ..LoadOptions::default()
+    };
+    let m = load(p, &reject).unwrap_err().to_string();
     assert!(
         m.starts_with(&p.display().to_string()) && m.contains("non-finite"),
         "{m}"

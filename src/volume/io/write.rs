@@ -315,6 +315,7 @@ mod tests {
                                 origin: [-1.5, 0.1, 1e-7],
                                 direction: [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, -1.0]],
                                 samples: samples.clone(),
+                                frames: crate::volume::Frames::ONE,
                             };
                             let p = d.path().join(format!("v.{ext}"));
                             write_nrrd(&p, &v, &WriteOptions { gzip }).unwrap();
@@ -356,6 +357,7 @@ mod tests {
             origin: [0.0; 3],
             direction: crate::volume::frame::IDENTITY,
             samples: RawSamples::U8(vec![0; 24]),
+            frames: crate::volume::Frames::ONE,
         };
         let p = d.path().join("b.nhdr");
         write_nrrd(&p, &v, &WriteOptions::default()).unwrap();

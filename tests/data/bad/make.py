@@ -101,7 +101,7 @@ scene("scene-both-volumes.toml", "[volume]\nsignal = \"ml\"\npath = \"nrrd-magic
 scene("scene-samples.toml", "[volume]\nsignal = \"ml\"\nsamples = 10\n")
 scene("scene-missing-volume.toml", "[volume]\npath = \"no-such-volume.nrrd\"\n")
 scene("scene-bad-volume.toml", "[volume]\npath = \"nrrd-short-data.nrrd\"\n")
-scene("scene-nan-volume.toml", "[volume]\npath = \"nrrd-nan-values.nrrd\"\n")
+scene("scene-nan-volume.toml", "[volume]\npath = \"nrrd-nan-values.nrrd\"\nnon_finite = \"error\"\n")
 scene("scene-bricks.toml", "[volume]\nsignal = \"ml\"\nsamples = 4096\nbricks = 3\n")
 scene("scene-non-finite.toml", "[volume]\npath = \"nrrd-nan-values.nrrd\"\nnon_finite = \"sometimes\"\n")
 scene("scene-projection.toml", "[volume]\nsignal = \"ml\"\nsamples = 4096\n[camera]\nprojection = \"fisheye\"\n")
