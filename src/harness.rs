@@ -220,6 +220,7 @@ fn read(files: &[(&str, &[u8])], open: &str, raw: Option<RawSpec>) {
             max_bytes: MAX_BYTES,
             raw,
             non_finite: Default::default(),
+            series: None,
         },
         ..LoadOptions::default()
     };

@@ -8,7 +8,8 @@
 //! - never panic, and leave no output file (nor a temporary one) behind.
 //!
 //! A volume file is tried with `info`, `render` and `convert`; a scene with `render`. Every file
-//! in the folder must have a case here, so a new file cannot go unchecked.
+//! in the folder must have a case here, so a new file cannot go unchecked. A folder is a case
+//! too (a DICOM series is a folder).
 
 use std::path::{Path, PathBuf};
 
@@ -79,6 +80,14 @@ const VOLUMES: &[(&str, &str, &str)] = &[
     ("npy-4d.npy", "npy-4d.npy", "4-D"),
     ("npy-short.npy", "npy-short.npy", "too short"),
     ("npz-empty.npz", "npz-empty.npz", "no array"),
+    ("dicom-truncated.dcm", "dicom-truncated.dcm", "truncated"),
+    ("dicom-not-dicom.dcm", "dicom-not-dicom.dcm", "DICM"),
+    ("dicom-rgb.dcm", "dicom-rgb.dcm", "colour"),
+    (
+        "dicom-empty-folder",
+        "dicom-empty-folder",
+        "without DICOM files",
+    ),
 ];
 
 /// `(scene, file the message names, needle)`.
@@ -195,7 +204,7 @@ fn every_file_in_the_corpus_has_a_case() {
         "the corpus must hold at least 40 inputs"
     );
     for name in listed {
-        assert!(corpus().join(name).is_file(), "case without a file: {name}");
+        assert!(corpus().join(name).exists(), "case without a file: {name}");
     }
 }
 

@@ -21,8 +21,42 @@ pub struct InfoArgs {
     pub read: ReadArgs,
 }
 
-/// Loads the file and prints its description.
+/// Loads the file and prints its description. A DICOM folder's series are listed too; with
+/// several and no `--series`, only the list is printed.
 pub fn run(a: InfoArgs) -> CmdResult<()> {
+    let series = match io::Format::from_path(&a.file) {
+        Some(io::Format::Dicom) if a.read.dims.is_none() => io::dicom::list_series(&a.file)?,
+        _ => Vec::new(),
+    };
+    let listed: Vec<_> = series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            json!({"index": i, "uid": s.uid, "modality": s.modality,
+                   "description": s.description, "files": s.files, "dims": s.dims})
+        })
+        .collect();
+    let print_series = || {
+        for (i, s) in series.iter().enumerate() {
+            println!(
+                "  series [{i}] {} {} '{}': {} files, {} x {} x {}",
+                s.uid, s.modality, s.description, s.files, s.dims[0], s.dims[1], s.dims[2]
+            );
+        }
+    };
+    if series.len() > 1 && a.read.series.is_none() {
+        if a.json {
+            println!("{}", json!({"file": a.file, "series": listed}));
+        } else {
+            println!(
+                "{}: {} DICOM series; open one with --series INDEX or --series UID",
+                a.file.display(),
+                series.len()
+            );
+            print_series();
+        }
+        return Ok(());
+    }
     let vol = io::load(&a.file, &a.read.load_options()?)?;
     let (lo, hi) = vol.data_range();
     if a.json {
@@ -40,6 +74,7 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             "bytes": vol.source_bytes(),
             "stored_bytes": vol.storage_bytes(),
             "samples": vol.sample_count(),
+            "series": listed,
         });
         println!("{v}");
         return Ok(());
@@ -76,5 +111,6 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
         vol.source_bytes(),
         vol.storage_bytes()
     );
+    print_series();
     Ok(())
 }

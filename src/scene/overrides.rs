@@ -62,6 +62,10 @@ pub struct ReadOverrides {
     /// replace them with zero, min or max (of the finite samples) or a number.
     #[arg(long, value_name = "POLICY", value_parser = str::parse::<NonFinite>)]
     pub non_finite: Option<NonFinite>,
+    /// DICOM folder with several series: the one to open, by SeriesInstanceUID or by its
+    /// 0-based index in the list `bravais info FOLDER` prints.
+    #[arg(long, value_name = "UID|INDEX")]
+    pub series: Option<String>,
 }
 
 impl ReadOverrides {
@@ -83,6 +87,7 @@ impl ReadOverrides {
         if let Some(n) = self.non_finite {
             o.non_finite = n;
         }
+        o.series.clone_from(&self.series);
         o.raw = match (self.dims, self.elem) {
             (Some(dims), Some(elem)) => Some(RawSpec {
                 dims,

@@ -8,6 +8,7 @@
 //! | MetaImage | [`mhd`] | `.mhd` + data file, `.mha` |
 //! | Voreen / Inviwo | [`dat`] | `.dat` + raw data file |
 //! | numpy | [`npy`] | `.npy`, `.npz` |
+//! | DICOM | [`dicom`] | a folder of slice files (one series), `.dcm`, any file with the `DICM` marker |
 //! | headerless raw | [`raw`] | any name, with [`RawSpec`] (`--dims X,Y,Z --type T`) |
 //!
 //! [`load`] picks the reader from the file name (case-insensitive extension; a [`RawSpec`]
@@ -44,6 +45,7 @@
 
 pub mod dat;
 pub mod decode;
+pub mod dicom;
 mod header;
 pub mod mhd;
 pub mod nifti;
@@ -90,7 +92,7 @@ pub enum IoError {
     },
     /// The extension names no supported format.
     #[error(
-        "{file}: unknown volume format {ext}; bravais reads .nrrd/.nhdr, .nii/.nii.gz/.hdr, .vtk, .mhd/.mha, .dat, .npy/.npz, and headerless raw with --dims X,Y,Z --type T"
+        "{file}: unknown volume format {ext}; bravais reads .nrrd/.nhdr, .nii/.nii.gz/.hdr, .vtk, .mhd/.mha, .dat, .npy/.npz, DICOM (.dcm or a folder), and headerless raw with --dims X,Y,Z --type T"
     )]
     UnknownFormat { file: String, ext: String },
     /// The header is not valid (`place` is a line and field, or a header field).
@@ -185,6 +187,8 @@ pub struct ReadOptions {
     pub raw: Option<RawSpec>,
     /// What to do with NaN and infinite samples.
     pub non_finite: NonFinite,
+    /// DICOM: the series to open in a folder of several, by SeriesInstanceUID or 0-based index.
+    pub series: Option<String>,
 }
 
 /// What loading does with non-finite (NaN, ±∞) samples of a floating-point file.
@@ -290,6 +294,7 @@ impl Default for ReadOptions {
             max_bytes,
             raw: None,
             non_finite: NonFinite::Reject,
+            series: None,
         }
     }
 }
@@ -361,12 +366,23 @@ pub enum Format {
     Npy,
     /// Headerless raw samples described by a [`RawSpec`].
     Raw,
+    /// DICOM: a folder (one series), a `.dcm` file, or a file with the `DICM` marker.
+    Dicom,
 }
 
 impl Format {
     /// The format implied by the file name's extension (case-insensitive); `.raw` is
-    /// headerless raw, which needs a [`RawSpec`].
+    /// headerless raw, which needs a [`RawSpec`]. A folder is DICOM, and so is a file of
+    /// another name with the DICOM marker ([`dicom::has_marker`]).
     pub fn from_path(path: &Path) -> Option<Format> {
+        if path.is_dir() {
+            return Some(Format::Dicom);
+        }
+        Format::from_name(path).or_else(|| dicom::has_marker(path).then_some(Format::Dicom))
+    }
+
+    /// [`Format::from_path`] by the name alone.
+    fn from_name(path: &Path) -> Option<Format> {
         let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
         let name = name
             .strip_suffix(".gz")
@@ -381,6 +397,7 @@ impl Format {
             "dat" => Format::Dat,
             "npy" | "npz" => Format::Npy,
             "raw" => Format::Raw,
+            "dcm" | "dicom" => Format::Dicom,
             _ => return None,
         })
     }
@@ -396,6 +413,7 @@ impl fmt::Display for Format {
             Format::Dat => "Voreen/Inviwo .dat",
             Format::Npy => "numpy",
             Format::Raw => "headerless raw",
+            Format::Dicom => "DICOM",
         })
     }
 }
@@ -506,6 +524,7 @@ pub fn load_raw(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
         Some(Format::MetaImage) => mhd::read(path, opts),
         Some(Format::Dat) => dat::read(path, opts),
         Some(Format::Npy) => npy::read(path, opts),
+        Some(Format::Dicom) => dicom::read(path, opts),
         Some(Format::Raw) => Err(IoError::Unsupported {
             file: path.display().to_string(),
             feature: "headerless raw data without a description".into(),

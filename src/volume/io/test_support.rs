@@ -58,6 +58,7 @@ pub(crate) fn limited(max_bytes: u64) -> ReadOptions {
         max_bytes,
         raw: None,
         non_finite: Default::default(),
+        series: None,
     }
 }
 

@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
 """Writes the malformed-input corpus of tests/bad_corpus.rs into this folder: volume files of
 every format and scene files, each wrong in one way. Run: python3 tests/data/bad/make.py"""
-import gzip, os, struct, zlib
+import gzip, os, shutil, struct, zlib
 
 here = os.path.dirname(os.path.abspath(__file__))
 for f in os.listdir(here):
     if f != "make.py":
-        os.remove(os.path.join(here, f))
+        p = os.path.join(here, f)
+        shutil.rmtree(p) if os.path.isdir(p) else os.remove(p)
 def put(name, data):
     with open(os.path.join(here, name), "wb") as f:
         f.write(data if isinstance(data, bytes) else data.encode())
@@ -80,6 +81,36 @@ put("npy-complex.npy", npy_head(pad("{'descr': '<c8', 'fortran_order': False, 's
 put("npy-4d.npy", npy_head(pad("{'descr': '|u1', 'fortran_order': False, 'shape': (2, 3, 2, 2), }")) + vox)
 put("npy-short.npy", npy_head(pad("{'descr': '<f4', 'fortran_order': False, 'shape': (4, 3, 2), }")) + vox)
 put("npz-empty.npz", b"PK\x05\x06" + bytes(18))
+# DICOM (Part 10, explicit VR little endian, written by hand: no pydicom needed here)
+def elem(group, el, vr, value):
+    if isinstance(value, str):
+        value = value.encode()
+        if len(value) % 2:
+            value += b"\0" if vr == "UI" else b" "
+    head = struct.pack("<HH", group, el) + vr.encode()
+    if vr in ("OB", "OW", "SQ", "UN", "UT"):
+        return head + b"\0\0" + struct.pack("<I", len(value)) + value
+    return head + struct.pack("<H", len(value)) + value
+def dicom(samples_per_pixel=1, pixels=bytes(2 * 2 * 2 * 2), declared=None):
+    meta = (elem(2, 1, "OB", b"\0\1") + elem(2, 2, "UI", "1.2.840.10008.5.1.4.1.1.2")
+            + elem(2, 3, "UI", "1.2.3.4") + elem(2, 0x10, "UI", "1.2.840.10008.1.2.1"))
+    meta = elem(2, 0, "UL", struct.pack("<I", len(meta))) + meta
+    us = lambda v: struct.pack("<H", v)
+    body = (elem(0x8, 0x60, "CS", "CT") + elem(0x20, 0xE, "UI", "1.2.3.5")
+            + elem(0x28, 2, "US", us(samples_per_pixel))
+            + elem(0x28, 4, "CS", "MONOCHROME2" if samples_per_pixel == 1 else "RGB")
+            + elem(0x28, 0x10, "US", us(2)) + elem(0x28, 0x11, "US", us(2))
+            + elem(0x28, 0x100, "US", us(16)) + elem(0x28, 0x101, "US", us(16))
+            + elem(0x28, 0x102, "US", us(15)) + elem(0x28, 0x103, "US", us(0)))
+    px = elem(0x7FE0, 0x10, "OW", pixels)
+    if declared is not None:  # a length that promises more bytes than follow
+        px = px[:8] + struct.pack("<I", declared) + px[12:]
+    return bytes(128) + b"DICM" + meta + body + px
+put("dicom-truncated.dcm", dicom(declared=4096))
+put("dicom-not-dicom.dcm", "this is a text file with a .dcm name\n" * 8)
+put("dicom-rgb.dcm", dicom(samples_per_pixel=3, pixels=bytes(2 * 2 * 3 * 2)))
+os.mkdir(os.path.join(here, "dicom-empty-folder"))
+put("dicom-empty-folder/notes.txt", "a folder without DICOM files\n")
 # Scenes
 def scene(name, text):
     put(name, text)
@@ -108,4 +139,4 @@ scene("scene-projection.toml", "[volume]\nsignal = \"ml\"\nsamples = 4096\n[came
 scene("scene-lattice.toml", "[volume]\nsignal = \"ml\"\nlattice = \"hcp\"\n")
 scene("scene-shading.toml", "[volume]\nsignal = \"ml\"\nsamples = 4096\n[lighting]\nshading = \"toon\"\n")
 put("scene-not-utf8.toml", b"[volume]\nsignal = \"\xff\xfe\"\n")
-print(len([f for f in os.listdir(here) if f != "make.py"]), "files")
+print(len([f for f in os.listdir(here) if f != "make.py"]), "files and folders")
