@@ -134,7 +134,7 @@ def make(out):
                  [[0, 0, k] for k in range(4)], axial, [1, 1], np.uint8, ua,
                  names=[f"a{j}.dcm" for j in range(4)], description="first", number=1)
     write_series(d, [rng.integers(-100, 100, (4, 2)) for _ in range(3)],
-                 [[0, 0, 3 * k] for k in range(3)], [0, 1, 0, 0, 0, -1], [2, 3], np.int16, ub,
+                 [[3 * k, 0, 0] for k in range(3)], [0, 1, 0, 0, 0, -1], [2, 3], np.int16, ub,
                  names=[f"b{j}.dcm" for j in range(3)], description="second", number=2)
     case("two-series-by-index", d, series="1")
     case("two-series-by-uid", d, series=ua)
@@ -224,8 +224,8 @@ def dump(path, out, series):
     dss = [pydicom.dcmread(f) for f in files_of(path)]
     groups = {}
     for ds in dss:
-        key = (int(ds.SeriesNumber) if "SeriesNumber" in ds and ds.SeriesNumber != "" else 2**63 - 1,
-               str(ds.get("SeriesInstanceUID", "")))
+        sn = ds.get("SeriesNumber")
+        key = (int(sn) if sn not in (None, "") else 2**63 - 1, str(ds.get("SeriesInstanceUID", "")))
         groups.setdefault(key, []).append(ds)
     keys = sorted(groups)
     if series not in (None, "-"):

@@ -785,7 +785,7 @@ fn syntax_name(uid: &str) -> String {
 }
 
 /// Decodes every frame of `path` into native-endian bytes.
-fn pixels(path: &Path, expected: usize, frames: usize) -> Result<Vec<u8>, IoError> {
+fn pixels(path: &Path, expected: usize, frames: usize, bits: u16) -> Result<Vec<u8>, IoError> {
     let file = name(path);
     let obj = OpenFileOptions::new().open_file(path).map_err(|e| {
         malformed(
@@ -835,7 +835,21 @@ fn pixels(path: &Path, expected: usize, frames: usize) -> Result<Vec<u8>, IoErro
             got: data.len() as u64,
         });
     }
-    Ok(data[..expected].to_vec())
+    let mut out = data[..expected].to_vec();
+    // Explicit VR big endian stores PixelData as OW, which dicom-object swaps as 16-bit words;
+    // 32-bit samples then still need their two halves exchanged (PS3.5 A.3, 8.1.1).
+    let ow = obj
+        .element_opt(tags::PIXEL_DATA)
+        .ok()
+        .flatten()
+        .is_some_and(|e| e.vr() == dicom_core::VR::OW);
+    if ts.trim_end_matches(['\0', ' ']) == "1.2.840.10008.1.2.2" && bits == 32 && ow {
+        for c in out.chunks_exact_mut(4) {
+            c.swap(0, 2);
+            c.swap(1, 3);
+        }
+    }
+    Ok(out)
 }
 
 /// Reads a folder (one series, or the one [`ReadOptions::series`] names) or one file.
@@ -891,7 +905,10 @@ pub fn read_series(
     for s in &slots {
         let h = &series[s.file];
         if cache.as_ref().is_none_or(|c| c.0 != s.file) {
-            cache = Some((s.file, pixels(&h.path, plane * h.frames * bytes, h.frames)?));
+            cache = Some((
+                s.file,
+                pixels(&h.path, plane * h.frames * bytes, h.frames, h.bits)?,
+            ));
         }
         let data = &cache.as_ref().expect("just filled").1;
         let frame = &data[s.frame * plane * bytes..(s.frame + 1) * plane * bytes];
