@@ -221,6 +221,7 @@ fn read(files: &[(&str, &[u8])], open: &str, raw: Option<RawSpec>) {
             raw,
             non_finite: Default::default(),
             frame: None,
+            series: None,
         },
         ..LoadOptions::default()
     };

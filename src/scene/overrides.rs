@@ -67,6 +67,10 @@ pub struct ReadOverrides {
     /// `bravais info` lists the frames).
     #[arg(long, value_name = "N")]
     pub frame: Option<usize>,
+    /// DICOM folder with several series: the one to open, by SeriesInstanceUID or by its
+    /// 0-based index in the list `bravais info FOLDER` prints.
+    #[arg(long, value_name = "UID|INDEX")]
+    pub series: Option<String>,
 }
 
 impl ReadOverrides {
@@ -89,6 +93,7 @@ impl ReadOverrides {
             o.non_finite = n;
         }
         o.frame = self.frame;
+        o.series.clone_from(&self.series);
         o.raw = match (self.dims, self.elem) {
             (Some(dims), Some(elem)) => Some(RawSpec {
                 dims,

@@ -511,6 +511,7 @@ mod tests {
             raw: None,
             non_finite: Default::default(),
             frame: None,
+            series: None,
         };
         assert_eq!(
             check_size(p, &[10, 10, 10], Elem::U8, &opts, "x").unwrap(),

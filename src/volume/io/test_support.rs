@@ -59,6 +59,7 @@ pub(crate) fn limited(max_bytes: u64) -> ReadOptions {
         raw: None,
         non_finite: Default::default(),
         frame: None,
+        series: None,
     }
 }
 
