@@ -634,7 +634,7 @@ fn with_holes(lattice: Lattice, cut: f32, f: impl Fn(f32, f32, f32) -> f32) -> V
             for j in 0..n {
                 for i in 0..n {
                     let p = [i, j, k].map(|a| a as f32 / (n - 1) as f32);
-                    let x = p[0] + o[0] as f32 / (n - 1) as f32;
+                    let x = p[0] + o[0] / (n - 1) as f32;
                     v.push(if x < cut { f32::NAN } else { f(x, p[1], p[2]) });
                 }
             }

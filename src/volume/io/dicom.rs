@@ -624,11 +624,11 @@ struct Slot {
     intercept: f64,
 }
 
+/// The frames in slice order with the series' spacing, origin and axis directions.
+type Sorted = (Vec<Slot>, [f64; 3], [f64; 3], [[f64; 3]; 3]);
+
 /// Sorts the frames of `series` and derives the geometry (module doc).
-fn geometry(
-    label: &Path,
-    series: &[Header],
-) -> Result<(Vec<Slot>, [f64; 3], [f64; 3], [[f64; 3]; 3]), IoError> {
+fn geometry(label: &Path, series: &[Header]) -> Result<Sorted, IoError> {
     let file = name(label);
     let h0 = &series[0];
     if series.len() > 1 && series.iter().any(|h| h.frames > 1) {

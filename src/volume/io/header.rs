@@ -222,7 +222,7 @@ impl DataFiles<'_> {
         let dim = self.sizes.len();
         if self.split_slowest && subdim == dim {
             let slowest = self.sizes[dim - 1];
-            if count == 0 || slowest % count != 0 {
+            if count == 0 || !slowest.is_multiple_of(count) {
                 return Err(self.bad(format!(
                     "{what} {count} files of {dim}D data, but they must split the slowest axis \
                      ({slowest} slices) into equal slabs: give a number of files that divides {slowest}"
