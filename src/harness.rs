@@ -220,6 +220,8 @@ fn read(files: &[(&str, &[u8])], open: &str, raw: Option<RawSpec>) {
             max_bytes: MAX_BYTES,
             raw,
             non_finite: Default::default(),
+            level: None,
+            frame: None,
         },
         ..LoadOptions::default()
     };

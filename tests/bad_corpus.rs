@@ -8,7 +8,8 @@
 //! - never panic, and leave no output file (nor a temporary one) behind.
 //!
 //! A volume file is tried with `info`, `render` and `convert`; a scene with `render`. Every file
-//! in the folder must have a case here, so a new file cannot go unchecked.
+//! in the folder must have a case here, so a new file cannot go unchecked. A Zarr store is a
+//! directory; its case names the directory.
 
 use std::path::{Path, PathBuf};
 
@@ -79,6 +80,20 @@ const VOLUMES: &[(&str, &str, &str)] = &[
     ("npy-4d.npy", "npy-4d.npy", "4-D"),
     ("npy-short.npy", "npy-short.npy", "too short"),
     ("npz-empty.npz", "npz-empty.npz", "no array"),
+    (
+        "zarr-bad-json.zarr",
+        "zarr-bad-json.zarr/.zarray",
+        "not valid JSON",
+    ),
+    ("zarr-2d.zarr", "zarr-2d.zarr", "2-D array"),
+    ("zarr-codec.zarr", "zarr-codec.zarr/.zarray", "\"lzma\""),
+    (
+        "zarr-corrupt.zarr",
+        "zarr-corrupt.zarr",
+        "chunk 0.0.0 does not decode",
+    ),
+    ("zarr-dtype.zarr", "zarr-dtype.zarr/zarr.json", "complex64"),
+    ("zarr-group.zarr", "zarr-group.zarr", "multiscales"),
 ];
 
 /// `(scene, file the message names, needle)`.
@@ -195,7 +210,7 @@ fn every_file_in_the_corpus_has_a_case() {
         "the corpus must hold at least 40 inputs"
     );
     for name in listed {
-        assert!(corpus().join(name).is_file(), "case without a file: {name}");
+        assert!(corpus().join(name).exists(), "case without a file: {name}");
     }
 }
 

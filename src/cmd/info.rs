@@ -23,10 +23,15 @@ pub struct InfoArgs {
 
 /// Loads the file and prints its description.
 pub fn run(a: InfoArgs) -> CmdResult<()> {
-    let vol = io::load(&a.file, &a.read.load_options()?)?;
+    let opts = a.read.load_options()?;
+    let vol = io::load(&a.file, &opts)?;
     let (lo, hi) = vol.data_range();
+    let zarr = (opts.read.raw.is_none()
+        && io::Format::from_path(&a.file) == Some(io::Format::Zarr))
+    .then(|| zarr_info(&a.file, &opts.read))
+    .transpose()?;
     if a.json {
-        let v = json!({
+        let mut v = json!({
             "file": a.file,
             "lattice": vol.lattice(),
             "dims": vol.dims(),
@@ -41,6 +46,9 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             "stored_bytes": vol.storage_bytes(),
             "samples": vol.sample_count(),
         });
+        if let Some((z, _)) = zarr {
+            v["zarr"] = z;
+        }
         println!("{v}");
         return Ok(());
     }
@@ -76,5 +84,77 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
         vol.source_bytes(),
         vol.storage_bytes()
     );
+    if let Some((_, text)) = zarr {
+        print!("{text}");
+    }
     Ok(())
+}
+
+/// The Zarr store's pyramid, axes, type, chunking and codecs, as JSON and as the text lines of
+/// `info`, with the level the readers chose under `opts`.
+fn zarr_info(
+    file: &std::path::Path,
+    opts: &io::ReadOptions,
+) -> CmdResult<(serde_json::Value, String)> {
+    let p = io::zarr::open(file)?;
+    let (chosen, _) = p.choose(opts)?;
+    let axes: Vec<String> = p
+        .axes
+        .iter()
+        .map(|x| match &x.unit {
+            Some(u) => format!("{} ({}, {u})", x.name, x.kind),
+            None if x.kind.is_empty() => x.name.clone(),
+            None => format!("{} ({})", x.name, x.kind),
+        })
+        .collect();
+    let l0 = &p.levels[chosen];
+    let join = |v: &[u64]| v.iter().map(u64::to_string).collect::<Vec<_>>().join("×");
+    let mut t = String::new();
+    use std::fmt::Write;
+    let _ = writeln!(
+        t,
+        "  zarr        v{}{}, {}, chunks {}, codecs {}",
+        l0.zarr_format,
+        p.ome
+            .as_ref()
+            .map(|v| format!(", OME-NGFF {v}"))
+            .unwrap_or_default(),
+        l0.elem.name(),
+        join(&l0.chunks),
+        l0.codecs
+    );
+    let _ = writeln!(t, "  axes        {}", axes.join(", "));
+    if let Some((a, n)) = p.frame_axis {
+        let _ = writeln!(t, "  frames      {n} along '{}'", p.axes[a].name);
+    }
+    let mut levels = Vec::new();
+    for (i, l) in p.levels.iter().enumerate() {
+        let s = l.spacing();
+        let _ = writeln!(
+            t,
+            "  level {i}{}   {} (shape {}), spacing {} {} {}, {} bytes per frame",
+            if i == chosen { "*" } else { " " },
+            join(&l.dims()),
+            join(&l.shape),
+            s[0],
+            s[1],
+            s[2],
+            l.frame_bytes()
+        );
+        levels.push(json!({
+            "path": l.path, "shape": l.shape, "dims": l.dims(), "chunks": l.chunks,
+            "spacing": s, "origin": l.origin(), "bytes": l.frame_bytes(),
+            "zarr_format": l.zarr_format, "codecs": l.codecs,
+        }));
+    }
+    let _ = writeln!(t, "  (* the level read; --level N picks another)");
+    let v = json!({
+        "ome": p.ome,
+        "axes": p.axes.iter().map(|x| json!({"name": x.name, "type": x.kind, "unit": x.unit})).collect::<Vec<_>>(),
+        "voxel_type": l0.elem.name(),
+        "frames": p.frame_axis.map_or(1, |f| f.1),
+        "levels": levels,
+        "level": chosen,
+    });
+    Ok((v, t))
 }

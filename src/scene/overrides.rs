@@ -62,6 +62,10 @@ pub struct ReadOverrides {
     /// replace them with zero, min or max (of the finite samples) or a number.
     #[arg(long, value_name = "POLICY", value_parser = str::parse::<NonFinite>)]
     pub non_finite: Option<NonFinite>,
+    /// Multiscale pyramid level to read (OME-Zarr; 0 is the finest). Default: the finest level
+    /// that fits the memory limit.
+    #[arg(long, value_name = "N")]
+    pub level: Option<usize>,
 }
 
 impl ReadOverrides {
@@ -83,6 +87,7 @@ impl ReadOverrides {
         if let Some(n) = self.non_finite {
             o.non_finite = n;
         }
+        o.level = self.level;
         o.raw = match (self.dims, self.elem) {
             (Some(dims), Some(elem)) => Some(RawSpec {
                 dims,

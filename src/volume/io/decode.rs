@@ -479,6 +479,8 @@ mod tests {
             max_bytes: 1000,
             raw: None,
             non_finite: Default::default(),
+            level: None,
+            frame: None,
         };
         assert_eq!(
             check_size(p, &[10, 10, 10], Elem::U8, &opts, "x").unwrap(),

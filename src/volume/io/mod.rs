@@ -8,6 +8,7 @@
 //! | MetaImage | [`mhd`] | `.mhd` + data file, `.mha` |
 //! | Voreen / Inviwo | [`dat`] | `.dat` + raw data file |
 //! | numpy | [`npy`] | `.npy`, `.npz` |
+//! | Zarr v2/v3, OME-Zarr 0.4/0.5 | [`zarr`] | a `.zarr` directory (or any directory with Zarr metadata), an array inside one |
 //! | headerless raw | [`raw`] | any name, with [`RawSpec`] (`--dims X,Y,Z --type T`) |
 //!
 //! [`load`] picks the reader from the file name (case-insensitive extension; a [`RawSpec`]
@@ -54,6 +55,7 @@ pub mod raw;
 mod test_support;
 pub mod vtk;
 pub mod write;
+pub mod zarr;
 
 pub use decode::Elem;
 pub(crate) use decode::{MAX_DEFLATE_RATIO, check_size, decode, describe, read_exact_stream};
@@ -90,7 +92,7 @@ pub enum IoError {
     },
     /// The extension names no supported format.
     #[error(
-        "{file}: unknown volume format {ext}; bravais reads .nrrd/.nhdr, .nii/.nii.gz/.hdr, .vtk, .mhd/.mha, .dat, .npy/.npz, and headerless raw with --dims X,Y,Z --type T"
+        "{file}: unknown volume format {ext}; bravais reads .nrrd/.nhdr, .nii/.nii.gz/.hdr, .vtk, .mhd/.mha, .dat, .npy/.npz, .zarr (Zarr/OME-Zarr directories), and headerless raw with --dims X,Y,Z --type T"
     )]
     UnknownFormat { file: String, ext: String },
     /// The header is not valid (`place` is a line and field, or a header field).
@@ -185,6 +187,12 @@ pub struct ReadOptions {
     pub raw: Option<RawSpec>,
     /// What to do with NaN and infinite samples.
     pub non_finite: NonFinite,
+    /// Which level of a multiscale pyramid to read (OME-Zarr; 0 is the finest); `None` takes the
+    /// finest whose frame fits [`ReadOptions::max_bytes`].
+    pub level: Option<usize>,
+    /// Which frame of a 4-D volume to read (Zarr: the index along the time axis, else the channel
+    /// axis); `None` reads frame 0, with a note on stderr when there are more.
+    pub frame: Option<usize>,
 }
 
 /// What loading does with non-finite (NaN, ±∞) samples of a floating-point file.
@@ -290,6 +298,8 @@ impl Default for ReadOptions {
             max_bytes,
             raw: None,
             non_finite: NonFinite::Reject,
+            level: None,
+            frame: None,
         }
     }
 }
@@ -361,12 +371,18 @@ pub enum Format {
     Npy,
     /// Headerless raw samples described by a [`RawSpec`].
     Raw,
+    /// A Zarr (v2 or v3) or OME-Zarr store: a directory.
+    Zarr,
 }
 
 impl Format {
     /// The format implied by the file name's extension (case-insensitive); `.raw` is
-    /// headerless raw, which needs a [`RawSpec`].
+    /// headerless raw, which needs a [`RawSpec`]. A name ending in `.zarr`, or a directory with
+    /// Zarr metadata in it, is Zarr ([`zarr::is_zarr`]).
     pub fn from_path(path: &Path) -> Option<Format> {
+        if zarr::is_zarr(path) {
+            return Some(Format::Zarr);
+        }
         let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
         let name = name
             .strip_suffix(".gz")
@@ -396,6 +412,7 @@ impl fmt::Display for Format {
             Format::Dat => "Voreen/Inviwo .dat",
             Format::Npy => "numpy",
             Format::Raw => "headerless raw",
+            Format::Zarr => "Zarr",
         })
     }
 }
@@ -506,6 +523,7 @@ pub fn load_raw(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
         Some(Format::MetaImage) => mhd::read(path, opts),
         Some(Format::Dat) => dat::read(path, opts),
         Some(Format::Npy) => npy::read(path, opts),
+        Some(Format::Zarr) => zarr::read(path, opts),
         Some(Format::Raw) => Err(IoError::Unsupported {
             file: path.display().to_string(),
             feature: "headerless raw data without a description".into(),
@@ -546,6 +564,8 @@ mod tests {
         assert_eq!(Format::from_path(Path::new("b.npz")), Some(Format::Npy));
         assert_eq!(Format::from_path(Path::new("b.dat")), Some(Format::Dat));
         assert_eq!(Format::from_path(Path::new("b.raw")), Some(Format::Raw));
+        assert_eq!(Format::from_path(Path::new("b.ZARR")), Some(Format::Zarr));
+        assert_eq!(Format::from_path(Path::new("b.zarr/")), Some(Format::Zarr));
         assert_eq!(Format::from_path(Path::new("b.gz")), None);
         assert_eq!(Format::from_path(Path::new("b.vtk.gz")), None);
         let e = load(Path::new("dir/volume.tif"), &LoadOptions::default()).unwrap_err();

@@ -58,6 +58,8 @@ pub(crate) fn limited(max_bytes: u64) -> ReadOptions {
         max_bytes,
         raw: None,
         non_finite: Default::default(),
+        level: None,
+        frame: None,
     }
 }
 

@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
 """Writes the malformed-input corpus of tests/bad_corpus.rs into this folder: volume files of
 every format and scene files, each wrong in one way. Run: python3 tests/data/bad/make.py"""
-import gzip, os, struct, zlib
+import gzip, os, shutil, struct, zlib
 
 here = os.path.dirname(os.path.abspath(__file__))
 for f in os.listdir(here):
     if f != "make.py":
-        os.remove(os.path.join(here, f))
+        p = os.path.join(here, f)
+        shutil.rmtree(p) if os.path.isdir(p) else os.remove(p)
 def put(name, data):
+    os.makedirs(os.path.dirname(os.path.join(here, name)), exist_ok=True)
     with open(os.path.join(here, name), "wb") as f:
         f.write(data if isinstance(data, bytes) else data.encode())
 
@@ -80,6 +82,18 @@ put("npy-complex.npy", npy_head(pad("{'descr': '<c8', 'fortran_order': False, 's
 put("npy-4d.npy", npy_head(pad("{'descr': '|u1', 'fortran_order': False, 'shape': (2, 3, 2, 2), }")) + vox)
 put("npy-short.npy", npy_head(pad("{'descr': '<f4', 'fortran_order': False, 'shape': (4, 3, 2), }")) + vox)
 put("npz-empty.npz", b"PK\x05\x06" + bytes(18))
+# Zarr stores (directories)
+zarray = lambda shape, dtype="|u1", comp="null": ('{"zarr_format": 2, "shape": %s, "chunks": %s, "dtype": "%s", '
+    '"compressor": %s, "fill_value": 0, "order": "C", "filters": null}' % (shape, shape, dtype, comp))
+put("zarr-bad-json.zarr/.zarray", '{"zarr_format": 2, "shape": [4, 3')
+put("zarr-2d.zarr/.zarray", zarray("[4, 3]"))
+put("zarr-codec.zarr/.zarray", zarray("[2, 3, 4]", comp='{"id": "lzma"}'))
+put("zarr-corrupt.zarr/.zarray", zarray("[2, 3, 4]", comp='{"id": "zstd", "level": 0}'))
+put("zarr-corrupt.zarr/0.0.0", b"\x28\xb5\x2f\xfdnot zstd at all")
+put("zarr-dtype.zarr/zarr.json", '{"zarr_format": 3, "node_type": "array", "shape": [2, 3, 4], "data_type": "complex64", '
+    '"chunk_grid": {"name": "regular", "configuration": {"chunk_shape": [2, 3, 4]}}, '
+    '"chunk_key_encoding": {"name": "default"}, "fill_value": [0, 0], "codecs": [{"name": "bytes"}]}')
+put("zarr-group.zarr/.zgroup", '{"zarr_format": 2}')
 # Scenes
 def scene(name, text):
     put(name, text)
