@@ -113,7 +113,7 @@ fn zarr_info(
     use std::fmt::Write;
     let _ = writeln!(
         t,
-        "  zarr        v{}{}, {}, chunks {}, codecs {}",
+        "  zarr        v{}{}, {}, chunks {} (array order), codecs {}",
         l0.zarr_format,
         p.ome
             .as_ref()

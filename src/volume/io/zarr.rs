@@ -207,7 +207,12 @@ pub fn open(path: &Path) -> Result<Pyramid, IoError> {
                 ome: None,
                 axes: (0..n)
                     .map(|i| Axis {
-                        name: format!("dim_{i}"),
+                        name: match n - i {
+                            1 => "x".to_string(),
+                            2 => "y".to_string(),
+                            3 => "z".to_string(),
+                            _ => format!("dim_{i}"),
+                        },
                         kind: if i + 3 >= n { "space" } else { "" }.into(),
                         unit: None,
                     })
@@ -909,7 +914,7 @@ impl Pyramid {
                 Err(IoError::MemoryLimit {
                     file,
                     what: format!(
-                        "even the coarsest pyramid level ({last}: {})",
+                        "the samples of even the coarsest pyramid level ({last}: {})",
                         describe(&l.dims(), l.elem)
                     ),
                     need: l.frame_bytes(),
