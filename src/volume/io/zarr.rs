@@ -454,18 +454,19 @@ fn transforms(
     Ok((scale, trans))
 }
 
-/// Metres per unit, for the length units of OME-NGFF's list (UDUNITS-2 names).
-fn metres(unit: &str) -> Option<f64> {
+/// The power of ten of a metre per unit, for the length units of OME-NGFF's list (UDUNITS-2
+/// names); conversions multiply by `10^(from - to)`, exact for the integer powers.
+fn metres(unit: &str) -> Option<i32> {
     Some(match unit {
-        "angstrom" => 1e-10,
-        "picometer" => 1e-12,
-        "nanometer" => 1e-9,
-        "micrometer" => 1e-6,
-        "millimeter" => 1e-3,
-        "centimeter" => 1e-2,
-        "decimeter" => 1e-1,
-        "meter" => 1.0,
-        "kilometer" => 1e3,
+        "angstrom" => -10,
+        "picometer" => -12,
+        "nanometer" => -9,
+        "micrometer" => -6,
+        "millimeter" => -3,
+        "centimeter" => -2,
+        "decimeter" => -1,
+        "meter" => 0,
+        "kilometer" => 3,
         _ => return None,
     })
 }
@@ -641,7 +642,7 @@ fn pyramid(
     {
         for level in &mut levels {
             for (k, u) in units.iter().enumerate() {
-                let f = u.and_then(metres).unwrap_or(to) / to;
+                let f = 10f64.powi(u.and_then(metres).unwrap_or(to) - to);
                 level.scale[n - 3 + k] *= f;
                 level.translation[n - 3 + k] *= f;
             }
