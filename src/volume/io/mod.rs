@@ -314,7 +314,7 @@ impl Default for ReadOptions {
         ReadOptions {
             max_bytes,
             raw: None,
-            non_finite: NonFinite::Reject,
+            non_finite: NonFinite::NoData,
             frame: None,
             series: None,
         }

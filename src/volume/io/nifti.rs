@@ -1597,7 +1597,7 @@ mod tests {
                     "dim[2] is -3".into(),
                 ),
                 (
-                    with(&|s| s.dim = [4, 2, 3, 1, 2, 1, 1, 1]),
+                    with(&|s| s.dim = [4, 2, 3, 1, 3, 1, 1, 1]),
                     &ok,
                     "data too short: vox_offset".into(),
                 ),

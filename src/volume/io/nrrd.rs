@@ -552,17 +552,11 @@ impl Parser<'_> {
         })
     }
 
-    /// The frame axis of a CC 4D array, the first or the last: the one of size 1 if either is
-    /// (a single frame); else the one whose `space directions` entry is `none`; else the one
-    /// whose `kinds` entry is not spatial (`domain`, `space`; e.g. `vector`, `list`, `time`);
-    /// else the last (slowest) axis, where a series of volumes keeps its time points.
+    /// The frame axis of a CC 4D array, the first or the last: the one whose `space directions`
+    /// entry is `none`; else the one whose `kinds` entry is not spatial (`domain`, `space`; e.g.
+    /// `vector`, `list`, `time`); else the first if it has size 1 (a single frame); else
+    /// the last (slowest) axis, where a series of volumes keeps its time points.
     fn frame_axis(&self, sizes: &[u64]) -> usize {
-        if sizes[0] == 1 {
-            return 0;
-        }
-        if sizes[3] == 1 {
-            return 3;
-        }
         if let Some(f) = self.get("spacedirections")
             && let Ok(vecs) = parse_vectors(&f.value)
             && vecs.len() == 4
@@ -587,6 +581,9 @@ impl Parser<'_> {
                     _ => {}
                 }
             }
+        }
+        if sizes[0] == 1 {
+            return 0;
         }
         3
     }
@@ -1637,7 +1634,9 @@ mod tests {
             "type: uchar\ndimension: 4\nsizes: 3 2 2 2\nencoding: raw",
             &[0u8; 24],
         );
-        assert!(err(read, &p).contains("4D array with sizes 3 2 2 2"));
+        // No hint: frames along the last axis.
+        let v = read(&p, &ReadOptions::default()).unwrap();
+        assert_eq!((v.dims, v.frames.count), ([3, 2, 2], 2));
     }
 
     #[test]
