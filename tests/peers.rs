@@ -506,21 +506,28 @@ fn compare_with_nibabel(files: &[PathBuf], scratch: &Path) {
     }
 }
 
-/// nibabel's own 4D example files: every frame bravais reads (`ReadOptions::frame`) equals
-/// nibabel's `get_fdata()[..., k]`, a frame past the end is a clear error, and `info` and
-/// `render` say how many frames there are.
-#[test]
-fn nibabel_bundled_4d_files_read_frame_by_frame() {
-    let test = "nibabel_bundled_4d_files_read_frame_by_frame";
+/// The folder of nibabel's bundled test files, or `None` (skipped, see [`available`]) without
+/// nibabel.
+fn nibabel_data(test: &str) -> Option<PathBuf> {
     if !available(
         test,
         nibabel_available(),
         "python3 with nibabel and numpy is not available (pip install nibabel numpy)",
     ) {
-        return;
+        return None;
     }
     let dir = run(Command::new("python3").arg(NIB_SCRIPT).arg("datadir"));
-    let dir = PathBuf::from(String::from_utf8(dir).unwrap().trim());
+    Some(PathBuf::from(String::from_utf8(dir).unwrap().trim()))
+}
+
+/// nibabel's own 4D example files: every frame bravais reads (`ReadOptions::frame`) equals
+/// nibabel's `get_fdata()[..., k]`, a frame past the end is a clear error, and `info` and
+/// `render` say how many frames there are.
+#[test]
+fn nibabel_bundled_4d_files_read_frame_by_frame() {
+    let Some(dir) = nibabel_data("nibabel_bundled_4d_files_read_frame_by_frame") else {
+        return;
+    };
     let scratch = tempfile::tempdir().unwrap();
     let names = [
         "functional.nii",
@@ -623,17 +630,10 @@ fn nibabel_bundled_4d_files_read_frame_by_frame() {
 /// equals numpy's `nanmin`/`nanmax`), and `--non-finite error` still refuses it.
 #[test]
 fn nibabel_bundled_nan_file_opens_as_no_data() {
-    let test = "nibabel_bundled_nan_file_opens_as_no_data";
-    if !available(
-        test,
-        nibabel_available(),
-        "python3 with nibabel and numpy is not available (pip install nibabel numpy)",
-    ) {
+    let Some(dir) = nibabel_data("nibabel_bundled_nan_file_opens_as_no_data") else {
         return;
-    }
-    let dir = run(Command::new("python3").arg(NIB_SCRIPT).arg("datadir"));
-    let path =
-        PathBuf::from(String::from_utf8(dir).unwrap().trim()).join("resampled_anat_moved.nii");
+    };
+    let path = dir.join("resampled_anat_moved.nii");
     let py = run(Command::new("python3").arg("-c").arg(format!(
         "import nibabel, numpy; a = nibabel.load({:?}).get_fdata(); print(int(numpy.isnan(a).sum()), a.size, numpy.nanmin(a), numpy.nanmax(a))",
         path.display().to_string()
