@@ -9,7 +9,7 @@
 //!
 //! A volume file is tried with `info`, `render` and `convert`; a scene with `render`. Every file
 //! in the folder must have a case here, so a new file cannot go unchecked. A folder is a case
-//! too (a DICOM series is a folder).
+//! too (a DICOM series is a folder; so is a Zarr store).
 
 use std::path::{Path, PathBuf};
 
@@ -87,6 +87,20 @@ const VOLUMES: &[(&str, &str, &str)] = &[
         "dicom-empty-folder",
         "without DICOM files",
     ),
+    (
+        "zarr-bad-json.zarr",
+        "zarr-bad-json.zarr/.zarray",
+        "not valid JSON",
+    ),
+    ("zarr-2d.zarr", "zarr-2d.zarr", "2-D array"),
+    ("zarr-codec.zarr", "zarr-codec.zarr/.zarray", "\"lzma\""),
+    (
+        "zarr-corrupt.zarr",
+        "zarr-corrupt.zarr",
+        "chunk 0.0.0 does not decode",
+    ),
+    ("zarr-dtype.zarr", "zarr-dtype.zarr/zarr.json", "complex64"),
+    ("zarr-group.zarr", "zarr-group.zarr", "multiscales"),
 ];
 
 /// `(scene, file the message names, needle)`.

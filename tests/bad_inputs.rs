@@ -21,6 +21,8 @@ mod nrrd;
 mod raw;
 #[path = "bad_inputs/vtk.rs"]
 mod vtk;
+#[path = "bad_inputs/zarr.rs"]
+mod zarr;
 
 /// A fresh temporary folder for one test's files.
 pub fn scratch() -> tempfile::TempDir {

@@ -57,10 +57,18 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
         }
         return Ok(());
     }
-    let vol = io::load(&a.file, &a.read.load_options()?)?;
+    let opts = a.read.load_options()?;
+    let vol = io::load(&a.file, &opts)?;
     let (lo, hi) = vol.data_range();
+    // What a render without a scene would choose (raw values).
+    let look =
+        crate::scene::FirstLook::of(&vol).map(|f| [f.iso, f.top].map(|x| vol.to_raw(x as f64)));
+    let zarr = (opts.read.raw.is_none()
+        && io::Format::from_path(&a.file) == Some(io::Format::Zarr))
+    .then(|| zarr_info(&a.file, &opts.read))
+    .transpose()?;
     if a.json {
-        let v = json!({
+        let mut v = json!({
             "file": a.file,
             "lattice": vol.lattice(),
             "dims": vol.dims(),
@@ -78,7 +86,11 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             "frames": vol.frames().count,
             "frame": vol.frames().index,
             "series": listed,
+            "first_look": look.map(|[iso, top]| json!({"iso": iso, "top": top})),
         });
+        if let Some((z, _)) = zarr {
+            v["zarr"] = z;
+        }
         println!("{v}");
         return Ok(());
     }
@@ -118,6 +130,17 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
         );
     }
     println!("  value range {lo} .. {hi}");
+    if let Some([iso, top]) = look {
+        let short = |x: f64| {
+            let s = format!("{x:.4}");
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        };
+        println!(
+            "  first look  iso {} (Otsu's threshold), top {} (99.5th percentile above it)",
+            short(iso),
+            short(top)
+        );
+    }
     if vol.no_data() > 0 {
         println!(
             "  no data     {} samples (NaN or infinite; transparent, never a surface)",
@@ -130,5 +153,77 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
         vol.storage_bytes()
     );
     print_series();
+    if let Some((_, text)) = zarr {
+        print!("{text}");
+    }
     Ok(())
+}
+
+/// The Zarr store's pyramid, axes, type, chunking and codecs, as JSON and as the text lines of
+/// `info`, with the level the readers chose under `opts`.
+fn zarr_info(
+    file: &std::path::Path,
+    opts: &io::ReadOptions,
+) -> CmdResult<(serde_json::Value, String)> {
+    let p = io::zarr::open(file)?;
+    let (chosen, _) = p.choose(opts)?;
+    let axes: Vec<String> = p
+        .axes
+        .iter()
+        .map(|x| match &x.unit {
+            Some(u) => format!("{} ({}, {u})", x.name, x.kind),
+            None if x.kind.is_empty() => x.name.clone(),
+            None => format!("{} ({})", x.name, x.kind),
+        })
+        .collect();
+    let l0 = &p.levels[chosen];
+    let join = |v: &[u64]| v.iter().map(u64::to_string).collect::<Vec<_>>().join("×");
+    let mut t = String::new();
+    use std::fmt::Write;
+    let _ = writeln!(
+        t,
+        "  zarr        v{}{}, {}, chunks {} (array order), codecs {}",
+        l0.zarr_format,
+        p.ome
+            .as_ref()
+            .map(|v| format!(", OME-NGFF {v}"))
+            .unwrap_or_default(),
+        l0.elem.name(),
+        join(&l0.chunks),
+        l0.codecs
+    );
+    let _ = writeln!(t, "  axes        {}", axes.join(", "));
+    if let Some((a, n)) = p.frame_axis {
+        let _ = writeln!(t, "  frames      {n} along '{}'", p.axes[a].name);
+    }
+    let mut levels = Vec::new();
+    for (i, l) in p.levels.iter().enumerate() {
+        let s = l.spacing();
+        let _ = writeln!(
+            t,
+            "  level {i}{}   {} (shape {}), spacing {} {} {}, {} bytes per frame",
+            if i == chosen { "*" } else { " " },
+            join(&l.dims()),
+            join(&l.shape),
+            s[0],
+            s[1],
+            s[2],
+            l.frame_bytes()
+        );
+        levels.push(json!({
+            "path": l.path, "shape": l.shape, "dims": l.dims(), "chunks": l.chunks,
+            "spacing": s, "origin": l.origin(), "bytes": l.frame_bytes(),
+            "zarr_format": l.zarr_format, "codecs": l.codecs,
+        }));
+    }
+    let _ = writeln!(t, "  (* the level read; --level N picks another)");
+    let v = json!({
+        "ome": p.ome,
+        "axes": p.axes.iter().map(|x| json!({"name": x.name, "type": x.kind, "unit": x.unit})).collect::<Vec<_>>(),
+        "voxel_type": l0.elem.name(),
+        "frames": p.frame_axis.map_or(1, |f| f.1),
+        "levels": levels,
+        "level": chosen,
+    });
+    Ok((v, t))
 }

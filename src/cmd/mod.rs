@@ -97,9 +97,17 @@ pub fn one_line(e: &clap::Error) -> String {
         .join(" ")
 }
 
+/// Prints the plan's warnings, and the first look's choice (a file opened without a scene) as
+/// a scene that can be pasted into a file, on stderr.
 pub fn warn(plan: &crate::scene::Plan) {
     for w in plan.warnings() {
         eprintln!("bravais: warning: {w}");
+    }
+    if let Some((_, text)) = plan.first_look() {
+        eprintln!(
+            "bravais: note: no scene given: isovalue and transfer function chosen from the volume's histogram (Otsu's threshold, 99.5th percentile); as a scene file:"
+        );
+        eprint!("{text}");
     }
 }
 

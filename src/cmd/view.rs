@@ -35,10 +35,13 @@ pub fn run(a: ViewArgs) -> CmdResult<()> {
     }
     let scene = a.render.scene()?;
     let plan = scene.plan()?;
+    // Before the alternate screen: the lines stay on the terminal after the viewer exits.
+    super::warn(&plan);
     let opts = crate::tui::Options {
         graphics,
         colors,
         benchmark: a.benchmark,
+        scene: Some(scene),
     };
     if let Some(report) = crate::tui::run(plan, opts)? {
         eprintln!("{}", serde_json::to_string(&report)?);

@@ -123,6 +123,7 @@ struct Params {
     flags: [u32; 4],
     more: [u32; 4],
     fault: [u32; 4],
+    slice: [f32; 4],
 }
 
 /// Every sample of `vol` as `f32`, coset-major and x-fastest, as [`Volume::at`] reads it.
@@ -271,6 +272,7 @@ impl Gpu {
                 MAX_SAMPLES_PER_RAY,
                 0,
             ],
+            slice: v4(s.slice.normal, s.slice.offset(d)),
         };
         let tf: Vec<[f32; 4]> = s
             .transfer

@@ -86,6 +86,46 @@ impl Default for Camera {
     }
 }
 
+/// An orthographic camera that looks at the plane through `domain` with `normal` (in the
+/// volume's axes) head-on, with a field of view in which the box's extent across the image fits
+/// with a 5 % margin: the default view of a slice ([`super::slice`]). The three axis normals keep the
+/// volume's axes upright: a z slice shows x to the right and y up, an x slice y right and z up,
+/// a y slice x right and z up.
+pub fn facing(normal: Vec3, domain: &Domain) -> Camera {
+    let world = |v: Vec3| domain.frame * v;
+    // Looking along −w: w is the normal (for y, its opposite, so that x runs to the right).
+    let w = if normal == Vec3::Y {
+        world(-normal)
+    } else {
+        world(normal)
+    };
+    let elevation = w.z.clamp(-1.0, 1.0).asin().to_degrees();
+    let azimuth = if w.z.abs() > 0.9999 {
+        -90.0
+    } else {
+        w.y.atan2(w.x).to_degrees()
+    };
+    let mut camera = Camera {
+        azimuth_deg: azimuth,
+        elevation_deg: elevation,
+        distance: 3.0,
+        projection: Projection::Orthographic,
+        ..Camera::default()
+    };
+    // The box's half-extent along the image's right and up directions (in the volume's axes).
+    let view = camera.view(domain, 1, 1);
+    let half = 0.5 * (domain.max - domain.min);
+    let across = |u: Vec3| (u.abs() * half).element_sum();
+    let needed = 1.05 * across(view.right).max(across(view.up));
+    // Orthographic: the image's half-height is D·R·tan(fov/2); the eye stays outside the
+    // bounding sphere (D = 3), and the field of view sets the scale.
+    let tan_half = needed / (camera.distance * domain.radius());
+    if tan_half.is_finite() && tan_half > 0.0 {
+        camera.fov_deg = (2.0 * tan_half.atan().to_degrees()).clamp(1e-3, 179.0);
+    }
+    camera
+}
+
 impl Camera {
     /// Unit vector from the domain centre toward the eye: `(cos θ cos φ, cos θ sin φ, sin θ)`.
     pub fn orbit_direction(&self) -> Vec3 {

@@ -40,6 +40,8 @@ crate::named_enum! {
         Average = "average" => "mean value along the ray",
         /// First isosurface hit.
         Iso = "iso" => "first hit of the isosurface",
+        /// The reconstruction on one plane (`render::slice`).
+        Slice = "slice" => "the reconstruction on one plane (slice.axis or slice.normal, slice.position)",
     }
 }
 

@@ -13,6 +13,7 @@
 //! | transfer    | [`transfer`]              | piecewise-linear value → RGBA                     |
 //! | presets     | [`presets`]               | transfer-function presets, value window           |
 //! | integrators | [`integrate`], [`iso`]    | DVR, MIP/MinIP/average, first isosurface hit      |
+//! | slice       | [`slice`]                 | the reconstruction on one plane                   |
 //! | shading     | [`shade`]                 | Blinn–Phong headlight                             |
 //! | tiles       | [`tiles`]                 | 16×16 tiles in parallel, deterministic assembly   |
 //! | film        | [`film`]                  | compositing over the background, sRGB, PNG        |
@@ -60,6 +61,7 @@ pub mod presets;
 pub mod ray;
 pub mod shade;
 pub mod skip;
+pub mod slice;
 pub mod table;
 pub mod tiles;
 pub mod transfer;
@@ -184,6 +186,8 @@ pub struct RenderSettings {
     /// Packet DVR classifies through a per-frame [`TransferTable`] (the reference path never
     /// does).
     pub table: bool,
+    /// The plane [`Mode::Slice`] shows.
+    pub slice: slice::SlicePlane,
 }
 
 impl RenderSettings {
@@ -217,6 +221,7 @@ impl RenderSettings {
             termination: integrate::EARLY_TERMINATION_OPACITY,
             reference: false,
             table: true,
+            slice: slice::SlicePlane::default(),
         }
     }
 
@@ -261,6 +266,9 @@ impl RenderSettings {
         if !(c.distance.is_finite() && c.distance > 0.0) {
             return bad("camera distance", c.distance);
         }
+        if self.mode == Mode::Slice && !self.slice.is_valid() {
+            return Err(SettingsError::Slice(self.slice));
+        }
         if !(c.fov_deg > 0.0 && c.fov_deg < 180.0) {
             return bad("field of view", c.fov_deg);
         }
@@ -301,6 +309,10 @@ pub enum SettingsError {
     Value { what: &'static str, value: f32 },
     #[error("domain {0:?} is not a finite box with a positive spacing")]
     Domain(Domain),
+    #[error(
+        "slice plane {0:?}: the normal must be a finite unit vector and the position within 0..1"
+    )]
+    Slice(slice::SlicePlane),
     #[error(transparent)]
     Transfer(#[from] TfError),
 }
@@ -402,6 +414,8 @@ pub fn try_render_with<S: Sampler>(
         Mode::Mip => run(&ProjectPacket(Project::<Max>::new(transfer))),
         Mode::Minip => run(&ProjectPacket(Project::<Min>::new(transfer))),
         Mode::Average => run(&ProjectPacket(Project::<Mean>::new(transfer))),
+        // One evaluation per pixel: the scalar integrator is the fast path too.
+        Mode::Slice => run(&slice::Slice::new(transfer, settings.slice, domain)),
     })
 }
 
@@ -474,6 +488,7 @@ fn reference_frame<S: Sampler>(
         Mode::Mip => run(&Project::<Max>::new(p.transfer)),
         Mode::Minip => run(&Project::<Min>::new(p.transfer)),
         Mode::Average => run(&Project::<Mean>::new(p.transfer)),
+        Mode::Slice => run(&slice::Slice::new(p.transfer, settings.slice, domain)),
     }
 }
 

@@ -15,9 +15,11 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+pub mod first_look;
 pub mod overrides;
 mod plan;
 
+pub use first_look::FirstLook;
 pub use plan::Plan;
 
 use crate::lattice::Lattice;
@@ -146,6 +148,53 @@ pub struct TransferSpec {
     pub points: Option<Vec<[f32; 5]>>,
 }
 
+/// `[slice]`: the plane `mode = "slice"` shows ([`render::slice`]): `axis` (`"x"`, `"y"`,
+/// `"z"`, the volume's own axes) or `normal` (any direction in those axes, normalised), and
+/// `position` across the volume along it, 0 to 1 (default ½, the middle).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SliceSpec {
+    pub axis: Option<String>,
+    pub normal: Option<[f32; 3]>,
+    pub position: Option<f32>,
+}
+
+impl SliceSpec {
+    /// The plane this table names, or what is wrong with it.
+    pub fn plane(&self) -> Result<render::slice::SlicePlane, String> {
+        let position = self.position.unwrap_or(0.5);
+        if !(0.0..=1.0).contains(&position) {
+            return Err(format!(
+                "slice.position: {position} must be within 0..1 (0 the first face, 1 the last)"
+            ));
+        }
+        let normal = match (&self.axis, self.normal) {
+            (Some(_), Some(_)) => return Err("slice: give axis or normal, not both".into()),
+            (Some(a), None) => match a.as_str() {
+                "x" => glam::Vec3::X,
+                "y" => glam::Vec3::Y,
+                "z" => glam::Vec3::Z,
+                _ => {
+                    return Err(format!(
+                        "slice.axis: unknown axis '{a}' (expected x, y or z)"
+                    ));
+                }
+            },
+            (None, Some(n)) => {
+                let v = glam::Vec3::from(n);
+                if !(v.is_finite() && v.length() > 1e-6) {
+                    return Err(format!(
+                        "slice.normal: {n:?} must be a finite non-zero direction"
+                    ));
+                }
+                v.normalize()
+            }
+            (None, None) => glam::Vec3::Z,
+        };
+        Ok(render::slice::SlicePlane { normal, position })
+    }
+}
+
 /// `[lighting]`.
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -172,6 +221,8 @@ pub struct Scene {
     pub transfer: TransferSpec,
     #[serde(default)]
     pub lighting: LightingSpec,
+    #[serde(default)]
+    pub slice: SliceSpec,
     /// Where the scene came from (for messages and relative paths); not a TOML key.
     #[serde(skip)]
     pub origin: SceneOrigin,
@@ -410,10 +461,15 @@ impl Scene {
             .map_err(|e| invalid(format!("render.filter: {e}")))?;
 
         let to_norm = |x: f64| if raw_values { volume.to_normalized(x) } else { x } as f32;
-        let iso = to_norm(
-            r.iso
-                .unwrap_or(if raw_values { volume.to_raw(0.5) } else { 0.5 }),
-        );
+        // A file opened without a scene: what the scene does not say comes from the histogram.
+        let first_look = (matches!(self.origin, SceneOrigin::Default) && signal.is_none())
+            .then(|| FirstLook::of(&volume))
+            .flatten();
+        let iso = match (r.iso, &first_look) {
+            (Some(v), _) => to_norm(v),
+            (None, Some(f)) => f.iso,
+            (None, None) => 0.5,
+        };
         let step = r.step.unwrap_or(0.5);
         if !(step.is_finite() && step > 0.0) {
             return Err(invalid(format!(
@@ -434,8 +490,20 @@ impl Scene {
             )));
         }
 
+        let slice = self.slice.plane().map_err(invalid)?;
+        let (lo, hi) = volume.render_bounds();
+        let domain = Domain::new(
+            glam::DVec3::from(lo).as_vec3(),
+            glam::DVec3::from(hi).as_vec3(),
+            volume.cc_equivalent_spacing() as f32,
+        )
+        .with_frame(volume.frame());
         let c = &self.camera;
-        let d = Camera::default();
+        let mut d = Camera::default();
+        if mode == Mode::Slice && c.azimuth.is_none() && c.elevation.is_none() {
+            // A slice faces the camera unless the scene places it.
+            d = render::camera::facing(slice.normal, &domain);
+        }
         let camera = Camera {
             azimuth_deg: c.azimuth.unwrap_or(d.azimuth_deg),
             elevation_deg: c.elevation.unwrap_or(d.elevation_deg),
@@ -475,8 +543,13 @@ impl Scene {
                 .collect(),
             None => default_transfer(mode),
         };
-        let transfer =
+        let mut transfer =
             TransferFunction::new(points).map_err(|e| invalid(format!("transfer.points: {e}")))?;
+        if self.transfer.points.is_none()
+            && let Some(f) = &first_look
+        {
+            transfer = f.transfer(mode, &FirstLook::shape(mode));
+        }
 
         let lt = &self.lighting;
         let shading_on = match lt.shading {
@@ -500,13 +573,6 @@ impl Scene {
             )));
         }
 
-        let (lo, hi) = volume.render_bounds();
-        let domain = Domain::new(
-            glam::DVec3::from(lo).as_vec3(),
-            glam::DVec3::from(hi).as_vec3(),
-            volume.cc_equivalent_spacing() as f32,
-        )
-        .with_frame(volume.frame());
         let settings = RenderSettings {
             width,
             height,
@@ -524,12 +590,18 @@ impl Scene {
             termination,
             reference: r.reference.unwrap_or(false),
             table: r.table.unwrap_or(true),
+            slice,
         };
         // The renderer's own checks, so that a plan always renders (never a panic later).
         domain
             .validate()
             .and_then(|()| settings.validate())
             .map_err(|e| invalid(format!("cannot render: {e}")))?;
+        let look = first_look.map(|f| {
+            let path = self.volume_path().unwrap_or_default();
+            let text = f.scene_text(&volume, &path, mode, &settings.transfer);
+            (f, text)
+        });
         Ok(Plan::new(
             volume,
             signal,
@@ -541,13 +613,14 @@ impl Scene {
                 skip: r.skip.unwrap_or(true),
                 records: r.records.unwrap_or(true),
             },
-        ))
+        )
+        .with_first_look(look))
     }
 }
 
 /// A default transfer function per mode: a grey ramp for MIP/MinIP/average, a warm
 /// semi-transparent ramp for DVR (transparent below 0.2), unused by iso.
-fn default_transfer(mode: Mode) -> Vec<ControlPoint> {
+pub fn default_transfer(mode: Mode) -> Vec<ControlPoint> {
     let cp = |value: f32, rgba: [f32; 4]| ControlPoint { value, rgba };
     match mode {
         Mode::Dvr => vec![

@@ -71,6 +71,10 @@ pub struct ReadOverrides {
     /// 0-based index in the list `bravais info FOLDER` prints.
     #[arg(long, value_name = "UID|INDEX")]
     pub series: Option<String>,
+    /// Multiscale pyramid level to read (OME-Zarr; 0 is the finest). Default: the finest level
+    /// that fits the memory limit.
+    #[arg(long, value_name = "N")]
+    pub level: Option<usize>,
 }
 
 impl ReadOverrides {
@@ -94,6 +98,7 @@ impl ReadOverrides {
         }
         o.frame = self.frame;
         o.series.clone_from(&self.series);
+        o.level = self.level;
         o.raw = match (self.dims, self.elem) {
             (Some(dims), Some(elem)) => Some(RawSpec {
                 dims,
@@ -155,6 +160,14 @@ pub struct Overrides {
     /// Isovalue (in the scene's value units).
     #[arg(long)]
     pub iso: Option<f64>,
+    /// Show a slice: the plane normal to axis x, y or z of the volume, or to NX,NY,NZ (in the
+    /// volume's axes); sets --mode slice.
+    #[arg(long, value_name = "x|y|z|NX,NY,NZ", value_parser = parse_slice)]
+    pub slice: Option<SliceNormal>,
+    /// Where the slice lies across the volume along its normal, 0 to 1 (default 0.5, the
+    /// middle); sets --mode slice.
+    #[arg(long, value_name = "F")]
+    pub slice_at: Option<f32>,
     /// Image size, WxH.
     #[arg(long, value_parser = parse_size)]
     pub size: Option<[u32; 2]>,
@@ -202,6 +215,27 @@ pub struct Overrides {
     pub reference: bool,
     #[command(flatten)]
     pub read: ReadOverrides,
+}
+
+/// The plane normal `--slice` names.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SliceNormal {
+    /// `x`, `y` or `z`.
+    Axis(String),
+    /// `NX,NY,NZ`.
+    Normal([f32; 3]),
+}
+
+/// `x`, `y`, `z` or `NX,NY,NZ`.
+pub fn parse_slice(s: &str) -> Result<SliceNormal, String> {
+    match s {
+        "x" | "y" | "z" => Ok(SliceNormal::Axis(s.to_string())),
+        _ => parse_triple::<f32>(s)
+            .map(SliceNormal::Normal)
+            .map_err(|_| {
+                format!("slice '{s}' must be an axis (x, y or z) or a normal NX,NY,NZ, e.g. 1,1,0")
+            }),
+    }
 }
 
 /// `X,Y,Z`: three comma-separated numbers.
@@ -256,6 +290,11 @@ impl Overrides {
             Some(p) => Scene::read(p)?,
             None => Scene::default_scene(),
         };
+        if self.scene.is_none() && self.volume.is_some() {
+            // A file without a scene: its isovalue comes from its histogram (a first look),
+            // not from the default scene's Marschner-Lobb value; --iso still sets one.
+            scene.render.iso = None;
+        }
         self.apply(&mut scene)?;
         Ok(scene)
     }
@@ -292,6 +331,26 @@ impl Overrides {
                 }
             };
         }
+        if self.slice.is_some() || self.slice_at.is_some() {
+            if self.mode.is_some_and(|m| m != Mode::Slice) {
+                return conflict(
+                    "--slice and --slice-at show a slice; they go with --mode slice only",
+                );
+            }
+            scene.render.mode = Some(Mode::Slice);
+        }
+        match self.slice {
+            Some(SliceNormal::Axis(a)) => {
+                scene.slice.axis = Some(a);
+                scene.slice.normal = None;
+            }
+            Some(SliceNormal::Normal(n)) => {
+                scene.slice.normal = Some(n);
+                scene.slice.axis = None;
+            }
+            None => {}
+        }
+        set!(scene.slice.position, self.slice_at);
         let r = &mut scene.render;
         set!(scene.volume.layout, self.layout);
         set!(scene.volume.bricks, self.bricks);

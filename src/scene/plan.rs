@@ -66,6 +66,9 @@ pub struct Plan {
     table: Option<TransferTable>,
     effects: Effects,
     warnings: Vec<String>,
+    /// What a first look chose from the histogram, and the scene text that reproduces it
+    /// (a file opened without a scene; [`super::first_look`]).
+    first_look: Option<(super::FirstLook, String)>,
 }
 
 impl Plan {
@@ -99,6 +102,7 @@ impl Plan {
             table: None,
             effects: Effects::NONE,
             warnings: Vec::new(),
+            first_look: None,
         };
         plan.derive();
         plan
@@ -175,6 +179,18 @@ impl Plan {
         self.effects = e;
         self.warnings = step_warnings(s, &self.domain);
         self.warnings.extend(volume_notes(&self.volume));
+    }
+
+    /// This plan with the first look that chose its isovalue and transfer function.
+    pub(crate) fn with_first_look(mut self, look: Option<(super::FirstLook, String)>) -> Plan {
+        self.first_look = look;
+        self
+    }
+
+    /// What a first look chose from the histogram and the scene text that reproduces it, when
+    /// the volume was opened without a scene.
+    pub fn first_look(&self) -> Option<&(super::FirstLook, String)> {
+        self.first_look.as_ref()
     }
 
     /// The volume.

@@ -18,12 +18,15 @@ use super::halfblock::{self, Palette};
 use crate::lattice::Lattice;
 use crate::recon::FilterKind;
 use crate::render::presets;
-use crate::render::{Camera, Mode, TransferFunction};
+use crate::render::slice::SlicePlane;
+use crate::render::{Camera, Domain, Mode, TransferFunction};
 
 /// Degrees per orbit key press.
 pub const ORBIT_STEP: f32 = 7.5;
 /// Distance factor per zoom step.
 pub const ZOOM_STEP: f32 = 1.1;
+/// The shortest time between two frames of a 4D volume while playing (at most 10 per second).
+pub const PLAY_INTERVAL: Duration = Duration::from_millis(100);
 
 /// What a key asks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -41,12 +44,22 @@ pub enum Action {
 }
 
 /// The key help, as shown on `?` (key, meaning).
-pub const HELP: [(&str, &str); 15] = [
+pub const HELP: [(&str, &str); 19] = [
     ("← → ↑ ↓ / h l k j", "orbit (azimuth, elevation)"),
     ("mouse drag", "orbit"),
     ("+ - / wheel", "zoom in, out"),
     ("f", "next filter valid on this lattice"),
-    ("m", "next mode (dvr, mip, minip, average, iso)"),
+    ("m", "next mode (dvr, mip, minip, average, iso, slice)"),
+    (
+        ", .",
+        "slice: move the plane back, forward by one sample spacing",
+    ),
+    (
+        "n",
+        "slice: next plane normal (x, y, z: faced head-on; then the view direction)",
+    ),
+    ("( )", "4D volume: previous, next frame"),
+    ("space", "4D volume: play, pause the frames"),
     ("t", "next transfer-function preset"),
     ("[ ]", "iso value (iso mode) or value window down, up"),
     ("{ }", "value window narrower, wider"),
@@ -104,6 +117,16 @@ pub struct App {
     pub preset: usize,
     /// The value window the preset is stretched onto (see [`presets::windowed`]).
     pub window: (f32, f32),
+    /// The plane slice mode shows.
+    pub slice: SlicePlane,
+    /// The frame of a 4D volume shown, of how many (1 for a 3D volume).
+    pub frame: usize,
+    pub frame_count: usize,
+    /// Whether the frames play.
+    pub playing: bool,
+    /// The volume's box (to move the slice by one spacing and face it); `None` in tests that
+    /// have none, where the plane moves by 1 % of the box.
+    pub domain: Option<Domain>,
 }
 
 impl App {
@@ -138,6 +161,11 @@ impl App {
                 .collect(),
             preset: 0,
             window: (0.0, 1.0),
+            slice: SlicePlane::default(),
+            domain: None,
+            frame: 0,
+            frame_count: 1,
+            playing: false,
         }
     }
 
@@ -210,6 +238,20 @@ impl App {
                 Action::Render
             }
             KeyCode::Char('p') => Action::Save,
+            KeyCode::Char(',') if self.mode == Mode::Slice => self.move_slice(-1.0),
+            KeyCode::Char('.') if self.mode == Mode::Slice => self.move_slice(1.0),
+            KeyCode::Char('n') if self.mode == Mode::Slice => self.next_slice_normal(),
+            KeyCode::Char('(') => self.step_frame(-1),
+            KeyCode::Char(')') => self.step_frame(1),
+            KeyCode::Char(' ') => {
+                if self.frame_count > 1 {
+                    self.playing = !self.playing;
+                    self.message = Some(if self.playing { "playing" } else { "paused" }.into());
+                } else {
+                    self.message = Some("the volume has one frame".into());
+                }
+                Action::Redraw
+            }
             _ => Action::None,
         }
     }
@@ -224,6 +266,64 @@ impl App {
     /// Multiplies the eye distance by `f` (kept within 0.2 to 50 bounding radii).
     pub fn zoom(&mut self, f: f32) -> Action {
         self.camera.distance = (self.camera.distance * f).clamp(0.2, 50.0);
+        Action::Render
+    }
+
+    /// Shows the frame `d` after the current one (wrapping around) of a 4D volume.
+    pub fn step_frame(&mut self, d: isize) -> Action {
+        if self.frame_count <= 1 {
+            self.message = Some("the volume has one frame".into());
+            return Action::Redraw;
+        }
+        let n = self.frame_count as isize;
+        self.frame = (self.frame as isize + d).rem_euclid(n) as usize;
+        Action::Render
+    }
+
+    /// Moves the slice by `steps` CC-equivalent sample spacings along its normal (1 % of the
+    /// box without a domain), within the box.
+    fn move_slice(&mut self, steps: f32) -> Action {
+        self.slice = match &self.domain {
+            Some(d) => self.slice.moved(d, steps * d.h_cc),
+            None => SlicePlane {
+                position: (self.slice.position + 0.01 * steps).clamp(0.0, 1.0),
+                ..self.slice
+            },
+        };
+        self.message = Some(format!("slice at {:.3}", self.slice.position));
+        Action::Render
+    }
+
+    /// The next slice normal: x, y, z (each faced head-on, which becomes the home view), then
+    /// the current view direction (an oblique plane through the same position), then x again.
+    fn next_slice_normal(&mut self) -> Action {
+        let next = match self.slice.aligned_axis() {
+            Some(a) if a < 2 => Some(a + 1),
+            Some(_) => None,
+            None => Some(0),
+        };
+        match (next, &self.domain) {
+            (Some(a), d) => {
+                self.slice.normal = glam::Vec3::AXES[a];
+                if let Some(d) = d {
+                    self.camera = crate::render::camera::facing(self.slice.normal, d);
+                    self.home = self.camera;
+                }
+                self.message = Some(format!("slice normal {}", ["x", "y", "z"][a]));
+            }
+            (None, d) => {
+                let forward = match d {
+                    Some(d) => self.camera.view(d, 1, 1).forward,
+                    None => -self.camera.orbit_direction(),
+                };
+                self.slice.normal = forward.normalize();
+                let n = self.slice.normal;
+                self.message = Some(format!(
+                    "slice normal {:.2},{:.2},{:.2} (the view direction)",
+                    n.x, n.y, n.z
+                ));
+            }
+        }
         Action::Render
     }
 
@@ -275,10 +375,20 @@ impl App {
     /// last message, then fps, ms per frame (render, and encode for kitty/sixel, with the
     /// ladder's factor while moving), samples per ray and bytes sent per frame.
     pub fn status(&self) -> String {
-        let tf = if self.mode == Mode::Iso {
-            format!(" {:.2}", self.iso)
-        } else {
-            format!(" tf {}", self.presets[self.preset].0)
+        let tf = match self.mode {
+            Mode::Iso => format!(" {:.2}", self.iso),
+            Mode::Slice => {
+                let n = self.slice.normal;
+                let normal = match self.slice.aligned_axis() {
+                    Some(a) => ["x", "y", "z"][a].to_string(),
+                    None => format!("{:.2},{:.2},{:.2}", n.x, n.y, n.z),
+                };
+                format!(
+                    " {normal} at {:.3} tf {}",
+                    self.slice.position, self.presets[self.preset].0
+                )
+            }
+            _ => format!(" tf {}", self.presets[self.preset].0),
         };
         let encode = if self.graphics.is_pixels() {
             format!(" +{:.1} ms {}", self.encode_ms, self.graphics)
@@ -298,6 +408,14 @@ impl App {
             if self.shading { " shaded" } else { "" },
             self.step,
         );
+        if self.frame_count > 1 {
+            s.push_str(&format!(
+                " frame {}/{}{}",
+                self.frame,
+                self.frame_count,
+                if self.playing { " ▶" } else { "" }
+            ));
+        }
         // The message comes before the costs, so a narrow terminal still shows it.
         if let Some(m) = &self.message {
             s.push_str(" | ");
@@ -518,6 +636,8 @@ mod tests {
             "every BCC filter of the table, once per cycle"
         );
         a.key(key('m'));
+        assert_eq!(a.mode, Mode::Slice);
+        a.key(key('m'));
         assert_eq!(a.mode, Mode::Dvr);
         a.key(key('s'));
         assert!(!a.shading);
@@ -636,6 +756,51 @@ mod tests {
             draw(&a)[(0, 0)].symbol(),
             seq,
             "a frame for another size waits"
+        );
+    }
+
+    #[test]
+    fn slice_keys_move_and_turn_the_plane_and_frame_keys_wrap() {
+        let mut a = app();
+        // Outside slice mode the slice keys do nothing.
+        assert_eq!(a.key(key('.')), Action::None);
+        a.mode = Mode::Slice;
+        let d = Domain::new(glam::Vec3::ZERO, glam::Vec3::new(10.0, 20.0, 40.0), 1.0);
+        a.domain = Some(d);
+        assert_eq!(a.key(key('.')), Action::Render);
+        // One spacing of 40 along z.
+        assert!((a.slice.position - (0.5 + 1.0 / 40.0)).abs() < 1e-6);
+        for _ in 0..100 {
+            a.key(key(','));
+        }
+        assert_eq!(a.slice.position, 0.0, "kept within the box");
+        // z -> view direction -> x (faced head-on) -> y -> z.
+        a.key(key('n'));
+        assert_eq!(a.slice.aligned_axis(), None);
+        let forward = a.camera.view(&d, 1, 1).forward;
+        assert!((a.slice.normal - forward).length() < 1e-6);
+        a.key(key('n'));
+        assert_eq!(a.slice.aligned_axis(), Some(0));
+        let faced = a.camera.view(&d, 1, 1).forward;
+        assert!((faced.abs() - glam::Vec3::X).length() < 1e-5, "{faced}");
+        assert_eq!(a.home, a.camera);
+        a.key(key('n'));
+        a.key(key('n'));
+        assert_eq!(a.slice.aligned_axis(), Some(2));
+        assert!(a.status().contains("slice z at 0.000"), "{}", a.status());
+
+        // Frames: a 3D volume says so; a 4D one wraps both ways.
+        assert_eq!(a.key(key(')')), Action::Redraw);
+        a.frame_count = 3;
+        assert_eq!(a.key(key('(')), Action::Render);
+        assert_eq!(a.frame, 2);
+        a.key(key(')'));
+        assert_eq!(a.frame, 0);
+        a.key(key(' '));
+        assert!(
+            a.playing && a.status().contains("frame 0/3"),
+            "{}",
+            a.status()
         );
     }
 }

@@ -57,7 +57,7 @@ pub enum ViewError {
 }
 
 /// How the viewer runs.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Options {
     /// Which graphics protocol (`--graphics`).
     pub graphics: graphics::Choice,
@@ -65,6 +65,9 @@ pub struct Options {
     pub colors: colors::ColorChoice,
     /// Orbit by itself for this many frames, then quit and report (`--benchmark N`).
     pub benchmark: Option<usize>,
+    /// The scene the plan came from, to read other frames of a 4D volume from (the viewer's
+    /// frame keys); `None` shows only the plan's frame.
+    pub scene: Option<crate::scene::Scene>,
 }
 
 /// What `--benchmark N` measured: frames orbiting as fast as the viewer can, through whatever
@@ -99,6 +102,9 @@ struct Request {
     transfer: TransferFunction,
     shading: bool,
     step: f32,
+    slice: crate::render::slice::SlicePlane,
+    /// The frame of a 4D volume to show.
+    frame: usize,
     /// Pixels of the full-quality frame, and the reduction factor of this one.
     full: (u32, u32),
     factor: u32,
@@ -120,17 +126,46 @@ struct Done {
     moving: bool,
     samples_per_ray: f64,
     saved: Option<Result<PathBuf, String>>,
+    /// Why another frame of the volume could not be read (the old one is shown).
+    note: Option<String>,
 }
 
-/// Renders requests on `plan`, always the newest one waiting.
-fn worker(mut plan: Plan, rx: mpsc::Receiver<Request>, tx: mpsc::Sender<Done>) {
+/// Plans frame `frame` of the scene's 4D volume: the scene read again with `--frame`.
+fn plan_frame(scene: &crate::scene::Scene, frame: usize) -> Result<Plan, String> {
+    let mut scene = scene.clone();
+    scene.read.frame = Some(frame);
+    scene.volume.frame = None;
+    scene.plan().map_err(|e| e.to_string())
+}
+
+/// Renders requests on `plan`, always the newest one waiting; a request for another frame of
+/// a 4D volume first reads it from `scene`.
+fn worker(
+    mut plan: Plan,
+    scene: Option<crate::scene::Scene>,
+    rx: mpsc::Receiver<Request>,
+    tx: mpsc::Sender<Done>,
+) {
     let phong = plan.settings().shading.unwrap_or_default();
     let scene_size = (plan.settings().width, plan.settings().height);
     let mut kitty_frames = 0usize;
     while let Ok(mut req) = rx.recv() {
+        // Supersede frame changes too: only the newest frame asked for is read.
+        let mut note = None;
+        let mut load = |req: &Request, plan: &mut Plan| {
+            if let Some(scene) = &scene
+                && req.frame != plan.volume().frames().index
+            {
+                match plan_frame(scene, req.frame) {
+                    Ok(p) => *plan = p,
+                    Err(e) => note = Some(e),
+                }
+            }
+        };
         // Supersede: skip to the newest request, but never drop a save.
         while let Ok(next) = rx.try_recv() {
             if req.save.is_some() {
+                load(&req, &mut plan);
                 let _ = tx.send(render(
                     &mut plan,
                     &req,
@@ -141,16 +176,10 @@ fn worker(mut plan: Plan, rx: mpsc::Receiver<Request>, tx: mpsc::Sender<Done>) {
             }
             req = next;
         }
-        if tx
-            .send(render(
-                &mut plan,
-                &req,
-                phong,
-                scene_size,
-                &mut kitty_frames,
-            ))
-            .is_err()
-        {
+        load(&req, &mut plan);
+        let mut done = render(&mut plan, &req, phong, scene_size, &mut kitty_frames);
+        done.note = note;
+        if tx.send(done).is_err() {
             return;
         }
     }
@@ -179,6 +208,7 @@ fn render(
         s.iso = req.iso;
         s.transfer = req.transfer.clone();
         s.step = req.step;
+        s.slice = req.slice;
         s.jitter = req.jitter;
         s.shading = req.shading.then_some(phong);
     });
@@ -192,6 +222,7 @@ fn render(
         moving: !req.jitter,
         samples_per_ray: frame.stats.samples as f64 / frame.stats.rays.max(1) as f64,
         saved,
+        note: None,
     };
     let (w, h) = (frame.image.width, frame.image.height);
     let rgb = frame.image.to_srgb8();
@@ -270,15 +301,33 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
     }
     // Ask the terminal before anything reads events from standard input.
     let term = graphics::detect(opts.graphics);
+    // A first look's function is the mode's default stretched onto its window: the viewer
+    // keeps the default as the scene's preset and the window, so that `t` stretches every
+    // preset onto it and `[`/`]` move it.
+    let mode = plan.settings().mode;
+    let scene_transfer = match plan.first_look() {
+        Some(_) => crate::scene::FirstLook::shape(mode),
+        None => plan.settings().transfer.clone(),
+    };
     let mut app = App::new(
         plan.volume().lattice(),
         plan.settings().camera,
         plan.filter(),
-        plan.settings().mode,
+        mode,
     )
-    .with_scene_transfer(plan.settings().transfer.clone());
+    .with_scene_transfer(scene_transfer);
+    if let Some((look, _)) = plan.first_look() {
+        app.window = look.window(mode);
+        app.message = Some("first look: isovalue and window from the histogram".into());
+    }
     app.iso = plan.settings().iso;
     app.step = plan.settings().step;
+    app.slice = plan.settings().slice;
+    app.domain = Some(*plan.domain());
+    let frames = plan.volume().frames();
+    (app.frame, app.frame_count) = (frames.index, frames.count);
+    // Only a 4D volume needs its scene to read other frames.
+    let scene = opts.scene.filter(|_| frames.count > 1);
     app.shading = plan.settings().shading.is_some();
     app.palette = colors::detect(opts.colors);
     app.graphics = term.graphics;
@@ -286,7 +335,7 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
 
     let (req_tx, req_rx) = mpsc::channel::<Request>();
     let (done_tx, done_rx) = mpsc::channel::<Done>();
-    let handle = std::thread::spawn(move || worker(plan, req_rx, done_tx));
+    let handle = std::thread::spawn(move || worker(plan, scene, req_rx, done_tx));
 
     let bytes = Arc::new(AtomicUsize::new(0));
     let backend = ratatui::backend::CrosstermBackend::new(Counting {
@@ -398,6 +447,8 @@ impl EventLoop<'_> {
             transfer: app.transfer(),
             shading: app.shading,
             step: app.step,
+            slice: app.slice,
+            frame: app.frame,
             full: app.frame_size(area),
             factor: if jitter { 1 } else { self.ladder.factor },
             jitter,
@@ -458,6 +509,7 @@ impl EventLoop<'_> {
             });
         }
         self.request(terminal.size()?, false, None);
+        let mut last_play = Instant::now();
         loop {
             let mut frame: Option<Done> = None;
             while let Ok(d) = done_rx.try_recv() {
@@ -485,6 +537,10 @@ impl EventLoop<'_> {
                     self.ladder.update(d.ms + d.encode_ms);
                 }
                 let app = &mut *self.app;
+                if let Some(n) = d.note {
+                    app.message = Some(n);
+                    app.playing = false;
+                }
                 app.frame_ms = d.ms;
                 app.encode_ms = d.encode_ms;
                 app.factor = d.factor;
@@ -506,6 +562,15 @@ impl EventLoop<'_> {
                     self.app.orbit(3.0, 0.0);
                     self.request(terminal.size()?, false, None);
                 }
+            }
+            if self.app.playing && last_play.elapsed() >= app::PLAY_INTERVAL {
+                // Playing: the next frame at most every PLAY_INTERVAL; a slower read or render
+                // shows fewer (the worker renders only the newest request).
+                self.app.step_frame(1);
+                last_play = Instant::now();
+                last_input = last_play;
+                still_sent = false;
+                self.request(terminal.size()?, false, None);
             }
             if !still_sent && last_input.elapsed() >= app::IDLE {
                 self.request(terminal.size()?, true, None);

@@ -21,6 +21,7 @@
 //! (OpenGL's `CLAMP_TO_EDGE`).
 
 pub mod frame;
+pub mod histogram;
 pub mod io;
 pub mod records;
 pub mod samples;

@@ -1,6 +1,6 @@
 // bravais's raycaster in WGSL: the twin of src/render (camera, slab clip, march, jitter,
-// transfer function, opacity correction, DVR / MIP / MinIP / average / iso, headlight shading,
-// film). One invocation per pixel; the host (src/gpu/mod.rs) concatenates this file with
+// transfer function, opacity correction, DVR / MIP / MinIP / average / iso / slice, headlight
+// shading, film). One invocation per pixel; the host (src/gpu/mod.rs) concatenates this file with
 // filters.wgsl, which reconstructs the field from the samples that `at` reads.
 //
 // The CPU path is the reference: every formula below names the Rust function it mirrors, and
@@ -24,6 +24,7 @@ struct Params {
     flags: vec4<u32>,      // gradient method, shading, jitter, frame
     more: vec4<u32>,       // transfer points, projection, signal, bits of View::rebase
     fault: vec4<u32>,      // injected fault (tests only), opacity form, max samples per ray, 0
+    slice: vec4<f32>,      // xyz: slice plane normal; w: its offset c in n·p = c
 }
 
 // A storage buffer, not a uniform: see the note on lavapipe in src/gpu/mod.rs.
@@ -417,6 +418,22 @@ fn integrate(ray: Ray, t_near: f32, t_far: f32, step: f32, offset: f32) -> Radia
             rgb = headlight(rgb, gradient(ray.origin + ray.dir * th), to_eye);
         }
         return Radiance(rgb, 0.0);
+    }
+    if mode == MODE_SLICE {
+        // slice::Slice: one reconstruction where the ray meets the plane n·p = c, inside the
+        // segment widened by 1e-5 of its far end.
+        let n = P.slice.xyz;
+        let along = dot(n, ray.dir);
+        if along == 0.0 {
+            return Radiance(vec3<f32>(0.0), 1.0);
+        }
+        let t = (P.slice.w - dot(n, ray.origin)) / along;
+        let slack = 1e-5 * max(abs(t_far), 1.0);
+        if !(t >= t_near - slack && t <= t_far + slack) {
+            return Radiance(vec3<f32>(0.0), 1.0);
+        }
+        let rgba = transfer(value(ray.origin + ray.dir * t));
+        return Radiance(rgba.xyz * rgba.w, 1.0 - rgba.w);
     }
     // Project<Max | Min | Mean>: reduce the samples, then one transfer-function lookup.
     var n = 0u;

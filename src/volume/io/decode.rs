@@ -512,6 +512,7 @@ mod tests {
             non_finite: Default::default(),
             frame: None,
             series: None,
+            level: None,
         };
         assert_eq!(
             check_size(p, &[10, 10, 10], Elem::U8, &opts, "x").unwrap(),

@@ -9,6 +9,7 @@
 //! | Voreen / Inviwo | [`dat`] | `.dat` + raw data file |
 //! | numpy | [`npy`] | `.npy`, `.npz` |
 //! | DICOM | [`dicom`] | a folder of slice files (one series), `.dcm`, any file with the `DICM` marker |
+//! | Zarr v2/v3, OME-Zarr 0.4/0.5 | [`zarr`] | a `.zarr` directory (or any directory with Zarr metadata), an array inside one |
 //! | headerless raw | [`raw`] | any name, with [`RawSpec`] (`--dims X,Y,Z --type T`) |
 //!
 //! [`load`] picks the reader from the file name (case-insensitive extension; a [`RawSpec`]
@@ -56,6 +57,7 @@ pub mod raw;
 mod test_support;
 pub mod vtk;
 pub mod write;
+pub mod zarr;
 
 pub use decode::Elem;
 pub(crate) use decode::{MAX_DEFLATE_RATIO, check_size, decode, describe, read_exact_stream};
@@ -93,7 +95,7 @@ pub enum IoError {
     },
     /// The extension names no supported format.
     #[error(
-        "{file}: unknown volume format {ext}; bravais reads .nrrd/.nhdr, .nii/.nii.gz/.hdr, .vtk, .mhd/.mha, .dat, .npy/.npz, DICOM (.dcm or a folder), and headerless raw with --dims X,Y,Z --type T"
+        "{file}: unknown volume format {ext}; bravais reads .nrrd/.nhdr, .nii/.nii.gz/.hdr, .vtk, .mhd/.mha, .dat, .npy/.npz, DICOM (.dcm or a folder), .zarr (Zarr/OME-Zarr directories), and headerless raw with --dims X,Y,Z --type T"
     )]
     UnknownFormat { file: String, ext: String },
     /// The header is not valid (`place` is a line and field, or a header field).
@@ -202,6 +204,9 @@ pub struct ReadOptions {
     pub frame: Option<usize>,
     /// DICOM: the series to open in a folder of several, by SeriesInstanceUID or 0-based index.
     pub series: Option<String>,
+    /// Which level of a multiscale pyramid to read (OME-Zarr; 0 is the finest); `None` takes the
+    /// finest whose frame fits [`ReadOptions::max_bytes`].
+    pub level: Option<usize>,
 }
 
 /// What loading does with non-finite (NaN, ±∞) samples of a floating-point file.
@@ -317,6 +322,7 @@ impl Default for ReadOptions {
             non_finite: NonFinite::NoData,
             frame: None,
             series: None,
+            level: None,
         }
     }
 }
@@ -390,13 +396,19 @@ pub enum Format {
     Raw,
     /// DICOM: a folder (one series), a `.dcm` file, or a file with the `DICM` marker.
     Dicom,
+    /// A Zarr (v2 or v3) or OME-Zarr store: a directory.
+    Zarr,
 }
 
 impl Format {
     /// The format implied by the file name's extension (case-insensitive); `.raw` is
-    /// headerless raw, which needs a [`RawSpec`]. A folder is DICOM, and so is a file of
-    /// another name with the DICOM marker ([`dicom::has_marker`]).
+    /// headerless raw, which needs a [`RawSpec`]. A name ending in `.zarr`, or a directory with
+    /// Zarr metadata in it, is Zarr ([`zarr::is_zarr`]); any other folder is DICOM, and so is a
+    /// file of another name with the DICOM marker ([`dicom::has_marker`]).
     pub fn from_path(path: &Path) -> Option<Format> {
+        if zarr::is_zarr(path) {
+            return Some(Format::Zarr);
+        }
         if path.is_dir() {
             return Some(Format::Dicom);
         }
@@ -436,6 +448,7 @@ impl fmt::Display for Format {
             Format::Npy => "numpy",
             Format::Raw => "headerless raw",
             Format::Dicom => "DICOM",
+            Format::Zarr => "Zarr",
         })
     }
 }
@@ -575,6 +588,7 @@ pub fn load_raw(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
         Some(Format::Dat) => dat::read(path, opts),
         Some(Format::Npy) => npy::read(path, opts),
         Some(Format::Dicom) => dicom::read(path, opts),
+        Some(Format::Zarr) => zarr::read(path, opts),
         Some(Format::Raw) => Err(IoError::Unsupported {
             file: path.display().to_string(),
             feature: "headerless raw data without a description".into(),
@@ -615,6 +629,8 @@ mod tests {
         assert_eq!(Format::from_path(Path::new("b.npz")), Some(Format::Npy));
         assert_eq!(Format::from_path(Path::new("b.dat")), Some(Format::Dat));
         assert_eq!(Format::from_path(Path::new("b.raw")), Some(Format::Raw));
+        assert_eq!(Format::from_path(Path::new("b.ZARR")), Some(Format::Zarr));
+        assert_eq!(Format::from_path(Path::new("b.zarr/")), Some(Format::Zarr));
         assert_eq!(Format::from_path(Path::new("b.gz")), None);
         assert_eq!(Format::from_path(Path::new("b.vtk.gz")), None);
         let e = load(Path::new("dir/volume.tif"), &LoadOptions::default()).unwrap_err();

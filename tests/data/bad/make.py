@@ -9,6 +9,7 @@ for f in os.listdir(here):
         p = os.path.join(here, f)
         shutil.rmtree(p) if os.path.isdir(p) else os.remove(p)
 def put(name, data):
+    os.makedirs(os.path.dirname(os.path.join(here, name)), exist_ok=True)
     with open(os.path.join(here, name), "wb") as f:
         f.write(data if isinstance(data, bytes) else data.encode())
 
@@ -111,6 +112,18 @@ put("dicom-not-dicom.dcm", "this is a text file with a .dcm name\n" * 8)
 put("dicom-rgb.dcm", dicom(samples_per_pixel=3, pixels=bytes(2 * 2 * 3 * 2)))
 os.mkdir(os.path.join(here, "dicom-empty-folder"))
 put("dicom-empty-folder/notes.txt", "a folder without DICOM files\n")
+# Zarr stores (directories)
+zarray = lambda shape, dtype="|u1", comp="null": ('{"zarr_format": 2, "shape": %s, "chunks": %s, "dtype": "%s", '
+    '"compressor": %s, "fill_value": 0, "order": "C", "filters": null}' % (shape, shape, dtype, comp))
+put("zarr-bad-json.zarr/.zarray", '{"zarr_format": 2, "shape": [4, 3')
+put("zarr-2d.zarr/.zarray", zarray("[4, 3]"))
+put("zarr-codec.zarr/.zarray", zarray("[2, 3, 4]", comp='{"id": "lzma"}'))
+put("zarr-corrupt.zarr/.zarray", zarray("[2, 3, 4]", comp='{"id": "zstd", "level": 0}'))
+put("zarr-corrupt.zarr/0.0.0", b"\x28\xb5\x2f\xfdnot zstd at all")
+put("zarr-dtype.zarr/zarr.json", '{"zarr_format": 3, "node_type": "array", "shape": [2, 3, 4], "data_type": "complex64", '
+    '"chunk_grid": {"name": "regular", "configuration": {"chunk_shape": [2, 3, 4]}}, '
+    '"chunk_key_encoding": {"name": "default"}, "fill_value": [0, 0], "codecs": [{"name": "bytes"}]}')
+put("zarr-group.zarr/.zgroup", '{"zarr_format": 2}')
 # Scenes
 def scene(name, text):
     put(name, text)
