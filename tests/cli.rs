@@ -78,9 +78,10 @@ fn real_volumes_render_in_every_mode() {
         "mri_t1/T1.nii.gz",
         "avg152t1/avg152T1_RL_nifti.nii.gz",
         "engine/engine.nii.gz",
+        "stent/stent.npz",
     ];
     for (i, f) in files.iter().enumerate() {
-        let mode = ["dvr", "mip", "iso", "average", "minip"][i];
+        let mode = ["dvr", "mip", "iso", "average", "minip", "slice"][i];
         let png = dir.path().join(format!("{i}.png"));
         let path = data.join(f);
         let v = json(&bravais(&[
@@ -393,5 +394,119 @@ fn a_volume_file_in_the_scene_position_is_shown_like_volume() {
         &["render", n, "--volume", n, "-o", c.to_str().unwrap()],
         &c,
         "not both",
+    );
+}
+
+#[test]
+fn a_file_without_a_scene_prints_its_first_look_as_a_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let nrrd = dir.path().join("ball.nrrd");
+    // A ball of 200 in a background of 10: Otsu's threshold lies between them (at a half
+    // integer, the samples being integers).
+    let mut bytes =
+        b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 16 16 16\nencoding: raw\n\n".to_vec();
+    for z in 0..16i32 {
+        for y in 0..16i32 {
+            for x in 0..16i32 {
+                let r2 = (x - 8).pow(2) + (y - 8).pow(2) + (z - 8).pow(2);
+                bytes.push(if r2 < 25 { 200 } else { 10 });
+            }
+        }
+    }
+    std::fs::write(&nrrd, bytes).unwrap();
+    let png = dir.path().join("a.png");
+    let out = bravais(&[
+        "render",
+        nrrd.to_str().unwrap(),
+        "--size",
+        "32x32",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    let text = &err[err.find("[volume]").expect("the scene is printed")..];
+    let text = &text[..text.find("\n/").unwrap_or(text.len())];
+    let iso: f64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("iso = "))
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no iso line in:\n{text}"));
+    assert!(iso > 10.0 && iso < 200.0 && iso.fract() == 0.5, "{iso}");
+    // It parses as a scene and renders.
+    let scene = dir.path().join("look.toml");
+    std::fs::write(&scene, text).unwrap();
+    ok(&bravais(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--size",
+        "32x32",
+        "-o",
+        dir.path().join("b.png").to_str().unwrap(),
+    ]));
+    // `info` says the same.
+    let v = json(&bravais(&["info", nrrd.to_str().unwrap(), "--json"]));
+    assert_eq!(v["first_look"]["iso"].as_f64(), Some(iso));
+    // A scene file, or --iso, is not second-guessed: no first look is printed.
+    let out = bravais(&[
+        "render",
+        nrrd.to_str().unwrap(),
+        "--iso",
+        "100",
+        "--size",
+        "32x32",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("iso = "), "{err}");
+}
+
+#[test]
+fn slices_render_and_bad_planes_are_one_line_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    for (i, args) in [
+        &["--slice", "z"][..],
+        &["--slice", "x", "--slice-at", "0"],
+        &["--slice", "1,1,0", "--filter", "nearest"],
+        &["--mode", "slice"],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let png = dir.path().join(format!("{i}.png"));
+        let v = json(&bravais(
+            &[
+                &[
+                    "render",
+                    "--signal",
+                    "ml",
+                    "--lattice",
+                    "bcc",
+                    "--size",
+                    "40x30",
+                ][..],
+                args,
+                &["--json", "-o", png.to_str().unwrap()],
+            ]
+            .concat(),
+        ));
+        assert_eq!(v["mode"], "slice", "{args:?}");
+        assert_eq!(png_size(&png), (40, 30));
+    }
+    let png = dir.path().join("bad.png");
+    let p = png.to_str().unwrap();
+    fails(&["render", "--slice", "w", "-o", p], &png, "x, y or z");
+    fails(&["render", "--slice", "0,0,0", "-o", p], &png, "non-zero");
+    fails(
+        &["render", "--slice-at", "1.5", "-o", p],
+        &png,
+        "within 0..1",
+    );
+    fails(
+        &["render", "--slice", "z", "--mode", "dvr", "-o", p],
+        &png,
+        "--mode slice",
     );
 }

@@ -156,7 +156,7 @@ fn pairs() -> Vec<(&'static str, &'static str)> {
 fn matrix() -> Vec<Case> {
     let mut v = Vec::new();
     for (lattice, filter) in pairs() {
-        for mode in ["dvr", "mip", "minip", "average", "iso"] {
+        for mode in ["dvr", "mip", "minip", "average", "iso", "slice"] {
             for jitter in [false, true] {
                 let shades: &[bool] = if matches!(mode, "dvr" | "iso") {
                     &[false, true]

@@ -482,3 +482,131 @@ fn tables_and_records_keep_the_image_within_their_bound_on_any_thread_count() {
         }
     }
 }
+
+/// The shared volumes, by the file a user would give.
+const SHARED_VOLUMES: [&str; 8] = [
+    "hydrogen_atom/hydrogenatom.dat",
+    "iron_protein/ironProt.vtk",
+    "tooth/tooth.nhdr",
+    "stent/stent.npz",
+    "headsq/quarter.nhdr",
+    "mri_t1/T1.nii.gz",
+    "avg152t1/avg152T1_RL_nifti.nii.gz",
+    "engine/engine.nii.gz",
+];
+
+/// The share of the volume's screen footprint that `plan`'s image covers: pixels its render
+/// draws over those an opaque white MIP of the same view draws (every ray that meets the box).
+fn foreground_share(plan: &mut bravais::scene::Plan) -> f64 {
+    use bravais::render::{ControlPoint, Mode, TransferFunction};
+    let drawn = |f: &Frame| {
+        (0..f.image.height)
+            .flat_map(|y| (0..f.image.width).map(move |x| (x, y)))
+            .filter(|&(x, y)| f.image.pixel(x, y)[3] > 0.05)
+            .count()
+    };
+    let shown = drawn(&render_plan(plan));
+    let white = ControlPoint {
+        value: 0.0,
+        rgba: [1.0; 4],
+    };
+    let opaque = TransferFunction::new(vec![
+        white,
+        ControlPoint {
+            value: 1.0,
+            ..white
+        },
+    ])
+    .unwrap();
+    plan.change(|s| {
+        s.mode = Mode::Mip;
+        s.transfer = opaque;
+    });
+    let footprint = drawn(&render_plan(plan));
+    assert!(footprint > 0, "the box covers no pixel");
+    shown as f64 / footprint as f64
+}
+
+/// Item 5 of the first-look issue: every shared volume, opened without a scene, shows an object
+/// that covers between 10 % and 90 % of the volume's footprint on screen: neither a few specks
+/// (at the old fixed isovalue, ½ of the range, the stent covered 5 % and the hydrogen atom
+/// nothing; `--nocapture` prints every share) nor the whole box.
+/// DVR from the first look must show something too (over 5 %).
+#[test]
+fn the_first_look_shows_the_object_of_every_shared_volume() {
+    use bravais::scene::overrides::Overrides;
+    let Some(dir) = common::shared_data("the_first_look_shows_the_object_of_every_shared_volume")
+    else {
+        return;
+    };
+    let plan_for = |file: &str, mode: Option<bravais::render::Mode>, iso: Option<f64>| {
+        Overrides {
+            scene: Some(dir.join(file)),
+            size: Some([96, 96]),
+            mode,
+            iso,
+            ..Overrides::default()
+        }
+        .build_scene()
+        .unwrap()
+        .plan()
+        .unwrap()
+    };
+    let mut report = Vec::new();
+    for file in SHARED_VOLUMES {
+        let mut plan = plan_for(file, None, None);
+        assert!(plan.first_look().is_some(), "{file}: no first look");
+        let iso = foreground_share(&mut plan);
+        let dvr = foreground_share(&mut plan_for(file, Some(bravais::render::Mode::Dvr), None));
+        let old = foreground_share(&mut plan_for(file, None, Some(0.5)));
+        report.push(format!(
+            "{file}: iso {:.0} %, dvr {:.0} % (fixed iso 0.5: {:.0} %)",
+            100.0 * iso,
+            100.0 * dvr,
+            100.0 * old
+        ));
+        assert!(
+            (0.10..=0.90).contains(&iso),
+            "{file}: the isosurface covers {iso:.3}"
+        );
+        assert!(dvr > 0.05, "{file}: DVR covers {dvr:.3}");
+    }
+    println!("{}", report.join("\n"));
+}
+
+/// The scene a first look prints renders the image the first look rendered.
+#[test]
+fn the_printed_first_look_scene_renders_the_same_image() {
+    use bravais::scene::overrides::Overrides;
+    let Some(dir) = common::shared_data("the_printed_first_look_scene_renders_the_same_image")
+    else {
+        return;
+    };
+    for (file, mode) in [
+        ("stent/stent.npz", "iso"),
+        ("headsq/quarter.nhdr", "dvr"),
+        ("mri_t1/T1.nii.gz", "mip"),
+    ] {
+        let mode: bravais::render::Mode = mode.parse().unwrap();
+        let o = Overrides {
+            scene: Some(dir.join(file)),
+            size: Some([64, 64]),
+            mode: Some(mode),
+            ..Overrides::default()
+        };
+        let plan = o.clone().build_scene().unwrap().plan().unwrap();
+        let (_, text) = plan.first_look().expect("a first look").clone();
+        // The printed scene, with the size asked for and the default scene's camera and
+        // lighting (what a user pasting it into a scene file of their own would keep).
+        let default = bravais::scene::DEFAULT_SCENE;
+        let view = &default[default.find("[camera]").unwrap()..];
+        let pasted = text.replacen("[render]\n", "[render]\nsize = [64, 64]\n", 1) + view;
+        let again = render_plan(&scene(&pasted).plan().unwrap());
+        let first = render_plan(&plan);
+        assert_eq!(
+            max_diff(&first, &again),
+            0,
+            "{file} {mode}: the pasted scene differs:\n{pasted}"
+        );
+    }
+}

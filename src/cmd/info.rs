@@ -61,8 +61,12 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
     let vol = io::load(&a.file, &opts)?;
     let (lo, hi) = vol.data_range();
     // What a render without a scene would choose (raw values).
-    let look =
-        crate::scene::FirstLook::of(&vol).map(|f| [f.iso, f.top].map(|x| vol.to_raw(x as f64)));
+    let look = crate::scene::FirstLook::of(&vol).map(|f| {
+        [f.iso, f.top].map(|x| {
+            let raw = crate::scene::first_look::shortest_raw(&vol, x);
+            raw.parse::<f64>().unwrap_or_else(|_| vol.to_raw(x as f64))
+        })
+    });
     let zarr = (opts.read.raw.is_none()
         && io::Format::from_path(&a.file) == Some(io::Format::Zarr))
     .then(|| zarr_info(&a.file, &opts.read))

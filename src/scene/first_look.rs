@@ -136,7 +136,7 @@ impl FirstLook {
 
 /// The raw value of normalised `x`, printed with the fewest decimals (up to 17) that map back
 /// to `x` exactly as a scene's `values = "raw"` maps it (`to_normalized`, then `f32`).
-fn shortest_raw(volume: &Volume, x: f32) -> String {
+pub fn shortest_raw(volume: &Volume, x: f32) -> String {
     let v = volume.to_raw(x as f64);
     for decimals in 0..=17 {
         let text = format!("{v:.decimals$}");

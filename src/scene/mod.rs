@@ -462,9 +462,12 @@ impl Scene {
 
         let to_norm = |x: f64| if raw_values { volume.to_normalized(x) } else { x } as f32;
         // A file opened without a scene: what the scene does not say comes from the histogram.
-        let first_look = (matches!(self.origin, SceneOrigin::Default) && signal.is_none())
-            .then(|| FirstLook::of(&volume))
-            .flatten();
+        // (In iso mode with an isovalue given, nothing is left to choose.)
+        let chooses = !(mode == Mode::Iso && r.iso.is_some());
+        let first_look =
+            (matches!(self.origin, SceneOrigin::Default) && signal.is_none() && chooses)
+                .then(|| FirstLook::of(&volume))
+                .flatten();
         let iso = match (r.iso, &first_look) {
             (Some(v), _) => to_norm(v),
             (None, Some(f)) => f.iso,

@@ -295,7 +295,15 @@ impl Overrides {
             // not from the default scene's Marschner-Lobb value; --iso still sets one.
             scene.render.iso = None;
         }
+        let placed = self.azimuth.is_some() || self.elevation.is_some();
+        let default_scene = self.scene.is_none();
         self.apply(&mut scene)?;
+        if default_scene && !placed && scene.render.mode == Some(Mode::Slice) {
+            // The default scene's three-quarter camera is for its isosurface: a slice faces
+            // the camera unless the command line places it.
+            let c = &mut scene.camera;
+            (c.azimuth, c.elevation, c.distance, c.fov) = (None, None, None, None);
+        }
         Ok(scene)
     }
 
