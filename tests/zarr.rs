@@ -203,10 +203,31 @@ fn info_lists_the_pyramid_and_the_frames() {
     }
     let out = bravais(&["info", s(&dir.join("ome-t.zarr"))]);
     let text = ok(&out);
-    assert!(text.contains("frames      4 along 't'"), "{text}");
+    assert!(text.contains("frame axis  't' (4 frames)"), "{text}");
     assert!(text.contains("t (time, second)"), "{text}");
+    assert!(
+        text.contains("frames      4 (0 to 3; this is frame 0"),
+        "{text}"
+    );
+    // Rendering says which frame of how many it shows, once.
+    let png = dir.join("ome-t.png");
+    let out = bravais(&[
+        "render",
+        s(&dir.join("ome-t.zarr")),
+        "--frame",
+        "2",
+        "--size",
+        "16x16",
+        "-o",
+        s(&png),
+    ]);
+    ok(&out);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("read frame 0 of 4 along axis 't'"), "{err}");
+    assert_eq!(
+        err.matches("4 frames (0 to 3); rendering frame 2").count(),
+        1,
+        "{err}"
+    );
     let j = json(&bravais(&["info", s(&dir.join("v3-shard.zarr")), "--json"]));
     assert_eq!(j["zarr"]["levels"][0]["codecs"], "sharding(bytes, zstd)");
     assert_eq!(j["zarr"]["ome"], Value::Null);

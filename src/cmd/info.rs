@@ -198,7 +198,7 @@ fn zarr_info(
     );
     let _ = writeln!(t, "  axes        {}", axes.join(", "));
     if let Some((a, n)) = p.frame_axis {
-        let _ = writeln!(t, "  frames      {n} along '{}'", p.axes[a].name);
+        let _ = writeln!(t, "  frame axis  '{}' ({n} frames)", p.axes[a].name);
     }
     let mut levels = Vec::new();
     for (i, l) in p.levels.iter().enumerate() {
