@@ -30,7 +30,7 @@ fn matrix() -> Vec<(String, String)> {
     // Every lattice x filter x mode; DVR and iso shaded (filter gradients).
     for (lattice, fs) in filters {
         for f in fs {
-            for mode in ["dvr", "mip", "minip", "average", "iso"] {
+            for mode in ["dvr", "mip", "minip", "average", "iso", "slice"] {
                 let shading = if matches!(mode, "dvr" | "iso") {
                     "phong"
                 } else {

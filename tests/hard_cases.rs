@@ -675,6 +675,7 @@ fn every_mode() -> Vec<(&'static str, Scene)> {
         ("minip", scene(&format!("{}{opaque}", at("minip")))),
         ("average", scene(&format!("{}{opaque}", at("average")))),
         ("iso", scene(&format!("{}iso = 0.5\n", at("iso")))),
+        ("slice", scene(&format!("{}{opaque}", at("slice")))),
     ]
 }
 

@@ -64,7 +64,8 @@ fn case() -> impl Strategy<Value = Case> {
         Just("mip"),
         Just("minip"),
         Just("average"),
-        Just("iso")
+        Just("iso"),
+        Just("slice")
     ];
     let dims = [1usize..7, 1usize..7, 1usize..7];
     let point = (

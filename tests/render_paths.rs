@@ -28,7 +28,7 @@ fn max_diff(a: &Frame, b: &Frame) -> u8 {
         .unwrap_or(0)
 }
 
-const MODES: [&str; 5] = ["dvr", "mip", "minip", "average", "iso"];
+const MODES: [&str; 6] = ["dvr", "mip", "minip", "average", "iso", "slice"];
 
 fn synthetic(lattice: &str, filter: &str, signal: &str, mode: &str, extra: &str) -> String {
     sized(lattice, filter, signal, mode, extra, 40_000)
