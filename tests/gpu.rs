@@ -157,7 +157,13 @@ fn matrix() -> Vec<Case> {
     let mut v = Vec::new();
     for (lattice, filter) in pairs() {
         for mode in ["dvr", "mip", "minip", "average", "iso", "slice"] {
-            for jitter in [false, true] {
+            // A slice takes one sample where the ray meets the plane: jitter does not move it.
+            let jitters: &[bool] = if mode == "slice" {
+                &[false]
+            } else {
+                &[false, true]
+            };
+            for &jitter in jitters {
                 let shades: &[bool] = if matches!(mode, "dvr" | "iso") {
                     &[false, true]
                 } else {

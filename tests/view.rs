@@ -123,9 +123,9 @@ fn view_draws_half_blocks_orbits_saves_and_quits_cleanly() {
     wait(30, "the filter change", || {
         screen(false).contains("box-spline").then_some(())
     });
-    // DVR, then the next transfer-function preset: the status names it and the image changes;
+    // DVR (iso → slice → dvr), then the next transfer-function preset: the status names it and the image changes;
     // `]` moves the value window.
-    tmux(&["send-keys", "-t", &name, "m"]);
+    tmux(&["send-keys", "-t", &name, "m", "m"]);
     wait(30, "dvr mode", || {
         screen(false).contains("dvr").then_some(())
     });
@@ -246,4 +246,79 @@ fn hangup_ends_the_viewer() {
     wait(20, "the viewer to exit after the hangup", || {
         (!Path::new(&format!("/proc/{pid}")).exists()).then_some(())
     });
+}
+
+#[test]
+fn a_4d_file_steps_and_plays_its_frames_and_slices_move() {
+    let dir = tempfile::tempdir().unwrap();
+    // A 4D NRRD of three frames (the last axis): a ball whose radius grows with the frame.
+    let nrrd = dir.path().join("grow.nrrd");
+    let mut bytes =
+        b"NRRD0004\ntype: uint8\ndimension: 4\nsizes: 16 16 16 3\nencoding: raw\n\n".to_vec();
+    for f in 0..3i32 {
+        for z in 0..16i32 {
+            for y in 0..16i32 {
+                for x in 0..16i32 {
+                    let r2 = (x - 8).pow(2) + (y - 8).pow(2) + (z - 8).pow(2);
+                    bytes.push(if r2 < (3 + 2 * f).pow(2) { 200 } else { 10 });
+                }
+            }
+        }
+    }
+    std::fs::write(&nrrd, bytes).unwrap();
+    let exit_file = dir.path().join("exit");
+    let cmd = format!(
+        "cd {} && {BIN} view {} --graphics halfblock; echo VIEW_EXIT=$? > {}; echo restored; sleep 30",
+        dir.path().display(),
+        nrrd.display(),
+        exit_file.display()
+    );
+    let Some(session) = start("frames", &cmd, 140, 36) else {
+        return;
+    };
+    let name = session.0.clone();
+    let screen = || tmux(&["capture-pane", "-t", &name, "-p"]);
+    // With the colours: half blocks of different colours are the same characters.
+    let colours = || tmux(&["capture-pane", "-t", &name, "-p", "-e"]);
+    wait(10, "frame 0 of 3", || {
+        screen().contains("frame 0/3").then_some(())
+    });
+    let before = wait(10, "half blocks", || {
+        let s = colours();
+        s.contains('▀').then_some(s)
+    });
+    // Next frame: the status says so and the (larger) ball is drawn; back twice wraps to 2.
+    tmux(&["send-keys", "-t", &name, ")"]);
+    wait(30, "frame 1 drawn", || {
+        let s = colours();
+        (s.contains("frame 1/3") && strip_status(&s) != strip_status(&before)).then_some(())
+    });
+    tmux(&["send-keys", "-t", &name, "(", "("]);
+    wait(30, "frame 2 after wrapping", || {
+        screen().contains("frame 2/3").then_some(())
+    });
+    // Play: the frame number moves by itself; pause again.
+    tmux(&["send-keys", "-t", &name, "Space"]);
+    wait(30, "playing", || {
+        let s = screen();
+        (s.contains("▶") && !s.contains("frame 2/3")).then_some(())
+    });
+    tmux(&["send-keys", "-t", &name, "Space"]);
+    wait(30, "paused", || (!screen().contains("▶")).then_some(()));
+    // Slice mode (iso → slice): the plane moves with `.` and turns with `n`.
+    tmux(&["send-keys", "-t", &name, "m"]);
+    wait(30, "slice mode", || {
+        screen().contains("slice z at 0.500").then_some(())
+    });
+    tmux(&["send-keys", "-t", &name, ".", "n", "n"]);
+    wait(30, "the moved x slice", || {
+        let s = screen();
+        (s.contains("slice x at 0.5") && !s.contains("at 0.500")).then_some(())
+    });
+    tmux(&["send-keys", "-t", &name, "q"]);
+    exits_cleanly(&name, &exit_file);
+    // The first look's scene was printed before the viewer started: it is on the screen.
+    let s = screen();
+    assert!(s.contains("iso = ") && s.contains("[render]"), "{s}");
+    drop(session);
 }

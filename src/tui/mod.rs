@@ -318,7 +318,7 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
     .with_scene_transfer(scene_transfer);
     if let Some((look, _)) = plan.first_look() {
         app.window = look.window(mode);
-        app.message = Some("first look: isovalue and window from the histogram".into());
+        app.message = Some("first look from the histogram".into());
     }
     app.iso = plan.settings().iso;
     app.step = plan.settings().step;
