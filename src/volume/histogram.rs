@@ -66,32 +66,32 @@ impl Histogram {
     /// The value below which the fraction `p` (in `[0, 1]`) of the samples lie, linear within
     /// the bin that holds it; `None` for an empty histogram.
     pub fn percentile(&self, p: f64) -> Option<f32> {
-        if self.total == 0 {
-            return None;
-        }
-        let want = p.clamp(0.0, 1.0) * self.total as f64;
-        let mut below = 0.0;
-        for (b, &n) in self.bins.iter().enumerate() {
-            let n = n as f64;
-            if n > 0.0 && below + n >= want {
-                let within = ((want - below) / n).clamp(0.0, 1.0) as f32;
-                return Some(Self::edge(b) + within / Self::BINS as f32);
-            }
-            below += n;
-        }
-        Some(1.0)
+        Self::percentile_in(&self.bins, 0, p)
     }
 
     /// The same percentile over the samples at or above `from` only.
     pub fn percentile_above(&self, from: f32, p: f64) -> Option<f32> {
         let first = ((from.clamp(0.0, 1.0) * Self::BINS as f32) as usize).min(Self::BINS - 1);
-        let upper = Histogram {
-            bins: (0..Self::BINS)
-                .map(|b| if b >= first { self.bins[b] } else { 0 })
-                .collect(),
-            total: self.bins[first..].iter().sum(),
-        };
-        upper.percentile(p)
+        Self::percentile_in(&self.bins[first..], first, p)
+    }
+
+    /// The percentile `p` of the samples counted in `bins`, whose first is bin `first`.
+    fn percentile_in(bins: &[u64], first: usize, p: f64) -> Option<f32> {
+        let total: u64 = bins.iter().sum();
+        if total == 0 {
+            return None;
+        }
+        let want = p.clamp(0.0, 1.0) * total as f64;
+        let mut below = 0.0;
+        for (b, &n) in bins.iter().enumerate() {
+            let n = n as f64;
+            if n > 0.0 && below + n >= want {
+                let within = ((want - below) / n).clamp(0.0, 1.0) as f32;
+                return Some(Self::edge(first + b) + within / Self::BINS as f32);
+            }
+            below += n;
+        }
+        Some(1.0)
     }
 
     /// Otsu's threshold (Otsu 1979, "A threshold selection method from gray-level histograms"):
