@@ -5,7 +5,7 @@
 use std::path::Path;
 
 mod common;
-use common::run::{bravais, error_line, json, ok, png_size, repo};
+use common::run::{bravais, error_line, json, ok, png_size, repo, write_u8_nrrd};
 use common::shared_data;
 
 /// A failing run: exit code 2, one line on stderr naming the problem, no output file.
@@ -358,17 +358,10 @@ fn info_describes_a_volume() {
 fn a_volume_file_in_the_scene_position_is_shown_like_volume() {
     let dir = tempfile::tempdir().unwrap();
     let nrrd = dir.path().join("ball.nrrd");
-    let mut bytes =
-        b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 12 12 12\nencoding: raw\n\n".to_vec();
-    for z in 0..12i32 {
-        for y in 0..12i32 {
-            for x in 0..12i32 {
-                let r2 = (x - 6).pow(2) + (y - 5).pow(2) + (z - 6).pow(2);
-                bytes.push((255 - 7 * r2).max(0) as u8);
-            }
-        }
-    }
-    std::fs::write(&nrrd, bytes).unwrap();
+    write_u8_nrrd(&nrrd, &[12, 12, 12], |x, y, z, _| {
+        let r2 = (x - 6).pow(2) + (y - 5).pow(2) + (z - 6).pow(2);
+        (255 - 7 * r2).max(0) as u8
+    });
     let (a, b) = (dir.path().join("a.png"), dir.path().join("b.png"));
     let n = nrrd.to_str().unwrap();
     let common = ["--mode", "mip", "--size", "48x40"];
@@ -403,17 +396,10 @@ fn a_file_without_a_scene_prints_its_first_look_as_a_scene() {
     let nrrd = dir.path().join("ball.nrrd");
     // A ball of 200 in a background of 10: Otsu's threshold lies between them (at a half
     // integer, the samples being integers).
-    let mut bytes =
-        b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 16 16 16\nencoding: raw\n\n".to_vec();
-    for z in 0..16i32 {
-        for y in 0..16i32 {
-            for x in 0..16i32 {
-                let r2 = (x - 8).pow(2) + (y - 8).pow(2) + (z - 8).pow(2);
-                bytes.push(if r2 < 25 { 200 } else { 10 });
-            }
-        }
-    }
-    std::fs::write(&nrrd, bytes).unwrap();
+    write_u8_nrrd(&nrrd, &[16, 16, 16], |x, y, z, _| {
+        let r2 = (x - 8).pow(2) + (y - 8).pow(2) + (z - 8).pow(2);
+        if r2 < 25 { 200 } else { 10 }
+    });
     let png = dir.path().join("a.png");
     let out = bravais(&[
         "render",

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 mod common;
 use common::available;
-use common::run::{BIN, bravais, error_line};
+use common::run::{BIN, bravais, error_line, write_u8_nrrd};
 
 fn tmux(args: &[&str]) -> String {
     let out = Command::new("tmux").args(args).output().expect("tmux runs");
@@ -253,19 +253,10 @@ fn a_4d_file_steps_and_plays_its_frames_and_slices_move() {
     let dir = tempfile::tempdir().unwrap();
     // A 4D NRRD of three frames (the last axis): a ball whose radius grows with the frame.
     let nrrd = dir.path().join("grow.nrrd");
-    let mut bytes =
-        b"NRRD0004\ntype: uint8\ndimension: 4\nsizes: 16 16 16 3\nencoding: raw\n\n".to_vec();
-    for f in 0..3i32 {
-        for z in 0..16i32 {
-            for y in 0..16i32 {
-                for x in 0..16i32 {
-                    let r2 = (x - 8).pow(2) + (y - 8).pow(2) + (z - 8).pow(2);
-                    bytes.push(if r2 < (3 + 2 * f).pow(2) { 200 } else { 10 });
-                }
-            }
-        }
-    }
-    std::fs::write(&nrrd, bytes).unwrap();
+    write_u8_nrrd(&nrrd, &[16, 16, 16, 3], |x, y, z, f| {
+        let r2 = (x - 8).pow(2) + (y - 8).pow(2) + (z - 8).pow(2);
+        if r2 < (3 + 2 * f).pow(2) { 200 } else { 10 }
+    });
     let exit_file = dir.path().join("exit");
     let cmd = format!(
         "cd {} && {BIN} view {} --graphics halfblock; echo VIEW_EXIT=$? > {}; echo restored; sleep 30",

@@ -107,3 +107,26 @@ pub fn file_error(out: &Output, what: &str, names: &Path, needle: &str) {
         "{what}: the message must say '{needle}': {line}"
     );
 }
+
+/// Writes an attached raw `uint8` NRRD of `sizes` (x fastest; a 4th size is frames) to `path`,
+/// sample `(x, y, z, frame)` being `f(x, y, z, frame)`.
+pub fn write_u8_nrrd(path: &Path, sizes: &[i32], f: impl Fn(i32, i32, i32, i32) -> u8) {
+    let list: Vec<String> = sizes.iter().map(i32::to_string).collect();
+    let mut bytes = format!(
+        "NRRD0004\ntype: uint8\ndimension: {}\nsizes: {}\nencoding: raw\n\n",
+        sizes.len(),
+        list.join(" ")
+    )
+    .into_bytes();
+    let frames = sizes.get(3).copied().unwrap_or(1);
+    for t in 0..frames {
+        for z in 0..sizes[2] {
+            for y in 0..sizes[1] {
+                for x in 0..sizes[0] {
+                    bytes.push(f(x, y, z, t));
+                }
+            }
+        }
+    }
+    std::fs::write(path, bytes).unwrap();
+}
