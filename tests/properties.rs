@@ -271,8 +271,11 @@ proptest! {
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
     }
 
+    /// Except slices: a plane seen nearly edge-on moves its ray hits by an unbounded amount per
+    /// degree of turn, so a slice image is not continuous in the camera there.
     #[test]
     fn images_are_continuous_in_the_camera(c in case()) {
+        prop_assume!(c.mode != "slice");
         let a = render_plan(&c.plan(1.0, 0.0, 0.99)).image;
         let b = render_plan(&c.plan(1.0, 1e-3, 0.99)).image;
         let (x, y) = (a.to_srgb8(), b.to_srgb8());
