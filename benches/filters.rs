@@ -39,15 +39,19 @@ fn main() {
     divan::main();
 }
 
-const CASES: [&str; 8] = [
+const CASES: [&str; 12] = [
     "cc/nearest",
     "cc/trilinear",
     "cc/tricubic",
+    "cc/tricubic-bspline",
+    "cc/triquadratic-bspline",
     "bcc/nearest",
     "bcc/dc-spline",
     "bcc/box-spline",
+    "bcc/quintic-box-spline",
     "fcc/nearest",
     "fcc/dc-spline",
+    "fcc/six-direction-box-spline",
 ];
 
 fn volume(l: Lattice) -> &'static Volume {
@@ -132,6 +136,7 @@ fn run_on(
         signal: None,
         gradients: None,
         records: None,
+        coefficients: None,
     };
     let run = Run {
         bencher,

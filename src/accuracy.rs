@@ -124,6 +124,7 @@ pub fn measure(
         signal: Some(signal),
         gradients: None,
         records: None,
+        coefficients: None,
     };
     let (vals, ns) = dispatch(
         &inputs,

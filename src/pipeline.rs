@@ -44,6 +44,7 @@ pub fn render_plan(plan: &Plan) -> Frame {
         signal: plan.signal(),
         gradients: plan.gradients(),
         records: plan.records(),
+        coefficients: plan.coefficients(),
     };
     dispatch(
         &inputs,

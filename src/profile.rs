@@ -62,6 +62,31 @@ pub struct Profile {
     pub share_gradients: f64,
     pub share_shading: f64,
     pub share_other: f64,
+    /// The spline coefficients the filter reads, when it prefilters: solved once per volume,
+    /// not per frame.
+    pub prefilter: Option<PrefilterCost>,
+}
+
+/// What a filter's coefficients cost: memory and the one-time solve.
+#[derive(Clone, Debug, Serialize)]
+pub struct PrefilterCost {
+    /// How they were solved.
+    pub method: String,
+    /// Bytes they take (besides the samples).
+    pub bytes: usize,
+    /// Wall time of the solve, in milliseconds.
+    pub build_ms: f64,
+}
+
+impl PrefilterCost {
+    /// The cost of `c`.
+    pub fn of(c: &crate::recon::prefilter::Coefficients) -> PrefilterCost {
+        PrefilterCost {
+            method: c.prefilter.describe().into(),
+            bytes: c.bytes(),
+            build_ms: c.build_ms,
+        }
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -176,6 +201,7 @@ pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
         signal: plan.signal(),
         gradients: plan.gradients(),
         records: plan.records(),
+        coefficients: plan.coefficients(),
     };
     let (ns_value, ns_grad) = dispatch(
         &inputs,
@@ -249,5 +275,6 @@ pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
         share_gradients: s_grad,
         share_shading: s_shade,
         share_other: (1.0 - s_samp - s_grad - s_shade).max(0.0),
+        prefilter: plan.prefiltered().map(PrefilterCost::of),
     }
 }

@@ -33,6 +33,7 @@ fn eval(vol: &Volume, filter: FilterKind, pts: &[Vec3]) -> Vec<(f32, Vec3)> {
         signal: None,
         gradients: None,
         records: None,
+        coefficients: None,
     };
     dispatch(&inputs, filter, GradientMethod::Filter, Eval(pts)).unwrap()
 }
@@ -211,8 +212,10 @@ fn ml_rmse(l: Lattice, f: FilterKind, h_cc: f64) -> f64 {
 #[test]
 fn marschner_lobb_error_falls_at_the_filter_order() {
     for (l, f) in lattice_filters() {
-        let coarse = ml_rmse(l, f, 0.01);
-        let fine = ml_rmse(l, f, 0.005);
+        // order 4 reaches f32 rounding (RMSE ~1e-7) at the finer pair: measure it coarser
+        let h = if f.order() >= 4 { 0.02 } else { 0.01 };
+        let coarse = ml_rmse(l, f, h);
+        let fine = ml_rmse(l, f, h / 2.0);
         let order = (coarse / fine).log2();
         let want = f.order() as f64;
         eprintln!("{l} {f}: RMSE {coarse:.3e} -> {fine:.3e}, order {order:.2}");

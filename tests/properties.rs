@@ -243,7 +243,13 @@ proptest! {
         c.points = vec![[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0, 1.0]];
         let p = c.plan(1.0, 0.0, 0.99);
         let image = render_plan(&p).image;
-        let inputs = Inputs { volume: p.volume(), signal: None, gradients: None, records: None };
+        let inputs = Inputs {
+            volume: p.volume(),
+            signal: None,
+            gradients: None,
+            records: None,
+            coefficients: p.coefficients(),
+        };
         struct Bound<'a>(&'a Plan, &'a Framebuffer);
         impl SamplerVisitor for Bound<'_> {
             type Output = Result<(), String>;

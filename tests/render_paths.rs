@@ -284,6 +284,7 @@ fn macrocell_ranges_bound_every_filter() {
             signal: None,
             gradients: None,
             records: None,
+            coefficients: None,
         };
         let values = dispatch(&inputs, f, GradientMethod::Filter, Values(&pts)).unwrap();
         for (p, v) in pts.iter().zip(values) {

@@ -5,8 +5,9 @@
 //! volumes and on Marschner–Lobb. Also the samplers built by `recon::build::dispatch` with each
 //! gradient method, and the SIMD helpers themselves (rounding rule, pair and quad loads).
 //!
-//! Tolerances: values 1e-5 absolute; gradients 1e-5 relative to max(1, |g|). On boundaries only
-//! values are compared, since the analytic gradients of C⁰ filters jump there.
+//! Tolerances: values 1e-5 absolute; gradients 1e-5 relative to max(1, |g|) (4e-5 for the box
+//! splines' table kernels, `table_factor`). On boundaries only values are compared, since the
+//! analytic gradients of C⁰ filters jump there.
 
 use bravais::lattice::Lattice;
 use bravais::prepare::gradients;
@@ -61,17 +62,29 @@ fn check_filters(vol: &Volume, what: &str, pts: &[Vec3], gradients: bool) {
         signal: None,
         gradients: None,
         records: None,
+        coefficients: None,
     };
     for f in FilterKind::on_lattice(vol.lattice()) {
         let check = PacketsMatchScalar {
             points: pts,
             what: format!("{}/{f} {:?} {what}", vol.lattice(), vol.layout()),
             gradients,
-            gradient_factor: 1.0,
+            gradient_factor: table_factor(f),
         };
         dispatch(&inputs, f, GradientMethod::Filter, check)
             .unwrap()
             .unwrap_or_else(|e| panic!("{e}"));
+    }
+}
+
+/// The box splines' packet kernels sum each piece's polynomial coefficients from up to 20 terms
+/// of both signs in `f32` and evaluate a degree-5 (3) polynomial in monomials; their scalar
+/// references sum the weights in `f64`. The gradient (up to 5 times the monomial's size) then
+/// differs by a few 1e-5 of its size, not 1e-5.
+fn table_factor(f: FilterKind) -> f32 {
+    match f {
+        FilterKind::QuinticBoxSpline | FilterKind::SixDirectionBoxSpline => 4.0,
+        _ => 1.0,
     }
 }
 
@@ -282,6 +295,7 @@ fn dispatched_samplers_match_scalar() {
                     signal: Some(Signal::ML),
                     gradients: Some(&grads),
                     records: None,
+                    coefficients: None,
                 };
                 for m in [
                     GradientMethod::Filter,

@@ -67,6 +67,16 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             raw.parse::<f64>().unwrap_or_else(|_| vol.to_raw(x as f64))
         })
     });
+    // What each filter that reads spline coefficients costs on this volume: they are solved
+    // here, once each, as a render would.
+    let coefficients: Vec<(crate::recon::FilterKind, crate::profile::PrefilterCost)> =
+        crate::recon::FilterKind::on_lattice(vol.lattice())
+            .filter_map(|f| f.def().prefilter.map(|p| (f, p)))
+            .map(|(f, p)| {
+                let c = crate::recon::prefilter::coefficients(&vol, p);
+                (f, crate::profile::PrefilterCost::of(&c))
+            })
+            .collect();
     let zarr = (opts.read.raw.is_none()
         && io::Format::from_path(&a.file) == Some(io::Format::Zarr))
     .then(|| zarr_info(&a.file, &opts.read))
@@ -91,6 +101,9 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             "frame": vol.frames().index,
             "series": listed,
             "first_look": look.map(|[iso, top]| json!({"iso": iso, "top": top})),
+            "coefficients": coefficients.iter().map(|(f, c)| json!({
+                "filter": f.name(), "method": c.method, "bytes": c.bytes, "build_ms": c.build_ms,
+            })).collect::<Vec<_>>(),
         });
         if let Some((z, _)) = zarr {
             v["zarr"] = z;
@@ -156,6 +169,15 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
         vol.source_bytes(),
         vol.storage_bytes()
     );
+    for (f, c) in &coefficients {
+        println!(
+            "  coefficients {}: {} bytes, solved in {:.1} ms ({})",
+            f.name(),
+            c.bytes,
+            c.build_ms,
+            c.method
+        );
+    }
     print_series();
     if let Some((_, text)) = zarr {
         print!("{text}");

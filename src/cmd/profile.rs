@@ -70,5 +70,13 @@ pub fn run(a: ProfileArgs) -> CmdResult<()> {
         100.0 * p.share_shading,
         100.0 * p.share_other
     );
+    if let Some(c) = &p.prefilter {
+        println!(
+            "  prefilter    {:.1} MB of coefficients, solved once in {:.1} ms ({})",
+            c.bytes as f64 / 1e6,
+            c.build_ms,
+            c.method
+        );
+    }
     Ok(())
 }

@@ -199,8 +199,9 @@ impl Gpu {
         }
         let filter = codes::filter_code(plan.filter(), vol.lattice())?;
         // The fields: the value, and the precomputed gradient components when they are used.
+        // (a prefiltered filter reads its coefficients; `Plan::gradients` are then theirs too)
         let mut fields = vec![Vec::with_capacity(vol.sample_count())];
-        samples(vol, &mut fields[0]);
+        samples(plan.sampled(), &mut fields[0]);
         if plan.gradient() == GradientMethod::Precomputed {
             let g = plan
                 .gradients()

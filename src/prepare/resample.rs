@@ -285,6 +285,7 @@ fn with_filter<V: SamplerVisitor>(
         signal: None,
         gradients: None,
         records: None,
+        coefficients: None,
     };
     build::dispatch(&inputs, filter, GradientMethod::Filter, v)
 }

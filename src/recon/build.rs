@@ -55,14 +55,36 @@ pub struct Inputs<'a> {
     /// Voxel records of the volume and its precomputed gradients: the trilinear sampler with
     /// precomputed gradients reads these instead of four arrays.
     pub records: Option<&'a Records>,
+    /// The spline coefficients of the volume for the filter dispatched, when it prefilters
+    /// ([`FilterDef::prefilter`](super::FilterDef)); with precomputed gradients, `gradients`
+    /// must then hold the coefficients of the gradient components. Without them, `dispatch`
+    /// solves for them on every call.
+    pub coefficients: Option<&'a Volume>,
 }
 
-/// The sampler of field constructor `$make` (`fn(&Volume) -> impl Field`) under `$gradient`,
+impl<'a> Inputs<'a> {
+    /// The inputs of `volume` alone: no signal, gradients, records or coefficients.
+    pub fn of(volume: &'a Volume) -> Inputs<'a> {
+        Inputs {
+            volume,
+            signal: None,
+            gradients: None,
+            records: None,
+            coefficients: None,
+        }
+    }
+}
+
+/// The sampler of field constructor `$make` (`fn(&Volume) -> impl Field`, on `$vol`, by default
+/// the inputs' volume) under `$gradient`,
 /// handed to visitor `$v`: the filter's derivative, central differences with step `$delta`, or
 /// the precomputed gradient components of `$inputs` reconstructed with the same filter.
 macro_rules! with_gradient {
-    ($inputs:expr, $gradient:expr, $delta:expr, $v:expr, $make:path) => {{
-        let vol = $inputs.volume;
+    ($inputs:expr, $gradient:expr, $delta:expr, $v:expr, $make:path) => {
+        $crate::recon::build::with_gradient!($inputs, $gradient, $delta, $v, $make, $inputs.volume)
+    };
+    ($inputs:expr, $gradient:expr, $delta:expr, $v:expr, $make:path, $vol:expr) => {{
+        let vol: &$crate::volume::Volume = $vol;
         match $gradient {
             $crate::recon::GradientMethod::Filter => {
                 $v.visit(&$crate::recon::FilterGradient($make(vol)))

@@ -46,17 +46,25 @@ macro_rules! field_from_eval {
 pub(crate) use field_from_eval;
 
 pub mod analytic;
+pub mod box_oracle;
+pub mod box_quintic;
+pub mod box_six;
 pub mod box_spline;
+pub mod bspline;
 pub mod build;
 #[doc(hidden)]
 pub mod conformance;
 pub mod cubic;
 pub mod dc_spline;
 pub mod grid;
+pub mod local_poly;
 pub mod nearest;
+pub mod prefilter;
 pub mod records;
 pub mod sampler;
 pub mod simd;
+pub mod tables;
+pub mod tensor;
 #[cfg(test)]
 mod test_filter;
 pub mod trilinear;
@@ -66,6 +74,7 @@ pub use sampler::{CentralDifferences, Field, FilterGradient, Precomputed, Sample
 use crate::lattice::Lattice;
 use crate::named::Named;
 use build::{Inputs, ReconError, SamplerVisitor, with_gradient};
+pub use prefilter::Prefilter;
 
 /// A reconstruction filter: a handle on its [`FilterDef`] in [`FILTERS`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -76,10 +85,18 @@ pub enum FilterKind {
     Trilinear,
     /// CC tricubic Catmull-Rom (interpolating, C¹, order 3).
     Tricubic,
+    /// CC prefiltered tricubic B-spline (C², order 4).
+    TricubicBSpline,
+    /// CC prefiltered triquadratic B-spline (C¹, order 3).
+    TriquadraticBSpline,
     /// BCC or FCC DC-spline (Domonkos & Csébfalvi 2010).
     DcSpline,
     /// BCC linear 4-direction box spline.
     BoxSpline,
+    /// BCC quintic 8-direction box spline (prefiltered; C², order 4).
+    QuinticBoxSpline,
+    /// FCC six-direction box spline (prefiltered; C¹, order 3).
+    SixDirectionBoxSpline,
     /// The exact synthetic signal (ground truth).
     Analytic,
     /// A filter that exists only in the library's own tests: it proves that a table entry and a
@@ -139,8 +156,9 @@ pub struct FilterDef {
     pub margin: i64,
     /// How the samples bound the field (empty-space skipping).
     pub bound: Bound,
-    /// Whether the samples must be prefiltered (coefficients computed) before it interpolates.
-    pub prefilter: bool,
+    /// The system solved once for its coefficients (`recon::prefilter`), when it reads
+    /// coefficients instead of samples.
+    pub prefilter: Option<Prefilter>,
     /// Its own derivative.
     pub derivative: Derivative,
     /// Whether it needs the exact synthetic signal rather than samples (`analytic`).
@@ -188,7 +206,7 @@ impl FilterDef {
             order: 2,
             margin: 2,
             bound: Bound::Convex,
-            prefilter: false,
+            prefilter: None,
             derivative: Derivative::Analytic,
             needs_signal: false,
         }
@@ -199,6 +217,12 @@ impl FilterDef {
         with_margin(margin: i64);
         with_bound(bound: Bound);
         with_derivative(derivative: Derivative);
+    }
+
+    /// The entry of a filter that reads the coefficients of `prefilter`.
+    pub const fn with_prefilter(mut self, prefilter: Prefilter) -> Self {
+        self.prefilter = Some(prefilter);
+        self
     }
 
     /// The exact signal instead of samples: no samples bound it, nothing to skip.
@@ -263,6 +287,25 @@ pub const FILTERS: &[FilterDef] = &[
     )
     .with_order(3)
     .with_bound(Bound::Overshoot(1.0)),
+    // The B-splines' weights are non-negative: their macrocells bound the coefficients.
+    FilterDef::new(
+        FilterKind::TricubicBSpline,
+        "tricubic-bspline",
+        "tricubic B-spline",
+        "CC prefiltered tricubic B-spline (64 coefficients, C2, order 4)",
+        &[on(Lattice::Cc, "cc_tricubic_bspline")],
+    )
+    .with_order(4)
+    .with_prefilter(Prefilter::CubicBSpline),
+    FilterDef::new(
+        FilterKind::TriquadraticBSpline,
+        "triquadratic-bspline",
+        "triquadratic B-spline",
+        "CC prefiltered triquadratic B-spline (27 coefficients, C1, order 3)",
+        &[on(Lattice::Cc, "cc_triquadratic_bspline")],
+    )
+    .with_order(3)
+    .with_prefilter(Prefilter::QuadraticBSpline),
     FilterDef::new(
         FilterKind::DcSpline,
         "dc-spline",
@@ -281,6 +324,28 @@ pub const FILTERS: &[FilterDef] = &[
         "BCC linear four-direction box spline (4 samples, order 2)",
         &[on(Lattice::Bcc, "bcc_box_spline")],
     ),
+    // The box splines' weights are non-negative: their macrocells bound the coefficients. The
+    // quintic reads half-units ⌊U⌋ − 3 … ⌊U⌋ + 4, coset indices ⌊u⌋ ± 2; the six-direction
+    // spline ⌊U⌋ − 1 … ⌊U⌋ + 2, ⌊u⌋ ± 1.
+    FilterDef::new(
+        FilterKind::QuinticBoxSpline,
+        "quintic-box-spline",
+        "quintic box spline",
+        "BCC prefiltered eight-direction quintic box spline (32 coefficients, C2, order 4)",
+        &[on(Lattice::Bcc, "bcc_quintic_box_spline")],
+    )
+    .with_order(4)
+    .with_prefilter(Prefilter::BccQuintic),
+    FilterDef::new(
+        FilterKind::SixDirectionBoxSpline,
+        "six-direction-box-spline",
+        "six-direction box spline",
+        "FCC prefiltered six-direction box spline (16 coefficients, C1, order 3)",
+        &[on(Lattice::Fcc, "fcc_six_direction_box_spline")],
+    )
+    .with_order(3)
+    .with_margin(1)
+    .with_prefilter(Prefilter::FccSix),
     FilterDef::new(
         FilterKind::Analytic,
         "analytic",
@@ -351,6 +416,28 @@ pub fn dispatch<V: SamplerVisitor>(
         (FilterKind::Tricubic, _) => {
             with_gradient!(inputs, gradient, delta, v, cubic::Tricubic::new)
         }
+        (FilterKind::TricubicBSpline, _) => {
+            let c = coefficients(inputs, filter);
+            with_gradient!(
+                inputs,
+                gradient,
+                delta,
+                v,
+                bspline::TricubicBSpline::new,
+                &c
+            )
+        }
+        (FilterKind::TriquadraticBSpline, _) => {
+            let c = coefficients(inputs, filter);
+            with_gradient!(
+                inputs,
+                gradient,
+                delta,
+                v,
+                bspline::TriquadraticBSpline::new,
+                &c
+            )
+        }
         (FilterKind::DcSpline, Lattice::Bcc) => {
             with_gradient!(inputs, gradient, delta, v, dc_spline::BccDcSpline::new)
         }
@@ -359,6 +446,28 @@ pub fn dispatch<V: SamplerVisitor>(
         }
         (FilterKind::BoxSpline, _) => {
             with_gradient!(inputs, gradient, delta, v, box_spline::BccBoxSpline::new)
+        }
+        (FilterKind::QuinticBoxSpline, _) => {
+            let c = coefficients(inputs, filter);
+            with_gradient!(
+                inputs,
+                gradient,
+                delta,
+                v,
+                box_quintic::BccQuinticBoxSpline::new,
+                &c
+            )
+        }
+        (FilterKind::SixDirectionBoxSpline, _) => {
+            let c = coefficients(inputs, filter);
+            with_gradient!(
+                inputs,
+                gradient,
+                delta,
+                v,
+                box_six::FccSixBoxSpline::new,
+                &c
+            )
         }
         #[cfg(test)]
         (FilterKind::TestNearest, _) => {
@@ -372,6 +481,22 @@ pub fn dispatch<V: SamplerVisitor>(
             }
         }
     })
+}
+
+/// The coefficients a prefiltered filter reads: the caller's ([`Inputs::coefficients`]) when
+/// it prepared them, else solved here (correct, but once per call: a renderer prepares them
+/// once, in its plan).
+fn coefficients<'a>(
+    inputs: &Inputs<'a>,
+    filter: FilterKind,
+) -> std::borrow::Cow<'a, crate::volume::Volume> {
+    let p = filter.def().prefilter.expect("a prefiltered filter");
+    match inputs.coefficients {
+        Some(c) => std::borrow::Cow::Borrowed(c),
+        None => {
+            std::borrow::Cow::Owned(crate::recon::prefilter::coefficients(inputs.volume, p).volume)
+        }
+    }
 }
 
 impl FilterKind {
@@ -426,11 +551,14 @@ impl FilterKind {
             .expect("every lattice has a default filter")
     }
 
-    /// The most accurate filter from samples on `lattice`: the highest order, the first in table
-    /// order among equals (tricubic on CC, the DC-spline on BCC and FCC). `bravais convert`
-    /// resamples with it.
+    /// The most accurate filter that reads the samples themselves (no prefilter) on `lattice`:
+    /// the highest order, the first in table order among equals (tricubic on CC, the DC-spline
+    /// on BCC and FCC). `bravais convert` resamples with it unless told otherwise; the
+    /// prefiltered splines are more accurate on smooth data, but need their coefficients solved
+    /// over the whole volume first.
     pub fn most_accurate(lattice: Lattice) -> FilterKind {
         FilterKind::on_lattice(lattice)
+            .filter(|f| f.def().prefilter.is_none())
             .fold(None::<FilterKind>, |best, f| match best {
                 Some(b) if b.order() >= f.order() => Some(b),
                 _ => Some(f),

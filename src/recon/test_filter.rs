@@ -123,6 +123,7 @@ mod tests {
             signal: None,
             gradients: None,
             records: None,
+            coefficients: None,
         };
         // The loop of tests/simd.rs: every filter of the table on the lattice.
         let checked: Vec<FilterKind> = FilterKind::on_lattice(Lattice::Cc)

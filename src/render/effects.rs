@@ -36,6 +36,8 @@ crate::named_enum! {
         TransferTable = "transfer-table" => "classification through a per-frame premultiplied table",
         /// Value and precomputed gradient read as one voxel record per corner.
         VoxelRecords = "voxel-records" => "value and gradient packed in one record per voxel",
+        /// The filter reads spline coefficients solved once from the samples.
+        Prefilter = "prefilter" => "spline coefficients solved once from the samples",
     }
 }
 

@@ -11,6 +11,7 @@
 use crate::prepare::gradients;
 use crate::prepare::macrocell::MacrocellGrid;
 use crate::recon::build::{self, ReconError};
+use crate::recon::prefilter::{self, Coefficients, Prefilter};
 use crate::recon::{Bound, FilterKind, GradientMethod};
 use crate::render::effects::{Effect, Effects};
 use crate::render::skip::{self, SkipGrid};
@@ -50,6 +51,13 @@ pub struct Plan {
     asked_gradient: GradientMethod,
     gradient: GradientMethod,
     gradients: Option<[Volume; 3]>,
+    /// The spline coefficients of the volume, when the filter prefilters (kept while a change
+    /// turns them off, rebuilt for another prefilter).
+    coefficients: Option<Coefficients>,
+    /// The coefficients of the precomputed gradient components, for a prefiltered filter.
+    coefficient_gradients: Option<[Volume; 3]>,
+    /// Whether the filter reads [`Plan::coefficients`] (derived).
+    reads_coefficients: bool,
     /// Whether the scene allows voxel records (`render.records`).
     recording: bool,
     /// The records, once built (kept while a change turns them off).
@@ -61,6 +69,8 @@ pub struct Plan {
     /// Whether the scene allows empty-space skipping (`render.skip`).
     skipping: bool,
     macrocells: Option<MacrocellGrid>,
+    /// The coefficients the macrocells were built on (`None`: the samples).
+    macrocells_of: Option<Prefilter>,
     skip: Option<SkipGrid>,
     /// The DVR classification table of the current transfer function and step.
     table: Option<TransferTable>,
@@ -91,6 +101,9 @@ impl Plan {
             asked_gradient: gradient,
             gradient: GradientMethod::Filter,
             gradients: None,
+            coefficients: None,
+            coefficient_gradients: None,
+            reads_coefficients: false,
             recording: allowed.records,
             records: None,
             reads_records: false,
@@ -98,6 +111,7 @@ impl Plan {
             settings,
             skipping: allowed.skip,
             macrocells: None,
+            macrocells_of: None,
             skip: None,
             table: None,
             effects: Effects::NONE,
@@ -123,6 +137,28 @@ impl Plan {
         if precomputed && self.gradients.is_none() {
             self.gradients = Some(gradients::precompute(&self.volume));
         }
+        // A spline that does not interpolate reads coefficients, solved once
+        // (`recon::prefilter`); with precomputed gradients, those of each component too.
+        let solve = self
+            .filter
+            .def()
+            .prefilter
+            .filter(|_| self.filter.from_samples());
+        if let Some(p) = solve
+            && self.coefficients.as_ref().map(|c| c.prefilter) != Some(p)
+        {
+            self.coefficients = Some(prefilter::coefficients(&self.volume, p));
+            self.coefficient_gradients = None;
+        }
+        if let Some(p) = solve
+            && precomputed
+            && self.coefficient_gradients.is_none()
+        {
+            let g = self.gradients.as_ref().expect("precomputed above");
+            self.coefficient_gradients =
+                Some(g.each_ref().map(|c| prefilter::coefficients(c, p).volume));
+        }
+        self.reads_coefficients = solve.is_some();
         // Voxel records serve the trilinear kernel with precomputed gradients (on CC volumes of
         // compact samples, `Records::build`); the scalar reference path reads the gradients'
         // own arrays, unquantised.
@@ -139,8 +175,10 @@ impl Plan {
             && !s.reference
             && self.filter.def().bound != Bound::None
             && s.mode.skips();
-        if skips && self.macrocells.is_none() {
-            self.macrocells = Some(MacrocellGrid::build(&self.volume));
+        // The macrocells bound the values the filter reads: the samples, or its coefficients.
+        if skips && (self.macrocells.is_none() || self.macrocells_of != solve) {
+            self.macrocells = Some(MacrocellGrid::build(self.sampled()));
+            self.macrocells_of = solve;
         }
         self.skip = if skips {
             self.macrocells
@@ -176,6 +214,7 @@ impl Plan {
         e.set(Effect::EmptySpaceSkipping, self.skip.is_some());
         e.set(Effect::TransferTable, self.table.is_some());
         e.set(Effect::VoxelRecords, self.reads_records);
+        e.set(Effect::Prefilter, self.reads_coefficients);
         self.effects = e;
         self.warnings = step_warnings(s, &self.domain);
         self.warnings.extend(volume_notes(&self.volume));
@@ -217,9 +256,32 @@ impl Plan {
     pub fn asked_gradient(&self) -> GradientMethod {
         self.asked_gradient
     }
-    /// The precomputed gradient components, when [`Effect::PrecomputedGradients`] runs.
+    /// The precomputed gradient components the filter reads, when
+    /// [`Effect::PrecomputedGradients`] runs: their spline coefficients when the filter
+    /// prefilters.
     pub fn gradients(&self) -> Option<&[Volume; 3]> {
-        self.gradients.as_ref()
+        if self.reads_coefficients {
+            self.coefficient_gradients.as_ref()
+        } else {
+            self.gradients.as_ref()
+        }
+    }
+    /// The spline coefficients the filter reads, when [`Effect::Prefilter`] runs.
+    pub fn coefficients(&self) -> Option<&Volume> {
+        self.prefiltered().map(|c| &c.volume)
+    }
+    /// The coefficients with their prefilter and cost, when [`Effect::Prefilter`] runs.
+    pub fn prefiltered(&self) -> Option<&Coefficients> {
+        self.coefficients
+            .as_ref()
+            .filter(|_| self.reads_coefficients)
+    }
+    /// The volume the filter reads: its coefficients, or the samples.
+    pub fn sampled(&self) -> &Volume {
+        match self.prefiltered() {
+            Some(c) => &c.volume,
+            None => &self.volume,
+        }
     }
     /// The DVR classification table, when [`Effect::TransferTable`] runs.
     pub fn table(&self) -> Option<&TransferTable> {

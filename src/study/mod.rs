@@ -140,6 +140,7 @@ pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
                     signal: Some(signal),
                     gradients: None,
                     records: None,
+                    coefficients: None,
                 };
                 let mut all: Vec<(Method, Score, Score)> = methods
                     .iter()

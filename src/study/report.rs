@@ -254,15 +254,19 @@ fn fastest(s: &mut String, rows: &[Row], signal: &str) {
 }
 
 /// The pairs of the equal-quality tables: every BCC and FCC filter against the first CC filter
-/// of the same order in the filter table (the CC filter it competes with), highest order first.
+/// of the same order in the filter table that is, like it, prefiltered or not (the CC filter it
+/// competes with: the BCC quintic box spline against the tricubic B-spline, the FCC
+/// six-direction box spline against the triquadratic B-spline), highest order first.
 fn equal_quality_pairs() -> Vec<(Method, Method)> {
     use crate::lattice::Lattice::{Bcc, Cc, Fcc};
     let mut pairs: Vec<(Method, Method)> = [Bcc, Fcc]
         .into_iter()
         .flat_map(|l| {
             FilterKind::on_lattice(l).filter_map(move |f| {
+                let spline = |k: FilterKind| k.def().prefilter.is_some();
                 FilterKind::on_lattice(Cc)
-                    .find(|c| c.order() == f.order())
+                    .find(|&c| c.order() == f.order() && spline(c) == spline(f))
+                    .or_else(|| FilterKind::on_lattice(Cc).find(|c| c.order() == f.order()))
                     .map(|c| (Method::new(l, f), Method::new(Cc, c)))
             })
         })
@@ -438,7 +442,17 @@ mod tests {
             .map(|l| FilterKind::on_lattice(l).count())
             .sum();
         assert_eq!(pairs.len(), n);
-        assert_eq!(pairs[0], ("BCC DC-spline".into(), "CC trilinear".into()));
+        assert_eq!(
+            pairs[0],
+            (
+                "BCC quintic box spline".into(),
+                "CC tricubic B-spline".into()
+            )
+        );
+        assert!(pairs.contains(&(
+            "FCC six-direction box spline".into(),
+            "CC triquadratic B-spline".into()
+        )));
         assert_eq!(
             pairs.last().unwrap(),
             &("FCC nearest".to_string(), "CC nearest".to_string())

@@ -216,6 +216,113 @@ fn cc_tricubic(base: u32, u: vec3<f32>) -> vec4<f32> {
 }
 
 // ------------------------------------------------------------------------------------------------
+// CC tricubic and triquadratic B-splines (bspline.rs, tensor.rs; RECONSTRUCTION.md §9). The
+// stored field holds the spline coefficients (recon/prefilter.rs), not the samples. Cubic:
+// taps ⌊u⌋ − 1 … ⌊u⌋ + 2, t = u − ⌊u⌋, s = 1 − t; quadratic: taps ⌊u + ½⌋ − 1 … + 1,
+// t = u − ⌊u + ½⌋. The sums run in the Rust order (x rows, then y, then z).
+// ------------------------------------------------------------------------------------------------
+fn flt_bspline3_w(t: f32) -> vec4<f32> {
+    let s = 1.0 - t;
+    let t2 = t * t;
+    let s2 = s * s;
+    let k = 1.0 / 6.0;
+    return vec4<f32>(
+        k * (s2 * s),
+        k * (4.0 - 6.0 * t2 + 3.0 * t2 * t),
+        k * (4.0 - 6.0 * s2 + 3.0 * s2 * s),
+        k * (t2 * t),
+    );
+}
+
+fn flt_bspline3_dw(t: f32) -> vec4<f32> {
+    let s = 1.0 - t;
+    return vec4<f32>(
+        -0.5 * (s * s),
+        0.5 * (t * (3.0 * t - 4.0)),
+        -0.5 * (s * (3.0 * s - 4.0)),
+        0.5 * (t * t),
+    );
+}
+
+fn cc_tricubic_bspline(base: u32, u: vec3<f32>) -> vec4<f32> {
+    let i = floor(u);
+    let t = u - i;
+    let q = flt_int3(i);
+    let wx = flt_bspline3_w(t.x);
+    let wy = flt_bspline3_w(t.y);
+    let wz = flt_bspline3_w(t.z);
+    let dwx = flt_bspline3_dw(t.x);
+    let dwy = flt_bspline3_dw(t.y);
+    let dwz = flt_bspline3_dw(t.z);
+    var f = 0.0;
+    var g = vec3<f32>(0.0);
+    for (var c = 0; c < 4; c++) {
+        var fz = 0.0;
+        var gx = 0.0;
+        var gy = 0.0;
+        for (var b = 0; b < 4; b++) {
+            var row = 0.0;
+            var drow = 0.0;
+            for (var a = 0; a < 4; a++) {
+                let v = at(base, 0u, q.x - 1 + a, q.y - 1 + b, q.z - 1 + c);
+                row += wx[a] * v;
+                drow += dwx[a] * v;
+            }
+            fz += wy[b] * row;
+            gx += wy[b] * drow;
+            gy += dwy[b] * row;
+        }
+        f += wz[c] * fz;
+        g += vec3<f32>(wz[c] * gx, wz[c] * gy, dwz[c] * fz);
+    }
+    return vec4<f32>(f, g);
+}
+
+fn flt_bspline2_w(t: f32) -> vec3<f32> {
+    let a = 0.5 - t;
+    let b = 0.5 + t;
+    return vec3<f32>(0.5 * (a * a), 0.75 - t * t, 0.5 * (b * b));
+}
+
+fn flt_bspline2_dw(t: f32) -> vec3<f32> {
+    return vec3<f32>(-(0.5 - t), -2.0 * t, 0.5 + t);
+}
+
+fn cc_triquadratic_bspline(base: u32, u: vec3<f32>) -> vec4<f32> {
+    let i = floor(u + vec3<f32>(0.5));
+    let t = u - i;
+    let q = flt_int3(i);
+    let wx = flt_bspline2_w(t.x);
+    let wy = flt_bspline2_w(t.y);
+    let wz = flt_bspline2_w(t.z);
+    let dwx = flt_bspline2_dw(t.x);
+    let dwy = flt_bspline2_dw(t.y);
+    let dwz = flt_bspline2_dw(t.z);
+    var f = 0.0;
+    var g = vec3<f32>(0.0);
+    for (var c = 0; c < 3; c++) {
+        var fz = 0.0;
+        var gx = 0.0;
+        var gy = 0.0;
+        for (var b = 0; b < 3; b++) {
+            var row = 0.0;
+            var drow = 0.0;
+            for (var a = 0; a < 3; a++) {
+                let v = at(base, 0u, q.x - 1 + a, q.y - 1 + b, q.z - 1 + c);
+                row += wx[a] * v;
+                drow += dwx[a] * v;
+            }
+            fz += wy[b] * row;
+            gx += wy[b] * drow;
+            gy += dwy[b] * row;
+        }
+        f += wz[c] * fz;
+        g += vec3<f32>(wz[c] * gx, wz[c] * gy, dwz[c] * fz);
+    }
+    return vec4<f32>(f, g);
+}
+
+// ------------------------------------------------------------------------------------------------
 // BCC nearest (nearest.rs; RECONSTRUCTION.md §4): round in both cosets, v₀ = round(u) and
 // v₁ = round(u − ½) + ½, and keep the closer; coset 0 wins ties (strict `<`, as the Rust).
 // Voronoi cell: the truncated octahedron. The squared distances are summed x, y, z in order,
@@ -344,6 +451,77 @@ fn bcc_box_spline(base: u32, u: vec3<f32>) -> vec4<f32> {
         0.5 * (dabc.y + dabc.z),
     );
     return vec4<f32>(f, du * 2.0);
+}
+
+// ------------------------------------------------------------------------------------------------
+// BCC quintic box spline (box_quintic.rs; RECONSTRUCTION.md §3, §9): located as the linear box
+// spline (P₁ and the sorted fractions), then one table piece over 32 coefficients
+// (`flt_bcc_quintic_piece`, generated from recon::tables by gpu::codes). The stored field holds
+// the spline coefficients (recon/prefilter.rs).
+// ------------------------------------------------------------------------------------------------
+fn bcc_quintic_box_spline(base: u32, u: vec3<f32>) -> vec4<f32> {
+    let uu = u * 2.0;
+    let abc = vec3<f32>(0.5 * (uu.x + uu.y), 0.5 * (uu.x + uu.z), 0.5 * (uu.y + uu.z));
+    let fl = floor(abc);
+    let tv = abc - fl;
+    let fi = flt_int3(fl);
+    let p1 = vec3<i32>(fi.x + fi.y - fi.z, fi.x - fi.y + fi.z, -fi.x + fi.y + fi.z);
+    let ab = tv.x >= tv.y;
+    let ac = tv.x >= tv.z;
+    let bc = tv.y >= tv.z;
+    var imax: u32;
+    var imid: u32;
+    var imin: u32;
+    if (ab && ac) {
+        imax = 0u;
+        if (bc) { imid = 1u; imin = 2u; } else { imid = 2u; imin = 1u; }
+    } else if (!ab && bc) {
+        imax = 1u;
+        if (ac) { imid = 0u; imin = 2u; } else { imid = 2u; imin = 0u; }
+    } else {
+        imax = 2u;
+        if (ab) { imid = 0u; imin = 1u; } else { imid = 1u; imin = 0u; }
+    }
+    let r = flt_bcc_quintic_piece(base, p1, flt_bcc_gen(imax), flt_bcc_gen(imid),
+        flt_bcc_gen(imin), vec3<f32>(tv[imax], tv[imid], tv[imin]));
+    var dabc = vec3<f32>(0.0);
+    dabc[imax] = r.y;
+    dabc[imid] = r.z;
+    dabc[imin] = r.w;
+    let du = vec3<f32>(
+        0.5 * (dabc.x + dabc.y),
+        0.5 * (dabc.x + dabc.z),
+        0.5 * (dabc.y + dabc.z),
+    );
+    return vec4<f32>(r.x, du * 2.0);
+}
+
+// ------------------------------------------------------------------------------------------------
+// FCC six-direction box spline (box_six.rs): U = 2u, f = ⌊U⌋, t = U − f; an odd corner moves to
+// f + (1,0,0) with x flipped; at most one reflection about the corner (1,1,0), (1,0,1) or
+// (0,1,1); then cell A (t_x + t_y + t_z ≤ 1) or C, one table piece over 19 coefficients
+// (`flt_fcc_six_piece`, generated). ∂f/∂u_i = 2 s_i ∂f/∂t_i.
+// ------------------------------------------------------------------------------------------------
+fn fcc_six_direction_box_spline(base: u32, u: vec3<f32>) -> vec4<f32> {
+    let uu = u * 2.0;
+    let fl = floor(uu);
+    var t = uu - fl;
+    var b = flt_int3(fl);
+    var s = vec3<i32>(1);
+    if (((b.x + b.y + b.z) & 1) != 0) {
+        b.x += 1;
+        s.x = -1;
+        t.x = 1.0 - t.x;
+    }
+    let c1 = t.x + t.y - t.z > 1.0;
+    let c2 = !c1 && (t.x - t.y + t.z > 1.0);
+    let c3 = !c1 && !c2 && (t.y + t.z - t.x > 1.0);
+    if (c1 || c2) { b.x += s.x; s.x = -s.x; t.x = 1.0 - t.x; }
+    if (c1 || c3) { b.y += s.y; s.y = -s.y; t.y = 1.0 - t.y; }
+    if (c2 || c3) { b.z += s.z; s.z = -s.z; t.z = 1.0 - t.z; }
+    let in_a = t.x + t.y + t.z <= 1.0;
+    let r = flt_fcc_six_piece(base, b, s, t, in_a);
+    return vec4<f32>(r.x, r.yzw * vec3<f32>(s) * 2.0);
 }
 
 // ------------------------------------------------------------------------------------------------

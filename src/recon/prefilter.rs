@@ -1,0 +1,466 @@
+//! Spline coefficients: the one-time pass that turns samples into the coefficients a
+//! non-interpolating spline reads (RECONSTRUCTION.md §9; Unser, IEEE SPM 1999, §III).
+//!
+//! A B-spline or box spline `φ` reconstructs `f(p) = Σ_k c_k φ(p − k)`. Sampled at the lattice
+//! points, that is a discrete convolution `f_j = Σ_k c_k φ(j − k)`; the prefilter solves it for
+//! `c`, so that `f` interpolates the samples and keeps the spline's full approximation order.
+//!
+//! **Boundary.** Every bravais filter reads indices clamped to the volume (clamp-to-edge), so a
+//! coefficient outside the volume is the nearest one inside. The prefilter solves the system
+//! *with that same boundary*: `f_j = Σ_k c_{clamp(k)} φ(j − k)` for every sample `j`. The spline
+//! then interpolates every sample, up to the faces, with no padding and no extra coefficients;
+//! what it gives up is polynomial reproduction within the support of a face (the clamped
+//! coefficients make the field's normal derivative small there), so the error within one or two
+//! samples of a face is of lower order than inside. The study measures inside the volume, where
+//! the order is the spline's.
+//!
+//! * **CC tensor B-splines**: the system is separable, one symmetric tridiagonal Toeplitz
+//!   system per line with `φ` at the samples `(1, 4, 1)/6` (cubic) or `(1, 6, 1)/8`
+//!   (quadratic); clamping adds the outer weight to the first and last diagonal entry. Each
+//!   line is solved exactly by Gaussian elimination without pivoting (Thomas' algorithm: the
+//!   matrix is strictly diagonally dominant), the elimination factors shared by all lines of
+//!   an axis. This is Unser's recursive filter (pole `√3 − 2`, resp. `√8 − 3`) with the clamped
+//!   boundary in place of the mirror one.
+//!
+//! Samples without data (NaN) are replaced by the mean of the others for the solve, and their
+//! own coefficient is NaN afterwards, so every reconstruction that reads it is no data.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::lattice::Lattice;
+use crate::volume::Volume;
+
+/// The interpolation system a prefiltered filter needs solved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Prefilter {
+    /// CC cubic B-spline: `(1, 4, 1)/6` per axis.
+    CubicBSpline,
+    /// CC quadratic B-spline: `(1, 6, 1)/8` per axis.
+    QuadraticBSpline,
+    /// BCC quintic box spline: `2/5` at the point, `1/20` at its 8 first and `1/30` at its 6
+    /// second neighbours.
+    BccQuintic,
+    /// FCC six-direction box spline: `1/2` at the point, `1/24` at its 12 first neighbours.
+    FccSix,
+}
+
+impl Prefilter {
+    /// The lattice it applies to.
+    pub fn lattice(self) -> Lattice {
+        match self {
+            Prefilter::CubicBSpline | Prefilter::QuadraticBSpline => Lattice::Cc,
+            Prefilter::BccQuintic => Lattice::Bcc,
+            Prefilter::FccSix => Lattice::Fcc,
+        }
+    }
+
+    /// A short description for reports (`info`, `profile`).
+    pub fn describe(self) -> &'static str {
+        match self {
+            Prefilter::CubicBSpline => {
+                "exact cubic B-spline interpolation, (1,4,1)/6 per axis, clamped boundary"
+            }
+            Prefilter::QuadraticBSpline => {
+                "exact quadratic B-spline interpolation, (1,6,1)/8 per axis, clamped boundary"
+            }
+            Prefilter::BccQuintic => {
+                "BCC quintic box-spline interpolation, preconditioned Richardson to 1e-6, clamped boundary"
+            }
+            Prefilter::FccSix => {
+                "FCC six-direction box-spline interpolation, preconditioned Richardson to 1e-6, clamped boundary"
+            }
+        }
+    }
+}
+
+/// A coefficient volume and what it cost.
+#[derive(Clone, Debug)]
+pub struct Coefficients {
+    /// Which system was solved.
+    pub prefilter: Prefilter,
+    /// The coefficients: the source's geometry and layout, stored as `f32`.
+    pub volume: Volume,
+    /// Wall time of the solve, in milliseconds.
+    pub build_ms: f64,
+}
+
+impl Coefficients {
+    /// Bytes the coefficients take.
+    pub fn bytes(&self) -> usize {
+        self.volume.storage_bytes()
+    }
+}
+
+/// Solves `prefilter`'s interpolation system on `vol` (see the module documentation).
+///
+/// # Panics
+/// If `vol` is not on the prefilter's lattice (a caller bug: the filter table pairs them).
+pub fn coefficients(vol: &Volume, prefilter: Prefilter) -> Coefficients {
+    assert_eq!(
+        vol.lattice(),
+        prefilter.lattice(),
+        "{prefilter:?} on {}",
+        vol.lattice()
+    );
+    let start = Instant::now();
+    let mut c = vol.values();
+    let holes = fill_holes(&mut c);
+    let dims = vol.dims();
+    match prefilter {
+        Prefilter::CubicBSpline => tensor_solve(&mut c, dims, 4.0 / 6.0, 1.0 / 6.0),
+        Prefilter::QuadraticBSpline => tensor_solve(&mut c, dims, 6.0 / 8.0, 1.0 / 8.0),
+        Prefilter::BccQuintic | Prefilter::FccSix => {
+            c = lattice_solve(&c, dims, prefilter);
+        }
+    }
+    for i in holes {
+        c[i] = f32::NAN;
+    }
+    let [nx, ny, nz] = dims;
+    let coset = nx * ny * nz;
+    let volume = vol.map_samples(false, |s, i, j, k| {
+        c[s * coset + i as usize + nx * (j as usize + ny * k as usize)]
+    });
+    Coefficients {
+        prefilter,
+        volume,
+        build_ms: start.elapsed().as_secs_f64() * 1e3,
+    }
+}
+
+/// Half-unit offsets and weights of a stencil (see [`lattice_solve`]).
+type Stencil = Vec<([i64; 3], f32)>;
+
+/// The box spline at the lattice points (`S`) and its quasi-interpolant (`Q`), in half-units.
+fn stencils(p: Prefilter) -> (Stencil, Stencil) {
+    let mut first = Vec::new();
+    let mut second = Vec::new();
+    match p {
+        Prefilter::BccQuintic => {
+            for x in [-1, 1] {
+                for y in [-1, 1] {
+                    for z in [-1, 1] {
+                        first.push([x, y, z]);
+                    }
+                }
+            }
+            for a in 0..3 {
+                for s in [-2, 2] {
+                    let mut d = [0; 3];
+                    d[a] = s;
+                    second.push(d);
+                }
+            }
+            let s = [([0; 3], 2.0 / 5.0)]
+                .into_iter()
+                .chain(first.iter().map(|&d| (d, 1.0 / 20.0)))
+                .chain(second.iter().map(|&d| (d, 1.0 / 30.0)))
+                .collect();
+            let q = [([0; 3], 5.0 / 3.0)]
+                .into_iter()
+                .chain(first.iter().map(|&d| (d, -1.0 / 12.0)))
+                .collect();
+            (s, q)
+        }
+        Prefilter::FccSix => {
+            for a in [-1, 1] {
+                for b in [-1, 1] {
+                    first.extend([[a, b, 0], [a, 0, b], [0, a, b]]);
+                }
+            }
+            let s = [([0; 3], 0.5)]
+                .into_iter()
+                .chain(first.iter().map(|&d| (d, 1.0 / 24.0)))
+                .collect();
+            let q = [([0; 3], 1.5)]
+                .into_iter()
+                .chain(first.iter().map(|&d| (d, -1.0 / 24.0)))
+                .collect();
+            (s, q)
+        }
+        _ => unreachable!("a CC prefilter is separable"),
+    }
+}
+
+/// The largest number of iterations [`lattice_solve`] runs.
+pub const MAX_ITERATIONS: usize = 100;
+
+/// Solves `S c = f` on a BCC or FCC volume (coset-major, x-fastest, clamped reads) by Richardson
+/// iteration preconditioned with the quasi-interpolant `Q`:
+///
+/// ```text
+/// c₀ = τ Q f,   c_{n+1} = c_n + τ Q (f − S c_n),   τ = 2 / (λ_min + λ_max)
+/// ```
+///
+/// `S` is the box spline sampled at the lattice points; `Q = 1/Ŝ` to second order in the
+/// frequency (the quasi-interpolant that keeps the spline's order: `5/3, −1/12` on the first
+/// neighbours for the BCC quintic, `3/2, −1/24` for the FCC six-direction spline, from the
+/// second moments `μ = (2/3)I`, `(1/3)I` of the weights; Condat & Van De Ville, "Quasi-
+/// interpolating spline models", IEEE SPL 2007). Over the Brillouin zone `Q̂Ŝ` lies in
+/// `[1/3, 1]` (BCC) and `[5/9, 1]` (FCC), so the error shrinks by at least `1/2` and `2/7` per
+/// iteration. It stops when the largest residual is below 1e-6 of the data's range (a few
+/// f32 ulps), or after [`MAX_ITERATIONS`].
+fn lattice_solve(f: &[f32], dims: [usize; 3], p: Prefilter) -> Vec<f32> {
+    let (s, q) = stencils(p);
+    let lo = match p {
+        Prefilter::BccQuintic => 1.0f32 / 3.0,
+        _ => 5.0 / 9.0,
+    };
+    let tau = 2.0 / (lo + 1.0);
+    let q: Stencil = q.into_iter().map(|(d, w)| (d, w * tau)).collect();
+    let cosets = p.lattice().cosets();
+    let range = f
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let tol = 1e-6 * (range.1 - range.0).max(f32::MIN_POSITIVE);
+    let mut c = apply(f, dims, cosets, p.lattice(), &q);
+    let mut r = vec![0.0f32; f.len()];
+    for _ in 0..MAX_ITERATIONS {
+        let sc = apply(&c, dims, cosets, p.lattice(), &s);
+        let mut worst = 0.0f32;
+        for ((ri, fi), si) in r.iter_mut().zip(f).zip(&sc) {
+            *ri = fi - si;
+            worst = worst.max(ri.abs());
+        }
+        if worst <= tol {
+            break;
+        }
+        let dc = apply(&r, dims, cosets, p.lattice(), &q);
+        for (ci, di) in c.iter_mut().zip(&dc) {
+            *ci += di;
+        }
+    }
+    c
+}
+
+/// `Σ_m w_m · v(P + d_m)` at every lattice point `P` of a BCC or FCC volume (coset-major,
+/// x-fastest), each neighbour read clamp-to-edge in its own coset like every filter's reads.
+fn apply(v: &[f32], dims: [usize; 3], cosets: usize, lattice: Lattice, st: &Stencil) -> Vec<f32> {
+    let [nx, ny, nz] = dims;
+    let coset = nx * ny * nz;
+    let parity: Vec<[i64; 3]> = lattice
+        .offsets()
+        .iter()
+        .map(|o| o.map(|x| (2.0 * x) as i64))
+        .collect();
+    let coset_of = |e: [i64; 3]| match lattice {
+        Lattice::Bcc => e[0] as usize,
+        _ => (2 * e[0] + e[1]) as usize,
+    };
+    let mut out = vec![0.0f32; v.len()];
+    out.par_chunks_mut(nx * ny)
+        .enumerate()
+        .for_each(|(slab, dst)| {
+            let (c, k) = (slab / nz, slab % nz);
+            let e = parity[c];
+            for &(d, w) in st {
+                // the neighbour P + d of sample (i, j, k) of coset c: coset of e + d, index
+                // shifted by ⌊(e + d)/2⌋
+                let sum = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
+                let c2 = coset_of(sum.map(|x| x.rem_euclid(2)));
+                let sh = sum.map(|x| x.div_euclid(2));
+                let src = &v[c2 * coset..(c2 + 1) * coset];
+                let kk = (k as i64 + sh[2]).clamp(0, nz as i64 - 1) as usize;
+                for j in 0..ny {
+                    let jj = (j as i64 + sh[1]).clamp(0, ny as i64 - 1) as usize;
+                    let row = &src[nx * (jj + ny * kk)..][..nx];
+                    let out_row = &mut dst[nx * j..][..nx];
+                    for (i, o) in out_row.iter_mut().enumerate() {
+                        let ii = (i as i64 + sh[0]).clamp(0, nx as i64 - 1) as usize;
+                        *o += w * row[ii];
+                    }
+                }
+            }
+        });
+    debug_assert_eq!(out.len(), cosets * coset);
+    out
+}
+
+/// Replaces NaN samples by the mean of the others; returns where they were.
+fn fill_holes(c: &mut [f32]) -> Vec<usize> {
+    let holes: Vec<usize> = (0..c.len()).filter(|&i| c[i].is_nan()).collect();
+    if !holes.is_empty() {
+        let (sum, n) = c
+            .iter()
+            .filter(|v| !v.is_nan())
+            .fold((0.0f64, 0usize), |(s, n), &v| (s + v as f64, n + 1));
+        let mean = if n > 0 { (sum / n as f64) as f32 } else { 0.0 };
+        for &i in &holes {
+            c[i] = mean;
+        }
+    }
+    holes
+}
+
+/// Solves the separable clamped tridiagonal system `(e, d, e)` along x, y and z of a CC volume
+/// stored x-fastest in `c`.
+fn tensor_solve(c: &mut [f32], dims: [usize; 3], d: f64, e: f64) {
+    let [nx, ny, _] = dims;
+    // x: each line is contiguous; y: each z-slab holds nx interleaved lines; z: one block of
+    // nx·ny interleaved lines.
+    let x = Thomas::new(dims[0], d, e);
+    c.par_chunks_mut(nx).for_each(|line| x.solve(line, 1));
+    let y = Thomas::new(dims[1], d, e);
+    c.par_chunks_mut(nx * ny).for_each(|slab| y.solve(slab, nx));
+    let z = Thomas::new(dims[2], d, e);
+    z.solve(c, nx * ny);
+}
+
+/// Gaussian elimination of the `n × n` symmetric tridiagonal Toeplitz matrix with diagonal `d`
+/// and off-diagonal `e`, whose first and last diagonal entries are `d + e` (the clamped
+/// boundary): the pivots `m_k` and the upper factors `e/m_k`, shared by every line.
+struct Thomas {
+    inv_m: Vec<f32>,
+    upper: Vec<f32>,
+    e: f32,
+}
+
+impl Thomas {
+    fn new(n: usize, d: f64, e: f64) -> Thomas {
+        let mut inv_m = Vec::with_capacity(n);
+        let mut upper = Vec::with_capacity(n);
+        let mut prev = 0.0f64;
+        for k in 0..n {
+            let mut diag = d;
+            if k == 0 {
+                diag += e;
+            }
+            if k == n - 1 {
+                diag += e;
+            }
+            let m = diag - e * prev;
+            prev = e / m;
+            inv_m.push((1.0 / m) as f32);
+            upper.push(prev as f32);
+        }
+        Thomas {
+            inv_m,
+            upper,
+            e: e as f32,
+        }
+    }
+
+    /// Solves the `stride` interleaved lines of `block` (`block.len() = n · stride`) in place.
+    fn solve(&self, block: &mut [f32], stride: usize) {
+        let n = self.inv_m.len();
+        for j in 0..stride {
+            block[j] *= self.inv_m[0];
+        }
+        for k in 1..n {
+            let (done, rest) = block.split_at_mut(k * stride);
+            let prev = &done[(k - 1) * stride..];
+            let row = &mut rest[..stride];
+            let (e, inv) = (self.e, self.inv_m[k]);
+            for (r, p) in row.iter_mut().zip(prev) {
+                *r = (*r - e * *p) * inv;
+            }
+        }
+        for k in (0..n.saturating_sub(1)).rev() {
+            let (head, tail) = block.split_at_mut((k + 1) * stride);
+            let row = &mut head[k * stride..];
+            let next = &tail[..stride];
+            let u = self.upper[k];
+            for (r, x) in row.iter_mut().zip(next) {
+                *r -= u * *x;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::volume::{Layout, Normalize, RawSamples};
+
+    fn cc(dims: [usize; 3], f: impl Fn(usize, usize, usize) -> f32) -> Volume {
+        let mut v = Vec::new();
+        for k in 0..dims[2] {
+            for j in 0..dims[1] {
+                for i in 0..dims[0] {
+                    v.push(f(i, j, k));
+                }
+            }
+        }
+        Volume::new(
+            Lattice::Cc,
+            dims,
+            [1.0; 3],
+            [0.0; 3],
+            Layout::Separate,
+            &RawSamples::F32(v),
+            Normalize::Fixed(0.0, 1.0),
+        )
+        .unwrap()
+    }
+
+    /// The clamped system applied to the solution gives back the samples, on every line of
+    /// every axis, for both B-splines and for lines of 1, 2 and many samples.
+    #[test]
+    fn the_coefficients_solve_the_clamped_system() {
+        for dims in [[7, 5, 4], [1, 2, 9], [16, 3, 1]] {
+            let vol = cc(dims, |i, j, k| {
+                ((i * 7 + j * 13 + k * 29) % 11) as f32 * 0.1
+            });
+            let f = vol.values();
+            for (p, (d, e)) in [
+                (Prefilter::CubicBSpline, (4.0 / 6.0, 1.0 / 6.0)),
+                (Prefilter::QuadraticBSpline, (6.0 / 8.0, 1.0 / 8.0)),
+            ] {
+                let c = coefficients(&vol, p).volume;
+                let at = |i: i64, j: i64, k: i64| c.at(0, i, j, k) as f64;
+                let w = [e, d, e];
+                for k in 0..dims[2] as i64 {
+                    for j in 0..dims[1] as i64 {
+                        for i in 0..dims[0] as i64 {
+                            let mut s = 0.0;
+                            for (a, wa) in w.iter().enumerate() {
+                                for (b, wb) in w.iter().enumerate() {
+                                    for (cc, wc) in w.iter().enumerate() {
+                                        s += wa
+                                            * wb
+                                            * wc
+                                            * at(
+                                                i + a as i64 - 1,
+                                                j + b as i64 - 1,
+                                                k + cc as i64 - 1,
+                                            );
+                                    }
+                                }
+                            }
+                            let want =
+                                f[i as usize + dims[0] * (j as usize + dims[1] * k as usize)];
+                            assert!(
+                                (s - want as f64).abs() < 2e-6,
+                                "{p:?} {dims:?} ({i},{j},{k}): {s} vs {want}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_sample_without_data_has_a_nan_coefficient_and_the_rest_stay_finite() {
+        let mut vol_vals: Vec<f32> = (0..64).map(|i| i as f32 / 64.0).collect();
+        vol_vals[21] = f32::NAN;
+        let vol = Volume::with_no_data(
+            Lattice::Cc,
+            [4, 4, 4],
+            [1.0; 3],
+            [0.0; 3],
+            Layout::Separate,
+            &RawSamples::F32(vol_vals),
+            Normalize::Fixed(0.0, 1.0),
+        )
+        .unwrap();
+        let c = coefficients(&vol, Prefilter::CubicBSpline).volume.values();
+        assert!(c[21].is_nan());
+        assert_eq!(c.iter().filter(|v| v.is_nan()).count(), 1);
+    }
+}
