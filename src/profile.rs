@@ -76,6 +76,8 @@ pub struct PrefilterCost {
     pub bytes: usize,
     /// Wall time of the solve, in milliseconds.
     pub build_ms: f64,
+    /// Corrections of the iterative BCC/FCC solve (0: the exact CC solve).
+    pub iterations: usize,
 }
 
 impl PrefilterCost {
@@ -85,6 +87,7 @@ impl PrefilterCost {
             method: c.prefilter.describe().into(),
             bytes: c.bytes(),
             build_ms: c.build_ms,
+            iterations: c.iterations,
         }
     }
 }

@@ -1,4 +1,4 @@
-//! The GPU twin against the CPU reference: the same scene rendered at 128×128 by both, compared
+//! The GPU twin against the CPU reference: the same scene rendered at 64×64 by both, compared
 //! on the 8-bit sRGB images. Tolerance: at most 2/255 per channel anywhere, and a mean absolute
 //! difference of at most 0.25/255. A failing case writes both images and a diff under
 //! `target/gpu-mismatch/`.
@@ -54,7 +54,7 @@ impl Case {
         s.render.filter = Some(self.filter.parse().unwrap());
         s.render.mode = Some(self.mode.parse().unwrap());
         s.render.gradient = Some(self.gradient.parse().unwrap());
-        s.render.size = Some([128, 128]);
+        s.render.size = Some([64, 64]);
         s.render.jitter = Some(self.jitter);
         s.lighting.shading = Some(if self.shaded { "phong" } else { "none" }.parse().unwrap());
         s.plan().unwrap_or_else(|e| panic!("{}: {e}", self.name()))

@@ -57,25 +57,47 @@ fn main_only_parses_and_dispatches() {
     assert!(n <= 200, "main.rs has {n} lines of code");
 }
 
-#[test]
-fn the_box_spline_is_named_in_its_module_the_table_and_its_wgsl_function_only() {
-    let named: Vec<String> = files(Path::new(SRC))
+/// The files that name any of `names` (case-sensitive), relative to `src/`.
+fn naming(names: &[&str]) -> Vec<String> {
+    files(Path::new(SRC))
         .into_iter()
         .filter(|f| {
-            let text = std::fs::read_to_string(f).unwrap().to_lowercase();
-            ["box-spline", "box_spline", "boxspline", "box spline"]
-                .iter()
-                .any(|n| text.contains(n))
+            let text = std::fs::read_to_string(f).unwrap();
+            names.iter().any(|n| text.contains(n))
         })
         .map(|f| f.strip_prefix(SRC).unwrap().display().to_string())
-        .collect();
-    assert_eq!(
-        named,
-        [
-            "gpu/shaders/filters.wgsl",
+        .collect()
+}
+
+#[test]
+fn each_box_spline_is_named_in_its_module_the_table_and_its_wgsl_function_only() {
+    // (its type and module, its WGSL function, its module's file)
+    for (rust, wgsl, module) in [
+        (
+            ["BccBoxSpline", "box_spline::"],
+            "bcc_box_spline",
             "recon/box_spline.rs",
-            "recon/mod.rs"
-        ],
-        "a filter is declared in its module, the filter table and its WGSL function"
-    );
+        ),
+        (
+            ["BccQuinticBoxSpline", "box_quintic::"],
+            "bcc_quintic_box_spline",
+            "recon/box_quintic.rs",
+        ),
+        (
+            ["FccSixBoxSpline", "box_six::"],
+            "fcc_six_direction_box_spline",
+            "recon/box_six.rs",
+        ),
+    ] {
+        assert_eq!(
+            naming(&rust),
+            [module, "recon/mod.rs"],
+            "{module}: a filter's type is named in its module and the filter table only"
+        );
+        assert_eq!(
+            naming(&[wgsl]),
+            ["gpu/shaders/filters.wgsl", "recon/mod.rs"],
+            "{wgsl}: a filter's WGSL function is named in filters.wgsl and the filter table only"
+        );
+    }
 }

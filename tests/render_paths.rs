@@ -267,7 +267,12 @@ fn macrocell_ranges_bound_every_filter() {
             vals[k.get() - 1]
         })
         .unwrap();
-        let grid = MacrocellGrid::build(&vol);
+        // A prefiltered filter reads its coefficients: the macrocells bound those.
+        let coefficients = f
+            .def()
+            .prefilter
+            .map(|p| bravais::recon::prefilter::coefficients(&vol, p).volume);
+        let grid = MacrocellGrid::build(coefficients.as_ref().unwrap_or(&vol));
         let ranges = grid.ranges_for(f);
         let (lo, hi) = vol.bounds();
         let pts: Vec<Vec3> = (0..200_000)
@@ -280,11 +285,8 @@ fn macrocell_ranges_bound_every_filter() {
             })
             .collect();
         let inputs = Inputs {
-            volume: &vol,
-            signal: None,
-            gradients: None,
-            records: None,
-            coefficients: None,
+            coefficients: coefficients.as_ref(),
+            ..Inputs::of(&vol)
         };
         let values = dispatch(&inputs, f, GradientMethod::Filter, Values(&pts)).unwrap();
         for (p, v) in pts.iter().zip(values) {

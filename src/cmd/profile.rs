@@ -72,10 +72,15 @@ pub fn run(a: ProfileArgs) -> CmdResult<()> {
     );
     if let Some(c) = &p.prefilter {
         println!(
-            "  prefilter    {:.1} MB of coefficients, solved once in {:.1} ms ({})",
+            "  prefilter    {:.1} MB of coefficients, solved once in {:.1} ms ({}{})",
             c.bytes as f64 / 1e6,
             c.build_ms,
-            c.method
+            c.method,
+            if c.iterations > 0 {
+                format!(", {} iterations", c.iterations)
+            } else {
+                String::new()
+            }
         );
     }
     Ok(())

@@ -91,7 +91,11 @@ impl Fault {
 pub struct Gpu {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    pipeline: wgpu::ComputePipeline,
+    /// The one bind-group layout of every pipeline.
+    layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    /// One pipeline per filter code, compiled on first use ([`codes::shader_for`]).
+    pipelines: std::sync::Mutex<Vec<(u32, std::sync::Arc<wgpu::ComputePipeline>)>>,
     /// The adapter's name and driver, as `--json` reports it (`adapter`).
     pub adapter: String,
     max_binding: u64,
@@ -162,25 +166,63 @@ impl Gpu {
             ..wgpu::DeviceDescriptor::default()
         }))
         .map_err(|e| GpuError::Device(e.to_string()))?;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        // Binding 3 is the image; the others are read-only (render.wgsl).
+        let entry = |binding: u32| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage {
+                    read_only: binding != 3,
+                },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("bravais raycaster"),
-            source: wgpu::ShaderSource::Wgsl(shader().into()),
+            entries: &(0..7).map(entry).collect::<Vec<_>>(),
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("bravais raycaster"),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: wgpu::PipelineCompilationOptions::default(),
-            cache: None,
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
         });
         Ok(Gpu {
             device,
             queue,
-            pipeline,
+            layout,
+            pipeline_layout,
+            pipelines: std::sync::Mutex::new(Vec::new()),
             adapter: format!("{} ({}, {:?})", info.name, info.driver, info.backend),
             max_binding: limits.max_storage_buffer_binding_size as u64,
         })
+    }
+
+    /// The raycaster specialised for filter code `code`, compiled the first time it is asked for.
+    fn pipeline(&self, code: u32) -> std::sync::Arc<wgpu::ComputePipeline> {
+        let mut all = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, p)) = all.iter().find(|(c, _)| *c == code) {
+            return p.clone();
+        }
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("bravais raycaster"),
+                source: wgpu::ShaderSource::Wgsl(codes::shader_for(code).into()),
+            });
+        let p = std::sync::Arc::new(self.device.create_compute_pipeline(
+            &wgpu::ComputePipelineDescriptor {
+                label: Some("bravais raycaster"),
+                layout: Some(&self.pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                cache: None,
+            },
+        ));
+        all.push((code, p.clone()));
+        p
     }
 
     /// Renders `plan` on the GPU.
@@ -190,14 +232,16 @@ impl Gpu {
 
     /// Renders `plan` with a deliberate `fault` (tests only: the cross-check must catch it).
     pub fn render_with_fault(&self, plan: &Plan, fault: Fault) -> Result<GpuFrame, GpuError> {
-        let t0 = Instant::now();
-        let s = plan.settings();
-        let d = plan.domain();
         let vol = plan.volume();
         if vol.no_data() > 0 {
             return Err(GpuError::NoData(vol.no_data()));
         }
         let filter = codes::filter_code(plan.filter(), vol.lattice())?;
+        // Compiled once per filter, before the clock starts: the frame time is the frame's.
+        let pipeline = self.pipeline(filter);
+        let t0 = Instant::now();
+        let s = plan.settings();
+        let d = plan.domain();
         // The fields: the value, and the precomputed gradient components when they are used.
         // (a prefiltered filter reads its coefficients; `Plan::gradients` are then theirs too)
         let mut fields = vec![Vec::with_capacity(vol.sample_count())];
@@ -337,10 +381,9 @@ impl Gpu {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let layout = self.pipeline.get_bind_group_layout(0);
         let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raycaster"),
-            layout: &layout,
+            layout: &self.layout,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -375,7 +418,7 @@ impl Gpu {
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
-            pass.set_pipeline(&self.pipeline);
+            pass.set_pipeline(&pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(s.width.div_ceil(8), s.height.div_ceil(8), 1);
         }

@@ -73,8 +73,8 @@ impl<'a> BccQuinticBoxSpline<'a> {
     }
 
     /// Packet kernel (see the module documentation). Not inlined: at a few hundred cycles per
-    /// packet a call costs nothing, and one copy per storage kind keeps the renderer's
-    /// monomorphised integrators (one per sampler and kernel bits) from each holding its own.
+    /// packet a call costs nothing, and one copy per storage kind serves the value, the
+    /// central differences and the precomputed components alike.
     #[inline(never)]
     fn eval8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {
         let g = &self.g8;

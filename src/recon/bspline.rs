@@ -25,7 +25,6 @@ use super::tensor::{Tensor, Weights};
 pub struct Cubic;
 
 impl Weights<4> for Cubic {
-    const INLINE: bool = false;
     #[inline(always)]
     fn base(u: f32) -> f32 {
         u.floor()
@@ -81,7 +80,6 @@ impl Weights<4> for Cubic {
 pub struct Quadratic;
 
 impl Weights<3> for Quadratic {
-    const INLINE: bool = false;
     #[inline(always)]
     fn base(u: f32) -> f32 {
         (u + 0.5).floor()

@@ -76,33 +76,45 @@ impl<'a> Inputs<'a> {
 }
 
 /// The sampler of field constructor `$make` (`fn(&Volume) -> impl Field`, on `$vol`, by default
-/// the inputs' volume) under `$gradient`,
-/// handed to visitor `$v`: the filter's derivative, central differences with step `$delta`, or
-/// the precomputed gradient components of `$inputs` reconstructed with the same filter.
+/// the inputs' volume) under `$gradient`, handed to visitor `$v`: the filter's derivative,
+/// central differences with step `$delta`, or the precomputed gradient components of `$inputs`
+/// reconstructed with the same filter. With `erased` first, the visitor gets the sampler behind
+/// a vtable ([`Erased`](super::sampler::Erased)): one copy of its loops for every filter so
+/// built.
 macro_rules! with_gradient {
     ($inputs:expr, $gradient:expr, $delta:expr, $v:expr, $make:path) => {
-        $crate::recon::build::with_gradient!($inputs, $gradient, $delta, $v, $make, $inputs.volume)
+        $crate::recon::build::with_gradient!(
+            @visit |s| $v.visit(s), $inputs, $gradient, $delta, $make, $inputs.volume)
     };
-    ($inputs:expr, $gradient:expr, $delta:expr, $v:expr, $make:path, $vol:expr) => {{
+    (erased $inputs:expr, $gradient:expr, $delta:expr, $v:expr, $make:path, $vol:expr) => {
+        $crate::recon::build::with_gradient!(
+            @visit |s| $v.visit(&$crate::recon::sampler::Erased(s)),
+            $inputs, $gradient, $delta, $make, $vol)
+    };
+    (@visit |$s:ident| $visit:expr, $inputs:expr, $gradient:expr, $delta:expr, $make:path,
+     $vol:expr) => {{
         let vol: &$crate::volume::Volume = $vol;
         match $gradient {
             $crate::recon::GradientMethod::Filter => {
-                $v.visit(&$crate::recon::FilterGradient($make(vol)))
+                let $s = &$crate::recon::FilterGradient($make(vol));
+                $visit
             }
             $crate::recon::GradientMethod::Central => {
-                $v.visit(&$crate::recon::CentralDifferences {
+                let $s = &$crate::recon::CentralDifferences {
                     field: $make(vol),
                     delta: $delta,
-                })
+                };
+                $visit
             }
             $crate::recon::GradientMethod::Precomputed => {
                 let g = $inputs
                     .gradients
                     .expect("precomputed gradients requested but not computed");
-                $v.visit(&$crate::recon::Precomputed {
+                let $s = &$crate::recon::Precomputed {
                     value: $make(vol),
                     components: [$make(&g[0]), $make(&g[1]), $make(&g[2])],
-                })
+                };
+                $visit
             }
         }
     }};

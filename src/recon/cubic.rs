@@ -66,7 +66,6 @@ pub fn catmull_rom8(t: F8) -> ([F8; 4], [F8; 4]) {
 pub struct CatmullRom;
 
 impl Weights<4> for CatmullRom {
-    const INLINE: bool = true;
     #[inline(always)]
     fn base(u: f32) -> f32 {
         u.floor()

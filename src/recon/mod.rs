@@ -419,7 +419,7 @@ pub fn dispatch<V: SamplerVisitor>(
         (FilterKind::TricubicBSpline, _) => {
             let c = coefficients(inputs, filter);
             with_gradient!(
-                inputs,
+                erased inputs,
                 gradient,
                 delta,
                 v,
@@ -430,7 +430,7 @@ pub fn dispatch<V: SamplerVisitor>(
         (FilterKind::TriquadraticBSpline, _) => {
             let c = coefficients(inputs, filter);
             with_gradient!(
-                inputs,
+                erased inputs,
                 gradient,
                 delta,
                 v,
@@ -450,7 +450,7 @@ pub fn dispatch<V: SamplerVisitor>(
         (FilterKind::QuinticBoxSpline, _) => {
             let c = coefficients(inputs, filter);
             with_gradient!(
-                inputs,
+                erased inputs,
                 gradient,
                 delta,
                 v,
@@ -461,7 +461,7 @@ pub fn dispatch<V: SamplerVisitor>(
         (FilterKind::SixDirectionBoxSpline, _) => {
             let c = coefficients(inputs, filter);
             with_gradient!(
-                inputs,
+                erased inputs,
                 gradient,
                 delta,
                 v,

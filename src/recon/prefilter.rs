@@ -84,6 +84,8 @@ pub struct Coefficients {
     pub volume: Volume,
     /// Wall time of the solve, in milliseconds.
     pub build_ms: f64,
+    /// Corrections the iterative solve made (BCC, FCC); 0 for the exact CC solve.
+    pub iterations: usize,
 }
 
 impl Coefficients {
@@ -108,11 +110,12 @@ pub fn coefficients(vol: &Volume, prefilter: Prefilter) -> Coefficients {
     let mut c = vol.values();
     let holes = fill_holes(&mut c);
     let dims = vol.dims();
+    let mut iterations = 0;
     match prefilter {
         Prefilter::CubicBSpline => tensor_solve(&mut c, dims, 4.0 / 6.0, 1.0 / 6.0),
         Prefilter::QuadraticBSpline => tensor_solve(&mut c, dims, 6.0 / 8.0, 1.0 / 8.0),
         Prefilter::BccQuintic | Prefilter::FccSix => {
-            c = lattice_solve(&c, dims, prefilter);
+            (c, iterations) = lattice_solve(&c, dims, prefilter);
         }
     }
     for i in holes {
@@ -127,6 +130,7 @@ pub fn coefficients(vol: &Volume, prefilter: Prefilter) -> Coefficients {
         prefilter,
         volume,
         build_ms: start.elapsed().as_secs_f64() * 1e3,
+        iterations,
     }
 }
 
@@ -201,8 +205,9 @@ pub const MAX_ITERATIONS: usize = 100;
 /// interpolating spline models", IEEE SPL 2007). Over the Brillouin zone `Q̂Ŝ` lies in
 /// `[1/3, 1]` (BCC) and `[5/9, 1]` (FCC), so the error shrinks by at least `1/2` and `2/7` per
 /// iteration. It stops when the largest residual is below 1e-6 of the data's range (a few
-/// f32 ulps), or after [`MAX_ITERATIONS`].
-fn lattice_solve(f: &[f32], dims: [usize; 3], p: Prefilter) -> Vec<f32> {
+/// f32 ulps), when f32 rounding keeps it from falling by a tenth, or after [`MAX_ITERATIONS`];
+/// it returns the coefficients and the corrections it made.
+fn lattice_solve(f: &[f32], dims: [usize; 3], p: Prefilter) -> (Vec<f32>, usize) {
     let (s, q) = stencils(p);
     let lo = match p {
         Prefilter::BccQuintic => 1.0f32 / 3.0,
@@ -210,7 +215,6 @@ fn lattice_solve(f: &[f32], dims: [usize; 3], p: Prefilter) -> Vec<f32> {
     };
     let tau = 2.0 / (lo + 1.0);
     let q: Stencil = q.into_iter().map(|(d, w)| (d, w * tau)).collect();
-    let cosets = p.lattice().cosets();
     let range = f
         .iter()
         .filter(|v| v.is_finite())
@@ -218,29 +222,41 @@ fn lattice_solve(f: &[f32], dims: [usize; 3], p: Prefilter) -> Vec<f32> {
             (a.min(v), b.max(v))
         });
     let tol = 1e-6 * (range.1 - range.0).max(f32::MIN_POSITIVE);
-    let mut c = apply(f, dims, cosets, p.lattice(), &q);
-    let mut r = vec![0.0f32; f.len()];
-    for _ in 0..MAX_ITERATIONS {
-        let sc = apply(&c, dims, cosets, p.lattice(), &s);
-        let mut worst = 0.0f32;
-        for ((ri, fi), si) in r.iter_mut().zip(f).zip(&sc) {
-            *ri = fi - si;
-            worst = worst.max(ri.abs());
-        }
-        if worst <= tol {
+    let lattice = p.lattice();
+    let mut c = vec![0.0f32; f.len()];
+    apply(f, dims, lattice, &q, &mut c);
+    let (mut r, mut dc) = (vec![0.0f32; f.len()], vec![0.0f32; f.len()]);
+    let mut best = f32::INFINITY;
+    let mut iterations = 0;
+    while iterations < MAX_ITERATIONS {
+        // r = f − S c, in place of S c, and its largest entry.
+        apply(&c, dims, lattice, &s, &mut r);
+        let worst = r
+            .par_iter_mut()
+            .zip(f)
+            .map(|(ri, fi)| {
+                *ri = fi - *ri;
+                ri.abs()
+            })
+            .reduce(|| 0.0, f32::max);
+        // Done at the tolerance, or where f32 rounding stops the residual from falling.
+        if worst <= tol || worst > 0.9 * best {
             break;
         }
-        let dc = apply(&r, dims, cosets, p.lattice(), &q);
-        for (ci, di) in c.iter_mut().zip(&dc) {
-            *ci += di;
-        }
+        best = worst;
+        apply(&r, dims, lattice, &q, &mut dc);
+        c.par_iter_mut().zip(&dc).for_each(|(ci, di)| *ci += di);
+        iterations += 1;
     }
-    c
+    (c, iterations)
 }
 
 /// `Σ_m w_m · v(P + d_m)` at every lattice point `P` of a BCC or FCC volume (coset-major,
 /// x-fastest), each neighbour read clamp-to-edge in its own coset like every filter's reads.
-fn apply(v: &[f32], dims: [usize; 3], cosets: usize, lattice: Lattice, st: &Stencil) -> Vec<f32> {
+///
+/// Row by row: each output row gathers every tap's shifted source row while it sits in L1, the
+/// interior as a plain shifted slice (vectorised), the one or two clamped ends apart.
+fn apply(v: &[f32], dims: [usize; 3], lattice: Lattice, st: &Stencil, out: &mut [f32]) {
     let [nx, ny, nz] = dims;
     let coset = nx * ny * nz;
     let parity: Vec<[i64; 3]> = lattice
@@ -252,33 +268,46 @@ fn apply(v: &[f32], dims: [usize; 3], cosets: usize, lattice: Lattice, st: &Sten
         Lattice::Bcc => e[0] as usize,
         _ => (2 * e[0] + e[1]) as usize,
     };
-    let mut out = vec![0.0f32; v.len()];
+    debug_assert_eq!(out.len(), v.len());
     out.par_chunks_mut(nx * ny)
         .enumerate()
         .for_each(|(slab, dst)| {
             let (c, k) = (slab / nz, slab % nz);
             let e = parity[c];
-            for &(d, w) in st {
-                // the neighbour P + d of sample (i, j, k) of coset c: coset of e + d, index
-                // shifted by ⌊(e + d)/2⌋
-                let sum = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
-                let c2 = coset_of(sum.map(|x| x.rem_euclid(2)));
-                let sh = sum.map(|x| x.div_euclid(2));
-                let src = &v[c2 * coset..(c2 + 1) * coset];
-                let kk = (k as i64 + sh[2]).clamp(0, nz as i64 - 1) as usize;
-                for j in 0..ny {
-                    let jj = (j as i64 + sh[1]).clamp(0, ny as i64 - 1) as usize;
-                    let row = &src[nx * (jj + ny * kk)..][..nx];
-                    let out_row = &mut dst[nx * j..][..nx];
-                    for (i, o) in out_row.iter_mut().enumerate() {
-                        let ii = (i as i64 + sh[0]).clamp(0, nx as i64 - 1) as usize;
-                        *o += w * row[ii];
+            // Per tap: the source coset, its index shift and its weight. The neighbour P + d of
+            // sample (i, j, k) of coset c lies in the coset of e + d, its index shifted by
+            // ⌊(e + d)/2⌋.
+            let taps: Vec<(usize, [i64; 3], f32)> = st
+                .iter()
+                .map(|&(d, w)| {
+                    let sum = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
+                    (
+                        coset_of(sum.map(|x| x.rem_euclid(2))),
+                        sum.map(|x| x.div_euclid(2)),
+                        w,
+                    )
+                })
+                .collect();
+            let clamp = |x: i64, n: usize| x.clamp(0, n as i64 - 1) as usize;
+            for j in 0..ny {
+                let out_row = &mut dst[nx * j..][..nx];
+                out_row.fill(0.0);
+                for &(c2, sh, w) in &taps {
+                    let (jj, kk) = (clamp(j as i64 + sh[1], ny), clamp(k as i64 + sh[2], nz));
+                    let row = &v[c2 * coset + nx * (jj + ny * kk)..][..nx];
+                    // Interior: i + sh₀ inside the row.
+                    let lo = (-sh[0]).clamp(0, nx as i64) as usize;
+                    let hi = (nx as i64 - sh[0].max(0)).max(lo as i64) as usize;
+                    let from = (lo as i64 + sh[0]) as usize;
+                    for (o, x) in out_row[lo..hi].iter_mut().zip(&row[from..]) {
+                        *o += w * x;
+                    }
+                    for i in (0..lo).chain(hi..nx) {
+                        out_row[i] += w * row[clamp(i as i64 + sh[0], nx)];
                     }
                 }
             }
         });
-    debug_assert_eq!(out.len(), cosets * coset);
-    out
 }
 
 /// Replaces NaN samples by the mean of the others; returns where they were.

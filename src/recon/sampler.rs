@@ -146,3 +146,65 @@ impl<F: Field> Sampler for Precomputed<F> {
         }
     }
 }
+
+/// [`Sampler`] without its associated constant, so that it can be called through a vtable.
+/// Its methods are [`Sampler`]'s, renamed so that the two traits never make a call ambiguous.
+pub trait DynSampler: Sync {
+    fn dyn_value(&self, p: Vec3) -> f32;
+    fn dyn_gradient(&self, p: Vec3) -> Vec3;
+    fn dyn_value8(&self, p: &P8) -> F8;
+    fn dyn_gradient8(&self, p: &P8) -> P8;
+    fn dyn_value_gradient8(&self, p: &P8) -> (F8, P8);
+}
+
+impl<S: Sampler> DynSampler for S {
+    fn dyn_value(&self, p: Vec3) -> f32 {
+        self.value(p)
+    }
+    fn dyn_gradient(&self, p: Vec3) -> Vec3 {
+        self.gradient(p)
+    }
+    fn dyn_value8(&self, p: &P8) -> F8 {
+        self.value8(p)
+    }
+    fn dyn_gradient8(&self, p: &P8) -> P8 {
+        self.gradient8(p)
+    }
+    fn dyn_value_gradient8(&self, p: &P8) -> (F8, P8) {
+        self.value_gradient8(p)
+    }
+}
+
+/// A sampler behind a vtable: one indirect call per sample or per packet of 8.
+///
+/// Every renderer, probe and study loop is generic over its sampler, and each sampler type
+/// compiles each of them again (the renderer once per mode and effect set). For the filters
+/// whose packet costs hundreds of nanoseconds (the prefiltered splines: 27 to 64 coefficient
+/// loads per lane), `recon::dispatch` hands this one type over instead, so that twelve
+/// combinations of filter and gradient method share one copy of every loop: the indirect call
+/// costs a few nanoseconds per packet (BENCHMARKS.md, "Erased samplers"), while twelve more
+/// renderers would double the library's build time.
+pub struct Erased<'a>(pub &'a dyn DynSampler);
+
+impl Sampler for Erased<'_> {
+    #[inline]
+    fn value(&self, p: Vec3) -> f32 {
+        self.0.dyn_value(p)
+    }
+    #[inline]
+    fn gradient(&self, p: Vec3) -> Vec3 {
+        self.0.dyn_gradient(p)
+    }
+    #[inline]
+    fn value8(&self, p: &P8) -> F8 {
+        self.0.dyn_value8(p)
+    }
+    #[inline]
+    fn gradient8(&self, p: &P8) -> P8 {
+        self.0.dyn_gradient8(p)
+    }
+    #[inline]
+    fn value_gradient8(&self, p: &P8) -> (F8, P8) {
+        self.0.dyn_value_gradient8(p)
+    }
+}

@@ -38,11 +38,6 @@ use crate::volume::Volume;
 
 /// The weights of an `N`-tap separable kernel (`N ≤ 4`, taps `base − 1 …`).
 pub trait Weights<const N: usize> {
-    /// Whether the packet kernel is inlined into its callers (the renderer's integrators, one
-    /// per sampler and kernel bits): Catmull-Rom's is, as it has always been measured; the
-    /// B-splines' is one call per packet, which keeps the build from growing by a copy of the
-    /// kernel in every integrator.
-    const INLINE: bool;
     /// The base index of `u` (an integral value).
     fn base(u: f32) -> f32;
     /// [`Weights::base`] of 8 lanes (the same operations).
@@ -184,12 +179,6 @@ impl<'a, W: Weights<N>, const N: usize> Tensor<'a, W, N> {
         )
     }
 
-    /// [`Tensor::eval8`] as one function (see [`Weights::INLINE`]).
-    #[inline(never)]
-    fn call8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {
-        self.eval8::<GRAD, K>(p)
-    }
-
     /// Scalar reference (see the module documentation).
     #[inline(always)]
     fn eval<const GRAD: bool>(&self, p: Vec3) -> (f32, Vec3) {
@@ -235,18 +224,10 @@ impl<W: Weights<N>, const N: usize> Field for Tensor<'_, W, N> {
     }
     #[inline]
     fn value8(&self, p: &P8) -> F8 {
-        if W::INLINE {
-            super::grid::by_kind!(self.g8.kind(), K => self.eval8::<false, K>(p).0)
-        } else {
-            super::grid::by_kind!(self.g8.kind(), K => self.call8::<false, K>(p).0)
-        }
+        super::grid::by_kind!(self.g8.kind(), K => self.eval8::<false, K>(p).0)
     }
     #[inline]
     fn value_gradient8(&self, p: &P8) -> (F8, P8) {
-        if W::INLINE {
-            super::grid::by_kind!(self.g8.kind(), K => self.eval8::<true, K>(p))
-        } else {
-            super::grid::by_kind!(self.g8.kind(), K => self.call8::<true, K>(p))
-        }
+        super::grid::by_kind!(self.g8.kind(), K => self.eval8::<true, K>(p))
     }
 }

@@ -51,11 +51,14 @@ pub struct Plan {
     asked_gradient: GradientMethod,
     gradient: GradientMethod,
     gradients: Option<[Volume; 3]>,
-    /// The spline coefficients of the volume, when the filter prefilters (kept while a change
-    /// turns them off, rebuilt for another prefilter).
-    coefficients: Option<Coefficients>,
+    /// The spline coefficients of the volume for each prefilter solved so far (kept while a
+    /// change turns them off or to another prefilter: the viewer's filter key switches back
+    /// and forth without solving again).
+    solved: Vec<Coefficients>,
+    /// Which of [`Plan::solved`] the filter reads.
+    current: Option<usize>,
     /// The coefficients of the precomputed gradient components, for a prefiltered filter.
-    coefficient_gradients: Option<[Volume; 3]>,
+    coefficient_gradients: Option<(Prefilter, [Volume; 3])>,
     /// Whether the filter reads [`Plan::coefficients`] (derived).
     reads_coefficients: bool,
     /// Whether the scene allows voxel records (`render.records`).
@@ -101,7 +104,8 @@ impl Plan {
             asked_gradient: gradient,
             gradient: GradientMethod::Filter,
             gradients: None,
-            coefficients: None,
+            solved: Vec::new(),
+            current: None,
             coefficient_gradients: None,
             reads_coefficients: false,
             recording: allowed.records,
@@ -144,19 +148,24 @@ impl Plan {
             .def()
             .prefilter
             .filter(|_| self.filter.from_samples());
-        if let Some(p) = solve
-            && self.coefficients.as_ref().map(|c| c.prefilter) != Some(p)
-        {
-            self.coefficients = Some(prefilter::coefficients(&self.volume, p));
-            self.coefficient_gradients = None;
-        }
+        self.current = solve.map(
+            |p| match self.solved.iter().position(|c| c.prefilter == p) {
+                Some(i) => i,
+                None => {
+                    self.solved.push(prefilter::coefficients(&self.volume, p));
+                    self.solved.len() - 1
+                }
+            },
+        );
         if let Some(p) = solve
             && precomputed
-            && self.coefficient_gradients.is_none()
+            && self.coefficient_gradients.as_ref().map(|g| g.0) != Some(p)
         {
             let g = self.gradients.as_ref().expect("precomputed above");
-            self.coefficient_gradients =
-                Some(g.each_ref().map(|c| prefilter::coefficients(c, p).volume));
+            self.coefficient_gradients = Some((
+                p,
+                g.each_ref().map(|c| prefilter::coefficients(c, p).volume),
+            ));
         }
         self.reads_coefficients = solve.is_some();
         // Voxel records serve the trilinear kernel with precomputed gradients (on CC volumes of
@@ -240,6 +249,20 @@ impl Plan {
     pub fn into_volume(self) -> Volume {
         self.volume
     }
+    /// The volume and the coefficients solved for it, taken out of the plan (for
+    /// [`Plan::add_solved`] of a plan on the same volume).
+    pub fn into_parts(self) -> (Volume, Vec<Coefficients>) {
+        (self.volume, self.solved)
+    }
+    /// Coefficients solved for this plan's volume by another plan ([`Plan::into_parts`]): a
+    /// later filter that reads them uses them instead of solving again.
+    pub fn add_solved(&mut self, solved: Vec<Coefficients>) {
+        for c in solved {
+            if !self.solved.iter().any(|s| s.prefilter == c.prefilter) {
+                self.solved.push(c);
+            }
+        }
+    }
     /// The exact signal, when the volume is synthetic.
     pub fn signal(&self) -> Option<Signal> {
         self.signal
@@ -261,7 +284,7 @@ impl Plan {
     /// prefilters.
     pub fn gradients(&self) -> Option<&[Volume; 3]> {
         if self.reads_coefficients {
-            self.coefficient_gradients.as_ref()
+            self.coefficient_gradients.as_ref().map(|g| &g.1)
         } else {
             self.gradients.as_ref()
         }
@@ -272,9 +295,9 @@ impl Plan {
     }
     /// The coefficients with their prefilter and cost, when [`Effect::Prefilter`] runs.
     pub fn prefiltered(&self) -> Option<&Coefficients> {
-        self.coefficients
-            .as_ref()
+        self.current
             .filter(|_| self.reads_coefficients)
+            .map(|i| &self.solved[i])
     }
     /// The volume the filter reads: its coefficients, or the samples.
     pub fn sampled(&self) -> &Volume {

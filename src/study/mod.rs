@@ -124,7 +124,7 @@ pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
                 let unit = work_unit(count) / 2;
                 let iso = render_mode(
                     &iso_scene,
-                    vol,
+                    (vol, Vec::new()),
                     signal,
                     &methods,
                     Some(config.packets),
@@ -134,13 +134,20 @@ pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
                 let dvr = render_mode(&dvr_scene, iso.volume, signal, &methods, None, on, unit);
                 // The cost probe follows the iso view's rays.
                 let packets = iso.packets;
-                let vol = dvr.volume;
-                let inputs = Inputs {
+                // The coefficients each prefilter solved once, for the renders, serve the cost
+                // and error probes too.
+                let (vol, solved) = dvr.volume;
+                let inputs_of = |m: &Method| Inputs {
                     volume: &vol,
                     signal: Some(signal),
                     gradients: None,
                     records: None,
-                    coefficients: None,
+                    coefficients: m
+                        .filter
+                        .def()
+                        .prefilter
+                        .and_then(|p| solved.iter().find(|c| c.prefilter == p))
+                        .map(|c| &c.volume),
                 };
                 let mut all: Vec<(Method, Score, Score)> = methods
                     .iter()
@@ -162,14 +169,14 @@ pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
                             packets: &packets,
                             passes: 1,
                         };
-                        let (v, g) = dispatch(&inputs, m.filter, m.gradient, probe)
+                        let (v, g) = dispatch(&inputs_of(m), m.filter, m.gradient, probe)
                             .expect("the method exists on its lattice");
                         *c = (c.0.min(v), c.1.min(g));
                     }
                 }
                 for ((m, (ir, ip, ims), (dr, dp, dms)), (ns_v, ns_g)) in all.into_iter().zip(cost) {
                     let err = dispatch(
-                        &inputs,
+                        &inputs_of(&m),
                         m.filter,
                         m.gradient,
                         measure::Errors {

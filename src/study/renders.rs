@@ -9,6 +9,7 @@ use super::method::Method;
 use crate::compare::{self, Rgb8};
 use crate::pipeline;
 use crate::profile;
+use crate::recon::prefilter::Coefficients;
 use crate::recon::simd::P8;
 use crate::recon::{FilterKind, GradientMethod};
 use crate::scene::{Plan, Scene};
@@ -47,17 +48,18 @@ pub struct ModeResult {
     pub images: Vec<Rgb8>,
     /// Camera-ray packets of this view, when asked for.
     pub packets: Vec<P8>,
-    /// The volume, handed back for the next mode.
-    pub volume: Volume,
+    /// The volume and the coefficients its plan solved, handed back for the next mode.
+    pub volume: (Volume, Vec<Coefficients>),
 }
 
-/// Renders `volume` in `scene` with the analytic filter, then with every method (three renders
+/// Renders `volume` in `scene` (with the coefficients another plan `solved` for it) with the
+/// analytic filter, then with every method (three renders
 /// each: the first image, the fastest time, the second image for the analytic determinism row),
 /// reporting each through `on` with `unit` of work; `packets`: how many camera-ray packets of
 /// the view to keep for the cost probe.
 pub fn render_mode(
     scene: &Scene,
-    volume: Volume,
+    (volume, solved): (Volume, Vec<Coefficients>),
     signal: Signal,
     methods: &[Method],
     packets: Option<usize>,
@@ -67,6 +69,7 @@ pub fn render_mode(
     let mut plan: Plan = scene
         .plan_volume(volume, Some(signal))
         .expect("the study's scene plans on every lattice");
+    plan.add_solved(solved);
     let rgb = |plan: &Plan| {
         let f = pipeline::render_plan(plan);
         let img = Rgb8 {
@@ -112,6 +115,6 @@ pub fn render_mode(
         truth,
         images,
         packets: packets.unwrap_or_default(),
-        volume: plan.into_volume(),
+        volume: plan.into_parts(),
     }
 }

@@ -4,3 +4,4 @@
 
 pub mod bcc_quintic;
 pub mod fcc_six;
+pub mod wgsl;
