@@ -77,7 +77,7 @@ impl<'a> FccSixBoxSpline<'a> {
         // step 1: an odd cell corner moves to the lattice point f + (1,0,0), x flipped
         let odd = ((base[0] + base[1] + base[2]) & I8::ONE).simd_eq(I8::ONE);
         let mut s = [I8::ONE; 3];
-        base[0] = base[0] + (odd & I8::ONE);
+        base[0] += odd & I8::ONE;
         s[0] = odd.select(I8::ZERO - I8::ONE, I8::ONE);
         t[0] = mask_f(odd).select(one - t[0], t[0]);
         // step 2: at most one corner reflection, tested on the same t
@@ -86,7 +86,7 @@ impl<'a> FccSixBoxSpline<'a> {
         let c3 = !(c1 | c2) & mask_i((t[1] + t[2] - t[0]).simd_gt(one));
         let flip = [c1 | c2, c1 | c3, c2 | c3];
         for x in 0..3 {
-            base[x] = base[x] + (flip[x] & s[x]);
+            base[x] += flip[x] & s[x];
             s[x] = flip[x].select(I8::ZERO - s[x], s[x]);
             t[x] = mask_f(flip[x]).select(one - t[x], t[x]);
         }
@@ -164,8 +164,8 @@ impl<'a> FccSixBoxSpline<'a> {
             let q: [i64; 3] = std::array::from_fn(|x| base[x] + s[x] * m[x] as i64);
             let c = at_half_units(self.vol, q) as f64;
             f += c * w[j].0;
-            for i in 0..3 {
-                dt[i] += c * w[j].1[i];
+            for (d, wj) in dt.iter_mut().zip(w[j].1) {
+                *d += c * wj;
             }
         }
         let du = Vec3::new(

@@ -377,8 +377,8 @@ impl Thomas {
     /// Solves the `stride` interleaved lines of `block` (`block.len() = n · stride`) in place.
     fn solve(&self, block: &mut [f32], stride: usize) {
         let n = self.inv_m.len();
-        for j in 0..stride {
-            block[j] *= self.inv_m[0];
+        for b in &mut block[..stride] {
+            *b *= self.inv_m[0];
         }
         for k in 1..n {
             let (done, rest) = block.split_at_mut(k * stride);
