@@ -8,6 +8,12 @@
 //! (rounded and clamped for integer types) or the one asked for. With `report`, the written
 //! samples are read back as a volume and compared with the source at every source sample
 //! ([`resample::round_trip`]).
+//!
+//! With [`ConvertOptions::coefficients`], the resampled samples are then solved for the
+//! coefficients of a prefiltered spline of the target lattice ([`prefilter::coefficients`],
+//! RECONSTRUCTION.md §9) and those are written, as floats, with the spline's name and the
+//! samples' range (see `volume/io/write.rs`): a renderer of that file skips the solve. A source
+//! that holds coefficients is resampled with its spline.
 
 use std::time::Instant;
 
@@ -15,9 +21,9 @@ use serde::Serialize;
 
 use crate::lattice::Lattice;
 use crate::prepare::resample::{self, Grid, Prefilter, ResampleError, RoundTrip};
-use crate::recon::FilterKind;
-use crate::volume::io::{Frames, IoError, LoadOptions, RawVolume};
-use crate::volume::{Layout, Normalize, RawSamples, Volume, VoxelType};
+use crate::recon::{FilterKind, GradientMethod, build, prefilter};
+use crate::volume::io::{CoefficientsOf, Frames, IoError, LoadOptions, RawVolume};
+use crate::volume::{Layout, Normalize, RawSamples, Volume, VolumeError, VoxelType};
 
 /// What to convert to.
 #[derive(Clone, Debug, Default)]
@@ -38,6 +44,9 @@ pub struct ConvertOptions {
     pub voxel_type: Option<VoxelType>,
     /// Measure the round-trip error.
     pub report: bool,
+    /// Write the coefficients of this prefiltered spline of the target lattice instead of
+    /// samples.
+    pub coefficients: Option<FilterKind>,
 }
 
 /// Errors of a conversion.
@@ -49,6 +58,8 @@ pub enum ConvertError {
     Resample(#[from] ResampleError),
     #[error(transparent)]
     Io(#[from] IoError),
+    #[error(transparent)]
+    Volume(#[from] VolumeError),
 }
 
 /// What a conversion did.
@@ -71,6 +82,11 @@ pub struct ConvertReport {
     pub round_trip: Option<RoundTrip>,
     /// The filter the round trip reconstructs the converted volume with.
     pub round_trip_filter: Option<&'static str>,
+    /// The spline whose coefficients were written, when they were.
+    pub coefficients: Option<&'static str>,
+    /// Their solve: wall time (s) and corrections of the iterative solve (0: exact).
+    pub solve_seconds: Option<f64>,
+    pub solve_iterations: Option<usize>,
 }
 
 /// The default resampling filter of a lattice: the most accurate one in the filter table
@@ -145,9 +161,45 @@ pub fn convert(
 ) -> Result<(RawVolume, ConvertReport), ConvertError> {
     let t0 = Instant::now();
     let grid = plan(src, opts)?;
-    let filter = opts.filter.unwrap_or(default_filter(src.lattice()));
-    crate::recon::build::check(filter, src.lattice(), false).map_err(ResampleError::from)?;
+    let source_spline = build::coefficients_spline(src).map_err(ResampleError::from)?;
+    let filter = opts
+        .filter
+        .or(source_spline)
+        .unwrap_or(default_filter(src.lattice()));
+    build::check(filter, src.lattice(), false)
+        .and_then(|()| build::check_volume(filter, GradientMethod::Filter, src))
+        .map_err(ResampleError::from)?;
     let sigma = opts.prefilter.sigma(src, &grid);
+    if let Some(s) = source_spline {
+        if sigma > 0.0 {
+            return Err(ConvertError::Options(format!(
+                "the volume holds {s} coefficients, which a Gaussian low-pass would not smooth as samples; convert the original samples"
+            )));
+        }
+        if opts.report {
+            return Err(ConvertError::Options(format!(
+                "the volume holds {s} coefficients, not samples to measure a round trip against; convert the original samples with --report"
+            )));
+        }
+    }
+    let ty = opts.voxel_type.unwrap_or(src.voxel_type());
+    if let Some(spline) = opts.coefficients {
+        if spline.def().prefilter.is_none() || !spline.supports(grid.lattice) {
+            return Err(ConvertError::Options(format!(
+                "--prefilter {spline}: not a prefiltered spline of the {} lattice; those are: {}",
+                grid.lattice,
+                prefiltered_names(grid.lattice)
+            )));
+        }
+        if opts
+            .voxel_type
+            .is_some_and(|t| !matches!(t, VoxelType::F32 | VoxelType::F64))
+        {
+            return Err(ConvertError::Options(format!(
+                "--prefilter {spline} writes coefficients, which integers would round and clamp (losing the spline's order); give --output-type f32 or f64, or leave it out"
+            )));
+        }
+    }
     let smoothed;
     let source = if sigma > 0.0 {
         smoothed = resample::gaussian(src, sigma);
@@ -155,8 +207,15 @@ pub fn convert(
     } else {
         src
     };
-    let values = resample::resample(source, &grid, filter, progress)?;
-    let ty = opts.voxel_type.unwrap_or(src.voxel_type());
+    let mut values = resample::resample(source, &grid, filter, progress)?;
+    let mut ty = ty;
+    let mut solve = None;
+    if let Some(spline) = opts.coefficients {
+        (values, solve) = coefficients(&grid, values, spline, src)?;
+        if !matches!(ty, VoxelType::F64) {
+            ty = VoxelType::F32;
+        }
+    }
     let layout = if grid.lattice == Lattice::Cc {
         Layout::Separate
     } else {
@@ -175,6 +234,7 @@ pub fn convert(
         direction: src.frame(),
         samples,
         frames: Frames::ONE,
+        coefficients: solve.as_ref().map(|s: &Solve| s.of.clone()),
     };
     let (round_trip, round_trip_filter) = if opts.report {
         let back = out.clone().into_volume(
@@ -184,7 +244,7 @@ pub fn convert(
                 ..LoadOptions::default()
             },
         )?;
-        let f = default_filter(grid.lattice);
+        let f = opts.coefficients.unwrap_or(default_filter(grid.lattice));
         (Some(resample::round_trip(src, &back, f)?), Some(f.name()))
     } else {
         (None, None)
@@ -203,6 +263,63 @@ pub fn convert(
         seconds: t0.elapsed().as_secs_f64(),
         round_trip,
         round_trip_filter,
+        coefficients: opts.coefficients.map(FilterKind::name),
+        solve_seconds: solve.as_ref().map(|s| s.seconds),
+        solve_iterations: solve.as_ref().map(|s| s.iterations),
     };
     Ok((out, report))
+}
+
+/// The prefiltered splines of `lattice`, by name.
+fn prefiltered_names(lattice: Lattice) -> String {
+    FilterKind::all()
+        .filter(|f| f.supports(lattice) && f.def().prefilter.is_some())
+        .map(FilterKind::name)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A solve for coefficients: what the file records, and its cost.
+struct Solve {
+    of: CoefficientsOf,
+    seconds: f64,
+    iterations: usize,
+}
+
+/// The coefficients of `spline` for the resampled `values` (normalised to `src`'s range, in
+/// the separate order of `grid`), in the same units, with the samples' raw range.
+fn coefficients(
+    grid: &Grid,
+    values: Vec<f32>,
+    spline: FilterKind,
+    src: &Volume,
+) -> Result<(Vec<f32>, Option<Solve>), ConvertError> {
+    let p = spline
+        .def()
+        .prefilter
+        .expect("checked: a prefiltered spline");
+    let (lo, hi) = values
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    let samples = Volume::new(
+        grid.lattice,
+        grid.dims,
+        [grid.h; 3],
+        grid.origin,
+        Layout::Separate,
+        &RawSamples::F32(values),
+        Normalize::Fixed(0.0, 1.0),
+    )?;
+    let c = prefilter::coefficients(&samples, p);
+    let solve = Solve {
+        of: CoefficientsOf {
+            spline: spline.name().to_string(),
+            sample_range: (src.to_raw(lo as f64), src.to_raw(hi as f64)),
+        },
+        seconds: c.build_ms / 1e3,
+        iterations: c.iterations,
+    };
+    Ok((c.volume.values(), Some(solve)))
 }

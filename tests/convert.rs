@@ -351,3 +351,120 @@ fn convert_refuses_what_it_cannot_do_before_writing() {
         .collect();
     assert_eq!(leftovers.len(), 1, "{leftovers:?}");
 }
+
+/// `convert --prefilter SPLINE` writes the spline's coefficients: the file renders like the
+/// samples rendered with that spline (which solve for the same coefficients on load), names
+/// its spline in `info`, and refuses every filter but its own.
+#[test]
+fn coefficient_files_render_like_their_samples_and_only_with_their_spline() {
+    let d = tempfile::tempdir().unwrap();
+    let (src, _) = ml_cc(d.path(), 4000);
+    for (lattice, spline, other) in [
+        ("cc", "tricubic-bspline", "tricubic"),
+        ("cc", "triquadratic-bspline", "trilinear"),
+        ("bcc", "quintic-box-spline", "dc-spline"),
+        ("fcc", "six-direction-box-spline", "dc-spline"),
+    ] {
+        let samples = d.path().join(format!("{spline}-samples.nrrd"));
+        let coeffs = d.path().join(format!("{spline}-coefficients.nrrd"));
+        let grid = ["--lattice", lattice, "--ratio", "1"];
+        let mut args = vec!["convert", s(&src), s(&samples), "--output-type", "f32"];
+        args.extend(grid);
+        ok(&bravais(&args));
+        let mut args = vec![
+            "convert",
+            s(&src),
+            s(&coeffs),
+            "--prefilter",
+            spline,
+            "--json",
+        ];
+        args.extend(grid);
+        let rep = json(&bravais(&args));
+        assert_eq!(rep["report"]["coefficients"], spline, "{rep}");
+        assert_eq!(rep["report"]["voxel_type"], "f32", "{rep}");
+        let info = json(&bravais(&["info", s(&coeffs), "--json"]));
+        assert_eq!(info["coefficients_of"], spline, "{info}");
+        assert_eq!(info["coefficients"].as_array().unwrap().len(), 0, "{info}");
+        // The coefficients are not the samples (else the test could not fail) ...
+        let a = load_raw(&samples, &ReadOptions::default()).unwrap();
+        let b = load_raw(&coeffs, &ReadOptions::default()).unwrap();
+        assert!(rmse(&a.samples, &b.samples) > 1e-3, "{spline}");
+        let range = b.coefficients.as_ref().unwrap().sample_range;
+        let (lo, hi) = (0..a.samples.len()).fold((f64::MAX, f64::MIN), |(lo, hi), i| {
+            (lo.min(a.samples.get(i)), hi.max(a.samples.get(i)))
+        });
+        assert!(
+            (range.0 - lo).abs() < 1e-6 && (range.1 - hi).abs() < 1e-6,
+            "{range:?}"
+        );
+        // ... yet render the same surface, without a solve.
+        let render = |vol: &Path, filter: Option<&str>, png: &Path| {
+            let mut args = vec![
+                "render",
+                "--volume",
+                s(vol),
+                "--mode",
+                "iso",
+                "--iso",
+                "0.5",
+                "--size",
+                "48x48",
+                "-o",
+                s(png),
+                "--json",
+            ];
+            if let Some(f) = filter {
+                args.extend(["--filter", f]);
+            }
+            json(&bravais(&args))
+        };
+        let (pa, pb) = (d.path().join("a.png"), d.path().join("b.png"));
+        let ja = render(&samples, Some(spline), &pa);
+        let jb = render(&coeffs, None, &pb);
+        assert_eq!(jb["filter"], spline, "{jb}");
+        let runs = |j: &serde_json::Value| j["effects"].to_string().contains("prefilter");
+        assert!(runs(&ja) && !runs(&jb), "{ja}\n{jb}");
+        ok(&bravais(&["compare", s(&pa), s(&pb), "--max-abs", "2"]));
+        // Any other filter, or gradients precomputed from coefficients, is refused.
+        let bad = d.path().join("bad.png");
+        for (extra, needle) in [
+            (vec!["--filter", other], "only filter"),
+            (vec!["--gradient", "precomputed"], "precomputed"),
+        ] {
+            let mut args = vec!["render", "--volume", s(&coeffs), "-o", s(&bad)];
+            args.extend(&extra);
+            let err = refused(&bravais(&args), spline);
+            assert!(err.contains(needle) && err.contains(spline), "{err}");
+            assert!(!bad.exists());
+        }
+        let out = d.path().join("again.nrrd");
+        let err = refused(
+            &bravais(&["convert", s(&coeffs), s(&out), "--report"]),
+            "report",
+        );
+        assert!(err.contains("not samples"), "{err}");
+        assert!(!out.exists());
+    }
+    let out = d.path().join("out.nrrd");
+    for (args, needle) in [
+        (
+            vec!["--prefilter", "tricubic-bspline", "--output-type", "u8"],
+            "f32 or f64",
+        ),
+        (
+            vec!["--lattice", "bcc", "--prefilter", "tricubic-bspline"],
+            "not a prefiltered spline of the bcc lattice",
+        ),
+        (
+            vec!["--prefilter", "gauss", "--prefilter", "none"],
+            "at most one",
+        ),
+    ] {
+        let mut full = vec!["convert", s(&src), s(&out)];
+        full.extend(&args);
+        let err = refused(&bravais(&full), &format!("{args:?}"));
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!out.exists());
+    }
+}

@@ -39,9 +39,11 @@ pub struct ConvertArgs {
     #[arg(long)]
     pub filter: Option<FilterKind>,
     /// Low-pass before resampling: none, gauss (width from the density change) or gauss:SIGMA
-    /// (world units).
-    #[arg(long, default_value = "none", value_parser = str::parse::<Prefilter>)]
-    pub prefilter: Prefilter,
+    /// (world units); or a prefiltered spline of the output lattice (CC tricubic-bspline,
+    /// triquadratic-bspline; BCC quintic-box-spline; FCC six-direction-box-spline), whose coefficients are then written instead
+    /// of samples (as f32 or f64). Give it twice for both.
+    #[arg(long, value_name = "P", value_parser = prefilter_arg)]
+    pub prefilter: Vec<PrefilterArg>,
     /// Storage scheme written for BCC/FCC.
     #[arg(long)]
     pub layout: Option<Layout>,
@@ -62,6 +64,45 @@ pub struct ConvertArgs {
     pub read: ReadArgs,
 }
 
+/// One `--prefilter`: a low-pass before resampling, or the spline whose coefficients are written.
+#[derive(Clone, Copy, Debug)]
+pub enum PrefilterArg {
+    LowPass(Prefilter),
+    Spline(FilterKind),
+}
+
+fn prefilter_arg(s: &str) -> Result<PrefilterArg, String> {
+    if s == "none" || s.starts_with("gauss") {
+        return s.parse().map(PrefilterArg::LowPass);
+    }
+    match crate::named::parse::<FilterKind>(s) {
+        Ok(f) if f.def().prefilter.is_some() => Ok(PrefilterArg::Spline(f)),
+        _ => Err(format!(
+            "'{s}' is neither a low-pass (none, gauss, gauss:SIGMA) nor a prefiltered spline ({})",
+            FilterKind::all()
+                .filter(|f| f.def().prefilter.is_some())
+                .map(FilterKind::name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+    }
+}
+
+/// The low-pass and the spline of the `--prefilter` options (at most one of each).
+fn prefilters(args: &[PrefilterArg]) -> Result<(Prefilter, Option<FilterKind>), String> {
+    let (mut low, mut spline) = (None, None);
+    for a in args {
+        match *a {
+            PrefilterArg::LowPass(p) if low.is_none() => low = Some(p),
+            PrefilterArg::Spline(f) if spline.is_none() => spline = Some(f),
+            _ => {
+                return Err("--prefilter: give at most one low-pass and one spline".to_string());
+            }
+        }
+    }
+    Ok((low.unwrap_or(Prefilter::None), spline))
+}
+
 /// Converts, writes the NRRD and prints the report.
 pub fn run(a: ConvertArgs) -> CmdResult<()> {
     let ext = a
@@ -76,15 +117,17 @@ pub fn run(a: ConvertArgs) -> CmdResult<()> {
         .into());
     }
     let voxel_type = a.output_type.as_deref().map(output_type).transpose()?;
+    let (prefilter, coefficients) = prefilters(&a.prefilter)?;
     let opts = ConvertOptions {
         lattice: a.lattice,
         samples: a.samples,
         ratio: a.ratio,
         filter: a.filter,
-        prefilter: a.prefilter,
+        prefilter,
         layout: a.layout,
         voxel_type,
         report: a.report,
+        coefficients,
     };
     let src = io::load(&a.input, &a.read.load_options()?)?;
     let grid = convert::plan(&src, &opts).map_err(|e| format!("{}: {e}", a.input.display()))?;
@@ -92,7 +135,8 @@ pub fn run(a: ConvertArgs) -> CmdResult<()> {
     if grid.samples() < 1 << 20 {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
-    let (out, rep) = convert::convert(&src, &opts, &|n| bar.inc(n as u64))?;
+    let (out, rep) = convert::convert(&src, &opts, &|n| bar.inc(n as u64))
+        .map_err(|e| format!("{}: {e}", a.input.display()))?;
     bar.finish_and_clear();
     write_nrrd(&a.output, &out, &WriteOptions { gzip: a.gzip })?;
     if a.json {
@@ -149,6 +193,17 @@ fn print_text(a: &ConvertArgs, rep: &ConvertReport) {
         },
         rep.seconds
     );
+    if let (Some(c), Some(t), Some(n)) = (rep.coefficients, rep.solve_seconds, rep.solve_iterations)
+    {
+        println!(
+            "  {c} coefficients written (solved in {t:.2} s{}); only --filter {c} renders the file",
+            if n > 0 {
+                format!(", {n} iterations")
+            } else {
+                String::new()
+            }
+        );
+    }
     if let (Some(rt), Some(f)) = (rep.round_trip, rep.round_trip_filter) {
         println!(
             "  round trip {} -> {} -> {} ({f}): RMSE {:.6} ({:.3} % of the data range), max {:.6}",

@@ -68,9 +68,11 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
         })
     });
     // What each filter that reads spline coefficients costs on this volume: they are solved
-    // here, once each, as a render would.
+    // here, once each, as a render would (not when the file holds coefficients already).
+    let holds = vol.coefficients_of();
     let coefficients: Vec<(crate::recon::FilterKind, crate::profile::PrefilterCost)> =
         crate::recon::FilterKind::on_lattice(vol.lattice())
+            .filter(|_| holds.is_none())
             .filter_map(|f| f.def().prefilter.map(|p| (f, p)))
             .map(|(f, p)| {
                 let c = crate::recon::prefilter::coefficients(&vol, p);
@@ -104,6 +106,7 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             "coefficients": coefficients.iter().map(|(f, c)| json!({
                 "filter": f.name(), "method": c.method, "bytes": c.bytes, "build_ms": c.build_ms,
             })).collect::<Vec<_>>(),
+            "coefficients_of": holds,
         });
         if let Some((z, _)) = zarr {
             v["zarr"] = z;
@@ -169,6 +172,13 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
         vol.source_bytes(),
         vol.storage_bytes()
     );
+    if let Some(spline) = holds {
+        println!(
+            "  holds       {spline} coefficients, not samples (bravais convert --prefilter; samples' range {} .. {}); only --filter {spline} renders it",
+            vol.to_raw(0.0),
+            vol.to_raw(1.0)
+        );
+    }
     for (f, c) in &coefficients {
         println!(
             "  coefficients {}: {} bytes, solved in {:.1} ms ({})",

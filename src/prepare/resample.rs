@@ -345,15 +345,22 @@ pub fn round_trip(
                 .enumerate()
                 .for_each(|(ck, out)| {
                     let (c, k) = (ck / nz, ck % nz);
+                    let mut pts: Vec<Vec3> = Vec::with_capacity(nx * ny);
                     for j in 0..ny {
                         for i in 0..nx {
                             let ijk = [i, j, k];
                             let p: [f64; 3] = std::array::from_fn(|a| {
                                 o[a] + sp[a] * (ijk[a] as f64 + offs[c][a] as f64)
                             });
-                            out[j * nx + i] =
-                                s.value(Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32));
+                            pts.push(Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32));
                         }
+                    }
+                    // In packets, as the renderer evaluates (the scalar path is the reference).
+                    for (chunk, o) in pts.chunks(LANES).zip(out.chunks_mut(LANES)) {
+                        let lanes: [Vec3; LANES] =
+                            std::array::from_fn(|l| chunk[l.min(chunk.len() - 1)]);
+                        let v = s.value8(&P8::from_points(&lanes)).to_array();
+                        o.copy_from_slice(&v[..chunk.len()]);
                     }
                 });
         }

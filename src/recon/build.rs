@@ -9,7 +9,7 @@ use crate::volume::Volume;
 use crate::volume::records::Records;
 use crate::volume::synth::Signal;
 
-use super::{FilterKind, Sampler};
+use super::{FilterKind, GradientMethod, Sampler};
 
 /// Work to run with a concrete sampler type.
 pub trait SamplerVisitor {
@@ -31,6 +31,22 @@ pub enum ReconError {
         "filter 'analytic' needs a synthetic signal (--signal ml|sphere|ramp), not a volume file"
     )]
     AnalyticNeedsSignal,
+    #[error(
+        "the volume holds coefficients of '{spline}', which is no prefiltered spline on the {lattice} lattice here (those are: {}); convert the original samples again",
+        FilterKind::all().filter(|f| f.supports(*.lattice) && f.def().prefilter.is_some()).map(|f| f.name()).collect::<Vec<_>>().join(", ")
+    )]
+    UnknownCoefficients { spline: String, lattice: Lattice },
+    #[error(
+        "the volume holds {spline} coefficients (bravais convert --prefilter {spline}), not samples: only filter '{spline}' reconstructs it, not '{filter}'"
+    )]
+    CoefficientsOfAnother {
+        spline: FilterKind,
+        filter: FilterKind,
+    },
+    #[error(
+        "the volume holds {spline} coefficients, from which gradients cannot be precomputed on the lattice; use gradient 'filter' or 'central'"
+    )]
+    PrecomputedOnCoefficients { spline: FilterKind },
 }
 
 /// Checks that `filter` can be built on `lattice` (and has a signal when it is `analytic`).
@@ -42,6 +58,42 @@ pub fn check(filter: FilterKind, lattice: Lattice, has_signal: bool) -> Result<(
         return Err(ReconError::AnalyticNeedsSignal);
     }
     Ok(())
+}
+
+/// The spline whose coefficients `volume` holds, when it holds coefficients rather than samples
+/// (`bravais convert --prefilter`; [`Volume::coefficients_of`]): a prefiltered filter of its
+/// lattice, or an error naming those there are.
+pub fn coefficients_spline(volume: &Volume) -> Result<Option<FilterKind>, ReconError> {
+    let Some(name) = volume.coefficients_of() else {
+        return Ok(None);
+    };
+    match crate::named::parse::<FilterKind>(name) {
+        Ok(f) if f.supports(volume.lattice()) && f.def().prefilter.is_some() => Ok(Some(f)),
+        _ => Err(ReconError::UnknownCoefficients {
+            spline: name.to_string(),
+            lattice: volume.lattice(),
+        }),
+    }
+}
+
+/// Checks that `filter`, with gradients by `gradient`, can reconstruct `volume`: a volume of
+/// spline coefficients only with that spline (any other filter would read coefficients as
+/// samples: a silently wrong image), and without precomputed gradients (differences of
+/// coefficients on the lattice are not gradient samples).
+pub fn check_volume(
+    filter: FilterKind,
+    gradient: GradientMethod,
+    volume: &Volume,
+) -> Result<(), ReconError> {
+    match coefficients_spline(volume)? {
+        Some(spline) if spline != filter => {
+            Err(ReconError::CoefficientsOfAnother { spline, filter })
+        }
+        Some(spline) if gradient == GradientMethod::Precomputed => {
+            Err(ReconError::PrecomputedOnCoefficients { spline })
+        }
+        _ => Ok(()),
+    }
 }
 
 /// The inputs of a reconstruction.

@@ -493,6 +493,10 @@ fn coefficients<'a>(
     let p = filter.def().prefilter.expect("a prefiltered filter");
     match inputs.coefficients {
         Some(c) => std::borrow::Cow::Borrowed(c),
+        // A file of this spline's coefficients (`bravais convert --prefilter`).
+        None if build::coefficients_spline(inputs.volume) == Ok(Some(filter)) => {
+            std::borrow::Cow::Borrowed(inputs.volume)
+        }
         None => {
             std::borrow::Cow::Owned(crate::recon::prefilter::coefficients(inputs.volume, p).volume)
         }

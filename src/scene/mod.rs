@@ -454,10 +454,16 @@ impl Scene {
         } else {
             volume
         };
+        // A file of spline coefficients is rendered with its spline unless the scene says
+        // otherwise (and then refused, by `check_volume`).
+        let spline =
+            build::coefficients_spline(&volume).map_err(|e| invalid(format!("volume: {e}")))?;
         let filter = r
             .filter
+            .or(spline)
             .unwrap_or(FilterKind::default_for(volume.lattice()));
         build::check(filter, volume.lattice(), signal.is_some())
+            .and_then(|()| build::check_volume(filter, gradient, &volume))
             .map_err(|e| invalid(format!("render.filter: {e}")))?;
 
         let to_norm = |x: f64| if raw_values { volume.to_normalized(x) } else { x } as f32;

@@ -143,11 +143,12 @@ impl Plan {
         }
         // A spline that does not interpolate reads coefficients, solved once
         // (`recon::prefilter`); with precomputed gradients, those of each component too.
+        // (A volume of the spline's coefficients is read as it is: `recon::dispatch`.)
         let solve = self
             .filter
             .def()
             .prefilter
-            .filter(|_| self.filter.from_samples());
+            .filter(|_| self.filter.from_samples() && self.volume.coefficients_of().is_none());
         self.current = solve.map(
             |p| match self.solved.iter().position(|c| c.prefilter == p) {
                 Some(i) => i,
@@ -348,6 +349,7 @@ impl Plan {
         gradient: GradientMethod,
     ) -> Result<(), ReconError> {
         build::check(filter, self.volume.lattice(), self.signal.is_some())?;
+        build::check_volume(filter, gradient, &self.volume)?;
         self.filter = filter;
         self.asked_gradient = gradient;
         self.derive();

@@ -316,6 +316,10 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
         mode,
     )
     .with_scene_transfer(scene_transfer);
+    // A file of spline coefficients has one filter: its spline (`recon::build::check_volume`).
+    if plan.volume().coefficients_of().is_some() {
+        app.filters = vec![plan.filter()];
+    }
     if let Some((look, _)) = plan.first_look() {
         app.window = look.window(mode);
         app.message = Some("first look from the histogram".into());

@@ -362,6 +362,9 @@ pub struct Volume {
     frames: Frames,
     /// Samples that are no data (NaN; [`Volume::with_no_data`]).
     no_data: usize,
+    /// The spline (a filter name) whose coefficients the samples are, when they are not
+    /// samples of a field (`bravais convert --prefilter`; [`Volume::coefficients_of`]).
+    coefficients_of: Option<String>,
 }
 
 impl Volume {
@@ -541,6 +544,7 @@ impl Volume {
             no_data: bad,
             frame: frame::IDENTITY,
             frames: Frames::ONE,
+            coefficients_of: None,
         })
     }
 
@@ -817,6 +821,7 @@ impl Volume {
         let mut out = Volume {
             layout,
             brick_shift,
+            coefficients_of: self.coefficients_of.clone(),
             ..self.with_data(Samples::F32(Vec::new()), self.decode, self.voxel_type)
         };
         let len = out.coset_stride() * self.lattice.cosets();
@@ -874,6 +879,7 @@ impl Volume {
             brick_shift: self.brick_shift,
             frame: self.frame,
             frames: self.frames,
+            coefficients_of: None,
             no_data: self.no_data,
         }
     }
@@ -894,6 +900,20 @@ impl Volume {
     /// How many samples are no data (NaN; [`Volume::with_no_data`]); 0 for almost every volume.
     pub fn no_data(&self) -> usize {
         self.no_data
+    }
+
+    /// The spline whose coefficients the samples are (a filter name), when they are
+    /// coefficients rather than samples of a field: only that filter reconstructs them
+    /// (`recon::build::check_volume`). Other volumes made from this one (resampled, mapped)
+    /// hold samples again; only a change of storage keeps it.
+    pub fn coefficients_of(&self) -> Option<&str> {
+        self.coefficients_of.as_deref()
+    }
+
+    /// The same samples, marked as the coefficients of `spline` (or unmarked).
+    pub fn with_coefficients_of(mut self, spline: Option<String>) -> Volume {
+        self.coefficients_of = spline;
+        self
     }
 
     /// The same volume, marked as frame `frames.index` of `frames.count`.

@@ -479,6 +479,20 @@ pub struct RawVolume {
     /// ones, flattened in file order) and the one read, [`ReadOptions::frame`]; `(1, 0)` for
     /// a 3D file.
     pub frames: Frames,
+    /// When the samples are the coefficients of a spline rather than samples of a field
+    /// (`bravais convert --prefilter SPLINE`; the NRRD keys `bravais.coefficients` and
+    /// `bravais.sample_range`).
+    pub coefficients: Option<CoefficientsOf>,
+}
+
+/// What a file of spline coefficients holds: the spline (a filter name, checked when a filter
+/// is built: `recon::build::check_volume`) and the raw range of the samples they were solved
+/// from, which normalises the volume as the samples would have been (coefficients overshoot
+/// the samples' range near edges, so their own range would shift every transfer function).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoefficientsOf {
+    pub spline: String,
+    pub sample_range: (f64, f64),
 }
 
 /// Frame [`ReadOptions::frame`] (0 when not given) of the `count` frames of `file`, or
@@ -510,6 +524,7 @@ impl RawVolume {
             direction: IDENTITY,
             samples,
             frames: Frames::ONE,
+            coefficients: None,
         }
     }
 
@@ -546,6 +561,17 @@ impl RawVolume {
             _ => self.samples,
         };
         let (samples, replaced) = opts.read.non_finite.apply(samples);
+        // Coefficients are normalised by the range of the samples they came from, unless the
+        // reader asked for a range of its own.
+        let normalize = match (&self.coefficients, opts.normalize) {
+            (Some(c), Normalize::DataRange | Normalize::TypeRange)
+                if c.sample_range.1 > c.sample_range.0 =>
+            {
+                Normalize::Fixed(c.sample_range.0, c.sample_range.1)
+            }
+            (_, n) => n,
+        };
+        let spline = self.coefficients.map(|c| c.spline);
         let no_data = opts.read.non_finite == NonFinite::NoData && replaced > 0;
         let build = if no_data {
             Volume::with_no_data
@@ -559,9 +585,13 @@ impl RawVolume {
             self.origin,
             layout,
             &samples,
-            opts.normalize,
+            normalize,
         )
-        .map(|v| v.with_frame(frame).with_frames(self.frames))
+        .map(|v| {
+            v.with_frame(frame)
+                .with_frames(self.frames)
+                .with_coefficients_of(spline)
+        })
         .map_err(|source| IoError::Volume {
             file: file.display().to_string(),
             source,

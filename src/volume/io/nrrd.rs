@@ -43,8 +43,8 @@ use super::decode::{
 };
 use super::header::{self, Field, HeaderLines};
 use super::{
-    Elem, Geometry, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume, ReadOptions, check_size,
-    decode, describe, read_exact_stream,
+    CoefficientsOf, Elem, Geometry, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume,
+    ReadOptions, check_size, decode, describe, read_exact_stream,
 };
 use crate::lattice::Lattice;
 use crate::volume::frame;
@@ -471,6 +471,7 @@ impl Parser<'_> {
 
         let (spacing, origin, direction) = self.geometry(dim, &kept)?;
         self.check_bravais_geometry(lattice, spacing, origin)?;
+        let coefficients = self.coefficients()?;
 
         // skips
         let (line_skip, lsf) = self.int_field("lineskip", 0)?;
@@ -549,6 +550,7 @@ impl Parser<'_> {
             direction,
             samples,
             frames,
+            coefficients,
         })
     }
 
@@ -637,6 +639,42 @@ impl Parser<'_> {
             ));
         }
         Ok((lattice, layout))
+    }
+
+    /// `bravais.coefficients` and `bravais.sample_range`, both or neither: a file of spline
+    /// coefficients (see `write.rs`). The spline's name is checked when a filter is built.
+    fn coefficients(&self) -> Result<Option<CoefficientsOf>, IoError> {
+        match (self.key("coefficients"), self.key("sample_range")) {
+            (None, None) => Ok(None),
+            (Some(c), None) => Err(self.bad(
+                c,
+                "is given without 'bravais.sample_range:=lo hi', the raw range of the samples the coefficients were solved from; add it, or convert the samples again",
+            )),
+            (None, Some(r)) => Err(self.bad(
+                r,
+                "is given without 'bravais.coefficients', the spline whose coefficients the file holds",
+            )),
+            (Some(c), Some(r)) => {
+                let v: Vec<f64> = r
+                    .value
+                    .split_whitespace()
+                    .map(str::parse)
+                    .collect::<Result<_, _>>()
+                    .unwrap_or_default();
+                match v[..] {
+                    [lo, hi] if lo.is_finite() && hi.is_finite() && lo <= hi => {
+                        Ok(Some(CoefficientsOf {
+                            spline: c.value.trim().to_string(),
+                            sample_range: (lo, hi),
+                        }))
+                    }
+                    _ => Err(self.bad(
+                        r,
+                        format!("is '{}', not two finite numbers 'lo hi' with lo <= hi", r.value),
+                    )),
+                }
+            }
+        }
     }
 
     /// `bravais.coset_spacing` and `bravais.origin`, when given, must agree with the standard

@@ -23,6 +23,8 @@
 //! bravais.coset_spacing:=h
 //! bravais.coset_offsets:=(0,0,0) (0.5,0.5,0.5)
 //! bravais.origin:=(x0,y0,z0)
+//! bravais.coefficients:=quintic-box-spline (only in a file of spline coefficients)
+//! bravais.sample_range:=lo hi             (with it: the raw range of the samples they replace)
 //! ```
 //!
 //! Sample `(i, j, k)` of coset `c` lies at `origin + h·((i, j, k) + o_c)` along the axis
@@ -31,7 +33,11 @@
 //! coset axis is the slowest axis for separate storage (one block per coset) and the fastest for
 //! interleaved storage. The standard fields (`sizes`, `space directions`, `space origin`) are the
 //! source of truth; the bravais keys must agree with them, and the reader checks that they do.
-//! A CC volume is a plain 3D NRRD (with `bravais.lattice:=cc`).
+//! A CC volume is a plain 3D NRRD (with `bravais.lattice:=cc`). A file that
+//! `bravais convert --prefilter SPLINE` wrote holds the spline's coefficients, not samples of
+//! the field: `bravais.coefficients` names the spline (only that filter reconstructs the file)
+//! and `bravais.sample_range` the range that normalises it, the one of the samples it was
+//! solved from.
 //!
 //! Samples are written in their own type (64-bit integers were read as `f64` and are written as
 //! `double`), little-endian, so reading a written file gives back the same samples bit for bit.
@@ -136,6 +142,13 @@ fn header(vol: &RawVolume, gzip: bool, data_file: Option<&str>) -> String {
             .collect();
         h += &format!("bravais.coset_offsets:={}\n", offs.join(" "));
         h += &format!("bravais.origin:={}\n", vector(vol.origin));
+    }
+    if let Some(c) = &vol.coefficients {
+        h += &format!("bravais.coefficients:={}\n", c.spline);
+        h += &format!(
+            "bravais.sample_range:={} {}\n",
+            c.sample_range.0, c.sample_range.1
+        );
     }
     h += "\n";
     h
@@ -254,6 +267,7 @@ mod tests {
         assert_eq!(a.spacing, b.spacing);
         assert_eq!(a.origin, b.origin);
         assert_eq!(a.direction, b.direction);
+        assert_eq!(a.coefficients, b.coefficients);
         assert_eq!(a.samples.voxel_type(), b.samples.voxel_type());
         assert_eq!(a.samples.len(), b.samples.len());
         for i in 0..a.samples.len() {
@@ -316,6 +330,12 @@ mod tests {
                                 direction: [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, -1.0]],
                                 samples: samples.clone(),
                                 frames: crate::volume::Frames::ONE,
+                                coefficients: (gzip && ext == "nhdr").then(|| {
+                                    super::super::CoefficientsOf {
+                                        spline: "a-spline".into(),
+                                        sample_range: (-1.5, 1e-7),
+                                    }
+                                }),
                             };
                             let p = d.path().join(format!("v.{ext}"));
                             write_nrrd(&p, &v, &WriteOptions { gzip }).unwrap();
@@ -358,6 +378,10 @@ mod tests {
             direction: crate::volume::frame::IDENTITY,
             samples: RawSamples::U8(vec![0; 24]),
             frames: crate::volume::Frames::ONE,
+            coefficients: Some(super::super::CoefficientsOf {
+                spline: "quintic-box-spline".into(),
+                sample_range: (0.0, 1.0),
+            }),
         };
         let p = d.path().join("b.nhdr");
         write_nrrd(&p, &v, &WriteOptions::default()).unwrap();
@@ -385,6 +409,22 @@ mod tests {
                 "space origin",
             ),
             ("dimension: 4", "dimension: 3", "dimension"),
+            (
+                "bravais.sample_range:=0 1",
+                "bravais.sample_range:=1 zero",
+                "sample_range",
+            ),
+            (
+                "bravais.sample_range:=0 1",
+                "bravais.sample_range:=2 1",
+                "sample_range",
+            ),
+            ("bravais.sample_range:=0 1\n", "", "sample_range"),
+            (
+                "bravais.coefficients:=quintic-box-spline\n",
+                "",
+                "coefficients",
+            ),
         ] {
             assert!(h.contains(from), "{h}");
             let bad = d.path().join("bad.nhdr");
