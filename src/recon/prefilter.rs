@@ -10,9 +10,10 @@
 //! *with that same boundary*: `f_j = Σ_k c_{clamp(k)} φ(j − k)` for every sample `j`. The spline
 //! then interpolates every sample, up to the faces, with no padding and no extra coefficients;
 //! what it gives up is polynomial reproduction within the support of a face (the clamped
-//! coefficients make the field's normal derivative small there), so the error within one or two
-//! samples of a face is of lower order than inside. The study measures inside the volume, where
-//! the order is the spline's.
+//! coefficients make the field's normal derivative small there), so the error between the
+//! outermost samples is O(h) instead of O(h^order): order 0.7–1.2 and about 1000× the interior
+//! error at h = 1/32 in the test below (`the_clamped_boundary_…`). The study measures inside the
+//! volume, where the order is the spline's.
 //!
 //! * **CC tensor B-splines**: the system is separable, one symmetric tridiagonal Toeplitz
 //!   system per line with `φ` at the samples `(1, 4, 1)/6` (cubic) or `(1, 6, 1)/8`
@@ -470,6 +471,115 @@ mod tests {
                         }
                     }
                 }
+            }
+        }
+    }
+
+    /// The clamped boundary's price, measured (module documentation): on a field that varies
+    /// along x only, sampled at coset spacings 1/16 and 1/32, each spline's error within one
+    /// coset spacing of an x face falls at a lower order than inside, where it falls at the
+    /// spline's order. (A field constant along y and z has coefficients constant along them, so
+    /// the y and z faces cost nothing here.) Prints the errors and orders it asserts on.
+    #[test]
+    fn the_clamped_boundary_lowers_the_order_only_within_the_support_of_a_face() {
+        use crate::recon::build::{Inputs, SamplerVisitor, dispatch};
+        use crate::recon::{FilterKind, GradientMethod, Sampler};
+        use glam::Vec3;
+        fn g(x: f64) -> f64 {
+            (6.0 * x + 0.3).sin() + 0.5 * (9.0 * x).cos()
+        }
+        struct Rms<'a> {
+            points: &'a [f64],
+            yz: f32,
+        }
+        impl SamplerVisitor for Rms<'_> {
+            type Output = f64;
+            fn visit<S: Sampler>(self, s: &S) -> f64 {
+                let se: f64 = self
+                    .points
+                    .iter()
+                    .map(|&x| {
+                        (s.value(Vec3::new(x as f32, self.yz, self.yz)) as f64 - g(x)).powi(2)
+                    })
+                    .sum();
+                (se / self.points.len() as f64).sqrt()
+            }
+        }
+        for (filter, order) in [
+            (FilterKind::TricubicBSpline, 4.0),
+            (FilterKind::TriquadraticBSpline, 3.0),
+            (FilterKind::QuinticBoxSpline, 4.0),
+            (FilterKind::SixDirectionBoxSpline, 3.0),
+        ] {
+            let prefilter = filter.def().prefilter.unwrap();
+            let lattice = prefilter.lattice();
+            // RMS error within one coset spacing of the low and the high x face, and inside.
+            let errors = |n: usize| -> [f64; 3] {
+                let h = 1.0 / n as f64;
+                let dims = [n, 8, 8];
+                let zero = Volume::new(
+                    lattice,
+                    dims,
+                    [h; 3],
+                    [0.0; 3],
+                    Layout::Separate,
+                    &RawSamples::F32(vec![0.0; n * 64 * lattice.cosets()]),
+                    Normalize::Fixed(0.0, 1.0),
+                )
+                .unwrap();
+                let offsets = lattice.offsets();
+                let vol = zero.map_samples(false, |c, i, _, _| {
+                    g(h * (i as f64 + offsets[c][0] as f64)) as f32
+                });
+                let c = coefficients(&vol, prefilter).volume;
+                let inputs = Inputs {
+                    coefficients: Some(&c),
+                    ..Inputs::of(&vol)
+                };
+                let top = h * (n - 1) as f64;
+                let rms = |a: f64, b: f64| {
+                    let points: Vec<f64> = (0..400)
+                        .map(|i| a + (b - a) * (i as f64 + 0.5) / 400.0)
+                        .collect();
+                    let yz = (3.5 * h) as f32;
+                    dispatch(
+                        &inputs,
+                        filter,
+                        GradientMethod::Filter,
+                        Rms {
+                            points: &points,
+                            yz,
+                        },
+                    )
+                    .unwrap()
+                };
+                [rms(0.0, h), rms(top - h, top), rms(0.3 * top, 0.7 * top)]
+            };
+            let (coarse, fine) = (errors(16), errors(32));
+            let slope: Vec<f64> = (0..3).map(|r| (coarse[r] / fine[r]).log2()).collect();
+            println!(
+                "{}: RMSE at h = 1/32: low face {:.2e}, high face {:.2e}, inside {:.2e}; orders {:.2} {:.2} {:.2}",
+                filter.name(),
+                fine[0],
+                fine[1],
+                fine[2],
+                slope[0],
+                slope[1],
+                slope[2]
+            );
+            assert!(
+                (slope[2] - order).abs() < 0.5,
+                "{filter:?} inside: {slope:?}"
+            );
+            for face in 0..2 {
+                assert!(
+                    slope[face] < slope[2] - 0.8,
+                    "{filter:?} face {face}: {slope:?}"
+                );
+                assert!(
+                    fine[face] > 3.0 * fine[2],
+                    "{filter:?} face {face}: {fine:?}"
+                );
             }
         }
     }
