@@ -3,7 +3,8 @@
 //! Every file bravais writes (PNG renders, comparison heatmaps, study reports) goes to a
 //! temporary file in the target's own directory, is flushed and synced, and is then renamed over
 //! the target: a reader sees the old file or the whole new one, never a part. On failure the
-//! temporary file is removed.
+//! temporary file is removed. A target that is a device or a pipe (`/dev/stdout`, a FIFO) is
+//! written in place instead, since renaming over it would replace it.
 //!
 //! **Interrupts.** A temporary file is registered as *pending* before it is created and
 //! unregistered once it is renamed or removed; an output that is only whole together with a
@@ -91,6 +92,13 @@ pub fn write_with(
     let name = path.file_name().ok_or_else(|| {
         io::Error::new(io::ErrorKind::InvalidInput, "output path has no file name")
     })?;
+    // A device or a pipe (`-o /dev/stdout`, `/dev/null`, a FIFO) is written in place: a rename
+    // would replace the device node with a regular file.
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        let mut out = BufWriter::new(std::fs::OpenOptions::new().write(true).open(path)?);
+        fill(&mut out)?;
+        return out.flush();
+    }
     // Unique per process and call, so concurrent writers never share a temporary file.
     static NEXT: AtomicU64 = AtomicU64::new(0);
     let tmp = dir.join(format!(
@@ -117,4 +125,32 @@ pub fn write_with(
 /// Writes `bytes` to `path` atomically.
 pub fn write(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_with(path, |w| w.write_all(bytes))
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+
+    /// A FIFO target is written through, not replaced by a regular file (as `/dev/null` or
+    /// `/dev/stdout` would be by a rename).
+    #[test]
+    fn a_pipe_is_written_in_place() {
+        use std::os::unix::fs::FileTypeExt;
+        let d = tempfile::tempdir().unwrap();
+        let fifo = d.path().join("out.png");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            eprintln!("skipped: mkfifo is not available");
+            return;
+        }
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || std::fs::read(fifo).unwrap())
+        };
+        write(&fifo, b"through the pipe").unwrap();
+        assert_eq!(reader.join().unwrap(), b"through the pipe");
+        let kind = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+        assert!(kind.is_fifo(), "{kind:?}");
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+    }
 }
