@@ -158,7 +158,7 @@ fn run(bencher: divan::Bencher, case: &str, gradient: bool, packets: bool) {
 }
 
 /// Scenario × case, for the scalar-vs-SIMD benches.
-const SCENARIOS: [&str; 64] = [
+const SCENARIOS: [&str; 68] = [
     "cache/beams/cc/nearest",
     "cache/beams/cc/trilinear",
     "cache/beams/cc/tricubic",
@@ -199,6 +199,10 @@ const SCENARIOS: [&str; 64] = [
     "cache/rays/bcc/box-spline",
     "cache/rays/fcc/nearest",
     "cache/rays/fcc/dc-spline",
+    "cache/rays/cc/tricubic-bspline",
+    "cache/rays/cc/triquadratic-bspline",
+    "cache/rays/bcc/quintic-box-spline",
+    "cache/rays/fcc/six-direction-box-spline",
     "cache/random/cc/nearest",
     "cache/random/cc/trilinear",
     "cache/random/cc/tricubic",
@@ -373,6 +377,28 @@ fn scalar_grad(bencher: divan::Bencher, arg: &str) {
 #[divan::bench(args = SCENARIOS)]
 fn simd_grad(bencher: divan::Bencher, arg: &str) {
     scenario(bencher, arg, true, true);
+}
+
+/// CC filters behind the vtable that the prefiltered splines reach every loop through
+/// (`recon::sampler::Erased`), on the `cache/rays` points: against `simd` of the same case, what
+/// one indirect call per packet costs.
+#[divan::bench(args = ["cc/trilinear", "cc/tricubic"])]
+fn simd_erased(bencher: divan::Bencher, case: &str) {
+    use bravais::recon::sampler::Erased;
+    use bravais::recon::{FilterGradient, cubic::Tricubic, trilinear::Trilinear};
+    let (l, f) = parse_case(case);
+    let vol = cache_volume(l);
+    let pts = pool(vol, Pattern::Rays, BATCH, 7);
+    let run = Run {
+        bencher,
+        gradient: false,
+        packets: true,
+        pool: &pts,
+    };
+    match f {
+        FilterKind::Trilinear => run.visit(&Erased(&FilterGradient(Trilinear::new(vol)))),
+        _ => run.visit(&Erased(&FilterGradient(Tricubic::new(vol)))),
+    }
 }
 
 #[divan::bench(args = CASES)]

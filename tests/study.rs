@@ -221,6 +221,7 @@ fn quick_study_obeys_the_mathematics() {
     let md = std::fs::read_to_string(dir.path().join("study.md")).expect("study.md");
     for heading in [
         "## Measured approximation orders",
+        "## The higher-order claims (Marschner–Lobb)",
         "## Fastest method for each accuracy level (Marschner–Lobb)",
         "## Equal-quality sample counts (Marschner–Lobb)",
         "## Equal-quality frame times (Marschner–Lobb)",
@@ -231,6 +232,28 @@ fn quick_study_obeys_the_mathematics() {
         assert!(md.contains(heading), "study.md lacks {heading}");
     }
     frame_ratios_follow_from_the_csv(&md, &rows);
+    // Both claims are measured: the RMSE, the sample ratio and the frame ratio are numbers.
+    for claim in [
+        "| BCC quintic box spline (",
+        "| FCC six-direction box spline (",
+    ] {
+        let line = md
+            .lines()
+            .find(|l| l.starts_with(claim))
+            .unwrap_or_else(|| panic!("study.md lacks the claim row {claim}"));
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        for c in &cells[2..5] {
+            assert!(
+                c.parse::<f64>().is_ok(),
+                "claim row without a measurement: {line}"
+            );
+        }
+    }
+    // The higher-order splines take the accuracy table down to 1e-5.
+    assert!(
+        md.lines().any(|l| l.starts_with("| 1e-5 | ")),
+        "the fastest-method table does not reach 1e-5"
+    );
     for png in [
         "error-vs-cost.png",
         "error-vs-samples.png",

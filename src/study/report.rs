@@ -162,6 +162,7 @@ pub fn markdown(study: &Study, command: &str) -> String {
          a band of width O(h) around them, so its RMSE goes as h^1.5 there; nearest stays at 1.\n"
     );
 
+    claims(&mut s, rows);
     for sg in &signals {
         fastest(&mut s, rows, sg);
         equal_quality(&mut s, rows, sg);
@@ -185,6 +186,86 @@ pub fn markdown(study: &Study, command: &str) -> String {
         );
     }
     s
+}
+
+/// The CC sample count at which the claims are read (the issue's "the RMSE the CC spline
+/// reaches at 8 M samples"), or the densest measured count below it.
+const CLAIM_COUNT: usize = 8_000_000;
+
+/// The literature's two higher-order claims, each read at the value RMSE its CC spline reaches
+/// at [`CLAIM_COUNT`] on Marschner–Lobb: the samples and the iso frame time the non-Cartesian
+/// spline needs for it, as fractions of the CC spline's.
+fn claims(s: &mut String, rows: &[Row]) {
+    use crate::lattice::Lattice::{Bcc, Cc, Fcc};
+    let signal = "ml";
+    let Some(at) = counts_of(rows)
+        .into_iter()
+        .filter(|&n| n <= CLAIM_COUNT)
+        .max()
+    else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "## The higher-order claims (Marschner–Lobb)
+"
+    );
+    let _ = writeln!(
+        s,
+        "Each claim read at the value RMSE its CC spline reaches at {} samples: the samples and \
+         the iso frame time (all cores) the BCC or FCC spline needs for that RMSE, interpolated \
+         in log-log between its measured counts, as fractions of the CC spline's (below 1: the \
+         claim holds for that measure).\n",
+        count_label(at as f64)
+    );
+    let _ = writeln!(
+        s,
+        "| claim | CC RMSE at {} | sample ratio | iso frame ratio |",
+        count_label(at as f64)
+    );
+    let _ = writeln!(s, "|---|---|---|---|");
+    for (source, l, f, cc) in [
+        (
+            "BCC quintic box spline (Entezari, Van De Ville, Möller 2008) vs CC tricubic B-spline",
+            Bcc,
+            FilterKind::QuinticBoxSpline,
+            FilterKind::TricubicBSpline,
+        ),
+        (
+            "FCC six-direction box spline (Kim, Entezari, Peters 2008) vs CC triquadratic B-spline",
+            Fcc,
+            FilterKind::SixDirectionBoxSpline,
+            FilterKind::TriquadraticBSpline,
+        ),
+    ] {
+        let (a, b) = (Method::new(l, f), Method::new(Cc, cc));
+        let Some(base) = series(rows, signal, &b)
+            .into_iter()
+            .find(|r| r.target_samples == at)
+        else {
+            continue;
+        };
+        let n = samples_for(rows, signal, &a, |r| r.rmse, base.rmse);
+        let t = frame_at_equal_error(rows, signal, &a, base);
+        let _ = writeln!(
+            s,
+            "| {source} | {:.2e} | {} | {} |",
+            base.rmse,
+            opt(n, |n| format!("{:.2}", n / base.samples as f64)),
+            opt(t, |t| format!("{:.2}", t / base.iso_ms)),
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nVad, Csébfalvi and Gabbouj (EuroVis 2012) found the standard Marschner–Lobb signal \
+         biased in favour of FCC: its parameters were chosen for CC grids, and its spectrum sits \
+         where the FCC lattice's spectral replicas lie far apart, so FCC reconstructs it better \
+         than it would a signal without that alignment. The FCC rows of this study (the \
+         six-direction box spline's above, and the DC-spline's and nearest's below) therefore \
+         overstate what FCC saves on general data: read them as an upper bound. The sphere \
+         rows, whose error comes from the kinks rather than from where the spectrum lies, do \
+         not carry that bias.\n"
+    );
 }
 
 /// Per accuracy level: the method that reaches it with the fastest iso frame.
