@@ -120,15 +120,8 @@ impl<'a> BccQuinticBoxSpline<'a> {
             });
             self.at8::<K>(&q)
         });
-        let b: [F8; 56] = local_poly::coefficients(&TERMS, &f, F8::ZERO, F8::splat);
-        let (v, dt) = local_poly::eval::<F8, 56, 6, GRAD>(
-            &b,
-            &tab::EXPONENTS,
-            [tmax, tmid, tmin],
-            F8::ZERO,
-            F8::ONE,
-            |n| F8::splat(n as f32),
-        );
+        let b: [F8; 56] = local_poly::coefficients8(&TERMS, &f);
+        let (v, dt) = local_poly::eval8::<56, 6, GRAD>(&b, &tab::EXPONENTS, [tmax, tmid, tmin]);
         if !GRAD {
             return (v, P8::splat(Vec3::ZERO));
         }

@@ -101,13 +101,10 @@ impl<'a> FccSixBoxSpline<'a> {
             });
             self.at8::<K>(&q)
         });
-        let ba: [F8; 20] = local_poly::coefficients(&TERMS_A, &f, F8::ZERO, F8::splat);
-        let bc: [F8; 20] = local_poly::coefficients(&TERMS_C, &f, F8::ZERO, F8::splat);
+        let ba: [F8; 20] = local_poly::coefficients8(&TERMS_A, &f);
+        let bc: [F8; 20] = local_poly::coefficients8(&TERMS_C, &f);
         let b: [F8; 20] = std::array::from_fn(|k| in_a.select(ba[k], bc[k]));
-        let (v, dt) =
-            local_poly::eval::<F8, 20, 4, GRAD>(&b, &tab::EXPONENTS, t, F8::ZERO, one, |n| {
-                F8::splat(n as f32)
-            });
+        let (v, dt) = local_poly::eval8::<20, 4, GRAD>(&b, &tab::EXPONENTS, t);
         if !GRAD {
             return (v, P8::splat(Vec3::ZERO));
         }

@@ -12,10 +12,39 @@
 //!
 //! so the gradient reuses the `B_k`, and only the non-zero `C[j][k]` are summed ([`Terms`]:
 //! 626 of the quintic's 1792, 166 of the six-direction spline's 380, compacted at compile time).
+//! The packet kernels ([`coefficients8`], [`eval8`]) unroll both sums at compile time
+//! ([`unroll`]), so each term is one fused multiply-add whose indices, exponents and coefficient
+//! are constants: no table is read while a packet is evaluated (1.4× faster for the quintic,
+//! 1.75× for the six-direction spline than the table loop they replace; BENCHMARKS.md §9).
 //! The scalar reference ([`weights`]) evaluates the `W_j` themselves in `f64`, the textbook order,
 //! so the two agree to rounding, not bit for bit.
 
-use std::ops::{Add, Mul};
+use std::ops::Mul;
+
+use super::simd::F8;
+
+/// Expands `$body` once for every `const $i: usize` in `0..1000` (or `0..100`), three (two)
+/// nested decimal digits: the table-driven sums below, unrolled at compile time. A body guards
+/// `$i` against its table's length with a constant condition, so the expansions past it are
+/// removed as dead code.
+macro_rules! unroll {
+    ($i:ident in 0..1000 => $body:block) => {
+        $crate::recon::local_poly::unroll!(@h $i $body [0 1 2 3 4 5 6 7 8 9])
+    };
+    ($i:ident in 0..100 => $body:block) => {
+        $crate::recon::local_poly::unroll!(@t $i $body 0 [0 1 2 3 4 5 6 7 8 9])
+    };
+    (@h $i:ident $body:block [$($h:literal)*]) => {
+        $( $crate::recon::local_poly::unroll!(@t $i $body $h [0 1 2 3 4 5 6 7 8 9]); )*
+    };
+    (@t $i:ident $body:block $h:literal [$($t:literal)*]) => {
+        $( $crate::recon::local_poly::unroll!(@u $i $body $h $t [0 1 2 3 4 5 6 7 8 9]); )*
+    };
+    (@u $i:ident $body:block $h:literal $t:literal [$($u:literal)*]) => {
+        $( { const $i: usize = $h * 100 + $t * 10 + $u; $body } )*
+    };
+}
+pub(crate) use unroll;
 
 /// One non-zero table entry: lattice point `j`, monomial `k`, coefficient `c = C[j][k]/D`.
 #[derive(Clone, Copy, Debug)]
@@ -91,59 +120,63 @@ fn powers<T: Copy + Mul<Output = T>, const D1: usize>(t: [T; 3], one: T) -> [[T;
     })
 }
 
-/// `f = Σ_k B_k t^{e_k}` and, with `GRAD`, `∂f/∂t` (`D1` = degree + 1), for scalars or packets.
+/// The polynomial coefficients `B_k = Σ_j (C[j][k]/D) F_j` of the piece on packets (sparse
+/// sums), unrolled: `terms` must be a constant (a `static` or `const` table), so that after
+/// inlining every term is one fused `B_k += c · F_j` with `j`, `k` and `c` known. At most 1000
+/// terms.
 #[inline(always)]
-pub fn eval<T, const K: usize, const D1: usize, const GRAD: bool>(
-    b: &[T; K],
-    exps: &[[u8; 3]; K],
-    t: [T; 3],
-    zero: T,
-    one: T,
-    int: impl Fn(u8) -> T,
-) -> (T, [T; 3])
-where
-    T: Copy + Add<Output = T> + Mul<Output = T>,
-{
-    let p = powers::<T, D1>(t, one);
-    let mut f = zero;
-    let mut g = [zero; 3];
-    for k in 0..K {
-        let [a, bb, c] = exps[k].map(usize::from);
-        let m12 = p[0][a] * p[1][bb];
-        f = f + b[k] * (m12 * p[2][c]);
-        if GRAD {
-            if a > 0 {
-                g[0] = g[0] + b[k] * (int(a as u8) * (p[0][a - 1] * p[1][bb] * p[2][c]));
-            }
-            if bb > 0 {
-                g[1] = g[1] + b[k] * (int(bb as u8) * (p[0][a] * p[1][bb - 1] * p[2][c]));
-            }
-            if c > 0 {
-                g[2] = g[2] + b[k] * (int(c as u8) * (m12 * p[2][c - 1]));
-            }
+pub fn coefficients8<const J: usize, const K: usize, const NZ: usize, const K1: usize>(
+    terms: &Terms<NZ, K1>,
+    f: &[F8; J],
+) -> [F8; K] {
+    const { assert!(NZ <= 1000) };
+    let mut b = [F8::ZERO; K];
+    unroll!(I in 0..1000 => {
+        if I < NZ {
+            let t = terms.terms[I];
+            let k = t.k as usize;
+            b[k] = f[t.j as usize].mul_add(F8::splat(t.c), b[k]);
         }
-    }
-    (f, g)
+    });
+    b
 }
 
-/// The polynomial coefficients `B_k = Σ_j (C[j][k]/D) F_j` of the piece (sparse sums).
+/// `f = Σ_k B_k t^{e_k}` and, with `GRAD`, `∂f/∂t` (`D1` = degree + 1) on packets, unrolled
+/// over the (constant) monomials: every exponent is known, so each monomial is two or three
+/// products of the coordinates' powers and one fused multiply-add per output. At most 100
+/// monomials.
 #[inline(always)]
-pub fn coefficients<T, const J: usize, const K: usize, const NZ: usize, const K1: usize>(
-    terms: &Terms<NZ, K1>,
-    f: &[T; J],
-    zero: T,
-    splat: impl Fn(f32) -> T,
-) -> [T; K]
-where
-    T: Copy + Add<Output = T> + Mul<Output = T>,
-{
-    std::array::from_fn(|k| {
-        let mut s = zero;
-        for t in &terms.terms[terms.start[k]..terms.start[k + 1]] {
-            s = s + splat(t.c) * f[t.j as usize];
+pub fn eval8<const K: usize, const D1: usize, const GRAD: bool>(
+    b: &[F8; K],
+    exps: &[[u8; 3]; K],
+    t: [F8; 3],
+) -> (F8, [F8; 3]) {
+    const { assert!(K <= 100) };
+    let p = powers::<F8, D1>(t, F8::ONE);
+    let mut f = F8::ZERO;
+    let mut g = [F8::ZERO; 3];
+    unroll!(I in 0..100 => {
+        if I < K {
+            let [a, bb, c] = exps[I].map(usize::from);
+            let m12 = p[0][a] * p[1][bb];
+            f = (m12 * p[2][c]).mul_add(b[I], f);
+            if GRAD {
+                if a > 0 {
+                    let m = F8::splat(a as f32) * (p[0][a - 1] * p[1][bb] * p[2][c]);
+                    g[0] = m.mul_add(b[I], g[0]);
+                }
+                if bb > 0 {
+                    let m = F8::splat(bb as f32) * (p[0][a] * p[1][bb - 1] * p[2][c]);
+                    g[1] = m.mul_add(b[I], g[1]);
+                }
+                if c > 0 {
+                    let m = F8::splat(c as f32) * (m12 * p[2][c - 1]);
+                    g[2] = m.mul_add(b[I], g[2]);
+                }
+            }
         }
-        s
-    })
+    });
+    (f, g)
 }
 
 /// The scalar reference: every weight `W_j(t)` and its `t`-gradient from the table, in `f64`.
