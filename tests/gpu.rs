@@ -31,6 +31,8 @@ struct Case {
     shaded: bool,
     jitter: bool,
     gradient: &'static str,
+    /// The step (world units; `None`: the scene's default, 0.5 h_cc).
+    step: Option<f32>,
 }
 
 impl Case {
@@ -43,7 +45,7 @@ impl Case {
             if self.shaded { "shaded" } else { "flat" },
             if self.jitter { "jitter" } else { "mid" },
             self.gradient
-        )
+        ) + &self.step.map_or(String::new(), |h| format!("-step{h}"))
     }
 
     fn plan(&self) -> Plan {
@@ -56,6 +58,7 @@ impl Case {
         s.render.gradient = Some(self.gradient.parse().unwrap());
         s.render.size = Some([64, 64]);
         s.render.jitter = Some(self.jitter);
+        s.render.step = self.step;
         s.lighting.shading = Some(if self.shaded { "phong" } else { "none" }.parse().unwrap());
         s.plan().unwrap_or_else(|e| panic!("{}: {e}", self.name()))
     }
@@ -177,6 +180,7 @@ fn matrix() -> Vec<Case> {
                         shaded,
                         jitter,
                         gradient: "filter",
+                        step: None,
                     });
                 }
             }
@@ -224,6 +228,35 @@ fn every_filter_and_mode_matches_the_cpu() {
     });
 }
 
+/// DVR at a fine step: 0.01 h_cc (the default is 0.5; issue 19: effects that integrate along
+/// rays need the twin to hold there). Every lattice's default filter, flat and shaded. The
+/// divergence issue 19 reports (mean 10/255 at `--step 0.01`) does not reproduce on the
+/// revision that added this test, where the GPU raycaster is specialised per filter (the
+/// all-filter kernel before it also made a MIP case differ): `render --backend both` at 32×32
+/// gives identical images on lavapipe for all six cases.
+#[test]
+fn dvr_at_a_fine_step_matches_the_cpu() {
+    let cases: Vec<Case> = [
+        ("cc", "trilinear"),
+        ("bcc", "dc-spline"),
+        ("fcc", "dc-spline"),
+    ]
+    .into_iter()
+    .flat_map(|(lattice, filter)| {
+        [false, true].map(|shaded| Case {
+            lattice,
+            filter,
+            mode: "dvr",
+            shaded,
+            jitter: false,
+            gradient: "filter",
+            step: Some(0.01),
+        })
+    })
+    .collect();
+    run("gpu fine step", &cases, |_| false);
+}
+
 /// Nearest neighbour is discontinuous across Voronoi faces: where a point lies within rounding of
 /// a face, one ulp decides which sample it takes, and the box spline's gradient jumps across its
 /// tetrahedron faces. The two backends compute sample positions from the same formulas, but the
@@ -245,6 +278,7 @@ fn central_and_precomputed_gradients_match_the_cpu() {
                     shaded: true,
                     jitter: false,
                     gradient,
+                    step: None,
                 });
             }
         }
@@ -266,6 +300,7 @@ fn injected_gpu_faults_are_caught() {
                 shaded: true,
                 jitter: false,
                 gradient: "filter",
+                step: None,
             },
             Fault::CosetOffset,
         ),
@@ -277,6 +312,7 @@ fn injected_gpu_faults_are_caught() {
                 shaded: false,
                 jitter: false,
                 gradient: "filter",
+                step: None,
             },
             Fault::CosetOffset,
         ),
@@ -288,6 +324,7 @@ fn injected_gpu_faults_are_caught() {
                 shaded: false,
                 jitter: false,
                 gradient: "filter",
+                step: None,
             },
             Fault::OpacityExponent,
         ),
