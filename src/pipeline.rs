@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use crate::recon::Sampler;
 use crate::recon::build::{Inputs, SamplerVisitor, dispatch};
-use crate::render::{self, Domain, Framebuffer, RenderSettings, SkipGrid, Stats, TransferTable};
+use crate::render::{self, Domain, Framebuffer, Prepared, RenderSettings, Stats};
 use crate::scene::Plan;
 
 /// A rendered frame with its counters and wall time.
@@ -18,17 +18,15 @@ pub struct Frame {
 struct Render<'a> {
     domain: &'a Domain,
     settings: &'a RenderSettings,
-    skip: Option<&'a SkipGrid>,
-    table: Option<&'a TransferTable>,
+    prepared: Prepared<'a>,
 }
 
 impl SamplerVisitor for Render<'_> {
     type Output = Frame;
     fn visit<S: Sampler>(self, s: &S) -> Frame {
         let t = Instant::now();
-        let (image, stats) =
-            render::try_render_with(s, self.domain, self.settings, self.skip, self.table)
-                .unwrap_or_else(|e| panic!("the plan validated its settings: {e}"));
+        let (image, stats) = render::try_render_with(s, self.domain, self.settings, &self.prepared)
+            .unwrap_or_else(|e| panic!("the plan validated its settings: {e}"));
         Frame {
             image,
             stats,
@@ -53,8 +51,7 @@ pub fn render_plan(plan: &Plan) -> Frame {
         Render {
             domain: plan.domain(),
             settings: plan.settings(),
-            skip: plan.skip(),
-            table: plan.table(),
+            prepared: plan.prepared(),
         },
     )
     .expect("the plan checked the filter against the lattice")

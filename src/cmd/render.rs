@@ -63,6 +63,12 @@ fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
         "effects": plan.effects(),
         "output": r.main_output(),
     });
+    if let Some(c) = plan.shadow_volume_cost() {
+        v["shadow_volume"] = json!(c);
+    }
+    if let Some(c) = plan.occlusion_volume_cost() {
+        v["occlusion_volume"] = json!(c);
+    }
     if let Some(f) = &r.cpu {
         let stats = f.stats;
         v["ms"] = json!(f.ms);
@@ -73,6 +79,14 @@ fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
         v["early_terminated_rays"] = json!(stats.early_terminated);
         v["skipped_samples"] = json!(stats.skipped_samples);
         v["iso_hits"] = json!(stats.iso_hits);
+        v["clipped_rays"] = json!(stats.clipped_rays);
+        v["capped_rays"] = json!(stats.capped_rays);
+        v["light_evals"] = json!(stats.light_evals);
+        v["shadow_lookups"] = json!(stats.shadow_lookups);
+        v["shadow_samples"] = json!(stats.shadow_samples);
+        v["ao_lookups"] = json!(stats.ao_lookups);
+        v["ao_samples"] = json!(stats.ao_samples);
+        v["tf2d_lookups"] = json!(stats.tf2d_lookups);
     }
     if let Some(g) = &r.gpu {
         v["adapter"] = json!(g.adapter);

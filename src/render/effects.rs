@@ -7,7 +7,9 @@
 //! per combination of them as a const parameter `FX` (`DvrPacket<FX>`, tested with
 //! `FX & SHADE != 0`), so an effect that is off costs nothing per sample, and
 //! [`with_kernel!`](crate::with_kernel) is the one place that turns a runtime set into that
-//! constant.
+//! constant. The effects of the lighting stage (lights, shadows, ambient occlusion, gradient
+//! opacity) share one bit, [`LIT`]: inside it each is a stage chosen per packet from frame
+//! constants ([`super::lighting`]), so the kernels do not double with each effect.
 
 use crate::named::Named;
 
@@ -38,6 +40,16 @@ crate::named_enum! {
         VoxelRecords = "voxel-records" => "value and gradient packed in one record per voxel",
         /// The filter reads spline coefficients solved once from the samples.
         Prefilter = "prefilter" => "spline coefficients solved once from the samples",
+        /// Clip planes or a crop box shorten the rays.
+        Clipping = "clipping" => "clip planes and crop box shorten every ray",
+        /// Scene lights (directional, point) instead of the headlight.
+        Lights = "lights" => "directional and point lights, Blinn-Phong per light",
+        /// Shadows through the volume's own opacity.
+        Shadows = "shadows" => "light transmittance through the volume's opacity",
+        /// Local ambient occlusion from the classified opacity.
+        AmbientOcclusion = "ambient-occlusion" => "local ambient occlusion within a radius",
+        /// Opacity modulated by a 2D transfer function over (value, gradient magnitude).
+        GradientOpacity = "gradient-opacity" => "2D transfer function over value and gradient magnitude",
     }
 }
 
@@ -52,8 +64,12 @@ impl Effect {
 pub const SHADE: u32 = Effect::Shading.bit();
 /// Kernel bit: skip empty space with a skip grid.
 pub const SKIP: u32 = Effect::EmptySpaceSkipping.bit();
+/// Kernel bit: run the lighting stages ([`super::lighting`]): scene lights, shadows, ambient
+/// occlusion, gradient-aware opacity. One bit for all of them: which stages run is decided
+/// per packet from constants of the frame, so a new effect adds a stage, not kernels.
+pub const LIT: u32 = Effect::Lights.bit();
 /// Every kernel bit.
-pub const KERNEL_BITS: u32 = SHADE | SKIP;
+pub const KERNEL_BITS: u32 = SHADE | SKIP | LIT;
 
 /// A set of effects.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -89,7 +105,15 @@ impl Effects {
 
     /// The kernel bits of the set ([`KERNEL_BITS`]): the `FX` of the kernel that runs it.
     pub fn kernel(self) -> u32 {
-        self.0 & KERNEL_BITS
+        let lit = [
+            Effect::Lights,
+            Effect::Shadows,
+            Effect::AmbientOcclusion,
+            Effect::GradientOpacity,
+        ]
+        .into_iter()
+        .any(|e| self.contains(e));
+        (self.0 & (SHADE | SKIP)) | if lit { LIT } else { 0 }
     }
 }
 
@@ -115,14 +139,21 @@ impl serde::Serialize for Effects {
 #[macro_export]
 macro_rules! with_kernel {
     ($fx:expr, $F:ident => $body:expr) => {{
-        use $crate::render::effects::{SHADE, SKIP};
+        use $crate::render::effects::{LIT, SHADE, SKIP};
         const NONE: u32 = 0;
         const BOTH: u32 = SHADE | SKIP;
+        const LIT_SHADE: u32 = LIT | SHADE;
+        const LIT_SKIP: u32 = LIT | SKIP;
+        const LIT_BOTH: u32 = LIT | SHADE | SKIP;
         match $fx {
             NONE => $crate::kernel_arm!($F = NONE => $body),
             SHADE => $crate::kernel_arm!($F = SHADE => $body),
             SKIP => $crate::kernel_arm!($F = SKIP => $body),
             BOTH => $crate::kernel_arm!($F = BOTH => $body),
+            LIT => $crate::kernel_arm!($F = LIT => $body),
+            LIT_SHADE => $crate::kernel_arm!($F = LIT_SHADE => $body),
+            LIT_SKIP => $crate::kernel_arm!($F = LIT_SKIP => $body),
+            LIT_BOTH => $crate::kernel_arm!($F = LIT_BOTH => $body),
             other => unreachable!("kernel bits {other:#x} outside KERNEL_BITS"),
         }
     }};

@@ -12,7 +12,7 @@
 use glam::Vec3;
 
 use super::Stats;
-use super::effects::SHADE;
+use super::effects::{LIT, SHADE};
 use super::march::Segment;
 use super::shade::Phong;
 use super::transfer::TransferFunction;
@@ -259,6 +259,8 @@ pub struct Dvr<'a, const FX: u32> {
     pub termination: f32,
     /// Used only with the `SHADE` kernel bit.
     pub phong: Phong,
+    /// Required with the `LIT` kernel bit: the lighting stages ([`super::lighting`]).
+    pub lighting: Option<&'a super::lighting::Lighting<'a>>,
 }
 
 impl<const FX: u32> Integrator for Dvr<'_, FX> {
@@ -273,7 +275,31 @@ impl<const FX: u32> Integrator for Dvr<'_, FX> {
             if v.is_nan() {
                 continue; // no data: transparent
             }
-            let rgba = self.transfer.eval_vec(v);
+            let mut rgba = self.transfer.eval_vec(v);
+            if FX & LIT != 0 {
+                let lit = self.lighting.expect("LIT needs the lighting stages");
+                if rgba.w <= 0.0 {
+                    continue;
+                }
+                let g = if lit.needs_gradient() {
+                    stats.gradient_evals += 1;
+                    sampler.gradient(p)
+                } else {
+                    Vec3::ZERO
+                };
+                rgba = lit.classify(v, g, rgba, stats);
+                let a = self.opacity.apply(rgba.w);
+                if a > 0.0 {
+                    let rgb = lit.shade(sampler, rgba.truncate(), g, p, to_eye, stats);
+                    color += rgb * (transmittance * a);
+                    transmittance *= 1.0 - a;
+                    if 1.0 - transmittance >= self.termination {
+                        stats.early_terminated += 1;
+                        break;
+                    }
+                }
+                continue;
+            }
             let a = self.opacity.apply(rgba.w);
             if a > 0.0 {
                 let mut rgb = rgba.truncate();

@@ -14,8 +14,9 @@
 use glam::Vec3;
 
 use super::Stats;
-use super::effects::SHADE;
+use super::effects::{LIT, SHADE};
 use super::integrate::{Integrator, Radiance};
+use super::lighting::Lighting;
 use super::march::Segment;
 use super::shade::Phong;
 use crate::recon::Sampler;
@@ -32,6 +33,24 @@ pub struct Hit {
     pub t: f32,
     /// World position `r(t)`.
     pub point: Vec3,
+    /// The cap's normal, when the hit is on a clip plane through the surface's inside
+    /// ([`cap`]); the surface is then lit with it instead of the gradient.
+    pub normal: Option<Vec3>,
+}
+
+/// A cap ([`super::clip`]): where a clip plane starts `seg` (its normal in [`Segment::cap`])
+/// and the field there is inside the surface (`f ≥ iso`), the ray hits the cut face at
+/// `t_near`. One sample, counted.
+#[inline]
+pub fn cap<S: Sampler>(sampler: &S, seg: &Segment, iso: f32, stats: &mut Stats) -> Option<Hit> {
+    let normal = seg.cap?;
+    let point = seg.ray.at(seg.t_near);
+    stats.samples += 1;
+    (sampler.value(point) >= iso).then_some(Hit {
+        t: seg.t_near,
+        point,
+        normal: Some(normal),
+    })
 }
 
 /// The first crossing of `iso` along `seg` (see the module documentation), counting samples.
@@ -41,6 +60,9 @@ pub fn first_crossing<S: Sampler>(
     iso: f32,
     stats: &mut Stats,
 ) -> Option<Hit> {
+    if let Some(hit) = cap(sampler, seg, iso, stats) {
+        return Some(hit);
+    }
     let mut prev: Option<(f32, bool)> = None;
     for (t, p) in seg.samples() {
         stats.samples += 1;
@@ -58,6 +80,7 @@ pub fn first_crossing<S: Sampler>(
             return Some(Hit {
                 t,
                 point: seg.ray.at(t),
+                normal: None,
             });
         }
         prev = Some((t, below));
@@ -140,38 +163,62 @@ pub(crate) fn bisect8<S: Sampler>(
 
 /// Isosurface rendering (see the module documentation); the `SHADE` kernel bit of `FX` selects
 /// Phong lighting.
-pub struct Iso<const FX: u32> {
+pub struct Iso<'a, const FX: u32> {
     pub iso: f32,
     pub color: Vec3,
     /// Used only with the `SHADE` kernel bit.
     pub phong: Phong,
+    /// Required with the `LIT` kernel bit.
+    pub lighting: Option<&'a Lighting<'a>>,
 }
 
-impl<const FX: u32> Integrator for Iso<FX> {
+impl<const FX: u32> Integrator for Iso<'_, FX> {
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
         match first_crossing(sampler, seg, self.iso, stats) {
-            Some(hit) => shade_hit::<FX, S>(sampler, &hit, seg, self.color, &self.phong, stats),
+            Some(hit) => shade_hit::<FX, S>(
+                sampler,
+                &hit,
+                seg,
+                (self.color, &self.phong, self.lighting),
+                stats,
+            ),
             None => Radiance::EMPTY,
         }
     }
 }
 
-/// The colour of an isosurface hit: Phong-lit `color` with one gradient evaluation when
-/// the `SHADE` kernel bit set, flat `color` otherwise; opaque. Counts the hit (and the gradient).
+/// The colour of an isosurface hit: lit `color` with one gradient evaluation (or the cap's
+/// normal) when the `SHADE` kernel bit is set — by the headlight, or with the `LIT` bit by the
+/// frame's lighting stages — flat `color` otherwise; opaque. Counts the hit (and the gradient).
 #[inline]
 pub(crate) fn shade_hit<const FX: u32, S: Sampler>(
     sampler: &S,
     hit: &Hit,
     seg: &Segment,
-    color: Vec3,
-    phong: &Phong,
+    (color, phong, lighting): (Vec3, &Phong, Option<&Lighting>),
     stats: &mut Stats,
 ) -> Radiance {
     stats.iso_hits += 1;
-    let rgb = if FX & SHADE != 0 {
-        stats.gradient_evals += 1;
-        phong.headlight(color, sampler.gradient(hit.point), seg.to_eye())
+    if hit.normal.is_some() {
+        stats.capped_rays += 1;
+    }
+    let g = if FX & SHADE != 0 {
+        match hit.normal {
+            Some(n) => n,
+            None => {
+                stats.gradient_evals += 1;
+                sampler.gradient(hit.point)
+            }
+        }
+    } else {
+        Vec3::ZERO
+    };
+    let rgb = if FX & LIT != 0 {
+        let lit = lighting.expect("LIT needs the lighting stages");
+        lit.shade(sampler, color, g, hit.point, seg.to_eye(), stats)
+    } else if FX & SHADE != 0 {
+        phong.headlight(color, g, seg.to_eye())
     } else {
         color
     };
@@ -206,6 +253,7 @@ mod tests {
                 t_far: 0.6,
                 step: 0.05,
                 offset: 0.0,
+                cap: None,
             };
             let iso = 0.5;
             let (a, b) = (rnd(0.0, 0.3), rnd(0.3, 0.6));

@@ -69,6 +69,9 @@ pub struct Segment {
     pub step: f32,
     /// Offset `j ∈ [0, 1)` in steps.
     pub offset: f32,
+    /// The normal of the clip plane that starts the segment, where one does
+    /// ([`super::clip`]): an isosurface cut open there is capped.
+    pub cap: Option<Vec3>,
 }
 
 impl Segment {
@@ -162,6 +165,7 @@ mod tests {
             t_far,
             step,
             offset,
+            cap: None,
         }
     }
 

@@ -51,18 +51,23 @@
 //! ```
 
 pub mod camera;
+pub mod clip;
 pub mod effects;
 pub mod film;
 pub mod integrate;
 pub mod iso;
+pub mod light;
+pub mod lighting;
 pub mod march;
 pub mod packet;
 pub mod presets;
 pub mod ray;
 pub mod shade;
+pub mod shadow;
 pub mod skip;
 pub mod slice;
 pub mod table;
+pub mod tf2d;
 pub mod tiles;
 pub mod transfer;
 
@@ -103,6 +108,10 @@ pub struct Domain {
     pub max: Vec3,
     pub h_cc: f32,
     pub frame: glam::Mat3,
+    /// The volume-frame origin the renderer's box was moved by (a file is rendered with its
+    /// origin at 0, [`crate::scene`]): a world point `x` of the file is `Fᵀx − shift` here, so
+    /// clip planes and lights given in the file's world coordinates land where they were meant.
+    pub shift: Vec3,
 }
 
 impl Domain {
@@ -113,7 +122,14 @@ impl Domain {
             max,
             h_cc,
             frame: glam::Mat3::IDENTITY,
+            shift: Vec3::ZERO,
         }
+    }
+
+    /// The same box, moved by `shift` from the file's coordinates (see [`Domain::shift`]).
+    pub fn with_shift(mut self, shift: Vec3) -> Self {
+        self.shift = shift;
+        self
     }
 
     /// The same box oriented by `axes` (rows: world vectors of the volume axes).
@@ -188,17 +204,68 @@ pub struct RenderSettings {
     pub table: bool,
     /// The plane [`Mode::Slice`] shows.
     pub slice: slice::SlicePlane,
+    /// Clip planes and crop box, world units ([`clip`]); empty: nothing clipped.
+    pub clip: clip::Clip,
+    /// Lights, world units ([`light`]); empty: the headlight.
+    pub lights: Vec<light::Light>,
+    /// Shadows from [`RenderSettings::lights`] (DVR and iso).
+    pub shadows: Option<EffectSpec>,
+    /// Ambient occlusion (DVR and iso).
+    pub occlusion: Option<OcclusionSpec>,
+    /// Gradient-aware opacity: a 2D transfer function over (value, gradient magnitude) that
+    /// multiplies [`RenderSettings::transfer`] (DVR; [`tf2d`]).
+    pub tf2d: Option<std::sync::Arc<tf2d::Tf2d>>,
+}
+
+crate::named_enum! {
+    /// How shadows or ambient occlusion are evaluated ([`shadow`]).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+    pub enum LightMethod("method") {
+        /// Once per node of a light volume, interpolated per sample.
+        #[default]
+        Volume = "volume" => "a light volume built before the frame, interpolated per sample",
+        /// Rays marched at every shaded sample (the exact reference).
+        Rays = "rays" => "rays marched at every shaded sample (exact reference)",
+    }
+}
+
+/// How an effect with a light volume runs: the method and the volume's nodes along its longest
+/// side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EffectSpec {
+    pub method: LightMethod,
+    pub resolution: usize,
+}
+
+/// Ambient occlusion: radius (world units), directions (even), method and volume resolution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OcclusionSpec {
+    pub radius: f32,
+    pub directions: usize,
+    pub run: EffectSpec,
 }
 
 impl RenderSettings {
     /// The kernel bits the settings themselves select ([`effects::SHADE`] when shading is on;
     /// skipping is added by the caller that has a skip grid).
     pub fn kernel_bits(&self) -> u32 {
-        if self.shading.is_some() {
+        let shade = if self.shading.is_some() {
             effects::SHADE
         } else {
             0
-        }
+        };
+        let lit = if self.lit() { effects::LIT } else { 0 };
+        shade | lit
+    }
+
+    /// Whether the frame runs the lighting stages ([`lighting`]): a mode that shades with scene
+    /// lights, shadows or occlusion, or DVR with a 2D transfer function.
+    pub fn lit(&self) -> bool {
+        self.mode.shades()
+            && (!self.lights.is_empty()
+                || self.shadows.is_some()
+                || self.occlusion.is_some()
+                || (self.tf2d.is_some() && self.mode == Mode::Dvr))
     }
 
     /// Defaults around `transfer`: default [`Camera`], DVR, step ½, no shading, no jitter, frame 0,
@@ -222,6 +289,11 @@ impl RenderSettings {
             reference: false,
             table: true,
             slice: slice::SlicePlane::default(),
+            clip: clip::Clip::default(),
+            lights: Vec::new(),
+            shadows: None,
+            occlusion: None,
+            tf2d: None,
         }
     }
 
@@ -295,6 +367,53 @@ impl RenderSettings {
                 }
             }
         }
+        if self.clip.half_spaces.len() > self.clip.planes + 6 || self.clip.planes > clip::MAX_PLANES
+        {
+            return bad("clip plane count", self.clip.planes as f32);
+        }
+        for h in &self.clip.half_spaces {
+            if !(h.normal.is_finite()
+                && (h.normal.length() - 1.0).abs() < 1e-3
+                && h.offset.is_finite())
+            {
+                return bad("clip plane", h.offset);
+            }
+        }
+        if self.lights.len() > light::MAX_LIGHTS {
+            return bad("light count", self.lights.len() as f32);
+        }
+        for l in &self.lights {
+            let ok = l.intensity.is_finite()
+                && l.intensity >= 0.0
+                && l.color.iter().all(|c| c.is_finite() && *c >= 0.0)
+                && match l.kind {
+                    light::LightKind::Headlight => true,
+                    light::LightKind::Directional { direction } => {
+                        direction.is_finite() && (direction.length() - 1.0).abs() < 1e-3
+                    }
+                    light::LightKind::Point { position } => position.is_finite(),
+                };
+            if !ok {
+                return bad("light", l.intensity);
+            }
+        }
+        for r in [self.shadows, self.occlusion.map(|o| o.run)]
+            .into_iter()
+            .flatten()
+        {
+            if !(2..=512).contains(&r.resolution) {
+                return bad("light volume resolution", r.resolution as f32);
+            }
+        }
+        if let Some(o) = self.occlusion
+            && !(o.radius.is_finite()
+                && o.radius > 0.0
+                && o.directions >= 2
+                && o.directions % 2 == 0
+                && o.directions <= 256)
+        {
+            return bad("ambient occlusion radius or directions", o.radius);
+        }
         self.transfer.validate()?;
         Ok(())
     }
@@ -332,6 +451,22 @@ pub struct Stats {
     pub skipped_samples: u64,
     /// Rays that found the isosurface.
     pub iso_hits: u64,
+    /// Rays whose interval the clip planes or crop box shortened or emptied.
+    pub clipped_rays: u64,
+    /// Isosurface rays that ended on a cap (a clip plane through the surface's inside).
+    pub capped_rays: u64,
+    /// Per-light shading evaluations of the lighting stage (samples × lights).
+    pub light_evals: u64,
+    /// Shadow transmittances evaluated (samples × shadowed lights).
+    pub shadow_lookups: u64,
+    /// Samples taken on shadow rays during the frame (none with a light volume).
+    pub shadow_samples: u64,
+    /// Ambient visibilities evaluated.
+    pub ao_lookups: u64,
+    /// Samples taken on occlusion rays during the frame (none with an occlusion volume).
+    pub ao_samples: u64,
+    /// 2D transfer-function lookups.
+    pub tf2d_lookups: u64,
 }
 
 impl AddAssign for Stats {
@@ -342,6 +477,14 @@ impl AddAssign for Stats {
         self.early_terminated += o.early_terminated;
         self.skipped_samples += o.skipped_samples;
         self.iso_hits += o.iso_hits;
+        self.clipped_rays += o.clipped_rays;
+        self.capped_rays += o.capped_rays;
+        self.light_evals += o.light_evals;
+        self.shadow_lookups += o.shadow_lookups;
+        self.shadow_samples += o.shadow_samples;
+        self.ao_lookups += o.ao_lookups;
+        self.ao_samples += o.ao_samples;
+        self.tf2d_lookups += o.tf2d_lookups;
     }
 }
 
@@ -372,25 +515,113 @@ pub fn try_render<S: Sampler>(
     domain: &Domain,
     settings: &RenderSettings,
 ) -> Result<(Framebuffer, Stats), SettingsError> {
-    try_render_with(sampler, domain, settings, None, None)
+    try_render_with(sampler, domain, settings, &Prepared::default())
 }
 
-/// Renders with empty-space skipping from `skip` (DVR and iso; ignored by the other modes and
-/// by the scalar reference path) and DVR classification through `table` (which must be the
-/// table of `settings`' transfer function and step; ignored by the other modes and the
-/// reference path).
+/// What a plan builds before its frames, for the renderer to read.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Prepared<'a> {
+    /// Empty-space skipping (DVR and iso; ignored by the other modes and by the scalar
+    /// reference path).
+    pub skip: Option<&'a SkipGrid>,
+    /// DVR classification (must be the table of the settings' transfer function and step;
+    /// ignored by the other modes and the reference path).
+    pub table: Option<&'a TransferTable>,
+    /// One light-transmittance volume per light, with `shadows.method = volume`.
+    pub shadows: &'a [shadow::LightGrid],
+    /// The ambient-visibility volume, with `occlusion.method = volume`.
+    pub occlusion: Option<&'a shadow::LightGrid>,
+}
+
+/// The lighting stages of a frame ([`lighting`]), or `None` when it runs none. Shadows and
+/// occlusion read the volumes in `prepared` where their method is `volume` (a missing volume
+/// falls back to rays, the reference).
+pub fn lighting_of<'a>(
+    domain: &Domain,
+    settings: &'a RenderSettings,
+    clip: &'a clip::Clip,
+    prepared: &Prepared<'a>,
+) -> Option<lighting::Lighting<'a>> {
+    if !settings.lit() {
+        return None;
+    }
+    let phong = settings.shading.unwrap_or_default();
+    let rig = light::Rig::new(
+        phong,
+        &settings.lights,
+        settings.shading.is_some(),
+        domain.frame,
+        domain.shift,
+    );
+    let iso = settings.mode == Mode::Iso;
+    let absorber = shadow::Absorber {
+        medium: if iso {
+            shadow::Medium::Solid { iso: settings.iso }
+        } else {
+            shadow::Medium::Transfer(&settings.transfer)
+        },
+        min: domain.min,
+        max: domain.max,
+        clip,
+    };
+    let step = settings.world_step(domain);
+    let unit = settings.opacity_unit(domain);
+    let source = |method: LightMethod, grid: Option<&'a shadow::LightGrid>| match (method, grid) {
+        (LightMethod::Volume, Some(g)) => lighting::Source::Grid(g),
+        _ => lighting::Source::Rays,
+    };
+    let shadows = settings.shadows.map(|spec| {
+        let rays = shadow::ShadowRays {
+            step,
+            corr: integrate::OpacityCorrection::new(step, unit),
+            bias: if iso { 2.0 * step } else { 0.0 },
+        };
+        let sources = (0..rig.lights.len())
+            .map(|i| source(spec.method, prepared.shadows.get(i)))
+            .collect();
+        (rays, sources)
+    });
+    let ao = settings.occlusion.map(|o| {
+        (
+            shadow::Occlusion::new(o.radius, o.directions, unit),
+            source(o.run.method, prepared.occlusion),
+        )
+    });
+    Some(lighting::Lighting {
+        rig,
+        absorber,
+        shadows,
+        ao,
+        tf2d: settings
+            .tf2d
+            .as_deref()
+            .filter(|_| settings.mode == Mode::Dvr),
+        h_cc: domain.h_cc,
+        grid_offset: if iso { 1.5 } else { 0.0 },
+    })
+}
+
+/// Renders with what a plan prepared ([`Prepared`]).
 pub fn try_render_with<S: Sampler>(
     sampler: &S,
     domain: &Domain,
     settings: &RenderSettings,
-    skip: Option<&SkipGrid>,
-    table: Option<&TransferTable>,
+    prepared: &Prepared,
 ) -> Result<(Framebuffer, Stats), SettingsError> {
     domain.validate()?;
     settings.validate()?;
+    let clip = settings.clip.in_frame(domain.frame, domain.shift);
+    let lit = lighting_of(domain, settings, &clip, prepared);
     let params = Params::of(domain, settings);
     if settings.reference {
-        return Ok(reference_frame(sampler, domain, settings, params));
+        return Ok(reference_frame(
+            sampler,
+            domain,
+            settings,
+            params,
+            &clip,
+            lit.as_ref(),
+        ));
     }
     let Params {
         transfer,
@@ -400,16 +631,20 @@ pub fn try_render_with<S: Sampler>(
         color,
         iso,
     } = params;
-    let run = |i: &dyn FrameFn<S>| i.frame(sampler, domain, settings);
-    // One monomorphised kernel per mode and combination of kernel bits (shading, skipping): no
-    // per-sample branch on any of them.
+    let (skip, table) = (prepared.skip, prepared.table);
+    // A 2D transfer function classifies exactly (the table folds the 1D function alone).
+    let table = table.filter(|_| settings.tf2d.is_none() || settings.mode != Mode::Dvr);
+    let lighting = lit.as_ref();
+    let run = |i: &dyn FrameFn<S>| i.frame(sampler, domain, settings, &clip);
+    // One monomorphised kernel per mode and combination of kernel bits (shading, skipping,
+    // lighting stages): no per-sample branch on any of them.
     let fx = settings.kernel_bits() | if skip.is_some() { effects::SKIP } else { 0 };
     Ok(match settings.mode {
         Mode::Dvr => crate::with_kernel!(fx, FX => run(&DvrPacket::<FX> {
-            transfer, opacity, table, termination, phong, skip,
+            transfer, opacity, table, termination, phong, skip, lighting,
         })),
         Mode::Iso => {
-            crate::with_kernel!(fx, FX => run(&IsoPacket::<FX> { iso, color, phong, skip }))
+            crate::with_kernel!(fx, FX => run(&IsoPacket::<FX> { iso, color, phong, skip, lighting }))
         }
         Mode::Mip => run(&ProjectPacket(Project::<Max>::new(transfer))),
         Mode::Minip => run(&ProjectPacket(Project::<Min>::new(transfer))),
@@ -427,6 +662,7 @@ trait FrameFn<S: Sampler> {
         sampler: &S,
         domain: &Domain,
         settings: &RenderSettings,
+        clip: &clip::Clip,
     ) -> (Framebuffer, Stats);
 }
 
@@ -436,8 +672,9 @@ impl<S: Sampler, I: Integrator> FrameFn<S> for I {
         sampler: &S,
         domain: &Domain,
         settings: &RenderSettings,
+        clip: &clip::Clip,
     ) -> (Framebuffer, Stats) {
-        frame(sampler, domain, settings, self)
+        frame(sampler, domain, settings, clip, self)
     }
 }
 
@@ -473,17 +710,20 @@ fn reference_frame<S: Sampler>(
     domain: &Domain,
     settings: &RenderSettings,
     params: Params<'_>,
+    clip: &clip::Clip,
+    lighting: Option<&lighting::Lighting>,
 ) -> (Framebuffer, Stats) {
     let p = params;
-    let run = |i: &dyn FrameFn<S>| i.frame(sampler, domain, settings);
-    // Without skipping: only the shading bit.
+    let run = |i: &dyn FrameFn<S>| i.frame(sampler, domain, settings, clip);
+    // Without skipping: the shading and lighting bits.
     let fx = settings.kernel_bits();
     match settings.mode {
         Mode::Dvr => crate::with_kernel!(fx, FX => run(&Dvr::<FX> {
             transfer: p.transfer, opacity: p.opacity, termination: p.termination, phong: p.phong,
+            lighting,
         })),
         Mode::Iso => {
-            crate::with_kernel!(fx, FX => run(&Iso::<FX> { iso: p.iso, color: p.color, phong: p.phong }))
+            crate::with_kernel!(fx, FX => run(&Iso::<FX> { iso: p.iso, color: p.color, phong: p.phong, lighting }))
         }
         Mode::Mip => run(&Project::<Max>::new(p.transfer)),
         Mode::Minip => run(&Project::<Min>::new(p.transfer)),
@@ -492,7 +732,8 @@ fn reference_frame<S: Sampler>(
     }
 }
 
-/// The marched segment of pixel `(x, y)`'s ray, or `None` if it misses the domain.
+/// The marched segment of pixel `(x, y)`'s ray, or `None` if it misses the domain or the clip
+/// region (the settings' clip, turned into the volume frame on each call).
 pub fn pixel_segment(
     view: &View,
     domain: &Domain,
@@ -500,8 +741,31 @@ pub fn pixel_segment(
     x: u32,
     y: u32,
 ) -> Option<Segment> {
+    let clip = settings.clip.in_frame(domain.frame, domain.shift);
+    pixel_segment_in(view, domain, settings, &clip, x, y, &mut Stats::default())
+}
+
+/// [`pixel_segment`] with the clip region already in the volume frame, counting clipped rays.
+pub fn pixel_segment_in(
+    view: &View,
+    domain: &Domain,
+    settings: &RenderSettings,
+    clip: &clip::Clip,
+    x: u32,
+    y: u32,
+    stats: &mut Stats,
+) -> Option<Segment> {
     let ray = view.pixel_ray(x, y);
     let (t_near, t_far) = ray::clip_box(&ray, domain.min, domain.max)?;
+    let (t_near, t_far, cap) = if clip.is_empty() {
+        (t_near, t_far, None)
+    } else {
+        let kept = clip.apply(&ray, t_near, t_far);
+        if kept.is_none_or(|(a, b, _)| a > t_near || b < t_far) {
+            stats.clipped_rays += 1;
+        }
+        kept?
+    };
     let offset = if settings.jitter {
         march::jitter(x, y, settings.frame)
     } else {
@@ -513,11 +777,12 @@ pub fn pixel_segment(
         t_far,
         step: settings.world_step(domain),
         offset,
+        cap,
     })
 }
 
 /// The first isosurface hit (at `settings.iso`) of pixel `(x, y)`'s ray, exactly as
-/// [`Mode::Iso`] finds it (same camera, step and jitter), e.g. for depth or picking.
+/// [`Mode::Iso`] finds it (same camera, step, jitter and clip), e.g. for depth or picking.
 pub fn first_hit<S: Sampler>(
     sampler: &S,
     domain: &Domain,
@@ -537,6 +802,7 @@ fn frame<S: Sampler, I: Integrator>(
     sampler: &S,
     domain: &Domain,
     settings: &RenderSettings,
+    clip: &clip::Clip,
     integrator: &I,
 ) -> (Framebuffer, Stats) {
     let view = settings
@@ -545,7 +811,7 @@ fn frame<S: Sampler, I: Integrator>(
     let background = Vec3::from(settings.background);
     tiles::render_tiles(settings.width, settings.height, |x, y, stats| {
         stats.rays += 1;
-        let radiance = match pixel_segment(&view, domain, settings, x, y) {
+        let radiance = match pixel_segment_in(&view, domain, settings, clip, x, y, stats) {
             Some(seg) => integrator.integrate(sampler, &seg, stats),
             None => Radiance::EMPTY,
         };

@@ -18,9 +18,10 @@
 use glam::Vec3;
 
 use super::Stats;
-use super::effects::{SHADE, SKIP};
+use super::effects::{LIT, SHADE, SKIP};
 use super::integrate::{Integrator, OpacityCorrection, Project, Radiance, Reduction};
 use super::iso::{Hit, bisect8, shade_hit};
+use super::lighting::Lighting;
 use super::march::Segment;
 use super::shade::Phong;
 use super::skip::{ABOVE, BELOW, EMPTY, SkipGrid};
@@ -64,6 +65,8 @@ pub struct DvrPacket<'a, const FX: u32> {
     pub phong: Phong,
     /// Required with the `SKIP` kernel bit.
     pub skip: Option<&'a SkipGrid>,
+    /// Required with the `LIT` kernel bit.
+    pub lighting: Option<&'a Lighting<'a>>,
 }
 
 impl<const FX: u32> DvrPacket<'_, FX> {
@@ -120,6 +123,21 @@ impl<const FX: u32> DvrPacket<'_, FX> {
             }
             (alpha, self.transfer.rgb8(v).map(|c| alpha * c))
         };
+        if FX & LIT != 0 {
+            let lit = self.lighting.expect("LIT needs the lighting stages");
+            return self.lit_packet(
+                sampler,
+                lit,
+                p,
+                (v, g),
+                data,
+                (alpha, premult),
+                to_eye,
+                lanes,
+                acc,
+                stats,
+            );
+        }
         let premult = premult.map(|c| data.select(c, F8::ZERO));
         let premult = if FX & SHADE != 0 {
             stats.gradient_evals += lanes as u64;
@@ -129,6 +147,48 @@ impl<const FX: u32> DvrPacket<'_, FX> {
         } else {
             premult
         };
+        self.composite(alpha, premult, lanes, acc, stats)
+    }
+
+    /// The rest of [`DvrPacket::packet`] with the lighting stages: the gradient when shading or
+    /// the 2D transfer function needs it, gradient-aware classification (the 1D opacity times
+    /// the 2D function's, then corrected for the step), lighting with shadows and occlusion,
+    /// compositing. `alpha` and `premult` are the 1D classification, corrected (exact: no
+    /// table with a 2D function, `render::try_render_with`).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn lit_packet<S: Sampler>(
+        &self,
+        sampler: &S,
+        lit: &Lighting,
+        p: &P8,
+        (v, g): (F8, Option<P8>),
+        data: F8,
+        (alpha, premult): (F8, [F8; 3]),
+        to_eye: Vec3,
+        lanes: usize,
+        acc: &mut Radiance,
+        stats: &mut Stats,
+    ) -> bool {
+        let g = if lit.needs_gradient() {
+            stats.gradient_evals += lanes as u64;
+            g.unwrap_or_else(|| sampler.gradient8(p))
+        } else {
+            P8::splat(Vec3::ZERO)
+        };
+        let (alpha, premult) = if lit.tf2d.is_some() {
+            let a = data.select(self.transfer.alpha8(v), F8::ZERO);
+            let (a, rgb) = lit.classify8(v, &g, a, self.transfer.rgb8(v), lanes, stats);
+            let alpha = self.opacity.apply8(a);
+            if alpha.simd_gt(F8::ZERO).to_bitmask() & ((1u32 << lanes) - 1) == 0 {
+                return false;
+            }
+            (alpha, rgb.map(|c| alpha * c))
+        } else {
+            (alpha, premult)
+        };
+        let premult = premult.map(|c| data.select(c, F8::ZERO));
+        let premult = lit.shade8(sampler, premult, alpha, &g, p, to_eye, lanes, stats);
         self.composite(alpha, premult, lanes, acc, stats)
     }
 
@@ -310,6 +370,8 @@ pub struct IsoPacket<'a, const FX: u32> {
     pub phong: Phong,
     /// Required with the `SKIP` kernel bit.
     pub skip: Option<&'a SkipGrid>,
+    /// Required with the `LIT` kernel bit.
+    pub lighting: Option<&'a Lighting<'a>>,
 }
 
 impl<const FX: u32> IsoPacket<'_, FX> {
@@ -321,6 +383,9 @@ impl<const FX: u32> IsoPacket<'_, FX> {
         seg: &Segment,
         stats: &mut Stats,
     ) -> Option<Hit> {
+        if let Some(hit) = super::iso::cap(sampler, seg, self.iso, stats) {
+            return Some(hit);
+        }
         let n = seg.count();
         let mut prev: Option<(f32, bool)> = None;
         let mut i0 = 0;
@@ -378,6 +443,7 @@ impl<const FX: u32> IsoPacket<'_, FX> {
         Hit {
             t,
             point: seg.ray.at(t),
+            normal: None,
         }
     }
 }
@@ -386,7 +452,13 @@ impl<const FX: u32> Integrator for IsoPacket<'_, FX> {
     #[inline]
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
         match self.first_crossing(sampler, seg, stats) {
-            Some(hit) => shade_hit::<FX, S>(sampler, &hit, seg, self.color, &self.phong, stats),
+            Some(hit) => shade_hit::<FX, S>(
+                sampler,
+                &hit,
+                seg,
+                (self.color, &self.phong, self.lighting),
+                stats,
+            ),
             None => Radiance::EMPTY,
         }
     }

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+pub mod effects;
 pub mod first_look;
 pub mod overrides;
 mod plan;
@@ -146,6 +147,15 @@ pub struct CameraSpec {
 #[serde(deny_unknown_fields)]
 pub struct TransferSpec {
     pub points: Option<Vec<[f32; 5]>>,
+    /// Gradient-aware opacity, a ramp `[low, high]` in gradient magnitude per CC-equivalent
+    /// spacing ([`crate::render::tf2d`]).
+    pub gradient: Option<[f32; 2]>,
+    /// A 2D transfer function as boxes over (value, gradient magnitude).
+    pub boxes: Option<Vec<crate::render::tf2d::Box2d>>,
+    /// A 2D transfer function as a PNG (columns: values 0..1; rows from the bottom: gradient
+    /// magnitudes 0..`image_gradient_max`).
+    pub image: Option<PathBuf>,
+    pub image_gradient_max: Option<f32>,
 }
 
 /// `[slice]`: the plane `mode = "slice"` shows ([`render::slice`]): `axis` (`"x"`, `"y"`,
@@ -223,6 +233,16 @@ pub struct Scene {
     pub lighting: LightingSpec,
     #[serde(default)]
     pub slice: SliceSpec,
+    /// Clip planes and crop box.
+    #[serde(default)]
+    pub clip: effects::ClipSpec,
+    /// Lights (none: the headlight).
+    #[serde(default)]
+    pub lights: Vec<effects::LightSpec>,
+    /// Shadows from the lights.
+    pub shadows: Option<effects::ShadowSpec>,
+    /// Ambient occlusion.
+    pub occlusion: Option<effects::OcclusionTable>,
     /// Where the scene came from (for messages and relative paths); not a TOML key.
     #[serde(skip)]
     pub origin: SceneOrigin,
@@ -449,10 +469,11 @@ impl Scene {
         // camera, which orbits its centre, shows, and f32 positions near a far origin (UTM
         // coordinates, say: 5e6 with steps of 0.5) would lose the voxel grid. A synthetic
         // signal stays where it is defined, since the analytic filter evaluates it there.
-        let volume = if signal.is_none() {
-            volume.with_origin([0.0; 3])
+        let shift = glam::DVec3::from(volume.origin()).as_vec3();
+        let (volume, shift) = if signal.is_none() {
+            (volume.with_origin([0.0; 3]), shift)
         } else {
-            volume
+            (volume, glam::Vec3::ZERO)
         };
         // A file of spline coefficients is rendered with its spline unless the scene says
         // otherwise (and then refused, by `check_volume`).
@@ -506,7 +527,8 @@ impl Scene {
             glam::DVec3::from(hi).as_vec3(),
             volume.cc_equivalent_spacing() as f32,
         )
-        .with_frame(volume.frame());
+        .with_frame(volume.frame())
+        .with_shift(shift);
         let c = &self.camera;
         let mut d = Camera::default();
         if mode == Mode::Slice && c.azimuth.is_none() && c.elevation.is_none() {
@@ -550,11 +572,25 @@ impl Scene {
                     rgba: [q[1], q[2], q[3], q[4]],
                 })
                 .collect(),
+            // A 2D function given as boxes or an image is the whole classification: the 1D
+            // function it multiplies is then white and opaque.
+            None if self.transfer.boxes.is_some() || self.transfer.image.is_some() => vec![
+                ControlPoint {
+                    value: 0.0,
+                    rgba: [1.0; 4],
+                },
+                ControlPoint {
+                    value: 1.0,
+                    rgba: [1.0; 4],
+                },
+            ],
             None => default_transfer(mode),
         };
+        let whole_2d = self.transfer.boxes.is_some() || self.transfer.image.is_some();
         let mut transfer =
             TransferFunction::new(points).map_err(|e| invalid(format!("transfer.points: {e}")))?;
         if self.transfer.points.is_none()
+            && !whole_2d
             && let Some(f) = &first_look
         {
             transfer = f.transfer(mode, &FirstLook::shape(mode));
@@ -582,6 +618,28 @@ impl Scene {
             )));
         }
 
+        let clip = effects::clip(&self.clip).map_err(&invalid)?;
+        let lights = effects::lights(&self.lights).map_err(&invalid)?;
+        let shadows = self
+            .shadows
+            .map(|s| effects::shadows(&s, &lights))
+            .transpose()
+            .map_err(&invalid)?;
+        let occlusion = self
+            .occlusion
+            .map(|o| effects::occlusion(&o, domain.h_cc))
+            .transpose()
+            .map_err(&invalid)?;
+        let t = &self.transfer;
+        let tf2d = effects::tf2d(
+            t.gradient,
+            t.boxes.as_deref(),
+            t.image.as_deref(),
+            t.image_gradient_max,
+            &self.base_dir(),
+        )
+        .map_err(&invalid)?
+        .map(std::sync::Arc::new);
         let settings = RenderSettings {
             width,
             height,
@@ -600,6 +658,11 @@ impl Scene {
             reference: r.reference.unwrap_or(false),
             table: r.table.unwrap_or(true),
             slice,
+            clip,
+            lights,
+            shadows,
+            occlusion,
+            tf2d,
         };
         // The renderer's own checks, so that a plan always renders (never a panic later).
         domain

@@ -213,6 +213,19 @@ pub struct Overrides {
     /// Render with the scalar reference integrators (one sample at a time).
     #[arg(long)]
     pub reference: bool,
+    /// A clip plane, world units: keep the side its normal points to (repeat for up to 6;
+    /// replaces the scene's planes).
+    #[arg(long, value_name = "NX,NY,NZ,PX,PY,PZ", value_parser = parse_six)]
+    pub clip: Vec<[f32; 6]>,
+    /// A crop box, world units (replaces the scene's).
+    #[arg(long, value_name = "X0,Y0,Z0,X1,Y1,Z1", value_parser = parse_six)]
+    pub crop: Option<[f32; 6]>,
+    /// Shadows from the scene's lights: volume, rays (the exact reference) or off.
+    #[arg(long, value_name = "volume|rays|off", value_parser = parse_switch)]
+    pub shadows: Option<Switch>,
+    /// Ambient occlusion: volume, rays (the exact reference) or off.
+    #[arg(long, value_name = "volume|rays|off", value_parser = parse_switch)]
+    pub occlusion: Option<Switch>,
     #[command(flatten)]
     pub read: ReadOverrides,
 }
@@ -236,6 +249,30 @@ pub fn parse_slice(s: &str) -> Result<SliceNormal, String> {
                 format!("slice '{s}' must be an axis (x, y or z) or a normal NX,NY,NZ, e.g. 1,1,0")
             }),
     }
+}
+
+/// Six comma-separated numbers (a clip plane's normal and point, a crop box's corners).
+pub fn parse_six(s: &str) -> Result<[f32; 6], String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' must be six comma-separated numbers, e.g. 1,0,0,0,0,0"))?;
+    <[f32; 6]>::try_from(v).map_err(|_| format!("'{s}' must be exactly six numbers"))
+}
+
+/// An effect switched off (`None`) or on with a method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Switch(pub Option<crate::render::LightMethod>);
+
+/// An effect's method, or `off`.
+pub fn parse_switch(s: &str) -> Result<Switch, String> {
+    if s == "off" {
+        return Ok(Switch(None));
+    }
+    s.parse()
+        .map(|m| Switch(Some(m)))
+        .map_err(|_| format!("'{s}' must be volume, rays or off"))
 }
 
 /// `X,Y,Z`: three comma-separated numbers.
@@ -392,6 +429,33 @@ impl Overrides {
         set!(c.projection, self.projection);
         set!(c.roll, self.roll);
         set!(scene.lighting.shading, self.shading);
+        if !self.clip.is_empty() {
+            scene.clip.planes = Some(
+                self.clip
+                    .iter()
+                    .map(|c| super::effects::PlaneSpec {
+                        normal: [c[0], c[1], c[2]],
+                        point: [c[3], c[4], c[5]],
+                    })
+                    .collect(),
+            );
+        }
+        if let Some(c) = self.crop {
+            scene.clip.crop = Some(super::effects::BoxSpec {
+                min: [c[0], c[1], c[2]],
+                max: [c[3], c[4], c[5]],
+            });
+        }
+        match self.shadows {
+            Some(Switch(None)) => scene.shadows = None,
+            Some(Switch(Some(m))) => scene.shadows.get_or_insert_default().method = Some(m),
+            None => {}
+        }
+        match self.occlusion {
+            Some(Switch(None)) => scene.occlusion = None,
+            Some(Switch(Some(m))) => scene.occlusion.get_or_insert_default().method = Some(m),
+            None => {}
+        }
         scene.read = self.read.options().map_err(OverrideError::Conflict)?;
         if self.read.non_finite.is_some() {
             // The command line wins over the scene's `volume.non_finite`.

@@ -10,13 +10,18 @@
 
 use crate::prepare::gradients;
 use crate::prepare::macrocell::MacrocellGrid;
+use crate::recon::Sampler;
 use crate::recon::build::{self, ReconError};
+use crate::recon::build::{Inputs, SamplerVisitor, dispatch};
 use crate::recon::prefilter::{self, Coefficients, Prefilter};
 use crate::recon::{Bound, FilterKind, GradientMethod};
 use crate::render::effects::{Effect, Effects};
+use crate::render::shadow::LightGrid;
 use crate::render::skip::{self, SkipGrid};
 use crate::render::table::{TABLE_MIN_POINTS, TransferTable};
-use crate::render::{self, Camera, Domain, Mode, Phong, RenderSettings, TransferFunction};
+use crate::render::{
+    self, Camera, Domain, LightMethod, Mode, Phong, Prepared, RenderSettings, TransferFunction,
+};
 use crate::volume::Volume;
 use crate::volume::records::Records;
 use crate::volume::synth::Signal;
@@ -77,6 +82,10 @@ pub struct Plan {
     skip: Option<SkipGrid>,
     /// The DVR classification table of the current transfer function and step.
     table: Option<TransferTable>,
+    /// The light-transmittance volumes (one per light) and what they were built for.
+    shadow_volumes: Option<LightVolumes>,
+    /// The ambient-visibility volume and what it was built for.
+    occlusion_volume: Option<LightVolumes>,
     effects: Effects,
     warnings: Vec<String>,
     /// What a first look chose from the histogram, and the scene text that reproduces it
@@ -118,6 +127,8 @@ impl Plan {
             macrocells_of: None,
             skip: None,
             table: None,
+            shadow_volumes: None,
+            occlusion_volume: None,
             effects: Effects::NONE,
             warnings: Vec::new(),
             first_look: None,
@@ -131,6 +142,8 @@ impl Plan {
     fn derive(&mut self) {
         let s = &self.settings;
         let shades = s.shading.is_some() && s.mode.shades();
+        let gradient_opacity = s.tf2d.is_some() && s.mode == Mode::Dvr;
+        let shades = shades || gradient_opacity;
         self.gradient = if shades {
             self.asked_gradient
         } else {
@@ -203,6 +216,7 @@ impl Plan {
         // classified exactly.
         self.table = (s.mode == Mode::Dvr
             && s.table
+            && !gradient_opacity
             && !s.reference
             && s.transfer.points.len() >= TABLE_MIN_POINTS)
             .then(|| {
@@ -210,9 +224,17 @@ impl Plan {
                 TransferTable::build(p.transfer, &p.opacity)
             })
             .flatten();
+        let lit = s.lit();
+        self.build_light_volumes();
+        let s = &self.settings;
         let mut e = Effects::NONE;
         e.set(Effect::Gradients, shades);
-        e.set(Effect::Shading, shades);
+        e.set(Effect::Shading, s.shading.is_some() && s.mode.shades());
+        e.set(Effect::Clipping, !s.clip.is_empty());
+        e.set(Effect::Lights, lit && !s.lights.is_empty());
+        e.set(Effect::Shadows, lit && s.shadows.is_some());
+        e.set(Effect::AmbientOcclusion, lit && s.occlusion.is_some());
+        e.set(Effect::GradientOpacity, gradient_opacity);
         e.set(Effect::PrecomputedGradients, precomputed);
         e.set(Effect::Jitter, s.jitter);
         e.set(Effect::OpacityCorrection, s.mode == Mode::Dvr);
@@ -228,6 +250,103 @@ impl Plan {
         self.effects = e;
         self.warnings = step_warnings(s, &self.domain);
         self.warnings.extend(volume_notes(&self.volume));
+        self.warnings.extend(effect_warnings(s));
+    }
+
+    /// Builds the light volumes the settings' shadows and occlusion read (method `volume`),
+    /// unless the ones held were built for the same inputs; drops them when not needed.
+    fn build_light_volumes(&mut self) {
+        let s = &self.settings;
+        let lit = s.lit();
+        let want_shadows = s.shadows.filter(|x| lit && x.method == LightMethod::Volume);
+        let want_occlusion = s
+            .occlusion
+            .filter(|x| lit && x.run.method == LightMethod::Volume);
+        let key = |lights: bool, spec: String| LightKey {
+            filter: self.filter,
+            mode: s.mode,
+            iso: s.iso,
+            step: s.world_step(&self.domain),
+            unit: s.opacity_unit(&self.domain),
+            transfer: s.transfer.clone(),
+            clip: s.clip.clone(),
+            lights: if lights { s.lights.clone() } else { Vec::new() },
+            spec,
+        };
+        let shadow_key = want_shadows.map(|x| key(true, format!("{x:?}")));
+        let occlusion_key = want_occlusion.map(|x| key(false, format!("{x:?}")));
+        let stale = |held: &Option<LightVolumes>, k: &Option<LightKey>| {
+            held.as_ref().map(|v| &v.key) != k.as_ref()
+        };
+        if stale(&self.shadow_volumes, &shadow_key) {
+            self.shadow_volumes = shadow_key.map(|k| {
+                let r = want_shadows.expect("keyed").resolution;
+                self.light_volumes(k, Which::Shadows(r))
+            });
+        }
+        if stale(&self.occlusion_volume, &occlusion_key) {
+            self.occlusion_volume = occlusion_key.map(|k| {
+                let r = want_occlusion.expect("keyed").run.resolution;
+                self.light_volumes(k, Which::Occlusion(r))
+            });
+        }
+    }
+
+    /// Builds one kind of light volume with the plan's filter.
+    fn light_volumes(&self, key: LightKey, which: Which) -> LightVolumes {
+        let t = std::time::Instant::now();
+        let inputs = Inputs {
+            volume: &self.volume,
+            signal: self.signal,
+            gradients: None,
+            records: None,
+            coefficients: self.coefficients(),
+        };
+        let (grids, samples) = dispatch(
+            &inputs,
+            self.filter,
+            GradientMethod::Filter,
+            BuildLight {
+                domain: &self.domain,
+                settings: &self.settings,
+                which,
+            },
+        )
+        .expect("the plan checked the filter against the lattice");
+        let bytes = grids.iter().map(LightGrid::bytes).sum();
+        LightVolumes {
+            key,
+            grids,
+            cost: BuildCost {
+                ms: t.elapsed().as_secs_f64() * 1e3,
+                samples,
+                bytes,
+            },
+        }
+    }
+
+    /// What the renderer reads besides the sampler: skip grid, classification table, light
+    /// volumes.
+    pub fn prepared(&self) -> Prepared<'_> {
+        Prepared {
+            skip: self.skip(),
+            table: self.table(),
+            shadows: self
+                .shadow_volumes
+                .as_ref()
+                .map_or(&[][..], |v| &v.grids[..]),
+            occlusion: self.occlusion_volume.as_ref().and_then(|v| v.grids.first()),
+        }
+    }
+
+    /// What building the light-transmittance volumes cost, when shadows read them.
+    pub fn shadow_volume_cost(&self) -> Option<BuildCost> {
+        self.shadow_volumes.as_ref().map(|v| v.cost)
+    }
+
+    /// What building the ambient-visibility volume cost, when occlusion reads it.
+    pub fn occlusion_volume_cost(&self) -> Option<BuildCost> {
+        self.occlusion_volume.as_ref().map(|v| v.cost)
     }
 
     /// This plan with the first look that chose its isovalue and transfer function.
@@ -420,6 +539,98 @@ fn skip_grid(m: &MacrocellGrid, filter: FilterKind, settings: &RenderSettings) -
         }
         _ => None,
     }
+}
+
+/// What building a light volume cost: wall time, samples its rays took, bytes held.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct BuildCost {
+    pub ms: f64,
+    pub samples: u64,
+    pub bytes: usize,
+}
+
+/// What a light volume depends on: it is rebuilt when any of these changes.
+#[derive(Clone, Debug, PartialEq)]
+struct LightKey {
+    filter: FilterKind,
+    mode: Mode,
+    iso: f32,
+    step: f32,
+    unit: f32,
+    transfer: TransferFunction,
+    clip: crate::render::clip::Clip,
+    lights: Vec<crate::render::light::Light>,
+    /// The effect's own settings (method, resolution, radius, directions).
+    spec: String,
+}
+
+/// Light volumes with what they were built for.
+struct LightVolumes {
+    key: LightKey,
+    grids: Vec<LightGrid>,
+    cost: BuildCost,
+}
+
+/// Which light volume to build, at how many nodes along the longest side.
+#[derive(Clone, Copy)]
+enum Which {
+    Shadows(usize),
+    Occlusion(usize),
+}
+
+/// Builds light volumes with the plan's sampler.
+struct BuildLight<'a> {
+    domain: &'a Domain,
+    settings: &'a RenderSettings,
+    which: Which,
+}
+
+impl SamplerVisitor for BuildLight<'_> {
+    type Output = (Vec<LightGrid>, u64);
+    fn visit<S: Sampler>(self, s: &S) -> Self::Output {
+        let clip = self
+            .settings
+            .clip
+            .in_frame(self.domain.frame, self.domain.shift);
+        let Some(lit) =
+            render::lighting_of(self.domain, self.settings, &clip, &Prepared::default())
+        else {
+            return (Vec::new(), 0);
+        };
+        match self.which {
+            Which::Shadows(r) => lit.shadow_volumes(s, r),
+            Which::Occlusion(r) => lit
+                .occlusion_volume(s, r)
+                .map_or((Vec::new(), 0), |(g, n)| (vec![g], n)),
+        }
+    }
+}
+
+/// Effects the scene asks for that the mode does not run.
+fn effect_warnings(s: &RenderSettings) -> Vec<String> {
+    let mut w = Vec::new();
+    let asked = [
+        (!s.lights.is_empty(), "lights"),
+        (s.shadows.is_some(), "shadows"),
+        (s.occlusion.is_some(), "occlusion"),
+    ];
+    if !s.mode.shades() {
+        for (on, what) in asked {
+            if on {
+                w.push(format!(
+                    "{what}: mode {} is not lit (lights, shadows and occlusion apply to dvr and iso); ignored",
+                    s.mode
+                ));
+            }
+        }
+    }
+    if s.tf2d.is_some() && s.mode != Mode::Dvr {
+        w.push(format!(
+            "transfer: the 2D transfer function applies to dvr, not {}; ignored",
+            s.mode
+        ));
+    }
+    w
 }
 
 /// What a user should know about the volume read: which frame of a 4D file it is, and how many
