@@ -132,9 +132,10 @@ fn shader_with(only: Option<u32>) -> String {
         "render.wgsl lost its filter-case mark"
     );
     format!(
-        "{}\n{}\n{}\n{}",
+        "{}\n{}\n{}\n{}\n{}",
         prelude(),
         render.replace(FILTER_CASES_MARK, &filter_cases(only)),
+        include_str!("shaders/effects.wgsl"),
         include_str!("shaders/filters.wgsl"),
         crate::recon::tables::wgsl::pieces()
     )

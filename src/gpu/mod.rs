@@ -30,6 +30,7 @@ use crate::volume::Volume;
 use crate::volume::synth::Signal;
 
 pub mod codes;
+mod effects;
 
 /// The shader: the generated codes, the raycaster and the reconstruction filters, one module
 /// ([`codes::shader`]).
@@ -181,7 +182,7 @@ impl Gpu {
         };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("bravais raycaster"),
-            entries: &(0..7).map(entry).collect::<Vec<_>>(),
+            entries: &(0..9).map(entry).collect::<Vec<_>>(),
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("bravais raycaster"),
@@ -361,6 +362,18 @@ impl Gpu {
             bytemuck::cast_slice(&tf),
             wgpu::BufferUsages::STORAGE,
         );
+        // The effects' constants and data (clip, lights, light volumes, 2D table).
+        let (fx, fx_data) = effects::buffers(plan);
+        let fx_buf = init(
+            "effects",
+            bytemuck::cast_slice(&fx),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let fx_data_buf = init(
+            "effect data",
+            bytemuck::cast_slice(&fx_data),
+            wgpu::BufferUsages::STORAGE,
+        );
         let pixels = s.width as u64 * s.height as u64;
         let out_bytes = 16 * pixels;
         if out_bytes > self.max_binding {
@@ -412,6 +425,14 @@ impl Gpu {
                 wgpu::BindGroupEntry {
                     binding: 3,
                     resource: out_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 7,
+                    resource: fx_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 8,
+                    resource: fx_data_buf.as_entire_binding(),
                 },
             ],
         });

@@ -332,7 +332,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if P.flags.z == 1u {
             offset = jitter(gid.x, gid.y, P.flags.w);
         }
-        rad = integrate(ray, clip.x, clip.y, P.dmax.w, offset);
+        // Clip::apply (effects.wgsl): the clip planes and crop box shorten the interval.
+        let c = clip_interval(ray, clip.x, clip.y);
+        if c.hit {
+            rad = integrate(ray, c.t0, c.t1, P.dmax.w, offset, c.capped, c.cap);
+        }
     }
     // film::resolve: C + T·background, alpha 1 − T.
     let rgb = rad.color + P.background.xyz * rad.transmittance;
@@ -344,10 +348,19 @@ fn seg_t(t_near: f32, i: u32, offset: f32, step: f32) -> f32 {
     return t_near + (f32(i) + offset) * step;
 }
 
-fn integrate(ray: Ray, t_near: f32, t_far: f32, step: f32, offset: f32) -> Radiance {
+fn integrate(
+    ray: Ray,
+    t_near: f32,
+    t_far: f32,
+    step: f32,
+    offset: f32,
+    capped: bool,
+    cap_normal: vec3<f32>,
+) -> Radiance {
     let to_eye = -ray.dir;
     let mode = P.size.z;
     let cap = P.fault.z;
+    let lit = lit_on();
     if mode == MODE_DVR {
         // Dvr::integrate: front-to-back emission–absorption with early termination.
         var color = vec3<f32>(0.0);
@@ -358,11 +371,23 @@ fn integrate(ray: Ray, t_near: f32, t_far: f32, step: f32, offset: f32) -> Radia
                 break;
             }
             let p = ray.origin + ray.dir * t;
-            let rgba = transfer(value(p));
+            let v = value(p);
+            var rgba = transfer(v);
+            // DvrPacket::lit_packet: the gradient when shading or the 2D function needs it,
+            // the 2D function times the 1D one, then the lights.
+            var g = vec3<f32>(0.0);
+            if lit && rgba.w > 0.0 && (P.flags.y == 1u || tf2d_on()) {
+                g = gradient(p);
+            }
+            if lit && tf2d_on() && rgba.w > 0.0 {
+                rgba = rgba * tf2d(v, length(g) * fx[2].z);
+            }
             let a = opacity(rgba.w);
             if a > 0.0 {
                 var rgb = rgba.xyz;
-                if P.flags.y == 1u {
+                if lit {
+                    rgb = rig_shade(rgb, g, p, to_eye);
+                } else if P.flags.y == 1u {
                     rgb = headlight(rgb, gradient(p), to_eye);
                 }
                 color += rgb * (trans * a);
@@ -379,6 +404,23 @@ fn integrate(ray: Ray, t_near: f32, t_far: f32, step: f32, offset: f32) -> Radia
         // only finds the bracketing samples; the bisection runs after the loop, so that on a
         // SIMD device lanes still marching do not wait on a lane that is bisecting.
         let iso = P.inv_h.w;
+        // iso::cap: a clip plane through the surface's inside is a solid cap.
+        if capped {
+            let pc = ray.origin + ray.dir * t_near;
+            if value(pc) >= iso {
+                var rgb = P.iso_color.xyz;
+                if lit {
+                    var gc = vec3<f32>(0.0);
+                    if P.flags.y == 1u {
+                        gc = cap_normal;
+                    }
+                    rgb = rig_shade(rgb, gc, pc, to_eye);
+                } else if P.flags.y == 1u {
+                    rgb = headlight(rgb, cap_normal, to_eye);
+                }
+                return Radiance(rgb, 0.0);
+            }
+        }
         var has_prev = false;
         var t_prev = 0.0;
         var below_prev = false;
@@ -413,9 +455,16 @@ fn integrate(ray: Ray, t_near: f32, t_far: f32, step: f32, offset: f32) -> Radia
             }
         }
         let th = 0.5 * (a + b);
+        let ph = ray.origin + ray.dir * th;
         var rgb = P.iso_color.xyz;
-        if P.flags.y == 1u {
-            rgb = headlight(rgb, gradient(ray.origin + ray.dir * th), to_eye);
+        if lit {
+            var gh = vec3<f32>(0.0);
+            if P.flags.y == 1u {
+                gh = gradient(ph);
+            }
+            rgb = rig_shade(rgb, gh, ph, to_eye);
+        } else if P.flags.y == 1u {
+            rgb = headlight(rgb, gradient(ph), to_eye);
         }
         return Radiance(rgb, 0.0);
     }
