@@ -84,7 +84,8 @@ pub fn buffers(plan: &Plan) -> (Vec<[f32; 4]>, Vec<f32>) {
             grid(FX_AOGRID, g, &mut fx);
         }
     }
-    fx[2] = [0.0, 1.0, lit.h_cc, lit.grid_offset];
+    fx[2] = [0.0, 1.0, lit.h_cc, lit.ao_offset];
+    fx[4][3] = lit.shadow_offset;
     if let Some(t) = lit.tf2d {
         fx[1] = [
             u(1),

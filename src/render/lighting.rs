@@ -45,10 +45,14 @@ pub struct Lighting<'a> {
     pub tf2d: Option<&'a Tf2d>,
     /// The CC-equivalent spacing, the unit of the 2D function's gradient magnitude.
     pub h_cc: f32,
-    /// Light volumes are read this many of their node spacings toward the eye (1.5 on an
-    /// isosurface, whose inside is dark in both volumes: the hit's own nodes would shadow and
-    /// occlude it; 0 in DVR).
-    pub grid_offset: f32,
+    /// A light-transmittance volume is read this many of its node spacings toward the light
+    /// (1 in DVR, 1.5 on an isosurface): nodes inside the opaque matter a lit sample sits on
+    /// have transmittance near 0, and interpolating them in would shadow the surface itself.
+    /// The price is that a shadow's edge moves by up to that distance.
+    pub shadow_offset: f32,
+    /// The occlusion volume is read this many node spacings toward the eye (1.5 on an
+    /// isosurface, whose inside is fully occluded; 0 in DVR).
+    pub ao_offset: f32,
 }
 
 impl Lighting<'_> {
@@ -64,7 +68,10 @@ impl Lighting<'_> {
         }
         st.shadow_lookups += 1;
         match sources[i] {
-            Source::Grid(g) => g.at(p + to_eye * (self.grid_offset * g.h)),
+            Source::Grid(g) => {
+                let (l, _) = light.toward(p, to_eye);
+                g.at(p + l * (self.shadow_offset * g.h))
+            }
             Source::Rays => {
                 let (l, reach) = light.toward(p, to_eye);
                 rays.transmittance(s, &self.absorber, p, l, reach, &mut st.shadow_samples)
@@ -80,7 +87,7 @@ impl Lighting<'_> {
         };
         st.ao_lookups += 1;
         match source {
-            Source::Grid(g) => g.at(p + to_eye * (self.grid_offset * g.h)),
+            Source::Grid(g) => g.at(p + to_eye * (self.ao_offset * g.h)),
             Source::Rays => occ.visibility(s, &self.absorber, p, &mut st.ao_samples),
         }
     }
@@ -96,6 +103,13 @@ impl Lighting<'_> {
         to_eye: Vec3,
         st: &mut Stats,
     ) -> Vec3 {
+        if self.plain() {
+            return if self.rig.shaded {
+                self.rig.phong.headlight(base, g, to_eye)
+            } else {
+                base
+            };
+        }
         let n = self.rig.lights.len();
         let mut shadow = [1.0f32; super::light::MAX_LIGHTS];
         for (i, sh) in shadow.iter_mut().enumerate().take(n) {
@@ -114,7 +128,7 @@ impl Lighting<'_> {
         &self,
         source: Source,
         p: &P8,
-        to_eye: Vec3,
+        offset: impl Fn(f32) -> P8,
         alpha: F8,
         lanes: usize,
         lookups: &mut u64,
@@ -123,16 +137,12 @@ impl Lighting<'_> {
         match source {
             Source::Grid(g) => {
                 *lookups += lanes as u64;
-                if self.grid_offset == 0.0 {
-                    g.at8(p)
-                } else {
-                    let d = to_eye * (self.grid_offset * g.h);
-                    g.at8(&P8 {
-                        x: p.x + F8::splat(d.x),
-                        y: p.y + F8::splat(d.y),
-                        z: p.z + F8::splat(d.z),
-                    })
-                }
+                let d = offset(g.h);
+                g.at8(&P8 {
+                    x: p.x + d.x,
+                    y: p.y + d.y,
+                    z: p.z + d.z,
+                })
             }
             Source::Rays => {
                 let a = alpha.to_array();
@@ -163,6 +173,15 @@ impl Lighting<'_> {
         lanes: usize,
         st: &mut Stats,
     ) -> [F8; 3] {
+        if self.plain() {
+            return if self.rig.shaded {
+                self.rig
+                    .phong
+                    .headlight8_premultiplied(premult, alpha, g, to_eye)
+            } else {
+                premult
+            };
+        }
         let n = self.rig.lights.len();
         let mut shadow = [F8::ONE; super::light::MAX_LIGHTS];
         if let Some((rays, sources)) = &self.shadows {
@@ -175,7 +194,16 @@ impl Lighting<'_> {
                     shadow_samples,
                     ..
                 } = st;
-                shadow[i] = self.lanes8(sources[i], p, to_eye, alpha, lanes, shadow_lookups, |q| {
+                let along = |h: f32| {
+                    let l = light.toward8(p, to_eye);
+                    let k = F8::splat(self.shadow_offset * h);
+                    P8 {
+                        x: l.x * k,
+                        y: l.y * k,
+                        z: l.z * k,
+                    }
+                };
+                shadow[i] = self.lanes8(sources[i], p, along, alpha, lanes, shadow_lookups, |q| {
                     let (l, reach) = light.toward(q, to_eye);
                     rays.transmittance(s, &self.absorber, q, l, reach, shadow_samples)
                 });
@@ -189,7 +217,8 @@ impl Lighting<'_> {
                     ao_samples,
                     ..
                 } = st;
-                self.lanes8(*source, p, to_eye, alpha, lanes, ao_lookups, |q| {
+                let toward_eye = |h: f32| P8::splat(to_eye * (self.ao_offset * h));
+                self.lanes8(*source, p, toward_eye, alpha, lanes, ao_lookups, |q| {
                     occ.visibility(s, &self.absorber, q, ao_samples)
                 })
             }
@@ -274,6 +303,19 @@ impl Lighting<'_> {
             resolution,
             |p, n| occ.visibility(s, &self.absorber, p, n),
         ))
+    }
+
+    /// Whether the lighting is the plain headlight (no scene light, shadow or occlusion: only a
+    /// 2D transfer function brought the frame here), which [`Phong::headlight`] computes with
+    /// no per-light work.
+    ///
+    /// [`Phong::headlight`]: super::shade::Phong::headlight
+    #[inline]
+    pub fn plain(&self) -> bool {
+        self.shadows.is_none()
+            && self.ao.is_none()
+            && self.rig.lights.len() == 1
+            && self.rig.lights[0] == super::light::Light::HEADLIGHT
     }
 
     /// Whether the frame needs the gradient of every opaque sample: for shading, or for the 2D

@@ -574,7 +574,7 @@ pub fn lighting_of<'a>(
         let rays = shadow::ShadowRays {
             step,
             corr: integrate::OpacityCorrection::new(step, unit),
-            bias: if iso { 2.0 * step } else { 0.0 },
+            bias: if iso { 2.0 * step } else { step },
         };
         let sources = (0..rig.lights.len())
             .map(|i| source(spec.method, prepared.shadows.get(i)))
@@ -597,7 +597,8 @@ pub fn lighting_of<'a>(
             .as_deref()
             .filter(|_| settings.mode == Mode::Dvr),
         h_cc: domain.h_cc,
-        grid_offset: if iso { 1.5 } else { 0.0 },
+        shadow_offset: if iso { 1.5 } else { 1.0 },
+        ao_offset: if iso { 1.5 } else { 0.0 },
     })
 }
 

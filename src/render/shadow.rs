@@ -4,8 +4,9 @@
 //!
 //! * **shadow** toward light `i`: `S_i(x) = Π_j (1 − a'(f(x + t_j·L_i)))`, `t_j = b + (j + ½)·Δs`
 //!   while `t_j` stays inside the domain, the clip region and (point light) short of the light;
-//!   `Δs` is the frame's step, `a'` the opacity corrected for it, and `b` a bias (0 in DVR, two
-//!   steps on an isosurface, so that the surface does not shadow itself). The march stops once
+//!   `Δs` is the frame's step, `a'` the opacity corrected for it, and `b` a bias (one step in
+//!   DVR: the sample's own interval is not in front of it; two on an isosurface, so that the
+//!   surface does not shadow itself). The march stops once
 //!   `S < ` [`SHADOW_CUTOFF`] (an error below it). This is Beer–Lambert's law: through a
 //!   uniform medium of opacity `α` per unit `u`, `S = (1 − α)^(d/u) = e^{−σd}`.
 //! * **ambient occlusion** (local, Hernell et al., "Local Ambient Occlusion in Direct Volume

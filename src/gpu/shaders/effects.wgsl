@@ -158,7 +158,8 @@ fn shadow_of(i: u32, p: vec3<f32>, to_eye: vec3<f32>) -> f32 {
     }
     if method == 1u {
         let hdr = FX_SGRID + 2u * i;
-        return grid_at(hdr, p + to_eye * (fx[2].w * fx[hdr].w));
+        let l = light_toward(i, p, to_eye).xyz;
+        return grid_at(hdr, p + l * (fx[4].w * fx[hdr].w));
     }
     let l = light_toward(i, p, to_eye);
     return transmittance(p, l.xyz, fx[3].x, l.w, P.dmax.w, false);
