@@ -15,6 +15,12 @@
 //!    gradients + shading (the shaded minus the unshaded frame, divided in the ratio of their
 //!    isolated costs), sampling (`samples × ns/value`, at most the unshaded frame), and the rest
 //!    (marching, skipping tests, transfer function, compositing, tiles, film).
+//! 5. Each effect of the lighting stage and clipping the scene calls for is priced by rendering
+//!    the frame (1 thread, median of `runs`) without it, in the order shadows, occlusion, 2D
+//!    transfer function, lights, clipping, each removal on top of the ones before (shadows need
+//!    the lights, so they go first): an effect's price is the frame time it adds (negative for
+//!    clipping, which removes work), with the samples it adds and the one-time build of its
+//!    light volume. The prices of all effects sum to the frame minus the frame with none.
 
 use std::time::Instant;
 
@@ -65,6 +71,31 @@ pub struct Profile {
     /// The spline coefficients the filter reads, when it prefilters: solved once per volume,
     /// not per frame.
     pub prefilter: Option<PrefilterCost>,
+    /// What each effect the scene calls for adds to the 1-thread frame (step 5).
+    pub effect_costs: Vec<EffectCost>,
+}
+
+/// What one effect adds to a frame.
+#[derive(Clone, Debug, Serialize)]
+pub struct EffectCost {
+    /// The effect's name, as `render --json` lists it.
+    pub effect: String,
+    /// Milliseconds it adds to the 1-thread frame (negative: it saves time).
+    pub ms: f64,
+    /// That time as a share of the frame.
+    pub share: f64,
+    /// March samples it adds (negative for clipping).
+    pub samples: i64,
+    /// Its own work in the frame: shadow or occlusion lookups, per-light evaluations, 2D
+    /// lookups, clipped rays.
+    pub work: u64,
+    /// What [`EffectCost::work`] counts.
+    pub work_unit: &'static str,
+    /// Samples its rays took during the frame (shadow or occlusion rays; 0 with a volume).
+    pub ray_samples: u64,
+    /// The one-time build of its light volume, milliseconds (rebuilt when the light, transfer
+    /// function, step or clip changes).
+    pub build_ms: Option<f64>,
 }
 
 /// What a filter's coefficients cost: memory and the one-time solve.
@@ -279,5 +310,56 @@ pub fn profile(plan: &mut Plan, runs: usize) -> Profile {
         share_shading: s_shade,
         share_other: (1.0 - s_samp - s_grad - s_shade).max(0.0),
         prefilter: plan.prefiltered().map(PrefilterCost::of),
+        effect_costs: effect_costs(plan, ms1, stats, runs),
     }
+}
+
+/// Step 5 of the method (module documentation).
+fn effect_costs(plan: &mut Plan, ms_all: f64, all: Stats, runs: usize) -> Vec<EffectCost> {
+    use crate::render::effects::Effect;
+    let saved = plan.settings().clone();
+    let effects = plan.effects();
+    let builds = (plan.shadow_volume_cost(), plan.occlusion_volume_cost());
+    type Off = fn(&mut RenderSettings);
+    let order: [(Effect, Off); 5] = [
+        (Effect::Shadows, |s| s.shadows = None),
+        (Effect::AmbientOcclusion, |s| s.occlusion = None),
+        (Effect::GradientOpacity, |s| s.tf2d = None),
+        (Effect::Lights, |s| s.lights.clear()),
+        (Effect::Clipping, |s| s.clip = Default::default()),
+    ];
+    let work = |e: Effect, s: &Stats| match e {
+        Effect::Shadows => (s.shadow_lookups, s.shadow_samples, "shadow lookups"),
+        Effect::AmbientOcclusion => (s.ao_lookups, s.ao_samples, "occlusion lookups"),
+        Effect::GradientOpacity => (s.tf2d_lookups, 0, "2D lookups"),
+        Effect::Lights => (s.light_evals, 0, "light evaluations"),
+        _ => (s.clipped_rays, 0, "clipped rays"),
+    };
+    let mut out = Vec::new();
+    let (mut ms_before, mut before) = (ms_all, all);
+    for (e, off) in order {
+        if !effects.contains(e) {
+            continue;
+        }
+        plan.change(off);
+        let (ms, stats) = frames(plan, 1, runs);
+        let (w, r, unit) = work(e, &before);
+        out.push(EffectCost {
+            effect: crate::named::Named::name(e).to_string(),
+            ms: ms_before - ms,
+            share: (ms_before - ms) / ms_all,
+            samples: before.samples as i64 - stats.samples as i64,
+            work: w,
+            work_unit: unit,
+            ray_samples: r,
+            build_ms: match e {
+                Effect::Shadows => builds.0.map(|b| b.ms),
+                Effect::AmbientOcclusion => builds.1.map(|b| b.ms),
+                _ => None,
+            },
+        });
+        (ms_before, before) = (ms, stats);
+    }
+    plan.change(|s| *s = saved);
+    out
 }

@@ -61,6 +61,27 @@ fn every_bundled_scene_renders() {
         ]));
         assert_eq!(png_size(&png), (96, 80), "{}", scene.display());
         assert!(v["samples"].as_u64().unwrap() > 0, "{}", scene.display());
+        // The effects a scene's tables call for are the effects that ran, each with its work.
+        let ran: Vec<&str> = v["effects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e.as_str().unwrap())
+            .collect();
+        for (table, effect, counter) in [
+            ("[clip]", "clipping", "clipped_rays"),
+            ("[[lights]]", "lights", "light_evals"),
+            ("[shadows]", "shadows", "shadow_lookups"),
+            ("[occlusion]", "ambient-occlusion", "ao_lookups"),
+            ("boxes = [", "gradient-opacity", "tf2d_lookups"),
+        ] {
+            let asked = text.lines().any(|l| l.trim_start().starts_with(table));
+            assert_eq!(ran.contains(&effect), asked, "{}: {effect}", scene.display());
+            // (the headlight's evaluations count too where occlusion lights the frame)
+            if asked || counter != "light_evals" {
+                assert_eq!(v[counter].as_u64().unwrap() > 0, asked, "{}: {counter}", scene.display());
+            }
+        }
         n += 1;
     }
     assert!(n >= 4, "only {n} scenes rendered");

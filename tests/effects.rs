@@ -351,3 +351,21 @@ fn effects_a_scene_cannot_run_are_refused_or_warned() {
     );
     assert!(p.effects().names().is_empty() || !p.effects().names().contains(&"ambient-occlusion"));
 }
+
+#[test]
+fn profile_prices_each_effect_and_restores_the_plan() {
+    let text = format!(
+        "{BASE}mode = \"dvr\"\n[lighting]\nshading = \"phong\"\n[[lights]]\ntype = \"point\"\nposition = [2.0, 2.0, 2.0]\n[shadows]\nresolution = 16\n[clip]\nbox = {{ min = [-0.8, -0.8, -0.8], max = [0.8, 0.8, 0.5] }}\n"
+    );
+    let mut plan = Scene::parse(&text).unwrap().plan().unwrap();
+    let before = plan.effects();
+    let image = render_plan(&plan).image;
+    let p = bravais::profile::profile(&mut plan, 1);
+    let names: Vec<&str> = p.effect_costs.iter().map(|c| c.effect.as_str()).collect();
+    assert_eq!(names, ["shadows", "lights", "clipping"]);
+    let clip = &p.effect_costs[2];
+    assert!(clip.samples < 0 && clip.work > 0, "{clip:?}");
+    assert!(p.effect_costs[0].build_ms.is_some() && p.effect_costs[0].work > 0);
+    assert_eq!(plan.effects(), before);
+    assert_eq!(render_plan(&plan).image.pixels, image.pixels);
+}

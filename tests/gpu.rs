@@ -438,3 +438,83 @@ fn no_adapter_and_unknown_backends_are_one_line_errors_and_leave_no_file() {
         assert!(!out.exists() && !dir.path().join("x-gpu.png").exists());
     }
 }
+
+/// Every effect a scene can call for, alone and together, on the GPU twin against the CPU
+/// (BCC DC-spline on Marschner–Lobb at 64×64, the matrix's tolerance): clip planes and crop box
+/// with iso caps, scene lights, shadows and occlusion by light volume and by rays, the 2D
+/// transfer function as a ramp and as boxes.
+#[test]
+fn every_effect_matches_the_cpu() {
+    let Some(gpu) = gpu("gpu effects") else { return };
+    let light = "[[lights]]\ntype = \"directional\"\ndirection = [-0.5, -0.3, -1.0]\n[[lights]]\ntype = \"point\"\nposition = [2.0, -1.0, 1.5]\ncolor = [0.4, 0.6, 1.0]\n";
+    let clip = "[clip]\nplanes = [{ normal = [-1.0, -1.0, 0.0], point = [0.1, 0.1, 0.0] }]\nbox = { min = [-0.9, -0.9, -0.9], max = [0.9, 0.9, 0.6] }\n";
+    let shadows = |m: &str| format!("[shadows]\nmethod = \"{m}\"\nresolution = 24\n");
+    let occlusion = |m: &str| {
+        format!("[occlusion]\nmethod = \"{m}\"\nresolution = 24\nradius = 0.25\ndirections = 8\n")
+    };
+    let mut cases: Vec<(String, String)> = Vec::new();
+    for mode in ["dvr", "iso"] {
+        for shading in ["phong", "none"] {
+            let head = format!("mode = \"{mode}\"\n[lighting]\nshading = \"{shading}\"\n");
+            let mut add = |what: &str, text: String| {
+                cases.push((format!("{mode}-{shading}-{what}"), format!("{head}{text}")));
+            };
+            add("clip", clip.to_string());
+            add("lights", light.to_string());
+            for m in ["volume", "rays"] {
+                add(&format!("shadows-{m}"), format!("{light}{}", shadows(m)));
+                add(&format!("occlusion-{m}"), occlusion(m));
+            }
+            add(
+                "all",
+                format!("{clip}{light}{}{}", shadows("volume"), occlusion("volume")),
+            );
+        }
+        let _ = mode;
+    }
+    let tf2d = [
+        ("tf2d-ramp", "[transfer]\ngradient = [0.0, 0.4]\n"),
+        (
+            "tf2d-boxes",
+            "[transfer]\nboxes = [{ value = [0.3, 0.7], gradient = [0.05, 2.0], rgba = [1.0, 0.6, 0.3, 0.2] }]\n",
+        ),
+    ];
+    for (name, t) in tf2d {
+        for shading in ["phong", "none"] {
+            cases.push((
+                format!("dvr-{shading}-{name}"),
+                format!("mode = \"dvr\"\n[lighting]\nshading = \"{shading}\"\n{t}"),
+            ));
+        }
+    }
+    let mut bad = Vec::new();
+    for (name, text) in &cases {
+        let scene = format!(
+            "[volume]\nsignal = \"ml\"\nlattice = \"bcc\"\nsamples = 24000\n[render]\nsize = [64, 64]\n{text}"
+        );
+        let plan = Scene::parse(&scene)
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+            .plan()
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let cpu = render_plan(&plan).image;
+        let g = gpu
+            .render(&plan)
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+            .image;
+        let (a, b) = (cpu.to_srgb8(), g.to_srgb8());
+        let d = Diff::of(&a, &b);
+        if !d.within() {
+            let dir = mismatch_dir();
+            cpu.write_png(&dir.join(format!("effect-{name}-cpu.png"))).unwrap();
+            g.write_png(&dir.join(format!("effect-{name}-gpu.png"))).unwrap();
+            bad.push(format!("{name}: max {}/255, mean {:.3}/255", d.max, d.mean));
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "{} of {} effect cases differ beyond the tolerance:\n{}",
+        bad.len(),
+        cases.len(),
+        bad.join("\n")
+    );
+}

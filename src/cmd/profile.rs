@@ -70,6 +70,27 @@ pub fn run(a: ProfileArgs) -> CmdResult<()> {
         100.0 * p.share_shading,
         100.0 * p.share_other
     );
+    if !p.effect_costs.is_empty() {
+        println!("  effects      each removed in turn (1 thread): what it adds to the frame");
+    }
+    for c in &p.effect_costs {
+        println!(
+            "    {:<18} {:+8.2} ms ({:+5.1} %), {:+} samples, {} {}{}{}",
+            c.effect,
+            c.ms,
+            100.0 * c.share,
+            c.samples,
+            c.work,
+            c.work_unit,
+            if c.ray_samples > 0 {
+                format!(", {} ray samples", c.ray_samples)
+            } else {
+                String::new()
+            },
+            c.build_ms
+                .map_or(String::new(), |b| format!("; volume built once in {b:.1} ms"))
+        );
+    }
     if let Some(c) = &p.prefilter {
         println!(
             "  prefilter    {:.1} MB of coefficients, solved once in {:.1} ms ({}{})",
