@@ -6,7 +6,9 @@ base scene with the effect's table appended to a temporary file, runs
 `bravais profile --json --runs N` on it (the profiler prices every effect the scene calls for by
 removing them in turn, on 1 thread) and prints one Markdown row: the frame on 1 thread, what the
 effect adds (ms, share, samples), its work and, for shadows and occlusion, the one-time build of
-the light volume. For shadows and occlusion it also renders the scene with method "volume" and
+the light volume. The exact-reference rows (method "rays") are one timed 2-thread `render --json`
+frame each, not profiled (a profile renders some 20 frames). For shadows and occlusion it also
+renders the scene with method "volume" and
 with method "rays" (the exact reference) and prints how far the volume's image is from the
 reference (`bravais compare --json`: RMSE and largest difference, in 1/255).
 
@@ -73,6 +75,14 @@ def main():
         for effect in EFFECTS:
             path = os.path.join(tmp, "scene.toml")
             open(path, "w").write(scene_text(base, effect))
+            if "(rays" in effect:
+                # the exact reference: one timed frame (2 threads), not profiled
+                r = json.loads(run(["render", path, "--json", "--size", a.size,
+                                    "-o", os.path.join(tmp, "r.png")]))
+                kind = "shadow" if effect.startswith("shadows") else "ao"
+                print(f"| {base.split('-')[0]} | {effect} | {r['ms']:.1f} ms (2 threads, 1 frame) | | | "
+                      f"{r[kind + '_lookups']:,} lookups ({r[kind + '_samples']:,} ray samples) | |")
+                continue
             p = json.loads(run(["profile", path, "--json", "--runs", str(a.runs), "--size", a.size,
                                 "-o", os.path.join(tmp, "p.png")]))
             name = effect.split(" (")[0].replace("2D transfer function", "gradient-opacity")
