@@ -76,10 +76,20 @@ fn every_bundled_scene_renders() {
             ("boxes = [", "gradient-opacity", "tf2d_lookups"),
         ] {
             let asked = text.lines().any(|l| l.trim_start().starts_with(table));
-            assert_eq!(ran.contains(&effect), asked, "{}: {effect}", scene.display());
+            assert_eq!(
+                ran.contains(&effect),
+                asked,
+                "{}: {effect}",
+                scene.display()
+            );
             // (the headlight's evaluations count too where occlusion lights the frame)
             if asked || counter != "light_evals" {
-                assert_eq!(v[counter].as_u64().unwrap() > 0, asked, "{}: {counter}", scene.display());
+                assert_eq!(
+                    v[counter].as_u64().unwrap() > 0,
+                    asked,
+                    "{}: {counter}",
+                    scene.display()
+                );
             }
         }
         n += 1;

@@ -445,7 +445,9 @@ fn no_adapter_and_unknown_backends_are_one_line_errors_and_leave_no_file() {
 /// transfer function as a ramp and as boxes.
 #[test]
 fn every_effect_matches_the_cpu() {
-    let Some(gpu) = gpu("gpu effects") else { return };
+    let Some(gpu) = gpu("gpu effects") else {
+        return;
+    };
     let light = "[[lights]]\ntype = \"directional\"\ndirection = [-0.5, -0.3, -1.0]\n[[lights]]\ntype = \"point\"\nposition = [2.0, -1.0, 1.5]\ncolor = [0.4, 0.6, 1.0]\n";
     let clip = "[clip]\nplanes = [{ normal = [-1.0, -1.0, 0.0], point = [0.1, 0.1, 0.0] }]\nbox = { min = [-0.9, -0.9, -0.9], max = [0.9, 0.9, 0.6] }\n";
     let shadows = |m: &str| format!("[shadows]\nmethod = \"{m}\"\nresolution = 24\n");
@@ -505,8 +507,10 @@ fn every_effect_matches_the_cpu() {
         let d = Diff::of(&a, &b);
         if !d.within() {
             let dir = mismatch_dir();
-            cpu.write_png(&dir.join(format!("effect-{name}-cpu.png"))).unwrap();
-            g.write_png(&dir.join(format!("effect-{name}-gpu.png"))).unwrap();
+            cpu.write_png(&dir.join(format!("effect-{name}-cpu.png")))
+                .unwrap();
+            g.write_png(&dir.join(format!("effect-{name}-gpu.png")))
+                .unwrap();
             bad.push(format!("{name}: max {}/255, mean {:.3}/255", d.max, d.mean));
         }
     }

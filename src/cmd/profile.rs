@@ -87,8 +87,9 @@ pub fn run(a: ProfileArgs) -> CmdResult<()> {
             } else {
                 String::new()
             },
-            c.build_ms
-                .map_or(String::new(), |b| format!("; volume built once in {b:.1} ms"))
+            c.build_ms.map_or(String::new(), |b| format!(
+                "; volume built once in {b:.1} ms"
+            ))
         );
     }
     if let Some(c) = &p.prefilter {

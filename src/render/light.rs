@@ -166,7 +166,7 @@ impl Rig {
         } = self.phong;
         let lit = |i: usize| self.lights[i].energy() * shadow[i];
         let len = g.length();
-        if !self.shaded || !(len > 0.0 && len.is_finite()) {
+        if !(self.shaded && len > 0.0 && len.is_finite()) {
             let e: Vec3 = (0..self.lights.len()).map(lit).sum();
             let c = base * (ka * ao + kd * e);
             return if self.shaded {
@@ -198,6 +198,7 @@ impl Rig {
     /// [`Rig::shade`] on 8 lanes of premultiplied colour `a·base` with opacity `a`:
     /// `(a·base)·lit + a·spec`, per channel.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub fn shade8_premultiplied(
         &self,
         premult: [F8; 3],

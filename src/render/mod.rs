@@ -409,7 +409,7 @@ impl RenderSettings {
             && !(o.radius.is_finite()
                 && o.radius > 0.0
                 && o.directions >= 2
-                && o.directions % 2 == 0
+                && o.directions.is_multiple_of(2)
                 && o.directions <= 256)
         {
             return bad("ambient occlusion radius or directions", o.radius);

@@ -213,7 +213,7 @@ pub fn occlusion(spec: &OcclusionTable, h_cc: f32) -> Result<OcclusionSpec, Stri
         ));
     }
     let directions = spec.directions.unwrap_or(DEFAULT_DIRECTIONS);
-    if !(2..=256).contains(&directions) || directions % 2 != 0 {
+    if !(2..=256).contains(&directions) || !directions.is_multiple_of(2) {
         return Err(format!(
             "occlusion.directions: {directions} must be even, from 2 to 256 (they come in opposite pairs)"
         ));

@@ -3,7 +3,14 @@
 //! Keys follow terminal tools (less, htop, lazygit): arrows or `hjkl` move, `q`/Esc quit, `?`
 //! toggles help. Every key maps to an [`Action`]; the event loop ([`super::run`]) turns
 //! actions into render requests, so the state can be tested without a terminal.
+//!
+//! `C`, `L`, `S`, `O` and `G` turn the scene's own clipping, lights, shadows, ambient occlusion
+//! and 2D transfer function off and on again ([`Toggle`]); a scene that gave any of them gets a
+//! second status line, the effects line ([`App::effects_line`]), with what each costs as the
+//! viewer measured it: the last frame's time with it on minus the same view's with it off,
+//! its counter in the last frame, and the build time of the light volumes in use.
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use ratatui::Frame;
@@ -17,9 +24,15 @@ use super::graphics::{self, Graphics};
 use super::halfblock::{self, Palette};
 use crate::lattice::Lattice;
 use crate::recon::FilterKind;
+use crate::render::clip::Clip;
+use crate::render::effects::{Effect, Effects};
+use crate::render::light::Light;
 use crate::render::presets;
 use crate::render::slice::SlicePlane;
-use crate::render::{Camera, Domain, Mode, TransferFunction};
+use crate::render::tf2d::Tf2d;
+use crate::render::{
+    Camera, Domain, EffectSpec, Mode, OcclusionSpec, RenderSettings, Stats, TransferFunction,
+};
 
 /// Degrees per orbit key press.
 pub const ORBIT_STEP: f32 = 7.5;
@@ -44,7 +57,7 @@ pub enum Action {
 }
 
 /// The key help, as shown on `?` (key, meaning).
-pub const HELP: [(&str, &str); 19] = [
+pub const HELP: [(&str, &str); 21] = [
     ("← → ↑ ↓ / h l k j", "orbit (azimuth, elevation)"),
     ("mouse drag", "orbit"),
     ("+ - / wheel", "zoom in, out"),
@@ -64,12 +77,20 @@ pub const HELP: [(&str, &str); 19] = [
     ("[ ]", "iso value (iso mode) or value window down, up"),
     ("{ }", "value window narrower, wider"),
     ("s", "shading on/off"),
+    (
+        "C L S O G",
+        "clip, lights (+shadows), shadows, AO, 2D tf on/off",
+    ),
     ("< >", "step smaller, larger"),
     ("r", "reset the camera"),
     ("p", "save the view as a full-resolution PNG"),
     ("?", "this help"),
     ("q Esc Ctrl-C", "quit"),
     ("", "moving: quick frames; still: full quality"),
+    (
+        "effects line",
+        "+ms: frame on minus off, same view; count/frame",
+    ),
 ];
 
 /// The frame on screen: sRGB8 pixels, and for kitty/sixel the escape sequence with the cells
@@ -81,6 +102,201 @@ pub struct Shown {
     pub height: u32,
     pub pixels: Option<(String, u16, u16)>,
 }
+
+/// A scene effect the viewer turns on and off (`C`, `L`, `S`, `O`, `G`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Toggle {
+    Clipping,
+    Lights,
+    Shadows,
+    Occlusion,
+    Tf2d,
+}
+
+impl Toggle {
+    /// In key order, as the effects line lists them.
+    pub const ALL: [Toggle; 5] = [
+        Toggle::Clipping,
+        Toggle::Lights,
+        Toggle::Shadows,
+        Toggle::Occlusion,
+        Toggle::Tf2d,
+    ];
+
+    /// The toggle's bit in a set of toggles (`App::toggles`).
+    pub const fn bit(self) -> u8 {
+        1 << self as u8
+    }
+
+    /// The key that toggles it.
+    pub const fn key(self) -> char {
+        match self {
+            Toggle::Clipping => 'C',
+            Toggle::Lights => 'L',
+            Toggle::Shadows => 'S',
+            Toggle::Occlusion => 'O',
+            Toggle::Tf2d => 'G',
+        }
+    }
+
+    /// Its name in messages.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Toggle::Clipping => "clipping",
+            Toggle::Lights => "lights",
+            Toggle::Shadows => "shadows",
+            Toggle::Occlusion => "ambient occlusion",
+            Toggle::Tf2d => "2D transfer function",
+        }
+    }
+
+    /// Its name on the effects line.
+    pub const fn short(self) -> &'static str {
+        match self {
+            Toggle::Clipping => "clip",
+            Toggle::Lights => "lit",
+            Toggle::Shadows => "shad",
+            Toggle::Occlusion => "ao",
+            Toggle::Tf2d => "tf2",
+        }
+    }
+
+    /// The plan's effect it turns on.
+    pub const fn effect(self) -> Effect {
+        match self {
+            Toggle::Clipping => Effect::Clipping,
+            Toggle::Lights => Effect::Lights,
+            Toggle::Shadows => Effect::Shadows,
+            Toggle::Occlusion => Effect::AmbientOcclusion,
+            Toggle::Tf2d => Effect::GradientOpacity,
+        }
+    }
+
+    /// The frame's counter of its work: rays clipped, light evaluations, shadow lookups,
+    /// ambient-visibility lookups, 2D transfer-function lookups.
+    pub const fn count(self, s: &Stats) -> u64 {
+        match self {
+            Toggle::Clipping => s.clipped_rays,
+            Toggle::Lights => s.light_evals,
+            Toggle::Shadows => s.shadow_lookups,
+            Toggle::Occlusion => s.ao_lookups,
+            Toggle::Tf2d => s.tf2d_lookups,
+        }
+    }
+}
+
+/// The scene's effects among the toggles ([`Toggle`]), as the scene gave them; the viewer
+/// renders a copy with the ones turned off emptied ([`SceneEffects::only`]), so turning one on
+/// again restores the scene's own value.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SceneEffects {
+    pub clip: Clip,
+    pub lights: Vec<Light>,
+    pub shadows: Option<EffectSpec>,
+    pub occlusion: Option<OcclusionSpec>,
+    pub tf2d: Option<Arc<Tf2d>>,
+}
+
+impl SceneEffects {
+    /// The effects of `s` (a plan's settings, as the scene planned them).
+    pub fn of(s: &RenderSettings) -> SceneEffects {
+        SceneEffects {
+            clip: s.clip.clone(),
+            lights: s.lights.clone(),
+            shadows: s.shadows,
+            occlusion: s.occlusion,
+            tf2d: s.tf2d.clone(),
+        }
+    }
+
+    /// Whether the scene gave `t`.
+    pub fn has(&self, t: Toggle) -> bool {
+        match t {
+            Toggle::Clipping => !self.clip.is_empty(),
+            Toggle::Lights => !self.lights.is_empty(),
+            Toggle::Shadows => self.shadows.is_some(),
+            Toggle::Occlusion => self.occlusion.is_some(),
+            Toggle::Tf2d => self.tf2d.is_some(),
+        }
+    }
+
+    /// The toggles the scene gave, as a set of [`Toggle::bit`]s.
+    pub fn bits(&self) -> u8 {
+        Toggle::ALL
+            .into_iter()
+            .filter(|t| self.has(*t))
+            .fold(0, |b, t| b | t.bit())
+    }
+
+    /// These effects with only the toggles in `on` kept (the others off: empty, `None`).
+    pub fn only(&self, on: u8) -> SceneEffects {
+        let keep = |t: Toggle| on & t.bit() != 0;
+        SceneEffects {
+            clip: if keep(Toggle::Clipping) {
+                self.clip.clone()
+            } else {
+                Clip::default()
+            },
+            lights: if keep(Toggle::Lights) {
+                self.lights.clone()
+            } else {
+                Vec::new()
+            },
+            shadows: self.shadows.filter(|_| keep(Toggle::Shadows)),
+            occlusion: self.occlusion.filter(|_| keep(Toggle::Occlusion)),
+            tf2d: self.tf2d.clone().filter(|_| keep(Toggle::Tf2d)),
+        }
+    }
+
+    /// Puts these effects into `s` (inside `Plan::change`, so that the plan re-derives what
+    /// runs).
+    pub fn apply(&self, s: &mut RenderSettings) {
+        s.clip = self.clip.clone();
+        s.lights = self.lights.clone();
+        s.shadows = self.shadows;
+        s.occlusion = self.occlusion;
+        s.tf2d = self.tf2d.clone();
+    }
+}
+
+/// What a frame was rendered from besides the effect toggles: two frames' times are compared
+/// (an effect's cost on the effects line) only when these are equal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct View {
+    pub camera: Camera,
+    pub filter: FilterKind,
+    pub mode: Mode,
+    pub iso: f32,
+    pub transfer: TransferFunction,
+    pub shading: bool,
+    pub step: f32,
+    pub slice: SlicePlane,
+    /// The frame of a 4D volume.
+    pub frame: usize,
+    /// Pixels of the full-quality frame, and the reduction factor of this one.
+    pub full: (u32, u32),
+    pub factor: u32,
+    pub jitter: bool,
+}
+
+/// What the worker measured of one frame, for the effects line.
+#[derive(Clone, Debug)]
+pub struct Measured {
+    pub view: View,
+    /// The toggles that were on ([`Toggle::bit`]s).
+    pub toggles: u8,
+    /// Render time of the frame, ms (light volumes are built before it and not counted).
+    pub ms: f64,
+    /// The effects that ran (`Plan::effects`).
+    pub ran: Effects,
+    pub stats: Stats,
+    /// Build time of the light volumes the frame read (ms), when it read any.
+    pub shadow_volume_ms: Option<f64>,
+    pub occlusion_volume_ms: Option<f64>,
+}
+
+/// Frame times kept per toggle set and view, to measure each effect's cost.
+const TIMINGS_KEPT: usize = 64;
 
 /// The viewer state.
 #[derive(Clone, Debug)]
@@ -127,6 +343,13 @@ pub struct App {
     /// The volume's box (to move the slice by one spacing and face it); `None` in tests that
     /// have none, where the plane moves by 1 % of the box.
     pub domain: Option<Domain>,
+    /// The scene's effects among the toggles, and the toggles on ([`Toggle::bit`]s).
+    pub scene_effects: SceneEffects,
+    pub toggles: u8,
+    /// The last frame shown, as measured (`None` before the first).
+    pub measured: Option<Measured>,
+    /// Recent frame times: toggles, view, effects that ran, ms (newest last).
+    timings: Vec<(u8, View, Effects, f64)>,
 }
 
 impl App {
@@ -166,7 +389,155 @@ impl App {
             frame: 0,
             frame_count: 1,
             playing: false,
+            scene_effects: SceneEffects::default(),
+            toggles: 0,
+            measured: None,
+            timings: Vec::new(),
         }
+    }
+
+    /// Takes the scene's effects (clipping, lights, shadows, occlusion, 2D transfer function),
+    /// all on.
+    pub fn with_scene_effects(mut self, fx: SceneEffects) -> App {
+        self.toggles = fx.bits();
+        self.scene_effects = fx;
+        self
+    }
+
+    /// The effects to render: the scene's, with the ones toggled off emptied.
+    pub fn effects(&self) -> SceneEffects {
+        self.scene_effects.only(self.toggles)
+    }
+
+    /// Whether toggle `t` is on.
+    pub fn is_on(&self, t: Toggle) -> bool {
+        self.toggles & t.bit() != 0
+    }
+
+    /// Turns the scene's effect `t` on or off. Lights off turns shadows off too (they need
+    /// the lights); lights on restores both as the scene had them. An effect the scene did not
+    /// give only says so.
+    pub fn toggle(&mut self, t: Toggle) -> Action {
+        if !self.scene_effects.has(t) {
+            self.message = Some(format!("scene has no {}", t.name()));
+            return Action::Redraw;
+        }
+        let on = !self.is_on(t);
+        if t == Toggle::Shadows && on && !self.is_on(Toggle::Lights) {
+            self.message = Some("shadows need the lights (L)".into());
+            return Action::Redraw;
+        }
+        // Lights take the shadows with them, off and back on as the scene had them.
+        let with_shadows = t == Toggle::Lights && self.scene_effects.has(Toggle::Shadows);
+        let mut bits = t.bit();
+        if with_shadows {
+            bits |= Toggle::Shadows.bit();
+        }
+        if on {
+            self.toggles |= bits;
+        } else {
+            self.toggles &= !bits;
+        }
+        self.message = Some(format!(
+            "{}{} {}",
+            t.name(),
+            if with_shadows { " (with shadows)" } else { "" },
+            if on { "on" } else { "off" }
+        ));
+        Action::Render
+    }
+
+    /// Records a frame the worker measured: it is the one shown, and its time is kept to
+    /// compare with the same view under other toggles.
+    pub fn record(&mut self, m: Measured) {
+        self.timings
+            .retain(|(bits, view, ..)| !(*bits == m.toggles && *view == m.view));
+        self.timings.push((m.toggles, m.view.clone(), m.ran, m.ms));
+        if self.timings.len() > TIMINGS_KEPT {
+            self.timings.remove(0);
+        }
+        self.measured = Some(m);
+    }
+
+    /// What `t` costs per frame, in ms: the time of the last frame shown with `t` on minus the
+    /// time of the same view with it off (the other toggles as they are), when both were
+    /// rendered and `t` ran in the first. Lights are measured without shadows; shadows with the
+    /// lights on.
+    pub fn cost(&self, t: Toggle) -> Option<f64> {
+        let last = self.measured.as_ref()?;
+        let (mut with, mut without) = (last.toggles | t.bit(), last.toggles & !t.bit());
+        match t {
+            Toggle::Lights => {
+                with &= !Toggle::Shadows.bit();
+                without &= !Toggle::Shadows.bit();
+            }
+            Toggle::Shadows => {
+                with |= Toggle::Lights.bit();
+                without |= Toggle::Lights.bit();
+            }
+            _ => {}
+        }
+        let find = |bits: u8| {
+            self.timings
+                .iter()
+                .rev()
+                .find(|(b, v, ..)| *b == bits && *v == last.view)
+        };
+        let (_, _, ran, on_ms) = find(with)?;
+        let (_, _, _, off_ms) = find(without)?;
+        ran.contains(t.effect()).then(|| on_ms - off_ms)
+    }
+
+    /// The effects line under the status bar, for a scene that gave any toggled effect: per
+    /// effect its short name, `off`, or (on) its measured cost and its counter of the last
+    /// frame, `n/a` where it is on but does not run (a mode without lighting); then, where
+    /// they fit in `width` columns, the build times of the light volumes in use. `None` for a
+    /// scene without them. With all five effects and their costs known it needs 78 columns.
+    pub fn effects_line(&self, width: usize) -> Option<String> {
+        if self.scene_effects.bits() == 0 {
+            return None;
+        }
+        let mut s = String::new();
+        for t in Toggle::ALL {
+            if !self.scene_effects.has(t) {
+                continue;
+            }
+            s.push(' ');
+            s.push_str(t.short());
+            let cost = self.cost(t).map(signed_ms);
+            if !self.is_on(t) {
+                s.push_str(" off");
+                if let Some(c) = cost {
+                    s.push_str(&format!("({c})"));
+                }
+            } else {
+                match &self.measured {
+                    Some(m) if m.toggles & t.bit() != 0 && m.ran.contains(t.effect()) => {
+                        if let Some(c) = cost {
+                            s.push_str(&c);
+                        }
+                        s.push(' ');
+                        s.push_str(&count(t.count(&m.stats)));
+                    }
+                    Some(m) if m.toggles & t.bit() != 0 => s.push_str(" n/a"),
+                    // Toggled, the frame not shown yet.
+                    _ => s.push_str(" …"),
+                }
+            }
+            s.push(' ');
+        }
+        let mut s = s.trim_end().to_string();
+        if let Some(m) = &self.measured {
+            let vols: String = [("sh", m.shadow_volume_ms), ("ao", m.occlusion_volume_ms)]
+                .into_iter()
+                .filter_map(|(n, ms)| ms.map(|ms| format!(" {n} {ms:.0}ms")))
+                .collect();
+            let vols = format!(" | vol{vols}");
+            if vols.len() > " | vol".len() && s.chars().count() + vols.chars().count() <= width {
+                s.push_str(&vols);
+            }
+        }
+        Some(s)
     }
 
     /// Puts the scene's own transfer function first among the presets, and selects it.
@@ -231,6 +602,11 @@ impl App {
                 self.shading = !self.shading;
                 Action::Render
             }
+            KeyCode::Char('C') => self.toggle(Toggle::Clipping),
+            KeyCode::Char('L') => self.toggle(Toggle::Lights),
+            KeyCode::Char('S') => self.toggle(Toggle::Shadows),
+            KeyCode::Char('O') => self.toggle(Toggle::Occlusion),
+            KeyCode::Char('G') => self.toggle(Toggle::Tf2d),
             KeyCode::Char('<') => self.scale_step(1.0 / 1.25),
             KeyCode::Char('>') => self.scale_step(1.25),
             KeyCode::Char('r') => {
@@ -428,10 +804,12 @@ impl App {
         s
     }
 
-    /// The image area and the status line of a terminal of size `area`.
-    pub fn layout(area: Rect) -> (Rect, Rect) {
+    /// The image area and the status bar of a terminal of size `area`: one line, two for a
+    /// scene with effects to toggle (the effects line).
+    pub fn layout(&self, area: Rect) -> (Rect, Rect) {
+        let rows = if self.scene_effects.bits() == 0 { 1 } else { 2 };
         let [image, status] =
-            Layout::vertical([Constraint::Min(0), Constraint::Length(1)]).areas(area);
+            Layout::vertical([Constraint::Min(0), Constraint::Length(rows)]).areas(area);
         (image, status)
     }
 
@@ -439,7 +817,7 @@ impl App {
     /// (half blocks: one per cell column, two per cell row; kitty and sixel: the cells' pixels,
     /// for sixel down to whole six-row bands), at least 1×1.
     pub fn frame_size(&self, area: Rect) -> (u32, u32) {
-        let (image, _) = App::layout(area);
+        let (image, _) = self.layout(area);
         if self.graphics.is_pixels() {
             let (w, h) = graphics::pixel_size(image.width, image.height, self.cell_px);
             if self.graphics == Graphics::Sixel {
@@ -461,7 +839,7 @@ impl App {
     /// only when it was encoded for the current image area and the help is off (pixels would
     /// hide the help).
     pub fn draw(&self, f: &mut Frame) {
-        let (image, status) = App::layout(f.area());
+        let (image, status) = self.layout(f.area());
         match &self.image {
             Some(Shown {
                 pixels: Some((seq, cols, rows)),
@@ -477,8 +855,10 @@ impl App {
             }) => halfblock::draw(rgb, *width, *height, image, f.buffer_mut(), self.palette),
             None => {}
         }
+        let mut lines = vec![Line::from(self.status())];
+        lines.extend(self.effects_line(status.width as usize).map(Line::from));
         f.render_widget(
-            Paragraph::new(self.status()).style(Style::new().fg(Color::Black).bg(Color::Gray)),
+            Paragraph::new(lines).style(Style::new().fg(Color::Black).bg(Color::Gray)),
             status,
         );
         if self.help {
@@ -486,7 +866,7 @@ impl App {
                 .iter()
                 .map(|(k, v)| Line::from(format!("{k:>18}  {v}")))
                 .collect();
-            let w = 64.min(image.width);
+            let w = 72.min(image.width);
             let h = (HELP.len() as u16 + 2).min(image.height);
             let r = Rect::new(
                 image.x + (image.width - w) / 2,
@@ -502,6 +882,66 @@ impl App {
         }
     }
 }
+
+/// A cost in ms with its sign, to two significant digits or so: `+12ms`, `+0.4ms`, `-0.1ms`.
+pub(crate) fn signed_ms(ms: f64) -> String {
+    if ms.abs() >= 10.0 {
+        format!("{ms:+.0}ms")
+    } else {
+        format!("{ms:+.1}ms")
+    }
+}
+
+/// A count in at most four characters: `950`, `9.1k`, `998k`, `1.2M`, `34G`.
+fn count(n: u64) -> String {
+    let f = n as f64;
+    let Some((unit, suffix)) = [(1e9, 'G'), (1e6, 'M'), (1e3, 'k')]
+        .into_iter()
+        .find(|(u, _)| f >= *u)
+    else {
+        return n.to_string();
+    };
+    let v = f / unit;
+    if v < 9.95 {
+        format!("{v:.1}{suffix}")
+    } else {
+        format!("{v:.0}{suffix}")
+    }
+}
+
+/// A small synthetic scene with all five effects the viewer toggles.
+#[cfg(test)]
+pub(crate) const EFFECTS_SCENE: &str = r#"
+[volume]
+signal = "sphere"
+lattice = "bcc"
+samples = 20000
+
+[render]
+mode = "dvr"
+size = [32, 32]
+
+[lighting]
+shading = "phong"
+
+[[lights]]
+type = "directional"
+direction = [0.0, 0.0, -1.0]
+
+[shadows]
+method = "volume"
+resolution = 16
+
+[occlusion]
+radius = 0.3
+resolution = 16
+
+[clip]
+planes = [{ normal = [1.0, 0.0, 0.0], point = [0.0, 0.0, 0.0] }]
+
+[transfer]
+gradient = [0.0, 0.5]
+"#;
 
 /// How long after the last input the full-quality frame is rendered.
 pub const IDLE: Duration = Duration::from_millis(250);
@@ -595,6 +1035,8 @@ mod tests {
             "orbit",
             "next filter",
             "full-resolution PNG",
+            "C L S O G",
+            "2D tf on/off",
             "quit",
         ] {
             assert!(s.contains(want), "help lacks {want:?}:\n{s}");
@@ -801,6 +1243,292 @@ mod tests {
             a.playing && a.status().contains("frame 0/3"),
             "{}",
             a.status()
+        );
+    }
+
+    const FIVE: [Effect; 5] = [
+        Effect::Clipping,
+        Effect::Lights,
+        Effect::Shadows,
+        Effect::AmbientOcclusion,
+        Effect::GradientOpacity,
+    ];
+
+    fn plan_of(text: &str) -> crate::scene::Plan {
+        crate::scene::Scene::parse(text).unwrap().plan().unwrap()
+    }
+
+    /// The viewer on `plan`'s scene, as `tui::run` sets it up.
+    fn app_on(plan: &crate::scene::Plan) -> App {
+        let s = plan.settings();
+        App::new(plan.volume().lattice(), s.camera, plan.filter(), s.mode)
+            .with_scene_effects(SceneEffects::of(s))
+    }
+
+    /// What the worker does with the app's effects before a frame.
+    fn apply(plan: &mut crate::scene::Plan, a: &App) {
+        let fx = a.effects();
+        plan.change(|s| fx.apply(s));
+    }
+
+    /// Which of the five toggled effects the plan runs.
+    fn five(plan: &crate::scene::Plan) -> Vec<Effect> {
+        FIVE.into_iter()
+            .filter(|e| plan.effects().contains(*e))
+            .collect()
+    }
+
+    #[test]
+    fn effect_keys_turn_the_scenes_effects_off_and_back_on() {
+        let mut plan = plan_of(super::EFFECTS_SCENE);
+        let scene = SceneEffects::of(plan.settings());
+        let all = plan.effects();
+        assert_eq!(five(&plan), FIVE, "the scene runs all five");
+        let mut a = app_on(&plan);
+        assert_eq!(a.toggles, 0b11111);
+        for (k, e) in [
+            ('C', Effect::Clipping),
+            ('S', Effect::Shadows),
+            ('O', Effect::AmbientOcclusion),
+            ('G', Effect::GradientOpacity),
+        ] {
+            assert_eq!(a.key(key(k)), Action::Render, "{k}");
+            apply(&mut plan, &a);
+            let want: Vec<_> = FIVE.into_iter().filter(|f| *f != e).collect();
+            assert_eq!(five(&plan), want, "{k} turns {e:?} off, nothing else");
+            assert!(
+                a.message.as_deref().unwrap().ends_with(" off"),
+                "{:?}",
+                a.message
+            );
+            assert_eq!(a.key(key(k)), Action::Render);
+            apply(&mut plan, &a);
+            assert_eq!(
+                plan.effects(),
+                all,
+                "{k} again restores the scene's effects"
+            );
+            assert_eq!(
+                SceneEffects::of(plan.settings()),
+                scene,
+                "the scene's own values"
+            );
+        }
+        // Lights off takes the shadows with them; shadows cannot come back without lights.
+        assert_eq!(a.key(key('L')), Action::Render);
+        apply(&mut plan, &a);
+        assert_eq!(
+            five(&plan),
+            [
+                Effect::Clipping,
+                Effect::AmbientOcclusion,
+                Effect::GradientOpacity
+            ]
+        );
+        assert!(plan.settings().lights.is_empty() && plan.settings().shadows.is_none());
+        assert_eq!(a.key(key('S')), Action::Redraw);
+        assert!(a.message.as_deref().unwrap().contains("need the lights"));
+        apply(&mut plan, &a);
+        assert!(!plan.effects().contains(Effect::Shadows));
+        assert_eq!(a.key(key('L')), Action::Render);
+        apply(&mut plan, &a);
+        assert_eq!(plan.effects(), all, "lights on restores the shadows too");
+        // Shadows off, lights off and on: both come back as the scene had them.
+        a.key(key('S'));
+        a.key(key('L'));
+        a.key(key('L'));
+        apply(&mut plan, &a);
+        assert_eq!(plan.effects(), all);
+        assert_eq!(SceneEffects::of(plan.settings()), scene);
+    }
+
+    #[test]
+    fn effect_keys_without_the_scenes_effect_change_nothing() {
+        // Lights only: S, C, O and G say the scene has none; L still toggles the lights.
+        let text = r#"
+[volume]
+signal = "sphere"
+lattice = "bcc"
+samples = 20000
+
+[render]
+mode = "dvr"
+size = [32, 32]
+
+[lighting]
+shading = "phong"
+
+[[lights]]
+type = "directional"
+direction = [0.0, 0.0, -1.0]
+"#;
+        let mut plan = plan_of(text);
+        let before = plan.effects();
+        assert_eq!(five(&plan), [Effect::Lights]);
+        let mut a = app_on(&plan);
+        for (k, name) in [
+            ('C', "clipping"),
+            ('S', "shadows"),
+            ('O', "ambient occlusion"),
+            ('G', "2D transfer function"),
+        ] {
+            assert_eq!(a.key(key(k)), Action::Redraw, "{k}");
+            assert_eq!(a.message.as_deref(), Some(&*format!("scene has no {name}")));
+            assert_eq!(a.toggles, Toggle::Lights.bit());
+            apply(&mut plan, &a);
+            assert_eq!(plan.effects(), before, "{k} changes nothing");
+        }
+        assert_eq!(a.key(key('L')), Action::Render);
+        apply(&mut plan, &a);
+        assert_eq!(five(&plan), []);
+        // A scene without any: every key only says so, and there is no effects line.
+        let mut plan = plan_of(crate::scene::DEFAULT_SCENE);
+        let before = plan.effects();
+        let mut a = app_on(&plan);
+        for k in ['C', 'L', 'S', 'O', 'G'] {
+            assert_eq!(a.key(key(k)), Action::Redraw);
+            assert!(a.message.as_deref().unwrap().starts_with("scene has no"));
+            apply(&mut plan, &a);
+            assert_eq!(plan.effects(), before);
+        }
+        assert_eq!(a.effects_line(80), None);
+        assert_eq!(a.layout(Rect::new(0, 0, 80, 24)).1.height, 1);
+    }
+
+    fn view() -> View {
+        View {
+            camera: Camera::default(),
+            filter: FilterKind::DcSpline,
+            mode: Mode::Dvr,
+            iso: 0.5,
+            transfer: TransferFunction::ramp(0.2, 0.8).unwrap(),
+            shading: true,
+            step: 0.5,
+            slice: SlicePlane::default(),
+            frame: 0,
+            full: (80, 44),
+            factor: 1,
+            jitter: true,
+        }
+    }
+
+    /// A frame of `view` under the app's toggles, running what they turn on, `ms` long.
+    fn measured(a: &App, view: View, ms: f64) -> Measured {
+        let ran = Toggle::ALL
+            .into_iter()
+            .filter(|t| a.is_on(*t))
+            .map(Toggle::effect)
+            .collect();
+        Measured {
+            view,
+            toggles: a.toggles,
+            ms,
+            ran,
+            stats: Stats {
+                clipped_rays: 512,
+                light_evals: 1_200_000,
+                shadow_lookups: 1_150_000,
+                ao_lookups: 998_000,
+                tf2d_lookups: 9_100,
+                ..Stats::default()
+            },
+            shadow_volume_ms: a.is_on(Toggle::Shadows).then_some(35.2),
+            occlusion_volume_ms: a.is_on(Toggle::Occlusion).then_some(20.0),
+        }
+    }
+
+    #[test]
+    fn effects_line_shows_what_runs_and_the_measured_costs() {
+        let plan = plan_of(super::EFFECTS_SCENE);
+        let mut a = app_on(&plan);
+        assert_eq!(a.layout(Rect::new(0, 0, 80, 24)).1.height, 2);
+        // Nothing measured yet: no costs.
+        let line = a.effects_line(80).unwrap();
+        assert!(!line.contains("ms"), "{line}");
+        a.record(measured(&a, view(), 20.0));
+        let line = a.effects_line(80).unwrap();
+        assert_eq!(
+            line,
+            " clip 512  lit 1.2M  shad 1.1M  ao 998k  tf2 9.1k | vol sh 35ms ao 20ms"
+        );
+        // Shadows off for the same view: the difference is the shadows' cost.
+        a.key(key('S'));
+        a.record(measured(&a, view(), 8.0));
+        let line = a.effects_line(80).unwrap();
+        assert!(line.contains(" shad off(+12ms) "), "{line}");
+        assert!(!line.contains("vol sh"), "no shadow volume in use: {line}");
+        a.key(key('S'));
+        a.record(measured(&a, view(), 21.0));
+        let line = a.effects_line(80).unwrap();
+        assert!(line.contains(" shad+13ms 1.1M "), "{line}");
+        // Lights are measured without shadows: not yet, so no cost.
+        assert!(line.contains(" lit 1.2M "), "{line}");
+        // Another view: nothing to compare with.
+        let mut moved = view();
+        moved.camera.azimuth_deg += 7.5;
+        a.record(measured(&a, moved, 19.0));
+        let line = a.effects_line(80).unwrap();
+        assert!(!line.contains('+'), "{line}");
+        // Clipping: a small cost, with a decimal.
+        a.record(measured(&a, view(), 20.5));
+        a.key(key('C'));
+        a.record(measured(&a, view(), 20.1));
+        a.key(key('C'));
+        a.record(measured(&a, view(), 20.4));
+        assert!(a.effects_line(80).unwrap().starts_with(" clip+0.3ms 512 "));
+        // An effect toggled on that does not run (a mode without lighting) says n/a.
+        let mut m = measured(&a, view(), 5.0);
+        m.ran = Effects::NONE;
+        a.record(m);
+        let line = a.effects_line(80).unwrap();
+        assert!(line.contains(" shad n/a "), "{line}");
+        assert!(!line.contains('+'), "no cost where it did not run: {line}");
+        // The whole status bar: two lines, the effects line within 80 columns here.
+        a.record(measured(&a, view(), 20.4));
+        let s = screen(&a, 80, 10);
+        let lines: Vec<&str> = s.lines().collect();
+        assert!(
+            lines[8].contains("? help") || lines[8].contains("fps"),
+            "{s}"
+        );
+        assert!(
+            lines[9].starts_with(" clip+0.3ms 512  lit 1.2M  shad+12ms 1.1M"),
+            "{s}"
+        );
+        assert!(a.effects_line(80).unwrap().chars().count() <= 80);
+
+        // Every cost known (each effect measured off and on again at the same view): the line
+        // still fits 80 columns, without the volumes' build times, which a wider one shows.
+        let mut a = app_on(&plan);
+        a.record(measured(&a, view(), 30.0));
+        for (keys, ms) in [
+            ("C", 29.7),
+            ("S", 18.0),
+            ("L", 16.9),
+            ("O", 21.9),
+            ("G", 28.0),
+        ] {
+            for k in keys.chars() {
+                a.key(key(k));
+            }
+            a.record(measured(&a, view(), ms));
+            // back on (L restores the shadows too)
+            for k in keys.chars() {
+                a.key(key(k));
+            }
+            a.record(measured(&a, view(), 30.0));
+        }
+        assert_eq!(a.toggles, 0b11111);
+        let line = a.effects_line(80).unwrap();
+        assert_eq!(
+            line,
+            " clip+0.3ms 512  lit+1.1ms 1.2M  shad+12ms 1.1M  ao+8.1ms 998k  tf2+2.0ms 9.1k"
+        );
+        assert!(line.chars().count() <= 80);
+        assert!(
+            a.effects_line(120)
+                .unwrap()
+                .ends_with("9.1k | vol sh 35ms ao 20ms")
         );
     }
 }

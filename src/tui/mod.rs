@@ -6,7 +6,9 @@
 //! renders at the terminal's cell resolution (two pixels per cell row) without jitter, so frames
 //! are stable and the cell diff stays small; once input has been idle for [`app::IDLE`], the
 //! same view is rendered again with jitter on. `p` renders the scene's full resolution and
-//! writes it as a PNG.
+//! writes it as a PNG. The scene's effects (clipping, lights, shadows, ambient occlusion, 2D
+//! transfer function) are switched per frame from the app's toggles ([`app::Toggle`]), and
+//! each frame reports back what ran and what it counted ([`app::Measured`]).
 //!
 //! Frames reach the terminal as half blocks ([`halfblock`]), or as pixels by the kitty
 //! ([`kitty`]) or sixel ([`sixel`]) protocol ([`graphics`] decides which). Pixel frames are
@@ -40,7 +42,7 @@ use ratatui::crossterm::execute;
 use ratatui::layout::Rect;
 
 use crate::pipeline::render_plan;
-use crate::render::{Camera, Mode, Phong, TransferFunction};
+use crate::render::Phong;
 use crate::scene::Plan;
 use app::{Action, App, Shown};
 use graphics::{Graphics, Ladder};
@@ -95,26 +97,54 @@ pub struct BenchReport {
 
 /// One frame to render.
 struct Request {
-    camera: Camera,
-    filter: crate::recon::FilterKind,
-    mode: Mode,
-    iso: f32,
-    transfer: TransferFunction,
-    shading: bool,
-    step: f32,
-    slice: crate::render::slice::SlicePlane,
-    /// The frame of a 4D volume to show.
-    frame: usize,
-    /// Pixels of the full-quality frame, and the reduction factor of this one.
-    full: (u32, u32),
-    factor: u32,
-    jitter: bool,
+    /// What to render (camera, filter, mode, …, the frame size and jitter).
+    view: app::View,
+    /// The scene's effects with the ones toggled off emptied, and the toggles on.
+    effects: app::SceneEffects,
+    toggles: u8,
     /// How to encode, and the cells the frame covers.
     graphics: Graphics,
     cells: (u16, u16),
     tmux: bool,
     /// Write the frame (at the scene's resolution) to this PNG instead of showing it.
     save: Option<PathBuf>,
+}
+
+impl Request {
+    /// A frame of `app`'s view for a terminal of size `area` (reduced by `factor`), with the
+    /// effects its toggles leave on.
+    fn of(
+        app: &App,
+        area: Rect,
+        factor: u32,
+        jitter: bool,
+        term: &graphics::Terminal,
+        save: Option<PathBuf>,
+    ) -> Request {
+        let (image, _) = app.layout(area);
+        Request {
+            view: app::View {
+                camera: app.camera,
+                filter: app.filter,
+                mode: app.mode,
+                iso: app.iso,
+                transfer: app.transfer(),
+                shading: app.shading,
+                step: app.step,
+                slice: app.slice,
+                frame: app.frame,
+                full: app.frame_size(area),
+                factor,
+                jitter,
+            },
+            effects: app.effects(),
+            toggles: app.toggles,
+            graphics: term.graphics,
+            cells: (image.width, image.height),
+            tmux: term.tmux,
+            save,
+        }
+    }
 }
 
 /// A rendered frame (or a saved PNG).
@@ -125,6 +155,8 @@ struct Done {
     factor: u32,
     moving: bool,
     samples_per_ray: f64,
+    /// What the frame ran and counted, for the effects line.
+    measured: app::Measured,
     saved: Option<Result<PathBuf, String>>,
     /// Why another frame of the volume could not be read (the old one is shown).
     note: Option<String>,
@@ -154,9 +186,9 @@ fn worker(
         let mut note = None;
         let mut load = |req: &Request, plan: &mut Plan| {
             if let Some(scene) = &scene
-                && req.frame != plan.volume().frames().index
+                && req.view.frame != plan.volume().frames().index
             {
-                match plan_frame(scene, req.frame) {
+                match plan_frame(scene, req.view.frame) {
                     Ok(p) => *plan = p,
                     Err(e) => note = Some(e),
                 }
@@ -194,33 +226,45 @@ fn render(
 ) -> Done {
     // The filter first, then every setting in one change: the skip grid, the gradient method
     // and the effects are re-derived once for the frame, not once per setting.
-    if let Err(e) = plan.set_filter(req.filter, plan.asked_gradient()) {
+    let v = &req.view;
+    if let Err(e) = plan.set_filter(v.filter, plan.asked_gradient()) {
         unreachable!("the viewer offers only the lattice's filters: {e}");
     }
     plan.change(|s| {
-        s.camera = req.camera;
+        s.camera = v.camera;
         (s.width, s.height) = if req.save.is_some() {
             scene_size
         } else {
-            Ladder { factor: req.factor }.size(req.full)
+            Ladder { factor: v.factor }.size(v.full)
         };
-        s.mode = req.mode;
-        s.iso = req.iso;
-        s.transfer = req.transfer.clone();
-        s.step = req.step;
-        s.slice = req.slice;
-        s.jitter = req.jitter;
-        s.shading = req.shading.then_some(phong);
+        s.mode = v.mode;
+        s.iso = v.iso;
+        s.transfer = v.transfer.clone();
+        s.step = v.step;
+        s.slice = v.slice;
+        s.jitter = v.jitter;
+        s.shading = v.shading.then_some(phong);
+        req.effects.apply(s);
     });
-    let factor = if req.save.is_some() { 1 } else { req.factor };
+    let factor = if req.save.is_some() { 1 } else { v.factor };
     let frame = render_plan(plan);
+    let measured = app::Measured {
+        view: v.clone(),
+        toggles: req.toggles,
+        ms: frame.ms,
+        ran: plan.effects(),
+        stats: frame.stats,
+        shadow_volume_ms: plan.shadow_volume_cost().map(|c| c.ms),
+        occlusion_volume_ms: plan.occlusion_volume_cost().map(|c| c.ms),
+    };
     let done = |shown, encode_ms, saved| Done {
         shown,
         ms: frame.ms,
         encode_ms,
         factor,
-        moving: !req.jitter,
+        moving: !v.jitter,
         samples_per_ray: frame.stats.samples as f64 / frame.stats.rays.max(1) as f64,
+        measured: measured.clone(),
         saved,
         note: None,
     };
@@ -245,9 +289,9 @@ fn render(
     // frames travel reduced and the terminal scales them to the cells.
     let (rgb, w, h) = if factor > 1 && !matches!(req.graphics, Graphics::Kitty { .. }) {
         (
-            graphics::upscale(&rgb, (w, h), factor, req.full),
-            req.full.0,
-            req.full.1,
+            graphics::upscale(&rgb, (w, h), factor, v.full),
+            v.full.0,
+            v.full.1,
         )
     } else {
         (rgb, w, h)
@@ -264,7 +308,7 @@ fn render(
             };
             Some(kitty::encode(&rgb, (w, h), req.cells, id, previous, opts))
         }
-        Graphics::Sixel => sixel::encode(&rgb, w, h, req.jitter).ok(),
+        Graphics::Sixel => sixel::encode(&rgb, w, h, v.jitter).ok(),
     };
     let encode_ms = t0.elapsed().as_secs_f64() * 1e3;
     let shown = Shown {
@@ -315,7 +359,8 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
         plan.filter(),
         mode,
     )
-    .with_scene_transfer(scene_transfer);
+    .with_scene_transfer(scene_transfer)
+    .with_scene_effects(app::SceneEffects::of(plan.settings()));
     // A file of spline coefficients has one filter: its spline (`recon::build::check_volume`).
     if plan.volume().coefficients_of().is_some() {
         app.filters = vec![plan.filter()];
@@ -441,26 +486,10 @@ impl EventLoop<'_> {
     /// one (no jitter, on the ladder), or a save.
     fn request(&self, size: ratatui::layout::Size, jitter: bool, save: Option<PathBuf>) {
         let area = Rect::new(0, 0, size.width, size.height);
-        let (image, _) = App::layout(area);
-        let app = &self.app;
-        let _ = self.req_tx.send(Request {
-            camera: app.camera,
-            filter: app.filter,
-            mode: app.mode,
-            iso: app.iso,
-            transfer: app.transfer(),
-            shading: app.shading,
-            step: app.step,
-            slice: app.slice,
-            frame: app.frame,
-            full: app.frame_size(area),
-            factor: if jitter { 1 } else { self.ladder.factor },
-            jitter,
-            graphics: self.term.graphics,
-            cells: (image.width, image.height),
-            tmux: self.term.tmux,
-            save,
-        });
+        let factor = if jitter { 1 } else { self.ladder.factor };
+        let _ = self.req_tx.send(Request::of(
+            self.app, area, factor, jitter, &self.term, save,
+        ));
     }
 
     /// Draws, counting the bytes sent; first removes kitty images when none should show.
@@ -549,6 +578,7 @@ impl EventLoop<'_> {
                 app.encode_ms = d.encode_ms;
                 app.factor = d.factor;
                 app.samples_per_ray = d.samples_per_ray;
+                app.record(d.measured);
                 app.image = Some(d.shown);
                 let (n, draw_ms) = self.draw(terminal)?;
                 self.app.bytes_per_frame = n;
@@ -647,7 +677,7 @@ impl EventLoop<'_> {
     fn report(&self, size: ratatui::layout::Size) -> BenchReport {
         let b = self.bench.as_ref().expect("benchmarking");
         let area = Rect::new(0, 0, size.width, size.height);
-        let (image, _) = App::layout(area);
+        let (image, _) = self.app.layout(area);
         let (w, h) = self.app.frame_size(area);
         let n = b.frames as f64;
         let seconds = b.start.elapsed().as_secs_f64();
@@ -665,5 +695,75 @@ impl EventLoop<'_> {
             max_bytes_per_frame: b.max_bytes,
             mean_factor: b.factors as f64 / n,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::effects::Effect;
+    use ratatui::crossterm::event::{KeyCode, KeyEvent};
+
+    #[test]
+    fn frames_count_the_effects_the_toggles_leave_on() {
+        let mut plan = crate::scene::Scene::parse(app::EFFECTS_SCENE)
+            .unwrap()
+            .plan()
+            .unwrap();
+        let s = plan.settings();
+        let (phong, size) = (s.shading.unwrap_or_default(), (s.width, s.height));
+        let mut a = App::new(plan.volume().lattice(), s.camera, plan.filter(), s.mode)
+            .with_scene_effects(app::SceneEffects::of(s));
+        a.shading = true;
+        let term = graphics::Terminal {
+            graphics: Graphics::Halfblock,
+            cell_px: graphics::DEFAULT_CELL_PX,
+            tmux: false,
+        };
+        let area = Rect::new(0, 0, 40, 20);
+        let frame = |a: &mut App, plan: &mut Plan| {
+            let req = Request::of(a, area, 1, true, &term, None);
+            let done = render(plan, &req, phong, size, &mut 0);
+            a.record(done.measured.clone());
+            done.measured
+        };
+        let m = frame(&mut a, &mut plan);
+        for e in [
+            Effect::Clipping,
+            Effect::Lights,
+            Effect::Shadows,
+            Effect::AmbientOcclusion,
+            Effect::GradientOpacity,
+        ] {
+            assert!(m.ran.contains(e), "{e:?} runs");
+        }
+        let st = m.stats;
+        assert!(st.clipped_rays > 0 && st.light_evals > 0 && st.shadow_lookups > 0);
+        assert!(st.ao_lookups > 0 && st.tf2d_lookups > 0, "{st:?}");
+        assert!(m.shadow_volume_ms.is_some() && m.occlusion_volume_ms.is_some());
+        let line = a.effects_line(200).unwrap();
+        assert!(line.contains(" | vol sh "), "{line}");
+        // Shadows off: no lookups, no volume; the line has both frames' times to compare.
+        a.key(KeyEvent::from(KeyCode::Char('S')));
+        let m = frame(&mut a, &mut plan);
+        assert!(!m.ran.contains(Effect::Shadows));
+        assert_eq!((m.stats.shadow_lookups, m.shadow_volume_ms), (0, None));
+        assert!(m.stats.light_evals > 0);
+        let line = a.effects_line(200).unwrap();
+        assert!(
+            line.contains(" shad off(") && line.contains("ms)"),
+            "{line}"
+        );
+        assert!(a.cost(app::Toggle::Shadows).is_some());
+        a.key(KeyEvent::from(KeyCode::Char('S')));
+        let m = frame(&mut a, &mut plan);
+        assert!(m.ran.contains(Effect::Shadows) && m.stats.shadow_lookups > 0);
+        // The measured difference, whatever its sign (tiny frames: within the noise).
+        let line = a.effects_line(200).unwrap();
+        let cost = a.cost(app::Toggle::Shadows).expect("both frames measured");
+        assert!(
+            line.contains(&format!(" shad{} ", app::signed_ms(cost))),
+            "{line}"
+        );
     }
 }
