@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use bravais::gpu::{Fault, Gpu};
+use bravais::gpu::{Fault, Gpu, GpuError};
 use bravais::pipeline::render_plan;
 use bravais::scene::{Plan, Scene};
 
@@ -56,7 +56,10 @@ impl Case {
         s.render.filter = Some(self.filter.parse().unwrap());
         s.render.mode = Some(self.mode.parse().unwrap());
         s.render.gradient = Some(self.gradient.parse().unwrap());
-        s.render.size = Some([64, 64]);
+        // A fine step marches some 3 000 samples per ray: 32×32 (the issue's size) keeps the
+        // lavapipe run short.
+        let n = if self.step.is_some() { 32 } else { 64 };
+        s.render.size = Some([n, n]);
         s.render.jitter = Some(self.jitter);
         s.render.step = self.step;
         s.lighting.shading = Some(if self.shaded { "phong" } else { "none" }.parse().unwrap());
@@ -229,13 +232,14 @@ fn every_filter_and_mode_matches_the_cpu() {
 }
 
 /// DVR at a fine step: 0.01 h_cc (the default is 0.5; issue 19: effects that integrate along
-/// rays need the twin to hold there). Every lattice's default filter, flat and shaded. The
-/// divergence issue 19 reports (mean 10/255 at `--step 0.01`) does not reproduce on the
-/// revision that added this test, where the GPU raycaster is specialised per filter (the
-/// all-filter kernel before it also made a MIP case differ): `render --backend both` at 32×32
-/// gives identical images on lavapipe for all six cases.
+/// rays need the twin to hold there). Every lattice's default filter, flat and shaded.
+///
+/// The divergence issue 19 reported (mean 10/255 at `--step 0.01`) was lavapipe's loop limiter:
+/// llvmpipe ends all loops of an invocation after 65 535 iterations of all its loops together,
+/// and the transfer function's search looped once per point per sample, so rays stopped after
+/// about 1 500 samples (render.wgsl, LOOP_PROBE). The march now has no runtime-bounded loop
+/// inside it.
 #[test]
-#[ignore = "regressed by the effects twin (issue 19, open): DVR at step 0.01 now differs on lavapipe (all 6 cases, up to 146/255); run with --ignored while fixing"]
 fn dvr_at_a_fine_step_matches_the_cpu() {
     let cases: Vec<Case> = [
         ("cc", "trilinear"),
@@ -492,13 +496,7 @@ fn every_effect_matches_the_cpu() {
     }
     let mut bad = Vec::new();
     for (name, text) in &cases {
-        let scene = format!(
-            "[volume]\nsignal = \"ml\"\nlattice = \"bcc\"\nsamples = 24000\n[render]\nsize = [64, 64]\n{text}"
-        );
-        let plan = Scene::parse(&scene)
-            .unwrap_or_else(|e| panic!("{name}: {e}"))
-            .plan()
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let plan = effect_plan(name, 64, text);
         let cpu = render_plan(&plan).image;
         let g = gpu
             .render(&plan)
@@ -522,4 +520,90 @@ fn every_effect_matches_the_cpu() {
         cases.len(),
         bad.join("\n")
     );
+}
+
+/// An `n`×`n` BCC DC-spline Marschner–Lobb scene with `text` appended.
+fn effect_plan(name: &str, n: u32, text: &str) -> Plan {
+    let scene = format!(
+        "[volume]\nsignal = \"ml\"\nlattice = \"bcc\"\nsamples = 24000\n[render]\nsize = [{n}, {n}]\n{text}"
+    );
+    Scene::parse(&scene)
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+        .plan()
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+const EFFECTS_ALL: &str = "[[lights]]\ntype = \"directional\"\ndirection = [-0.5, -0.3, -1.0]\n[[lights]]\ntype = \"point\"\nposition = [2.0, -1.0, 1.5]\ncolor = [0.4, 0.6, 1.0]\n[clip]\nplanes = [{ normal = [-1.0, -1.0, 0.0], point = [0.1, 0.1, 0.0] }]\n[shadows]\nmethod = \"volume\"\nresolution = 24\n[occlusion]\nmethod = \"volume\"\nresolution = 24\nradius = 0.25\ndirections = 8\n";
+
+/// Shadows and occlusion are read at every sample of a fine march: the twin holds at step
+/// 0.01 h_cc (32×32) with every effect on (clip, two lights, shadow and occlusion volumes), in DVR and
+/// iso, and with the 2D transfer function.
+#[test]
+fn effects_at_a_fine_step_match_the_cpu() {
+    let Some(gpu) = gpu("gpu effects fine step") else {
+        return;
+    };
+    let cases = [
+        (
+            "dvr-all",
+            format!("step = 0.01\nmode = \"dvr\"\n{EFFECTS_ALL}"),
+        ),
+        (
+            "iso-all",
+            format!("step = 0.01\nmode = \"iso\"\n{EFFECTS_ALL}"),
+        ),
+        (
+            "dvr-tf2d",
+            "step = 0.01\nmode = \"dvr\"\n[transfer]\ngradient = [0.0, 0.4]\n".to_string(),
+        ),
+    ];
+    let mut bad = Vec::new();
+    for (name, text) in &cases {
+        let plan = effect_plan(name, 32, text);
+        let cpu = render_plan(&plan).image;
+        let g = gpu
+            .render(&plan)
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+            .image;
+        let d = Diff::of(&cpu.to_srgb8(), &g.to_srgb8());
+        if !d.within() {
+            let dir = mismatch_dir();
+            cpu.write_png(&dir.join(format!("fine-{name}-cpu.png")))
+                .unwrap();
+            g.write_png(&dir.join(format!("fine-{name}-gpu.png")))
+                .unwrap();
+            bad.push(format!("{name}: max {}/255, mean {:.3}/255", d.max, d.mean));
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "fine-step effect cases differ:\n{}",
+        bad.join("\n")
+    );
+}
+
+/// Where the driver's loop limit cuts rays (lavapipe ends an invocation's loops after 65 535
+/// iterations of all of them), the twin refuses the frame rather than return a wrong image:
+/// exact shadow rays at step 0.01 march some thousand steps per lit sample. On a driver without
+/// the limit the same frame renders.
+#[test]
+fn a_frame_the_driver_loop_limit_cuts_is_an_error() {
+    let Some(gpu) = gpu("gpu loop limit") else {
+        return;
+    };
+    let text = "step = 0.01\nmode = \"dvr\"\n[[lights]]\ntype = \"directional\"\ndirection = [-0.5, -0.3, -1.0]\n[shadows]\nmethod = \"rays\"\n";
+    let plan = effect_plan("loop limit", 16, text);
+    let r = gpu.render(&plan);
+    if gpu.adapter.contains("llvmpipe") {
+        match r {
+            Err(e @ GpuError::LoopLimit { rays, of }) => {
+                assert!(rays > 0 && rays <= of && of == 256, "{e}");
+                assert!(e.to_string().contains("--step"), "{e}");
+            }
+            Err(e) => panic!("expected the loop-limit error, got: {e}"),
+            Ok(_) => panic!("lavapipe rendered a frame its loop limit must cut"),
+        }
+    } else {
+        r.unwrap_or_else(|e| panic!("{}: {e}", gpu.adapter));
+    }
 }

@@ -747,9 +747,10 @@ fn step_of_1e_4_voxel_is_capped_with_a_warning() {
         f.stats.samples,
         f.stats.rays
     );
-    // The GPU twin takes the same capped step. It is compared in MIP, which it draws exactly
-    // at any step; its DVR diverges from the CPU's below a step of about 0.05 (the CPU image is
-    // step-invariant there; an open defect of the twin, docs/STABILITY.md).
+    // The GPU twin takes the same capped step. It is compared in MIP, whose march costs
+    // lavapipe's loop limiter one iteration per sample: DVR passes a few loops per sample, so
+    // near the cap of 65 536 samples per ray lavapipe would cut it, and the twin refuses such a
+    // frame (GpuError::LoopLimit, docs/STABILITY.md).
     let mut mip = plan(
         &scene("[render]\nmode = \"mip\"\nstep = 0.0001\nsize = [4, 4]\n"),
         volume(Lattice::Cc, [64, 64, 64], [1.0; 3], |_, i, j, k| {

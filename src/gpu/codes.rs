@@ -108,8 +108,22 @@ pub fn prelude() -> String {
     for f in [Fault::None, Fault::CosetOffset, Fault::OpacityExponent] {
         c(format!("FAULT_{}", f.wgsl_name()), f as u32);
     }
+    // Bounds of the loops inside the march, constant so that the driver unrolls them (LOOP_PROBE
+    // in render.wgsl): the transfer function's binary search and the opacity roots.
+    c("TF_SEARCH_STEPS".into(), TF_SEARCH_STEPS);
+    c("MAX_HALVINGS".into(), OpacityForm::MAX_HALVINGS as u32);
+    writeln!(s, "const LOOP_CUT: f32 = {LOOP_CUT:?};").unwrap();
     s
 }
+
+/// Halvings of the shader's transfer-function search: it finds its interval among at most
+/// `2^TF_SEARCH_STEPS − 1` points ([`MAX_TF_POINTS`]).
+const TF_SEARCH_STEPS: u32 = 16;
+/// The most transfer-function points the GPU twin takes.
+pub const MAX_TF_POINTS: usize = (1 << TF_SEARCH_STEPS) - 1;
+/// The alpha a pixel gets when the driver's loop limit stopped its invocation (render.wgsl,
+/// LOOP_PROBE); the host turns it into [`super::GpuError::LoopLimit`].
+pub const LOOP_CUT: f32 = -1.0;
 
 /// The whole shader: the prelude, render.wgsl with every filter's arm, and filters.wgsl.
 pub fn shader() -> String {

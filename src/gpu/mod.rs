@@ -61,6 +61,19 @@ pub enum GpuError {
          (WGSL does not keep NaN); use --backend cpu, or replace them with --non-finite zero|min|max|VALUE"
     )]
     NoData(usize),
+    #[error(
+        "the GPU driver stopped {rays} of the frame's {of} rays at its loop limit, so the image would \
+         be wrong: lavapipe (llvmpipe) ends an invocation's loops after 65 535 iterations in all. \
+         Use a coarser --step, the volume method for shadows and occlusion (shadow and occlusion \
+         rays loop per sample), a hardware GPU, or --backend cpu"
+    )]
+    LoopLimit { rays: usize, of: usize },
+    #[error(
+        "the transfer function has {0} points; the GPU twin takes at most {max}, so use fewer \
+         points or --backend cpu",
+        max = codes::MAX_TF_POINTS
+    )]
+    TooManyPoints(usize),
     #[error("GPU: {0}")]
     Other(String),
 }
@@ -236,6 +249,10 @@ impl Gpu {
         let vol = plan.volume();
         if vol.no_data() > 0 {
             return Err(GpuError::NoData(vol.no_data()));
+        }
+        let points = plan.settings().transfer.points.len();
+        if points > codes::MAX_TF_POINTS {
+            return Err(GpuError::TooManyPoints(points));
         }
         let filter = codes::filter_code(plan.filter(), vol.lattice())?;
         // Compiled once per filter, before the clock starts: the frame time is the frame's.
@@ -464,6 +481,17 @@ impl Gpu {
             image.pixels.copy_from_slice(px);
         }
         read_buf.unmap();
+        let cut = image
+            .pixels
+            .iter()
+            .filter(|p| p[3] == codes::LOOP_CUT)
+            .count();
+        if cut > 0 {
+            return Err(GpuError::LoopLimit {
+                rays: cut,
+                of: image.pixels.len(),
+            });
+        }
         Ok(GpuFrame {
             image,
             ms: t0.elapsed().as_secs_f64() * 1e3,

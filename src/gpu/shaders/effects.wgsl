@@ -34,28 +34,35 @@ fn clip_interval(r: Ray, t_near: f32, t_far: f32) -> Clipped {
     var c = Clipped(t_near, t_far, true, false, vec3<f32>(0.0));
     let n = fx_u(0u, 0u);
     for (var k = 0u; k < n; k++) {
-        let h = fx[FX_CLIP + k];
-        let along = dot(h.xyz, r.dir);
-        let inside = dot(h.xyz, r.origin) - h.w;
-        if along == 0.0 {
-            if inside < 0.0 {
-                c.hit = false;
-                return c;
-            }
-            continue;
-        }
-        let t = -inside / along;
-        if along > 0.0 {
-            if t > c.t0 {
-                c.t0 = t;
-                c.capped = true;
-                c.cap = h.xyz;
-            }
-        } else {
-            c.t1 = min(c.t1, t);
-        }
+        c = clip_by(c, fx[FX_CLIP + k], r);
     }
-    c.hit = c.t0 <= c.t1;
+    c.hit = c.hit && c.t0 <= c.t1;
+    return c;
+}
+
+// One half-space n·p ≥ c of Clip::apply: the ray enters it at t = (c − n·o)/(n·d) when n·d > 0
+// (a later start, whose plane caps an iso surface) and leaves it there when n·d < 0.
+fn clip_by(c0: Clipped, h: vec4<f32>, r: Ray) -> Clipped {
+    var c = c0;
+    let along = dot(h.xyz, r.dir);
+    let inside = dot(h.xyz, r.origin) - h.w;
+    if along == 0.0 {
+        // Parallel: all in or all out.
+        if inside < 0.0 {
+            c.hit = false;
+        }
+        return c;
+    }
+    let t = -inside / along;
+    if along > 0.0 {
+        if t > c.t0 {
+            c.t0 = t;
+            c.capped = true;
+            c.cap = h.xyz;
+        }
+    } else {
+        c.t1 = min(c.t1, t);
+    }
     return c;
 }
 
@@ -183,7 +190,9 @@ fn occlusion_at(p: vec3<f32>, to_eye: vec3<f32>) -> f32 {
     return sum / f32(k);
 }
 
-// Rig::shade.
+// Rig::shade. One loop over the lights with one shadow lookup each: on lavapipe every loop the
+// march passes costs its loop limiter an iteration per sample even when no lane enters it
+// (LOOP_PROBE in render.wgsl), so the flat and the Blinn–Phong sums share the loop.
 fn rig_shade(base: vec3<f32>, g: vec3<f32>, p: vec3<f32>, to_eye: vec3<f32>) -> vec3<f32> {
     let ka = P.phong.x;
     let kd = P.phong.y;
@@ -193,29 +202,24 @@ fn rig_shade(base: vec3<f32>, g: vec3<f32>, p: vec3<f32>, to_eye: vec3<f32>) -> 
     let shaded = fx_u(4u, 2u) == 1u;
     let ao = occlusion_at(p, to_eye);
     let len = length(g);
-    if !shaded || !(len > 0.0 && len <= 3.4e38) {
-        var e = vec3<f32>(0.0);
-        for (var i = 0u; i < nl; i++) {
-            e += fx[FX_LIGHTS + 2u * i + 1u].xyz * shadow_of(i, p, to_eye);
+    // Unshaded, or a degenerate gradient: every light's energy E·S, unweighted.
+    let flat = !shaded || !(len > 0.0 && len <= 3.4e38);
+    var n = vec3<f32>(0.0);
+    if !flat {
+        n = -g / len;
+        if dot(n, to_eye) < 0.0 {
+            n = -n;
         }
-        let c = base * (ka * ao + kd * e);
-        if shaded {
-            return c;
-        }
-        let s = ka + kd;
-        return select(c, c / s, s > 0.0);
-    }
-    var n = -g / len;
-    if dot(n, to_eye) < 0.0 {
-        n = -n;
     }
     var diffuse = vec3<f32>(0.0);
     var spec = vec3<f32>(0.0);
     for (var i = 0u; i < nl; i++) {
+        // The diffuse weight n·l and the specular ks·(n·h)^shininess (1 and 0 when flat).
+        var wd = 1.0;
+        var ws = 0.0;
         let l = light_toward(i, p, to_eye).xyz;
-        let ndl = min(dot(n, l), 1.0);
-        if ndl > 0.0 {
-            let e = fx[FX_LIGHTS + 2u * i + 1u].xyz * shadow_of(i, p, to_eye);
+        if !flat {
+            wd = min(dot(n, l), 1.0);
             let hv = l + to_eye;
             let hl = length(hv);
             var ndh = 0.0;
@@ -226,9 +230,22 @@ fn rig_shade(base: vec3<f32>, g: vec3<f32>, p: vec3<f32>, to_eye: vec3<f32>) -> 
             if sh > 0.0 {
                 pw = select(pow(ndh, sh), 0.0, ndh <= 0.0);
             }
-            diffuse += e * ndl;
-            spec += e * (ks * pw);
+            ws = ks * pw;
         }
+        // A light behind the surface adds nothing (and casts no shadow lookup).
+        if wd > 0.0 {
+            let e = fx[FX_LIGHTS + 2u * i + 1u].xyz * shadow_of(i, p, to_eye);
+            diffuse += e * wd;
+            spec += e * ws;
+        }
+    }
+    if flat {
+        let c = base * (ka * ao + kd * diffuse);
+        if shaded {
+            return c;
+        }
+        let s = ka + kd;
+        return select(c, c / s, s > 0.0);
     }
     return base * (ka * ao + kd * diffuse) + spec;
 }

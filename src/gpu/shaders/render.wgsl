@@ -143,15 +143,25 @@ fn gradient(p: vec3<f32>) -> vec3<f32> {
     }
 }
 
-// TransferFunction::eval_vec: i = number of points with value ≤ v; clamp outside, lerp inside.
+// TransferFunction::eval_vec: i = number of points with value ≤ v (the points are sorted, so
+// this is the upper bound partition_point finds); clamp outside, lerp inside. A binary search of
+// TF_SEARCH_STEPS halvings with a constant bound, which the driver unrolls: a loop bounded by the
+// point count would cost lavapipe's loop limiter n iterations per sample (see LOOP_PROBE).
 fn transfer(v: f32) -> vec4<f32> {
     let n = P.more.x;
-    var i = 0u;
-    for (var k = 0u; k < n; k++) {
-        if tf[2u * k].x <= v {
-            i = k + 1u;
+    var lo = 0u;
+    var hi = n;
+    for (var s = 0u; s < TF_SEARCH_STEPS; s++) {
+        if lo < hi {
+            let mid = (lo + hi) / 2u;
+            if tf[2u * mid].x <= v {
+                lo = mid + 1u;
+            } else {
+                hi = mid;
+            }
         }
     }
+    let i = lo;
     if i == 0u {
         return tf[1u];
     }
@@ -185,11 +195,14 @@ fn opacity(a: f32) -> f32 {
         case FORM_SQUARE: { return a * (2.0 - a); }
         case FORM_GENERAL: { return -expm1(r * ln1p(-a)); }
         default: {
+            // k = form − FORM_ROOT halvings, in a loop of constant bound (unrolled).
             var s = 1.0 - a;
             var d = 1.0;
-            for (var j = FORM_ROOT; j < form; j++) {
-                s = sqrt(s);
-                d *= 1.0 + s;
+            for (var j = 0u; j < MAX_HALVINGS; j++) {
+                if FORM_ROOT + j < form {
+                    s = sqrt(s);
+                    d *= 1.0 + s;
+                }
             }
             return a / d;
         }
@@ -340,7 +353,34 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     // film::resolve: C + T·background, alpha 1 − T.
     let rgb = rad.color + P.background.xyz * rad.transmittance;
-    out_px[gid.y * width + gid.x] = vec4<f32>(rgb, 1.0 - rad.transmittance);
+    var alpha = 1.0 - rad.transmittance;
+    if loop_limit_reached() {
+        alpha = LOOP_CUT;
+    }
+    out_px[gid.y * width + gid.x] = vec4<f32>(rgb, alpha);
+}
+
+// LOOP_PROBE: lavapipe (llvmpipe's gallivm) ends every loop of an invocation once all its loops
+// together have run LP_MAX_TGSI_LOOP_ITERATIONS = 65 535 iterations: one counter per function
+// (every call is inlined into main) and per SIMD group, decremented at the end of each iteration
+// of any loop, including a loop that no lane of the group takes. Past it, every loop exits after
+// one iteration, silently: a DVR ray at step 0.01 h_cc stopped after about 1 500 samples when the
+// transfer function's search looped per sample. So the march keeps few loops inside it: the
+// transfer function's search and the opacity roots have constant bounds (loops of up to 32
+// iterations with a constant bound are unrolled and cost nothing), the lights share one loop
+// (rig_shade), and a sample costs a few iterations: one for the march, one for each loop it
+// passes, one per light. And this probe, a loop of two iterations whose bound the compiler
+// cannot know, runs last: if it stops after one, the limit was reached and the pixel's alpha is
+// LOOP_CUT, which the host reports as an error instead of returning a wrong image (exact shadow
+// and occlusion rays at fine steps can still reach it). On a driver without the limit the probe
+// always runs twice.
+fn loop_limit_reached() -> bool {
+    let bound = select(2u, 3u, P.dmax.w < 0.0);
+    var runs = 0u;
+    for (var q = 0u; q < bound; q++) {
+        runs += 1u;
+    }
+    return runs < 2u;
 }
 
 // Segment::t: t_i = t_near + (i + j)·Δs, computed from i (no accumulation).
