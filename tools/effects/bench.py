@@ -12,7 +12,13 @@ renders the scene with method "volume" and
 with method "rays" (the exact reference) and prints how far the volume's image is from the
 reference (`bravais compare --json`: RMSE and largest difference, in 1/255).
 
-Usage: python3 tools/effects/bench.py [--runs 5] [--size 512x512]
+With --sweep it prints instead how the light volumes' error against the rays falls with their
+resolution, and what each resolution costs: for each scene, shadows and occlusion, the exact
+reference (method "rays") is rendered once, then the volume at 32, 64, 128 and 256 nodes along
+the longest side, each a 2-thread `render --json` (the build time and size of the volume, the
+frame after it) compared with the reference.
+
+Usage: python3 tools/effects/bench.py [--runs 5] [--size 512x512] [--sweep]
 Run from the repository root after `cargo build --release`; needs ../shared/data.
 """
 import argparse
@@ -62,12 +68,43 @@ def run(args):
     return out.stdout
 
 
+def sweep(a, tmp):
+    """The light volumes' resolution against their error and cost (see the module's text)."""
+    print("| scene | effect | resolution | volume build | volume size | frame (2 threads) "
+          "| RMSE vs rays (1/255) | largest difference | pixels over 2/255 |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    path = os.path.join(tmp, "scene.toml")
+    for base in ["engine-dvr.toml", "tooth-dvr.toml"]:
+        for kind, key in [("shadows", "shadow_volume"), ("occlusion", "occlusion_volume")]:
+            rays = next(e for e in EFFECTS if e.startswith(kind) and "rays" in e)
+            vol = next(e for e in EFFECTS if e.startswith(kind) and "volume" in e)
+            open(path, "w").write(scene_text(base, rays))
+            ref = os.path.join(tmp, "ref.png")
+            r = json.loads(run(["render", path, "--json", "--size", a.size, "-o", ref]))
+            print(f"| {base.split('-')[0]} | {kind} | rays | | | {r['ms']:.0f} ms | 0 | 0 | 0 % |")
+            for res in [32, 64, 128, 256]:
+                text = scene_text(base, vol).replace("resolution = 64", f"resolution = {res}")
+                assert f"resolution = {res}" in text, text
+                open(path, "w").write(text)
+                png = os.path.join(tmp, "v.png")
+                r = json.loads(run(["render", path, "--json", "--size", a.size, "-o", png]))
+                c = json.loads(run(["compare", png, ref, "--json"]))
+                v = r[key]
+                print(f"| {base.split('-')[0]} | {kind} | {res} | {v['ms']:.0f} ms | "
+                      f"{v['bytes'] / 2**20:.1f} MiB | {r['ms']:.0f} ms | {c['rmse']:.2f} | "
+                      f"{c['max_abs']} | {100 * c['over_tolerance']:.1f} % |")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--size", default="512x512")
+    ap.add_argument("--sweep", action="store_true")
     a = ap.parse_args()
     tmp = tempfile.mkdtemp()
+    if a.sweep:
+        sweep(a, tmp)
+        return
     print("| scene | effect | frame (1 thread) | effect adds | samples added | work | volume build |")
     print("|---|---|---:|---:|---:|---:|---:|")
     errors = []
