@@ -453,12 +453,7 @@ fn every_effect_matches_the_cpu() {
     let Some(gpu) = gpu("gpu effects") else {
         return;
     };
-    let light = "[[lights]]\ntype = \"directional\"\ndirection = [-0.5, -0.3, -1.0]\n[[lights]]\ntype = \"point\"\nposition = [2.0, -1.0, 1.5]\ncolor = [0.4, 0.6, 1.0]\n";
-    let clip = "[clip]\nplanes = [{ normal = [-1.0, -1.0, 0.0], point = [0.1, 0.1, 0.0] }]\nbox = { min = [-0.9, -0.9, -0.9], max = [0.9, 0.9, 0.6] }\n";
-    let shadows = |m: &str| format!("[shadows]\nmethod = \"{m}\"\nresolution = 24\n");
-    let occlusion = |m: &str| {
-        format!("[occlusion]\nmethod = \"{m}\"\nresolution = 24\nradius = 0.25\ndirections = 8\n")
-    };
+    let (light, clip) = (LIGHTS, CLIP);
     let mut cases: Vec<(String, String)> = Vec::new();
     for mode in ["dvr", "iso"] {
         for shading in ["phong", "none"] {
@@ -472,10 +467,7 @@ fn every_effect_matches_the_cpu() {
                 add(&format!("shadows-{m}"), format!("{light}{}", shadows(m)));
                 add(&format!("occlusion-{m}"), occlusion(m));
             }
-            add(
-                "all",
-                format!("{clip}{light}{}{}", shadows("volume"), occlusion("volume")),
-            );
+            add("all", all_effects());
         }
         let _ = mode;
     }
@@ -494,25 +486,12 @@ fn every_effect_matches_the_cpu() {
             ));
         }
     }
-    let mut bad = Vec::new();
-    for (name, text) in &cases {
-        let plan = effect_plan(name, 64, text);
-        let cpu = render_plan(&plan).image;
-        let g = gpu
-            .render(&plan)
-            .unwrap_or_else(|e| panic!("{name}: {e}"))
-            .image;
-        let (a, b) = (cpu.to_srgb8(), g.to_srgb8());
-        let d = Diff::of(&a, &b);
-        if !d.within() {
-            let dir = mismatch_dir();
-            cpu.write_png(&dir.join(format!("effect-{name}-cpu.png")))
-                .unwrap();
-            g.write_png(&dir.join(format!("effect-{name}-gpu.png")))
-                .unwrap();
-            bad.push(format!("{name}: max {}/255, mean {:.3}/255", d.max, d.mean));
-        }
-    }
+    let bad: Vec<String> = cases
+        .iter()
+        .filter_map(|(name, text)| {
+            effect_mismatch(gpu, "effect", name, &effect_plan(name, 64, text))
+        })
+        .collect();
     assert!(
         bad.is_empty(),
         "{} of {} effect cases differ beyond the tolerance:\n{}",
@@ -533,10 +512,46 @@ fn effect_plan(name: &str, n: u32, text: &str) -> Plan {
         .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-const EFFECTS_ALL: &str = "[[lights]]\ntype = \"directional\"\ndirection = [-0.5, -0.3, -1.0]\n[[lights]]\ntype = \"point\"\nposition = [2.0, -1.0, 1.5]\ncolor = [0.4, 0.6, 1.0]\n[clip]\nplanes = [{ normal = [-1.0, -1.0, 0.0], point = [0.1, 0.1, 0.0] }]\n[shadows]\nmethod = \"volume\"\nresolution = 24\n[occlusion]\nmethod = \"volume\"\nresolution = 24\nradius = 0.25\ndirections = 8\n";
+/// Two scene lights: a directional one and a coloured point light.
+const LIGHTS: &str = "[[lights]]\ntype = \"directional\"\ndirection = [-0.5, -0.3, -1.0]\n[[lights]]\ntype = \"point\"\nposition = [2.0, -1.0, 1.5]\ncolor = [0.4, 0.6, 1.0]\n";
+/// A clip plane and a crop box.
+const CLIP: &str = "[clip]\nplanes = [{ normal = [-1.0, -1.0, 0.0], point = [0.1, 0.1, 0.0] }]\nbox = { min = [-0.9, -0.9, -0.9], max = [0.9, 0.9, 0.6] }\n";
+
+fn shadows(method: &str) -> String {
+    format!("[shadows]\nmethod = \"{method}\"\nresolution = 24\n")
+}
+
+fn occlusion(method: &str) -> String {
+    format!("[occlusion]\nmethod = \"{method}\"\nresolution = 24\nradius = 0.25\ndirections = 8\n")
+}
+
+/// Every effect at once, shadows and occlusion by light volume.
+fn all_effects() -> String {
+    format!("{CLIP}{LIGHTS}{}{}", shadows("volume"), occlusion("volume"))
+}
+
+/// Renders `plan` on both backends; when they differ beyond the tolerance, writes both images
+/// as `target/gpu-mismatch/{prefix}-{name}-{cpu,gpu}.png` and says how far apart they are.
+fn effect_mismatch(gpu: &Gpu, prefix: &str, name: &str, plan: &Plan) -> Option<String> {
+    let cpu = render_plan(plan).image;
+    let g = gpu
+        .render(plan)
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+        .image;
+    let d = Diff::of(&cpu.to_srgb8(), &g.to_srgb8());
+    if d.within() {
+        return None;
+    }
+    let dir = mismatch_dir();
+    cpu.write_png(&dir.join(format!("{prefix}-{name}-cpu.png")))
+        .unwrap();
+    g.write_png(&dir.join(format!("{prefix}-{name}-gpu.png")))
+        .unwrap();
+    Some(format!("{name}: max {}/255, mean {:.3}/255", d.max, d.mean))
+}
 
 /// Shadows and occlusion are read at every sample of a fine march: the twin holds at step
-/// 0.01 h_cc (32×32) with every effect on (clip, two lights, shadow and occlusion volumes), in DVR and
+/// 0.01 h_cc (32×32) with every effect on (clip plane and crop box, two lights, shadow and occlusion volumes), in DVR and
 /// iso, and with the 2D transfer function.
 #[test]
 fn effects_at_a_fine_step_match_the_cpu() {
@@ -546,35 +561,21 @@ fn effects_at_a_fine_step_match_the_cpu() {
     let cases = [
         (
             "dvr-all",
-            format!("step = 0.01\nmode = \"dvr\"\n{EFFECTS_ALL}"),
+            format!("step = 0.01\nmode = \"dvr\"\n{}", all_effects()),
         ),
         (
             "iso-all",
-            format!("step = 0.01\nmode = \"iso\"\n{EFFECTS_ALL}"),
+            format!("step = 0.01\nmode = \"iso\"\n{}", all_effects()),
         ),
         (
             "dvr-tf2d",
             "step = 0.01\nmode = \"dvr\"\n[transfer]\ngradient = [0.0, 0.4]\n".to_string(),
         ),
     ];
-    let mut bad = Vec::new();
-    for (name, text) in &cases {
-        let plan = effect_plan(name, 32, text);
-        let cpu = render_plan(&plan).image;
-        let g = gpu
-            .render(&plan)
-            .unwrap_or_else(|e| panic!("{name}: {e}"))
-            .image;
-        let d = Diff::of(&cpu.to_srgb8(), &g.to_srgb8());
-        if !d.within() {
-            let dir = mismatch_dir();
-            cpu.write_png(&dir.join(format!("fine-{name}-cpu.png")))
-                .unwrap();
-            g.write_png(&dir.join(format!("fine-{name}-gpu.png")))
-                .unwrap();
-            bad.push(format!("{name}: max {}/255, mean {:.3}/255", d.max, d.mean));
-        }
-    }
+    let bad: Vec<String> = cases
+        .iter()
+        .filter_map(|(name, text)| effect_mismatch(gpu, "fine", name, &effect_plan(name, 32, text)))
+        .collect();
     assert!(
         bad.is_empty(),
         "fine-step effect cases differ:\n{}",

@@ -1344,24 +1344,11 @@ mod tests {
 
     #[test]
     fn effect_keys_without_the_scenes_effect_change_nothing() {
-        // Lights only: S, C, O and G say the scene has none; L still toggles the lights.
-        let text = r#"
-[volume]
-signal = "sphere"
-lattice = "bcc"
-samples = 20000
-
-[render]
-mode = "dvr"
-size = [32, 32]
-
-[lighting]
-shading = "phong"
-
-[[lights]]
-type = "directional"
-direction = [0.0, 0.0, -1.0]
-"#;
+        // Lights only (EFFECTS_SCENE up to its shadows): S, C, O and G say the scene has none;
+        // L still toggles the lights.
+        let (text, _) = super::EFFECTS_SCENE
+            .split_once("[shadows]")
+            .expect("EFFECTS_SCENE has shadows");
         let mut plan = plan_of(text);
         let before = plan.effects();
         assert_eq!(five(&plan), [Effect::Lights]);

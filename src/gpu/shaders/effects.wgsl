@@ -156,8 +156,9 @@ fn grid_at(hdr: u32, p: vec3<f32>) -> f32 {
     return mix(mix(c00, c10, w.y), mix(c01, c11, w.y), w.z);
 }
 
-// Lighting::shadow1 (method 1: volume, 2: rays).
-fn shadow_of(i: u32, p: vec3<f32>, to_eye: vec3<f32>) -> f32 {
+// Lighting::shadow1 (method 1: volume, 2: rays) of light i at p, whose direction and distance
+// from p are `l` (light_toward, which the caller has for its shading already).
+fn shadow_of(i: u32, p: vec3<f32>, l: vec4<f32>) -> f32 {
     let method = fx_u(0u, 2u);
     let kind = fx_u(FX_LIGHTS + 2u * i, 0u);
     if method == 0u || kind == LIGHT_HEAD {
@@ -165,10 +166,8 @@ fn shadow_of(i: u32, p: vec3<f32>, to_eye: vec3<f32>) -> f32 {
     }
     if method == 1u {
         let hdr = FX_SGRID + 2u * i;
-        let l = light_toward(i, p, to_eye).xyz;
-        return grid_at(hdr, p + l * (fx[4].w * fx[hdr].w));
+        return grid_at(hdr, p + l.xyz * (fx[4].w * fx[hdr].w));
     }
-    let l = light_toward(i, p, to_eye);
     return transmittance(p, l.xyz, fx[3].x, l.w, P.dmax.w, false);
 }
 
@@ -217,7 +216,8 @@ fn rig_shade(base: vec3<f32>, g: vec3<f32>, p: vec3<f32>, to_eye: vec3<f32>) -> 
         // The diffuse weight n·l and the specular ks·(n·h)^shininess (1 and 0 when flat).
         var wd = 1.0;
         var ws = 0.0;
-        let l = light_toward(i, p, to_eye).xyz;
+        let lw = light_toward(i, p, to_eye);
+        let l = lw.xyz;
         if !flat {
             wd = min(dot(n, l), 1.0);
             let hv = l + to_eye;
@@ -234,7 +234,7 @@ fn rig_shade(base: vec3<f32>, g: vec3<f32>, p: vec3<f32>, to_eye: vec3<f32>) -> 
         }
         // A light behind the surface adds nothing (and casts no shadow lookup).
         if wd > 0.0 {
-            let e = fx[FX_LIGHTS + 2u * i + 1u].xyz * shadow_of(i, p, to_eye);
+            let e = fx[FX_LIGHTS + 2u * i + 1u].xyz * shadow_of(i, p, lw);
             diffuse += e * wd;
             spec += e * ws;
         }
