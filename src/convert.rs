@@ -232,6 +232,8 @@ pub fn convert(
         spacing: [grid.h; 3],
         origin: grid.origin,
         direction: src.frame(),
+        space: src.space(),
+        units: src.units().map(str::to_string),
         samples,
         frames: Frames::ONE,
         coefficients: solve.as_ref().map(|s: &Solve| s.of.clone()),

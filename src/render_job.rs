@@ -124,6 +124,22 @@ impl Rendered {
 }
 
 impl RenderJob {
+    /// The orientation letters of the image's edges `[left, right, top, bottom]`, when the
+    /// scene asks for labels (`--labels`) and the volume has a patient frame.
+    pub fn labels(&self) -> Option<[String; 4]> {
+        let plan = &self.plan;
+        if !(plan.display().labels && plan.volume().space().is_patient()) {
+            return None;
+        }
+        let s = plan.settings();
+        let view = s.camera.view(plan.domain(), s.width, s.height);
+        Some(crate::render::anatomy::edge_letters(
+            view.right,
+            view.up,
+            plan.domain(),
+        ))
+    }
+
     /// Plans `scene` on a pool of `threads` workers (`None`: all cores).
     pub fn new(scene: &Scene, threads: Option<usize>) -> Result<RenderJob, RenderJobError> {
         let threads = threads.unwrap_or(0);
@@ -162,11 +178,12 @@ impl RenderJob {
             }),
             None => None,
         };
+        let labels = self.labels();
         if let Some(f) = &cpu {
-            write(&f.image, output)?;
+            write(&f.image, output, labels.as_ref())?;
         }
         if let Some(g) = &gpu {
-            write(&g.frame.image, &gpu_output)?;
+            write(&g.frame.image, &gpu_output, labels.as_ref())?;
         }
         let comparison = if backend == Backend::Both {
             let diff = with_suffix(output, "diff");
@@ -187,13 +204,27 @@ impl RenderJob {
     }
 }
 
-fn write(image: &Framebuffer, path: &Path) -> Result<(), RenderJobError> {
-    image
-        .write_png(path)
-        .map_err(|source| RenderJobError::Write {
-            path: path.to_path_buf(),
-            source,
-        })
+/// Writes `image` to `path` as PNG, with the orientation `labels` drawn on its edges.
+fn write(
+    image: &Framebuffer,
+    path: &Path,
+    labels: Option<&[String; 4]>,
+) -> Result<(), RenderJobError> {
+    let err = |source| RenderJobError::Write {
+        path: path.to_path_buf(),
+        source,
+    };
+    let Some(letters) = labels else {
+        return image.write_png(path).map_err(err);
+    };
+    let mut rgb = crate::compare::Rgb8 {
+        width: image.width,
+        height: image.height,
+        data: image.to_srgb8(),
+    };
+    crate::render::labels::draw(&mut rgb, letters)
+        .map_err(|e| err(std::io::Error::other(e)))?;
+    crate::render::film::write_rgb8_png(path, rgb.width, rgb.height, &rgb.data, true).map_err(err)
 }
 
 /// `path` with `-suffix` before its extension (`out.png` → `out-gpu.png`).

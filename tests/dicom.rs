@@ -114,15 +114,28 @@ fn compare(name: &str, path: &Path, series: Option<&str>, meta: &serde_json::Val
         raw.spacing,
         meta["spacing"]
     );
+    // pydicom's geometry is patient LPS; bravais' patient frame is RAS+: x and y negated.
+    let ras = |v: Vec<f64>| -> Vec<f64> {
+        v.iter()
+            .enumerate()
+            .map(|(i, &c)| if i % 3 == 2 { c } else { -c })
+            .collect()
+    };
+    let placed = raw.space.is_patient();
+    let (origin, direction) = if placed {
+        (ras(nums(&meta["origin"])), ras(nums(&meta["direction"])))
+    } else {
+        (nums(&meta["origin"]), nums(&meta["direction"]))
+    };
     assert!(
-        close(&raw.origin, &nums(&meta["origin"])),
-        "{name}: origin {:?} vs {}",
+        close(&raw.origin, &origin),
+        "{name}: origin {:?} vs LPS {}",
         raw.origin,
         meta["origin"]
     );
     assert!(
-        close(raw.direction.as_flattened(), &nums(&meta["direction"])),
-        "{name}: direction {:?} vs {}",
+        close(raw.direction.as_flattened(), &direction),
+        "{name}: direction {:?} vs LPS {}",
         raw.direction,
         meta["direction"]
     );

@@ -93,6 +93,9 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             "spacing": vol.spacing(),
             "origin": vol.origin(),
             "axes": vol.frame(),
+            "space": vol.space().name(),
+            "frame": vol.space().describe(),
+            "axis_codes": vol.space().is_patient().then(|| crate::volume::frame::axis_codes(&vol.frame())),
             "min": lo,
             "max": hi,
             "bytes": vol.source_bytes(),
@@ -136,6 +139,15 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
     println!("  spacing     {} {} {}", s[0], s[1], s[2]);
     println!("  origin      {} {} {}", o[0], o[1], o[2]);
     let f = vol.frame();
+    let space = vol.space();
+    println!("  frame       {}", space.describe());
+    if space.is_patient() {
+        // nibabel's axis codes: the direction each volume axis points toward
+        println!(
+            "  axis codes  {} (x, y, z toward; patient RAS+ world)",
+            crate::volume::frame::axis_codes(&f)
+        );
+    }
     if !crate::volume::frame::is_identity(&f) {
         let v = |a: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", a[0], a[1], a[2]);
         println!("  axes        x {}  y {}  z {}", v(f[0]), v(f[1]), v(f[2]));

@@ -44,6 +44,29 @@ pub fn run(a: RenderCmd) -> CmdResult<ExitCode> {
     })
 }
 
+/// The camera in the file's world coordinates (a volume's local point `q` is the world point
+/// `F(q + shift)`, [`crate::render::Domain::shift`]): the eye, the centre it looks at, the unit
+/// forward, right and up of the image, the projection and the image's half-height at the centre
+/// plane (world units), so that a peer can place every pixel: pixel `(x, y)` of a `W×H`
+/// orthographic image sees `center + h·(u·right + v·up)` with `u = (2(x+½)/W − 1)·W/H`,
+/// `v = 1 − 2(y+½)/H` ([`crate::render::camera`]).
+fn world_view(plan: &crate::scene::Plan) -> serde_json::Value {
+    let s = plan.settings();
+    let d = plan.domain();
+    let v = s.camera.view(d, s.width, s.height);
+    let point = |p: glam::Vec3| (d.frame * (p + d.shift)).to_array();
+    let dir = |p: glam::Vec3| (d.frame * p).to_array();
+    json!({
+        "projection": s.camera.projection.name(),
+        "eye": point(v.eye),
+        "center": point(v.center),
+        "forward": dir(v.forward),
+        "right": dir(v.right),
+        "up": dir(v.up),
+        "half_height": v.half_height,
+    })
+}
+
 /// `--json`: the settings, then the counters of each backend that ran and the comparison.
 fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
     let plan = &job.plan;
@@ -62,7 +85,14 @@ fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
         "step": s.step,
         "effects": plan.effects(),
         "output": r.main_output(),
+        "space": plan.volume().space().name(),
+        "view": world_view(plan),
     });
+    if plan.volume().space().is_patient() {
+        let d = plan.domain();
+        let view = s.camera.view(d, s.width, s.height);
+        v["edges"] = json!(crate::render::anatomy::edge_letters(view.right, view.up, d));
+    }
     if let Some(c) = plan.shadow_volume_cost() {
         v["shadow_volume"] = json!(c);
     }

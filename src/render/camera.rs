@@ -113,17 +113,66 @@ pub fn facing(normal: Vec3, domain: &Domain) -> Camera {
         ..Camera::default()
     };
     // The box's half-extent along the image's right and up directions (in the volume's axes).
+    fit(&mut camera, domain);
+    camera
+}
+
+/// The camera whose eye lies along world direction `eye` from the centre (unit or not), with
+/// world direction `up` as the image's up, as near as a view along `−eye` allows (`up` is
+/// projected onto the image plane): azimuth and elevation from `eye` (the module documentation's
+/// `w`), and the roll `r = atan2(−right₀·u, up₀·u)` that turns the unrolled basis
+/// `(right₀, up₀)` so that `up = up₀ cos r − right₀ sin r` is the projected `u`. Other fields
+/// are [`Camera::default`]'s. `None` when `eye` is zero or `up` is parallel to it.
+pub fn looking(eye: Vec3, up: Vec3) -> Option<Camera> {
+    let w = eye.try_normalize()?;
+    let u = (up - w * up.dot(w)).try_normalize()?;
+    let elevation = w.z.clamp(-1.0, 1.0).asin().to_degrees();
+    let azimuth = if w.z.abs() > 0.99999 {
+        0.0
+    } else {
+        w.y.atan2(w.x).to_degrees()
+    };
+    let mut camera = Camera {
+        azimuth_deg: azimuth,
+        elevation_deg: elevation,
+        ..Camera::default()
+    };
+    let (sp, cp) = azimuth.to_radians().sin_cos();
+    let right0 = Vec3::new(-sp, cp, 0.0);
+    let up0 = right0.cross(-camera.orbit_direction());
+    camera.roll_deg = (-right0.dot(u)).atan2(up0.dot(u)).to_degrees();
+    if camera.roll_deg.abs() < 1e-4 {
+        camera.roll_deg = 0.0;
+    }
+    Some(camera)
+}
+
+/// The orthographic camera looking at the plane through `domain` with `normal` (volume axes)
+/// head-on from world direction `eye` (a multiple of the plane's world normal), `up` as near up
+/// as the plane allows, and the field of view fitted to the box as [`facing`] fits it: a slice
+/// of a volume with a patient frame ([`super::anatomy`]).
+pub fn facing_with(eye: Vec3, up: Vec3, domain: &Domain) -> Option<Camera> {
+    let mut camera = Camera {
+        distance: 3.0,
+        projection: Projection::Orthographic,
+        ..looking(eye, up)?
+    };
+    fit(&mut camera, domain);
+    Some(camera)
+}
+
+/// Sets an orthographic camera's field of view so the box's extent across the image fits with a
+/// 5 % margin (the eye stays outside the bounding sphere, `D = 3`; the field of view sets the
+/// scale: the image's half-height is `D·R·tan(fov/2)`).
+fn fit(camera: &mut Camera, domain: &Domain) {
     let view = camera.view(domain, 1, 1);
     let half = 0.5 * (domain.max - domain.min);
     let across = |u: Vec3| (u.abs() * half).element_sum();
     let needed = 1.05 * across(view.right).max(across(view.up));
-    // Orthographic: the image's half-height is D·R·tan(fov/2); the eye stays outside the
-    // bounding sphere (D = 3), and the field of view sets the scale.
     let tan_half = needed / (camera.distance * domain.radius());
     if tan_half.is_finite() && tan_half > 0.0 {
         camera.fov_deg = (2.0 * tan_half.atan().to_degrees()).clamp(1e-3, 179.0);
     }
-    camera
 }
 
 impl Camera {

@@ -50,10 +50,12 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod anatomy;
 pub mod camera;
 pub mod clip;
 pub mod effects;
 pub mod film;
+pub mod labels;
 pub mod integrate;
 pub mod iso;
 pub mod light;

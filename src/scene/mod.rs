@@ -101,7 +101,9 @@ pub struct RenderSpec {
     /// World length over which a transfer-function alpha applies (default: CC-equivalent spacing).
     pub opacity_unit: Option<f32>,
     pub iso_color: Option<[f32; 3]>,
-    /// Units of `iso` and of transfer-function values: `normalized` (default) or `raw`.
+    /// Units of `iso` and of transfer-function values: `raw` (the file's own; default for files
+    /// that define units: DICOM HU, NIfTI `scl_slope`) or `normalized` (0..1 over the data range,
+    /// the default otherwise).
     pub values: Option<Values>,
     /// DVR early ray termination opacity (default 0.99; 1.0 turns it off).
     pub termination: Option<f32>,
@@ -114,6 +116,9 @@ pub struct RenderSpec {
     pub table: Option<bool>,
     /// Voxel records for precomputed gradients where they apply (default true).
     pub records: Option<bool>,
+    /// Orientation letters on the edges of the saved image, for a volume with a patient frame
+    /// (default false; [`crate::render::anatomy`]).
+    pub labels: Option<bool>,
 }
 
 crate::named_enum! {
@@ -140,6 +145,10 @@ pub struct CameraSpec {
     pub projection: Option<Projection>,
     /// Image rotation about the view direction, degrees (180: `−z` up).
     pub roll: Option<f32>,
+    /// A standard view in patient terms (`anterior`, `posterior`, `left`, `right`, `superior`,
+    /// `inferior`; [`crate::render::anatomy::View`]): sets azimuth, elevation and roll, which
+    /// the table may still give. Needs a volume with a patient frame.
+    pub view: Option<crate::render::anatomy::View>,
 }
 
 /// `[transfer]`: piecewise-linear RGBA control points `[value, r, g, b, a]`.
@@ -159,18 +168,64 @@ pub struct TransferSpec {
 }
 
 /// `[slice]`: the plane `mode = "slice"` shows ([`render::slice`]): `axis` (`"x"`, `"y"`,
-/// `"z"`, the volume's own axes) or `normal` (any direction in those axes, normalised), and
-/// `position` across the volume along it, 0 to 1 (default ½, the middle).
+/// `"z"`, the volume's own axes, or `"axial"`, `"coronal"`, `"sagittal"`, the patient's planes
+/// for a volume with a patient frame) or `normal` (any direction in the volume's axes,
+/// normalised), and `position` across the volume along it, 0 to 1 (default ½, the middle).
+/// `neurological = true` draws patient slices mirrored ([`crate::render::anatomy`]).
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SliceSpec {
     pub axis: Option<String>,
     pub normal: Option<[f32; 3]>,
     pub position: Option<f32>,
+    pub neurological: Option<bool>,
 }
 
 impl SliceSpec {
-    /// The plane this table names, or what is wrong with it.
+    /// The plane this table names in a volume whose axes point along the rows of `axes` in the
+    /// world, with a patient frame when `patient`; or what is wrong with it. An anatomical plane
+    /// has the world normal `n` of [`crate::render::anatomy::Plane::normal`]; in the volume's
+    /// axes it is `Fn` with `F` the matrix of axis rows (`F` orthogonal, so `Fᵀ = F⁻¹`).
+    pub fn plane_in(
+        &self,
+        axes: &crate::volume::frame::Axes,
+        patient: bool,
+    ) -> Result<render::slice::SlicePlane, String> {
+        use crate::render::anatomy::Plane;
+        if let Some(a) = &self.axis
+            && let Ok(plane) = a.parse::<Plane>()
+        {
+            if self.normal.is_some() {
+                return Err("slice: give axis or normal, not both".into());
+            }
+            if !patient {
+                return Err(format!(
+                    "slice.axis: '{a}' is a patient plane, but the volume has no patient frame (bravais info shows its frame); use x, y or z"
+                ));
+            }
+            let n = plane.normal();
+            let v = glam::DVec3::new(n.x as f64, n.y as f64, n.z as f64);
+            let normal = glam::Vec3::new(
+                glam::DVec3::from(axes[0]).dot(v) as f32,
+                glam::DVec3::from(axes[1]).dot(v) as f32,
+                glam::DVec3::from(axes[2]).dot(v) as f32,
+            );
+            // an axis within rounding of a volume axis is that axis exactly
+            let normal = (0..3)
+                .find(|&k| (normal[k].abs() - 1.0).abs() < 1e-6)
+                .map(|k| glam::Vec3::AXES[k] * normal[k].signum())
+                .unwrap_or(normal.normalize());
+            let plain = SliceSpec {
+                axis: None,
+                normal: Some(normal.into()),
+                ..self.clone()
+            };
+            return plain.plane();
+        }
+        self.plane()
+    }
+
+    /// The plane this table names in the volume's own axes, or what is wrong with it.
     pub fn plane(&self) -> Result<render::slice::SlicePlane, String> {
         let position = self.position.unwrap_or(0.5);
         if !(0.0..=1.0).contains(&position) {
@@ -186,7 +241,7 @@ impl SliceSpec {
                 "z" => glam::Vec3::Z,
                 _ => {
                     return Err(format!(
-                        "slice.axis: unknown axis '{a}' (expected x, y or z)"
+                        "slice.axis: unknown axis '{a}' (expected x, y, z, axial, coronal or sagittal)"
                     ));
                 }
             },
@@ -459,8 +514,28 @@ impl Scene {
         let label = self.origin.label();
         let r = &self.render;
         let gradient = r.gradient.unwrap_or_default();
-        let mode = r.mode.unwrap_or(Mode::Iso);
-        let raw_values = r.values == Some(Values::Raw);
+        // A file opened without a scene that is fewer than 8 samples thick along an axis (one
+        // slice, a 3-slice fMRI run) first shows a slice across that axis, not an isosurface
+        // of floating ribbons.
+        let thin = (r.mode.is_none()
+            && matches!(self.origin, SceneOrigin::Default)
+            && signal.is_none())
+        .then(|| {
+            let d = volume.dims();
+            (0..3).filter(|&k| d[k] < 8).min_by_key(|&k| d[k])
+        })
+        .flatten();
+        let mode = r.mode.unwrap_or(if thin.is_some() {
+            Mode::Slice
+        } else {
+            Mode::Iso
+        });
+        // Values are the file's own where the file gives them units (HU, a NIfTI scaling),
+        // unless the scene says otherwise; normalised 0..1 elsewhere.
+        let raw_values = match r.values {
+            Some(v) => v == Values::Raw,
+            None => volume.units().is_some(),
+        };
         let invalid = |message: String| SceneError::Invalid {
             path: label.clone(),
             message,
@@ -469,7 +544,16 @@ impl Scene {
         // camera, which orbits its centre, shows, and f32 positions near a far origin (UTM
         // coordinates, say: 5e6 with steps of 0.5) would lose the voxel grid. A synthetic
         // signal stays where it is defined, since the analytic filter evaluates it there.
-        let shift = glam::DVec3::from(volume.origin()).as_vec3();
+        // The file places local point `q` (the box with its origin at 0, in the volume's axes)
+        // at `x = origin + F q` (F: the axis rows as columns, orthogonal), so a world point `x`
+        // is `q = Fᵀx − Fᵀ origin` here: the shift is `Fᵀ origin`, which clip planes, the crop
+        // box and lights given in world coordinates are moved by (`Domain::shift`).
+        let f = volume.frame();
+        let o = volume.origin();
+        let shift = glam::DVec3::from(
+            [0, 1, 2].map(|a| f[a][0] * o[0] + f[a][1] * o[1] + f[a][2] * o[2]),
+        )
+        .as_vec3();
         let (volume, shift) = if signal.is_none() {
             (volume.with_origin([0.0; 3]), shift)
         } else {
@@ -520,7 +604,18 @@ impl Scene {
             )));
         }
 
-        let slice = self.slice.plane().map_err(invalid)?;
+        let patient = volume.space().is_patient();
+        let mut slice = self
+            .slice
+            .plane_in(&volume.frame(), patient)
+            .map_err(invalid)?;
+        if let Some(k) = thin
+            && self.slice.axis.is_none()
+            && self.slice.normal.is_none()
+        {
+            slice.normal = glam::Vec3::AXES[k];
+        }
+        let neurological = self.slice.neurological.unwrap_or(false);
         let (lo, hi) = volume.render_bounds();
         let domain = Domain::new(
             glam::DVec3::from(lo).as_vec3(),
@@ -529,11 +624,35 @@ impl Scene {
         )
         .with_frame(volume.frame())
         .with_shift(shift);
-        let c = &self.camera;
+        // A thin volume's first look faces its slice (the default scene's camera is for 3D).
+        let unplaced = CameraSpec::default();
+        let c = if thin.is_some() {
+            &unplaced
+        } else {
+            &self.camera
+        };
+        if r.labels == Some(true) && !patient {
+            return Err(invalid(
+                "render.labels: orientation letters need a volume with a patient frame, and this one has none (bravais info shows its frame)".into(),
+            ));
+        }
         let mut d = Camera::default();
-        if mode == Mode::Slice && c.azimuth.is_none() && c.elevation.is_none() {
-            // A slice faces the camera unless the scene places it.
-            d = render::camera::facing(slice.normal, &domain);
+        if let Some(view) = c.view {
+            if !patient {
+                return Err(invalid(format!(
+                    "camera.view: '{}' is a patient view, but the volume has no patient frame (bravais info shows its frame); place the camera with azimuth and elevation",
+                    view.name()
+                )));
+            }
+            [d.azimuth_deg, d.elevation_deg, d.roll_deg] = view.angles();
+        } else if mode == Mode::Slice && c.azimuth.is_none() && c.elevation.is_none() {
+            // A slice faces the camera unless the scene places it: head-on, and for a patient
+            // volume as its anatomical plane is drawn (radiological, or neurological).
+            d = if patient {
+                render::anatomy::slice_camera(slice.normal, &domain, neurological)
+            } else {
+                render::camera::facing(slice.normal, &domain)
+            };
         }
         let camera = Camera {
             azimuth_deg: c.azimuth.unwrap_or(d.azimuth_deg),
@@ -686,7 +805,11 @@ impl Scene {
                 records: r.records.unwrap_or(true),
             },
         )
-        .with_first_look(look))
+        .with_first_look(look)
+        .with_display(plan::Display {
+            neurological,
+            labels: r.labels.unwrap_or(false),
+        }))
     }
 }
 

@@ -160,10 +160,22 @@ pub struct Overrides {
     /// Isovalue (in the scene's value units).
     #[arg(long)]
     pub iso: Option<f64>,
-    /// Show a slice: the plane normal to axis x, y or z of the volume, or to NX,NY,NZ (in the
-    /// volume's axes); sets --mode slice.
-    #[arg(long, value_name = "x|y|z|NX,NY,NZ", value_parser = parse_slice)]
+    /// Show a slice: the plane normal to axis x, y or z of the volume, to NX,NY,NZ (in the
+    /// volume's axes), or a patient plane (axial, coronal, sagittal: drawn radiologically);
+    /// sets --mode slice.
+    #[arg(long, value_name = "x|y|z|axial|coronal|sagittal|NX,NY,NZ", value_parser = parse_slice)]
     pub slice: Option<SliceNormal>,
+    /// Draw patient slices in the neurological convention (patient right on the right),
+    /// mirroring the radiological default.
+    #[arg(long)]
+    pub neurological: bool,
+    /// A standard view of a volume with a patient frame: anterior, posterior, left, right,
+    /// superior or inferior (sets azimuth, elevation and roll).
+    #[arg(long)]
+    pub view: Option<crate::render::anatomy::View>,
+    /// Orientation letters on the image's edges (a volume with a patient frame).
+    #[arg(long)]
+    pub labels: bool,
     /// Where the slice lies across the volume along its normal, 0 to 1 (default 0.5, the
     /// middle); sets --mode slice.
     #[arg(long, value_name = "F")]
@@ -242,11 +254,13 @@ pub enum SliceNormal {
 /// `x`, `y`, `z` or `NX,NY,NZ`.
 pub fn parse_slice(s: &str) -> Result<SliceNormal, String> {
     match s {
-        "x" | "y" | "z" => Ok(SliceNormal::Axis(s.to_string())),
+        "x" | "y" | "z" | "axial" | "coronal" | "sagittal" | "transverse" | "frontal" => {
+            Ok(SliceNormal::Axis(s.to_string()))
+        }
         _ => parse_triple::<f32>(s)
             .map(SliceNormal::Normal)
             .map_err(|_| {
-                format!("slice '{s}' must be an axis (x, y or z) or a normal NX,NY,NZ, e.g. 1,1,0")
+                format!("slice '{s}' must be an axis (x, y or z), a patient plane (axial, coronal, sagittal) or a normal NX,NY,NZ, e.g. 1,1,0")
             }),
     }
 }
@@ -331,6 +345,9 @@ impl Overrides {
             // A file without a scene: its isovalue comes from its histogram (a first look),
             // not from the default scene's Marschner-Lobb value; --iso still sets one.
             scene.render.iso = None;
+            // ... and its mode too: an isosurface, or a slice of a volume only a few samples
+            // thick ([`Scene::plan_volume`]); --mode still sets one.
+            scene.render.mode = None;
         }
         let placed = self.azimuth.is_some() || self.elevation.is_some();
         let default_scene = self.scene.is_none();
@@ -396,6 +413,18 @@ impl Overrides {
             None => {}
         }
         set!(scene.slice.position, self.slice_at);
+        if self.neurological {
+            scene.slice.neurological = Some(true);
+        }
+        if let Some(v) = self.view {
+            // A named view places the camera: the scene's angles give way to it.
+            let c = &mut scene.camera;
+            c.view = Some(v);
+            (c.azimuth, c.elevation, c.roll) = (None, None, None);
+        }
+        if self.labels {
+            scene.render.labels = Some(true);
+        }
         let r = &mut scene.render;
         set!(scene.volume.layout, self.layout);
         set!(scene.volume.bricks, self.bricks);

@@ -91,6 +91,17 @@ pub struct Plan {
     /// What a first look chose from the histogram, and the scene text that reproduces it
     /// (a file opened without a scene; [`super::first_look`]).
     first_look: Option<(super::FirstLook, String)>,
+    /// How slices and labels are drawn ([`Display`]).
+    display: Display,
+}
+
+/// How a plan draws what a person reads off a patient image ([`crate::render::anatomy`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Display {
+    /// Slices mirrored left-right (the neurological convention) instead of radiological.
+    pub neurological: bool,
+    /// Orientation letters on the edges of a saved render.
+    pub labels: bool,
 }
 
 impl Plan {
@@ -132,6 +143,7 @@ impl Plan {
             effects: Effects::NONE,
             warnings: Vec::new(),
             first_look: None,
+            display: Display::default(),
         };
         plan.derive();
         plan
@@ -350,6 +362,16 @@ impl Plan {
     }
 
     /// This plan with the first look that chose its isovalue and transfer function.
+    pub(crate) fn with_display(mut self, display: Display) -> Plan {
+        self.display = display;
+        self
+    }
+
+    /// How slices and labels are drawn.
+    pub fn display(&self) -> Display {
+        self.display
+    }
+
     pub(crate) fn with_first_look(mut self, look: Option<(super::FirstLook, String)>) -> Plan {
         self.first_look = look;
         self

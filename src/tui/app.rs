@@ -28,6 +28,7 @@ use crate::render::clip::Clip;
 use crate::render::effects::{Effect, Effects};
 use crate::render::light::Light;
 use crate::render::presets;
+use crate::render::anatomy;
 use crate::render::slice::SlicePlane;
 use crate::render::tf2d::Tf2d;
 use crate::render::{
@@ -343,6 +344,9 @@ pub struct App {
     /// The volume's box (to move the slice by one spacing and face it); `None` in tests that
     /// have none, where the plane moves by 1 % of the box.
     pub domain: Option<Domain>,
+    /// What the viewer knows of the volume for reading it in patient terms: its patient frame,
+    /// sample spacing and value units ([`Anatomy`]).
+    pub anatomy: Anatomy,
     /// The scene's effects among the toggles, and the toggles on ([`Toggle::bit`]s).
     pub scene_effects: SceneEffects,
     pub toggles: u8,
@@ -350,6 +354,39 @@ pub struct App {
     pub measured: Option<Measured>,
     /// Recent frame times: toggles, view, effects that ran, ms (newest last).
     timings: Vec<(u8, View, Effects, f64)>,
+}
+
+/// The volume as a person reads it: whether it has a patient frame (slices drawn as their
+/// anatomical plane, [`crate::render::anatomy`], and letters on the image's edges), the
+/// convention, the sample spacing (a slice moves by one along its normal), and the raw value
+/// range with its unit when the file defines one (values shown in HU, not 0..1).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Anatomy {
+    pub patient: bool,
+    pub neurological: bool,
+    pub spacing: [f64; 3],
+    /// The unit (possibly empty) and the raw values that 0 and 1 stand for.
+    pub units: Option<(String, (f64, f64))>,
+}
+
+impl Anatomy {
+    /// A normalised value as the user reads it: in the file's units when it has them
+    /// (`-1000 HU`), else to two decimals.
+    pub fn value(&self, v: f32) -> String {
+        match &self.units {
+            Some((unit, (a, b))) => {
+                let raw = a + v as f64 * (b - a);
+                let digits = if (b - a).abs() >= 100.0 { 0 } else { 2 };
+                let u = if unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {unit}")
+                };
+                format!("{raw:.digits$}{u}")
+            }
+            None => format!("{v:.2}"),
+        }
+    }
 }
 
 impl App {
@@ -386,6 +423,7 @@ impl App {
             window: (0.0, 1.0),
             slice: SlicePlane::default(),
             domain: None,
+            anatomy: Anatomy::default(),
             frame: 0,
             frame_count: 1,
             playing: false,
@@ -585,6 +623,13 @@ impl App {
             KeyCode::Char('m') => {
                 let i = Mode::ALL.iter().position(|&m| m == self.mode).unwrap_or(0);
                 self.mode = Mode::ALL[(i + 1) % Mode::ALL.len()];
+                if self.mode == Mode::Slice {
+                    // as --mode slice: the plane head-on, on a grey ramp
+                    self.face_slice();
+                    if let Some(g) = self.presets.iter().position(|p| p.0 == "grey") {
+                        self.preset = g;
+                    }
+                }
                 Action::Render
             }
             KeyCode::Char('t') => {
@@ -656,18 +701,72 @@ impl App {
         Action::Render
     }
 
-    /// Moves the slice by `steps` CC-equivalent sample spacings along its normal (1 % of the
-    /// box without a domain), within the box.
+    /// Moves the slice by `steps` sample spacings along its normal (one layer of samples for
+    /// an axis plane: [`anatomy::spacing_along`]; 1 % of the box without a domain), within
+    /// the box.
     fn move_slice(&mut self, steps: f32) -> Action {
         self.slice = match &self.domain {
-            Some(d) => self.slice.moved(d, steps * d.h_cc),
+            Some(d) => {
+                let h = self.slice_spacing();
+                self.slice.moved(d, steps * h)
+            }
             None => SlicePlane {
                 position: (self.slice.position + 0.01 * steps).clamp(0.0, 1.0),
                 ..self.slice
             },
         };
-        self.message = Some(format!("slice at {:.3}", self.slice.position));
+        self.message = Some(self.slice_position());
         Action::Render
+    }
+
+    /// One sample spacing along the slice normal (the CC-equivalent spacing when the spacing
+    /// is unknown).
+    fn slice_spacing(&self) -> f32 {
+        match (&self.domain, self.anatomy.spacing) {
+            (_, sp) if sp.iter().all(|&h| h > 0.0) => anatomy::spacing_along(self.slice.normal, sp),
+            (Some(d), _) => d.h_cc,
+            (None, _) => 1.0,
+        }
+    }
+
+    /// `slice k/N` (which layer of samples the plane is at, counted along its normal) and its
+    /// position in world units along the plane's world normal (millimetres for patient data:
+    /// the axial position is the superior coordinate, as a scanner's slice location).
+    pub fn slice_position(&self) -> String {
+        let Some(d) = &self.domain else {
+            return format!("slice at {:.3}", self.slice.position);
+        };
+        let h = self.slice_spacing().max(f32::MIN_POSITIVE);
+        let (a, b) = self.slice.extent(d);
+        let n = ((b - a) / h).round() as i64 + 1;
+        let k = ((self.slice.offset(d) - a) / h).round() as i64 + 1;
+        let world_n = d.frame * self.slice.normal;
+        // a point of the plane (the box centre moved onto it), in world coordinates
+        let c = d.center();
+        let p = c + self.slice.normal * (self.slice.offset(d) - self.slice.normal.dot(c));
+        let mm = world_n.dot(d.frame * (p + d.shift));
+        let unit = if self.anatomy.patient { " mm" } else { "" };
+        format!("slice {}/{} at {mm:.1}{unit}", k.clamp(1, n.max(1)), n.max(1))
+    }
+
+    /// Faces the slice plane head-on with an orthographic camera that fits it (as its
+    /// anatomical plane for a patient volume), which becomes the home view.
+    fn face_slice(&mut self) {
+        if let Some(d) = &self.domain {
+            self.camera = if self.anatomy.patient {
+                anatomy::slice_camera(self.slice.normal, d, self.anatomy.neurological)
+            } else {
+                crate::render::camera::facing(self.slice.normal, d)
+            };
+            self.home = self.camera;
+        }
+    }
+
+    /// The letters of the image's edges `[left, right, top, bottom]` for a patient volume.
+    pub fn edges(&self) -> Option<[String; 4]> {
+        let d = self.domain.as_ref().filter(|_| self.anatomy.patient)?;
+        let v = self.camera.view(d, 1, 1);
+        Some(anatomy::edge_letters(v.right, v.up, d))
     }
 
     /// The next slice normal: x, y, z (each faced head-on, which becomes the home view), then
@@ -679,12 +778,9 @@ impl App {
             None => Some(0),
         };
         match (next, &self.domain) {
-            (Some(a), d) => {
+            (Some(a), _) => {
                 self.slice.normal = glam::Vec3::AXES[a];
-                if let Some(d) = d {
-                    self.camera = crate::render::camera::facing(self.slice.normal, d);
-                    self.home = self.camera;
-                }
+                self.face_slice();
                 self.message = Some(format!("slice normal {}", ["x", "y", "z"][a]));
             }
             (None, d) => {
@@ -705,7 +801,7 @@ impl App {
 
     fn nudge_iso(&mut self, d: f32) -> Action {
         self.iso = (self.iso + d).clamp(0.0, 1.0);
-        self.message = Some(format!("iso {:.2}", self.iso));
+        self.message = Some(format!("iso {}", self.anatomy.value(self.iso)));
         Action::Render
     }
 
@@ -719,7 +815,11 @@ impl App {
     }
 
     fn window_message(&mut self) {
-        self.message = Some(format!("window {:.2}..{:.2}", self.window.0, self.window.1));
+        self.message = Some(format!(
+            "window {}..{}",
+            self.anatomy.value(self.window.0),
+            self.anatomy.value(self.window.1)
+        ));
     }
 
     /// Shifts the value window by `d` (its centre kept within `[0, 1]`).
@@ -752,7 +852,7 @@ impl App {
     /// ladder's factor while moving), samples per ray and bytes sent per frame.
     pub fn status(&self) -> String {
         let tf = match self.mode {
-            Mode::Iso => format!(" {:.2}", self.iso),
+            Mode::Iso => format!(" {}", self.anatomy.value(self.iso)),
             Mode::Slice => {
                 let n = self.slice.normal;
                 let normal = match self.slice.aligned_axis() {
@@ -760,8 +860,9 @@ impl App {
                     None => format!("{:.2},{:.2},{:.2}", n.x, n.y, n.z),
                 };
                 format!(
-                    " {normal} at {:.3} tf {}",
-                    self.slice.position, self.presets[self.preset].0
+                    " {normal} {} tf {}",
+                    self.slice_position(),
+                    self.presets[self.preset].0
                 )
             }
             _ => format!(" tf {}", self.presets[self.preset].0),
@@ -781,7 +882,12 @@ impl App {
             self.lattice,
             self.filter,
             self.mode,
-            if self.shading { " shaded" } else { "" },
+            // a slice is not shaded, whatever the switch says for the other modes
+            if self.shading && self.mode != Mode::Slice {
+                " shaded"
+            } else {
+                ""
+            },
             self.step,
         );
         if self.frame_count > 1 {
@@ -855,6 +961,21 @@ impl App {
             }) => halfblock::draw(rgb, *width, *height, image, f.buffer_mut(), self.palette),
             None => {}
         }
+        if let Some(letters) = self.edges()
+            && image.width >= 8
+            && image.height >= 3
+        {
+            let b = f.buffer_mut();
+            let style = Style::new().fg(Color::Yellow).bg(Color::Black);
+            let mid_y = image.y + image.height / 2;
+            let [l, r, t, bo] = &letters;
+            b.set_string(image.x, mid_y, l, style);
+            let rx = (image.x + image.width).saturating_sub(r.chars().count() as u16);
+            b.set_string(rx, mid_y, r, style);
+            let cx = |s: &str| image.x + (image.width.saturating_sub(s.chars().count() as u16)) / 2;
+            b.set_string(cx(t), image.y, t, style);
+            b.set_string(cx(bo), image.y + image.height - 1, bo, style);
+        }
         let mut lines = vec![Line::from(self.status())];
         lines.extend(self.effects_line(status.width as usize).map(Line::from));
         f.render_widget(
@@ -866,7 +987,9 @@ impl App {
                 .iter()
                 .map(|(k, v)| Line::from(format!("{k:>18}  {v}")))
                 .collect();
-            let w = 72.min(image.width);
+            // wide enough for the longest line and the border
+            let longest = lines.iter().map(|l| l.width()).max().unwrap_or(0) as u16;
+            let w = (longest + 2).min(image.width);
             let h = (HELP.len() as u16 + 2).min(image.height);
             let r = Rect::new(
                 image.x + (image.width - w) / 2,

@@ -373,6 +373,17 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
     app.step = plan.settings().step;
     app.slice = plan.settings().slice;
     app.domain = Some(*plan.domain());
+    let vol = plan.volume();
+    app.anatomy = app::Anatomy {
+        patient: vol.space().is_patient(),
+        neurological: plan.display().neurological,
+        // BCC and FCC put a layer of samples every half coset spacing along each axis
+        spacing: match vol.lattice() {
+            crate::lattice::Lattice::Cc => vol.spacing(),
+            _ => vol.spacing().map(|h| h / 2.0),
+        },
+        units: vol.units().map(|u| (u.to_string(), vol.raw_range())),
+    };
     let frames = plan.volume().frames();
     (app.frame, app.frame_count) = (frames.index, frames.count);
     // Only a 4D volume needs its scene to read other frames.

@@ -108,6 +108,125 @@ pub fn is_identity(axes: &Axes) -> bool {
     (0..3).all(|r| (0..3).all(|c| (axes[r][c] - IDENTITY[r][c]).abs() < 1e-12))
 }
 
+/// What a volume's world coordinates mean: the patient frame, a physical frame without
+/// anatomical axes, or the file's index space.
+///
+/// bravais keeps one patient frame for every format: **RAS+**, x toward the patient's right,
+/// y anterior, z superior, in millimetres, as NIfTI, nibabel, FreeSurfer and 3D Slicer do. The
+/// choice is the one of the neuroimaging tools bravais is compared with; DICOM's and ITK's
+/// LPS+ differs from it by a half turn about the superior axis, `(x, y, z) ↦ (−x, −y, z)`
+/// ([`to_ras`]), which keeps every handedness and every image upright. A reader that finds a
+/// patient frame in another convention (DICOM LPS, NRRD `left-posterior-superior` or
+/// `left-anterior-superior`, MetaImage) converts origin and axes into RAS+ on reading, so two
+/// files of one patient share their world coordinates whatever their formats (and clip planes,
+/// crop boxes and lights are given in RAS+).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Space {
+    /// No physical frame: the file's index axes scaled by its spacing (raw, Inviwo `.dat`,
+    /// VTK, npy, NRRD without `space`, NIfTI with both transform codes 0).
+    Index,
+    /// Physical coordinates without anatomical meaning (NRRD `scanner-xyz`, `3D-right-handed`,
+    /// `3D-left-handed`; OME-Zarr `coordinateTransformations`). `from` names the source.
+    Physical { from: &'static str },
+    /// Patient coordinates in RAS+ (see the type's documentation); `from` names the source,
+    /// e.g. `DICOM patient LPS` or `NIfTI sform (MNI-152)`.
+    Patient { from: &'static str },
+}
+
+impl Space {
+    /// Whether the world has anatomical axes (views, radiological slices and labels apply).
+    pub fn is_patient(&self) -> bool {
+        matches!(self, Space::Patient { .. })
+    }
+
+    /// One line for `info`: the frame and where it came from.
+    pub fn describe(&self) -> String {
+        match self {
+            Space::Index => "index space (the file has no patient frame)".into(),
+            Space::Physical { from } => format!("physical, no anatomical axes ({from})"),
+            Space::Patient { from } => format!("patient RAS+ (from {from})"),
+        }
+    }
+
+    /// The short name used in JSON: `index`, `physical` or `patient-ras`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Space::Index => "index",
+            Space::Physical { .. } => "physical",
+            Space::Patient { .. } => "patient-ras",
+        }
+    }
+}
+
+/// Signs that take a point of an anatomical frame into RAS+: each of the first two letters
+/// of the frame either agrees with `R`/`A` (+1) or opposes it (−1); every frame bravais reads
+/// has `S` third. `LPS` ↦ `(−1, −1, 1)`, `LAS` ↦ `(−1, 1, 1)`, `RAS` ↦ `(1, 1, 1)`.
+pub fn signs_to_ras(code: &str) -> Option<[f64; 3]> {
+    match code {
+        "RAS" => Some([1.0, 1.0, 1.0]),
+        "LAS" => Some([-1.0, 1.0, 1.0]),
+        "LPS" => Some([-1.0, -1.0, 1.0]),
+        "RPS" => Some([1.0, -1.0, 1.0]),
+        _ => None,
+    }
+}
+
+/// The origin and axes of a volume given in the frame whose [`signs_to_ras`] are `signs`,
+/// expressed in RAS+: every world vector's components are multiplied by the signs (a diagonal
+/// orthogonal map, applied alike to the origin and to each axis row).
+pub fn to_ras(signs: [f64; 3], origin: [f64; 3], axes: Axes) -> ([f64; 3], Axes) {
+    let flip = |v: [f64; 3]| [v[0] * signs[0], v[1] * signs[1], v[2] * signs[2]];
+    (flip(origin), axes.map(flip))
+}
+
+/// The anatomical letters of a RAS+ direction, strongest first: each component whose magnitude
+/// is at least half the largest gives its letter (`R`/`L` for x, `A`/`P` for y, `S`/`I` for z),
+/// so an axis-aligned direction is one letter and an oblique one two or three (as DICOM
+/// viewers label oblique edges, e.g. `LA`).
+pub fn letters(v: [f64; 3]) -> String {
+    let names = [['R', 'L'], ['A', 'P'], ['S', 'I']];
+    let m = v.iter().fold(0.0f64, |a, c| a.max(c.abs()));
+    if !(m.is_finite() && m > 0.0) {
+        return String::new();
+    }
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| v[b].abs().total_cmp(&v[a].abs()));
+    order
+        .iter()
+        .filter(|&&a| v[a].abs() >= 0.5 * m)
+        .map(|&a| names[a][usize::from(v[a] < 0.0)])
+        .collect()
+}
+
+/// nibabel's axis codes (`nibabel.aff2axcodes`) of a RAS+ frame: for each volume axis, the
+/// letter of the anatomical direction it points toward most (`R`/`L`, `A`/`P`, `S`/`I`), each
+/// world axis used once. The identity is `RAS`; a DICOM axial series (rows toward the patient's
+/// left, columns posterior, slices upward) is `LPS`. The assignment is the largest component
+/// first, as nibabel's `io_orientation` does for a rotation.
+pub fn axis_codes(axes: &Axes) -> String {
+    let names = [['R', 'L'], ['A', 'P'], ['S', 'I']];
+    let q = nearest_orthogonal(*axes);
+    let mut used = [false; 3];
+    let mut code = [' '; 3];
+    let mut taken = [false; 3];
+    for _ in 0..3 {
+        // the largest remaining |component| over free (axis, world) pairs
+        let mut best = (0usize, 0usize, -1.0f64);
+        for (a, row) in q.iter().enumerate() {
+            for (w, &c) in row.iter().enumerate() {
+                if !taken[a] && !used[w] && c.abs() > best.2 {
+                    best = (a, w, c.abs());
+                }
+            }
+        }
+        let (a, w, _) = best;
+        taken[a] = true;
+        used[w] = true;
+        code[a] = names[w][usize::from(q[a][w] < 0.0)];
+    }
+    code.iter().collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,5 +276,34 @@ mod tests {
         assert!(validate(&[[1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).is_err());
         assert!(validate(&[[f64::NAN, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]).is_err());
         assert!(validate(&IDENTITY).is_ok());
+    }
+
+    #[test]
+    fn lps_turns_into_ras_by_a_half_turn_about_superior() {
+        let s = signs_to_ras("LPS").unwrap();
+        let (o, a) = to_ras(s, [10.0, 20.0, 30.0], IDENTITY);
+        assert_eq!(o, [-10.0, -20.0, 30.0]);
+        assert_eq!(a, [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]);
+        assert!((det(&a) - 1.0).abs() < 1e-15, "a rotation, not a reflection");
+        assert_eq!(axis_codes(&a), "LPS");
+        assert_eq!(axis_codes(&IDENTITY), "RAS");
+    }
+
+    #[test]
+    fn codes_and_letters_follow_the_strongest_components() {
+        // a sagittal DICOM: rows posterior (LPS +y), columns inferior (LPS -z), slices left→right
+        let (_, a) = to_ras(
+            signs_to_ras("LPS").unwrap(),
+            [0.0; 3],
+            [[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]],
+        );
+        assert_eq!(axis_codes(&a), "PIR");
+        assert_eq!(letters([-1.0, 0.0, 0.0]), "L");
+        assert_eq!(letters([0.8, 0.6, 0.0]), "RA");
+        assert_eq!(letters([0.1, -0.2, 0.97]), "S");
+        assert_eq!(letters([0.0; 3]), "");
+        // an oblique axis goes to its largest component
+        let (s, c) = 20f64.to_radians().sin_cos();
+        assert_eq!(axis_codes(&[[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, -1.0]]), "RAI");
     }
 }

@@ -358,6 +358,10 @@ pub struct Volume {
     brick_shift: u32,
     /// World-space directions of the axes ([`frame`]); the identity for axis-aligned volumes.
     frame: frame::Axes,
+    /// What the world coordinates mean ([`frame::Space`]).
+    space: frame::Space,
+    /// The unit of the raw values when the file defines them ([`Volume::units`]).
+    units: Option<String>,
     /// Which frame of its file (a 4D series) the volume is.
     frames: Frames,
     /// Samples that are no data (NaN; [`Volume::with_no_data`]).
@@ -543,6 +547,8 @@ impl Volume {
             brick_shift: 0,
             no_data: bad,
             frame: frame::IDENTITY,
+            space: frame::Space::Index,
+            units: None,
             frames: Frames::ONE,
             coefficients_of: None,
         })
@@ -878,6 +884,8 @@ impl Volume {
             decode,
             brick_shift: self.brick_shift,
             frame: self.frame,
+            space: self.space,
+            units: self.units.clone(),
             frames: self.frames,
             coefficients_of: None,
             no_data: self.no_data,
@@ -889,6 +897,30 @@ impl Volume {
     /// `origin + Σₐ (p − origin)ₐ · frame[a]`.
     pub fn frame(&self) -> frame::Axes {
         self.frame
+    }
+
+    /// What the world coordinates mean: the patient frame (RAS+), a physical frame, or index
+    /// space ([`frame::Space`]).
+    pub fn space(&self) -> frame::Space {
+        self.space
+    }
+
+    /// The unit of the raw values when the file defines one (`HU` for a CT series; empty for
+    /// a NIfTI `scl_slope` or a DICOM rescale of unnamed unit); `None` for plain samples.
+    pub fn units(&self) -> Option<&str> {
+        self.units.as_deref()
+    }
+
+    /// The same volume with raw values in `units`.
+    pub fn with_units(mut self, units: Option<String>) -> Volume {
+        self.units = units;
+        self
+    }
+
+    /// The same volume with world coordinates meaning `space`.
+    pub fn with_space(mut self, space: frame::Space) -> Volume {
+        self.space = space;
+        self
     }
 
     /// Which frame of its file the volume is ([`Frames::ONE`] for a 3D file or a synthetic

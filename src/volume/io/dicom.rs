@@ -30,11 +30,11 @@
 //!   one (the renderer then uses the nearest rotation, [`RawVolume::shear_deg`]); its spacing is
 //!   the median step along `n` divided by the cosine between the two. The origin is the first
 //!   sorted slice's ImagePositionPatient.
-//! * World space: DICOM's patient coordinates, LPS+ (x to the patient's left, y posterior, z
-//!   superior, in mm), kept as they are. bravais' readers keep each file's own space (NIfTI is
-//!   RAS+, MetaImage and NRRD keep what they declare, usually LPS for scanner data); ITK writes
-//!   DICOM-derived MetaImage files in this same LPS space, so such a file and its DICOM series
-//!   open with identical geometry. To compare with a NIfTI (RAS+) volume negate x and y.
+//! * World space: DICOM's patient coordinates are LPS+ (x to the patient's left, y posterior, z
+//!   superior, in mm); the reader turns origin and axes into bravais' patient frame RAS+
+//!   ([`frame::Space`]) by `(x, y, z) ↦ (−x, −y, z)`, so a series and the NIfTI, NRRD or
+//!   MetaImage file of the same scan share their world coordinates. A file with neither
+//!   ImageOrientationPatient nor ImagePositionPatient (secondary capture) stays in index space.
 //! * Multi-frame objects: the enhanced ones (C.7.6.16, Multi-frame Functional Groups) take each
 //!   frame's position from PerFrameFunctionalGroupsSequence → PlanePositionSequence, and
 //!   orientation, pixel spacing and rescale from PlaneOrientationSequence, PixelMeasuresSequence
@@ -65,8 +65,8 @@ use dicom_pixeldata::PixelDecoder;
 use dicom_transfer_syntax_registry::TransferSyntaxRegistry;
 
 use super::decode::malformed;
-use super::{Elem, IoError, RawVolume, ReadOptions, check_size};
-use crate::volume::RawSamples;
+use super::{Elem, IoError, RawVolume, ReadOptions, Space, check_size};
+use crate::volume::{RawSamples, frame};
 
 /// Relative tolerance on slice steps (1 % of the spacing).
 const STEP_TOLERANCE: f64 = 0.01;
@@ -938,8 +938,26 @@ pub fn read_series(
             _ => RawSamples::I32(ints.iter().map(|&v| v as i32).collect()),
         }
     };
+    // Patient LPS+ (C.7.6.2.1.1) into bravais' RAS+ (`frame::Space`): a half turn about the
+    // superior axis. A file with neither orientation nor position has no patient frame.
+    let placed = series[0].orientation.is_some() || origin != [0.0; 3];
+    let (origin, direction, space) = if placed {
+        let (o, d) = frame::to_ras(frame::signs_to_ras("LPS").expect("known"), origin, direction);
+        (o, d, Space::Patient { from: "DICOM patient LPS" })
+    } else {
+        (origin, direction, Space::Index)
+    };
+    // The Modality LUT's output is in Hounsfield units for CT (C.11.1.1.2); another modality's
+    // rescale names no unit.
+    let units = if series[0].modality.trim() == "CT" {
+        Some("HU".to_string())
+    } else {
+        scaled.then(String::new)
+    };
     Ok(RawVolume {
         direction,
+        space,
+        units,
         ..RawVolume::cc(dims, spacing, origin, samples)
     })
 }

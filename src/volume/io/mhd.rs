@@ -8,8 +8,10 @@
 //!   field. Empty lines are skipped. A key given twice must have the same value both times
 //!   (the same holds for the aliases below). Keys bravais does not use (`Comment`,
 //!   `TransformType`, `CenterOfRotation`, `ElementMin`, `Modality`, `DistanceUnits`, …) are
-//!   skipped; so is `AnatomicalOrientation`: the axes are placed by `TransformMatrix` alone, as
-//!   ITK does.
+//!   skipped. `AnatomicalOrientation` places nothing (the axes come from `TransformMatrix`
+//!   alone, as ITK does), but it or a `TransformMatrix` marks the world as ITK's patient LPS+,
+//!   which the reader turns into bravais' RAS+ ([`frame::Space`]); a header with neither stays
+//!   in index space.
 //! * `ObjectType` must be `Image` when given. `NDims` must be 3, or 4 with a last `DimSize` of 1
 //!   (that axis is dropped); 2D images are refused. `ElementNumberOfChannels` must be 1.
 //! * `ElementType`: `MET_UCHAR`, `MET_CHAR`, `MET_USHORT`, `MET_SHORT`, `MET_UINT`, `MET_INT`,
@@ -46,7 +48,7 @@ use flate2::read::{MultiGzDecoder, ZlibDecoder};
 use super::decode::{check_length, excerpt, last_bytes, malformed, open_sized, unsupported};
 use super::header::{DataFiles, Field, HeaderLines};
 use super::{
-    Elem, Geometry, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode,
+    Elem, Geometry, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, Space, check_size, decode,
     describe, read_exact_stream,
 };
 use crate::volume::frame::{self, IDENTITY};
@@ -451,11 +453,28 @@ impl Parser<'_> {
             }
         }
         let samples = decode(&bytes, elem, big_endian);
-        Ok(RawVolume::placed(
-            [sizes[0], sizes[1], sizes[2]],
-            geometry,
-            samples,
-        ))
+        // MetaImage's physical space is ITK's, patient LPS+; bravais' patient frame is RAS+
+        // (`frame::Space`). A header with neither a TransformMatrix nor an AnatomicalOrientation
+        // places nothing anatomically and stays in index space.
+        let (spacing, origin, direction) = geometry;
+        let oriented = ["transformmatrix", "anatomicalorientation"]
+            .iter()
+            .any(|k| self.get(k).is_some());
+        let (origin, direction, space) = if oriented {
+            let lps = frame::signs_to_ras("LPS").expect("known code");
+            let (o, d) = frame::to_ras(lps, origin, direction);
+            (o, d, Space::Patient { from: "MetaImage (ITK patient LPS)" })
+        } else {
+            (origin, direction, Space::Index)
+        };
+        Ok(RawVolume {
+            space,
+            ..RawVolume::placed(
+                [sizes[0], sizes[1], sizes[2]],
+                (spacing, origin, direction),
+                samples,
+            )
+        })
     }
 
     /// Spacing, origin and axis directions of the first three axes.

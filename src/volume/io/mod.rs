@@ -70,6 +70,7 @@ use std::path::Path;
 use crate::lattice::Lattice;
 pub use crate::volume::Frames;
 use crate::volume::frame::{self, IDENTITY};
+pub use crate::volume::frame::Space;
 use crate::volume::{Layout, Normalize, RawSamples, Volume, VolumeError};
 
 /// Largest sample count a file may declare (the [`Volume`] index limit).
@@ -473,6 +474,14 @@ pub struct RawVolume {
     /// `direction[a]` is the world-space unit vector of file axis `a` ([`IDENTITY`] when the
     /// format stores none). Not necessarily orthogonal (sheared files).
     pub direction: [[f64; 3]; 3],
+    /// What `origin` and `direction` are coordinates of: the patient frame (always RAS+: a
+    /// reader converts LPS and LAS files), a physical frame, or index space ([`Space`]).
+    pub space: Space,
+    /// When the samples are in units the file defines (a DICOM Modality LUT: `HU` for CT;
+    /// NIfTI `scl_slope`/`scl_inter`): the unit's name, empty when the file names none. Such a
+    /// volume's iso values, windows and transfer functions are given and shown in those units
+    /// by default (scene `values = "raw"`).
+    pub units: Option<String>,
     /// The samples, x fastest, after any rescale the format defines (NIfTI `scl_slope`).
     pub samples: RawSamples,
     /// The frames the file holds (time points, components: every axis past the three spatial
@@ -522,6 +531,8 @@ impl RawVolume {
             spacing,
             origin,
             direction: IDENTITY,
+            space: Space::Index,
+            units: None,
             samples,
             frames: Frames::ONE,
             coefficients: None,
@@ -589,6 +600,8 @@ impl RawVolume {
         )
         .map(|v| {
             v.with_frame(frame)
+                .with_space(self.space)
+                .with_units(self.units)
                 .with_frames(self.frames)
                 .with_coefficients_of(spline)
         })

@@ -75,7 +75,7 @@ use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
 };
 use crate::volume::Frames;
-use crate::volume::frame::{self, Axes, IDENTITY};
+use crate::volume::frame::{self, Axes, IDENTITY, Space};
 
 /// Size of the NIfTI-1 (and Analyze 7.5) header.
 const NIFTI1_BYTES: usize = 348;
@@ -476,6 +476,7 @@ struct Plan {
     spacing: [f64; 3],
     origin: [f64; 3],
     direction: Axes,
+    space: Space,
 }
 
 /// Checks every field of `h`, and the declared size against the limits of `opts`.
@@ -586,6 +587,7 @@ fn plan(h: &Header, file: &str, opts: &ReadOptions) -> Result<Plan, IoError> {
     };
 
     let (spacing, origin, direction) = geometry(h, file)?;
+    let space = space_of(h);
 
     let count = check_size(
         Path::new(file),
@@ -607,6 +609,7 @@ fn plan(h: &Header, file: &str, opts: &ReadOptions) -> Result<Plan, IoError> {
         spacing,
         origin,
         direction,
+        space,
     })
 }
 
@@ -647,6 +650,35 @@ fn quaternion_rotation(bcd: [f64; 3]) -> Option<[[f64; 3]; 3]> {
         [xy + wz, 1.0 - (xx + zz), yz - wx],
         [xz - wy, yz + wx, 1.0 - (xx + yy)],
     ])
+}
+
+/// What the chosen affine's coordinates are (NIfTI-1 `xform_code`, nifti1.h): the sform's or
+/// else the qform's code names a RAS+ space: 1 scanner, 2 aligned to another scan, 3 Talairach,
+/// 4 MNI-152, 5 another template. Both codes 0 (NIfTI-1 method 1, the Analyze fallback) is no
+/// orientation at all: index space scaled by `pixdim`.
+fn space_of(h: &Header) -> Space {
+    let code = if h.sform_code > 0 {
+        h.sform_code
+    } else {
+        h.qform_code
+    };
+    let form = if h.sform_code > 0 { "sform" } else { "qform" };
+    let from = match (form, code) {
+        (_, c) if c <= 0 => return Space::Index,
+        ("sform", 1) => "NIfTI sform, scanner",
+        ("sform", 2) => "NIfTI sform, aligned",
+        ("sform", 3) => "NIfTI sform, Talairach",
+        ("sform", 4) => "NIfTI sform, MNI-152",
+        ("sform", 5) => "NIfTI sform, template",
+        ("sform", _) => "NIfTI sform",
+        (_, 1) => "NIfTI qform, scanner",
+        (_, 2) => "NIfTI qform, aligned",
+        (_, 3) => "NIfTI qform, Talairach",
+        (_, 4) => "NIfTI qform, MNI-152",
+        (_, 5) => "NIfTI qform, template",
+        _ => "NIfTI qform",
+    };
+    Space::Patient { from }
 }
 
 /// Spacing, origin and axis directions from the chosen affine (see the module documentation).
@@ -754,6 +786,8 @@ fn read_samples<R: Read>(
     }
     Ok(RawVolume {
         frames: p.frames,
+        space: p.space,
+        units: p.scale.map(|_| String::new()),
         ..RawVolume::placed(p.sizes, (p.spacing, p.origin, p.direction), samples)
     })
 }

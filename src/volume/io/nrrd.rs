@@ -44,7 +44,7 @@ use super::decode::{
 use super::header::{self, Field, HeaderLines};
 use super::{
     CoefficientsOf, Elem, Geometry, IoError, MAX_DEFLATE_RATIO, MAX_SAMPLES, RawVolume,
-    ReadOptions, check_size, decode, describe, read_exact_stream,
+    ReadOptions, Space, check_size, decode, describe, read_exact_stream,
 };
 use crate::lattice::Lattice;
 use crate::volume::frame;
@@ -470,6 +470,7 @@ impl Parser<'_> {
         };
 
         let (spacing, origin, direction) = self.geometry(dim, &kept)?;
+        let (origin, direction, space) = self.space(origin, direction);
         self.check_bravais_geometry(lattice, spacing, origin)?;
         let coefficients = self.coefficients()?;
 
@@ -548,10 +549,50 @@ impl Parser<'_> {
             spacing,
             origin,
             direction,
+            space,
+            units: None,
             samples,
             frames,
             coefficients,
         })
+    }
+
+    /// The world frame that `space` names, with origin and axes turned into RAS+ for the three
+    /// anatomical spaces ([`frame::Space`]: `left-posterior-superior` negates x and y,
+    /// `left-anterior-superior` x). `scanner-xyz`, the `3D-…-handed` spaces and a bare `space
+    /// dimension` are physical without anatomical axes; neither (per-axis `spacings`) is index
+    /// space.
+    fn space(&self, origin: [f64; 3], direction: frame::Axes) -> ([f64; 3], frame::Axes, Space) {
+        let Some(f) = self.get("space") else {
+            let space = match self.get("spacedimension") {
+                Some(_) => Space::Physical {
+                    from: "NRRD space dimension",
+                },
+                None => Space::Index,
+            };
+            return (origin, direction, space);
+        };
+        let name = f.value.trim().to_ascii_lowercase();
+        let (code, from) = match name.as_str() {
+            "right-anterior-superior" | "ras" | "right-anterior-superior-time" | "rast" => {
+                ("RAS", "NRRD space right-anterior-superior")
+            }
+            "left-anterior-superior" | "las" | "left-anterior-superior-time" | "last" => {
+                ("LAS", "NRRD space left-anterior-superior")
+            }
+            "left-posterior-superior" | "lps" | "left-posterior-superior-time" | "lpst" => {
+                ("LPS", "NRRD space left-posterior-superior")
+            }
+            n if n.starts_with("scanner") => {
+                return (origin, direction, Space::Physical { from: "NRRD space scanner-xyz" });
+            }
+            _ => {
+                return (origin, direction, Space::Physical { from: "NRRD 3D space" });
+            }
+        };
+        let signs = frame::signs_to_ras(code).expect("known code");
+        let (o, d) = frame::to_ras(signs, origin, direction);
+        (o, d, Space::Patient { from })
     }
 
     /// The frame axis of a CC 4D array, the first or the last: the one whose `space directions`

@@ -120,7 +120,13 @@ fn header(vol: &RawVolume, gzip: bool, data_file: Option<&str>) -> String {
     };
     h += &format!("dimension: {}\n", if bcc_fcc { 4 } else { 3 });
     h += &format!("sizes: {sizes}\n");
-    h += "space dimension: 3\n";
+    // The patient frame is RAS+ in bravais (`frame::Space`), which NRRD names; other frames
+    // are physical space without anatomical axes.
+    h += if vol.space.is_patient() {
+        "space: right-anterior-superior\n"
+    } else {
+        "space dimension: 3\n"
+    };
     h += &format!("space directions: {directions}\n");
     h += &format!("space origin: {}\n", vector(vol.origin));
     h += &format!("kinds: {kinds}\n");
@@ -267,6 +273,7 @@ mod tests {
         assert_eq!(a.spacing, b.spacing);
         assert_eq!(a.origin, b.origin);
         assert_eq!(a.direction, b.direction);
+        assert_eq!(a.space.is_patient(), b.space.is_patient());
         assert_eq!(a.coefficients, b.coefficients);
         assert_eq!(a.samples.voxel_type(), b.samples.voxel_type());
         assert_eq!(a.samples.len(), b.samples.len());
@@ -328,6 +335,8 @@ mod tests {
                                 spacing,
                                 origin: [-1.5, 0.1, 1e-7],
                                 direction: [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, -1.0]],
+                                space: crate::volume::frame::Space::Patient { from: "test" },
+                                units: None,
                                 samples: samples.clone(),
                                 frames: crate::volume::Frames::ONE,
                                 coefficients: (gzip && ext == "nhdr").then(|| {
@@ -376,6 +385,8 @@ mod tests {
             spacing: [1.0; 3],
             origin: [0.0; 3],
             direction: crate::volume::frame::IDENTITY,
+            space: crate::volume::frame::Space::Index,
+            units: None,
             samples: RawSamples::U8(vec![0; 24]),
             frames: crate::volume::Frames::ONE,
             coefficients: Some(super::super::CoefficientsOf {

@@ -997,6 +997,10 @@ impl Pyramid {
         let samples = samples.map_err(|e| chunk_error(&array, &subset, &shown, e))?;
         Ok(RawVolume {
             frames: frame,
+            // OME-NGFF axes carry units but no anatomical direction: physical, not patient.
+            space: super::Space::Physical {
+                from: "OME-Zarr coordinateTransformations",
+            },
             ..RawVolume::cc(dims.map(|d| d as usize), l.spacing(), l.origin(), samples)
         })
     }

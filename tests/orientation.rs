@@ -1,0 +1,253 @@
+//! One patient frame for every format (README "Patient orientation"): the same physical volume,
+//! written by nibabel (NIfTI with a permuting, flipping sform), pydicom (an axial series and an
+//! oblique one), pynrrd (NRRD in `left-posterior-superior`, z flipped) and SimpleITK (MetaImage),
+//! renders to the same image in 3D and in each anatomical slice, and each slice equals what the
+//! peer's own array and affine show in the radiological convention (tests/peers/orientation.py
+//! computes that orientation itself; it takes only the image's centre and scale from bravais).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+mod common;
+use common::available;
+use common::run::{bravais, json, ok, s};
+
+const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peers/orientation.py");
+const SIZE: u32 = 96;
+
+fn peers(test: &str) -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import nibabel, pydicom, nrrd, SimpleITK, scipy, numpy"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    available(
+        test,
+        ok,
+        "python3 with nibabel, pydicom, pynrrd, SimpleITK and scipy is not available (pip install nibabel pydicom pynrrd SimpleITK scipy)",
+    )
+}
+
+fn python(args: &[&str]) -> Vec<u8> {
+    let out = Command::new("python3")
+        .arg(SCRIPT)
+        .args(args)
+        .output()
+        .expect("run python3");
+    assert!(
+        out.status.success(),
+        "orientation.py {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+/// The five files of one physical volume: (peer format, path).
+fn cases(dir: &Path) -> Vec<(String, PathBuf)> {
+    let list: serde_json::Value =
+        serde_json::from_slice(&python(&["make", s(dir)])).expect("case list");
+    list.as_array()
+        .expect("a list")
+        .iter()
+        .map(|c| {
+            (
+                c["name"].as_str().unwrap().to_string(),
+                PathBuf::from(c["path"].as_str().unwrap()),
+            )
+        })
+        .collect()
+}
+
+/// A scene of raw values 0..1000 on a grey ramp (slices), or a DVR of the blobs (3D); the
+/// camera's field of view is fixed, so every format's box (the oblique one turned about the same
+/// centre, with the same diagonal) is drawn at the same scale.
+fn scene(dir: &Path) -> PathBuf {
+    let p = dir.join("scene.toml");
+    std::fs::write(
+        &p,
+        "[render]\nvalues = \"raw\"\nfilter = \"trilinear\"\nstep = 0.25\n\
+         [camera]\nfov = 30\nprojection = \"orthographic\"\n\
+         [transfer]\npoints = [[0, 0, 0, 0, 1], [1000, 1, 1, 1, 1]]\n",
+    )
+    .unwrap();
+    p
+}
+
+fn dvr_scene(dir: &Path) -> PathBuf {
+    let p = dir.join("dvr.toml");
+    std::fs::write(
+        &p,
+        "[render]\nvalues = \"raw\"\nmode = \"dvr\"\nfilter = \"trilinear\"\nstep = 0.25\n\
+         [camera]\nfov = 30\n\
+         [transfer]\npoints = [[0, 0, 0, 0, 0], [100, 0, 0, 0, 0], [400, 1, 0.5, 0.2, 0.05], [1000, 1, 1, 0.8, 0.3]]\n",
+    )
+    .unwrap();
+    p
+}
+
+/// The PNG's channels in linear light (sRGB decoded), one value per pixel (red).
+fn linear_red(path: &Path) -> Vec<f64> {
+    let img = image::open(path).expect("png").to_rgb8();
+    img.pixels()
+        .map(|p| {
+            let c = p[0] as f64 / 255.0;
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        })
+        .collect()
+}
+
+fn rgb(path: &Path) -> Vec<u8> {
+    image::open(path).expect("png").to_rgb8().into_raw()
+}
+
+fn psnr(a: &[u8], b: &[u8]) -> f64 {
+    let mse = a
+        .iter()
+        .zip(b)
+        .map(|(&x, &y)| (x as f64 - y as f64).powi(2))
+        .sum::<f64>()
+        / a.len() as f64;
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0f64 * 255.0 / mse).log10()
+    }
+}
+
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+    cov / (va * vb).sqrt()
+}
+
+fn render(scene: &Path, file: &Path, extra: &[&str], out: &Path) -> serde_json::Value {
+    let size = format!("{SIZE}x{SIZE}");
+    let mut args = vec![
+        "render",
+        s(scene),
+        "--volume",
+        s(file),
+        "--size",
+        &size,
+        "-o",
+        s(out),
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    let o = bravais(&args);
+    ok(&o);
+    json(&o)
+}
+
+#[test]
+fn every_format_shows_the_same_patient_the_radiological_way() {
+    let test = "every_format_shows_the_same_patient_the_radiological_way";
+    if !peers(test) {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let files = cases(d.path());
+    let slices = scene(d.path());
+    let dvr = dvr_scene(d.path());
+    let mut first: Vec<(String, Vec<u8>)> = Vec::new();
+    let mut report = Vec::new();
+    let views: Vec<(String, Vec<&str>)> = ["axial", "coronal", "sagittal"]
+        .iter()
+        .map(|p| (p.to_string(), vec!["--slice", *p]))
+        .chain(
+            ["anterior", "left", "superior"]
+                .iter()
+                .map(|v| (format!("3d-{v}"), vec!["--view", *v])),
+        )
+        .collect();
+    for (k, (name, extra)) in views.iter().enumerate() {
+        for (fmt, file) in &files {
+            let png = d.path().join(format!("{fmt}-{name}.png"));
+            let three_d = name.starts_with("3d");
+            let v = render(if three_d { &dvr } else { &slices }, file, extra, &png);
+            assert_eq!(v["space"], "patient-ras", "{fmt}: {v}");
+            let img = rgb(&png);
+            // the same image from every format
+            if first.len() <= k {
+                first.push((fmt.clone(), img.clone()));
+            } else {
+                let p = psnr(&first[k].1, &img);
+                report.push(format!("{name} {fmt} vs {}: {p:.1} dB", first[k].0));
+                assert!(
+                    p >= 40.0,
+                    "{name}: {fmt} differs from {} by PSNR {p:.1} dB (< 40)",
+                    first[k].0
+                );
+            }
+            if three_d {
+                continue;
+            }
+            // the peer's array, displayed radiologically through the peer's affine
+            let view = d.path().join(format!("{fmt}-{name}.json"));
+            std::fs::write(&view, v["view"].to_string()).unwrap();
+            let want = d.path().join(format!("{fmt}-{name}.f64"));
+            let size = SIZE.to_string();
+            python(&[
+                "expect",
+                fmt,
+                s(file),
+                name,
+                s(&view),
+                &size,
+                &size,
+                s(&want),
+            ]);
+            let want: Vec<f64> = std::fs::read(&want)
+                .unwrap()
+                .chunks_exact(8)
+                .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+                .collect();
+            let got = linear_red(&png);
+            let (a, b): (Vec<f64>, Vec<f64>) = want
+                .iter()
+                .zip(&got)
+                .filter(|(w, _)| w.is_finite())
+                .map(|(w, g)| (w / 1000.0, *g))
+                .unzip();
+            assert!(a.len() > 1000, "{fmt} {name}: the slice covers the image");
+            let r = correlation(&a, &b);
+            report.push(format!("{name} {fmt} vs its peer: r = {r:.4}"));
+            assert!(
+                r >= 0.99,
+                "{fmt} {name}: correlation {r:.4} with the peer's radiological display (< 0.99)"
+            );
+        }
+    }
+    println!("{}", report.join("\n"));
+}
+
+#[test]
+fn info_names_the_frame_and_the_axis_codes_as_nibabel_does() {
+    let test = "info_names_the_frame_and_the_axis_codes_as_nibabel_does";
+    if !peers(test) {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    for (fmt, file) in cases(d.path()) {
+        let o = bravais(&["info", s(&file), "--json"]);
+        let v = json(&o);
+        let want = String::from_utf8(python(&["codes", &fmt, s(&file)])).unwrap();
+        let want = want.trim();
+        assert_eq!(v["axis_codes"], want, "{fmt}: {v}");
+        assert_eq!(v["space"], "patient-ras", "{fmt}");
+        let text = ok(&bravais(&["info", s(&file)]));
+        assert!(text.contains("patient RAS+"), "{fmt}: {text}");
+        assert!(text.contains(want), "{fmt}: {text}");
+        if fmt == "dicom" {
+            assert_eq!(want, "LPS", "an axial series' rows run to the left");
+        }
+    }
+}
