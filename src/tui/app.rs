@@ -715,7 +715,7 @@ impl App {
                 ..self.slice
             },
         };
-        self.message = Some(self.slice_position());
+        self.message = Some(format!("slice {}", self.slice_position()));
         Action::Render
     }
 
@@ -729,12 +729,12 @@ impl App {
         }
     }
 
-    /// `slice k/N` (which layer of samples the plane is at, counted along its normal) and its
+    /// `k/N` (which layer of samples the plane is at, counted along its normal) and its
     /// position in world units along the plane's world normal (millimetres for patient data:
     /// the axial position is the superior coordinate, as a scanner's slice location).
     pub fn slice_position(&self) -> String {
         let Some(d) = &self.domain else {
-            return format!("slice at {:.3}", self.slice.position);
+            return format!("at {:.3}", self.slice.position);
         };
         let h = self.slice_spacing().max(f32::MIN_POSITIVE);
         let (a, b) = self.slice.extent(d);
@@ -746,7 +746,7 @@ impl App {
         let p = c + self.slice.normal * (self.slice.offset(d) - self.slice.normal.dot(c));
         let mm = world_n.dot(d.frame * (p + d.shift));
         let unit = if self.anatomy.patient { " mm" } else { "" };
-        format!("slice {}/{} at {mm:.1}{unit}", k.clamp(1, n.max(1)), n.max(1))
+        format!("{}/{} at {mm:.1}{unit}", k.clamp(1, n.max(1)), n.max(1))
     }
 
     /// Faces the slice plane head-on with an orthographic camera that fits it (as its
@@ -1352,7 +1352,8 @@ mod tests {
         a.key(key('n'));
         a.key(key('n'));
         assert_eq!(a.slice.aligned_axis(), Some(2));
-        assert!(a.status().contains("slice z at 0.000"), "{}", a.status());
+        // the first of 41 layers one spacing apart, at z = 0 (no patient frame: no unit)
+        assert!(a.status().contains("slice z 1/41 at 0.0 tf"), "{}", a.status());
 
         // Frames: a 3D volume says so; a 4D one wraps both ways.
         assert_eq!(a.key(key(')')), Action::Redraw);

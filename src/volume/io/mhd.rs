@@ -798,13 +798,15 @@ mod tests {
             ),
             &data,
         );
+        // The header's LPS coordinates come out in RAS+: x and y negated.
         let v = read(&p, &o).unwrap();
         assert_eq!(v.spacing, [0.5, 2.0, 3.0]);
-        assert_eq!(v.origin, [1.5, -2.0, 3.0]);
+        assert_eq!(v.origin, [-1.5, 2.0, 3.0]);
         assert_eq!(
             v.direction,
-            [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+            [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
         );
+        assert!(v.space.is_patient());
         // Aliases, ElementSize without spacing, a negative spacing flips its axis,
         // unnormalised direction rows.
         let p = mha(
@@ -816,10 +818,10 @@ mod tests {
             &data,
         );
         let v = read(&p, &o).unwrap();
-        assert_eq!((v.spacing, v.origin), ([4.0, 5.0, 6.0], [1.0, 2.0, 3.0]));
+        assert_eq!((v.spacing, v.origin), ([4.0, 5.0, 6.0], [-1.0, -2.0, 3.0]));
         assert_eq!(
             v.direction,
-            [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]
+            [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
         );
         // 4D with a last size of 1: 16 matrix entries, the 3×3 block is used.
         let p = mha(
@@ -831,11 +833,11 @@ mod tests {
         let v = read(&p, &o).unwrap();
         assert_eq!(
             (v.dims, v.spacing, v.origin),
-            ([2, 2, 2], [1.0, 2.0, 3.0], [4.0, 5.0, 6.0])
+            ([2, 2, 2], [1.0, 2.0, 3.0], [-4.0, -5.0, 6.0])
         );
         assert_eq!(
             v.direction,
-            [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]
+            [[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [-1.0, 0.0, 0.0]]
         );
         // Defaults.
         let p = mha(d.path(), "def.mha", base, &data);
