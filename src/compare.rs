@@ -56,6 +56,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use crate::render::film::ImageFormat;
+
 /// The default tolerance `T` in 0..=255 code values.
 pub const DEFAULT_TOLERANCE: u8 = 2;
 
@@ -83,8 +85,15 @@ pub enum CompareError {
     },
     #[error("{}: is one of the compared images; refusing to overwrite it with the diff", path.display())]
     DiffIsInput { path: PathBuf },
-    #[error("{}: cannot write diff PNG: {source}", path.display())]
-    Write { path: PathBuf, source: io::Error },
+    #[error("{}: cannot write diff {}: {source}", path.display(), format.name())]
+    Write {
+        path: PathBuf,
+        format: ImageFormat,
+        source: io::Error,
+    },
+    /// The diff's name asks for a format bravais does not write ([`ImageFormat::from_path`]).
+    #[error("{0}")]
+    Format(String),
 }
 
 /// An 8-bit RGB image, rows top to bottom, `3·width·height` bytes.
@@ -437,6 +446,7 @@ pub fn write_png(image: &Rgb8, path: &Path) -> Result<(), CompareError> {
     crate::render::film::write_rgb8_png(path, image.width, image.height, &image.data, false)
         .map_err(|source| CompareError::Write {
             path: path.to_path_buf(),
+            format: ImageFormat::Png,
             source,
         })
 }
@@ -450,29 +460,59 @@ pub struct Report {
 }
 
 /// Reads `a` and `b`, compares them with tolerance `tolerance`, and writes the heatmap to `diff`
-/// if given. Nothing is written unless both images read and have the same size.
+/// if given (PNG, or JPEG when its name ends in .jpg or .jpeg). Nothing is written unless both
+/// images read and have the same size.
 pub fn compare_files(
     a: &Path,
     b: &Path,
     tolerance: u8,
     diff: Option<&Path>,
 ) -> Result<Report, CompareError> {
+    let diff = diff
+        .map(|d| ImageFormat::from_path(d).map(|f| (d, f)))
+        .transpose()
+        .map_err(CompareError::Format)?;
     let ia = read_png(a)?;
     let ib = read_png(b)?;
-    let metrics = compare(&ia, a, &ib, b, tolerance)?;
+    if let Some((d, _)) = diff
+        && let Ok(cd) = d.canonicalize()
+        && [a, b]
+            .iter()
+            .any(|p| p.canonicalize().is_ok_and(|c| c == cd))
+    {
+        return Err(CompareError::DiffIsInput {
+            path: d.to_path_buf(),
+        });
+    }
+    compare_images(&ia, a, &ib, b, tolerance, diff)
+}
+
+/// Compares the images `ia` (named `a` in messages) and `ib` (`b`) with tolerance `tolerance`,
+/// and writes the heatmap to `diff` in its format if given.
+pub fn compare_images(
+    ia: &Rgb8,
+    a: &Path,
+    ib: &Rgb8,
+    b: &Path,
+    tolerance: u8,
+    diff: Option<(&Path, ImageFormat)>,
+) -> Result<Report, CompareError> {
+    let metrics = compare(ia, a, ib, b, tolerance)?;
     let legend = match diff {
         None => None,
-        Some(d) => {
-            if let Ok(cd) = d.canonicalize()
-                && [a, b]
-                    .iter()
-                    .any(|p| p.canonicalize().is_ok_and(|c| c == cd))
-            {
-                return Err(CompareError::DiffIsInput {
-                    path: d.to_path_buf(),
-                });
-            }
-            write_png(&heatmap(&ia, &ib, tolerance), d)?;
+        Some((d, format)) => {
+            let h = heatmap(ia, ib, tolerance);
+            let written = match format {
+                ImageFormat::Png => write_png(&h, d),
+                f => crate::render::film::write_rgb8(d, f, h.width, h.height, &h.data).map_err(
+                    |source| CompareError::Write {
+                        path: d.to_path_buf(),
+                        format: f,
+                        source,
+                    },
+                ),
+            };
+            written?;
             Some(legend(tolerance, metrics.max_abs))
         }
     };

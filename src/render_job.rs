@@ -1,18 +1,21 @@
 //! One `bravais render`: a scene planned on a worker pool, rendered on the CPU, the GPU or both,
-//! written as PNG, and (with both) the two images compared.
+//! written as PNG or JPEG (by the output's extension, [`ImageFormat::from_path`]), and (with
+//! both) the two images compared.
 //!
-//! With both backends the CPU image goes to `OUT`, the GPU image to `OUT-gpu.png` and the
-//! heatmap of their per-pixel difference to `OUT-diff.png`; with one backend its image goes to
-//! `OUT`. The GPU is opened before anything is written, so that a missing adapter leaves no
-//! output.
+//! With both backends the CPU image goes to `OUT`, the GPU image to `OUT-gpu.EXT` and the
+//! heatmap of their per-pixel difference to `OUT-diff.EXT`, all three in `OUT`'s format; the
+//! comparison is of the 8-bit images in memory, so a lossy JPEG does not count as a difference.
+//! With one backend its image goes to `OUT`. The format is checked and the GPU opened before
+//! anything is rendered or written, so that a bad name or a missing adapter leaves no output.
 
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-use crate::compare::{self, CompareError};
+use crate::compare::{self, CompareError, Rgb8};
 use crate::gpu::{Gpu, GpuError, GpuFrame};
 use crate::pipeline::{self, Frame};
 use crate::render::Framebuffer;
+use crate::render::film::ImageFormat;
 use crate::scene::{Plan, Scene, SceneError};
 
 /// Which renderer runs: the CPU reference, the WGSL twin through wgpu, or both (compared).
@@ -65,11 +68,15 @@ pub enum RenderJobError {
     Scene(#[from] SceneError),
     #[error(transparent)]
     Gpu(#[from] GpuError),
-    #[error("{}: cannot write PNG: {source}", path.display())]
+    #[error("{}: cannot write {format}: {source}", path.display(), format = format.name())]
     Write {
         path: PathBuf,
+        format: ImageFormat,
         source: std::io::Error,
     },
+    /// The output's name asks for a format bravais does not write.
+    #[error("{0}")]
+    Format(String),
     #[error(transparent)]
     Compare(#[from] CompareError),
 }
@@ -99,9 +106,9 @@ pub struct Rendered {
     pub gpu: Option<GpuRendered>,
     /// `-o`: the CPU image (with the GPU alone, the GPU image).
     pub output: PathBuf,
-    /// Where the GPU image went: `OUT-gpu.png` with both backends, else `output`.
+    /// Where the GPU image went: `OUT-gpu.EXT` with both backends, else `output`.
     pub gpu_output: PathBuf,
-    /// With both backends: the heatmap's path (`OUT-diff.png`) and the comparison.
+    /// With both backends: the heatmap's path (`OUT-diff.EXT`) and the comparison.
     pub comparison: Option<(PathBuf, compare::Report)>,
 }
 
@@ -138,14 +145,15 @@ impl RenderJob {
         Ok(RenderJob { plan, pool })
     }
 
-    /// Renders on `backend`, writes the images next to `output`, and with both backends
-    /// compares them with tolerance `max_abs` (writing the heatmap).
+    /// Renders on `backend`, writes the images next to `output` in its format, and with both
+    /// backends compares them with tolerance `max_abs` (writing the heatmap).
     pub fn run(
         &self,
         backend: Backend,
         output: &Path,
         max_abs: u8,
     ) -> Result<Rendered, RenderJobError> {
+        let format = ImageFormat::from_path(output).map_err(RenderJobError::Format)?;
         let gpu = backend.gpu().then(Gpu::new).transpose()?;
         let cpu = backend
             .cpu()
@@ -162,18 +170,28 @@ impl RenderJob {
             }),
             None => None,
         };
-        if let Some(f) = &cpu {
-            write(&f.image, output)?;
-        }
-        if let Some(g) = &gpu {
-            write(&g.frame.image, &gpu_output)?;
-        }
-        let comparison = if backend == Backend::Both {
-            let diff = with_suffix(output, "diff");
-            let report = compare::compare_files(output, &gpu_output, max_abs, Some(&diff))?;
-            Some((diff, report))
-        } else {
-            None
+        let cpu_rgb = cpu
+            .as_ref()
+            .map(|f| write(&f.image, output, format))
+            .transpose()?;
+        let gpu_rgb = gpu
+            .as_ref()
+            .map(|g| write(&g.frame.image, &gpu_output, format))
+            .transpose()?;
+        let comparison = match (cpu_rgb, gpu_rgb) {
+            (Some(a), Some(b)) => {
+                let diff = with_suffix(output, "diff");
+                let report = compare::compare_images(
+                    &a,
+                    output,
+                    &b,
+                    &gpu_output,
+                    max_abs,
+                    Some((&diff, format)),
+                )?;
+                Some((diff, report))
+            }
+            _ => None,
         };
         Ok(Rendered {
             backend,
@@ -187,13 +205,22 @@ impl RenderJob {
     }
 }
 
-fn write(image: &Framebuffer, path: &Path) -> Result<(), RenderJobError> {
-    image
-        .write_png(path)
-        .map_err(|source| RenderJobError::Write {
+/// Writes `image` to `path` in `format` and returns the 8-bit image written (before any JPEG
+/// loss), for the comparison.
+fn write(image: &Framebuffer, path: &Path, format: ImageFormat) -> Result<Rgb8, RenderJobError> {
+    let rgb = Rgb8 {
+        width: image.width,
+        height: image.height,
+        data: image.to_srgb8(),
+    };
+    crate::render::film::write_rgb8(path, format, rgb.width, rgb.height, &rgb.data).map_err(
+        |source| RenderJobError::Write {
             path: path.to_path_buf(),
+            format,
             source,
-        })
+        },
+    )?;
+    Ok(rgb)
 }
 
 /// `path` with `-suffix` before its extension (`out.png` → `out-gpu.png`).

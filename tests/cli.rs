@@ -527,3 +527,347 @@ fn slices_render_and_bad_planes_are_one_line_errors() {
         "--mode slice",
     );
 }
+
+/// Issue 29 item 7: negative numbers in `--crop`, `--clip`, `--slice` (and `--iso`) parse as
+/// typed, instead of clap's "use '-- -1'" tip.
+#[test]
+fn negative_numbers_in_comma_lists_parse() {
+    let dir = tempfile::tempdir().unwrap();
+    for (i, (args, effect)) in [
+        (&["--crop", "-100,-100,-198,0,101,-60"][..], "clipping"),
+        (&["--crop", "-1,-1,-1,0,1,0.5"], "clipping"),
+        (&["--clip", "-1,0,0,0,0,0"], "clipping"),
+        (
+            &["--clip", "0,0,-1,0,0,0.2", "--clip", "-1,0,0,0.5,0,0"],
+            "clipping",
+        ),
+        (&["--slice", "-1,0,0"], ""),
+        (&["--slice", "-1,-1,0.5", "--filter", "nearest"], ""),
+        (&["--iso", "-0.25"], ""),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let png = dir.path().join(format!("{i}.png"));
+        let v = json(&bravais(
+            &[
+                &["render", "--signal", "ml", "--size", "24x20"][..],
+                args,
+                &["--json", "-o", png.to_str().unwrap()],
+            ]
+            .concat(),
+        ));
+        assert_eq!(png_size(&png), (24, 20), "{args:?}");
+        if effect.is_empty() {
+            continue;
+        }
+        let ran = v["effects"].as_array().unwrap();
+        assert!(ran.iter().any(|e| e == effect), "{args:?}: {ran:?}");
+        assert!(v["clipped_rays"].as_u64().unwrap() > 0, "{args:?}");
+    }
+    let v = json(&bravais(&[
+        "render",
+        "--signal",
+        "ml",
+        "--size",
+        "24x20",
+        "--slice",
+        "-1,0,0",
+        "--json",
+        "-o",
+        dir.path().join("s.png").to_str().unwrap(),
+    ]));
+    assert_eq!(v["mode"], "slice");
+    // Still one line when the numbers are wrong.
+    let png = dir.path().join("bad.png");
+    fails(
+        &["render", "--crop", "-1,-1", "-o", png.to_str().unwrap()],
+        &png,
+        "six numbers",
+    );
+}
+
+/// Decoded RGB8 pixels and size of the JPEG at `path`.
+fn jpeg_pixels(path: &Path) -> (u32, u32, Vec<u8>) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(
+        &bytes[..3],
+        &[0xff, 0xd8, 0xff],
+        "{} is no JPEG",
+        path.display()
+    );
+    let mut d = jpeg_decoder::Decoder::new(&bytes[..]);
+    let px = d.decode().unwrap();
+    let info = d.info().unwrap();
+    (info.width as u32, info.height as u32, px)
+}
+
+/// `-o x.jpg` writes a JPEG (of the same image as the PNG); an extension bravais does not
+/// write is refused before anything is read or rendered, never a PNG under another name.
+#[test]
+fn jpeg_names_get_jpeg_and_other_extensions_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let common = [
+        "render", "--signal", "sphere", "--size", "40x30", "--mode", "mip",
+    ];
+    let png = dir.path().join("a.png");
+    ok(&bravais(
+        &[&common[..], &["-o", png.to_str().unwrap()]].concat(),
+    ));
+    let f = std::fs::File::open(&png).unwrap();
+    let mut r = png::Decoder::new(std::io::BufReader::new(f))
+        .read_info()
+        .unwrap();
+    let mut want = vec![0; r.output_buffer_size().unwrap()];
+    r.next_frame(&mut want).unwrap();
+    for name in ["a.jpg", "b.JPEG"] {
+        let jpg = dir.path().join(name);
+        let v = json(&bravais(
+            &[&common[..], &["--json", "-o", jpg.to_str().unwrap()]].concat(),
+        ));
+        assert_eq!(v["output"], jpg.to_str().unwrap());
+        let (w, h, got) = jpeg_pixels(&jpg);
+        assert_eq!((w, h), (40, 30));
+        let mean = got
+            .iter()
+            .zip(&want)
+            .map(|(a, b)| a.abs_diff(*b) as f64)
+            .sum::<f64>()
+            / got.len() as f64;
+        assert!(mean < 2.0, "{name}: mean difference {mean} from the PNG");
+    }
+    let tif = dir.path().join("x.tif");
+    for args in [
+        &common[..],
+        &["render", "--volume", "/no/such/volume.nrrd"],
+        &["render", "--backend", "both"],
+    ] {
+        fails(
+            &[args, &["-o", tif.to_str().unwrap()]].concat(),
+            &tif,
+            "PNG or JPEG, not '.tif'",
+        );
+    }
+}
+
+/// A 4D file's frames: the note says how many there are and which renders, unless `--frame`
+/// picked one; a channel axis (NRRD kind `RGB-color`) is called a channel in the note, in
+/// `info` and in the error for a channel past the last.
+#[test]
+fn frames_are_noted_unless_picked_and_channels_are_channels() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = dir.path().join("t.nrrd");
+    write_u8_nrrd(&frames, &[6, 6, 6, 3], |x, y, z, t| {
+        (x + y + z + 10 * t) as u8
+    });
+    let rgb = dir.path().join("rgb.nrrd");
+    let mut bytes = b"NRRD0004\ntype: uint8\ndimension: 4\nsizes: 3 6 6 6\nkinds: RGB-color domain domain domain\nencoding: raw\n\n".to_vec();
+    bytes.extend((0..3 * 6 * 6 * 6).map(|i| (i % 251) as u8));
+    std::fs::write(&rgb, bytes).unwrap();
+    let png = dir.path().join("a.png");
+    let render = |file: &Path, extra: &[&str]| {
+        let out = bravais(
+            &[
+                &[
+                    "render",
+                    file.to_str().unwrap(),
+                    "--size",
+                    "16x16",
+                    "--mode",
+                    "mip",
+                ][..],
+                extra,
+                &["-o", png.to_str().unwrap()],
+            ]
+            .concat(),
+        );
+        ok(&out);
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let err = render(&frames, &[]);
+    assert!(
+        err.contains("the file holds 3 frames (0 to 2); rendering frame 0"),
+        "{err}"
+    );
+    let err = render(&frames, &["--frame", "1"]);
+    assert!(
+        !err.contains("holds"),
+        "an explicit --frame is not noted: {err}"
+    );
+    let err = render(&rgb, &[]);
+    assert!(
+        err.contains("the file holds 3 channels (0 to 2); rendering channel 0"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("frames") && !err.contains("rendering frame"),
+        "{err}"
+    );
+    assert!(!render(&rgb, &["--frame", "2"]).contains("holds"));
+    let text = ok(&bravais(&["info", rgb.to_str().unwrap()]));
+    assert!(
+        text.contains("  channels    3 (0 to 2; this is channel 0, --frame N reads another)"),
+        "{text}"
+    );
+    let v = json(&bravais(&["info", rgb.to_str().unwrap(), "--json"]));
+    assert_eq!(
+        (v["frames"].as_u64(), v["frame_axis"].as_str()),
+        (Some(3), Some("channel"))
+    );
+    let v = json(&bravais(&["info", frames.to_str().unwrap(), "--json"]));
+    assert_eq!(v["frame_axis"], "frame");
+    let out = dir.path().join("never.png");
+    fails(
+        &[
+            "render",
+            rgb.to_str().unwrap(),
+            "--frame",
+            "3",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &out,
+        "has 3 channel(s), numbered 0 to 2, so there is no channel 3",
+    );
+}
+
+/// Errors about rendering a volume file given without a scene name that file, not the
+/// embedded "default scene" the user never wrote.
+#[test]
+fn errors_about_a_volume_render_name_the_volume_not_the_default_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let nrrd = dir.path().join("ball.nrrd");
+    write_u8_nrrd(&nrrd, &[8, 8, 8], |x, y, z, _| (x * y * z) as u8);
+    let n = nrrd.to_str().unwrap();
+    let png = dir.path().join("never.png");
+    let o = png.to_str().unwrap();
+    for (args, needle) in [
+        (&["--step", "0"][..], "render.step"),
+        (&["--filter", "dc-spline"], "dc-spline"),
+        (&["--fov", "200"], "camera.fov"),
+    ] {
+        for how in [&[n][..], &["--volume", n]] {
+            let all = [&["render"][..], how, args, &["-o", o]].concat();
+            let line = error_line(&bravais(&all), &format!("{all:?}"));
+            assert!(
+                line.starts_with(&format!("bravais: error: {n}: ")) && line.contains(needle),
+                "{line}"
+            );
+            assert!(!line.contains("default scene"), "{line}");
+            assert!(!png.exists());
+        }
+    }
+}
+
+/// `--shadows` on a volume file or the default scene (no `[[lights]]`) casts them from the key
+/// light instead of refusing; `--occlusion` needs no light.
+#[test]
+fn shadows_and_occlusion_work_without_a_scene_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let nrrd = dir.path().join("ball.nrrd");
+    write_u8_nrrd(&nrrd, &[12, 12, 12], |x, y, z, _| {
+        let r2 = (x - 6).pow(2) + (y - 5).pow(2) + (z - 6).pow(2);
+        if r2 < 16 { 200 } else { 10 }
+    });
+    let n = nrrd.to_str().unwrap();
+    for (i, (args, effect, counter)) in [
+        (&[n, "--shadows", "volume"][..], "shadows", "shadow_lookups"),
+        (
+            &[n, "--shadows", "rays", "--mode", "dvr"],
+            "shadows",
+            "shadow_samples",
+        ),
+        (
+            &["--signal", "sphere", "--shadows", "volume"],
+            "shadows",
+            "shadow_lookups",
+        ),
+        (
+            &[n, "--occlusion", "volume"],
+            "ambient-occlusion",
+            "ao_lookups",
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let png = dir.path().join(format!("{i}.png"));
+        let v = json(&bravais(
+            &[
+                &[
+                    "render",
+                    "--size",
+                    "24x24",
+                    "--json",
+                    "-o",
+                    png.to_str().unwrap(),
+                ][..],
+                args,
+            ]
+            .concat(),
+        ));
+        let ran = v["effects"].as_array().unwrap();
+        assert!(ran.iter().any(|e| e == effect), "{args:?}: {ran:?}");
+        assert!(v[counter].as_u64().unwrap() > 0, "{args:?}: {counter}");
+        if effect == "shadows" {
+            assert!(ran.iter().any(|e| e == "lights"), "{args:?}: {ran:?}");
+        }
+    }
+    // A scene file that asks for shadows names its lights (the key light is the command line's).
+    let scene = dir.path().join("s.toml");
+    std::fs::write(&scene, format!("[volume]\npath = {n:?}\n[shadows]\n")).unwrap();
+    let png = dir.path().join("never.png");
+    fails(
+        &[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            png.to_str().unwrap(),
+        ],
+        &png,
+        "no light casts them",
+    );
+}
+
+/// The unknown-format message lists every name the readers take, `.zarr` among them.
+#[test]
+fn the_unknown_format_message_lists_every_reader() {
+    let dir = tempfile::tempdir().unwrap();
+    let tif = dir.path().join("scan.tif");
+    std::fs::write(&tif, b"II*\0").unwrap();
+    let line = error_line(&bravais(&["info", tif.to_str().unwrap()]), "info scan.tif");
+    for ext in [
+        ".nrrd", ".nhdr", ".nii", ".nii.gz", ".hdr", ".img", ".vtk", ".mhd", ".mha", ".dat",
+        ".npy", ".npz", ".dcm", ".dicom", ".zarr", ".raw", "--dims",
+    ] {
+        assert!(line.contains(ext), "{ext} missing from: {line}");
+    }
+}
+
+/// A file in the scene position that is neither a volume nor a `.toml` scene gets the same
+/// list of formats, not a TOML parse error.
+#[test]
+fn a_positional_file_of_no_known_format_lists_the_formats() {
+    let dir = tempfile::tempdir().unwrap();
+    let tif = dir.path().join("scan.tif");
+    std::fs::write(&tif, b"II*\0").unwrap();
+    let png = dir.path().join("never.png");
+    for file in [tif.clone(), dir.path().join("missing.tif")] {
+        let args = [
+            "render",
+            file.to_str().unwrap(),
+            "-o",
+            png.to_str().unwrap(),
+        ];
+        let line = error_line(&bravais(&args), &format!("{args:?}"));
+        assert!(
+            line.starts_with(&format!(
+                "bravais: error: {}: unknown volume format '.tif'",
+                file.display()
+            )) && line.contains(".zarr")
+                && line.ends_with("a scene file is TOML (.toml)"),
+            "{line}"
+        );
+        assert!(!png.exists());
+    }
+}

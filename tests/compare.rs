@@ -256,6 +256,17 @@ fn bad_input_exits_2_with_one_line_and_writes_nothing() {
     let bytes = std::fs::read(&a).unwrap();
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
     bad_input(&["compare", s(&a), s(&truncated)], "cut.png");
+    // A diff named for a format bravais does not write is refused before anything is read.
+    bad_input(
+        &[
+            "compare",
+            s(&a),
+            s(&missing),
+            "--diff",
+            s(&dir.path().join("d.tif")),
+        ],
+        "PNG or JPEG, not '.tif'",
+    );
     // The diff may not overwrite an input.
     bad_input(&["compare", s(&a), s(&a), "--diff", s(&a)], "refusing");
     assert_eq!(read_rgb(&a).0, 8);

@@ -386,6 +386,46 @@ fn render_backend_both_writes_both_images_and_compares_them() {
     for f in ["f.png", "f-gpu.png", "f-diff.png"] {
         assert!(dir.path().join(f).is_file(), "{f} missing");
     }
+    // -o f.jpg: all three images are JPEGs named .jpg, and the comparison is the same (it is of
+    // the 8-bit images, before the JPEG's loss).
+    let jpg = dir.path().join("f.jpg");
+    let args: Vec<&str> = [
+        "render",
+        "--signal",
+        "ml",
+        "--lattice",
+        "fcc",
+        "--samples",
+        "20000",
+        "--mode",
+        "mip",
+        "--size",
+        "64x48",
+        "--backend",
+        "both",
+        "--json",
+        "-o",
+    ]
+    .into_iter()
+    .chain([jpg.to_str().unwrap()])
+    .collect();
+    let o = bravais_env(&args, &[]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let w: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(w["comparison"], v["comparison"]);
+    assert_eq!(
+        w["gpu_output"],
+        dir.path().join("f-gpu.jpg").to_str().unwrap()
+    );
+    for f in ["f.jpg", "f-gpu.jpg", "f-diff.jpg"] {
+        let b = std::fs::read(dir.path().join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert_eq!(&b[..3], &[0xff, 0xd8, 0xff], "{f} is not a JPEG");
+    }
     // --backend gpu alone writes -o.
     let g = dir.path().join("g.png");
     let o = bravais_env(

@@ -196,6 +196,74 @@ fn compare_with_teem(unu: &str, input: &Path, scratch: &Path) {
     );
 }
 
+/// A detached header reached through a symlink reads its relative data file from the link's
+/// folder, as Teem does (`nrrdLoad` resolves it against the path as given): bravais and unu read
+/// the same samples, and both refuse when that folder has no data, bravais naming the folder.
+#[cfg(unix)]
+#[test]
+fn a_symlinked_nhdr_finds_its_data_where_teem_does() {
+    let test = "a_symlinked_nhdr_finds_its_data_where_teem_does";
+    let unu = unu();
+    if !available(
+        test,
+        unu.is_some(),
+        "Teem's unu is not installed (apt-get install teem-apps)",
+    ) {
+        return;
+    }
+    let unu = unu.unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let (real, links) = (scratch.path().join("real"), scratch.path().join("links"));
+    std::fs::create_dir_all(&real).unwrap();
+    std::fs::create_dir_all(&links).unwrap();
+    let header = real.join("h.nhdr");
+    std::fs::write(
+        &header,
+        "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: d.raw\n\n",
+    )
+    .unwrap();
+    std::fs::write(real.join("d.raw"), [1u8, 2, 3, 4, 5, 6, 7, 8]).unwrap();
+    std::fs::write(links.join("d.raw"), [11u8, 12, 13, 14, 15, 16, 17, 18]).unwrap();
+    let link = links.join("h.nhdr");
+    std::os::unix::fs::symlink(&header, &link).unwrap();
+    for path in [&header, &link] {
+        let teem = teem_dump(unu, path, &scratch.path().join("dump.nrrd"));
+        let ours = load_raw(path, &ReadOptions::default()).unwrap();
+        assert_eq!(samples(&ours.samples), teem.data, "{}", path.display());
+    }
+    assert_eq!(
+        samples(&load_raw(&link, &ReadOptions::default()).unwrap().samples)[0],
+        11.0
+    );
+    // No data beside the link: Teem refuses too, and bravais names the folder it looked in.
+    std::fs::remove_file(links.join("d.raw")).unwrap();
+    let teem = Command::new(unu)
+        .args(["minmax"])
+        .arg(&link)
+        .output()
+        .unwrap();
+    assert!(
+        !teem.status.success(),
+        "unu read {} without its data",
+        link.display()
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .arg("info")
+        .arg(&link)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.lines().count() == 1
+            && err.contains(&format!(
+                "data file 'd.raw' not found in {}",
+                links.display()
+            )),
+        "{err}"
+    );
+}
+
 #[test]
 fn teem_reads_the_shared_nrrds_like_bravais() {
     let test = "teem_reads_the_shared_nrrds_like_bravais";
@@ -583,7 +651,7 @@ fn nibabel_bundled_4d_files_read_frame_by_frame() {
         };
         let m = load_raw(&path, &past).unwrap_err().to_string();
         assert!(
-            m.contains(&format!("has {frames} frame(s)")) && m.contains("--frame"),
+            m.contains(&format!("has {frames} time point(s)")) && m.contains("--frame"),
             "{m}"
         );
     }
@@ -595,7 +663,7 @@ fn nibabel_bundled_4d_files_read_frame_by_frame() {
         .unwrap();
     let text = String::from_utf8_lossy(&info.stdout);
     assert!(
-        text.contains("frames      2 (0 to 1; this is frame 0"),
+        text.contains("time points 2 (0 to 1; this is time point 0"),
         "{text}"
     );
     let png = scratch.path().join("f1.png");
@@ -607,8 +675,17 @@ fn nibabel_bundled_4d_files_read_frame_by_frame() {
         .unwrap();
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(r.status.success(), "{err}");
+    // The frame asked for is not noted; without --frame, the note says which renders.
+    assert!(!err.contains("holds"), "{err}");
+    let r = Command::new(env!("CARGO_BIN_EXE_bravais"))
+        .args(["render", "--size", "32x32", "-o"])
+        .arg(&png)
+        .arg(&path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
     assert!(
-        err.contains("holds 2 frames (0 to 1); rendering frame 1"),
+        err.contains("holds 2 time points (0 to 1); rendering time point 0"),
         "{err}"
     );
     let r = Command::new(env!("CARGO_BIN_EXE_bravais"))
@@ -620,7 +697,7 @@ fn nibabel_bundled_4d_files_read_frame_by_frame() {
     assert_eq!(r.status.code(), Some(2));
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(
-        err.contains("no frame 2") && err.lines().count() == 1,
+        err.contains("no time point 2") && err.lines().count() == 1,
         "{err}"
     );
 }

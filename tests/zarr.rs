@@ -206,10 +206,10 @@ fn info_lists_the_pyramid_and_the_frames() {
     assert!(text.contains("frame axis  't' (4 frames)"), "{text}");
     assert!(text.contains("t (time, second)"), "{text}");
     assert!(
-        text.contains("frames      4 (0 to 3; this is frame 0"),
+        text.contains("time points 4 (0 to 3; this is time point 0"),
         "{text}"
     );
-    // Rendering says which frame of how many it shows, once.
+    // Rendering says which frame of how many it shows, once, unless --frame picked it.
     let png = dir.join("ome-t.png");
     let out = bravais(&[
         "render",
@@ -223,8 +223,20 @@ fn info_lists_the_pyramid_and_the_frames() {
     ]);
     ok(&out);
     let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("holds"), "{err}");
+    let out = bravais(&[
+        "render",
+        s(&dir.join("ome-t.zarr")),
+        "--size",
+        "16x16",
+        "-o",
+        s(&png),
+    ]);
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(
-        err.matches("4 frames (0 to 3); rendering frame 2").count(),
+        err.matches("4 time points (0 to 3); rendering time point 0")
+            .count(),
         1,
         "{err}"
     );

@@ -18,7 +18,8 @@ pub struct RenderArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Output PNG.
+    /// Output image: PNG, or JPEG when the name ends in .jpg or .jpeg (another extension is
+    /// refused).
     #[arg(short, long, default_value = "bravais.png")]
     pub output: PathBuf,
     /// Print one JSON object with the render's settings and counters.

@@ -101,6 +101,7 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             "no_data": vol.no_data(),
             "frames": vol.frames().count,
             "frame": vol.frames().index,
+            "frame_axis": vol.frames().axis,
             "series": listed,
             "first_look": look.map(|[iso, top]| json!({"iso": iso, "top": top})),
             "coefficients": coefficients.iter().map(|(f, c)| json!({
@@ -143,9 +144,11 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
     let fr = vol.frames();
     if fr.count > 1 {
         println!(
-            "  frames      {} (0 to {}; this is frame {}, --frame N reads another)",
+            "  {:<11} {} (0 to {}; this is {} {}, --frame N reads another)",
+            fr.axis.many(),
             fr.count,
             fr.count - 1,
+            fr.axis.one(),
             fr.index
         );
     }

@@ -16,8 +16,8 @@ pub struct RenderCmd {
     #[command(flatten)]
     pub render: RenderArgs,
     /// Backend: cpu (the reference), gpu (the WGSL twin through wgpu), or both (writes OUT and
-    /// OUT-gpu.png and a diff heatmap OUT-diff.png, prints the comparison, exits 1 beyond
-    /// --max-abs).
+    /// OUT-gpu.EXT and a diff heatmap OUT-diff.EXT in OUT's format, prints the comparison of
+    /// the 8-bit images, exits 1 beyond --max-abs).
     #[arg(long, default_value = "cpu")]
     pub backend: String,
     /// With --backend both: the largest per-channel difference (0..255) that still passes.
@@ -28,6 +28,8 @@ pub struct RenderCmd {
 /// Renders and prints; exit 1 when both backends ran and differ beyond `--max-abs`.
 pub fn run(a: RenderCmd) -> CmdResult<ExitCode> {
     let backend: Backend = a.backend.parse()?;
+    // Before the volume is read: a name bravais cannot write is refused at once.
+    crate::render::film::ImageFormat::from_path(&a.render.output)?;
     let scene = a.render.scene()?;
     let job = RenderJob::new(&scene, a.render.threads)?;
     super::warn(&job.plan);

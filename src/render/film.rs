@@ -1,4 +1,4 @@
-//! The film: resolved pixels in linear RGBA, their sRGB encoding, and PNG output.
+//! The film: resolved pixels in linear RGBA, their sRGB encoding, and PNG or JPEG output.
 //!
 //! A ray's [`Radiance`] `(C, T)` is resolved over the background `bg` as premultiplied
 //! compositing, `rgb = C + T·bg`, with alpha `1 − T` (the accumulated opacity). The framebuffer
@@ -80,7 +80,82 @@ impl Framebuffer {
     /// Writes the image as an 8-bit sRGB PNG (with an sRGB chunk), through [`write_rgb8_png`]:
     /// `path` never holds a half-written image.
     pub fn write_png(&self, path: &Path) -> io::Result<()> {
-        write_rgb8_png(path, self.width, self.height, &self.to_srgb8(), true)
+        self.write(path, ImageFormat::Png)
+    }
+
+    /// Writes the image as 8-bit sRGB in `format`, through [`write_rgb8`]: `path` never holds
+    /// a half-written image.
+    pub fn write(&self, path: &Path, format: ImageFormat) -> io::Result<()> {
+        write_rgb8(path, format, self.width, self.height, &self.to_srgb8())
+    }
+}
+
+/// The file formats an image is written in, chosen by the output's extension
+/// ([`ImageFormat::from_path`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// 8-bit RGB PNG (lossless; what `bravais compare` reads).
+    Png,
+    /// Baseline JPEG at [`JPEG_QUALITY`], no chroma subsampling.
+    Jpeg,
+}
+
+/// The quality renders are written as JPEG with (1 to 100; from 90 the encoder keeps full
+/// chroma resolution).
+pub const JPEG_QUALITY: u8 = 92;
+
+impl ImageFormat {
+    /// The format `path` names by its extension (case-insensitive): `.png`, or `.jpg`/`.jpeg`.
+    /// A name without an extension (`-o /dev/stdout`, a pipe) is PNG. Any other extension is
+    /// refused, with the message to show, before anything is rendered: bravais never writes
+    /// one format under another's name.
+    pub fn from_path(path: &Path) -> Result<ImageFormat, String> {
+        let Some(ext) = path.extension() else {
+            return Ok(ImageFormat::Png);
+        };
+        match ext.to_string_lossy().to_ascii_lowercase().as_str() {
+            "png" => Ok(ImageFormat::Png),
+            "jpg" | "jpeg" => Ok(ImageFormat::Jpeg),
+            e => Err(format!(
+                "{}: bravais writes images as PNG or JPEG, not '.{e}'; name the output .png, .jpg or .jpeg",
+                path.display()
+            )),
+        }
+    }
+
+    /// `PNG` or `JPEG`, for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            ImageFormat::Png => "PNG",
+            ImageFormat::Jpeg => "JPEG",
+        }
+    }
+}
+
+/// Writes `rgb` (`3·width·height` bytes, row-major, sRGB) in `format`: [`write_rgb8_png`] (with
+/// an sRGB chunk) or a JPEG. Through [`crate::atomic::write_with`]: `path` never holds a
+/// half-written image.
+pub fn write_rgb8(
+    path: &Path,
+    format: ImageFormat,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+) -> io::Result<()> {
+    match format {
+        ImageFormat::Png => write_rgb8_png(path, width, height, rgb, true),
+        ImageFormat::Jpeg => {
+            let (Ok(w), Ok(h)) = (u16::try_from(width), u16::try_from(height)) else {
+                return Err(io::Error::other(format!(
+                    "{width}x{height} is larger than JPEG allows (65535 per side)"
+                )));
+            };
+            crate::atomic::write_with(path, |out| {
+                jpeg_encoder::Encoder::new(out, JPEG_QUALITY)
+                    .encode(rgb, w, h, jpeg_encoder::ColorType::Rgb)
+                    .map_err(io::Error::other)
+            })
+        }
     }
 }
 
@@ -106,4 +181,49 @@ pub fn write_rgb8_png(
         writer.write_image_data(rgb).map_err(io::Error::other)?;
         writer.finish().map_err(io::Error::other)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_extension_names_the_format_or_is_refused() {
+        for (name, want) in [
+            ("a.png", ImageFormat::Png),
+            ("a.PNG", ImageFormat::Png),
+            ("dir/a.jpg", ImageFormat::Jpeg),
+            ("a.JPEG", ImageFormat::Jpeg),
+            ("/dev/stdout", ImageFormat::Png),
+        ] {
+            assert_eq!(ImageFormat::from_path(Path::new(name)), Ok(want), "{name}");
+        }
+        assert_eq!(
+            ImageFormat::from_path(Path::new("out/x.tif")).unwrap_err(),
+            "out/x.tif: bravais writes images as PNG or JPEG, not '.tif'; name the output .png, .jpg or .jpeg"
+        );
+    }
+
+    #[test]
+    fn jpegs_are_written_whole() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.jpg");
+        let mut f = Framebuffer::new(5, 3);
+        f.pixels
+            .iter_mut()
+            .for_each(|px| *px = [1.0, 0.5, 0.0, 1.0]);
+        f.write(&p, ImageFormat::Jpeg).unwrap();
+        let b = std::fs::read(&p).unwrap();
+        assert_eq!(
+            (&b[..3], &b[b.len() - 2..]),
+            (&[0xff, 0xd8, 0xff][..], &[0xff, 0xd9][..])
+        );
+        let too_wide = Framebuffer::new(70_000, 1);
+        assert!(
+            too_wide
+                .write(&d.path().join("w.jpg"), ImageFormat::Jpeg)
+                .is_err()
+        );
+        assert!(!d.path().join("w.jpg").exists());
+    }
 }

@@ -109,7 +109,8 @@ impl FirstLook {
         tf: &TransferFunction,
     ) -> String {
         let raw = |x: f32| shortest_raw(volume, x);
-        let shown = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        // Absolute, but symlinks kept: a linked NRRD header finds its data beside the link.
+        let shown = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
         let mut s = String::new();
         s.push_str("[volume]\n");
         s.push_str(&format!(

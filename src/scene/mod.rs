@@ -250,6 +250,10 @@ pub struct Scene {
     /// line, not a TOML key.
     #[serde(skip)]
     pub read: io::ReadOptions,
+    /// Shadows were asked for on the command line (`--shadows`): without `[[lights]]` they
+    /// fall from [`key_light`]. Not a TOML key (a scene file with `[shadows]` names its lights).
+    #[serde(skip)]
+    pub key_light: bool,
 }
 
 /// Where a scene was read from.
@@ -262,12 +266,36 @@ pub enum SceneOrigin {
     File(PathBuf),
 }
 
-impl SceneOrigin {
+impl Scene {
+    /// What the scene's errors begin with: the scene file; for the embedded default scene the
+    /// volume file it shows (`bravais render head.nii` names `head.nii`, not a scene the user
+    /// never wrote), else `default scene`.
     fn label(&self) -> String {
-        match self {
-            SceneOrigin::Default => "default scene".into(),
-            SceneOrigin::File(p) => p.display().to_string(),
+        match (&self.origin, &self.volume.path) {
+            (SceneOrigin::File(p), _) => p.display().to_string(),
+            (SceneOrigin::Default, Some(v)) => v.display().to_string(),
+            (SceneOrigin::Default, None) => "default scene".into(),
         }
+    }
+}
+
+/// The light `--shadows` adds to a scene without `[[lights]]`: a white directional light from
+/// the camera's upper left, 45° above and 45° to the left of the view direction, so that
+/// shadows fall down and to the right of what casts them, in sight (the headlight's would fall
+/// straight behind it). It is placed once, from the scene's camera, and stays in the world as
+/// the viewer's camera orbits.
+pub fn key_light(camera: &Camera, domain: &Domain) -> effects::LightSpec {
+    let v = camera.view(domain, 1, 1);
+    // The view basis in world axes (`view` gives it in the volume's frame).
+    let [back, right, up] = [-v.forward, v.right, v.up].map(|a| domain.frame * a);
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let from = (back * h - right * h) * h + up * h;
+    effects::LightSpec {
+        kind: "directional".into(),
+        direction: Some((-from).normalize().to_array()),
+        position: None,
+        color: None,
+        intensity: None,
     }
 }
 
@@ -356,7 +384,7 @@ impl Scene {
     /// Loads (or samples) the scene's volume, bricked as the scene says (or by
     /// [`default_bricks`]), with the exact signal when it is synthetic.
     pub fn load_volume(&self) -> Result<(Volume, Option<Signal>), SceneError> {
-        let label = self.origin.label();
+        let label = self.label();
         let l = label.as_str();
         let v = &self.volume;
         let layout = v.layout;
@@ -456,7 +484,7 @@ impl Scene {
     /// Compiles the scene into a [`Plan`] around an already loaded `volume` (with `signal`, the
     /// exact signal, when it is synthetic): the scene's `[volume]` table is not read again.
     pub fn plan_volume(&self, volume: Volume, signal: Option<Signal>) -> Result<Plan, SceneError> {
-        let label = self.origin.label();
+        let label = self.label();
         let r = &self.render;
         let gradient = r.gradient.unwrap_or_default();
         let mode = r.mode.unwrap_or(Mode::Iso);
@@ -619,7 +647,10 @@ impl Scene {
         }
 
         let clip = effects::clip(&self.clip).map_err(&invalid)?;
-        let lights = effects::lights(&self.lights).map_err(&invalid)?;
+        let key = (self.key_light && self.lights.is_empty() && self.shadows.is_some())
+            .then(|| key_light(&camera, &domain));
+        let specs = key.as_ref().map_or(&self.lights[..], std::slice::from_ref);
+        let lights = effects::lights(specs).map_err(&invalid)?;
         let shadows = self
             .shadows
             .map(|s| effects::shadows(&s, &lights))
@@ -703,5 +734,52 @@ pub fn default_transfer(mode: Mode) -> Vec<ControlPoint> {
             cp(1.0, [1.0, 1.0, 1.0, 0.8]),
         ],
         _ => vec![cp(0.0, [0.0, 0.0, 0.0, 1.0]), cp(1.0, [1.0, 1.0, 1.0, 1.0])],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn the_key_light_comes_from_the_cameras_upper_left() {
+        let domain = Domain::new(Vec3::splat(-1.0), Vec3::splat(1.0), 0.01);
+        for (az, el, roll) in [(30.0, 20.0, 0.0), (-120.0, -40.0, 0.0), (0.0, 0.0, 90.0)] {
+            let camera = Camera {
+                azimuth_deg: az,
+                elevation_deg: el,
+                roll_deg: roll,
+                ..Camera::default()
+            };
+            let l = key_light(&camera, &domain);
+            assert_eq!(l.kind, "directional");
+            let d = Vec3::from(l.direction.unwrap());
+            let v = camera.view(&domain, 1, 1);
+            // It travels away from the camera, down the image and to the right, 45° up and
+            // 45° left of the view direction.
+            let h = std::f32::consts::FRAC_1_SQRT_2;
+            assert!((d.length() - 1.0).abs() < 1e-6);
+            assert!((d.dot(v.up) + h).abs() < 1e-5, "{az} {el} {roll}: {d}");
+            assert!((d.dot(v.right) - 0.5).abs() < 1e-5, "{az} {el} {roll}: {d}");
+            assert!(
+                (d.dot(v.forward) - 0.5).abs() < 1e-5,
+                "{az} {el} {roll}: {d}"
+            );
+        }
+    }
+
+    #[test]
+    fn errors_name_the_scene_file_or_the_volume_file() {
+        let mut s = Scene::default_scene();
+        s.volume.samples = Some(1000);
+        s.render.step = Some(0.0);
+        let e = s.plan().unwrap_err().to_string();
+        assert!(e.starts_with("default scene: render.step"), "{e}");
+        s.volume.signal = None;
+        s.volume.path = Some("head.nrrd".into());
+        assert_eq!(s.label(), "head.nrrd");
+        s.origin = SceneOrigin::File("a/scene.toml".into());
+        assert_eq!(s.label(), "a/scene.toml");
     }
 }

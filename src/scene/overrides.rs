@@ -61,10 +61,10 @@ pub struct ReadOverrides {
     /// NaN and infinite samples: no-data (the default: transparent, never a surface), error
     /// (refuse the file, naming the first), or replace them with zero, min or max (of the
     /// finite samples) or a number.
-    #[arg(long, value_name = "POLICY", value_parser = str::parse::<NonFinite>)]
+    #[arg(long, value_name = "POLICY", value_parser = str::parse::<NonFinite>, allow_hyphen_values = true)]
     pub non_finite: Option<NonFinite>,
-    /// Which 3D frame of a 4D file (time point, component) to read, from 0 (default 0;
-    /// `bravais info` lists the frames).
+    /// Which 3D frame of a 4D file (time point, channel) to read, from 0 (default 0, noted on
+    /// stderr; `bravais info` lists the frames and what they are).
     #[arg(long, value_name = "N")]
     pub frame: Option<usize>,
     /// DICOM folder with several series: the one to open, by SeriesInstanceUID or by its
@@ -129,8 +129,8 @@ pub struct Overrides {
     /// Scene file (TOML), or a volume file (any format `bravais info` reads) to show with the
     /// default scene's settings; without it the embedded default scene renders.
     pub scene: Option<PathBuf>,
-    /// Volume file (NRRD, NIfTI, VTK, MetaImage, .dat, .npy/.npz, or raw with --dims/--type);
-    /// replaces the scene's volume.
+    /// Volume file (NRRD, NIfTI, VTK, MetaImage, .dat, .npy/.npz, DICOM, Zarr/OME-Zarr, or raw
+    /// with --dims/--type); replaces the scene's volume.
     #[arg(long)]
     pub volume: Option<PathBuf>,
     /// Synthetic signal; replaces the scene's volume.
@@ -158,11 +158,11 @@ pub struct Overrides {
     #[arg(long)]
     pub mode: Option<Mode>,
     /// Isovalue (in the scene's value units).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub iso: Option<f64>,
     /// Show a slice: the plane normal to axis x, y or z of the volume, or to NX,NY,NZ (in the
     /// volume's axes); sets --mode slice.
-    #[arg(long, value_name = "x|y|z|NX,NY,NZ", value_parser = parse_slice)]
+    #[arg(long, value_name = "x|y|z|NX,NY,NZ", value_parser = parse_slice, allow_hyphen_values = true)]
     pub slice: Option<SliceNormal>,
     /// Where the slice lies across the volume along its normal, 0 to 1 (default 0.5, the
     /// middle); sets --mode slice.
@@ -215,12 +215,14 @@ pub struct Overrides {
     pub reference: bool,
     /// A clip plane, world units: keep the side its normal points to (repeat for up to 6;
     /// replaces the scene's planes).
-    #[arg(long, value_name = "NX,NY,NZ,PX,PY,PZ", value_parser = parse_six)]
+    #[arg(long, value_name = "NX,NY,NZ,PX,PY,PZ", value_parser = parse_six, allow_hyphen_values = true)]
     pub clip: Vec<[f32; 6]>,
     /// A crop box, world units (replaces the scene's).
-    #[arg(long, value_name = "X0,Y0,Z0,X1,Y1,Z1", value_parser = parse_six)]
+    #[arg(long, value_name = "X0,Y0,Z0,X1,Y1,Z1", value_parser = parse_six, allow_hyphen_values = true)]
     pub crop: Option<[f32; 6]>,
-    /// Shadows from the scene's lights: volume, rays (the exact reference) or off.
+    /// Shadows from the scene's lights: volume, rays (the exact reference) or off. A scene
+    /// without [[lights]] (the default one, a volume file) gets a key light from the camera's
+    /// upper left, 45° up and 45° left of the view, fixed in the world.
     #[arg(long, value_name = "volume|rays|off", value_parser = parse_switch)]
     pub shadows: Option<Switch>,
     /// Ambient occlusion: volume, rays (the exact reference) or off.
@@ -305,6 +307,22 @@ pub fn parse_size(s: &str) -> Result<[u32; 2], String> {
     Ok([p(w)?, p(h)?])
 }
 
+/// A positional file that is neither a volume format nor a scene bravais can read: named by an
+/// extension other than `.toml` (`scan.tif`), it gets the unknown-format message that lists the
+/// formats, not a TOML parse error; a `.toml` (or extensionless) file keeps the scene's error.
+fn not_a_scene(p: &std::path::Path, e: SceneError) -> OverrideError {
+    match p.extension() {
+        Some(ext) if !ext.eq_ignore_ascii_case("toml") => OverrideError::Conflict(format!(
+            "{}; a scene file is TOML (.toml)",
+            io::IoError::UnknownFormat {
+                file: p.display().to_string(),
+                ext: format!("'.{}'", ext.to_string_lossy()),
+            }
+        )),
+        _ => e.into(),
+    }
+}
+
 impl Overrides {
     /// The scene file named by [`Overrides::scene`] (or the embedded default scene) with these
     /// overrides applied.
@@ -324,7 +342,7 @@ impl Overrides {
             self.volume = Some(p);
         }
         let mut scene = match &self.scene {
-            Some(p) => Scene::read(p)?,
+            Some(p) => Scene::read(p).map_err(|e| not_a_scene(p, e))?,
             None => Scene::default_scene(),
         };
         if self.scene.is_none() && self.volume.is_some() {
@@ -448,7 +466,11 @@ impl Overrides {
         }
         match self.shadows {
             Some(Switch(None)) => scene.shadows = None,
-            Some(Switch(Some(m))) => scene.shadows.get_or_insert_default().method = Some(m),
+            Some(Switch(Some(m))) => {
+                scene.shadows.get_or_insert_default().method = Some(m);
+                // Without [[lights]], a key light casts them (`scene::key_light`).
+                scene.key_light = true;
+            }
             None => {}
         }
         match self.occlusion {
@@ -552,5 +574,59 @@ mod tests {
                 .unwrap_err()
                 .contains("describe headerless raw data")
         );
+    }
+
+    #[derive(clap::Parser)]
+    struct Line {
+        #[command(flatten)]
+        o: Overrides,
+    }
+
+    #[test]
+    fn negative_numbers_parse_as_typed() {
+        use clap::Parser as _;
+        let l = Line::try_parse_from([
+            "bravais",
+            "--crop",
+            "-100,-100,-198,0,101,-60",
+            "--clip",
+            "-1,0,0,0,0,0",
+            "--clip",
+            "0,-1,0,-0.5,0,0",
+            "--slice",
+            "-1,0,0",
+            "--iso",
+            "-500",
+            "--non-finite",
+            "-1",
+        ])
+        .unwrap_or_else(|e| panic!("{e}"));
+        let o = l.o;
+        assert_eq!(o.crop, Some([-100.0, -100.0, -198.0, 0.0, 101.0, -60.0]));
+        assert_eq!(
+            o.clip,
+            vec![
+                [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, -1.0, 0.0, -0.5, 0.0, 0.0]
+            ]
+        );
+        assert_eq!(o.slice, Some(SliceNormal::Normal([-1.0, 0.0, 0.0])));
+        assert_eq!(o.iso, Some(-500.0));
+        assert_eq!(o.read.non_finite, Some("-1".parse().unwrap()));
+    }
+
+    #[test]
+    fn shadows_on_the_command_line_ask_for_the_key_light() {
+        let on = Overrides {
+            shadows: Some(Switch(Some(crate::render::LightMethod::default()))),
+            ..Overrides::default()
+        };
+        assert!(on.build_scene().unwrap().key_light);
+        let off = Overrides {
+            shadows: Some(Switch(None)),
+            ..Overrides::default()
+        };
+        assert!(!off.build_scene().unwrap().key_light);
+        assert!(!Overrides::default().build_scene().unwrap().key_light);
     }
 }

@@ -633,8 +633,8 @@ fn effect_warnings(s: &RenderSettings) -> Vec<String> {
     w
 }
 
-/// What a user should know about the volume read: which frame of a 4D file it is, and how many
-/// samples are no data.
+/// What a user should know about the volume read: which frame of a 4D file it is (unless one
+/// was asked for), and how many samples are no data.
 fn volume_notes(volume: &Volume) -> Vec<String> {
     let f = volume.frames();
     let mut w = Vec::new();
@@ -645,11 +645,14 @@ fn volume_notes(volume: &Volume) -> Vec<String> {
             volume.sample_count()
         ));
     }
-    if f.count > 1 {
+    // (A frame asked for by --frame or volume.frame is what the user chose: nothing to say.)
+    if f.count > 1 && !f.asked {
         w.push(format!(
-            "the file holds {} frames (0 to {}); rendering frame {} (--frame N, or volume.frame in a scene, picks another)",
+            "the file holds {} {} (0 to {}); rendering {} {} (--frame N, or volume.frame in a scene, picks another)",
             f.count,
+            f.axis.many(),
             f.count - 1,
+            f.axis.one(),
             f.index
         ));
     }

@@ -338,6 +338,8 @@ pub struct App {
     /// The frame of a 4D volume shown, of how many (1 for a 3D volume).
     pub frame: usize,
     pub frame_count: usize,
+    /// What the frames are (time points, channels), for the status line.
+    pub frame_axis: crate::volume::FrameAxis,
     /// Whether the frames play.
     pub playing: bool,
     /// The volume's box (to move the slice by one spacing and face it); `None` in tests that
@@ -388,6 +390,7 @@ impl App {
             domain: None,
             frame: 0,
             frame_count: 1,
+            frame_axis: crate::volume::FrameAxis::Frame,
             playing: false,
             scene_effects: SceneEffects::default(),
             toggles: 0,
@@ -786,7 +789,8 @@ impl App {
         );
         if self.frame_count > 1 {
             s.push_str(&format!(
-                " frame {}/{}{}",
+                " {} {}/{}{}",
+                self.frame_axis.one(),
                 self.frame,
                 self.frame_count,
                 if self.playing { " ▶" } else { "" }

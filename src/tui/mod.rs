@@ -374,7 +374,7 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
     app.slice = plan.settings().slice;
     app.domain = Some(*plan.domain());
     let frames = plan.volume().frames();
-    (app.frame, app.frame_count) = (frames.index, frames.count);
+    (app.frame, app.frame_count, app.frame_axis) = (frames.index, frames.count, frames.axis);
     // Only a 4D volume needs its scene to read other frames.
     let scene = opts.scene.filter(|_| frames.count > 1);
     app.shading = plan.settings().shading.is_some();

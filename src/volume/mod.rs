@@ -330,11 +330,53 @@ pub struct Frames {
     pub count: usize,
     /// The frame held, `0 ≤ index < count`.
     pub index: usize,
+    /// What the file's frame axis is, as its header says.
+    pub axis: FrameAxis,
+    /// Whether the frame was asked for (`--frame`, `volume.frame`) rather than taken by default.
+    pub asked: bool,
 }
 
 impl Frames {
     /// A 3D file: one frame.
-    pub const ONE: Frames = Frames { count: 1, index: 0 };
+    pub const ONE: Frames = Frames {
+        count: 1,
+        index: 0,
+        axis: FrameAxis::Frame,
+        asked: false,
+    };
+}
+
+/// What a file's fourth (and further) axis holds, as its header says: time points (NIfTI
+/// `dim[4]`, NRRD kind `time`, OME-Zarr axis type `time`), channels or components (NIfTI
+/// `dim[5]` or a vector intent, NRRD kinds such as `RGB-color` or `vector`, OME-Zarr axis type
+/// `channel`), or frames when the header does not say.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrameAxis {
+    #[default]
+    Frame,
+    Time,
+    Channel,
+}
+
+impl FrameAxis {
+    /// One entry along the axis: `frame`, `time point` or `channel`.
+    pub fn one(self) -> &'static str {
+        match self {
+            FrameAxis::Frame => "frame",
+            FrameAxis::Time => "time point",
+            FrameAxis::Channel => "channel",
+        }
+    }
+
+    /// Several entries: `frames`, `time points` or `channels`.
+    pub fn many(self) -> &'static str {
+        match self {
+            FrameAxis::Frame => "frames",
+            FrameAxis::Time => "time points",
+            FrameAxis::Channel => "channels",
+        }
+    }
 }
 
 /// Samples of one lattice with their geometry and value range.

@@ -68,8 +68,8 @@ use std::io;
 use std::path::Path;
 
 use crate::lattice::Lattice;
-pub use crate::volume::Frames;
 use crate::volume::frame::{self, IDENTITY};
+pub use crate::volume::{FrameAxis, Frames};
 use crate::volume::{Layout, Normalize, RawSamples, Volume, VolumeError};
 
 /// Largest sample count a file may declare (the [`Volume`] index limit).
@@ -86,6 +86,15 @@ pub enum IoError {
         #[source]
         source: io::Error,
     },
+    /// A header's detached data file is not where the header says (`folder`, absolute).
+    #[error(
+        "{header}: data file '{name}' not found in {folder}; a relative data file is looked up in the folder of the header as named (beside a symlink, not its target), as Teem does: put the data there or fix the header's data file name"
+    )]
+    DataFileMissing {
+        header: String,
+        name: String,
+        folder: String,
+    },
     /// The file opened but reading it failed.
     #[error("{file}: cannot read: {source}; check that the file is complete and readable")]
     Read {
@@ -95,7 +104,7 @@ pub enum IoError {
     },
     /// The extension names no supported format.
     #[error(
-        "{file}: unknown volume format {ext}; bravais reads .nrrd/.nhdr, .nii/.nii.gz/.hdr, .vtk, .mhd/.mha, .dat, .npy/.npz, DICOM (.dcm or a folder), .zarr (Zarr/OME-Zarr directories), and headerless raw with --dims X,Y,Z --type T"
+        "{file}: unknown volume format {ext}; bravais reads .nrrd/.nhdr, .nii/.nii.gz, .hdr/.img (Analyze/NIfTI pairs, also .gz), .vtk, .mhd/.mha, .dat, .npy/.npz, DICOM (.dcm/.dicom, or a folder), .zarr (Zarr/OME-Zarr directories), and headerless .raw (or any name) with --dims X,Y,Z --type T"
     )]
     UnknownFormat { file: String, ext: String },
     /// The header is not valid (`place` is a line and field, or a header field).
@@ -143,13 +152,16 @@ pub enum IoError {
     },
     /// `--frame` names a frame the file does not have.
     #[error(
-        "{file}: has {count} frame(s), numbered 0 to {}, so there is no frame {frame}; pick one with --frame",
-        count.saturating_sub(1)
+        "{file}: has {count} {}(s), numbered 0 to {}, so there is no {} {frame}; pick one with --frame",
+        axis.one(),
+        count.saturating_sub(1),
+        axis.one()
     )]
     NoSuchFrame {
         file: String,
         frame: u64,
         count: u64,
+        axis: FrameAxis,
     },
     /// The declared size would need more memory than the limit allows.
     #[error(
@@ -495,20 +507,27 @@ pub struct CoefficientsOf {
     pub sample_range: (f64, f64),
 }
 
-/// Frame [`ReadOptions::frame`] (0 when not given) of the `count` frames of `file`, or
-/// [`IoError::NoSuchFrame`].
-pub(crate) fn pick_frame(file: &Path, count: u64, opts: &ReadOptions) -> Result<Frames, IoError> {
+/// Frame [`ReadOptions::frame`] (0 when not given) of the `count` frames of `file` along an
+/// `axis` of that kind, or [`IoError::NoSuchFrame`].
+pub(crate) fn pick_frame(
+    file: &Path,
+    (count, axis): (u64, FrameAxis),
+    opts: &ReadOptions,
+) -> Result<Frames, IoError> {
     let index = opts.frame.unwrap_or(0) as u64;
     if index >= count {
         return Err(IoError::NoSuchFrame {
             file: file.display().to_string(),
             frame: index,
             count,
+            axis,
         });
     }
     Ok(Frames {
         count: count as usize,
         index: index as usize,
+        axis,
+        asked: opts.frame.is_some(),
     })
 }
 

@@ -30,7 +30,8 @@
 //! * `dim[0]` is 3 to 7. `dim[1..=3]` are the sizes, x fastest. The dimensions past the third
 //!   (time points, then components) make `dim[4]·…·dim[7]` frames, consecutive 3D blocks in the
 //!   file; [`ReadOptions::frame`] picks one (frame 0 by default), the others are skipped while
-//!   the stream is read and only one frame is ever in memory.
+//!   the stream is read and only one frame is ever in memory. They are called time points,
+//!   channels (`dim[5]` and up, or a vector/RGB `intent_code`) or frames by [`frame_axis`].
 //! * Geometry comes from **one** affine, chosen as nibabel's `get_best_affine` (`img.affine`)
 //!   chooses it, so origin, spacing and direction always agree with each other and with nibabel:
 //!   1. `sform_code > 0`: the sform (NIfTI-1 method 3). Origin = `srow_x[3], srow_y[3],
@@ -74,8 +75,8 @@ use super::decode::{open_sized, past_header, read_full};
 use super::{
     Elem, IoError, MAX_DEFLATE_RATIO, RawVolume, ReadOptions, check_size, decode, describe,
 };
-use crate::volume::Frames;
 use crate::volume::frame::{self, Axes, IDENTITY};
+use crate::volume::{FrameAxis, Frames};
 
 /// Size of the NIfTI-1 (and Analyze 7.5) header.
 const NIFTI1_BYTES: usize = 348;
@@ -246,6 +247,8 @@ struct Header {
     big: bool,
     dim: [i64; 8],
     datatype: i16,
+    /// `intent_code` (0 for Analyze, which keeps other fields there).
+    intent: i32,
     pixdim: [f64; 8],
     vox_offset: f64,
     slope: f64,
@@ -413,6 +416,7 @@ fn read_header<R: Read>(
             big,
             dim: std::array::from_fn(|i| f.i64(16 + 8 * i)),
             datatype: f.i16(12),
+            intent: f.i32(504),
             pixdim: std::array::from_fn(|i| f.f64(104 + 8 * i)),
             vox_offset: f.i64(168) as f64,
             slope: f.f64(176),
@@ -446,6 +450,7 @@ fn read_header<R: Read>(
         big,
         dim: std::array::from_fn(|i| f.i16(40 + 2 * i) as i64),
         datatype: f.i16(70),
+        intent: if nifti { f.i16(68) as i32 } else { 0 },
         pixdim: std::array::from_fn(|i| f.f32(76 + 4 * i) as f64),
         vox_offset: f.f32(108) as f64,
         slope: f.f32(112) as f64,
@@ -457,6 +462,23 @@ fn read_header<R: Read>(
         qoffset: [268, 272, 276].map(|o| f.f32(o) as f64),
         srow: std::array::from_fn(|r| std::array::from_fn(|c| f.f32(280 + 16 * r + 4 * c) as f64)),
     })
+}
+
+/// What the frames of `h` are: time points when only `dim[4]` (time) has more than one entry
+/// and the intent is not a per-voxel tuple; channels (components) when only the dimensions from
+/// `dim[5]` (the NIfTI component dimension) have, or `dim[4]` under a vector, matrix,
+/// quaternion or RGB(A) intent (1004 to 1007, 1010, 2003, 2004); frames when both have.
+fn frame_axis(h: &Header) -> FrameAxis {
+    let nd = (h.dim[0].clamp(0, 7)) as usize;
+    let time = nd >= 4 && h.dim[4] > 1;
+    let components = (5..=nd).any(|i| h.dim[i] > 1);
+    let tuple_intent = matches!(h.intent, 1004..=1007 | 1010 | 2003 | 2004);
+    match (time, components) {
+        (true, true) => FrameAxis::Frame,
+        (true, false) if !tuple_intent => FrameAxis::Time,
+        (false, false) => FrameAxis::Frame,
+        _ => FrameAxis::Channel,
+    }
 }
 
 /// A checked header: everything needed to read the samples.
@@ -509,7 +531,7 @@ fn plan(h: &Header, file: &str, opts: &ReadOptions) -> Result<Plan, IoError> {
     // Every dimension past the third (time, then components) is a frame axis; the frames are
     // consecutive 3D blocks in file order (dim[4] fastest among them).
     let frame_count = (4..=nd).map(|i| dim[i] as u64).product::<u64>();
-    let frames = super::pick_frame(Path::new(file), frame_count, opts)?;
+    let frames = super::pick_frame(Path::new(file), (frame_count, frame_axis(h)), opts)?;
     let sizes = [dim[1] as u64, dim[2] as u64, dim[3] as u64];
 
     let code = h.datatype;
@@ -854,6 +876,7 @@ mod tests {
         big: bool,
         dim: [i64; 8],
         datatype: i16,
+        intent: i32,
         pixdim: [f64; 4],
         vox_offset: f64,
         slope: f64,
@@ -882,6 +905,7 @@ mod tests {
                 big: false,
                 dim: [3, 2, 3, 2, 1, 1, 1, 1],
                 datatype: 2,
+                intent: 0,
                 pixdim: [1.0, 1.0, 1.0, 1.0],
                 vox_offset: 352.0,
                 slope: f64::NAN,
@@ -952,6 +976,7 @@ mod tests {
             if self.v2 {
                 h[4..4 + magic.len()].copy_from_slice(magic);
                 put!(12, self.datatype);
+                put!(504, self.intent);
                 for (i, d) in self.dim.iter().enumerate() {
                     put!(16 + 8 * i, *d);
                 }
@@ -975,6 +1000,7 @@ mod tests {
                 for (i, d) in self.dim.iter().enumerate() {
                     put!(40 + 2 * i, *d as i16);
                 }
+                put!(68, self.intent as i16);
                 put!(70, self.datatype);
                 for (i, p) in self.pixdim.iter().enumerate() {
                     put!(76 + 4 * i, *p as f32);
@@ -1138,6 +1164,50 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn frames_are_time_points_channels_or_frames() {
+        let d = tempfile::tempdir().unwrap();
+        let cases = [
+            // dim[4] alone is time; dim[5] (the component dimension) is channels, as is dim[4]
+            // under a vector or RGB intent; both together are frames.
+            ([5, 1, 1, 1, 3, 1, 1, 1], 0, FrameAxis::Time),
+            ([5, 1, 1, 1, 1, 3, 1, 1], 1007, FrameAxis::Channel),
+            ([5, 1, 1, 1, 1, 3, 1, 1], 0, FrameAxis::Channel),
+            ([4, 1, 1, 1, 3, 1, 1, 1], 2003, FrameAxis::Channel),
+            ([5, 1, 1, 1, 3, 2, 1, 1], 0, FrameAxis::Frame),
+            ([3, 1, 1, 1, 1, 1, 1, 1], 0, FrameAxis::Frame),
+        ];
+        for (i, (dim, intent, axis)) in cases.into_iter().enumerate() {
+            for v2 in [false, true] {
+                let spec = Spec {
+                    dim,
+                    intent,
+                    ..Spec::default()
+                };
+                let spec = if v2 { spec.nifti2() } else { spec };
+                let n: i64 = dim[1..=dim[0] as usize].iter().product();
+                let p = spec.write(d.path(), &format!("f{i}-{v2}.nii"), &vec![1; n as usize]);
+                let v = read(&p, &ReadOptions::default()).unwrap();
+                assert_eq!((v.frames.count as i64, v.frames.axis), (n, axis), "{dim:?}");
+            }
+        }
+        // A channel past the last is named as one.
+        let spec = Spec {
+            dim: [5, 1, 1, 1, 1, 3, 1, 1],
+            ..Spec::default()
+        };
+        let p = spec.write(d.path(), "c.nii", &[1, 2, 3]);
+        let opts = ReadOptions {
+            frame: Some(3),
+            ..ReadOptions::default()
+        };
+        let m = read(&p, &opts).unwrap_err().to_string();
+        assert!(
+            m.contains("has 3 channel(s), numbered 0 to 2, so there is no channel 3"),
+            "{m}"
+        );
     }
 
     #[test]

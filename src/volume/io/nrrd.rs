@@ -48,7 +48,7 @@ use super::{
 };
 use crate::lattice::Lattice;
 use crate::volume::frame;
-use crate::volume::{Layout, RawSamples};
+use crate::volume::{FrameAxis, Layout, RawSamples};
 
 /// Longest header bravais reads (a `LIST` of many file names stays far below this).
 const MAX_HEADER_BYTES: u64 = 16 << 20;
@@ -416,8 +416,10 @@ impl Parser<'_> {
         // A CC 4D array holds frames along its remaining axis (one frame when it has size 1).
         let frame_axis = (0..dim).find(|a| !kept.contains(a));
         let frames = match frame_axis {
-            Some(a) if lattice == Lattice::Cc => super::pick_frame(self.path, sizes[a], self.opts)?,
-            _ => super::pick_frame(self.path, 1, self.opts)?,
+            Some(a) if lattice == Lattice::Cc => {
+                super::pick_frame(self.path, (sizes[a], self.frame_kind(a)), self.opts)?
+            }
+            _ => super::pick_frame(self.path, (1, FrameAxis::Frame), self.opts)?,
         };
         let total = check_size(
             self.path,
@@ -527,6 +529,19 @@ impl Parser<'_> {
                 let mut parts = Vec::with_capacity(paths.len());
                 for p in paths {
                     let shown = format!("{} (data file of {})", p.display(), file);
+                    if !p.exists() {
+                        // Resolved from the header's path as given, as Teem does (`data_files`).
+                        let folder = match p.parent() {
+                            Some(f) if !f.as_os_str().is_empty() => f.to_path_buf(),
+                            _ => PathBuf::from("."),
+                        };
+                        let folder = std::path::absolute(&folder).unwrap_or(folder);
+                        return Err(IoError::DataFileMissing {
+                            header: file.to_string(),
+                            name: p.file_name().unwrap_or_default().to_string_lossy().into(),
+                            folder: folder.display().to_string(),
+                        });
+                    }
                     parts.push(src.read(p, &shown, 0, per)?);
                 }
                 concat(parts)
@@ -588,6 +603,33 @@ impl Parser<'_> {
             return 0;
         }
         3
+    }
+
+    /// What the frame axis `a` holds by its `kinds` entry: `time`; a channel or component for
+    /// the kinds of per-sample tuples (`vector`, `RGB-color`, `3-vector`, `quaternion`, the
+    /// matrices, …); frames for the others (`list`, `domain`, `space`, `stub`, `???`) or no
+    /// `kinds` field.
+    fn frame_kind(&self, a: usize) -> FrameAxis {
+        let Some(f) = self.get("kinds") else {
+            return FrameAxis::Frame;
+        };
+        match f
+            .value
+            .split_whitespace()
+            .nth(a)
+            .map(str::to_ascii_lowercase)
+        {
+            Some(k) if k == "time" => FrameAxis::Time,
+            Some(k)
+                if !matches!(
+                    k.as_str(),
+                    "domain" | "space" | "list" | "stub" | "scalar" | "none" | "???"
+                ) =>
+            {
+                FrameAxis::Channel
+            }
+            _ => FrameAxis::Frame,
+        }
     }
 
     /// The value of the bravais key `bravais.NAME`, when given.
@@ -848,7 +890,9 @@ impl Parser<'_> {
         Ok((spacing, origin, direction))
     }
 
-    /// Resolves `data file` (or attached data).
+    /// Resolves `data file` (or attached data). A relative name is relative to the folder of
+    /// the header's path as given, symlinks not followed, as Teem's `nrrdLoad` does: a header
+    /// linked from elsewhere reads the data beside the link.
     fn data_files(
         &self,
         list: ListNames,
@@ -1282,6 +1326,43 @@ mod tests {
     }
 
     #[test]
+    fn the_frame_axis_is_named_by_its_kind() {
+        let d = tempfile::tempdir().unwrap();
+        let data: Vec<u8> = (0..12).collect();
+        for (i, (kinds, axis)) in [
+            ("RGB-color domain domain domain", FrameAxis::Channel),
+            ("vector domain domain domain", FrameAxis::Channel),
+            ("3-vector domain domain domain", FrameAxis::Channel),
+            ("domain domain domain time", FrameAxis::Time),
+            ("domain domain domain list", FrameAxis::Frame),
+            ("", FrameAxis::Frame),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let sizes = if axis == FrameAxis::Channel {
+                "3 2 2 1"
+            } else {
+                "2 2 1 3"
+            };
+            let kinds = if kinds.is_empty() {
+                String::new()
+            } else {
+                format!("kinds: {kinds}\n")
+            };
+            let p = attached(
+                d.path(),
+                &format!("{i}.nrrd"),
+                &format!("type: uchar\ndimension: 4\nsizes: {sizes}\n{kinds}encoding: raw"),
+                &data,
+            );
+            let v = read(&p, &ReadOptions::default()).unwrap();
+            assert_eq!((v.frames.count, v.frames.axis), (3, axis), "{kinds}");
+            assert!(!v.frames.asked);
+        }
+    }
+
+    #[test]
     fn four_d_frames_along_the_axis_the_header_marks() {
         let d = tempfile::tempdir().unwrap();
         let data: Vec<u8> = (0..12).collect();
@@ -1433,8 +1514,12 @@ mod tests {
             format!("{base}encoding: raw\ndata file: slices/x%d.raw 1 3 1\n").as_bytes(),
         );
         let m = err(read, &h);
+        let folder = std::path::absolute(d.path().join("slices")).unwrap();
         assert!(
-            m.contains("x1.raw (data file of") && m.contains("cannot open"),
+            m.contains(&format!(
+                "data file 'x1.raw' not found in {}",
+                folder.display()
+            )),
             "{m}"
         );
         let h = write(
@@ -1819,15 +1904,20 @@ mod tests {
         assert!(err(read, &p).contains("need 8 bytes, got 0"));
         let p = write(d.path(), "colon.nhdr", b"NRRD0004\ntype uchar\n");
         assert!(err(read, &p).contains("line 2: expected 'field: value'"));
-        // A missing detached data file names the data file and the header.
+        // A missing detached data file names the header, the data file and the folder searched.
         let p = write(
             d.path(),
             "missing.nhdr",
             format!("NRRD0004\n{good}\ndata file: nowhere.raw\n").as_bytes(),
         );
         let m = err(read, &p);
+        let folder = std::path::absolute(d.path()).unwrap();
         assert!(
-            m.contains("nowhere.raw (data file of") && m.contains("cannot open"),
+            m.starts_with(&p.display().to_string())
+                && m.contains(&format!(
+                    "data file 'nowhere.raw' not found in {}",
+                    folder.display()
+                )),
             "{m}"
         );
         // A data file shorter than the header needs.
@@ -1870,6 +1960,38 @@ mod tests {
             b"NRRD0004\r\ntype: uchar\r\ndimension: 3\r\nsizes: 1 1 2\r\nencoding: raw\r\n\r\n\x05\x06",
         );
         assert_eq!(samples(read, &p), vec![5.0, 6.0]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_symlinked_header_reads_the_data_beside_the_link() {
+        // As Teem's nrrdLoad (tests/peers.rs checks unu agrees): the data file is relative to
+        // the folder of the header's path as given, not to the link's target.
+        let d = tempfile::tempdir().unwrap();
+        let (real, links) = (d.path().join("real"), d.path().join("links"));
+        std::fs::create_dir_all(&real).unwrap();
+        std::fs::create_dir_all(&links).unwrap();
+        let h = write(
+            &real,
+            "h.nhdr",
+            b"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 1 1 2\nencoding: raw\ndata file: d.raw\n",
+        );
+        write(&real, "d.raw", &[1, 2]);
+        write(&links, "d.raw", &[7, 8]);
+        let link = links.join("h.nhdr");
+        std::os::unix::fs::symlink(&h, &link).unwrap();
+        assert_eq!(samples(read, &h), vec![1.0, 2.0]);
+        assert_eq!(samples(read, &link), vec![7.0, 8.0]);
+        // Without data beside the link, the error names that folder (not the target's).
+        std::fs::remove_file(links.join("d.raw")).unwrap();
+        let m = err(read, &link);
+        assert!(
+            m.contains(&format!(
+                "data file 'd.raw' not found in {}",
+                links.display()
+            )),
+            "{m}"
+        );
     }
 
     const VALID: &str = "NRRD0004\ntype: short\ndimension: 3\nsizes: 2 3 2\nspace: RAS\nspace directions: (1,0,0) (0,2,0) (0,0,3)\nspace origin: (1,2,3)\nendian: big\nencoding: raw\nbyte skip: 0\n\n";

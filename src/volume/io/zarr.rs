@@ -54,7 +54,9 @@ use zarrs::array_subset::ArraySubset;
 use zarrs::filesystem::FilesystemStore;
 
 use super::decode::{malformed, unsupported};
-use super::{Elem, Frames, IoError, MAX_SAMPLES, RawVolume, ReadOptions, check_size, describe};
+use super::{
+    Elem, FrameAxis, Frames, IoError, MAX_SAMPLES, RawVolume, ReadOptions, check_size, describe,
+};
 use crate::volume::RawSamples;
 
 /// The zarr-python line that rewrites an array bravais cannot decode.
@@ -918,7 +920,12 @@ impl Pyramid {
     /// The frame [`read`] reads with `opts` (0 without a frame axis), of how many
     /// ([`super::pick_frame`]: a frame past the end is [`IoError::NoSuchFrame`]).
     pub fn frame(&self, opts: &ReadOptions) -> Result<Frames, IoError> {
-        super::pick_frame(&self.file, self.frame_axis.map_or(1, |f| f.1), opts)
+        let axis = match self.frame_axis {
+            Some((a, _)) if self.axes[a].kind == "time" => FrameAxis::Time,
+            Some((a, _)) if self.axes[a].kind == "channel" => FrameAxis::Channel,
+            _ => FrameAxis::Frame,
+        };
+        super::pick_frame(&self.file, (self.frame_axis.map_or(1, |f| f.1), axis), opts)
     }
 
     /// Reads frame `frame` of level `level`: only the chunks that hold it.
