@@ -385,7 +385,7 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
         units: vol.units().map(|u| (u.to_string(), vol.raw_range())),
     };
     let frames = plan.volume().frames();
-    (app.frame, app.frame_count) = (frames.index, frames.count);
+    (app.frame, app.frame_count, app.frame_axis) = (frames.index, frames.count, frames.axis);
     // Only a 4D volume needs its scene to read other frames.
     let scene = opts.scene.filter(|_| frames.count > 1);
     app.shading = plan.settings().shading.is_some();
