@@ -235,6 +235,7 @@ pub fn convert(
         samples,
         frames: Frames::ONE,
         coefficients: solve.as_ref().map(|s: &Solve| s.of.clone()),
+        notes: Vec::new(),
     };
     let (round_trip, round_trip_filter) = if opts.report {
         let back = out.clone().into_volume(

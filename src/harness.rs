@@ -222,6 +222,7 @@ fn read(files: &[(&str, &[u8])], open: &str, raw: Option<RawSpec>) {
             non_finite: Default::default(),
             frame: None,
             series: None,
+            acquisition: None,
             level: None,
         },
         ..LoadOptions::default()

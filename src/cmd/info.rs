@@ -67,18 +67,16 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             raw.parse::<f64>().unwrap_or_else(|_| vol.to_raw(x as f64))
         })
     });
-    // What each filter that reads spline coefficients costs on this volume: they are solved
-    // here, once each, as a render would (not when the file holds coefficients already).
+    // What each filter that reads spline coefficients would hold besides the samples: one
+    // f32 per sample, solved when a render uses the filter. `info` does not solve them (on a
+    // 512x512x186 CT that took 1.4 s of its 2.4 s); `bravais profile --filter F` times it.
     let holds = vol.coefficients_of();
-    let coefficients: Vec<(crate::recon::FilterKind, crate::profile::PrefilterCost)> =
+    let coefficients: Vec<(crate::recon::FilterKind, crate::recon::prefilter::Prefilter)> =
         crate::recon::FilterKind::on_lattice(vol.lattice())
             .filter(|_| holds.is_none())
             .filter_map(|f| f.def().prefilter.map(|p| (f, p)))
-            .map(|(f, p)| {
-                let c = crate::recon::prefilter::coefficients(&vol, p);
-                (f, crate::profile::PrefilterCost::of(&c))
-            })
             .collect();
+    let coefficient_bytes = vol.sample_count() * std::mem::size_of::<f32>();
     let zarr = (opts.read.raw.is_none()
         && io::Format::from_path(&a.file) == Some(io::Format::Zarr))
     .then(|| zarr_info(&a.file, &opts.read))
@@ -103,9 +101,10 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             "frame": vol.frames().index,
             "series": listed,
             "first_look": look.map(|[iso, top]| json!({"iso": iso, "top": top})),
-            "coefficients": coefficients.iter().map(|(f, c)| json!({
-                "filter": f.name(), "method": c.method, "bytes": c.bytes, "build_ms": c.build_ms,
+            "coefficients": coefficients.iter().map(|(f, p)| json!({
+                "filter": f.name(), "method": p.describe(), "bytes": coefficient_bytes,
             })).collect::<Vec<_>>(),
+            "notes": vol.notes(),
             "coefficients_of": holds,
         });
         if let Some((z, _)) = zarr {
@@ -179,14 +178,15 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             vol.to_raw(1.0)
         );
     }
-    for (f, c) in &coefficients {
+    for (f, p) in &coefficients {
         println!(
-            "  coefficients {}: {} bytes, solved in {:.1} ms ({})",
+            "  coefficients {}: {coefficient_bytes} bytes when a render uses it, solved then ({}; bravais profile times it)",
             f.name(),
-            c.bytes,
-            c.build_ms,
-            c.method
+            p.describe()
         );
+    }
+    for n in vol.notes() {
+        println!("  note        {n}");
     }
     print_series();
     if let Some((_, text)) = zarr {

@@ -71,6 +71,10 @@ pub struct ReadOverrides {
     /// 0-based index in the list `bravais info FOLDER` prints.
     #[arg(long, value_name = "UID|INDEX")]
     pub series: Option<String>,
+    /// DICOM series whose slices repeat positions in several acquisitions: the one to open,
+    /// by its AcquisitionNumber (`bravais info` and the error list them).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub acquisition: Option<i64>,
     /// Multiscale pyramid level to read (OME-Zarr; 0 is the finest). Default: the finest level
     /// that fits the memory limit.
     #[arg(long, value_name = "N")]
@@ -98,6 +102,7 @@ impl ReadOverrides {
         }
         o.frame = self.frame;
         o.series.clone_from(&self.series);
+        o.acquisition = self.acquisition;
         o.level = self.level;
         o.raw = match (self.dims, self.elem) {
             (Some(dims), Some(elem)) => Some(RawSpec {

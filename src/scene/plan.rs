@@ -645,6 +645,7 @@ fn volume_notes(volume: &Volume) -> Vec<String> {
             volume.sample_count()
         ));
     }
+    w.extend(volume.notes().iter().cloned());
     if f.count > 1 {
         w.push(format!(
             "the file holds {} frames (0 to {}); rendering frame {} (--frame N, or volume.frame in a scene, picks another)",

@@ -143,10 +143,33 @@ pub enum RawSamples {
     I32(Vec<i32>),
     F32(Vec<f32>),
     F64(Vec<f64>),
+    /// Integers standing for `slope·v + intercept` (a DICOM Modality LUT, PS3.3 C.11.1.1.2),
+    /// kept in their own type: a CT series of `i16` with intercept −1024 takes 2 bytes per
+    /// sample here, not the 8 of its `f64` values. [`RawSamples::get`] returns the value.
+    Rescaled(Rescaled),
+}
+
+/// Stored integers and the affine map to their values, [`RawSamples::Rescaled`].
+#[derive(Clone, Debug)]
+pub struct Rescaled {
+    /// The stored samples (an integer variant, never `Rescaled` itself).
+    pub stored: Box<RawSamples>,
+    pub slope: f64,
+    pub intercept: f64,
+}
+
+impl Rescaled {
+    /// The same map over `f(stored)`.
+    fn map(self, f: impl FnOnce(RawSamples) -> RawSamples) -> RawSamples {
+        RawSamples::Rescaled(Rescaled {
+            stored: Box::new(f(*self.stored)),
+            ..self
+        })
+    }
 }
 
 macro_rules! each_raw {
-    ($raw:expr, $v:ident => $body:expr) => {
+    ($raw:expr, $v:ident => $body:expr, $r:ident => $rescaled:expr) => {
         match $raw {
             RawSamples::U8($v) => $body,
             RawSamples::I8($v) => $body,
@@ -156,13 +179,14 @@ macro_rules! each_raw {
             RawSamples::I32($v) => $body,
             RawSamples::F32($v) => $body,
             RawSamples::F64($v) => $body,
+            RawSamples::Rescaled($r) => $rescaled,
         }
     };
 }
 
 /// Rebuilds a [`RawSamples`] of the same variant from each variant's vector.
 macro_rules! map_raw {
-    ($s:expr, $v:ident => $body:expr) => {
+    ($s:expr, $v:ident => $body:expr, $r:ident => $rescaled:expr) => {
         match $s {
             RawSamples::U8($v) => RawSamples::U8($body),
             RawSamples::I8($v) => RawSamples::I8($body),
@@ -172,6 +196,7 @@ macro_rules! map_raw {
             RawSamples::I32($v) => RawSamples::I32($body),
             RawSamples::F32($v) => RawSamples::F32($body),
             RawSamples::F64($v) => RawSamples::F64($body),
+            RawSamples::Rescaled(r) => r.map(|$r| $rescaled),
         }
     };
 }
@@ -194,7 +219,7 @@ impl RawSamples {
     /// Coset-fastest (interleaved) samples reordered coset-major (separate), as
     /// [`Volume::new`] takes them.
     pub fn deinterleaved(self, cosets: usize) -> RawSamples {
-        map_raw!(self, v => reorder(&v, cosets, true))
+        map_raw!(self, v => reorder(&v, cosets, true), s => s.deinterleaved(cosets))
     }
 
     /// Coset-major (separate) samples reordered coset-fastest (interleaved).
@@ -210,16 +235,16 @@ impl RawSamples {
             } else {
                 v[index * n..(index + 1) * n].to_vec()
             }
-        })
+        }, s => s.frame(count, index, fastest))
     }
 
     pub fn interleaved(self, cosets: usize) -> RawSamples {
-        map_raw!(self, v => reorder(&v, cosets, false))
+        map_raw!(self, v => reorder(&v, cosets, false), s => s.interleaved(cosets))
     }
 
     /// Number of samples.
     pub fn len(&self) -> usize {
-        each_raw!(self, v => v.len())
+        each_raw!(self, v => v.len(), r => r.stored.len())
     }
 
     /// True when there are no samples.
@@ -237,23 +262,57 @@ impl RawSamples {
             RawSamples::U32(_) => VoxelType::U32,
             RawSamples::I32(_) => VoxelType::I32,
             RawSamples::F32(_) => VoxelType::F32,
-            RawSamples::F64(_) => VoxelType::F64,
+            // The values of a rescale are real numbers, whatever the stored type.
+            RawSamples::F64(_) | RawSamples::Rescaled(_) => VoxelType::F64,
         }
     }
 
-    /// Sample `i` as `f64`.
+    /// The type the samples are held in: [`RawSamples::voxel_type`], except for
+    /// [`RawSamples::Rescaled`], whose stored integers' type this is.
+    pub fn stored_type(&self) -> VoxelType {
+        match self {
+            RawSamples::Rescaled(r) => r.stored.voxel_type(),
+            s => s.voxel_type(),
+        }
+    }
+
+    /// Sample `i` as `f64` (for [`RawSamples::Rescaled`], `v·slope + intercept`, rounded once
+    /// in `f64` as [`RawSamples::rescaled`] rounds it).
     #[allow(clippy::unnecessary_cast)] // the F64 arm casts f64 to f64
     pub fn get(&self, i: usize) -> f64 {
-        each_raw!(self, v => v[i] as f64)
+        each_raw!(self, v => v[i] as f64, r => r.stored.get(i) * r.slope + r.intercept)
     }
 
     /// Applies a linear rescale `slope·v + inter` (NIfTI `scl_slope`/`scl_inter`), turning the
     /// samples into `f64`.
     #[allow(clippy::unnecessary_cast)] // the F64 arm casts f64 to f64
     pub fn rescaled(self, slope: f64, inter: f64) -> RawSamples {
-        RawSamples::F64(
-            each_raw!(self, v => v.into_iter().map(|x| x as f64 * slope + inter).collect()),
-        )
+        RawSamples::F64(each_raw!(
+            self,
+            v => v.into_iter().map(|x| x as f64 * slope + inter).collect(),
+            r => (0..r.stored.len())
+                .map(|i| (r.stored.get(i) * r.slope + r.intercept) * slope + inter)
+                .collect()
+        ))
+    }
+
+    /// Integer samples standing for `slope·v + intercept`: [`RawSamples::Rescaled`], or the
+    /// samples themselves for the identity map (`1`, `0`). Floating-point samples (and
+    /// already rescaled ones) are rescaled into `f64` instead.
+    pub fn with_rescale(self, slope: f64, intercept: f64) -> RawSamples {
+        if slope == 1.0 && intercept == 0.0 {
+            return self;
+        }
+        match self {
+            RawSamples::F32(_) | RawSamples::F64(_) | RawSamples::Rescaled(_) => {
+                self.rescaled(slope, intercept)
+            }
+            s => RawSamples::Rescaled(Rescaled {
+                stored: Box::new(s),
+                slope,
+                intercept,
+            }),
+        }
     }
 }
 
@@ -365,6 +424,8 @@ pub struct Volume {
     /// The spline (a filter name) whose coefficients the samples are, when they are not
     /// samples of a field (`bravais convert --prefilter`; [`Volume::coefficients_of`]).
     coefficients_of: Option<String>,
+    /// What the reader said about how the file was read ([`crate::volume::io::RawVolume::notes`]).
+    notes: Vec<String>,
 }
 
 impl Volume {
@@ -520,6 +581,29 @@ impl Volume {
             RawSamples::U16(_) | RawSamples::I16(_) => {
                 (Samples::U16(fill(total, |s| offset(s) as u16)), compact)
             }
+            // Rescaled 8/16-bit integers stay compact too: `u = v − v_min` of the stored `v`
+            // decodes to `(slope·(v_min + u) + intercept − a)/(b − a)`.
+            RawSamples::Rescaled(r)
+                if matches!(
+                    r.stored.voxel_type(),
+                    VoxelType::U8 | VoxelType::I8 | VoxelType::U16 | VoxelType::I16
+                ) =>
+            {
+                let st = &*r.stored;
+                let (smin, smax) = (0..total).fold((i64::MAX, i64::MIN), |(a, b), i| {
+                    let v = st.get(i) as i64;
+                    (a.min(v), b.max(v))
+                });
+                let first = smin as f64 * r.slope + r.intercept;
+                let decode = Decode::for_affine(first, r.slope, (smax - smin) as f64, a, b);
+                let off = |s: usize| st.get(order(s)) as i64 - smin;
+                let data = if st.voxel_type().size() == 1 {
+                    Samples::U8(fill(total, |s| off(s) as u8))
+                } else {
+                    Samples::U16(fill(total, |s| off(s) as u16))
+                };
+                (data, decode)
+            }
             _ => {
                 let scale = if b > a { 1.0 / (b - a) } else { 0.0 };
                 let norm = |i: usize| ((raw.get(i) - a) * scale) as f32;
@@ -545,6 +629,7 @@ impl Volume {
             frame: frame::IDENTITY,
             frames: Frames::ONE,
             coefficients_of: None,
+            notes: Vec::new(),
         })
     }
 
@@ -881,6 +966,7 @@ impl Volume {
             frames: self.frames,
             coefficients_of: None,
             no_data: self.no_data,
+            notes: self.notes.clone(),
         }
     }
 
@@ -920,6 +1006,17 @@ impl Volume {
     pub fn with_frames(mut self, frames: Frames) -> Volume {
         self.frames = frames;
         self
+    }
+
+    /// The same volume with the reader's notes about it.
+    pub fn with_notes(mut self, notes: Vec<String>) -> Volume {
+        self.notes = notes;
+        self
+    }
+
+    /// The reader's notes ([`crate::volume::io::RawVolume::notes`]).
+    pub fn notes(&self) -> &[String] {
+        &self.notes
     }
 
     /// The same volume oriented by `axes` (made orthogonal with [`frame::nearest_orthogonal`]).

@@ -2,8 +2,10 @@
 //!
 //! 8- and 16-bit sources (`u8`, `i8`, `u16`, `i16`) are kept at 1 or 2 bytes per sample and
 //! decoded in registers by the filters, so a `u8` CT moves a quarter of the memory an `f32` copy
-//! would (the renderer is bound by memory traffic on large volumes, BENCHMARKS.md §1, §6). Every
-//! other type is stored as normalised `f32`.
+//! would (the renderer is bound by memory traffic on large volumes, BENCHMARKS.md §1, §6). So
+//! are 8- and 16-bit integers with a rescale (`RawSamples::Rescaled`, a DICOM CT's slope and
+//! intercept), whose `Decode` then folds the rescale in ([`Decode::for_affine`]). Every other
+//! type is stored as normalised `f32`.
 //!
 //! A compact sample `u` stands for the raw value `raw = u + raw_min` (`raw_min` the data's
 //! smallest value, so `u` fits the type's span), and decodes to the normalised value
@@ -56,17 +58,27 @@ impl Decode {
     /// The map for compact samples `u = raw − raw_min` when `[a, b]` maps to `[0, 1]`, and
     /// `span = raw_max − raw_min` (see the module notes for the choice of `scale`).
     pub fn for_range(raw_min: f64, span: f64, a: f64, b: f64) -> Decode {
+        Decode::for_affine(raw_min, 1.0, span, a, b)
+    }
+
+    /// The map for compact samples `u` that stand for the raw value `first + slope·u`
+    /// (`0 ≤ u ≤ span`): integers with a rescale (DICOM's Modality LUT) stored as offsets
+    /// from their smallest stored value. `scale = slope/(b − a)`, `bias = (first − a)/(b − a)`,
+    /// and `scale` is the `f32` neighbour that decodes `u = span` best, as in
+    /// [`Decode::for_range`] (which is this map with `slope = 1`).
+    pub fn for_affine(first: f64, slope: f64, span: f64, a: f64, b: f64) -> Decode {
         if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
             return Decode {
                 scale: 0.0,
                 bias: 0.0,
             };
         }
-        let exact = 1.0 / (b - a);
+        let inv = 1.0 / (b - a);
+        let exact = slope * inv;
         let mut scale = exact as f32;
-        let bias = ((raw_min - a) * exact) as f32;
-        // The largest sample's value in f64, and the candidate that decodes it best.
-        let want = ((raw_min + span - a) * exact) as f32;
+        let bias = ((first - a) * inv) as f32;
+        // The last sample's value in f64, and the candidate that decodes it best.
+        let want = ((first + slope * span - a) * inv) as f32;
         let decode = |s: f32| span as f32 * s + bias;
         if decode(scale) != want {
             let (mut up, mut down) = (scale, scale);

@@ -512,6 +512,7 @@ mod tests {
             non_finite: Default::default(),
             frame: None,
             series: None,
+            acquisition: None,
             level: None,
         };
         assert_eq!(

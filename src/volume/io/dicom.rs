@@ -4,25 +4,55 @@
 //! Rules (sections of the DICOM standard, PS3.3 unless said otherwise):
 //!
 //! * Files: a folder means its regular files (not its subfolders) that carry the Part 10 marker
-//!   `DICM` at byte 128 (PS3.10 7.1), whatever their names; other files there are skipped. A file
-//!   given by name must carry the marker too. Several series in one folder (SeriesInstanceUID,
-//!   C.7.3.1) are listed in an error unless [`ReadOptions::series`] picks one by UID or by its
-//!   0-based index in that list (series ordered by SeriesNumber, then UID).
-//! * Samples: SamplesPerPixel must be 1 (colour is refused); BitsAllocated 8, 16 or 32,
-//!   PixelRepresentation 0 (unsigned) or 1 (two's complement), the value in the low BitsStored
-//!   bits (masked, and sign-extended when signed: PS3.5 8.1.1, as pydicom does). Unscaled
-//!   samples keep that integer type; when any frame's RescaleSlope/RescaleIntercept (C.11.1.1.2,
-//!   Modality LUT) is not 1/0, every sample becomes `slope·v + intercept` as `f64`, per frame.
-//!   RT Dose's DoseGridScaling is not applied (pydicom's `pixel_array` does not either).
+//!   `DICM` at byte 128 (PS3.10 7.1), whatever their names, except files named `DICOMDIR…`;
+//!   other files there are skipped. A file given by name must carry the marker too. Several
+//!   series in one folder (SeriesInstanceUID, C.7.3.1) are listed in an error unless
+//!   [`ReadOptions::series`] picks one by UID or by its 0-based index in that list (series
+//!   ordered by SeriesNumber, then UID).
+//! * Study folders and DICOMDIR: a folder with no DICOM files of its own but some in its
+//!   subfolders (up to 6 levels: patient/study/series trees), or a DICOMDIR (PS3.10 8.6, the
+//!   Basic Directory IOD of PS3.3 F.3, recognised by its MediaStorageSOPClassUID
+//!   1.2.840.10008.1.3.10; its IMAGE records' ReferencedFileID name the files), is an error
+//!   ([`IoError::SeriesBelow`], exit 2) that lists every series below, one line each, with the
+//!   command that opens it (`bravais render FOLDER [--series i]`).
+//! * One file of a series: the volume's notes say how many more slices of its series its folder
+//!   holds, and how to open them all.
+//! * Attributes stored with VR UN (PS3.5 6.2.2) are read by the VR the dictionary gives their
+//!   tag, as pydicom does ([`known_vrs`]).
+//! * Samples: SamplesPerPixel must be 1 (colour is refused), and PhotometricInterpretation not
+//!   PALETTE COLOR (C.7.6.3.1.2: the samples are indices into a colour table); BitsAllocated 8,
+//!   16 or 32, PixelRepresentation 0 (unsigned) or 1 (two's complement), the value in the low
+//!   BitsStored bits (masked, and sign-extended when signed: PS3.5 8.1.1, as pydicom does).
+//!   Unscaled samples keep that integer type. RescaleSlope/RescaleIntercept (C.11.1.1.2,
+//!   Modality LUT) make the value `slope·v + intercept`: when one slope and intercept hold for
+//!   every frame (a CT series: 1 and −1024), the samples stay integers of their own type with
+//!   that map ([`RawSamples::Rescaled`]: 2 bytes a sample for 16-bit CT, and the memory limit
+//!   counts those); when frames differ (PET, some MR), each sample is stored as its `f64`
+//!   value (f32 would not hold every `slope·v + intercept` of a 32-bit sample exactly).
+//! * RT Dose (C.8.8.3): DoseGridScaling multiplies the value (`dose = DoseGridScaling · (slope·v
+//!   + intercept)`, as `pixel_array * ds.DoseGridScaling` in pydicom), giving doses in
+//!   DoseUnits: Gy for `GY`, or relative to an implicit reference for `RELATIVE`; the notes say
+//!   which.
+//! * Time and acquisitions ([`split_time`]): the frames of one 3D volume are those of
+//!   [`ReadOptions::acquisition`] (an AcquisitionNumber, 0020,0012, or FrameAcquisitionNumber
+//!   in an enhanced object's FrameContentSequence), then of frame [`ReadOptions::frame`] of the
+//!   time axis, which is, in this order: the distinct TemporalPositionIdentifier values
+//!   (0020,0100; TemporalPositionIndex, 0020,9128, per frame of an enhanced object, C.7.6.16.2.2),
+//!   sorted; else, when slices share positions and differ by AcquisitionNumber, the sorted
+//!   acquisitions (without `--frame` or `--acquisition` that is an error listing them); else,
+//!   for one multi-frame object whose every position repeats the same number of times, the
+//!   repeats in frame order. Without a time axis, `--frame` above 0 is
+//!   [`IoError::NoSuchFrame`], as for NIfTI.
 //! * Transfer syntaxes: those `dicom-pixeldata` decodes without C libraries: implicit and
 //!   explicit VR little endian, explicit VR big endian, deflated, RLE lossless, and JPEG
-//!   baseline, extended and lossless (the pure-Rust `jpeg-decoder`). JPEG-LS, JPEG 2000 and
+//!   baseline, extended and lossless (the pure-Rust `jpeg-decoder`); 12-bit JPEG extended,
+//!   which `jpeg-decoder` refuses, is decoded by [`super::jpeg12`]. JPEG-LS, JPEG 2000 and
 //!   JPEG XL are refused naming the syntax.
 //! * Geometry, Image Plane module (C.7.6.2): x = columns (fastest), y = rows, z = the slices.
 //!   ImageOrientationPatient gives the row direction (along a row, i.e. the x axis) and then the
 //!   column direction (y); the slice normal is `n = row × col`. Slices are sorted by
-//!   `ImagePositionPatient · n`; two at one position are an error. The z spacing is the median
-//!   step between sorted positions (SliceThickness is not a spacing); a step that differs from
+//!   `ImagePositionPatient · n`; two at one position (once the acquisition and the time point
+//!   are picked) are an error. The z spacing is the median step between sorted positions (SliceThickness is not a spacing); a step that differs from
 //!   it by more than 1 % is refused, naming both positions: about a whole multiple of it means
 //!   missing slices, anything else uneven spacing (bravais does not resample). PixelSpacing is
 //!   `[row spacing, column spacing]` = `[dy, dx]`. The z direction is the unit vector from the
@@ -56,16 +86,18 @@ use std::fs::File;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use dicom_core::Tag;
-use dicom_core::header::HasLength;
-use dicom_dictionary_std::tags;
+use dicom_core::dictionary::{DataDictionary, DataDictionaryEntry};
+use dicom_core::header::{HasLength, Header as _};
+use dicom_core::value::{C, PrimitiveValue};
+use dicom_core::{DataElement, Tag, VR};
+use dicom_dictionary_std::{StandardDataDictionary, tags};
 use dicom_encoding::TransferSyntaxIndex;
 use dicom_object::{InMemDicomObject, OpenFileOptions};
 use dicom_pixeldata::PixelDecoder;
 use dicom_transfer_syntax_registry::TransferSyntaxRegistry;
 
 use super::decode::malformed;
-use super::{Elem, IoError, RawVolume, ReadOptions, check_size};
+use super::{Elem, Frames, IoError, RawVolume, ReadOptions, check_size, pick_frame};
 use crate::volume::RawSamples;
 
 /// Relative tolerance on slice steps (1 % of the spacing).
@@ -118,13 +150,22 @@ struct Header {
     thickness: Option<f64>,
     /// One entry per frame: position, slope, intercept.
     frame: Vec<FrameInfo>,
+    /// RT Dose: DoseUnits (GY or RELATIVE) when DoseGridScaling was applied.
+    dose_units: Option<String>,
 }
 
 #[derive(Clone, Copy, Debug)]
 struct FrameInfo {
+    /// The frame's index in its file.
+    index: usize,
     position: Option<[f64; 3]>,
     slope: f64,
     intercept: f64,
+    /// AcquisitionNumber (0020,0012), or FrameAcquisitionNumber (0020,9156) of the frame.
+    acquisition: Option<i64>,
+    /// TemporalPositionIdentifier (0020,0100), or TemporalPositionIndex (0020,9128) of the
+    /// frame (C.7.6.16.2.2).
+    temporal: Option<i64>,
 }
 
 fn name(p: &Path) -> String {
@@ -239,6 +280,80 @@ fn group_numbers(
     Ok(None)
 }
 
+/// Re-reads the top-level attributes stored with VR UN ("unknown", PS3.5 6.2.2) by the VR the
+/// standard's dictionary (PS3.6) gives their tag, as pydicom does: some writers (and
+/// converters from implicit VR that did not know the tags) store everything as UN in an
+/// explicit-VR file, and dicom-object then hands over raw bytes. A UN value is encoded as in
+/// implicit VR little endian (PS3.5 6.2.2, A.1), so text VRs are split at `\` with their
+/// padding trimmed, and binary VRs read little-endian. Sequences, private tags and values
+/// that do not fit their VR stay as they are.
+fn known_vrs(obj: &mut InMemDicomObject) {
+    let found: Vec<(Tag, VR, Vec<u8>)> = obj
+        .iter()
+        .filter(|e| e.vr() == VR::UN)
+        .filter_map(|e| {
+            let vr = StandardDataDictionary.by_tag(e.tag())?.vr().exact()?;
+            let bytes = e.value().to_bytes().ok()?.into_owned();
+            Some((e.tag(), vr, bytes))
+        })
+        .collect();
+    for (tag, vr, bytes) in found {
+        if let Some(v) = by_vr(vr, &bytes) {
+            obj.put(DataElement::new(tag, vr, v));
+        }
+    }
+}
+
+/// `bytes` (little endian, as implicit VR) read as a value of `vr`.
+fn by_vr(vr: VR, bytes: &[u8]) -> Option<PrimitiveValue> {
+    fn words<const N: usize, T>(b: &[u8], f: impl Fn([u8; N]) -> T) -> Option<C<T>> {
+        (b.len() % N == 0).then(|| {
+            b.chunks_exact(N)
+                .map(|c| f(c.try_into().expect("N bytes")))
+                .collect()
+        })
+    }
+    let text = || {
+        String::from_utf8_lossy(bytes)
+            .trim_end_matches(['\0', ' '])
+            .to_string()
+    };
+    Some(match vr {
+        VR::AE
+        | VR::AS
+        | VR::CS
+        | VR::DA
+        | VR::DS
+        | VR::DT
+        | VR::IS
+        | VR::LO
+        | VR::PN
+        | VR::SH
+        | VR::TM
+        | VR::UI
+        | VR::UC => PrimitiveValue::Strs(
+            text()
+                .split('\\')
+                .map(|v| v.trim_matches(['\0', ' ']).to_string())
+                .collect(),
+        ),
+        VR::LT | VR::ST | VR::UT | VR::UR => PrimitiveValue::Str(text()),
+        VR::US => PrimitiveValue::U16(words(bytes, u16::from_le_bytes)?),
+        VR::SS => PrimitiveValue::I16(words(bytes, i16::from_le_bytes)?),
+        VR::UL => PrimitiveValue::U32(words(bytes, u32::from_le_bytes)?),
+        VR::SL => PrimitiveValue::I32(words(bytes, i32::from_le_bytes)?),
+        VR::FL => PrimitiveValue::F32(words(bytes, f32::from_le_bytes)?),
+        VR::FD => PrimitiveValue::F64(words(bytes, f64::from_le_bytes)?),
+        VR::AT => PrimitiveValue::Tags(words(bytes, |b: [u8; 4]| {
+            Tag(
+                u16::from_le_bytes([b[0], b[1]]),
+                u16::from_le_bytes([b[2], b[3]]),
+            )
+        })?),
+        _ => return None,
+    })
+}
+
 /// Reads the header of `path` (up to the pixel data).
 fn header(path: &Path) -> Result<Header, IoError> {
     let file = name(path);
@@ -252,7 +367,7 @@ fn header(path: &Path) -> Result<Header, IoError> {
             ),
         });
     }
-    let obj = OpenFileOptions::new()
+    let mut obj = OpenFileOptions::new()
         .read_until(tags::PIXEL_DATA)
         .open_file(path)
         .map_err(|e| {
@@ -262,6 +377,7 @@ fn header(path: &Path) -> Result<Header, IoError> {
                 format!("cannot be parsed ({e}); the file is truncated or corrupt"),
             )
         })?;
+    known_vrs(&mut obj);
     let rows = uint(path, &obj, tags::ROWS, "Rows (0028,0010)")?;
     let cols = uint(path, &obj, tags::COLUMNS, "Columns (0028,0011)")?;
     let (Some(rows), Some(cols)) = (rows, cols) else {
@@ -286,6 +402,14 @@ fn header(path: &Path) -> Result<Header, IoError> {
                 text(&obj, tags::PHOTOMETRIC_INTERPRETATION)
             ),
             hint: "bravais renders scalar volumes; convert the series to greyscale first".into(),
+        });
+    }
+    let photometric = text(&obj, tags::PHOTOMETRIC_INTERPRETATION);
+    if photometric == "PALETTE COLOR" {
+        return Err(IoError::Unsupported {
+            file,
+            feature: "a PALETTE COLOR image (PhotometricInterpretation, C.7.6.3.1.2): its samples are indices into a colour table, not values".into(),
+            hint: "bravais renders scalar volumes; convert the image to greyscale first (e.g. pydicom's apply_color_lut, then a luminance)".into(),
         });
     }
     let bits = uint(
@@ -413,6 +537,29 @@ fn header(path: &Path) -> Result<Header, IoError> {
     )
     .ok()
     .flatten();
+    // RT Dose Module (C.8.8.3): DoseGridScaling turns the stored integers into doses in
+    // DoseUnits (GY, or RELATIVE to an implicit reference).
+    let dose = number(
+        path,
+        &obj,
+        tags::DOSE_GRID_SCALING,
+        "DoseGridScaling (3004,000E)",
+    )?;
+    if dose == Some(0.0) {
+        return Err(malformed(
+            &file,
+            "DoseGridScaling (3004,000E)",
+            "is 0, which would make every dose 0; fix the file or remove the attribute",
+        ));
+    }
+    let int = |tag: Tag, what: &str| -> Result<Option<i64>, IoError> {
+        Ok(number(path, &obj, tag, what)?.map(|v| v as i64))
+    };
+    let acquisition = int(tags::ACQUISITION_NUMBER, "AcquisitionNumber (0020,0012)")?;
+    let temporal = int(
+        tags::TEMPORAL_POSITION_IDENTIFIER,
+        "TemporalPositionIdentifier (0020,0100)",
+    )?;
     let mut frame = Vec::with_capacity(frames);
     for k in 0..frames {
         let position = match group_numbers(
@@ -464,10 +611,29 @@ fn header(path: &Path) -> Result<Header, IoError> {
             1,
         )?
         .map(|v| v[0]);
+        let content = |attr: Tag, what: &str| -> Result<Option<i64>, IoError> {
+            Ok(
+                group_numbers(path, &obj, k, tags::FRAME_CONTENT_SEQUENCE, attr, what, 1)?
+                    .map(|v| v[0] as i64),
+            )
+        };
+        let (slope, intercept) = (fs.or(slope).unwrap_or(1.0), fi.or(intercept).unwrap_or(0.0));
         frame.push(FrameInfo {
+            index: k,
             position,
-            slope: fs.or(slope).unwrap_or(1.0),
-            intercept: fi.or(intercept).unwrap_or(0.0),
+            // RT Dose (C.8.8.3): dose = DoseGridScaling · stored value, in DoseUnits.
+            slope: dose.map_or(slope, |d| slope * d),
+            intercept: dose.map_or(intercept, |d| intercept * d),
+            acquisition: content(
+                tags::FRAME_ACQUISITION_NUMBER,
+                "FrameContentSequence FrameAcquisitionNumber",
+            )?
+            .or(acquisition),
+            temporal: content(
+                tags::TEMPORAL_POSITION_INDEX,
+                "FrameContentSequence TemporalPositionIndex",
+            )?
+            .or(temporal),
         });
     }
     // Frames without positions in a multi-frame object: the file's order (module doc).
@@ -495,6 +661,10 @@ fn header(path: &Path) -> Result<Header, IoError> {
         pixel_spacing,
         thickness,
         frame,
+        dose_units: dose.map(|_| match text(&obj, tags::DOSE_UNITS) {
+            u if u.is_empty() => "units not given (no DoseUnits)".to_string(),
+            u => u,
+        }),
     })
 }
 
@@ -513,19 +683,239 @@ fn folder_files(dir: &Path) -> Result<Vec<PathBuf>, IoError> {
                 source,
             })?
             .path();
-        if p.is_file() && has_marker(&p) {
+        if p.is_file() && !named_dicomdir(&p) && has_marker(&p) {
             out.push(p);
         }
     }
     if out.is_empty() {
+        let mut below = Vec::new();
+        folders_below(dir, 0, &mut below);
+        let list = list_below(&below);
+        if !list.is_empty() {
+            return Err(IoError::SeriesBelow {
+                file,
+                what: format!(
+                    "no DICOM files in this folder itself, but {} in its subfolders",
+                    count(list.len(), "series")
+                ),
+                list,
+            });
+        }
         return Err(IoError::Unsupported {
             file,
-            feature: "a folder without DICOM files (none has the 'DICM' marker at byte 128)".into(),
+            feature: "a folder without DICOM files (none has the 'DICM' marker at byte 128, nor do its subfolders)".into(),
             hint: "give the folder that holds the series' slice files, or a volume file".into(),
         });
     }
     out.sort();
     Ok(out)
+}
+
+/// Whether `p` is named as a DICOMDIR is (PS3.10 8.6: the file ID `DICOMDIR`; pydicom's
+/// test sets add suffixes such as `DICOMDIR-implicit`). Folders skip such files.
+fn named_dicomdir(p: &Path) -> bool {
+    p.file_name().is_some_and(|n| {
+        n.to_string_lossy()
+            .to_ascii_uppercase()
+            .starts_with("DICOMDIR")
+    })
+}
+
+/// The DICOM image files directly in `dir` (no error when there are none).
+fn dicom_files_in(dir: &Path) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_file() && !named_dicomdir(p) && has_marker(p))
+        .collect();
+    out.sort();
+    out
+}
+
+/// How deep [`folders_below`] looks (patient/study/series trees are 3 or 4 levels).
+const MAX_DEPTH: usize = 6;
+
+/// The folders below `dir` (not `dir` itself) that hold DICOM files, depth first, sorted.
+fn folders_below(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) {
+    if depth >= MAX_DEPTH {
+        return;
+    }
+    let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_dir())
+        .collect();
+    subs.sort();
+    for sub in subs {
+        if !dicom_files_in(&sub).is_empty() {
+            out.push(sub.clone());
+        }
+        folders_below(&sub, depth + 1, out);
+    }
+}
+
+/// A path as a shell word (quoted when it has characters a shell would split or expand).
+fn shell_word(p: &Path) -> String {
+    let s = p.display().to_string();
+    if s.chars()
+        .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c))
+    {
+        s
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+/// The headers of `files` grouped by series, skipping files that are not readable images.
+fn group_readable(files: &[PathBuf]) -> Vec<Vec<Header>> {
+    let mut by_uid: BTreeMap<(i64, String), Vec<Header>> = BTreeMap::new();
+    for h in files.iter().filter_map(|f| header(f).ok()) {
+        by_uid
+            .entry((h.series_number.unwrap_or(i64::MAX), h.series.clone()))
+            .or_default()
+            .push(h);
+    }
+    by_uid.into_values().collect()
+}
+
+/// One line per series in `folders`: the command that opens it, then what it is.
+fn list_below(folders: &[PathBuf]) -> Vec<String> {
+    let mut list = Vec::new();
+    for dir in folders {
+        let all = group_readable(&dicom_files_in(dir));
+        let several = all.len() > 1;
+        for (i, s) in all.iter().enumerate() {
+            let info = info(s);
+            list.push(format!(
+                "bravais render {}{}   # {} '{}', {}, {}x{}x{}",
+                shell_word(dir),
+                if several {
+                    format!(" --series {i}")
+                } else {
+                    String::new()
+                },
+                info.modality,
+                info.description,
+                count(info.files, "file"),
+                info.dims[0],
+                info.dims[1],
+                info.dims[2]
+            ));
+        }
+    }
+    list
+}
+
+/// Whether `path` is a DICOMDIR: its MediaStorageSOPClassUID is the Media Storage Directory
+/// Storage class (PS3.4 Annex F, 1.2.840.10008.1.3.10).
+fn is_dicomdir(path: &Path) -> bool {
+    has_marker(path)
+        && OpenFileOptions::new()
+            .read_until(Tag(0x0004, 0x1130))
+            .open_file(path)
+            .is_ok_and(|o| {
+                o.meta()
+                    .media_storage_sop_class_uid()
+                    .trim_end_matches(['\0', ' '])
+                    == "1.2.840.10008.1.3.10"
+            })
+}
+
+/// The error for a DICOMDIR (PS3.3 F.5, Basic Directory IOD): its IMAGE records'
+/// ReferencedFileID (path components below the DICOMDIR's folder) name the files; the
+/// folders that hold them are listed series by series, as for a study folder.
+fn dicomdir(path: &Path) -> IoError {
+    let file = name(path);
+    let obj = match OpenFileOptions::new().open_file(path) {
+        Ok(o) => o,
+        Err(e) => {
+            return malformed(
+                &file,
+                "DICOMDIR",
+                format!("cannot be parsed ({e}); the file is truncated or corrupt"),
+            );
+        }
+    };
+    let root = path.parent().unwrap_or(Path::new("."));
+    let mut folders: Vec<PathBuf> = Vec::new();
+    for rec in items(&obj, tags::DIRECTORY_RECORD_SEQUENCE) {
+        let Some(id) = rec
+            .element_opt(tags::REFERENCED_FILE_ID)
+            .ok()
+            .flatten()
+            .and_then(|e| e.to_multi_str().ok().map(|v| v.to_vec()))
+        else {
+            continue;
+        };
+        let rel: PathBuf = id.iter().map(|c| c.trim()).collect();
+        let mut p = root.join(rel);
+        if !p.is_file() {
+            // File IDs are upper case (PS3.10 8.2); media copied to other systems may not be.
+            p = root.join(
+                id.iter()
+                    .map(|c| c.trim().to_ascii_lowercase())
+                    .collect::<PathBuf>(),
+            );
+        }
+        if let Some(dir) = p.parent().filter(|_| p.is_file())
+            && !folders.iter().any(|f| f == dir)
+        {
+            folders.push(dir.to_path_buf());
+        }
+    }
+    folders.sort();
+    let list = list_below(&folders);
+    if list.is_empty() {
+        return IoError::Unsupported {
+            file,
+            feature: "a DICOMDIR (a media directory, not an image) whose records name no image files that are here".into(),
+            hint: "give the folder that holds a series' slice files".into(),
+        };
+    }
+    IoError::SeriesBelow {
+        file,
+        what: format!(
+            "a DICOMDIR (a media directory, not an image) naming {}",
+            count(list.len(), "series")
+        ),
+        list,
+    }
+}
+
+/// When `path` is one single-frame file whose folder holds more slices of its series: a note
+/// saying how many, and how to open the whole series.
+fn siblings(path: &Path, h: &Header) -> Option<String> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if h.frames > 1 || h.series.is_empty() {
+        return None;
+    }
+    let all = group_readable(&dicom_files_in(dir));
+    let (i, s) = all
+        .iter()
+        .enumerate()
+        .find(|(_, s)| s[0].series == h.series)?;
+    let more = s.len().saturating_sub(1);
+    (more > 0).then(|| {
+        format!(
+            "{} holds {more} more {} of this series ({}); open the whole series with: bravais render {}{}",
+            shell_word(dir),
+            if more == 1 { "slice" } else { "slices" },
+            h.series,
+            shell_word(dir),
+            if all.len() > 1 {
+                format!(" --series {i}")
+            } else {
+                String::new()
+            }
+        )
+    })
 }
 
 /// The headers of `files` grouped by series, in the order of [`SeriesInfo`] indices.
@@ -556,6 +946,8 @@ fn info(series: &[Header]) -> SeriesInfo {
 pub fn list_series(path: &Path) -> Result<Vec<SeriesInfo>, IoError> {
     let files = if path.is_dir() {
         folder_files(path)?
+    } else if is_dicomdir(path) {
+        return Err(dicomdir(path));
     } else {
         vec![path.to_path_buf()]
     };
@@ -614,6 +1006,153 @@ fn select(
             }
         }
     }
+}
+
+/// `n` things, with `what` singular or plural.
+fn count(n: usize, what: &str) -> String {
+    let plural = n != 1 && !what.ends_with('s');
+    format!("{n} {what}{}", if plural { "s" } else { "" })
+}
+
+/// The acquisitions of `frames` and their frame counts: `1 (40 slices), 2 (40 slices)`.
+fn describe_acquisitions(acq: &BTreeMap<i64, usize>) -> String {
+    acq.iter()
+        .map(|(a, n)| format!("{a} ({})", count(*n, "slice")))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Keeps the frames of `series` that make one 3D volume (module doc, "Time and
+/// acquisitions"): those of [`ReadOptions::acquisition`], then of frame
+/// [`ReadOptions::frame`] of the time axis, if the series has one. Returns the frames kept,
+/// the time axis' [`Frames`], and notes for `info` and the renderer.
+fn split_time(
+    label: &Path,
+    mut series: Vec<Header>,
+    opts: &ReadOptions,
+) -> Result<(Vec<Header>, Frames, Vec<String>), IoError> {
+    let file = name(label);
+    let mut notes = Vec::new();
+    let all = || series.iter().flat_map(|h| h.frame.iter());
+    let mut acq: BTreeMap<i64, usize> = BTreeMap::new();
+    for f in all() {
+        if let Some(a) = f.acquisition {
+            *acq.entry(a).or_default() += 1;
+        }
+    }
+    // Whether two frames share a position (to 1 µm).
+    let repeats = |series: &[Header]| {
+        let mut seen = std::collections::HashSet::new();
+        let key = |p: [f64; 3]| p.map(|c| (c * 1000.0).round() as i64);
+        !series
+            .iter()
+            .flat_map(|h| h.frame.iter().filter_map(|f| f.position))
+            .all(|p| seen.insert(key(p)))
+    };
+    let keep = |series: &mut Vec<Header>, pred: &dyn Fn(&FrameInfo) -> bool| {
+        series.iter_mut().for_each(|h| h.frame.retain(pred));
+        series.retain(|h| !h.frame.is_empty());
+    };
+    let described = describe_acquisitions(&acq);
+    if let Some(a) = opts.acquisition {
+        if !acq.contains_key(&a) {
+            return Err(IoError::Unsupported {
+                file,
+                feature: format!(
+                    "no acquisition {a} here; the AcquisitionNumbers are {}",
+                    if acq.is_empty() {
+                        "absent".to_string()
+                    } else {
+                        described
+                    }
+                ),
+                hint: "give --acquisition one of these numbers".into(),
+            });
+        }
+        keep(&mut series, &|f| f.acquisition == Some(a));
+        notes.push(format!(
+            "acquisition {a} (AcquisitionNumber) of {}: {described}; --acquisition N picks another",
+            count(acq.len(), "acquisition")
+        ));
+    }
+    let dups = repeats(&series);
+    // The time axis: temporal positions, else acquisitions at the same positions, else the
+    // repeats of a multi-frame object's positions in frame order.
+    let mut temporal: Vec<i64> = all_temporal(&series);
+    let mut by = "TemporalPositionIdentifier / TemporalPositionIndex";
+    let mut time_of: Box<dyn Fn(&FrameInfo) -> Option<i64>> = Box::new(|f| f.temporal);
+    if temporal.len() < 2 && dups && opts.acquisition.is_none() && acq.len() > 1 {
+        if opts.frame.is_none() {
+            return Err(IoError::Unsupported {
+                file,
+                feature: format!(
+                    "slices at the same positions from {}: AcquisitionNumber {described}",
+                    count(acq.len(), "acquisition")
+                ),
+                hint: "pick one with --acquisition N (or --frame K, the K-th of them from 0)"
+                    .into(),
+            });
+        }
+        temporal = acq.keys().copied().collect();
+        by = "AcquisitionNumber";
+        time_of = Box::new(|f| f.acquisition);
+    }
+    if temporal.len() < 2 && dups && series.len() == 1 && series[0].frames > 1 {
+        // Positions repeated in frame order: frame k is at time (times it was seen before).
+        let mut seen: BTreeMap<[i64; 3], i64> = BTreeMap::new();
+        let occurrence: Vec<i64> = series[0]
+            .frame
+            .iter()
+            .map(|f| {
+                let key = f
+                    .position
+                    .unwrap_or_default()
+                    .map(|c| (c * 1000.0).round() as i64);
+                let n = seen.entry(key).or_default();
+                *n += 1;
+                *n - 1
+            })
+            .collect();
+        let times = seen.values().copied().max().unwrap_or(1);
+        if seen.values().all(|&n| n == times) {
+            series[0]
+                .frame
+                .iter_mut()
+                .zip(&occurrence)
+                .for_each(|(f, &t)| f.temporal = Some(t));
+            temporal = (0..times).collect();
+            by = "the repeats of the frame positions";
+            time_of = Box::new(|f| f.temporal);
+        }
+    }
+    if temporal.len() < 2 {
+        return Ok((series, pick_frame(label, 1, opts)?, notes));
+    }
+    let frames = pick_frame(label, temporal.len() as u64, opts)?;
+    let t = temporal[frames.index];
+    keep(&mut series, &|f| time_of(f) == Some(t));
+    notes.push(format!(
+        "time axis by {by}: {} (--frame 0 to {}); this is frame {} ({t})",
+        count(temporal.len(), "frame"),
+        temporal.len() - 1,
+        frames.index
+    ));
+    Ok((series, frames, notes))
+}
+
+/// The distinct temporal positions of `series`' frames, sorted (empty unless every frame
+/// has one).
+fn all_temporal(series: &[Header]) -> Vec<i64> {
+    let mut t: Vec<i64> = Vec::new();
+    for f in series.iter().flat_map(|h| h.frame.iter()) {
+        match f.temporal {
+            Some(v) => t.push(v),
+            None => return Vec::new(),
+        }
+    }
+    t.sort_unstable();
+    t.dedup();
+    t
 }
 
 /// One frame of the volume: file index, frame in that file, rescale.
@@ -690,12 +1229,12 @@ fn geometry(label: &Path, series: &[Header]) -> Result<Sorted, IoError> {
         .iter()
         .enumerate()
         .flat_map(|(i, h)| {
-            h.frame.iter().enumerate().map(move |(k, f)| {
+            h.frame.iter().map(move |f| {
                 (
                     f.position,
                     Slot {
                         file: i,
-                        frame: k,
+                        frame: f.index,
                         slope: f.slope,
                         intercept: f.intercept,
                     },
@@ -784,16 +1323,175 @@ fn syntax_name(uid: &str) -> String {
     )
 }
 
+/// JPEG Baseline (Process 1) and Extended (Process 2 & 4) transfer syntaxes (PS3.5 A.4.1).
+const JPEG_BASELINE: &str = "1.2.840.10008.1.2.4.50";
+const JPEG_EXTENDED: &str = "1.2.840.10008.1.2.4.51";
+
+/// RLE Lossless (PS3.5 A.4.2, Annex G).
+const RLE_LOSSLESS: &str = "1.2.840.10008.1.2.5";
+
+/// The frames of an RLE Lossless PixelData (PS3.5 Annex G), one fragment per frame, as
+/// native-endian samples of `bits` bits: each frame's 64-byte header holds the number of
+/// segments and their offsets (G.5); segment `i` is the PackBits-coded (G.3.1) byte `i` of every
+/// sample, most significant first (G.2), so a 32-bit sample is `s0·2²⁴ + s1·2¹⁶ + s2·2⁸ + s3`.
+fn rle_frames(
+    obj: &InMemDicomObject,
+    frames: usize,
+    frame_bytes: usize,
+    bits: u16,
+) -> Result<Vec<u8>, String> {
+    let e = obj
+        .element(tags::PIXEL_DATA)
+        .map_err(|_| "no PixelData".to_string())?;
+    let fragments = e
+        .value()
+        .fragments()
+        .ok_or("PixelData is not encapsulated")?;
+    if fragments.len() != frames {
+        return Err(format!(
+            "{} RLE fragments for {frames} frames",
+            fragments.len()
+        ));
+    }
+    let size = (bits / 8) as usize;
+    let n = frame_bytes / size.max(1);
+    let mut out = Vec::with_capacity(frames * frame_bytes);
+    for f in fragments {
+        let word = |i: usize| {
+            f.get(4 * i..4 * i + 4)
+                .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+                .ok_or("an RLE header that ends early")
+        };
+        if word(0)? != size {
+            return Err(format!("{} RLE segments for {size}-byte samples", word(0)?));
+        }
+        let mut planes = Vec::with_capacity(size);
+        for i in 0..size {
+            let end = if i + 1 < size { word(i + 2)? } else { f.len() };
+            let seg = f
+                .get(word(i + 1)?..end)
+                .ok_or("an RLE segment offset past the fragment")?;
+            let mut plane = Vec::with_capacity(n);
+            let mut j = 0;
+            while j < seg.len() && plane.len() < n {
+                let c = seg[j] as i8;
+                j += 1;
+                if c >= 0 {
+                    let run = seg
+                        .get(j..j + c as usize + 1)
+                        .ok_or("an RLE literal run past its segment")?;
+                    plane.extend_from_slice(run);
+                    j += c as usize + 1;
+                } else if c != -128 {
+                    let b = *seg.get(j).ok_or("an RLE replicate run past its segment")?;
+                    plane.extend(std::iter::repeat_n(b, (1 - c as isize) as usize));
+                    j += 1;
+                }
+            }
+            if plane.len() < n {
+                return Err(format!(
+                    "an RLE segment of {} bytes for {n} samples",
+                    plane.len()
+                ));
+            }
+            planes.push(plane);
+        }
+        for k in 0..n {
+            let v = planes.iter().fold(0u32, |v, p| (v << 8) | p[k] as u32);
+            match size {
+                1 => out.push(v as u8),
+                2 => out.extend_from_slice(&(v as u16).to_ne_bytes()),
+                _ => out.extend_from_slice(&v.to_ne_bytes()),
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The frames of an encapsulated JPEG PixelData decoded with [`jpeg12`], as native-endian
+/// samples of `bits` bits. Frames are the fragments one by one when there are as many as
+/// frames, else all fragments joined for a single frame (PS3.5 A.4: a frame may span
+/// fragments), else the Basic Offset Table's frame starts.
+fn jpeg_frames(
+    obj: &InMemDicomObject,
+    frames: usize,
+    frame_bytes: usize,
+    bits: u16,
+) -> Result<Vec<u8>, String> {
+    let e = obj
+        .element(tags::PIXEL_DATA)
+        .map_err(|_| "no PixelData".to_string())?;
+    let fragments = e
+        .value()
+        .fragments()
+        .ok_or("PixelData is not encapsulated")?;
+    let streams: Vec<Vec<u8>> = if fragments.len() == frames {
+        fragments.to_vec()
+    } else if frames == 1 {
+        vec![fragments.concat()]
+    } else {
+        // Offsets in the Basic Offset Table count item headers (8 bytes) and values.
+        let offsets = e.value().offset_table().unwrap_or(&[]);
+        if offsets.len() != frames {
+            return Err(format!(
+                "{} fragments for {frames} frames and no offset table to split them",
+                fragments.len()
+            ));
+        }
+        let mut at = 0u64;
+        let mut start = Vec::with_capacity(fragments.len());
+        for f in fragments {
+            start.push(at);
+            at += 8 + f.len() as u64;
+        }
+        (0..frames)
+            .map(|k| {
+                let (a, b) = (
+                    offsets[k] as u64,
+                    offsets.get(k + 1).map_or(at, |&o| o as u64),
+                );
+                fragments
+                    .iter()
+                    .zip(&start)
+                    .filter(|(_, s)| **s >= a && **s < b)
+                    .flat_map(|(f, _)| f.iter().copied())
+                    .collect()
+            })
+            .collect()
+    };
+    let mut out = Vec::new();
+    for s in &streams {
+        let img = super::jpeg12::decode(s, frame_bytes / (bits as usize / 8).max(1))?;
+        if img.width * img.height * (bits as usize / 8) != frame_bytes
+            || img.precision as u16 > bits
+        {
+            return Err(format!(
+                "a JPEG frame of {}x{} {}-bit samples where the header says {frame_bytes} bytes of {bits}-bit samples",
+                img.width, img.height, img.precision
+            ));
+        }
+        match bits {
+            8 => out.extend(img.samples.iter().map(|&v| v as u8)),
+            _ => img
+                .samples
+                .iter()
+                .for_each(|&v| out.extend_from_slice(&v.to_ne_bytes())),
+        }
+    }
+    Ok(out)
+}
+
 /// Decodes every frame of `path` into native-endian bytes.
 fn pixels(path: &Path, expected: usize, frames: usize, bits: u16) -> Result<Vec<u8>, IoError> {
     let file = name(path);
-    let obj = OpenFileOptions::new().open_file(path).map_err(|e| {
+    let mut obj = OpenFileOptions::new().open_file(path).map_err(|e| {
         malformed(
             &file,
             "DICOM data set",
             format!("cannot be parsed ({e}); the file is truncated or corrupt"),
         )
     })?;
+    known_vrs(&mut obj);
     let ts = obj.meta().transfer_syntax().to_string();
     let supported = TransferSyntaxRegistry
         .get(ts.trim_end_matches(['\0', ' ']))
@@ -805,17 +1503,32 @@ fn pixels(path: &Path, expected: usize, frames: usize, bits: u16) -> Result<Vec<
             hint: "bravais decodes uncompressed, deflated, RLE and JPEG (baseline, extended, lossless) DICOM; decompress the series first, e.g. with gdcmconv --raw or dcmdjpeg".into(),
         });
     }
-    let decoded = obj.decode_pixel_data().map_err(|e| {
-        malformed(
-            &file,
-            "PixelData (7FE0,0010)",
-            format!(
-                "cannot be decoded as {} ({e}); the file is truncated or corrupt, or encoded in a way bravais cannot decode (decompress it first, e.g. with gdcmconv --raw)",
-                syntax_name(&ts)
-            ),
-        )
+    let syntax = ts.trim_end_matches(['\0', ' ']);
+    let decoded = obj.decode_pixel_data().map(|d| d.data().to_vec()).or_else(|e| {
+        let jpeg = syntax == JPEG_BASELINE || syntax == JPEG_EXTENDED;
+        let cannot = |why: String| {
+            malformed(
+                &file,
+                "PixelData (7FE0,0010)",
+                format!(
+                    "cannot be decoded as {} ({why}); the file is truncated or corrupt, or encoded in a way bravais cannot decode (decompress it first, e.g. with gdcmconv --raw)",
+                    syntax_name(&ts)
+                ),
+            )
+        };
+        let frame_bytes = expected / frames.max(1);
+        if syntax == RLE_LOSSLESS {
+            // dicom-pixeldata's RLE reads 8- and 16-bit samples; RT Dose has 32-bit ones.
+            return rle_frames(&obj, frames, frame_bytes, bits)
+                .map_err(|why| cannot(format!("{e}; {why}")));
+        }
+        if !jpeg {
+            return Err(cannot(e.to_string()));
+        }
+        // jpeg-decoder reads no 12-bit DCT: the extended process is decoded here (jpeg12).
+        jpeg_frames(&obj, frames, frame_bytes, bits).map_err(|why| cannot(format!("{e}; {why}")))
     })?;
-    let data = decoded.data();
+    let data = &decoded[..];
     if data.len() < expected {
         return Err(IoError::TooShort {
             file,
@@ -856,10 +1569,18 @@ fn pixels(path: &Path, expected: usize, frames: usize, bits: u16) -> Result<Vec<
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
     let files = if path.is_dir() {
         folder_files(path)?
+    } else if is_dicomdir(path) {
+        return Err(dicomdir(path));
     } else {
         vec![path.to_path_buf()]
     };
-    read_series(path, &files, opts)
+    let mut v = read_series(path, &files, opts)?;
+    if !path.is_dir()
+        && let Some(note) = header(path).ok().and_then(|h| siblings(path, &h))
+    {
+        v.notes.push(note);
+    }
+    Ok(v)
 }
 
 /// Reads `files` as one series (or the series [`ReadOptions::series`] names among them);
@@ -870,10 +1591,25 @@ pub fn read_series(
     opts: &ReadOptions,
 ) -> Result<RawVolume, IoError> {
     let series = select(label, group(files)?, opts.series.as_deref())?;
+    let dose = series[0].dose_units.clone();
+    let (series, frames, mut notes) = split_time(label, series, opts)?;
+    if let Some(units) = dose {
+        notes.insert(
+            0,
+            format!(
+                "RT Dose: values are DoseGridScaling × the stored integers, in {}",
+                dose_unit_name(&units)
+            ),
+        );
+    }
     let (slots, spacing, origin, direction) = geometry(label, &series)?;
     let h0 = &series[0];
-    let scaled = slots.iter().any(|s| s.slope != 1.0 || s.intercept != 0.0);
-    let elem = match (scaled, h0.bits, h0.signed) {
+    // One rescale for every frame keeps the integers (RawSamples::Rescaled); frames with
+    // different rescales are stored as their f64 values (module doc).
+    let first = slots.first().map_or((1.0, 0.0), |s| (s.slope, s.intercept));
+    let uniform = slots.iter().all(|s| (s.slope, s.intercept) == first);
+    let per_frame = !uniform;
+    let elem = match (per_frame, h0.bits, h0.signed) {
         (true, _, _) => Elem::F64,
         (_, 8, false) => Elem::U8,
         (_, 8, true) => Elem::I8,
@@ -892,14 +1628,12 @@ pub fn read_series(
     )?;
     let plane = h0.cols * h0.rows;
     let bytes = (h0.bits / 8) as usize;
-    // Stored values, as i64, per file (frames in file order), then placed slot by slot.
-    let mut out: Vec<f64> = Vec::new();
-    let mut ints: Vec<i64> = Vec::new();
     let total = plane * slots.len();
-    if scaled {
+    // The samples in slot order, as f64 values (per-frame rescales) or stored integers.
+    let mut out: Vec<f64> = Vec::new();
+    let mut ints = Ints::new(elem, total);
+    if per_frame {
         out.reserve_exact(total)
-    } else {
-        ints.reserve_exact(total)
     }
     let mut cache: Option<(usize, Vec<u8>)> = None;
     for s in &slots {
@@ -919,29 +1653,95 @@ pub fn read_series(
                 _ => u32::from_ne_bytes([c[0], c[1], c[2], c[3]]) as u64,
             };
             let v = stored_value(raw, h.bits_stored, h.signed);
-            if scaled {
+            if per_frame {
                 out.push(s.slope * v as f64 + s.intercept);
             } else {
                 ints.push(v);
             }
         }
     }
-    let samples = if scaled {
+    drop(cache);
+    let samples = if per_frame {
         RawSamples::F64(out)
     } else {
-        match elem {
-            Elem::U8 => RawSamples::U8(ints.iter().map(|&v| v as u8).collect()),
-            Elem::I8 => RawSamples::I8(ints.iter().map(|&v| v as i8).collect()),
-            Elem::U16 => RawSamples::U16(ints.iter().map(|&v| v as u16).collect()),
-            Elem::I16 => RawSamples::I16(ints.iter().map(|&v| v as i16).collect()),
-            Elem::U32 => RawSamples::U32(ints.iter().map(|&v| v as u32).collect()),
-            _ => RawSamples::I32(ints.iter().map(|&v| v as i32).collect()),
-        }
+        ints.finish().with_rescale(first.0, first.1)
     };
+    if let RawSamples::Rescaled(r) = &samples
+        && h0.dose_units.is_none()
+    {
+        notes.push(format!(
+            "values are RescaleSlope·v + RescaleIntercept = {}·v + {} of the stored {} v, which are kept ({} bytes a sample)",
+            r.slope,
+            r.intercept,
+            r.stored.voxel_type(),
+            r.stored.voxel_type().size()
+        ));
+    }
     Ok(RawVolume {
         direction,
+        frames,
+        notes,
         ..RawVolume::cc(dims, spacing, origin, samples)
     })
+}
+
+/// DoseUnits (C.8.8.3) in words.
+fn dose_unit_name(units: &str) -> String {
+    match units {
+        "GY" => "Gy (DoseUnits GY)".into(),
+        "RELATIVE" => "units relative to an implicit reference (DoseUnits RELATIVE)".into(),
+        u => u.to_string(),
+    }
+}
+
+/// Stored integers collected in their own type (no `i64` copy of the whole series).
+enum Ints {
+    U8(Vec<u8>),
+    I8(Vec<i8>),
+    U16(Vec<u16>),
+    I16(Vec<i16>),
+    U32(Vec<u32>),
+    I32(Vec<i32>),
+    None,
+}
+
+impl Ints {
+    fn new(elem: Elem, n: usize) -> Ints {
+        match elem {
+            Elem::U8 => Ints::U8(Vec::with_capacity(n)),
+            Elem::I8 => Ints::I8(Vec::with_capacity(n)),
+            Elem::U16 => Ints::U16(Vec::with_capacity(n)),
+            Elem::I16 => Ints::I16(Vec::with_capacity(n)),
+            Elem::U32 => Ints::U32(Vec::with_capacity(n)),
+            Elem::I32 => Ints::I32(Vec::with_capacity(n)),
+            _ => Ints::None,
+        }
+    }
+
+    /// Appends `v`, a value of the type's range ([`stored_value`] of that many bits).
+    fn push(&mut self, v: i64) {
+        match self {
+            Ints::U8(x) => x.push(v as u8),
+            Ints::I8(x) => x.push(v as i8),
+            Ints::U16(x) => x.push(v as u16),
+            Ints::I16(x) => x.push(v as i16),
+            Ints::U32(x) => x.push(v as u32),
+            Ints::I32(x) => x.push(v as i32),
+            Ints::None => {}
+        }
+    }
+
+    fn finish(self) -> RawSamples {
+        match self {
+            Ints::U8(x) => RawSamples::U8(x),
+            Ints::I8(x) => RawSamples::I8(x),
+            Ints::U16(x) => RawSamples::U16(x),
+            Ints::I16(x) => RawSamples::I16(x),
+            Ints::U32(x) => RawSamples::U32(x),
+            Ints::I32(x) => RawSamples::I32(x),
+            Ints::None => RawSamples::F64(Vec::new()),
+        }
+    }
 }
 
 /// The value of a stored sample: its low `bits` bits, sign-extended when `signed`.

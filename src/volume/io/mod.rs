@@ -48,6 +48,7 @@ pub mod dat;
 pub mod decode;
 pub mod dicom;
 mod header;
+mod jpeg12;
 pub mod mhd;
 pub mod nifti;
 pub mod npy;
@@ -168,6 +169,14 @@ pub enum IoError {
         #[source]
         source: io::Error,
     },
+    /// A folder without volume files of its own, or a DICOMDIR, with series below it: one
+    /// line for the folder, then one per series with the command that opens it.
+    #[error("{file}: {what}; open one of them:{}", list.iter().map(|l| format!("\n  {l}")).collect::<String>())]
+    SeriesBelow {
+        file: String,
+        what: String,
+        list: Vec<String>,
+    },
     /// The samples were read but do not make a valid volume (e.g. NaN samples).
     #[error("{file}: {source}")]
     Volume {
@@ -204,6 +213,9 @@ pub struct ReadOptions {
     pub frame: Option<usize>,
     /// DICOM: the series to open in a folder of several, by SeriesInstanceUID or 0-based index.
     pub series: Option<String>,
+    /// DICOM: the acquisition (AcquisitionNumber) to open when slices of several share
+    /// positions.
+    pub acquisition: Option<i64>,
     /// Which level of a multiscale pyramid to read (OME-Zarr; 0 is the finest); `None` takes the
     /// finest whose frame fits [`ReadOptions::max_bytes`].
     pub level: Option<usize>,
@@ -322,6 +334,7 @@ impl Default for ReadOptions {
             non_finite: NonFinite::NoData,
             frame: None,
             series: None,
+            acquisition: None,
             level: None,
         }
     }
@@ -483,6 +496,9 @@ pub struct RawVolume {
     /// (`bravais convert --prefilter SPLINE`; the NRRD keys `bravais.coefficients` and
     /// `bravais.sample_range`).
     pub coefficients: Option<CoefficientsOf>,
+    /// What a person should know about how the file was read (a DICOM series' time axis,
+    /// acquisitions, dose units, sibling slices); `info` prints them, the renderer warns them.
+    pub notes: Vec<String>,
 }
 
 /// What a file of spline coefficients holds: the spline (a filter name, checked when a filter
@@ -525,6 +541,7 @@ impl RawVolume {
             samples,
             frames: Frames::ONE,
             coefficients: None,
+            notes: Vec::new(),
         }
     }
 
@@ -591,6 +608,7 @@ impl RawVolume {
             v.with_frame(frame)
                 .with_frames(self.frames)
                 .with_coefficients_of(spline)
+                .with_notes(self.notes)
         })
         .map_err(|source| IoError::Volume {
             file: file.display().to_string(),

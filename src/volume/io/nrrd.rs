@@ -551,6 +551,7 @@ impl Parser<'_> {
             samples,
             frames,
             coefficients,
+            notes: Vec::new(),
         })
     }
 

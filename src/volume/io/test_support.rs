@@ -60,6 +60,7 @@ pub(crate) fn limited(max_bytes: u64) -> ReadOptions {
         non_finite: Default::default(),
         frame: None,
         series: None,
+        acquisition: None,
         level: None,
     }
 }

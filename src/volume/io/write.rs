@@ -72,7 +72,7 @@ fn type_name(s: &RawSamples) -> &'static str {
         RawSamples::U32(_) => "uint32",
         RawSamples::I32(_) => "int32",
         RawSamples::F32(_) => "float",
-        RawSamples::F64(_) => "double",
+        RawSamples::F64(_) | RawSamples::Rescaled(_) => "double",
     }
 }
 
@@ -177,6 +177,8 @@ fn write_samples(w: &mut dyn Write, s: &RawSamples) -> io::Result<()> {
         RawSamples::I32(v) => put!(v),
         RawSamples::F32(v) => put!(v),
         RawSamples::F64(v) => put!(v),
+        // NRRD has no rescale: the values, as f64.
+        RawSamples::Rescaled(_) => put!((0..s.len()).map(|i| s.get(i)).collect::<Vec<f64>>()),
     }
 }
 
@@ -336,6 +338,7 @@ mod tests {
                                         sample_range: (-1.5, 1e-7),
                                     }
                                 }),
+                                notes: Vec::new(),
                             };
                             let p = d.path().join(format!("v.{ext}"));
                             write_nrrd(&p, &v, &WriteOptions { gzip }).unwrap();
@@ -382,6 +385,7 @@ mod tests {
                 spline: "quintic-box-spline".into(),
                 sample_range: (0.0, 1.0),
             }),
+            notes: Vec::new(),
         };
         let p = d.path().join("b.nhdr");
         write_nrrd(&p, &v, &WriteOptions::default()).unwrap();
