@@ -667,6 +667,7 @@ fn volume_notes(volume: &Volume) -> Vec<String> {
             volume.sample_count()
         ));
     }
+    w.extend(volume.notes().iter().cloned());
     // (A frame asked for by --frame or volume.frame is what the user chose: nothing to say.)
     if f.count > 1 && !f.asked {
         w.push(format!(

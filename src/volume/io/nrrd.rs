@@ -569,6 +569,7 @@ impl Parser<'_> {
             samples,
             frames,
             coefficients,
+            notes: Vec::new(),
         })
     }
 
