@@ -17,7 +17,10 @@ const SIZE: u32 = 96;
 
 fn peers(test: &str) -> bool {
     let ok = Command::new("python3")
-        .args(["-c", "import nibabel, pydicom, nrrd, SimpleITK, scipy, numpy"])
+        .args([
+            "-c",
+            "import nibabel, pydicom, nrrd, SimpleITK, scipy, numpy",
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .status()
@@ -220,6 +223,28 @@ fn every_format_shows_the_same_patient_the_radiological_way() {
             assert!(a.len() > 1000, "{fmt} {name}: the slice covers the image");
             let r = correlation(&a, &b);
             report.push(format!("{name} {fmt} vs its peer: r = {r:.4}"));
+            if fmt == "nifti" && name != "sagittal" {
+                // the control: mirrored (neurological), the same slice no longer matches
+                let mirrored = d.path().join(format!("{fmt}-{name}-neuro.png"));
+                let mut more = extra.clone();
+                more.push("--neurological");
+                render(&slices, file, &more, &mirrored);
+                let m = linear_red(&mirrored);
+                let (a, b): (Vec<f64>, Vec<f64>) = want
+                    .iter()
+                    .zip(&m)
+                    .filter(|(w, _)| w.is_finite())
+                    .map(|(w, g)| (w / 1000.0, *g))
+                    .unzip();
+                let r = correlation(&a, &b);
+                report.push(format!(
+                    "{name} {fmt} neurological vs radiological: r = {r:.4}"
+                ));
+                assert!(
+                    r < 0.9,
+                    "{name}: the mirrored slice still matches (r = {r:.4})"
+                );
+            }
             assert!(
                 r >= 0.99,
                 "{fmt} {name}: correlation {r:.4} with the peer's radiological display (< 0.99)"

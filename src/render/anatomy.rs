@@ -136,7 +136,11 @@ pub fn spacing_along(n: Vec3, spacing: [f64; 3]) -> f32 {
     let s: f64 = (0..3)
         .map(|a| (n[a] as f64 / spacing[a]).powi(2))
         .sum::<f64>();
-    if s > 0.0 { (1.0 / s.sqrt()) as f32 } else { 1.0 }
+    if s > 0.0 {
+        (1.0 / s.sqrt()) as f32
+    } else {
+        1.0
+    }
 }
 
 /// The letters of the four image edges `[left, right, top, bottom]` for a camera's screen

@@ -26,12 +26,7 @@ pub fn draw(img: &mut Rgb8, letters: &[String; 4]) -> Result<(), String> {
             if text.is_empty() {
                 continue;
             }
-            let style = |c: RGBColor| {
-                (FONT, size)
-                    .into_font()
-                    .color(&c)
-                    .pos(Pos::new(hp, vp))
-            };
+            let style = |c: RGBColor| (FONT, size).into_font().color(&c).pos(Pos::new(hp, vp));
             // a one-pixel dark outline, then the letter
             for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
                 root.draw_text(text, &style(RGBColor(0, 0, 0)), (x + dx, y + dy))

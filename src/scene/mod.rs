@@ -545,14 +545,13 @@ impl Scene {
         // A file opened without a scene that is fewer than 8 samples thick along an axis (one
         // slice, a 3-slice fMRI run) first shows a slice across that axis, not an isosurface
         // of floating ribbons.
-        let thin = (r.mode.is_none()
-            && matches!(self.origin, SceneOrigin::Default)
-            && signal.is_none())
-        .then(|| {
-            let d = volume.dims();
-            (0..3).filter(|&k| d[k] < 8).min_by_key(|&k| d[k])
-        })
-        .flatten();
+        let thin =
+            (r.mode.is_none() && matches!(self.origin, SceneOrigin::Default) && signal.is_none())
+                .then(|| {
+                    let d = volume.dims();
+                    (0..3).filter(|&k| d[k] < 8).min_by_key(|&k| d[k])
+                })
+                .flatten();
         let mode = r.mode.unwrap_or(if thin.is_some() {
             Mode::Slice
         } else {
@@ -578,10 +577,9 @@ impl Scene {
         // box and lights given in world coordinates are moved by (`Domain::shift`).
         let f = volume.frame();
         let o = volume.origin();
-        let shift = glam::DVec3::from(
-            [0, 1, 2].map(|a| f[a][0] * o[0] + f[a][1] * o[1] + f[a][2] * o[2]),
-        )
-        .as_vec3();
+        let shift =
+            glam::DVec3::from([0, 1, 2].map(|a| f[a][0] * o[0] + f[a][1] * o[1] + f[a][2] * o[2]))
+                .as_vec3();
         let (volume, shift) = if signal.is_none() {
             (volume.with_origin([0.0; 3]), shift)
         } else {
@@ -897,7 +895,7 @@ mod tests {
         let mut s = Scene::default_scene();
         s.volume.samples = Some(1000);
         s.render.step = Some(0.0);
-        let e = s.plan().unwrap_err().to_string();
+        let e = s.plan().err().expect("refused").to_string();
         assert!(e.starts_with("default scene: render.step"), "{e}");
         s.volume.signal = None;
         s.volume.path = Some("head.nrrd".into());

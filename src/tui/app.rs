@@ -24,11 +24,11 @@ use super::graphics::{self, Graphics};
 use super::halfblock::{self, Palette};
 use crate::lattice::Lattice;
 use crate::recon::FilterKind;
+use crate::render::anatomy;
 use crate::render::clip::Clip;
 use crate::render::effects::{Effect, Effects};
 use crate::render::light::Light;
 use crate::render::presets;
-use crate::render::anatomy;
 use crate::render::slice::SlicePlane;
 use crate::render::tf2d::Tf2d;
 use crate::render::{
@@ -1357,7 +1357,11 @@ mod tests {
         a.key(key('n'));
         assert_eq!(a.slice.aligned_axis(), Some(2));
         // the first of 41 layers one spacing apart, at z = 0 (no patient frame: no unit)
-        assert!(a.status().contains("slice z 1/41 at 0.0 tf"), "{}", a.status());
+        assert!(
+            a.status().contains("slice z 1/41 at 0.0 tf"),
+            "{}",
+            a.status()
+        );
 
         // Frames: a 3D volume says so; a 4D one wraps both ways.
         assert_eq!(a.key(key(')')), Action::Redraw);

@@ -284,7 +284,10 @@ mod tests {
         let (o, a) = to_ras(s, [10.0, 20.0, 30.0], IDENTITY);
         assert_eq!(o, [-10.0, -20.0, 30.0]);
         assert_eq!(a, [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]);
-        assert!((det(&a) - 1.0).abs() < 1e-15, "a rotation, not a reflection");
+        assert!(
+            (det(&a) - 1.0).abs() < 1e-15,
+            "a rotation, not a reflection"
+        );
         assert_eq!(axis_codes(&a), "LPS");
         assert_eq!(axis_codes(&IDENTITY), "RAS");
     }
@@ -304,6 +307,9 @@ mod tests {
         assert_eq!(letters([0.0; 3]), "");
         // an oblique axis goes to its largest component
         let (s, c) = 20f64.to_radians().sin_cos();
-        assert_eq!(axis_codes(&[[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, -1.0]]), "RAI");
+        assert_eq!(
+            axis_codes(&[[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, -1.0]]),
+            "RAI"
+        );
     }
 }

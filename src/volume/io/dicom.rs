@@ -1126,9 +1126,13 @@ fn split_time(
         }
     }
     if temporal.len() < 2 {
-        return Ok((series, pick_frame(label, 1, opts)?, notes));
+        return Ok((series, pick_frame(label, (1, crate::volume::FrameAxis::Time), opts)?, notes));
     }
-    let frames = pick_frame(label, temporal.len() as u64, opts)?;
+    let frames = pick_frame(
+        label,
+        (temporal.len() as u64, crate::volume::FrameAxis::Time),
+        opts,
+    )?;
     let t = temporal[frames.index];
     keep(&mut series, &|f| time_of(f) == Some(t));
     notes.push(format!(
@@ -1670,8 +1674,18 @@ pub fn read_series(
     // superior axis. A file with neither orientation nor position has no patient frame.
     let placed = series[0].orientation.is_some() || origin != [0.0; 3];
     let (origin, direction, space) = if placed {
-        let (o, d) = frame::to_ras(frame::signs_to_ras("LPS").expect("known"), origin, direction);
-        (o, d, Space::Patient { from: "DICOM patient LPS" })
+        let (o, d) = frame::to_ras(
+            frame::signs_to_ras("LPS").expect("known"),
+            origin,
+            direction,
+        );
+        (
+            o,
+            d,
+            Space::Patient {
+                from: "DICOM patient LPS",
+            },
+        )
     } else {
         (origin, direction, Space::Index)
     };

@@ -195,6 +195,7 @@ fn basis() -> [[f64; 8]; 8] {
 }
 
 /// A decoded image: `width × height` samples, row-major, and the sample precision in bits.
+#[derive(Debug)]
 pub struct Image {
     pub width: usize,
     pub height: usize,

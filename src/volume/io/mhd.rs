@@ -463,7 +463,13 @@ impl Parser<'_> {
         let (origin, direction, space) = if oriented {
             let lps = frame::signs_to_ras("LPS").expect("known code");
             let (o, d) = frame::to_ras(lps, origin, direction);
-            (o, d, Space::Patient { from: "MetaImage (ITK patient LPS)" })
+            (
+                o,
+                d,
+                Space::Patient {
+                    from: "MetaImage (ITK patient LPS)",
+                },
+            )
         } else {
             (origin, direction, Space::Index)
         };

@@ -69,8 +69,8 @@ use std::io;
 use std::path::Path;
 
 use crate::lattice::Lattice;
-use crate::volume::frame::{self, IDENTITY};
 pub use crate::volume::frame::Space;
+use crate::volume::frame::{self, IDENTITY};
 pub use crate::volume::{FrameAxis, Frames};
 use crate::volume::{Layout, Normalize, RawSamples, Volume, VolumeError};
 

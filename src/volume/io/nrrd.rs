@@ -600,10 +600,22 @@ impl Parser<'_> {
                 ("LPS", "NRRD space left-posterior-superior")
             }
             n if n.starts_with("scanner") => {
-                return (origin, direction, Space::Physical { from: "NRRD space scanner-xyz" });
+                return (
+                    origin,
+                    direction,
+                    Space::Physical {
+                        from: "NRRD space scanner-xyz",
+                    },
+                );
             }
             _ => {
-                return (origin, direction, Space::Physical { from: "NRRD 3D space" });
+                return (
+                    origin,
+                    direction,
+                    Space::Physical {
+                        from: "NRRD 3D space",
+                    },
+                );
             }
         };
         let signs = frame::signs_to_ras(code).expect("known code");
