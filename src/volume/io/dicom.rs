@@ -29,10 +29,10 @@
 //!   that map ([`RawSamples::Rescaled`]: 2 bytes a sample for 16-bit CT, and the memory limit
 //!   counts those); when frames differ (PET, some MR), each sample is stored as its `f64`
 //!   value (f32 would not hold every `slope·v + intercept` of a 32-bit sample exactly).
-//! * RT Dose (C.8.8.3): DoseGridScaling multiplies the value (`dose = DoseGridScaling · (slope·v
-//!   + intercept)`, as `pixel_array * ds.DoseGridScaling` in pydicom), giving doses in
-//!   DoseUnits: Gy for `GY`, or relative to an implicit reference for `RELATIVE`; the notes say
-//!   which.
+//! * RT Dose (C.8.8.3): DoseGridScaling multiplies the value, as `pixel_array *
+//!   ds.DoseGridScaling` in pydicom (`dose = DoseGridScaling · (slope·v + intercept)`), giving
+//!   doses in DoseUnits: Gy for `GY`, or relative to an implicit reference for `RELATIVE`; the
+//!   notes say which.
 //! * Time and acquisitions ([`split_time`]): the frames of one 3D volume are those of
 //!   [`ReadOptions::acquisition`] (an AcquisitionNumber, 0020,0012, or FrameAcquisitionNumber
 //!   in an enhanced object's FrameContentSequence), then of frame [`ReadOptions::frame`] of the
@@ -307,7 +307,7 @@ fn known_vrs(obj: &mut InMemDicomObject) {
 /// `bytes` (little endian, as implicit VR) read as a value of `vr`.
 fn by_vr(vr: VR, bytes: &[u8]) -> Option<PrimitiveValue> {
     fn words<const N: usize, T>(b: &[u8], f: impl Fn([u8; N]) -> T) -> Option<C<T>> {
-        (b.len() % N == 0).then(|| {
+        b.len().is_multiple_of(N).then(|| {
             b.chunks_exact(N)
                 .map(|c| f(c.try_into().expect("N bytes")))
                 .collect()
@@ -1008,6 +1008,9 @@ fn select(
     }
 }
 
+/// The time point of a frame, by the attribute that makes a series' time axis.
+type TimeOf = Box<dyn Fn(&FrameInfo) -> Option<i64>>;
+
 /// `n` things, with `what` singular or plural.
 fn count(n: usize, what: &str) -> String {
     let plural = n != 1 && !what.ends_with('s');
@@ -1080,7 +1083,7 @@ fn split_time(
     // repeats of a multi-frame object's positions in frame order.
     let mut temporal: Vec<i64> = all_temporal(&series);
     let mut by = "TemporalPositionIdentifier / TemporalPositionIndex";
-    let mut time_of: Box<dyn Fn(&FrameInfo) -> Option<i64>> = Box::new(|f| f.temporal);
+    let mut time_of: TimeOf = Box::new(|f| f.temporal);
     if temporal.len() < 2 && dups && opts.acquisition.is_none() && acq.len() > 1 {
         if opts.frame.is_none() {
             return Err(IoError::Unsupported {

@@ -195,6 +195,7 @@ fn basis() -> [[f64; 8]; 8] {
 }
 
 /// A decoded image: `width × height` samples, row-major, and the sample precision in bits.
+#[derive(Debug)]
 pub struct Image {
     pub width: usize,
     pub height: usize,
@@ -387,13 +388,13 @@ fn scan(
             }
         }
         let (ox, oy) = ((b % bx) * 8, (b / bx) * 8);
-        for yy in 0..8 {
+        for (yy, row) in base.iter().enumerate() {
             for xx in 0..8 {
                 let (px, py) = (ox + xx, oy + yy);
                 if px >= x || py >= y {
                     continue;
                 }
-                let v: f64 = (0..8).map(|v| base[yy][v] * tmp[v * 8 + xx]).sum();
+                let v: f64 = (0..8).map(|v| row[v] * tmp[v * 8 + xx]).sum();
                 out[py * x + px] = (v + shift).round().clamp(0.0, top) as u16;
             }
         }
