@@ -32,7 +32,9 @@ const VOLUMES: &[(&str, &str, &str)] = &[
     ("nrrd-gzip-corrupt.nrrd", "nrrd-gzip-corrupt.nrrd", "gzip"),
     ("nrrd-dimension-5.nrrd", "nrrd-dimension-5.nrrd", "5D"),
     ("nrrd-negative-size.nrrd", "nrrd-negative-size.nrrd", "'-3'"),
-    ("nrrd-missing-data.nhdr", "no-such-file.raw", "cannot open"),
+    // a missing NRRD data file: the header's message, naming the data file and the folder
+    // searched (as Teem looks it up)
+    ("nrrd-missing-data.nhdr", "nrrd-missing-data.nhdr", "'no-such-file.raw' not found in"),
     (
         "nrrd-zero-spacing.nrrd",
         "nrrd-zero-spacing.nrrd",

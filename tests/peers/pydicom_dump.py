@@ -222,7 +222,7 @@ def make(out):
                         for k in range(6)])
     case("temporal-frame-0", d)
     case("temporal-frame-1", d, frame=1)
-    case("temporal-frame-2", d, frame=2, error="no frame 2")
+    case("temporal-frame-2", d, frame=2, error="no time point 2")
     # 11. two acquisitions at the same locations (no temporal positions).
     d = f"{out}/acquisitions"
     arrs = [rng.integers(-100, 100, (2, 3)) for _ in range(6)]
