@@ -34,7 +34,11 @@ const VOLUMES: &[(&str, &str, &str)] = &[
     ("nrrd-negative-size.nrrd", "nrrd-negative-size.nrrd", "'-3'"),
     // a missing NRRD data file: the header's message, naming the data file and the folder
     // searched (as Teem looks it up)
-    ("nrrd-missing-data.nhdr", "nrrd-missing-data.nhdr", "'no-such-file.raw' not found in"),
+    (
+        "nrrd-missing-data.nhdr",
+        "nrrd-missing-data.nhdr",
+        "'no-such-file.raw' not found in",
+    ),
     (
         "nrrd-zero-spacing.nrrd",
         "nrrd-zero-spacing.nrrd",

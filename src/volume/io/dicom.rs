@@ -1129,7 +1129,11 @@ fn split_time(
         }
     }
     if temporal.len() < 2 {
-        return Ok((series, pick_frame(label, (1, crate::volume::FrameAxis::Time), opts)?, notes));
+        return Ok((
+            series,
+            pick_frame(label, (1, crate::volume::FrameAxis::Time), opts)?,
+            notes,
+        ));
     }
     let frames = pick_frame(
         label,
