@@ -242,8 +242,9 @@ fn a_symlinked_nhdr_finds_its_data_where_teem_does() {
         .arg(&link)
         .output()
         .unwrap();
+    // (unu reports the trouble on stderr and still exits 0)
     assert!(
-        !teem.status.success(),
+        !teem.status.success() || String::from_utf8_lossy(&teem.stderr).contains("couldn't open"),
         "unu read {} without its data",
         link.display()
     );

@@ -545,13 +545,15 @@ impl Scene {
         // A file opened without a scene that is fewer than 8 samples thick along an axis (one
         // slice, a 3-slice fMRI run) first shows a slice across that axis, not an isosurface
         // of floating ribbons.
-        let thin =
-            (r.mode.is_none() && matches!(self.origin, SceneOrigin::Default) && signal.is_none())
-                .then(|| {
-                    let d = volume.dims();
-                    (0..3).filter(|&k| d[k] < 8).min_by_key(|&k| d[k])
-                })
-                .flatten();
+        let thin = (r.mode.is_none()
+            && matches!(self.origin, SceneOrigin::Default)
+            && self.volume.path.is_some()
+            && signal.is_none())
+        .then(|| {
+            let d = volume.dims();
+            (0..3).filter(|&k| d[k] < 8).min_by_key(|&k| d[k])
+        })
+        .flatten();
         let mode = r.mode.unwrap_or(if thin.is_some() {
             Mode::Slice
         } else {

@@ -349,6 +349,8 @@ pub struct App {
     /// What the viewer knows of the volume for reading it in patient terms: its patient frame,
     /// sample spacing and value units ([`Anatomy`]).
     pub anatomy: Anatomy,
+    /// The preset in use before `m` entered slice mode (given back when it leaves).
+    pub before_slice: Option<usize>,
     /// The scene's effects among the toggles, and the toggles on ([`Toggle::bit`]s).
     pub scene_effects: SceneEffects,
     pub toggles: u8,
@@ -426,6 +428,7 @@ impl App {
             slice: SlicePlane::default(),
             domain: None,
             anatomy: Anatomy::default(),
+            before_slice: None,
             frame: 0,
             frame_count: 1,
             frame_axis: crate::volume::FrameAxis::Frame,
@@ -630,8 +633,12 @@ impl App {
                     // as --mode slice: the plane head-on, on a grey ramp
                     self.face_slice();
                     if let Some(g) = self.presets.iter().position(|p| p.0 == "grey") {
+                        self.before_slice = Some(self.preset);
                         self.preset = g;
                     }
+                } else if let Some(p) = self.before_slice.take() {
+                    // leaving slice mode gives the transfer function back
+                    self.preset = p;
                 }
                 Action::Render
             }
