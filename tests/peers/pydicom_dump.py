@@ -261,9 +261,9 @@ def make(out):
     ds.PixelData = frames.tobytes()
     ds.save_as(f"{d}/mf.dcm", enforce_file_format=True)
     case("multiframe-time-1", f"{d}/mf.dcm", frame=1)
-    case("multiframe-time-5", f"{d}/mf.dcm", frame=5, error="no frame 5")
+    case("multiframe-time-5", f"{d}/mf.dcm", frame=5, error="no time point 5")
     # 13. --frame on a series without a time axis.
-    case("no-time-axis", f"{out}/axial-i16", frame=1, error="no frame 1")
+    case("no-time-axis", f"{out}/axial-i16", frame=1, error="no time point 1")
     # 14. a study folder: series only in subfolders (patient/study/series), and a DICOMDIR.
     for sub, n in [("SE0001", 3), ("SE0002", 2), ("deeper/SE0003", 2)]:
         write_series(f"{out}/study/{sub}", [rng.integers(0, 9, (2, 2)) for _ in range(n)],
