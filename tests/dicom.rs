@@ -7,7 +7,6 @@
 //! line. A missing pydicom skips with a message, except under `CI=true`, where it fails.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
 use bravais::volume::io::{ReadOptions, load_raw};
 use bravais::volume::{RawSamples, VoxelType};
@@ -19,31 +18,11 @@ use common::run::{bravais, file_error, json, ok, s};
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peers/pydicom_dump.py");
 
 fn pydicom(test: &str) -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import pydicom, numpy"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    available(
-        test,
-        ok,
-        "python3 with pydicom and numpy is not available (pip install pydicom numpy)",
-    )
+    common::python_has(test, "pydicom, numpy", "pip install pydicom numpy")
 }
 
 fn python(args: &[&str]) -> Vec<u8> {
-    let out = Command::new("python3")
-        .arg(SCRIPT)
-        .args(args)
-        .output()
-        .expect("run python3");
-    assert!(
-        out.status.success(),
-        "pydicom_dump.py {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out.stdout
+    common::peer_script(SCRIPT, args)
 }
 
 /// What to open: a folder or file, and the --series, --frame and --acquisition to give.

@@ -6,44 +6,23 @@
 //! computes that orientation itself; it takes only the image's centre and scale from bravais).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
 mod common;
-use common::available;
 use common::run::{bravais, json, ok, s};
 
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peers/orientation.py");
 const SIZE: u32 = 96;
 
 fn peers(test: &str) -> bool {
-    let ok = Command::new("python3")
-        .args([
-            "-c",
-            "import nibabel, pydicom, nrrd, SimpleITK, scipy, numpy",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    available(
+    common::python_has(
         test,
-        ok,
-        "python3 with nibabel, pydicom, pynrrd, SimpleITK and scipy is not available (pip install nibabel pydicom pynrrd SimpleITK scipy)",
+        "nibabel, pydicom, nrrd, SimpleITK, scipy, numpy",
+        "pip install nibabel pydicom pynrrd SimpleITK scipy",
     )
 }
 
 fn python(args: &[&str]) -> Vec<u8> {
-    let out = Command::new("python3")
-        .arg(SCRIPT)
-        .args(args)
-        .output()
-        .expect("run python3");
-    assert!(
-        out.status.success(),
-        "orientation.py {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out.stdout
+    common::peer_script(SCRIPT, args)
 }
 
 /// The five files of one physical volume: (peer format, path).

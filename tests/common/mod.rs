@@ -40,3 +40,35 @@ pub fn gpu(test: &str) -> Option<&'static bravais::gpu::Gpu> {
         .then(|| g.as_ref().ok())
         .flatten()
 }
+
+/// Whether `python3` imports `modules` (a comma-separated list); otherwise skips `test` with
+/// `hint` (the pip command), or fails under `CI=true` ([`available`]).
+pub fn python_has(test: &str, modules: &str, hint: &str) -> bool {
+    let ok = std::process::Command::new("python3")
+        .args(["-c", &format!("import {modules}")])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    available(
+        test,
+        ok,
+        &format!("python3 with {modules} is not available ({hint})"),
+    )
+}
+
+/// Runs the peer script `script` (a path) with `args` and returns its stdout; a failure panics
+/// with the script's stderr.
+pub fn peer_script(script: &str, args: &[&str]) -> Vec<u8> {
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .args(args)
+        .output()
+        .expect("run python3");
+    assert!(
+        out.status.success(),
+        "{script} {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
