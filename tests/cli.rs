@@ -871,3 +871,44 @@ fn a_positional_file_of_no_known_format_lists_the_formats() {
         assert!(!png.exists());
     }
 }
+
+/// The first look of a symlinked detached NRRD prints the path as given (absolute, the link
+/// kept), so the printed scene reads the same data file, the one beside the link, as Teem does.
+#[cfg(unix)]
+#[test]
+fn the_first_look_of_a_symlinked_header_keeps_the_link() {
+    let dir = tempfile::tempdir().unwrap();
+    let (real, links) = (dir.path().join("real"), dir.path().join("links"));
+    std::fs::create_dir_all(&real).unwrap();
+    std::fs::create_dir_all(&links).unwrap();
+    let header = real.join("h.nhdr");
+    std::fs::write(
+        &header,
+        "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\ndata file: d.raw\n\n",
+    )
+    .unwrap();
+    std::fs::write(real.join("d.raw"), [9u8; 64]).unwrap();
+    std::fs::write(links.join("d.raw"), (0..64u8).collect::<Vec<_>>()).unwrap();
+    let link = links.join("h.nhdr");
+    std::os::unix::fs::symlink(&header, &link).unwrap();
+    let png = dir.path().join("a.png");
+    let out = bravais(&[
+        "render",
+        link.to_str().unwrap(),
+        "--size",
+        "8x8",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!("path = {:?}", link.to_str().unwrap())),
+        "the printed scene must name the link: {err}"
+    );
+    let v = json(&bravais(&["info", link.to_str().unwrap(), "--json"]));
+    assert_eq!(
+        (v["min"].as_f64(), v["max"].as_f64()),
+        (Some(0.0), Some(63.0))
+    );
+}
