@@ -234,6 +234,7 @@ pub fn convert(
         direction: src.frame(),
         space: src.space(),
         units: src.units().map(str::to_string),
+        windows: src.windows().to_vec(),
         samples,
         frames: Frames::ONE,
         coefficients: solve.as_ref().map(|s: &Solve| s.of.clone()),

@@ -255,3 +255,142 @@ fn info_names_the_frame_and_the_axis_codes_as_nibabel_does() {
         }
     }
 }
+
+/// The f64 image `expect` wrote.
+fn read_f64(path: &Path) -> Vec<f64> {
+    std::fs::read(path)
+        .unwrap()
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect()
+}
+
+/// A DICOM series' own display windows (WindowCenter/WindowWidth with their explanations):
+/// `info` lists them as pydicom reads them, a slice's first look is drawn in the first, and
+/// the printed first-look scene (raw values) reproduces it; each drawn slice equals pydicom's
+/// `apply_voi_lut` of the peer's array in that window (grey as a fraction of white, sRGB
+/// decoded), and a scene on the second window's black and white points equals window 2.
+#[test]
+fn a_dicom_series_opens_in_its_own_window_as_pydicom_draws_it() {
+    let test = "a_dicom_series_opens_in_its_own_window_as_pydicom_draws_it";
+    if !peers(test) {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let made: serde_json::Value =
+        serde_json::from_slice(&python(&["windowed", s(d.path())])).expect("json");
+    let series = PathBuf::from(made["path"].as_str().unwrap());
+    let info = json(&bravais(&["info", s(&series), "--json"]));
+    let windows = info["windows"].as_array().expect("windows listed");
+    let want = made["windows"].as_array().unwrap();
+    assert_eq!(windows.len(), want.len(), "{info}");
+    for (got, want) in windows.iter().zip(want) {
+        for key in ["center", "width", "explanation"] {
+            assert_eq!(got[key], want[key], "{key}: {got} against pydicom's {want}");
+        }
+    }
+    let text = ok(&bravais(&["info", s(&series)]));
+    assert!(
+        text.contains("BLOBS: centre 300 width 600") && text.contains("SOFT TISSUE"),
+        "{text}"
+    );
+    // The first look of a slice, and a scene on window 2's black and white points.
+    let size = format!("{SIZE}x{SIZE}");
+    let first = d.path().join("first.png");
+    let o = bravais(&[
+        "render",
+        s(&series),
+        "--slice",
+        "axial",
+        "--filter",
+        "trilinear",
+        "--size",
+        &size,
+        "-o",
+        s(&first),
+        "--json",
+    ]);
+    ok(&o);
+    let printed = String::from_utf8_lossy(&o.stderr).to_string();
+    let v = json(&o);
+    let second = d.path().join("second.png");
+    let scene = d.path().join("window2.toml");
+    let (black, white) = (
+        windows[1]["black"].as_f64().unwrap(),
+        windows[1]["white"].as_f64().unwrap(),
+    );
+    std::fs::write(
+        &scene,
+        format!(
+            "[render]\nvalues = \"raw\"\nmode = \"slice\"\nfilter = \"trilinear\"\n\
+             [transfer]\npoints = [[{black}, 0, 0, 0, 1], [{white}, 1, 1, 1, 1]]\n"
+        ),
+    )
+    .unwrap();
+    let v2 = render(&scene, &series, &["--slice", "axial"], &second);
+    // the scene the first look printed, pasted, draws the same image
+    let pasted = d.path().join("pasted.toml");
+    let body = printed
+        .find("[volume]")
+        .map(|i| &printed[i..])
+        .expect("the first look prints its scene");
+    std::fs::write(&pasted, body).unwrap();
+    let again = d.path().join("again.png");
+    ok(&bravais(&[
+        "render",
+        s(&pasted),
+        "--slice",
+        "axial",
+        "--filter",
+        "trilinear",
+        "--size",
+        &size,
+        "-o",
+        s(&again),
+    ]));
+    assert_eq!(
+        rgb(&first),
+        rgb(&again),
+        "the printed scene reproduces the window"
+    );
+    for (k, (png, view)) in [(&first, &v), (&second, &v2)].into_iter().enumerate() {
+        let vj = d.path().join(format!("view{k}.json"));
+        std::fs::write(&vj, view["view"].to_string()).unwrap();
+        let out = d.path().join(format!("want{k}.f64"));
+        let n = SIZE.to_string();
+        let voi = format!("voi={k}");
+        python(&[
+            "expect",
+            "dicom",
+            s(&series),
+            "axial",
+            s(&vj),
+            &n,
+            &n,
+            s(&out),
+            &voi,
+        ]);
+        let (a, b): (Vec<f64>, Vec<f64>) = read_f64(&out)
+            .into_iter()
+            .zip(linear_red(png))
+            .filter(|(w, _)| w.is_finite())
+            .unzip();
+        assert!(a.len() > 1000, "the slice covers the image");
+        let r = correlation(&a, &b);
+        let mean = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).sum::<f64>() / a.len() as f64;
+        println!(
+            "window {}: r = {r:.4}, mean |grey − pydicom| = {mean:.4}",
+            k + 1
+        );
+        assert!(
+            r >= 0.99,
+            "window {}: r = {r:.4} with pydicom's display",
+            k + 1
+        );
+        assert!(
+            mean <= 0.02,
+            "window {}: mean difference {mean:.4} of white from pydicom's display",
+            k + 1
+        );
+    }
+}

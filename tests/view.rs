@@ -313,3 +313,88 @@ fn a_4d_file_steps_and_plays_its_frames_and_slices_move() {
     assert!(s.contains("iso = ") && s.contains("[render]"), "{s}");
     drop(session);
 }
+
+/// A CT series written by pydicom (tests/peers/orientation.py `windowed`: axial, 36 slices of
+/// 2.5 mm, two display windows) in slice mode: the status reads the slice as `k/N at X mm` and
+/// one sample spacing per `.`, the image's edges carry the patient's letters (radiological:
+/// patient right on the screen's left, anterior at the top), the slice opens in the file's
+/// first display window and `w` goes to the next, named by its explanation, in HU.
+#[test]
+fn a_dicom_slice_reads_in_patient_terms() {
+    let what = "a_dicom_slice_reads_in_patient_terms";
+    if !common::python_has(what, "pydicom, numpy", "pip install pydicom numpy") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/peers/orientation.py");
+    let made: serde_json::Value = serde_json::from_slice(&common::peer_script(
+        script,
+        &["windowed", dir.path().to_str().unwrap()],
+    ))
+    .unwrap();
+    let series = made["path"].as_str().unwrap();
+    let exit_file = dir.path().join("exit");
+    let cmd = format!(
+        "{BIN} view {series} --mode slice --graphics halfblock; echo VIEW_EXIT=$? > {}; echo restored; sleep 30",
+        exit_file.display()
+    );
+    let Some(session) = start("dicom-slice", &cmd, 160, 40) else {
+        return;
+    };
+    let name = session.0.clone();
+    let screen = || tmux(&["capture-pane", "-t", &name, "-p"]);
+    let first = wait(20, "the slice status", || {
+        let s = screen();
+        (s.contains(" slice z ") && s.contains(" mm ")).then_some(s)
+    });
+    assert!(first.contains("file's display window"), "{first}");
+    assert!(!first.contains("shaded"), "a slice is not shaded: {first}");
+    // `k/N at X mm` of the status line
+    let position = |s: &str| -> (i64, i64, f64) {
+        let status = s.trim_end().lines().last().unwrap().to_string();
+        let at = status.find(" at ").expect("slice position");
+        let before = &status[..at];
+        let kn = before.rsplit(' ').next().unwrap();
+        let (k, n) = kn.split_once('/').unwrap();
+        let mm: f64 = status[at + 4..].split(' ').next().unwrap().parse().unwrap();
+        (k.parse().unwrap(), n.parse().unwrap(), mm)
+    };
+    let (k, n, mm) = position(&first);
+    assert_eq!(n, 36, "{first}");
+    // The edge letters of an axial slice drawn radiologically.
+    let lines: Vec<String> = first.lines().map(str::to_string).collect();
+    let image_rows = lines.len() - 1;
+    let mid = &lines[image_rows / 2];
+    let letters = |row: &str| -> String {
+        row.chars()
+            .filter(|c| c.is_ascii_alphabetic())
+            .collect()
+    };
+    assert!(mid.starts_with('R'), "patient right on the left: {mid:?}");
+    assert!(mid.trim_end().ends_with('L'), "patient left on the right: {mid:?}");
+    assert_eq!(letters(&lines[0]), "A", "anterior at the top: {:?}", lines[0]);
+    assert_eq!(
+        letters(&lines[image_rows - 1]),
+        "P",
+        "posterior at the bottom: {:?}",
+        lines[image_rows - 1]
+    );
+    // `.`: one slice on, 2.5 mm superior
+    tmux(&["send-keys", "-t", &name, "."]);
+    let moved = wait(20, "the next slice", || {
+        let s = screen();
+        (position(&s).0 == k + 1).then_some(s)
+    });
+    let (_, _, mm2) = position(&moved);
+    assert!((mm2 - mm - 2.5).abs() < 0.051, "{mm} → {mm2}: {moved}");
+    // `w`: the file's second window, by name and in HU
+    tmux(&["send-keys", "-t", &name, "w"]);
+    wait(20, "the second window", || {
+        screen()
+            .contains("window SOFT TISSUE: -160..239 HU")
+            .then_some(())
+    });
+    tmux(&["send-keys", "-t", &name, "q"]);
+    exits_cleanly(&name, &exit_file);
+    drop(session);
+}

@@ -109,6 +109,12 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
                 "filter": f.name(), "method": p.describe(), "bytes": coefficient_bytes,
             })).collect::<Vec<_>>(),
             "notes": vol.notes(),
+            "units": vol.units(),
+            "windows": vol.windows().iter().map(|w| {
+                let (black, white) = w.range();
+                json!({"center": w.center, "width": w.width, "explanation": w.explanation,
+                       "function": w.function, "black": black, "white": white})
+            }).collect::<Vec<_>>(),
             "coefficients_of": holds,
         });
         if let Some((z, _)) = zarr {
@@ -163,7 +169,26 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
             fr.index
         );
     }
-    println!("  value range {lo} .. {hi}");
+    match vol.units() {
+        Some(u) if !u.is_empty() => println!("  value range {lo} .. {hi} {u}"),
+        _ => println!("  value range {lo} .. {hi}"),
+    }
+    // The file's display windows: the first is a slice's first look, `w` in the viewer
+    // cycles them.
+    let unit = vol.units().unwrap_or("");
+    for (i, w) in vol.windows().iter().enumerate() {
+        println!(
+            "  window {:<4} {}: {}{}",
+            i + 1,
+            w.name(i),
+            w.describe(unit),
+            if i == 0 {
+                "; a slice's first look (the viewer's w key cycles the windows)"
+            } else {
+                ""
+            }
+        );
+    }
     if let Some([iso, top]) = look {
         let short = |x: f64| {
             let s = format!("{x:.4}");

@@ -103,9 +103,16 @@ pub fn warn(plan: &crate::scene::Plan) {
     for w in plan.warnings() {
         eprintln!("bravais: warning: {w}");
     }
-    if let Some((_, text)) = plan.first_look() {
+    if let Some((look, text)) = plan.first_look() {
+        let from_file =
+            look.file_window.is_some() && plan.settings().mode == crate::render::Mode::Slice;
         eprintln!(
-            "bravais: note: no scene given: isovalue and transfer function chosen from the volume's histogram (Otsu's threshold, 99.5th percentile); as a scene file:"
+            "bravais: note: no scene given: {}; as a scene file:",
+            if from_file {
+                "the slice is drawn in the file's first display window (WindowCenter/WindowWidth; bravais info lists them)"
+            } else {
+                "isovalue and transfer function chosen from the volume's histogram (Otsu's threshold, 99.5th percentile)"
+            }
         );
         eprint!("{text}");
     }

@@ -14,7 +14,9 @@
 //!   [`presets::windowed`]): DVR and iso `(t − (p − t)/4, p)`, so that the default DVR
 //!   function, transparent over the first fifth of its window, turns opaque from `t` on; MIP
 //!   `(t, p)`, background black; MinIP, average and slices `(q₀.₅, q₉₉.₅)`, the 0.5th and 99.5th
-//!   percentiles of all samples.
+//!   percentiles of all samples. A file that recommends display windows (DICOM
+//!   WindowCenter/WindowWidth, [`crate::volume::window`]) gives slices its first instead, as a
+//!   DICOM viewer opens the file.
 //! * **transfer function**: the mode's default stretched onto its window (for iso, DVR's,
 //!   which the viewer shows when it switches to DVR).
 //!
@@ -26,6 +28,7 @@ use std::path::Path;
 use crate::render::{Mode, TransferFunction, presets};
 use crate::volume::Volume;
 use crate::volume::histogram::Histogram;
+use crate::volume::window::ValueWindow;
 
 /// What a first look chose from the histogram (normalised values).
 #[derive(Clone, Debug, PartialEq)]
@@ -36,6 +39,8 @@ pub struct FirstLook {
     pub top: f32,
     /// The 0.5th and 99.5th percentiles of all samples.
     pub spread: (f32, f32),
+    /// The first display window the file recommends, normalised ([`Volume::windows`]).
+    pub file_window: Option<(f32, f32)>,
 }
 
 /// The narrowest window a first look gives (one histogram bin).
@@ -52,6 +57,10 @@ impl FirstLook {
             let raw = (volume.to_raw(f.iso as f64).floor() + 0.5).clamp(lo, hi);
             f.iso = volume.to_normalized(raw) as f32;
         }
+        f.file_window = volume
+            .windows()
+            .first()
+            .map(|w| normalized_window(volume, w));
         Some(f)
     }
 
@@ -77,6 +86,7 @@ impl FirstLook {
             iso,
             top,
             spread: (lo, hi),
+            file_window: None,
         })
     }
 
@@ -85,7 +95,8 @@ impl FirstLook {
         match mode {
             Mode::Dvr | Mode::Iso => (self.iso - (self.top - self.iso) / 4.0, self.top),
             Mode::Mip => (self.iso, self.top),
-            Mode::Minip | Mode::Average | Mode::Slice => self.spread,
+            Mode::Slice => self.file_window.unwrap_or(self.spread),
+            Mode::Minip | Mode::Average => self.spread,
         }
     }
 
@@ -125,6 +136,15 @@ impl FirstLook {
             return s;
         }
         s.push_str("[transfer]\n");
+        if let (Mode::Slice, Some(_), Some(w)) = (mode, self.file_window, volume.windows().first())
+        {
+            s.push_str(&format!(
+                "# the file's display window {}: centre {} width {}\n",
+                w.name(0),
+                w.center,
+                w.width
+            ));
+        }
         s.push_str("points = [\n");
         for p in &tf.points {
             let [r, g, b, a] = p.rgba;
@@ -133,6 +153,14 @@ impl FirstLook {
         s.push_str("]\n");
         s
     }
+}
+
+/// A file's display window on normalised values: the ends of its line
+/// ([`ValueWindow::range`]), `lo < hi` (a threshold, `LINEAR` of width 1, is a step of 10⁻⁶).
+pub fn normalized_window(volume: &Volume, w: &ValueWindow) -> (f32, f32) {
+    let (lo, hi) = w.range();
+    let lo = volume.to_normalized(lo) as f32;
+    (lo, (volume.to_normalized(hi) as f32).max(lo + 1e-6))
 }
 
 /// The raw value of normalised `x`, printed with the fewest decimals (up to 17) that map back
@@ -165,12 +193,21 @@ mod tests {
             iso: 0.2,
             top: 0.6,
             spread: (0.01, 0.7),
+            file_window: None,
         };
         let (lo, hi) = f.window(Mode::Dvr);
         // The default DVR function is transparent over the first fifth of its window.
         assert!((lo + 0.2 * (hi - lo) - 0.2).abs() < 1e-6);
         assert_eq!(f.window(Mode::Mip), (0.2, 0.6));
         assert_eq!(f.window(Mode::Average), (0.01, 0.7));
+        assert_eq!(f.window(Mode::Slice), (0.01, 0.7));
+        // a file's own window is the slices' first look, and only theirs
+        let g = FirstLook {
+            file_window: Some((0.3, 0.4)),
+            ..f
+        };
+        assert_eq!(g.window(Mode::Slice), (0.3, 0.4));
+        assert_eq!(g.window(Mode::Average), (0.01, 0.7));
     }
 
     #[test]

@@ -58,7 +58,7 @@ pub enum Action {
 }
 
 /// The key help, as shown on `?` (key, meaning).
-pub const HELP: [(&str, &str); 21] = [
+pub const HELP: [(&str, &str); 22] = [
     ("← → ↑ ↓ / h l k j", "orbit (azimuth, elevation)"),
     ("mouse drag", "orbit"),
     ("+ - / wheel", "zoom in, out"),
@@ -77,6 +77,7 @@ pub const HELP: [(&str, &str); 21] = [
     ("t", "next transfer-function preset"),
     ("[ ]", "iso value (iso mode) or value window down, up"),
     ("{ }", "value window narrower, wider"),
+    ("w", "next display window the file recommends (DICOM)"),
     ("s", "shading on/off"),
     (
         "C L S O G",
@@ -349,8 +350,15 @@ pub struct App {
     /// What the viewer knows of the volume for reading it in patient terms: its patient frame,
     /// sample spacing and value units ([`Anatomy`]).
     pub anatomy: Anatomy,
-    /// The preset in use before `m` entered slice mode (given back when it leaves).
-    pub before_slice: Option<usize>,
+    /// The display windows the file recommends (name, normalised range; DICOM
+    /// WindowCenter/WindowWidth), which `w` cycles through, then back to the window the viewer
+    /// started with; and the one last picked (`windows.len()`: the starting one).
+    pub windows: Vec<(String, (f32, f32))>,
+    pub window_pick: usize,
+    /// The window the viewer started with, the last stop of `w`.
+    pub start_window: (f32, f32),
+    /// The preset and window in use before `m` entered slice mode (given back when it leaves).
+    pub before_slice: Option<(usize, (f32, f32))>,
     /// The scene's effects among the toggles, and the toggles on ([`Toggle::bit`]s).
     pub scene_effects: SceneEffects,
     pub toggles: u8,
@@ -428,6 +436,9 @@ impl App {
             slice: SlicePlane::default(),
             domain: None,
             anatomy: Anatomy::default(),
+            windows: Vec::new(),
+            window_pick: 0,
+            start_window: (0.0, 1.0),
             before_slice: None,
             frame: 0,
             frame_count: 1,
@@ -630,15 +641,21 @@ impl App {
                 let i = Mode::ALL.iter().position(|&m| m == self.mode).unwrap_or(0);
                 self.mode = Mode::ALL[(i + 1) % Mode::ALL.len()];
                 if self.mode == Mode::Slice {
-                    // as --mode slice: the plane head-on, on a grey ramp
+                    // as --mode slice: the plane head-on, on a grey ramp, in the file's
+                    // first display window when it recommends one
                     self.face_slice();
                     if let Some(g) = self.presets.iter().position(|p| p.0 == "grey") {
-                        self.before_slice = Some(self.preset);
+                        self.before_slice = Some((self.preset, self.window));
                         self.preset = g;
+                        if let Some((_, w)) = self.windows.first() {
+                            self.window = *w;
+                            self.window_pick = 0;
+                        }
                     }
-                } else if let Some(p) = self.before_slice.take() {
-                    // leaving slice mode gives the transfer function back
+                } else if let Some((p, w)) = self.before_slice.take() {
+                    // leaving slice mode gives the transfer function and its window back
                     self.preset = p;
+                    self.window = w;
                 }
                 Action::Render
             }
@@ -651,6 +668,7 @@ impl App {
             KeyCode::Char(']') if self.mode == Mode::Iso => self.nudge_iso(0.02),
             KeyCode::Char('[') => self.move_window(-0.02),
             KeyCode::Char(']') => self.move_window(0.02),
+            KeyCode::Char('w') => self.next_window(),
             KeyCode::Char('{') => self.scale_window(1.0 / 1.25),
             KeyCode::Char('}') => self.scale_window(1.25),
             KeyCode::Char('s') => {
@@ -830,6 +848,27 @@ impl App {
             self.anatomy.value(self.window.0),
             self.anatomy.value(self.window.1)
         ));
+    }
+
+    /// The next display window the file recommends, after the last the window the viewer
+    /// started with (`w`).
+    fn next_window(&mut self) -> Action {
+        if self.windows.is_empty() {
+            self.message = Some("the file recommends no display window".into());
+            return Action::Redraw;
+        }
+        self.window_pick = (self.window_pick + 1) % (self.windows.len() + 1);
+        let (name, w) = match self.windows.get(self.window_pick) {
+            Some((n, w)) => (n.clone(), *w),
+            None => ("as opened".to_string(), self.start_window),
+        };
+        self.window = w;
+        self.message = Some(format!(
+            "window {name}: {}..{}",
+            self.anatomy.value(w.0),
+            self.anatomy.value(w.1)
+        ));
+        self.render_unless_iso()
     }
 
     /// Shifts the value window by `d` (its centre kept within `[0, 1]`).
@@ -1235,6 +1274,43 @@ mod tests {
             let mut t = Terminal::new(TestBackend::new(w.max(1), h.max(1))).unwrap();
             t.draw(|f| a.draw(f)).unwrap();
         }
+    }
+
+    /// `w` cycles the file's display windows, then the window the viewer opened with; `m`
+    /// into slice mode takes the file's first window, and leaving gives the old one back.
+    #[test]
+    fn w_cycles_the_files_windows_and_slices_open_in_the_first() {
+        let mut a = app();
+        a.mode = Mode::Dvr;
+        assert_eq!(a.key(key('w')), Action::Redraw);
+        assert!(a.message.as_deref().unwrap().contains("no display window"));
+        a.anatomy.units = Some(("HU".into(), (-1000.0, 1000.0)));
+        a.windows = vec![
+            ("SOFT TISSUE".into(), (0.42, 0.62)),
+            ("BONE".into(), (0.3, 1.2)),
+        ];
+        a.window = (0.1, 0.9);
+        a.start_window = a.window;
+        a.window_pick = 2;
+        assert_eq!(a.key(key('w')), Action::Render);
+        assert_eq!(a.window, (0.42, 0.62));
+        assert_eq!(
+            a.message.as_deref(),
+            Some("window SOFT TISSUE: -160..240 HU")
+        );
+        a.key(key('w'));
+        assert_eq!(a.window, (0.3, 1.2));
+        a.key(key('w'));
+        assert_eq!(a.window, (0.1, 0.9), "back to the window it opened with");
+        assert!(a.message.as_deref().unwrap().contains("as opened"));
+        // m through to slice mode: grey, in the file's first window; out again: as before
+        while a.mode != Mode::Slice {
+            a.key(key('m'));
+        }
+        assert_eq!(a.presets[a.preset].0, "grey");
+        assert_eq!(a.window, (0.42, 0.62));
+        a.key(key('m'));
+        assert_eq!(a.window, (0.1, 0.9));
     }
 
     #[test]

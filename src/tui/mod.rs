@@ -367,8 +367,31 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
     }
     if let Some((look, _)) = plan.first_look() {
         app.window = look.window(mode);
-        app.message = Some("first look from the histogram".into());
+        app.message = Some(
+            if look.file_window.is_some() && mode == crate::render::Mode::Slice {
+                "first look in the file's display window (w: the next)"
+            } else {
+                "first look from the histogram"
+            }
+            .into(),
+        );
     }
+    app.windows = plan
+        .volume()
+        .windows()
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            let n = crate::scene::first_look::normalized_window(plan.volume(), w);
+            (w.name(i), n)
+        })
+        .collect();
+    // `w` starts from the window opened with: the file's first when a slice opened in it
+    app.start_window = app.window;
+    app.window_pick = match app.windows.first() {
+        Some((_, w)) if *w == app.window => 0,
+        _ => app.windows.len(),
+    };
     app.iso = plan.settings().iso;
     app.step = plan.settings().step;
     app.slice = plan.settings().slice;

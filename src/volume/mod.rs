@@ -26,6 +26,7 @@ pub mod io;
 pub mod records;
 pub mod samples;
 pub mod synth;
+pub mod window;
 
 use std::fmt;
 
@@ -463,6 +464,8 @@ pub struct Volume {
     space: frame::Space,
     /// The unit of the raw values when the file defines them ([`Volume::units`]).
     units: Option<String>,
+    /// The display windows the file recommends, in raw values ([`Volume::windows`]).
+    windows: Vec<window::ValueWindow>,
     /// Which frame of its file (a 4D series) the volume is.
     frames: Frames,
     /// Samples that are no data (NaN; [`Volume::with_no_data`]).
@@ -675,6 +678,7 @@ impl Volume {
             frame: frame::IDENTITY,
             space: frame::Space::Index,
             units: None,
+            windows: Vec::new(),
             frames: Frames::ONE,
             coefficients_of: None,
             notes: Vec::new(),
@@ -1013,6 +1017,7 @@ impl Volume {
             frame: self.frame,
             space: self.space,
             units: self.units.clone(),
+            windows: self.windows.clone(),
             frames: self.frames,
             coefficients_of: None,
             no_data: self.no_data,
@@ -1042,6 +1047,18 @@ impl Volume {
     /// The same volume with raw values in `units`.
     pub fn with_units(mut self, units: Option<String>) -> Volume {
         self.units = units;
+        self
+    }
+
+    /// The display windows the file recommends (DICOM WindowCenter/WindowWidth, in raw
+    /// values; [`window`]), the first the one a slice's first look shows.
+    pub fn windows(&self) -> &[window::ValueWindow] {
+        &self.windows
+    }
+
+    /// The same volume with the file's display windows.
+    pub fn with_windows(mut self, windows: Vec<window::ValueWindow>) -> Volume {
+        self.windows = windows;
         self
     }
 

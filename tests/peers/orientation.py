@@ -11,6 +11,10 @@
         oblique   pydicom, the same box turned 15 deg about S and 10 deg about R, resampled
         nrrd      pynrrd, space left-posterior-superior, axes permuted and z flipped
         mha       SimpleITK, MetaImage (ITK's LPS)
+  orientation.py windowed OUTDIR
+      The axial DICOM series of `make` with two display windows (WindowCenter, WindowWidth,
+      WindowCenterWidthExplanation); prints {"path", "windows": [{"center", "width",
+      "explanation"}]} as pydicom reads them back.
   orientation.py codes FORMAT PATH
       nibabel's axis codes (aff2axcodes) of the peer's RAS affine, e.g. LPS.
   orientation.py expect FORMAT PATH PLANE VIEW.json W H OUT.f64
@@ -22,7 +26,9 @@
       through the peer's own affine (nibabel's `affine`; for DICOM, NRRD and MetaImage the
       LPS affine from IPP/IOP, `space directions`, GetDirection, negated in x and y), linearly
       interpolated (scipy.ndimage.map_coordinates, order 1). NaN outside the volume. Writes
-      H x W float64, row 0 at the top.
+      H x W float64, row 0 at the top. A tenth argument `voi=K` (DICOM only) passes the values
+      through pydicom's apply_voi_lut with window K of the first file, scaled to 0..1 by the
+      output range pydicom gives (what a DICOM viewer shows, as a fraction of white).
 """
 import json
 import os
@@ -72,7 +78,14 @@ def grid(axes, spacing, shape):
 LPS = np.diag([-1.0, -1.0, 1.0])
 
 
-def write_dicom(folder, axes_ras, spacing, shape):
+WINDOWS = {  # two display windows on the blobs' 0..1000
+    "WindowCenter": [300.0, 40.0],
+    "WindowWidth": [600.0, 400.0],
+    "WindowCenterWidthExplanation": ["BLOBS", "SOFT TISSUE"],
+}
+
+
+def write_dicom(folder, axes_ras, spacing, shape, windows=None):
     """An axial-ish series: x = columns along axes_ras[0], y = rows along axes_ras[1], slices
     along axes_ras[2]."""
     import pydicom
@@ -110,6 +123,8 @@ def write_dicom(folder, axes_ras, spacing, shape):
         ds.ImagePositionPatient = [float(v) for v in LPS @ p]
         ds.InstanceNumber = k + 1
         ds.RescaleIntercept, ds.RescaleSlope = 0, 1
+        for key, value in (windows or {}).items():
+            setattr(ds, key, value)
         ds.PixelData = np.ascontiguousarray(vals[:, :, k].T).tobytes()  # rows of x
         ds.is_little_endian, ds.is_implicit_VR = True, False
         pydicom.dcmwrite(os.path.join(folder, f"im{k:03d}.dcm"), ds, enforce_file_format=True)
@@ -175,6 +190,29 @@ def make(out):
     print(json.dumps(cases))
 
 
+def windowed(out):
+    import pydicom
+
+    folder = os.path.join(out, "windowed")
+    write_dicom(folder, np.array([[-1, 0, 0], [0, -1, 0], [0, 0, 1]], float), SPACING, SHAPE,
+                WINDOWS)
+    ds = pydicom.dcmread(os.path.join(folder, sorted(os.listdir(folder))[0]))
+    wins = [{"center": float(c), "width": float(w), "explanation": str(e)}
+            for c, w, e in zip(ds.WindowCenter, ds.WindowWidth,
+                               ds.WindowCenterWidthExplanation)]
+    print(json.dumps({"path": folder, "windows": wins}))
+
+
+def voi(path, vals, index):
+    """pydicom's display of `vals` (Modality LUT output) in window `index`, 0..1."""
+    import pydicom
+    from pydicom.pixels import apply_voi_lut
+
+    ds = pydicom.dcmread(os.path.join(path, sorted(os.listdir(path))[0]))
+    lo, hi = apply_voi_lut(np.array([-1e12, 1e12]), ds, index=index)
+    return (apply_voi_lut(vals, ds, index=index) - lo) / (hi - lo)
+
+
 def peer(fmt, path):
     """The array [i, j, k] and the 4x4 RAS affine (index -> world) as the peer reads it."""
     if fmt == "nifti":
@@ -229,7 +267,7 @@ SCREEN = {
 }
 
 
-def expect(fmt, path, plane, view, w, h, out):
+def expect(fmt, path, plane, view, w, h, out, window=None):
     from scipy.ndimage import map_coordinates
 
     arr, aff = peer(fmt, path)
@@ -245,6 +283,8 @@ def expect(fmt, path, plane, view, w, h, out):
     inside = np.all((ijk >= -1e-6) & (ijk <= np.array(arr.shape) - 1 + 1e-6), axis=-1)
     vals = map_coordinates(arr, ijk.reshape(-1, 3).T, order=1, mode="nearest").reshape(h, w)
     vals[~inside] = np.nan
+    if window is not None:
+        vals = voi(path, vals, window)
     vals.astype("<f8").tofile(out)
 
 
@@ -258,7 +298,10 @@ def main():
         print("".join(nib.aff2axcodes(aff)))
     elif sys.argv[1] == "expect":
         fmt, path, plane, view, w, h, out = sys.argv[2:9]
-        expect(fmt, path, plane, view, int(w), int(h), out)
+        window = next((int(a[4:]) for a in sys.argv[9:] if a.startswith("voi=")), None)
+        expect(fmt, path, plane, view, int(w), int(h), out, window)
+    elif sys.argv[1] == "windowed":
+        windowed(sys.argv[2])
     else:
         raise SystemExit(__doc__)
 

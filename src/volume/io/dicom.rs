@@ -77,6 +77,12 @@
 //! * Missing attributes: ImageOrientationPatient absent means the identity orientation, absent
 //!   PixelSpacing means 1 mm; several slice files without ImagePositionPatient are refused, since
 //!   their order would be a guess.
+//! * Display windows (VOI LUT, C.11.2): WindowCenter, WindowWidth, WindowCenterWidthExplanation
+//!   and VOILUTFunction, at the top level or else in the FrameVOILUTSequence of the first
+//!   frame's or the shared functional groups, in the first sorted slice, in raw values (the
+//!   Modality LUT's output), are the volume's windows ([`crate::volume::window`]), first of
+//!   several first; a window of an unknown function or a width the standard forbids is left
+//!   out with a note.
 //! * Sizes are checked against [`ReadOptions::max_bytes`] from the headers before any pixel data
 //!   is read ([`check_size`]); each file's decoded frames must have exactly
 //!   `Rows·Columns·frames·BitsAllocated/8` bytes.
@@ -98,6 +104,7 @@ use dicom_transfer_syntax_registry::TransferSyntaxRegistry;
 
 use super::decode::malformed;
 use super::{Elem, Frames, IoError, RawVolume, ReadOptions, Space, check_size, pick_frame};
+use crate::volume::window::{ValueWindow, WindowFunction};
 use crate::volume::{RawSamples, frame};
 
 /// Relative tolerance on slice steps (1 % of the spacing).
@@ -152,6 +159,8 @@ struct Header {
     frame: Vec<FrameInfo>,
     /// RT Dose: DoseUnits (GY or RELATIVE) when DoseGridScaling was applied.
     dose_units: Option<String>,
+    /// The VOI LUT windows (module doc) and what was left out of them.
+    windows: (Vec<ValueWindow>, Option<String>),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -665,7 +674,79 @@ fn header(path: &Path) -> Result<Header, IoError> {
             u if u.is_empty() => "units not given (no DoseUnits)".to_string(),
             u => u,
         }),
+        windows: windows(&obj),
     })
+}
+
+/// The VOI LUT windows of `obj` (module doc): the top level's, else those of the first
+/// frame's or the shared FrameVOILUTSequence; with a note naming any left out. Values that
+/// are not numbers leave the window out (pydicom would fail only when applying it), so a
+/// malformed window never refuses the image.
+fn windows(obj: &InMemDicomObject) -> (Vec<ValueWindow>, Option<String>) {
+    let floats = |o: &InMemDicomObject, tag: Tag| -> Option<Vec<f64>> {
+        let e = o.element_opt(tag).ok().flatten()?;
+        (!e.is_empty()).then(|| e.to_multi_float64().ok()).flatten()
+    };
+    let per_frame = items(obj, tags::PER_FRAME_FUNCTIONAL_GROUPS_SEQUENCE).first();
+    let shared = items(obj, tags::SHARED_FUNCTIONAL_GROUPS_SEQUENCE).first();
+    let source = std::iter::once(obj)
+        .chain(
+            per_frame
+                .into_iter()
+                .chain(shared)
+                .filter_map(|fg| items(fg, tags::FRAME_VOILUT_SEQUENCE).first()),
+        )
+        .find(|o| o.element_opt(tags::WINDOW_CENTER).ok().flatten().is_some());
+    let Some(o) = source else {
+        return (Vec::new(), None);
+    };
+    let (Some(centers), Some(widths)) = (
+        floats(o, tags::WINDOW_CENTER),
+        floats(o, tags::WINDOW_WIDTH),
+    ) else {
+        return (
+            Vec::new(),
+            Some("WindowCenter/WindowWidth (0028,1050/1051) are not numbers; no window of the file is used".into()),
+        );
+    };
+    let explanations: Vec<String> = o
+        .element_opt(tags::WINDOW_CENTER_WIDTH_EXPLANATION)
+        .ok()
+        .flatten()
+        .and_then(|e| e.to_multi_str().ok().map(|v| v.to_vec()))
+        .unwrap_or_default();
+    let function_name = text(o, tags::VOILUT_FUNCTION);
+    let Some(function) = WindowFunction::parse(&function_name) else {
+        return (
+            Vec::new(),
+            Some(format!(
+                "VOILUTFunction (0028,1056) '{function_name}' is not LINEAR, LINEAR_EXACT or SIGMOID; no window of the file is used"
+            )),
+        );
+    };
+    let mut out = Vec::new();
+    let mut left = Vec::new();
+    for (i, (&c, &w)) in centers.iter().zip(&widths).enumerate() {
+        let e = explanations.get(i).map_or("", |s| s.trim()).to_string();
+        match ValueWindow::new(c, w, e, function) {
+            Some(v) => out.push(v),
+            None => left.push(format!("centre {c} width {w}")),
+        }
+    }
+    if centers.len() != widths.len() {
+        left.push(format!(
+            "{} centres against {} widths, the unpaired ones",
+            centers.len(),
+            widths.len()
+        ));
+    }
+    let note = (!left.is_empty()).then(|| {
+        format!(
+            "display windows left out (WindowWidth must be at least 1, or above 0 for LINEAR_EXACT and SIGMOID): {}",
+            left.join("; ")
+        )
+    });
+    (out, note)
 }
 
 /// The DICOM files of `dir` (module doc), sorted by name.
@@ -1720,10 +1801,17 @@ pub fn read_series(
             r.stored.voxel_type().size()
         ));
     }
+    // the first sorted slice's windows (per-slice windows differ in some MR series)
+    let (windows, left_out) = slots
+        .first()
+        .map_or(&h0.windows, |s| &series[s.file].windows)
+        .clone();
+    notes.extend(left_out);
     Ok(RawVolume {
         direction,
         space,
         units,
+        windows,
         frames,
         notes,
         ..RawVolume::cc(dims, spacing, origin, samples)

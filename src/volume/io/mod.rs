@@ -507,6 +507,9 @@ pub struct RawVolume {
     /// volume's iso values, windows and transfer functions are given and shown in those units
     /// by default (scene `values = "raw"`).
     pub units: Option<String>,
+    /// The display windows the file recommends, in raw values (DICOM WindowCenter and
+    /// WindowWidth, first of several first; [`crate::volume::window`]).
+    pub windows: Vec<crate::volume::window::ValueWindow>,
     /// The samples, x fastest, after any rescale the format defines (NIfTI `scl_slope`).
     pub samples: RawSamples,
     /// The frames the file holds (time points, components: every axis past the three spatial
@@ -568,6 +571,7 @@ impl RawVolume {
             direction: IDENTITY,
             space: Space::Index,
             units: None,
+            windows: Vec::new(),
             samples,
             frames: Frames::ONE,
             coefficients: None,
@@ -638,6 +642,7 @@ impl RawVolume {
             v.with_frame(frame)
                 .with_space(self.space)
                 .with_units(self.units)
+                .with_windows(self.windows)
                 .with_frames(self.frames)
                 .with_coefficients_of(spline)
                 .with_notes(self.notes)

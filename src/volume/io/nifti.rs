@@ -810,6 +810,7 @@ fn read_samples<R: Read>(
         frames: p.frames,
         space: p.space,
         units: p.scale.map(|_| String::new()),
+        windows: Vec::new(),
         ..RawVolume::placed(p.sizes, (p.spacing, p.origin, p.direction), samples)
     })
 }

@@ -566,6 +566,7 @@ impl Parser<'_> {
             direction,
             space,
             units: None,
+            windows: Vec::new(),
             samples,
             frames,
             coefficients,

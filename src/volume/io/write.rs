@@ -339,6 +339,7 @@ mod tests {
                                 direction: [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, -1.0]],
                                 space: crate::volume::frame::Space::Patient { from: "test" },
                                 units: None,
+                                windows: Vec::new(),
                                 samples: samples.clone(),
                                 frames: crate::volume::Frames::ONE,
                                 coefficients: (gzip && ext == "nhdr").then(|| {
@@ -390,6 +391,7 @@ mod tests {
             direction: crate::volume::frame::IDENTITY,
             space: crate::volume::frame::Space::Index,
             units: None,
+            windows: Vec::new(),
             samples: RawSamples::U8(vec![0; 24]),
             frames: crate::volume::Frames::ONE,
             coefficients: Some(super::super::CoefficientsOf {
