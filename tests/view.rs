@@ -365,14 +365,19 @@ fn a_dicom_slice_reads_in_patient_terms() {
     let lines: Vec<String> = first.lines().map(str::to_string).collect();
     let image_rows = lines.len() - 1;
     let mid = &lines[image_rows / 2];
-    let letters = |row: &str| -> String {
-        row.chars()
-            .filter(|c| c.is_ascii_alphabetic())
-            .collect()
-    };
+    let letters =
+        |row: &str| -> String { row.chars().filter(|c| c.is_ascii_alphabetic()).collect() };
     assert!(mid.starts_with('R'), "patient right on the left: {mid:?}");
-    assert!(mid.trim_end().ends_with('L'), "patient left on the right: {mid:?}");
-    assert_eq!(letters(&lines[0]), "A", "anterior at the top: {:?}", lines[0]);
+    assert!(
+        mid.trim_end().ends_with('L'),
+        "patient left on the right: {mid:?}"
+    );
+    assert_eq!(
+        letters(&lines[0]),
+        "A",
+        "anterior at the top: {:?}",
+        lines[0]
+    );
     assert_eq!(
         letters(&lines[image_rows - 1]),
         "P",

@@ -399,6 +399,19 @@ impl Anatomy {
             None => format!("{v:.2}"),
         }
     }
+
+    /// A range of normalised values as the user reads it, the unit once: `-160..240 HU`.
+    pub fn range(&self, lo: f32, hi: f32) -> String {
+        let hi = self.value(hi);
+        let lo = self.value(lo);
+        match &self.units {
+            Some((unit, _)) if !unit.is_empty() => {
+                let bare = lo.strip_suffix(&format!(" {unit}")).unwrap_or(&lo);
+                format!("{bare}..{hi}")
+            }
+            _ => format!("{lo}..{hi}"),
+        }
+    }
 }
 
 impl App {
@@ -844,9 +857,8 @@ impl App {
 
     fn window_message(&mut self) {
         self.message = Some(format!(
-            "window {}..{}",
-            self.anatomy.value(self.window.0),
-            self.anatomy.value(self.window.1)
+            "window {}",
+            self.anatomy.range(self.window.0, self.window.1)
         ));
     }
 
@@ -863,11 +875,7 @@ impl App {
             None => ("as opened".to_string(), self.start_window),
         };
         self.window = w;
-        self.message = Some(format!(
-            "window {name}: {}..{}",
-            self.anatomy.value(w.0),
-            self.anatomy.value(w.1)
-        ));
+        self.message = Some(format!("window {name}: {}", self.anatomy.range(w.0, w.1)));
         self.render_unless_iso()
     }
 
