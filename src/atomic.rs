@@ -127,6 +127,96 @@ pub fn write(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_with(path, |w| w.write_all(bytes))
 }
 
+/// A file written whole to its temporary, waiting to be renamed over its target by [`commit`]
+/// (removed on interrupt or when dropped uncommitted).
+pub struct Staged {
+    tmp: PathBuf,
+    target: PathBuf,
+    /// A device or pipe target is written in place, and has nothing to rename.
+    in_place: bool,
+    guard: Option<Pending>,
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if self.guard.is_some() && !self.in_place {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Writes `path`'s content through `fill` to a temporary beside it, flushed and synced, and
+/// returns it staged for [`commit`]; nothing at `path` changes yet.
+pub fn stage(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> io::Result<Staged> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let name = path.file_name().ok_or_else(|| {
+        io::Error::new(io::ErrorKind::InvalidInput, "output path has no file name")
+    })?;
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        let mut out = BufWriter::new(std::fs::OpenOptions::new().write(true).open(path)?);
+        fill(&mut out)?;
+        out.flush()?;
+        return Ok(Staged {
+            tmp: path.to_path_buf(),
+            target: path.to_path_buf(),
+            in_place: true,
+            guard: None,
+        });
+    }
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let tmp = dir.join(format!(
+        ".{}.{}-s{}.tmp",
+        name.to_string_lossy(),
+        std::process::id(),
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    ));
+    let staged = Staged {
+        guard: Some(Pending::new(&tmp)),
+        tmp,
+        target: path.to_path_buf(),
+        in_place: false,
+    };
+    let mut out = BufWriter::new(File::create(&staged.tmp)?);
+    fill(&mut out)?;
+    out.flush()?;
+    out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    Ok(staged)
+}
+
+/// Renames every staged file over its target, in the order given, with the interrupt
+/// handler held off meanwhile (it takes the registry's lock before it removes anything and
+/// exits): so files that are only consistent together (a detached NRRD header and its data
+/// file) are all old or all new after SIGINT, SIGTERM or SIGHUP, never a mix. (SIGKILL or a
+/// power cut between two renames can still leave a mix; the data file goes first, so the old
+/// header never points at a missing file.)
+pub fn commit(files: Vec<Staged>) -> io::Result<()> {
+    let mut registry = pending();
+    let mut result = Ok(());
+    for mut f in files {
+        if f.in_place {
+            continue;
+        }
+        if result.is_ok() {
+            result = std::fs::rename(&f.tmp, &f.target);
+        }
+        if result.is_err() {
+            let _ = std::fs::remove_file(&f.tmp);
+        }
+        if let Some(i) = registry.iter().rposition(|q| *q == f.tmp) {
+            registry.swap_remove(i);
+        }
+        // renamed or removed: neither the registry nor the drop has anything left to do
+        std::mem::forget(f.guard.take());
+    }
+    result
+}
+
 #[cfg(all(test, unix))]
 mod tests {
     use super::*;

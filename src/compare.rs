@@ -354,6 +354,12 @@ pub fn legend(tolerance: u8, max_abs: u8) -> String {
 
 /// Reads a PNG as 8-bit RGB (conversions in the module documentation; alpha is dropped).
 pub fn read_png(path: &Path) -> Result<Rgb8, CompareError> {
+    if let Some(kind) = crate::volume::io::decode::special_kind(path) {
+        return Err(CompareError::NotPng {
+            path: path.to_path_buf(),
+            reason: format!("it is {kind}, not a regular file"),
+        });
+    }
     let file = File::open(path).map_err(|source| CompareError::Read {
         path: path.to_path_buf(),
         source,

@@ -32,6 +32,7 @@ pub mod gpu;
 #[doc(hidden)]
 pub mod harness;
 pub mod lattice;
+pub mod message;
 pub mod named;
 pub mod pipeline;
 pub mod prepare;

@@ -29,7 +29,10 @@ fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
-            eprintln!("bravais: error: {}", cmd::one_line(&e));
+            eprintln!(
+                "bravais: error: {}",
+                bravais::message::line(&cmd::one_line(&e))
+            );
             return ExitCode::from(2);
         }
         Err(e) => e.exit(),

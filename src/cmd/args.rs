@@ -15,7 +15,8 @@ pub use crate::scene::overrides::{
 pub struct RenderArgs {
     #[command(flatten)]
     pub scene: Overrides,
-    /// Worker threads (default: all cores).
+    /// Worker threads (default: all cores; more than the cores are bounded by them, with a
+    /// note).
     #[arg(long)]
     pub threads: Option<usize>,
     /// Output image: PNG, or JPEG when the name ends in .jpg or .jpeg (another extension is
@@ -31,6 +32,23 @@ impl RenderArgs {
     /// The scene these options ask for: [`Overrides::build_scene`].
     pub fn scene(&self) -> Result<crate::scene::Scene, crate::scene::overrides::OverrideError> {
         self.scene.clone().build_scene()
+    }
+
+    /// The worker threads to use: `--threads` bounded by the cores (a note on stderr when it
+    /// asked for more: each thread has a stack, and `--threads 4294967296` would spawn until
+    /// the process limit), `None` (all cores) without it or for 0.
+    pub fn threads(&self) -> Option<usize> {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        match self.threads {
+            None | Some(0) => None,
+            Some(n) if n > cores => {
+                eprintln!(
+                    "bravais: note: --threads {n} is more than the {cores} cores here; using {cores}"
+                );
+                Some(cores)
+            }
+            n => n,
+        }
     }
 }
 

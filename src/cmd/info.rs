@@ -127,7 +127,7 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
     let s = vol.spacing();
     let o = vol.origin();
     let cosets = vol.lattice().cosets();
-    println!("{}", a.file.display());
+    println!("{}", crate::message::line(&a.file.display().to_string()));
     println!(
         "  lattice     {} ({} coset{})",
         vol.lattice(),
@@ -226,7 +226,7 @@ pub fn run(a: InfoArgs) -> CmdResult<()> {
         );
     }
     for n in vol.notes() {
-        println!("  note        {n}");
+        println!("  note        {}", crate::message::line(n));
     }
     print_series();
     if let Some((_, text)) = zarr {

@@ -76,7 +76,7 @@ pub fn dispatch(cli: Cli) -> ExitCode {
         Command::Compare(a) => compare::run(a),
     };
     r.unwrap_or_else(|e| {
-        eprintln!("bravais: error: {e}");
+        eprintln!("bravais: error: {}", crate::message::line(&e.to_string()));
         ExitCode::from(2)
     })
 }
@@ -101,7 +101,7 @@ pub fn one_line(e: &clap::Error) -> String {
 /// a scene that can be pasted into a file, on stderr.
 pub fn warn(plan: &crate::scene::Plan) {
     for w in plan.warnings() {
-        eprintln!("bravais: warning: {w}");
+        eprintln!("bravais: warning: {}", crate::message::line(w));
     }
     if let Some((look, text)) = plan.first_look() {
         let from_file =

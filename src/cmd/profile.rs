@@ -20,10 +20,17 @@ pub fn run(a: ProfileArgs) -> CmdResult<()> {
     if !(1..=100).contains(&a.runs) {
         return Err(format!("--runs {} is out of range (1 to 100)", a.runs).into());
     }
+    let format = crate::render::film::ImageFormat::from_path(&a.render.output)?;
     let scene = a.render.scene()?;
     let mut plan = scene.plan()?;
     super::warn(&plan);
     let p = crate::profile::profile(&mut plan, a.runs);
+    // The frame it timed, saved as `render` saves it (`-o`, default bravais.png).
+    let frame = crate::pipeline::render_plan(&plan);
+    frame
+        .image
+        .write(&a.render.output, format)
+        .map_err(|e| format!("{}: cannot write: {e}", a.render.output.display()))?;
     if a.render.json {
         println!("{}", serde_json::to_string(&p)?);
         return Ok(());
@@ -105,5 +112,6 @@ pub fn run(a: ProfileArgs) -> CmdResult<()> {
             }
         );
     }
+    println!("  saved        {}", a.render.output.display());
     Ok(())
 }

@@ -28,10 +28,13 @@ pub struct RenderCmd {
 /// Renders and prints; exit 1 when both backends ran and differ beyond `--max-abs`.
 pub fn run(a: RenderCmd) -> CmdResult<ExitCode> {
     let backend: Backend = a.backend.parse()?;
+    if backend != Backend::Cpu {
+        crate::gpu::quiet_runtime_dir();
+    }
     // Before the volume is read: a name bravais cannot write is refused at once.
     crate::render::film::ImageFormat::from_path(&a.render.output)?;
     let scene = a.render.scene()?;
-    let job = RenderJob::new(&scene, a.render.threads)?;
+    let job = RenderJob::new(&scene, a.render.threads())?;
     super::warn(&job.plan);
     let r = job.run(backend, &a.render.output, a.max_abs)?;
     if a.render.json {

@@ -32,6 +32,30 @@ use crate::volume::synth::Signal;
 pub mod codes;
 mod effects;
 
+/// Mesa's Vulkan drivers (lavapipe included) print "XDG_RUNTIME_DIR is invalid or not set in
+/// the environment" twice when the variable is unset (containers, CI, cron, sudo), among
+/// bravais's own output. bravais opens no window, so where it is unset a private folder
+/// (`bravais-runtime-UID` in the temporary directory, mode 0700, as the XDG spec asks) stands
+/// in for it. Call it before any other thread starts: it sets an environment variable.
+pub fn quiet_runtime_dir() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+        // SAFETY: getuid has no preconditions.
+        let uid = unsafe { libc::getuid() };
+        let dir = std::env::temp_dir().join(format!("bravais-runtime-{uid}"));
+        let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+        if std::fs::symlink_metadata(&dir).is_ok_and(|m| m.is_dir() && m.uid() == uid) {
+            // SAFETY: called by `render` before it starts any thread that reads the
+            // environment (the interrupt thread only waits for signals).
+            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+        }
+    }
+}
+
 /// The shader: the generated codes, the raycaster and the reconstruction filters, one module
 /// ([`codes::shader`]).
 pub fn shader() -> String {

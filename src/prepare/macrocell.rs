@@ -63,6 +63,12 @@ impl MacrocellGrid {
                                 for ci in cells_of(i, cd[0]) {
                                     let cell = ci + cd[0] * (cj + cd[1] * ck);
                                     if v.is_nan() {
+                                        // No data (and, were a decode ever to give NaN
+                                        // where the volume counts none, the same: a cell
+                                        // that is never skipped, not an index out of range).
+                                        if holes.is_empty() {
+                                            holes = vec![false; ranges.len()];
+                                        }
                                         holes[cell] = true;
                                         continue;
                                     }

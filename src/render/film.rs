@@ -36,6 +36,10 @@ pub fn resolve(radiance: Radiance, background: Vec3) -> [f32; 4] {
     [rgb.x, rgb.y, rgb.z, 1.0 - radiance.transmittance]
 }
 
+/// Memory a frame takes per pixel, for the memory limit: the linear RGBA `f32` film (16
+/// bytes), its sRGB bytes (3) and the encoder's copy (3).
+pub const FRAME_BYTES_PER_PIXEL: u64 = 22;
+
 /// The sRGB OETF of a linear value (see the module documentation), clamped to `[0, 1]`.
 #[inline]
 pub fn srgb_encode(linear: f32) -> f32 {

@@ -23,6 +23,10 @@ use glam::Vec3;
 use super::ray::Ray;
 use crate::recon::simd::{F8, P8};
 
+/// The most samples [`Segment::count`] gives one segment (2²⁴: beyond it `f32` sample indices
+/// are no longer exact, and no ray of a frame takes more than 65 537).
+pub const MAX_COUNT: u32 = 1 << 24;
+
 /// The jitter offset used when jitter is off: sample at interval midpoints.
 pub const UNJITTERED_OFFSET: f32 = 0.5;
 
@@ -102,13 +106,22 @@ impl Segment {
         } else {
             0
         };
-        while n > 0 && !inside(n - 1) {
+        // The guess is off by rounding only, a step or two; but where `t_near` is so large
+        // that `t_near + Δs` rounds back to `t_near` (a light at 10²⁰ with a step of 1), every
+        // `t_i` is `t_near` and the count would run to 2³². The correction is bounded, and a
+        // segment whose samples do not advance in f32 has none worth taking: it gets the
+        // guess (capped at `MAX_COUNT`), which the callers' caps bound further.
+        const FIXES: u32 = 4;
+        let mut fixes = 0;
+        while n > 0 && !inside(n - 1) && fixes < FIXES {
             n -= 1;
+            fixes += 1;
         }
-        while inside(n) {
+        while inside(n) && fixes < 2 * FIXES {
             n += 1;
+            fixes += 1;
         }
-        n
+        n.min(MAX_COUNT)
     }
 
     /// Samples `i0 … i0 + 7`: their ray parameters and positions, computed exactly as

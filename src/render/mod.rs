@@ -428,10 +428,14 @@ pub enum SettingsError {
     Size(u32, u32),
     #[error("{what} {value} is out of range (it must be finite and positive)")]
     Value { what: &'static str, value: f32 },
-    #[error("domain {0:?} is not a finite box with a positive spacing")]
+    #[error(
+        "the volume's box {:?}..{:?} (spacing {}) is not a finite box with a positive spacing",
+        .0.min.to_array(), .0.max.to_array(), .0.h_cc
+    )]
     Domain(Domain),
     #[error(
-        "slice plane {0:?}: the normal must be a finite unit vector and the position within 0..1"
+        "slice plane with normal {:?} at {}: the normal must be a finite unit vector and the position within 0..1",
+        .0.normal.to_array(), .0.position
     )]
     Slice(slice::SlicePlane),
     #[error(transparent)]

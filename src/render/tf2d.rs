@@ -78,7 +78,8 @@ impl Tf2d {
                 && b.rgba.iter().all(|c| (0.0..=1.0).contains(c));
             if !ok {
                 return Err(format!(
-                    "transfer.boxes[{i}]: value and gradient must be increasing ranges (gradient ≥ 0) and rgba within 0..1, got {b:?}"
+                    "transfer.boxes[{i}]: value and gradient must be increasing ranges (gradient ≥ 0) and rgba within 0..1, got value {:?}, gradient {:?}, rgba {:?}",
+                    b.value, b.gradient, b.rgba
                 ));
             }
         }

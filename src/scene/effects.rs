@@ -192,6 +192,72 @@ fn resolution(key: &str, r: Option<usize>) -> Result<usize, String> {
     Ok(r)
 }
 
+/// Checks the light volumes a scene asks for (`(key, (resolution, volumes))`, one volume per
+/// light for shadows): a resolution above `max(DEFAULT_RESOLUTION, 2 × samples_along)` (the
+/// volume's samples along its longest side) resolves nothing the data holds, and at 512 on a
+/// 27³ volume took 90 s to build, so it is refused; and the volumes' `4 · r³` bytes each must
+/// fit in `max_bytes` (eight shadowed lights at 512 asked for 4 GB).
+pub fn light_volume_bounds(
+    volumes: &[(&str, Option<(usize, usize)>)],
+    samples_along: usize,
+    max_bytes: u64,
+) -> Result<(), String> {
+    let useful = DEFAULT_RESOLUTION.max(2 * samples_along);
+    let mut bytes = 0u64;
+    for (key, v) in volumes {
+        let Some((r, n)) = *v else { continue };
+        if r > useful {
+            return Err(format!(
+                "{key}.resolution: {r} is finer than this volume can use ({samples_along} samples along its longest side, so at most {useful} nodes); lower it"
+            ));
+        }
+        bytes += 4 * (r as u64).pow(3) * n as u64;
+    }
+    if bytes > max_bytes {
+        return Err(format!(
+            "the light volumes (shadows, occlusion) need {} MB, more than the memory limit of {} MB; lower their resolution, use fewer shadowed lights, or raise --max-memory",
+            bytes.div_ceil(1 << 20),
+            max_bytes >> 20
+        ));
+    }
+    Ok(())
+}
+
+/// The most shadow and occlusion ray samples a frame may plan for (2⁴⁰, about 20 minutes at
+/// 10⁹ samples a second), [`ray_work_bound`].
+pub const MAX_RAY_SAMPLES: f64 = 1_099_511_627_776.0;
+
+/// Refuses a frame whose exact shadow or occlusion rays (`method = "rays"`) would take more
+/// than [`MAX_RAY_SAMPLES`] samples, counted as every pixel's every camera sample casting
+/// its rays over the whole box (a bound: early termination and skipping only lower it). At
+/// `--step 0.001` a 32×32 frame of a 27³ volume asked for 2·10¹² and ran for hours; light
+/// volumes (`method = "volume"`) march once per node and are bounded by their resolution.
+pub fn ray_work_bound(
+    s: &crate::render::RenderSettings,
+    d: &crate::render::Domain,
+) -> Result<(), String> {
+    let ws = s.world_step(d) as f64;
+    let along = (2.0 * d.radius() as f64 / ws).ceil().max(1.0);
+    let mut per_sample = 0.0;
+    if let Some(sh) = &s.shadows
+        && sh.method == crate::render::LightMethod::Rays
+    {
+        per_sample += s.lights.len() as f64 * along;
+    }
+    if let Some(o) = &s.occlusion
+        && o.run.method == crate::render::LightMethod::Rays
+    {
+        per_sample += o.directions as f64 * (o.radius as f64 / ws).ceil();
+    }
+    let total = s.width as f64 * s.height as f64 * along * per_sample;
+    if total > MAX_RAY_SAMPLES {
+        return Err(format!(
+            "shadows/occlusion: exact rays at this step could take up to {total:.1e} samples a frame, more than the {MAX_RAY_SAMPLES:.1e} bravais plans for; use method = \"volume\", a larger render.step, or a smaller image"
+        ));
+    }
+    Ok(())
+}
+
 /// `[shadows]`, given the lights (a scene light must exist: the headlight's shadows fall
 /// behind what casts them, out of sight).
 pub fn shadows(spec: &ShadowSpec, lights: &[Light]) -> Result<EffectSpec, String> {
@@ -282,6 +348,9 @@ fn read_rgba8(path: &Path) -> Result<(usize, usize, Vec<[u8; 4]>), String> {
             path.display()
         )
     };
+    if let Some(kind) = crate::volume::io::decode::special_kind(path) {
+        return Err(err(format!("it is {kind}, not a regular file")));
+    }
     let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
     let mut d = png::Decoder::new(std::io::BufReader::new(file));
     d.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);

@@ -624,6 +624,15 @@ impl Scene {
                 "render.size: {width}x{height} is out of range (1 to 16384 per side)"
             )));
         }
+        // The frame's buffers are bounded by the memory limit like every decoded byte.
+        let frame_bytes = width as u64 * height as u64 * render::film::FRAME_BYTES_PER_PIXEL;
+        if frame_bytes > self.read.max_bytes {
+            return Err(invalid(format!(
+                "render.size: {width}x{height} needs {} MB of frame buffers, more than the memory limit of {} MB; render a smaller image or raise --max-memory",
+                frame_bytes.div_ceil(1 << 20),
+                self.read.max_bytes >> 20
+            )));
+        }
         if let Some(u) = r.opacity_unit
             && !(u.is_finite() && u > 0.0)
         {
@@ -780,6 +789,31 @@ impl Scene {
             .map(|o| effects::occlusion(&o, domain.h_cc))
             .transpose()
             .map_err(&invalid)?;
+        // Light volumes: no finer than the volume can use, and within the memory limit.
+        let samples_along = volume.dims().into_iter().max().unwrap_or(1)
+            * if volume.lattice() == crate::lattice::Lattice::Cc {
+                1
+            } else {
+                2
+            };
+        let volumes = [
+            (
+                "shadows",
+                shadows
+                    .as_ref()
+                    .filter(|x| x.method == render::LightMethod::Volume)
+                    .map(|x| (x.resolution, lights.len())),
+            ),
+            (
+                "occlusion",
+                occlusion
+                    .as_ref()
+                    .filter(|o| o.run.method == render::LightMethod::Volume)
+                    .map(|o| (o.run.resolution, 1)),
+            ),
+        ];
+        effects::light_volume_bounds(&volumes, samples_along, self.read.max_bytes)
+            .map_err(&invalid)?;
         let t = &self.transfer;
         let tf2d = effects::tf2d(
             t.gradient,
@@ -819,6 +853,7 @@ impl Scene {
             .validate()
             .and_then(|()| settings.validate())
             .map_err(|e| invalid(format!("cannot render: {e}")))?;
+        effects::ray_work_bound(&settings, &domain).map_err(&invalid)?;
         let look = first_look.map(|f| {
             let path = self.volume_path().unwrap_or_default();
             let text = f.scene_text(&volume, &path, mode, &settings.transfer);

@@ -387,7 +387,7 @@ impl Anatomy {
     pub fn value(&self, v: f32) -> String {
         match &self.units {
             Some((unit, (a, b))) => {
-                let raw = a + v as f64 * (b - a);
+                let raw = crate::volume::samples::from_unit(v as f64, *a, *b);
                 let digits = if (b - a).abs() >= 100.0 { 0 } else { 2 };
                 let u = if unit.is_empty() {
                     String::new()

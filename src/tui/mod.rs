@@ -17,7 +17,8 @@
 //! and enlarged by the terminal (kitty) or by nearest-neighbour copies (sixel).
 //!
 //! The terminal is restored on quit, on error, on panic (a panic hook restores it before the
-//! message is printed) and on SIGTERM/SIGHUP (a signal thread restores it and exits with 0).
+//! message is printed) and on SIGTERM/SIGHUP/SIGINT (a signal thread restores it and exits with
+//! 0), to the line settings it had before the viewer started (`save_terminal`).
 //! Standard output must be a terminal; otherwise [`ViewError::NotATerminal`] points to
 //! `bravais render`.
 
@@ -343,6 +344,7 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
     if !std::io::stdout().is_terminal() {
         return Err(ViewError::NotATerminal);
     }
+    save_terminal();
     // Ask the terminal before anything reads events from standard input.
     let term = graphics::detect(opts.graphics);
     // A first look's function is the mode's default stretched onto its window: the viewer
@@ -460,6 +462,28 @@ pub fn run(plan: Plan, opts: Options) -> Result<Option<BenchReport>, ViewError> 
     result
 }
 
+/// The terminal's line settings as the viewer found them, before anything (the graphics
+/// query of `--graphics auto` included) changed them.
+#[cfg(unix)]
+static FOUND_TERMIOS: std::sync::OnceLock<libc::termios> = std::sync::OnceLock::new();
+
+/// Keeps the terminal's settings as found, to give back on every exit ([`restore`]).
+fn save_terminal() {
+    #[cfg(unix)]
+    {
+        // SAFETY: tcgetattr writes a termios for a valid descriptor; a zeroed termios is a
+        // valid value to pass it, and it is only kept when the call succeeds.
+        let mut t: libc::termios = unsafe { std::mem::zeroed() };
+        if unsafe { libc::tcgetattr(libc::STDIN_FILENO, &mut t) } == 0 {
+            let _ = FOUND_TERMIOS.set(t);
+        }
+    }
+}
+
+/// Leaves raw mode, mouse capture and the alternate screen, shows the cursor, and gives the
+/// terminal back the settings it had when the viewer started: crossterm's own restore goes
+/// back to what it saw when it entered raw mode, which inside tmux could already be the
+/// graphics query's unfinished raw settings (`-icanon -echo` left after `q`).
 fn restore() {
     let _ = ratatui::crossterm::terminal::disable_raw_mode();
     let _ = execute!(
@@ -468,6 +492,13 @@ fn restore() {
         ratatui::crossterm::terminal::LeaveAlternateScreen,
         ratatui::crossterm::cursor::Show
     );
+    #[cfg(unix)]
+    if let Some(t) = FOUND_TERMIOS.get() {
+        // SAFETY: `t` came from tcgetattr on the same descriptor.
+        unsafe {
+            libc::tcsetattr(libc::STDIN_FILENO, libc::TCSANOW, t);
+        }
+    }
 }
 
 /// `--benchmark` counters.
@@ -566,8 +597,9 @@ impl EventLoop<'_> {
         // up, crossterm's `read` spins inside the call and the loop never sees the flag.)
         #[cfg(unix)]
         {
-            use signal_hook::consts::{SIGHUP, SIGTERM};
-            let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP])?;
+            // SIGINT from outside too (Ctrl-C in raw mode is a key, handled as one).
+            use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+            let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT])?;
             std::thread::spawn(move || {
                 if signals.forever().next().is_some() {
                     restore();

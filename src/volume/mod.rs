@@ -654,8 +654,15 @@ impl Volume {
                 (data, decode)
             }
             _ => {
-                let scale = if b > a { 1.0 / (b - a) } else { 0.0 };
-                let norm = |i: usize| ((raw.get(i) - a) * scale) as f32;
+                // (v − a)/(b − a) in f64, guarded for spans that overflow (±f64::MAX) or are
+                // subnormal (`samples::unit_of`), so every finite sample maps into [0, 1]
+                let norm = |i: usize| {
+                    if b > a {
+                        samples::unit_of(raw.get(i), a, b) as f32
+                    } else {
+                        0.0
+                    }
+                };
                 (
                     Samples::F32(fill(total, |s| norm(order(s)))),
                     Decode::IDENTITY,
@@ -737,12 +744,16 @@ impl Volume {
 
     /// Normalised value → raw value.
     pub fn to_raw(&self, v: f64) -> f64 {
-        self.raw_range.0 + v * (self.raw_range.1 - self.raw_range.0)
+        samples::from_unit(v, self.raw_range.0, self.raw_range.1)
     }
     /// Raw value → normalised value (0 for a constant volume).
     pub fn to_normalized(&self, raw: f64) -> f64 {
         let (a, b) = self.raw_range;
-        if b > a { (raw - a) / (b - a) } else { 0.0 }
+        if b > a {
+            samples::unit_of(raw, a, b)
+        } else {
+            0.0
+        }
     }
 
     /// CC-equivalent spacing `(volume per sample)^(1/3)` (§1.3).

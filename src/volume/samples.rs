@@ -22,6 +22,47 @@
 
 use crate::volume::Layout;
 
+/// `d/(b − a)` for finite `a < b` without overflow or underflow of the span: a span beyond
+/// `f64::MAX` (ends near ±`f64::MAX`) is taken at half scale, `(d/2)/(b/2 − a/2)`, and a
+/// subnormal one (ends within a few `f64::MIN_POSITIVE`, where `1/(b − a)` is infinite) scaled
+/// by 2⁶⁰⁰ first. Both scalings are powers of two, exact but for subnormal `d` halved.
+pub fn per_span(d: f64, a: f64, b: f64) -> f64 {
+    let span = b - a;
+    if span.is_finite() && span >= f64::MIN_POSITIVE {
+        d / span
+    } else if !span.is_finite() {
+        (d / 2.0) / (b / 2.0 - a / 2.0)
+    } else {
+        const K: f64 = 4.149515568880993e180; // 2^600
+        (d * K) / (span * K)
+    }
+}
+
+/// `(x − a)/(b − a)` for finite `a < b`, as [`per_span`] guards it: `x − a` itself overflows
+/// for ends at ±`f64::MAX`, so that case takes both at half scale.
+pub fn unit_of(x: f64, a: f64, b: f64) -> f64 {
+    if (b - a).is_finite() {
+        per_span(x - a, a, b)
+    } else {
+        (x / 2.0 - a / 2.0) / (b / 2.0 - a / 2.0)
+    }
+}
+
+/// `a + v·(b − a)`, the inverse of [`unit_of`], finite for `v` in `[0, 1]` whatever the span
+/// (kept within `[a, b]` there, where rounding at half scale could step past `f64::MAX`).
+pub fn from_unit(v: f64, a: f64, b: f64) -> f64 {
+    let r = if (b - a).is_finite() {
+        a + v * (b - a)
+    } else {
+        (a / 2.0 + v * (b / 2.0 - a / 2.0)) * 2.0
+    };
+    if (0.0..=1.0).contains(&v) && a <= b {
+        r.clamp(a, b)
+    } else {
+        r
+    }
+}
+
 /// The stored samples, in storage order.
 #[derive(Clone, Debug)]
 pub enum Samples {
@@ -73,12 +114,12 @@ impl Decode {
                 bias: 0.0,
             };
         }
-        let inv = 1.0 / (b - a);
-        let exact = slope * inv;
+        // (in f64, guarded against spans that overflow or are subnormal: `per_span`)
+        let exact = per_span(slope, a, b);
         let mut scale = exact as f32;
-        let bias = ((first - a) * inv) as f32;
+        let bias = unit_of(first, a, b) as f32;
         // The last sample's value in f64, and the candidate that decodes it best.
-        let want = ((first + slope * span - a) * inv) as f32;
+        let want = unit_of(first + slope * span, a, b) as f32;
         let decode = |s: f32| span as f32 * s + bias;
         if decode(scale) != want {
             let (mut up, mut down) = (scale, scale);
@@ -240,6 +281,27 @@ pub fn quantize_u16(values: &[f32]) -> (Samples, Decode) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Ranges whose span overflows f64 (±f64::MAX) or is subnormal map every sample into
+    /// [0, 1], ends exactly, and back.
+    #[test]
+    fn spans_that_overflow_or_are_subnormal_still_normalise() {
+        let (a, b) = (-f64::MAX, f64::MAX);
+        assert_eq!(unit_of(a, a, b), 0.0);
+        assert_eq!(unit_of(b, a, b), 1.0);
+        assert_eq!(unit_of(0.0, a, b), 0.5);
+        assert_eq!(from_unit(1.0, a, b), f64::MAX);
+        assert_eq!(from_unit(0.5, a, b), 0.0);
+        let tiny = f64::from_bits(1); // 5e-324
+        let (a, b) = (0.0, 1000.0 * tiny);
+        assert!(1.0 / (b - a) == f64::INFINITY, "the case the guard is for");
+        assert_eq!(unit_of(b, a, b), 1.0);
+        assert_eq!(unit_of(500.0 * tiny, a, b), 0.5);
+        assert_eq!(per_span(tiny, a, b), 0.001);
+        let d = Decode::for_affine(0.0, tiny, 1000.0, a, b);
+        assert!(d.scale.is_finite() && d.bias == 0.0);
+        assert_eq!(1000.0 * d.scale + d.bias, 1.0);
+    }
 
     #[test]
     fn data_range_decodes_ends_exactly() {

@@ -203,9 +203,42 @@ pub(crate) fn read_frame_stream<R: Read>(
     Ok(buf)
 }
 
+/// What kind of thing `path` is when it is neither a regular file nor a folder (a FIFO, a
+/// socket, a device), from its metadata (which never blocks); `None` for a regular file, a
+/// folder, or a path that does not exist (opening it reports that).
+pub fn special_kind(path: &Path) -> Option<&'static str> {
+    use std::os::unix::fs::FileTypeExt;
+    let t = std::fs::metadata(path).ok()?.file_type();
+    if t.is_file() || t.is_dir() {
+        None
+    } else if t.is_fifo() {
+        Some("a FIFO (named pipe)")
+    } else if t.is_socket() {
+        Some("a socket")
+    } else if t.is_block_device() || t.is_char_device() {
+        Some("a device")
+    } else {
+        Some("not a file")
+    }
+}
+
+/// Refuses `path` (named `shown`) when it is a FIFO, socket or device
+/// ([`IoError::NotRegular`]): opening a FIFO blocks until a writer comes, a device may never
+/// end. Every reader checks before it opens.
+pub fn regular(path: &Path, shown: &str) -> Result<(), IoError> {
+    match special_kind(path) {
+        Some(kind) => Err(IoError::NotRegular {
+            file: shown.to_string(),
+            kind,
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Opens `path` (named `shown` in messages: the path, or a data file with its header) and
-/// returns it with its length.
+/// returns it with its length; a FIFO or device is refused first ([`regular`]).
 pub(crate) fn open_sized(path: &Path, shown: &str) -> Result<(File, u64), IoError> {
+    regular(path, shown)?;
     let f = File::open(path).map_err(|source| IoError::Open {
         file: shown.to_string(),
         source,

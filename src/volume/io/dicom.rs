@@ -103,6 +103,7 @@ use dicom_pixeldata::PixelDecoder;
 use dicom_transfer_syntax_registry::TransferSyntaxRegistry;
 
 use super::decode::malformed;
+use super::dicom_bounds as bounds;
 use super::{Elem, Frames, IoError, RawVolume, ReadOptions, Space, check_size, pick_frame};
 use crate::volume::window::{ValueWindow, WindowFunction};
 use crate::volume::{RawSamples, frame};
@@ -113,9 +114,11 @@ const STEP_TOLERANCE: f64 = 0.01;
 /// Whether `path` is a file with the DICOM Part 10 marker `DICM` at byte 128.
 pub fn has_marker(path: &Path) -> bool {
     let mut head = [0u8; 132];
-    File::open(path)
-        .and_then(|mut f| f.read_exact(&mut head))
-        .is_ok()
+    // (a FIFO would block the open)
+    super::decode::special_kind(path).is_none()
+        && File::open(path)
+            .and_then(|mut f| f.read_exact(&mut head))
+            .is_ok()
         && &head[128..] == b"DICM"
 }
 
@@ -451,6 +454,24 @@ fn header(path: &Path) -> Result<Header, IoError> {
     )?
     .unwrap_or(1)
     .max(1) as usize;
+    // Every per-frame table below is sized by NumberOfFrames: bound it by the file first.
+    {
+        let ts = obj
+            .meta()
+            .transfer_syntax()
+            .trim_end_matches(['\0', ' '])
+            .to_string();
+        let enc = bounds::Encoding::of(&ts);
+        let native = matches!(
+            ts.as_str(),
+            "1.2.840.10008.1.2" | "1.2.840.10008.1.2.1" | "1.2.840.10008.1.2.2"
+        );
+        let encapsulated = !native && enc != bounds::Encoding::Deflated;
+        let frame_bytes = (rows as u64) * (cols as u64) * (bits as u64 / 8);
+        let len = std::fs::metadata(path).map_or(u64::MAX, |m| m.len());
+        bounds::frames_fit(frames as u64, frame_bytes, len, enc, encapsulated)
+            .map_err(|why| malformed(&file, "NumberOfFrames (0028,0008)", why))?;
+    }
     let orientation = match numbers(
         path,
         &obj,
@@ -1025,6 +1046,7 @@ fn info(series: &[Header]) -> SeriesInfo {
 
 /// The series in `path` (a folder or one file), for `bravais info`.
 pub fn list_series(path: &Path) -> Result<Vec<SeriesInfo>, IoError> {
+    super::decode::regular(path, &name(path))?;
     let files = if path.is_dir() {
         folder_files(path)?
     } else if is_dicomdir(path) {
@@ -1574,8 +1596,35 @@ fn jpeg_frames(
 }
 
 /// Decodes every frame of `path` into native-endian bytes.
-fn pixels(path: &Path, expected: usize, frames: usize, bits: u16) -> Result<Vec<u8>, IoError> {
+fn pixels(
+    path: &Path,
+    expected: usize,
+    frames: usize,
+    bits: u16,
+    (cols, rows): (usize, usize),
+) -> Result<Vec<u8>, IoError> {
     let file = name(path);
+    // Declared lengths first: the parser allocates what an element claims (dicom_bounds).
+    {
+        use std::io::{Seek, SeekFrom};
+        let mut f = std::io::BufReader::new(File::open(path).map_err(|source| IoError::Open {
+            file: file.clone(),
+            source,
+        })?);
+        let len = f.get_ref().metadata().map_or(u64::MAX, |m| m.len());
+        if f.seek(SeekFrom::Start(132)).is_ok()
+            && let Err(t) = bounds::declared_lengths(f, len)
+        {
+            return Err(malformed(
+                &file,
+                t.what,
+                format!(
+                    "claims {} bytes, but only {} are left in the file; the file is truncated or its header is corrupt",
+                    t.claimed, t.left
+                ),
+            ));
+        }
+    }
     let mut obj = OpenFileOptions::new().open_file(path).map_err(|e| {
         malformed(
             &file,
@@ -1596,30 +1645,54 @@ fn pixels(path: &Path, expected: usize, frames: usize, bits: u16) -> Result<Vec<
         });
     }
     let syntax = ts.trim_end_matches(['\0', ' ']);
-    let decoded = obj.decode_pixel_data().map(|d| d.data().to_vec()).or_else(|e| {
-        let jpeg = syntax == JPEG_BASELINE || syntax == JPEG_EXTENDED;
-        let cannot = |why: String| {
-            malformed(
-                &file,
-                "PixelData (7FE0,0010)",
-                format!(
-                    "cannot be decoded as {} ({why}); the file is truncated or corrupt, or encoded in a way bravais cannot decode (decompress it first, e.g. with gdcmconv --raw)",
-                    syntax_name(&ts)
-                ),
-            )
-        };
-        let frame_bytes = expected / frames.max(1);
-        if syntax == RLE_LOSSLESS {
-            // dicom-pixeldata's RLE reads 8- and 16-bit samples; RT Dose has 32-bit ones.
-            return rle_frames(&obj, frames, frame_bytes, bits)
-                .map_err(|why| cannot(format!("{e}; {why}")));
-        }
-        if !jpeg {
-            return Err(cannot(e.to_string()));
-        }
-        // jpeg-decoder reads no 12-bit DCT: the extended process is decoded here (jpeg12).
-        jpeg_frames(&obj, frames, frame_bytes, bits).map_err(|why| cannot(format!("{e}; {why}")))
+    // Encapsulated frames are checked against the header before a decoder sees them.
+    check_fragments(&obj, syntax, (cols, rows), bits).map_err(|why| {
+        malformed(
+            &file,
+            "PixelData (7FE0,0010)",
+            format!(
+                "holds {why}; the file is corrupt or its header does not describe its pixel data"
+            ),
+        )
     })?;
+    // What a decoder still panics on is caught here, as one error (dicom_bounds).
+    let decode = || {
+        obj.decode_pixel_data().map(|d| d.data().to_vec()).or_else(|e| {
+            let jpeg = syntax == JPEG_BASELINE || syntax == JPEG_EXTENDED;
+            let cannot = |why: String| {
+                malformed(
+                    &file,
+                    "PixelData (7FE0,0010)",
+                    format!(
+                        "cannot be decoded as {} ({why}); the file is truncated or corrupt, or encoded in a way bravais cannot decode (decompress it first, e.g. with gdcmconv --raw)",
+                        syntax_name(&ts)
+                    ),
+                )
+            };
+            let frame_bytes = expected / frames.max(1);
+            if syntax == RLE_LOSSLESS {
+                // dicom-pixeldata's RLE reads 8- and 16-bit samples; RT Dose has 32-bit ones.
+                return rle_frames(&obj, frames, frame_bytes, bits)
+                    .map_err(|why| cannot(format!("{e}; {why}")));
+            }
+            if !jpeg {
+                return Err(cannot(e.to_string()));
+            }
+            // jpeg-decoder reads no 12-bit DCT: the extended process is decoded here (jpeg12).
+            jpeg_frames(&obj, frames, frame_bytes, bits)
+                .map_err(|why| cannot(format!("{e}; {why}")))
+        })
+    };
+    let decoded = quietly(decode).map_err(|panic| {
+        malformed(
+            &file,
+            "PixelData (7FE0,0010)",
+            format!(
+                "cannot be decoded as {} (the decoder failed: {panic}); the file is corrupt",
+                syntax_name(&ts)
+            ),
+        )
+    })??;
     let data = &decoded[..];
     if data.len() < expected {
         return Err(IoError::TooShort {
@@ -1657,8 +1730,61 @@ fn pixels(path: &Path, expected: usize, frames: usize, bits: u16) -> Result<Vec<
     Ok(out)
 }
 
+/// The JPEG and RLE frames of `obj`'s encapsulated PixelData, checked against Columns × Rows
+/// and BitsAllocated ([`bounds::jpeg_frame`], [`bounds::rle_frame`]); other syntaxes pass.
+fn check_fragments(
+    obj: &InMemDicomObject,
+    syntax: &str,
+    (cols, rows): (usize, usize),
+    bits: u16,
+) -> Result<(), String> {
+    let jpeg = [
+        JPEG_BASELINE,
+        JPEG_EXTENDED,
+        "1.2.840.10008.1.2.4.57",
+        "1.2.840.10008.1.2.4.70",
+    ]
+    .contains(&syntax);
+    if !jpeg && syntax != RLE_LOSSLESS {
+        return Ok(());
+    }
+    let Some(fragments) = obj
+        .element_opt(tags::PIXEL_DATA)
+        .ok()
+        .flatten()
+        .and_then(|e| e.value().fragments())
+    else {
+        return Ok(());
+    };
+    for (k, f) in fragments.iter().enumerate() {
+        if syntax == RLE_LOSSLESS {
+            bounds::rle_frame(f, (bits / 8) as usize).map_err(|e| format!("{e} (fragment {k})"))?;
+        } else if f.starts_with(&[0xFF, 0xD8]) || k == 0 {
+            // each frame starts with SOI; fragments that do not continue one
+            bounds::jpeg_frame(f, cols, rows, bits).map_err(|e| format!("{e} (fragment {k})"))?;
+        }
+    }
+    Ok(())
+}
+
+/// Runs `f`, turning a panic into its message without printing it (the default panic hook
+/// would print a second line): for decoders that panic on data they cannot read.
+fn quietly<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    std::panic::set_hook(hook);
+    r.map_err(|p| {
+        p.downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into())
+    })
+}
+
 /// Reads a folder (one series, or the one [`ReadOptions::series`] names) or one file.
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
+    super::decode::regular(path, &name(path))?;
     let files = if path.is_dir() {
         folder_files(path)?
     } else if is_dicomdir(path) {
@@ -1733,7 +1859,13 @@ pub fn read_series(
         if cache.as_ref().is_none_or(|c| c.0 != s.file) {
             cache = Some((
                 s.file,
-                pixels(&h.path, plane * h.frames * bytes, h.frames, h.bits)?,
+                pixels(
+                    &h.path,
+                    plane * h.frames * bytes,
+                    h.frames,
+                    h.bits,
+                    (h.cols, h.rows),
+                )?,
             ));
         }
         let data = &cache.as_ref().expect("just filled").1;
@@ -1795,8 +1927,8 @@ pub fn read_series(
     {
         notes.push(format!(
             "values are RescaleSlope·v + RescaleIntercept = {}·v + {} of the stored {} v, which are kept ({} bytes a sample)",
-            r.slope,
-            r.intercept,
+            short_number(r.slope),
+            short_number(r.intercept),
             r.stored.voxel_type(),
             r.stored.voxel_type().size()
         ));
@@ -1816,6 +1948,16 @@ pub fn read_series(
         notes,
         ..RawVolume::cc(dims, spacing, origin, samples)
     })
+}
+
+/// `x` as a person reads it: plainly between 10⁻⁴ and 10¹⁵ (`-1024`, `0.5`), else in
+/// exponent form (`1e-320`, which plain decimals spell with 320 zeros).
+fn short_number(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e15).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// DoseUnits (C.8.8.3) in words.

@@ -47,6 +47,7 @@
 pub mod dat;
 pub mod decode;
 pub mod dicom;
+mod dicom_bounds;
 mod header;
 mod jpeg12;
 pub mod mhd;
@@ -59,6 +60,7 @@ mod test_support;
 pub mod vtk;
 pub mod write;
 pub mod zarr;
+mod zarr_bombs;
 
 pub use decode::Elem;
 pub(crate) use decode::{MAX_DEFLATE_RATIO, check_size, decode, describe, read_exact_stream};
@@ -88,6 +90,12 @@ pub enum IoError {
         #[source]
         source: io::Error,
     },
+    /// The path is a FIFO, socket or device where a regular file is needed: opening it could
+    /// block for ever, or read without end.
+    #[error(
+        "{file}: is {kind}, not a regular file; give the file itself (bravais does not read volumes from pipes or devices)"
+    )]
+    NotRegular { file: String, kind: &'static str },
     /// A header's detached data file is not where the header says (`folder`, absolute).
     #[error(
         "{header}: data file '{name}' not found in {folder}; a relative data file is looked up in the folder of the header as named (beside a symlink, not its target), as Teem does: put the data there or fix the header's data file name"
@@ -263,7 +271,8 @@ impl std::str::FromStr for NonFinite {
     /// `no-data`, `error`, `zero`, `min`, `max` or a finite number.
     fn from_str(s: &str) -> Result<Self, String> {
         match s.trim() {
-            "no-data" | "nodata" | "nan" => Ok(NonFinite::NoData),
+            // (not `nan`: NaN is what is replaced, never a replacement)
+            "no-data" | "nodata" => Ok(NonFinite::NoData),
             "error" | "reject" => Ok(NonFinite::Reject),
             "zero" => Ok(NonFinite::Value(0.0)),
             "min" => Ok(NonFinite::Min),
@@ -662,6 +671,8 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<Volume, IoError> {
 /// Reads a volume file without normalising it: the format from [`ReadOptions::raw`] (headerless
 /// raw) or else from the file name.
 pub fn load_raw(path: &Path, opts: &ReadOptions) -> Result<RawVolume, IoError> {
+    // A FIFO or device named like a volume would block the reader on open.
+    decode::regular(path, &path.display().to_string())?;
     if let Some(spec) = &opts.raw {
         return raw::read(path, spec, opts);
     }

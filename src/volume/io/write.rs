@@ -42,7 +42,9 @@
 //! Samples are written in their own type (64-bit integers were read as `f64` and are written as
 //! `double`), little-endian, so reading a written file gives back the same samples bit for bit.
 //! Every file is written to a temporary name and renamed into place ([`crate::atomic`]); a
-//! detached header is written after its data file, and a failure removes both.
+//! detached header and its data file are both written to temporaries first and then renamed
+//! together, data first, with interrupts held off ([`crate::atomic::commit`]), so an
+//! interrupted `convert` leaves the old pair or the new one; a failure removes both.
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -244,15 +246,14 @@ pub fn write_nrrd(path: &Path, vol: &RawVolume, opts: &WriteOptions) -> Result<(
             .unwrap_or_default()
             .to_string_lossy()
             .into_owned();
-        // The data file alone is a partial output: removed on interrupt until its header is in.
-        let _data_pending = atomic::Pending::new(&data);
-        atomic::write_with(&data, |w| write_data(w, &vol.samples, opts.gzip))
+        // Both files are written to temporaries, then renamed together, data first
+        // (`atomic::commit`): an interruption leaves the old pair or the new one.
+        let staged_data = atomic::stage(&data, |w| write_data(w, &vol.samples, opts.gzip))
             .map_err(werr(&data))?;
         let h = header(vol, opts.gzip, Some(&name));
-        atomic::write(path, h.as_bytes()).map_err(|e| {
-            let _ = std::fs::remove_file(&data);
-            werr(path)(e)
-        })
+        let staged_header =
+            atomic::stage(path, |w| w.write_all(h.as_bytes())).map_err(werr(path))?;
+        atomic::commit(vec![staged_data, staged_header]).map_err(werr(path))
     } else {
         let h = header(vol, opts.gzip, None);
         atomic::write_with(path, |w| {

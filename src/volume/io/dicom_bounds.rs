@@ -1,0 +1,536 @@
+//! Checks on a DICOM file's pixel data before anything is allocated or decoded from what the
+//! file claims, so a hostile file gets one clear error instead of exhausting memory, hanging
+//! or making a decoder panic (the DICOM reader, [`super::dicom`], calls them):
+//!
+//! * **Declared lengths** ([`declared_lengths`]): every element up to the top-level PixelData
+//!   (7FE0,0010), the PixelData itself and, when it is encapsulated (undefined length, PS3.5
+//!   A.4), each of its items must fit in the bytes left in the file. A parser that trusts a
+//!   length allocates it first (an 800-byte file claiming 0xFFFFFFF0 bytes made 4.2 GB). The
+//!   walk reads element headers only and seeks past the values (PS3.5 7.1, 7.5: sequences and
+//!   items of undefined length are followed to their delimiters), so it costs a few reads.
+//! * **Frame count** ([`frames_fit`]): NumberOfFrames frames of Rows × Columns samples must fit
+//!   in the file: uncompressed, exactly (`frames × frame bytes ≤ file length`); encapsulated,
+//!   at least one 8-byte item per frame; deflated, within deflate's largest ratio (1032:1).
+//!   The per-frame tables the reader builds are then bounded by the file's size too
+//!   (`NumberOfFrames = 2³² − 1` on a 1 × 1 image asked for 206 GB).
+//! * **JPEG frames** ([`jpeg_frame`]): each frame's start-of-frame header (ITU T.81 B.2.2) must
+//!   describe the image the DICOM header does: Columns × Rows, one component, and a precision
+//!   that fits BitsAllocated (8 bits in an 8-bit file, 9 to 16 in a 16-bit one: an 8-bit JPEG
+//!   in a `BitsAllocated 16` file would otherwise be read as byte pairs; pydicom refuses it).
+//!   A SOF claiming 65535 × 65535 made the JPEG decoder allocate gigabytes.
+//! * **RLE frames** ([`rle_frame`]): the 64-byte RLE header (PS3.5 G.5) must give one segment
+//!   per byte of a sample, each starting inside the fragment, in order, the first at byte 64;
+//!   dicom-rs's RLE decoder panics on an empty, garbage or truncated header.
+
+/// DICOM's encapsulated item tag (FFFE,E000) and sequence delimiter (FFFE,E0DD).
+const ITEM: u32 = 0xFFFE_E000;
+const DELIMITER: u32 = 0xFFFE_E0DD;
+
+/// How the data set is encoded, for reading element headers by hand.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Encoding {
+    ExplicitLittle,
+    ImplicitLittle,
+    ExplicitBig,
+    /// Deflated: the data set is compressed, its bytes cannot be scanned.
+    Deflated,
+}
+
+impl Encoding {
+    /// The encoding a transfer syntax UID names (the encapsulated ones are explicit VR little
+    /// endian, PS3.5 A.4).
+    pub fn of(ts: &str) -> Encoding {
+        match ts {
+            "1.2.840.10008.1.2" => Encoding::ImplicitLittle,
+            "1.2.840.10008.1.2.2" => Encoding::ExplicitBig,
+            "1.2.840.10008.1.2.1.99" => Encoding::Deflated,
+            _ => Encoding::ExplicitLittle,
+        }
+    }
+}
+
+/// What is wrong with the declared lengths, for the reader's error.
+#[derive(Debug, PartialEq, Eq)]
+pub struct TooLong {
+    /// What claims the bytes (`PixelData (7FE0,0010)`, `PixelData item 3`).
+    pub what: String,
+    pub claimed: u64,
+    pub left: u64,
+}
+
+fn u32_at(b: &[u8], i: usize, big: bool) -> Option<u32> {
+    let w: [u8; 4] = b.get(i..i + 4)?.try_into().ok()?;
+    Some(if big {
+        u32::from_be_bytes(w)
+    } else {
+        u32::from_le_bytes(w)
+    })
+}
+
+/// VRs whose explicit-VR header has two reserved bytes and a 32-bit length (PS3.5 7.1.2).
+const LONG_VRS: [&[u8; 2]; 13] = [
+    b"OB", b"OD", b"OF", b"OL", b"OV", b"OW", b"SQ", b"SV", b"UC", b"UN", b"UR", b"UT", b"UV",
+];
+
+/// Reads data elements' headers from a data set, skipping their values (a seek, never an
+/// allocation): the structure PS3.5 7.1 and 7.5 define, enough to find where the top-level
+/// PixelData is and whether every declared length fits.
+struct Walker<R> {
+    r: R,
+    enc: Encoding,
+    len: u64,
+}
+
+/// One element header: tag as (group << 16 | element), VR (explicit only), length.
+struct Head {
+    tag: u32,
+    vr: [u8; 2],
+    len: u32,
+}
+
+impl<R: std::io::Read + std::io::Seek> Walker<R> {
+    fn pos(&mut self) -> std::io::Result<u64> {
+        self.r.stream_position()
+    }
+
+    fn read<const N: usize>(&mut self) -> std::io::Result<[u8; N]> {
+        let mut b = [0u8; N];
+        self.r.read_exact(&mut b)?;
+        Ok(b)
+    }
+
+    fn u16(&mut self, big: bool) -> std::io::Result<u16> {
+        let b = self.read::<2>()?;
+        Ok(if big {
+            u16::from_be_bytes(b)
+        } else {
+            u16::from_le_bytes(b)
+        })
+    }
+
+    fn u32(&mut self, big: bool) -> std::io::Result<u32> {
+        let b = self.read::<4>()?;
+        Ok(if big {
+            u32::from_be_bytes(b)
+        } else {
+            u32::from_le_bytes(b)
+        })
+    }
+
+    /// The next element header; items and delimiters (group FFFE) have no VR.
+    fn head(&mut self) -> std::io::Result<Head> {
+        let big = self.enc == Encoding::ExplicitBig;
+        let group = self.u16(big)?;
+        let element = self.u16(big)?;
+        let tag = (group as u32) << 16 | element as u32;
+        if group == 0xFFFE || self.enc == Encoding::ImplicitLittle {
+            // items and delimiters are little-endian in little-endian syntaxes
+            let len = self.u32(big)?;
+            return Ok(Head {
+                tag,
+                vr: *b"  ",
+                len,
+            });
+        }
+        let vr = self.read::<2>()?;
+        let len = if LONG_VRS.iter().any(|v| **v == vr) {
+            self.read::<2>()?;
+            self.u32(big)?
+        } else {
+            self.u16(big)? as u32
+        };
+        Ok(Head { tag, vr, len })
+    }
+
+    /// Skips `n` bytes of value, refusing a length past the end of the file.
+    fn skip(&mut self, n: u32, what: impl Fn() -> String) -> Result<(), Stop> {
+        let at = self.pos()?;
+        let left = self.len.saturating_sub(at);
+        if n as u64 > left {
+            return Err(Stop::TooLong(TooLong {
+                what: what(),
+                claimed: n as u64,
+                left,
+            }));
+        }
+        self.r.seek(std::io::SeekFrom::Current(n as i64))?;
+        Ok(())
+    }
+
+    /// Skips the items of a sequence of undefined length up to its delimiter (FFFE,E0DD),
+    /// walking each item's elements (`depth`: nesting, bounded).
+    fn skip_items(&mut self, depth: usize) -> Result<(), Stop> {
+        loop {
+            let h = self.head()?;
+            match h.tag {
+                DELIMITER => return Ok(()),
+                ITEM if h.len == u32::MAX => self.skip_elements(depth + 1, true)?,
+                ITEM => self.skip(h.len, || "a sequence item".into())?,
+                _ => return Err(Stop::Structure),
+            }
+        }
+    }
+
+    /// Skips elements up to an item delimiter (FFFE,E00D) when `in_item`, else to the end.
+    fn skip_elements(&mut self, depth: usize, in_item: bool) -> Result<(), Stop> {
+        if depth > 32 {
+            return Err(Stop::Structure);
+        }
+        loop {
+            let h = match self.head() {
+                Ok(h) => h,
+                Err(e) if !in_item && e.kind() == std::io::ErrorKind::UnexpectedEof => {
+                    return Ok(());
+                }
+                Err(e) => return Err(e.into()),
+            };
+            if in_item && h.tag == 0xFFFE_E00D {
+                return Ok(());
+            }
+            if h.len == u32::MAX {
+                self.skip_items(depth)?;
+            } else {
+                let tag = h.tag;
+                self.skip(h.len, || {
+                    format!("element ({:04X},{:04X})", tag >> 16, tag & 0xFFFF)
+                })?;
+            }
+        }
+    }
+}
+
+/// Why a walk stopped early: a declared length past the end of the file, a structure the walk
+/// does not follow (left to the parser, which names it), or a read error.
+enum Stop {
+    TooLong(TooLong),
+    Structure,
+    Io,
+}
+
+impl From<std::io::Error> for Stop {
+    fn from(_: std::io::Error) -> Stop {
+        Stop::Io
+    }
+}
+
+/// Walks the data set of `r` (a file of `len` bytes, positioned after the 128-byte preamble
+/// and `DICM`; positions and `len` both count from the file's start) and checks that every declared length up to and inside the top-level PixelData
+/// fits in the file (module documentation). The file meta group (group 0002) is always
+/// explicit VR little endian (PS3.10 7.1); the data set after it is in `enc`. Deflated data
+/// sets, and structures the walk does not follow, are left to the parser.
+pub fn declared_lengths<R: std::io::Read + std::io::Seek>(r: R, len: u64) -> Result<(), TooLong> {
+    let mut w = Walker {
+        r,
+        enc: Encoding::ExplicitLittle,
+        len,
+    };
+    let walk = (|| -> Result<(), Stop> {
+        // the meta group, explicit little endian, with the transfer syntax of the rest
+        let mut enc = Encoding::ExplicitLittle;
+        loop {
+            let at = w.pos()?;
+            let h = w.head()?;
+            if h.tag >> 16 != 0x0002 {
+                w.r.seek(std::io::SeekFrom::Start(at))?;
+                break;
+            }
+            if h.tag == 0x0002_0010 && h.len <= 64 {
+                let mut uid = vec![0u8; h.len as usize];
+                w.r.read_exact(&mut uid)?;
+                enc = Encoding::of(String::from_utf8_lossy(&uid).trim_end_matches(['\0', ' ']));
+            } else {
+                w.skip(h.len, || "the file meta information".into())?;
+            }
+        }
+        if enc == Encoding::Deflated {
+            return Ok(());
+        }
+        w.enc = enc;
+        loop {
+            let h = w.head()?;
+            let tag = h.tag;
+            if tag == 0x7FE0_0010 {
+                if h.len != u32::MAX {
+                    return w.skip(h.len, || "PixelData (7FE0,0010)".into());
+                }
+                // encapsulated: the offset table and the fragments, each an item
+                let mut k = 0usize;
+                loop {
+                    let i = w.head()?;
+                    match i.tag {
+                        DELIMITER => return Ok(()),
+                        ITEM => w.skip(i.len, || {
+                            if k == 0 {
+                                "PixelData's offset table item".into()
+                            } else {
+                                format!("PixelData fragment {k}")
+                            }
+                        })?,
+                        _ => return Err(Stop::Structure),
+                    }
+                    k += 1;
+                }
+            }
+            let _ = h.vr;
+            if h.len == u32::MAX {
+                w.skip_items(0)?;
+            } else {
+                w.skip(h.len, || {
+                    format!("element ({:04X},{:04X})", tag >> 16, tag & 0xFFFF)
+                })?;
+            }
+        }
+    })();
+    match walk {
+        Err(Stop::TooLong(t)) => Err(t),
+        _ => Ok(()),
+    }
+}
+
+/// Whether `frames` frames of `frame_bytes` bytes can be in a file of `file_len` bytes
+/// encoded as `enc` (`encapsulated`: compressed frames in items). `Err` says why not.
+pub fn frames_fit(
+    frames: u64,
+    frame_bytes: u64,
+    file_len: u64,
+    enc: Encoding,
+    encapsulated: bool,
+) -> Result<(), String> {
+    let (most, why) = if encapsulated {
+        (file_len / 8, "at least one 8-byte item each")
+    } else if enc == Encoding::Deflated {
+        (
+            file_len.saturating_mul(1032) / frame_bytes.max(1),
+            "deflate expands at most 1032 times",
+        )
+    } else {
+        (file_len / frame_bytes.max(1), "uncompressed")
+    };
+    if frames > most {
+        return Err(format!(
+            "is {frames}, but a file of {file_len} bytes holds at most {most} frames of {frame_bytes} bytes ({why}); the file is truncated or its header is wrong"
+        ));
+    }
+    Ok(())
+}
+
+/// The start-of-frame header of a JPEG stream: precision, height, width, components.
+fn start_of_frame(jpeg: &[u8]) -> Option<(u8, u16, u16, u8)> {
+    if jpeg.get(0..2) != Some(&[0xFF, 0xD8]) {
+        return None;
+    }
+    let mut i = 2;
+    while i + 4 <= jpeg.len() {
+        if jpeg[i] != 0xFF {
+            return None;
+        }
+        let m = jpeg[i + 1];
+        if m == 0xFF {
+            i += 1; // fill byte
+            continue;
+        }
+        let len = u16::from_be_bytes([jpeg[i + 2], jpeg[i + 3]]) as usize;
+        // SOF0..SOF15 but DHT (C4), JPG (C8) and DAC (CC)
+        if (0xC0..=0xCF).contains(&m) && ![0xC4, 0xC8, 0xCC].contains(&m) {
+            let s = jpeg.get(i + 4..i + 10)?;
+            return Some((
+                s[0],
+                u16::from_be_bytes([s[1], s[2]]),
+                u16::from_be_bytes([s[3], s[4]]),
+                s[5],
+            ));
+        }
+        if m == 0xDA || len < 2 {
+            return None; // scan data before any SOF
+        }
+        i += 2 + len;
+    }
+    None
+}
+
+/// Checks one JPEG frame against the DICOM header (module documentation); `Err` says what
+/// differs.
+pub fn jpeg_frame(jpeg: &[u8], cols: usize, rows: usize, bits: u16) -> Result<(), String> {
+    let Some((p, y, x, nf)) = start_of_frame(jpeg) else {
+        return Err("a JPEG frame without a start-of-frame header".into());
+    };
+    if (x as usize, y as usize) != (cols, rows) {
+        return Err(format!(
+            "a JPEG frame of {x} × {y} in an image of Columns × Rows {cols} × {rows}"
+        ));
+    }
+    if nf != 1 {
+        return Err(format!(
+            "a JPEG frame of {nf} components in a greyscale image"
+        ));
+    }
+    let fits = match bits {
+        8 => p <= 8,
+        16 => (9..=16).contains(&p),
+        _ => false,
+    };
+    if !fits {
+        return Err(format!(
+            "a {p}-bit JPEG frame in a file whose BitsAllocated is {bits} (its samples would be read as {}; pydicom refuses it too)",
+            if bits > 8 && p <= 8 {
+                "byte pairs"
+            } else {
+                "the wrong width"
+            }
+        ));
+    }
+    Ok(())
+}
+
+/// Checks one RLE fragment's header (PS3.5 G.5) for samples of `bytes` bytes.
+pub fn rle_frame(fragment: &[u8], bytes: usize) -> Result<(), String> {
+    let word = |i: usize| u32_at(fragment, 4 * i, false).map(|w| w as usize);
+    let Some(n) = word(0) else {
+        return Err(format!(
+            "an RLE fragment of {} bytes, shorter than its 64-byte header",
+            fragment.len()
+        ));
+    };
+    if fragment.len() < 64 {
+        return Err(format!(
+            "an RLE fragment of {} bytes, shorter than its 64-byte header",
+            fragment.len()
+        ));
+    }
+    if n != bytes {
+        return Err(format!(
+            "an RLE header of {n} segments for {bytes}-byte samples (one segment per byte)"
+        ));
+    }
+    let mut last = 63;
+    for s in 1..=n {
+        let o = word(s).unwrap_or(0);
+        if o <= last || o >= fragment.len() || (s == 1 && o != 64) {
+            return Err(format!(
+                "an RLE header whose segment {s} starts at byte {o} of a {}-byte fragment (segments start at 64, in order, inside the fragment)",
+                fragment.len()
+            ));
+        }
+        last = o;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An explicit-VR little-endian tail: some element, then PixelData with `len`.
+    fn tail(len: u32, payload: usize) -> Vec<u8> {
+        let mut b = vec![0u8; 132];
+        b.extend([0x28, 0x00, 0x10, 0x00, b'U', b'S', 2, 0, 1, 0]);
+        b.extend([0xE0, 0x7F, 0x10, 0x00, b'O', b'W', 0, 0]);
+        b.extend(len.to_le_bytes());
+        b.extend(vec![7u8; payload]);
+        b
+    }
+
+    fn check(b: &[u8], enc: Encoding) -> Result<(), TooLong> {
+        let mut b = b.to_vec();
+        if enc == Encoding::Deflated {
+            // a meta group naming the deflated syntax first
+            let uid = b"1.2.840.10008.1.2.1.99";
+            let mut m = vec![0x02, 0x00, 0x10, 0x00, b'U', b'I', uid.len() as u8, 0];
+            m.extend(uid);
+            b.splice(132..132, m);
+        }
+        let mut c = std::io::Cursor::new(&b[..]);
+        c.set_position(132);
+        declared_lengths(c, b.len() as u64)
+    }
+
+    #[test]
+    fn a_pixel_data_longer_than_the_file_is_caught_before_parsing() {
+        assert_eq!(check(&tail(16, 16), Encoding::ExplicitLittle), Ok(()));
+        let e = check(&tail(0xFFFF_FFF0, 10), Encoding::ExplicitLittle).unwrap_err();
+        assert_eq!((e.claimed, e.left), (0xFFFF_FFF0, 10));
+        assert_eq!(e.what, "PixelData (7FE0,0010)");
+        // encapsulated: an item that claims more than is left
+        let mut b = tail(u32::MAX, 0);
+        b.extend([0xFE, 0xFF, 0x00, 0xE0, 0, 0, 0, 0]); // empty offset table
+        b.extend([0xFE, 0xFF, 0x00, 0xE0]);
+        b.extend(1_000_000u32.to_le_bytes());
+        b.extend([1, 2, 3]);
+        let e = check(&b, Encoding::ExplicitLittle).unwrap_err();
+        assert_eq!(e.what, "PixelData fragment 1");
+        // a sequence of undefined length before it is walked through
+        let mut s = vec![0u8; 132];
+        s.extend([
+            0x08, 0x00, 0x15, 0x11, b'S', b'Q', 0, 0, 0xFF, 0xFF, 0xFF, 0xFF,
+        ]);
+        s.extend([0xFE, 0xFF, 0x00, 0xE0, 0xFF, 0xFF, 0xFF, 0xFF]);
+        s.extend([0x08, 0x00, 0x50, 0x11, b'U', b'I', 2, 0, b'1', 0]);
+        s.extend([0xFE, 0xFF, 0x0D, 0xE0, 0, 0, 0, 0]);
+        s.extend([0xFE, 0xFF, 0xDD, 0xE0, 0, 0, 0, 0]);
+        s.extend(&tail(0xFFFF_FFF0, 4)[132..]);
+        assert!(check(&s, Encoding::ExplicitLittle).is_err());
+        // a meta group first, then the data set
+        let mut m = vec![0u8; 132];
+        m.extend([
+            0x02, 0x00, 0x10, 0x00, b'U', b'I', 4, 0, b'1', b'.', b'2', 0,
+        ]);
+        m.extend(&tail(8, 8)[132..]);
+        assert_eq!(check(&m, Encoding::ExplicitLittle), Ok(()));
+        // deflated data sets are not walked
+        assert_eq!(check(&tail(0xFFFF_FFF0, 1), Encoding::Deflated), Ok(()));
+    }
+
+    #[test]
+    fn frame_counts_are_bounded_by_the_file() {
+        assert!(frames_fit(10, 100, 1000, Encoding::ExplicitLittle, false).is_ok());
+        let e = frames_fit(u32::MAX as u64, 1, 800, Encoding::ExplicitLittle, false).unwrap_err();
+        assert!(
+            e.starts_with("is 4294967295") && e.contains("at most 800"),
+            "{e}"
+        );
+        assert!(frames_fit(100_000_000, 1, 800, Encoding::ExplicitLittle, true).is_err());
+        assert!(frames_fit(100, 1, 800, Encoding::ExplicitLittle, true).is_ok());
+    }
+
+    fn jpeg(p: u8, y: u16, x: u16, nf: u8) -> Vec<u8> {
+        let mut b = vec![0xFF, 0xD8, 0xFF, 0xE0, 0, 4, 0, 0, 0xFF, 0xC0, 0, 11, p];
+        b.extend(y.to_be_bytes());
+        b.extend(x.to_be_bytes());
+        b.extend([nf, 1, 0x11, 0]);
+        b
+    }
+
+    #[test]
+    fn a_jpeg_frame_must_be_the_image_the_header_describes() {
+        assert_eq!(jpeg_frame(&jpeg(8, 4, 6, 1), 6, 4, 8), Ok(()));
+        assert_eq!(jpeg_frame(&jpeg(12, 4, 6, 1), 6, 4, 16), Ok(()));
+        assert!(
+            jpeg_frame(&jpeg(8, 65535, 65535, 1), 6, 4, 8)
+                .unwrap_err()
+                .contains("65535 × 65535")
+        );
+        assert!(
+            jpeg_frame(&jpeg(8, 4, 6, 1), 6, 4, 16)
+                .unwrap_err()
+                .contains("byte pairs")
+        );
+        assert!(jpeg_frame(&jpeg(8, 4, 6, 3), 6, 4, 8).is_err());
+        assert!(jpeg_frame(&[0xFF, 0xD8, 0xFF, 0xDA, 0, 2], 6, 4, 8).is_err());
+        assert!(jpeg_frame(&[], 6, 4, 8).is_err());
+    }
+
+    #[test]
+    fn rle_headers_are_checked_before_decoding() {
+        let mut f = vec![0u8; 70];
+        f[0] = 1;
+        f[4] = 64;
+        assert_eq!(rle_frame(&f, 1), Ok(()));
+        assert!(rle_frame(&[], 1).is_err());
+        assert!(rle_frame(&f[..40], 1).is_err());
+        assert!(rle_frame(&f, 2).unwrap_err().contains("1 segments"));
+        f[4] = 200;
+        assert!(rle_frame(&f, 1).is_err());
+        let g = vec![0xAB; 100];
+        assert!(rle_frame(&g, 1).is_err());
+    }
+}
