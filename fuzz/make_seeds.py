@@ -135,4 +135,58 @@ points = [[0.0, 0, 0, 0, 0], [0.5, 1, 0.5, 0, 0.5], [1.0, 1, 1, 1, 1]]
 [lighting]
 shading = "phong"
 """.encode())
+# DICOM: pydicom's bundled test files (mode byte 0: one file) and a two-slice series written
+# with pydicom (mode byte 1: a folder, slices cut at SPLIT).
+import pydicom, pydicom.data, tempfile
+from pydicom.dataset import Dataset, FileMetaDataset
+from pydicom.uid import ExplicitVRLittleEndian, generate_uid
+for name in ["CT_small.dcm", "MR_small.dcm", "MR_small_RLE.dcm", "MR_small_bigendian.dcm",
+             "MR_small_implicit.dcm", "JPGExtended.dcm", "JPEG-lossy.dcm", "rtdose_1frame.dcm",
+             "rtdose_rle_1frame.dcm", "image_dfl.dcm"]:
+    path = pydicom.data.get_testdata_file(name)
+    if path and os.path.getsize(path) < 60000:
+        put("dicom", name, b"\0" + open(path, "rb").read())
+slices = []
+for k in range(2):
+    meta = FileMetaDataset()
+    meta.MediaStorageSOPClassUID = "1.2.840.10008.5.1.4.1.1.2"
+    meta.MediaStorageSOPInstanceUID = "1.2.3.4.%d" % k
+    meta.TransferSyntaxUID = ExplicitVRLittleEndian
+    ds = Dataset()
+    ds.file_meta = meta
+    ds.SOPClassUID, ds.SOPInstanceUID = meta.MediaStorageSOPClassUID, meta.MediaStorageSOPInstanceUID
+    ds.SeriesInstanceUID, ds.Modality = "1.2.3.4", "CT"
+    ds.Rows, ds.Columns, ds.SamplesPerPixel = 4, 3, 1
+    ds.PhotometricInterpretation = "MONOCHROME2"
+    ds.BitsAllocated, ds.BitsStored, ds.HighBit, ds.PixelRepresentation = 16, 16, 15, 1
+    ds.PixelSpacing, ds.ImageOrientationPatient = [1, 1], [1, 0, 0, 0, 1, 0]
+    ds.ImagePositionPatient = [0, 0, 2.5 * k]
+    ds.RescaleSlope, ds.RescaleIntercept = 1, -1024
+    ds.WindowCenter, ds.WindowWidth = [40, 400], [400, 1500]
+    ds.PixelData = (np.arange(12, dtype="<i2") * (k + 1) * 100).tobytes()
+    buf = io.BytesIO()
+    pydicom.dcmwrite(buf, ds, enforce_file_format=True)
+    slices.append(buf.getvalue())
+put("dicom", "series", b"\1" + SPLIT.join(slices))
+
+# Zarr: stores written by zarr-python, packed as parts `path\nbytes` cut at SPLIT.
+import zarr
+def pack(store):
+    parts = []
+    for dirpath, _, files in os.walk(store):
+        for f in sorted(files):
+            full = os.path.join(dirpath, f)
+            rel = os.path.relpath(full, store)
+            parts.append(rel.encode() + b"\n" + open(full, "rb").read())
+    return SPLIT.join(parts)
+tmp = tempfile.mkdtemp()
+data = (np.arange(4 * 5 * 6) % 251).astype(np.uint8).reshape(4, 5, 6)
+for name, kw in [("v3-gzip", dict(compressors=zarr.codecs.GzipCodec())),
+                 ("v3-zstd", dict(compressors=zarr.codecs.ZstdCodec())),
+                 ("v3-raw", dict(compressors=None)),
+                 ("v2-zlib", dict(zarr_format=2, compressors=None))]:
+    path = os.path.join(tmp, name + ".zarr")
+    zarr.create_array(path, data=data, chunks=(2, 5, 3), **kw)
+    put("zarr", name, pack(path))
+shutil.rmtree(tmp)
 print("seeds in", root)

@@ -14,7 +14,7 @@ cd "$(dirname "$0")"
 secs=${1:-600}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti vtk mhd dat npy raw scene)
+[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti vtk mhd dat npy raw scene dicom zarr)
 bin=target/x86_64-unknown-linux-gnu/release
 mkdir -p corpus logs
 for t in "${targets[@]}"; do

@@ -14,7 +14,9 @@
 //!
 //! Detached formats need two files, so an input that contains [`SPLIT`] is cut there: the bytes
 //! before it are the header, the bytes after it the data file `d.raw` (the seed corpus headers
-//! name it). Gzip variants are made by the harness compressing the fuzzed bytes, so the fuzzer
+//! name it). A DICOM input is one file, or (first byte odd) a folder of slices cut at every
+//! [`SPLIT`]; a Zarr input is a store, each part cut at [`SPLIT`] a relative path, a newline and
+//! the file's bytes (`zarr.json`, `c/0/0/0`, `0/.zarray`, …). Gzip variants are made by the harness compressing the fuzzed bytes, so the fuzzer
 //! explores the decoder behind the compression rather than the deflate format itself; one mode
 //! per reader writes the bytes as they are under a `.gz` name to reach the corrupt-stream path.
 
@@ -49,11 +51,13 @@ pub enum Target {
     Npy,
     Raw,
     Scene,
+    Dicom,
+    Zarr,
 }
 
 impl Target {
     /// Every target, in the order of `fuzz/Cargo.toml`.
-    pub const ALL: [Target; 8] = [
+    pub const ALL: [Target; 10] = [
         Target::Nrrd,
         Target::Nifti,
         Target::Vtk,
@@ -62,6 +66,8 @@ impl Target {
         Target::Npy,
         Target::Raw,
         Target::Scene,
+        Target::Dicom,
+        Target::Zarr,
     ];
 
     /// The target's name (its binary in `fuzz/`, its folder of regression inputs).
@@ -75,6 +81,8 @@ impl Target {
             Target::Npy => "npy",
             Target::Raw => "raw",
             Target::Scene => "scene",
+            Target::Dicom => "dicom",
+            Target::Zarr => "zarr",
         }
     }
 }
@@ -130,7 +138,59 @@ pub fn run(target: Target, data: &[u8]) {
             }
         }
         Target::Scene => scene(data),
+        Target::Dicom => {
+            // first byte even: one file; odd: a folder of slices, the rest cut at every SPLIT
+            let Some((&mode, rest)) = data.split_first() else {
+                return;
+            };
+            if mode % 2 == 0 {
+                read(&[("v.dcm", rest)], "v.dcm", None);
+            } else {
+                let names: Vec<String> = (0..parts(rest).len())
+                    .map(|i| format!("s/{i}.dcm"))
+                    .collect();
+                let files: Vec<(&str, &[u8])> =
+                    names.iter().map(String::as_str).zip(parts(rest)).collect();
+                read(&files, "s", None);
+            }
+        }
+        Target::Zarr => {
+            // parts cut at every SPLIT, each `relative/path` then a newline then the bytes,
+            // written below `v.zarr/` (names of safe characters only, at most 8 levels)
+            let mut files: Vec<(String, &[u8])> = Vec::new();
+            for p in parts(data) {
+                let Some(nl) = p.iter().position(|&b| b == b'\n') else {
+                    continue;
+                };
+                let name = String::from_utf8_lossy(&p[..nl]).to_string();
+                let safe = !name.is_empty()
+                    && name.split('/').count() <= 8
+                    && name
+                        .split('/')
+                        .all(|c| !c.is_empty() && c != "." && c != "..")
+                    && name
+                        .chars()
+                        .all(|c| c.is_ascii_alphanumeric() || "._-/".contains(c));
+                if safe {
+                    files.push((format!("v.zarr/{name}"), &p[nl + 1..]));
+                }
+            }
+            let files: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (n.as_str(), *b)).collect();
+            read(&files, "v.zarr", None);
+        }
     }
+}
+
+/// `data` cut at every [`SPLIT`].
+fn parts(data: &[u8]) -> Vec<&[u8]> {
+    let mut out = Vec::new();
+    let mut rest = data;
+    while let (head, Some(tail)) = split(rest) {
+        out.push(head);
+        rest = tail;
+    }
+    out.push(rest);
+    out
 }
 
 /// `data` cut at the first [`SPLIT`]: `(head, Some(tail))`, or `(data, None)` without one.
@@ -209,10 +269,23 @@ fn read(files: &[(&str, &[u8])], open: &str, raw: Option<RawSpec>) {
         .expect("list fuzz scratch folder")
         .flatten()
     {
-        let _ = std::fs::remove_file(entry.path());
+        let p = entry.path();
+        if p.is_dir() {
+            let _ = std::fs::remove_dir_all(&p);
+        } else {
+            let _ = std::fs::remove_file(&p);
+        }
+    }
+    if files.is_empty() {
+        return;
     }
     for (name, bytes) in files {
-        std::fs::write(dir.join(name), bytes).expect("write fuzz input");
+        let p = dir.join(name);
+        if let Some(parent) = p.parent() {
+            let _ = std::fs::create_dir_all(parent);
+        }
+        // a name that is also another file's folder (`c` and `c/0`) is skipped
+        let _ = std::fs::write(&p, bytes);
     }
     let path = dir.join(open);
     let opts = LoadOptions {

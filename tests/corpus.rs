@@ -4,7 +4,7 @@
 //! values, flipped bytes, wrong magic, decompression bombs). `expected.tsv` says how each run
 //! must end; `make.py --record BIN` wrote it from a run of the binary, recording every run that
 //! was wrong then (panic, signal, time-out, memory, a message of several lines or not naming
-//! the file, a non-finite value range) as `exit2` with a comment `fails today: ...`.
+//! the file, a non-finite value range) as `exit2` with a comment saying how it failed (`failed before the issue-30 fixes: ...`).
 //!
 //! Every row runs `info --json FILE` or `render FILE --size 8x8` (then the row's own arguments)
 //! under `--max-memory 64M`, a 30 s time-out and a peak-RSS bound, and must

@@ -403,3 +403,50 @@ fn a_dicom_slice_reads_in_patient_terms() {
     exits_cleanly(&name, &exit_file);
     drop(session);
 }
+
+/// `--graphics auto` queries the terminal (inside tmux too) before the viewer starts; every way
+/// out — `q`, SIGTERM, SIGHUP and an external SIGINT — must give the terminal back its line
+/// settings (canonical mode and echo on: `stty -a` shows `icanon` and `echo`, not `-icanon
+/// -echo`), and SIGINT must end the viewer.
+#[test]
+fn every_exit_gives_the_terminal_back_after_the_graphics_query() {
+    for how in ["q", "TERM", "HUP", "INT"] {
+        let dir = tempfile::tempdir().unwrap();
+        let exit_file = dir.path().join("exit");
+        let stty = dir.path().join("stty");
+        let cmd = format!(
+            "cd {d}; {BIN} view --size 64x64 --graphics auto & echo $! > {d}/pid; wait $!; echo VIEW_EXIT=$? > {e}; stty -a > {s}; echo restored; sleep 30",
+            d = dir.path().display(),
+            e = exit_file.display(),
+            s = stty.display()
+        );
+        let Some(session) = start(&format!("restore-{how}"), &cmd, 100, 30) else {
+            return;
+        };
+        let name = session.0.clone();
+        if how == "q" {
+            tmux(&["send-keys", "-t", &name, "q"]);
+        } else {
+            let pid = std::fs::read_to_string(dir.path().join("pid")).unwrap();
+            assert!(
+                Command::new("kill")
+                    .args([&format!("-{how}"), pid.trim()])
+                    .status()
+                    .unwrap()
+                    .success()
+            );
+        }
+        wait(30, &format!("the viewer to end on {how}"), || {
+            stty.is_file()
+                .then(|| std::fs::read_to_string(&stty).unwrap())
+                .filter(|s| !s.is_empty())
+        });
+        let s = std::fs::read_to_string(&stty).unwrap();
+        let words: Vec<&str> = s.split_whitespace().collect();
+        assert!(
+            words.contains(&"icanon") && words.contains(&"echo"),
+            "{how}: the terminal is left without canonical mode or echo: {s}"
+        );
+        drop(session);
+    }
+}

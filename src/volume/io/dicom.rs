@@ -366,6 +366,43 @@ fn by_vr(vr: VR, bytes: &[u8]) -> Option<PrimitiveValue> {
     })
 }
 
+/// The declared lengths and nesting of `path`'s data set, walked before dicom-object parses
+/// it: the parser allocates what an element claims and recurses into every sequence
+/// ([`bounds::declared_lengths`]).
+fn check_structure(path: &Path) -> Result<(), IoError> {
+    let file = name(path);
+    {
+        use std::io::{Seek, SeekFrom};
+        let mut f = std::io::BufReader::new(File::open(path).map_err(|source| IoError::Open {
+            file: file.clone(),
+            source,
+        })?);
+        let len = f.get_ref().metadata().map_or(u64::MAX, |m| m.len());
+        if f.seek(SeekFrom::Start(132)).is_ok()
+            && let Err(t) = bounds::declared_lengths(f, len)
+        {
+            if t.what == "a sequence" {
+                return Err(malformed(
+                    &file,
+                    "the data set",
+                    format!(
+                        "has sequences nested more than {} levels deep, which bravais does not read; the file is corrupt",
+                        bounds::MAX_DEPTH
+                    ),
+                ));
+            }
+            let why = {
+                format!(
+                    "claims {} bytes, but only {} are left in the file; the file is truncated or its header is corrupt",
+                    t.claimed, t.left
+                )
+            };
+            return Err(malformed(&file, t.what, why));
+        }
+    }
+    Ok(())
+}
+
 /// Reads the header of `path` (up to the pixel data).
 fn header(path: &Path) -> Result<Header, IoError> {
     let file = name(path);
@@ -379,6 +416,7 @@ fn header(path: &Path) -> Result<Header, IoError> {
             ),
         });
     }
+    check_structure(path)?;
     let mut obj = OpenFileOptions::new()
         .read_until(tags::PIXEL_DATA)
         .open_file(path)
@@ -1604,27 +1642,6 @@ fn pixels(
     (cols, rows): (usize, usize),
 ) -> Result<Vec<u8>, IoError> {
     let file = name(path);
-    // Declared lengths first: the parser allocates what an element claims (dicom_bounds).
-    {
-        use std::io::{Seek, SeekFrom};
-        let mut f = std::io::BufReader::new(File::open(path).map_err(|source| IoError::Open {
-            file: file.clone(),
-            source,
-        })?);
-        let len = f.get_ref().metadata().map_or(u64::MAX, |m| m.len());
-        if f.seek(SeekFrom::Start(132)).is_ok()
-            && let Err(t) = bounds::declared_lengths(f, len)
-        {
-            return Err(malformed(
-                &file,
-                t.what,
-                format!(
-                    "claims {} bytes, but only {} are left in the file; the file is truncated or its header is corrupt",
-                    t.claimed, t.left
-                ),
-            ));
-        }
-    }
     let mut obj = OpenFileOptions::new().open_file(path).map_err(|e| {
         malformed(
             &file,

@@ -157,47 +157,88 @@ impl<R: std::io::Read + std::io::Seek> Walker<R> {
         Ok(())
     }
 
-    /// Skips the items of a sequence of undefined length up to its delimiter (FFFE,E0DD),
-    /// walking each item's elements (`depth`: nesting, bounded).
-    fn skip_items(&mut self, depth: usize) -> Result<(), Stop> {
+    /// Walks the items of a sequence up to its delimiter (FFFE,E0DD) or, for a sequence of
+    /// defined length, to byte `end`; each item's elements are walked too (`depth`: nesting).
+    fn items(&mut self, depth: usize, end: Option<u64>) -> Result<(), Stop> {
         loop {
+            if end.is_some_and(|e| self.pos().is_ok_and(|p| p >= e)) {
+                return Ok(());
+            }
             let h = self.head()?;
             match h.tag {
                 DELIMITER => return Ok(()),
-                ITEM if h.len == u32::MAX => self.skip_elements(depth + 1, true)?,
-                ITEM => self.skip(h.len, || "a sequence item".into())?,
+                ITEM if h.len == u32::MAX => self.elements(depth + 1, None)?,
+                ITEM => {
+                    let at = self.pos()?;
+                    let left = self.len.saturating_sub(at);
+                    if h.len as u64 > left {
+                        return Err(Stop::TooLong(TooLong {
+                            what: "a sequence item".into(),
+                            claimed: h.len as u64,
+                            left,
+                        }));
+                    }
+                    self.elements(depth + 1, Some(at + h.len as u64))?;
+                    self.r.seek(std::io::SeekFrom::Start(at + h.len as u64))?;
+                }
                 _ => return Err(Stop::Structure),
             }
         }
     }
 
-    /// Skips elements up to an item delimiter (FFFE,E00D) when `in_item`, else to the end.
-    fn skip_elements(&mut self, depth: usize, in_item: bool) -> Result<(), Stop> {
-        if depth > 32 {
-            return Err(Stop::Structure);
+    /// Walks elements up to an item delimiter (FFFE,E00D) (`end` None, in an item of undefined
+    /// length) or to byte `end`; sequences (VR SQ, or any undefined length) are walked into,
+    /// other values skipped.
+    fn elements(&mut self, depth: usize, end: Option<u64>) -> Result<(), Stop> {
+        if depth > MAX_DEPTH {
+            return Err(Stop::TooLong(TooLong {
+                what: "a sequence".into(),
+                claimed: depth as u64,
+                left: MAX_DEPTH as u64,
+            }));
         }
         loop {
-            let h = match self.head() {
-                Ok(h) => h,
-                Err(e) if !in_item && e.kind() == std::io::ErrorKind::UnexpectedEof => {
-                    return Ok(());
-                }
-                Err(e) => return Err(e.into()),
-            };
-            if in_item && h.tag == 0xFFFE_E00D {
+            if end.is_some_and(|e| self.pos().is_ok_and(|p| p >= e)) {
                 return Ok(());
             }
-            if h.len == u32::MAX {
-                self.skip_items(depth)?;
-            } else {
-                let tag = h.tag;
-                self.skip(h.len, || {
-                    format!("element ({:04X},{:04X})", tag >> 16, tag & 0xFFFF)
-                })?;
+            let h = self.head()?;
+            if end.is_none() && h.tag == 0xFFFE_E00D {
+                return Ok(());
             }
+            self.value(&h, depth)?;
         }
     }
+
+    /// Walks or skips the value of element `h`.
+    fn value(&mut self, h: &Head, depth: usize) -> Result<(), Stop> {
+        if h.len == u32::MAX {
+            return self.items(depth, None);
+        }
+        if &h.vr == b"SQ" {
+            let at = self.pos()?;
+            let left = self.len.saturating_sub(at);
+            if h.len as u64 > left {
+                let tag = h.tag;
+                return Err(Stop::TooLong(TooLong {
+                    what: format!("sequence ({:04X},{:04X})", tag >> 16, tag & 0xFFFF),
+                    claimed: h.len as u64,
+                    left,
+                }));
+            }
+            self.items(depth, Some(at + h.len as u64))?;
+            self.r.seek(std::io::SeekFrom::Start(at + h.len as u64))?;
+            return Ok(());
+        }
+        let tag = h.tag;
+        self.skip(h.len, || {
+            format!("element ({:04X},{:04X})", tag >> 16, tag & 0xFFFF)
+        })
+    }
 }
+
+/// The deepest nesting of sequences read (items within items): dicom-object parses them by
+/// recursion, and 5 000 levels overflowed a worker thread's stack.
+pub const MAX_DEPTH: usize = 64;
 
 /// Why a walk stopped early: a declared length past the end of the file, a structure the walk
 /// does not follow (left to the parser, which names it), or a read error.
@@ -271,14 +312,7 @@ pub fn declared_lengths<R: std::io::Read + std::io::Seek>(r: R, len: u64) -> Res
                     k += 1;
                 }
             }
-            let _ = h.vr;
-            if h.len == u32::MAX {
-                w.skip_items(0)?;
-            } else {
-                w.skip(h.len, || {
-                    format!("element ({:04X},{:04X})", tag >> 16, tag & 0xFFFF)
-                })?;
-            }
+            w.value(&h, 0)?;
         }
     })();
     match walk {

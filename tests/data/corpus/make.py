@@ -15,7 +15,7 @@ any extra arguments), expected outcome (exit0 or exit2), names (the path the err
 hold after `bravais: error: `: the file, or the folder of a multi-file input), comment. A row whose run is WRONG
 today (panic, signal, time-out past 30 s, memory past the limit + 150 MiB, exit 2 with more than
 one line or not naming the file, exit 0 with a non-finite value range, another exit code) is
-recorded as exit2 with the comment `fails today: ...`, so that it becomes a regression test once
+recorded as exit2 with the comment `failed before the issue-30 fixes: ...`, so that it becomes a regression test once
 fixed. `render` rows are recorded for the inputs whose `info` loads (exit0).
 """
 import base64, gzip, io, json, os, random, shutil, struct, subprocess, sys, zipfile, zlib
@@ -1174,7 +1174,7 @@ if "--record" in sys.argv:
         want = "exit0" if c["valid"] else "exit2"
         if outcome == "wrong" or (c["valid"] and outcome != "exit0"):
             why = why or f"a legal file refused ({outcome})"
-            return [c["file"], cmd, want, c["names"], f"fails today ({command}): " + why.replace("\t", " ").replace("\n", " ")]
+            return [c["file"], cmd, want, c["names"], f"failed before the issue-30 fixes ({command}): " + why.replace("\t", " ").replace("\n", " ")]
         return [c["file"], cmd, outcome, c["names"], ""]
 
     with ThreadPoolExecutor(2) as pool:
