@@ -7,9 +7,10 @@
 //!   (`\u{1b}`), so a scene holding `ESC]0;title BEL` or `ESC[2J` shows those bytes instead of
 //!   retitling or clearing the terminal. Other characters, non-ASCII letters of file names
 //!   included, are kept.
-//! * **Length**: a line longer than [`MAX_CHARS`] characters (a folder of a thousand series, a
-//!   fuzzed 40 kB TOML line quoted back) keeps its first [`MAX_CHARS`] and says how many more
-//!   there were.
+//! * **Length**: a line longer than [`MAX_CHARS`] characters (a fuzzed 40 kB TOML line quoted
+//!   back) keeps its first [`MAX_CHARS`] and says how many more there were; an error that lists
+//!   things one per line ([`text`]: the series of a study folder) keeps its line breaks, at
+//!   most [`MAX_LINES`] lines and then a count of the rest.
 
 /// The longest line printed whole, in characters.
 pub const MAX_CHARS: usize = 2000;
@@ -25,6 +26,21 @@ pub fn escaped(s: &str) -> String {
         }
     }
     out
+}
+
+/// The most lines a message prints ([`text`]); the rest are counted.
+pub const MAX_LINES: usize = 40;
+
+/// `s` as printable lines: each line as [`line`] makes it, the line breaks kept (an error that
+/// lists what to open, one per line), at most [`MAX_LINES`] and then a count of the rest (a
+/// study folder of a thousand series).
+pub fn text(s: &str) -> String {
+    let lines: Vec<&str> = s.split('\n').collect();
+    let mut out: Vec<String> = lines.iter().take(MAX_LINES).map(|l| line(l)).collect();
+    if lines.len() > MAX_LINES {
+        out.push(format!("  … ({} more lines)", lines.len() - MAX_LINES));
+    }
+    out.join("\n")
 }
 
 /// `s` as one printable line: control characters escaped (line breaks too), at most
@@ -53,6 +69,15 @@ mod tests {
         assert_eq!(line("a\nb\tc"), r"a\nb\tc");
         // letters of other scripts stay
         assert_eq!(line("/données/tête.nrrd: ok"), "/données/tête.nrrd: ok");
+    }
+
+    #[test]
+    fn lists_keep_their_lines_up_to_a_count() {
+        assert_eq!(text("a:\n  b\u{1b}\n  c"), "a:\n  b\\u{1b}\n  c");
+        let long: Vec<String> = (0..MAX_LINES + 5).map(|i| format!("  {i}")).collect();
+        let t = text(&long.join("\n"));
+        assert_eq!(t.lines().count(), MAX_LINES + 1);
+        assert!(t.ends_with("  … (5 more lines)"), "{t}");
     }
 
     #[test]

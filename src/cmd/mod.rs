@@ -76,7 +76,7 @@ pub fn dispatch(cli: Cli) -> ExitCode {
         Command::Compare(a) => compare::run(a),
     };
     r.unwrap_or_else(|e| {
-        eprintln!("bravais: error: {}", crate::message::line(&e.to_string()));
+        eprintln!("bravais: error: {}", crate::message::text(&e.to_string()));
         ExitCode::from(2)
     })
 }

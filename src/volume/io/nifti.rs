@@ -531,7 +531,16 @@ fn plan(h: &Header, file: &str, opts: &ReadOptions) -> Result<Plan, IoError> {
     }
     // Every dimension past the third (time, then components) is a frame axis; the frames are
     // consecutive 3D blocks in file order (dim[4] fastest among them).
-    let frame_count = (4..=nd).map(|i| dim[i] as u64).product::<u64>();
+    // (checked: NIfTI-2 dims are 64-bit, and a wrapped product printed a wrong frame count)
+    let Some(frame_count) = (4..=nd).try_fold(1u64, |n, i| n.checked_mul(dim[i] as u64)) else {
+        return Err(bad(
+            "dim",
+            format!(
+                "dim[4..{nd}] = {:?} multiply to more than 2^64 frames",
+                &dim[4..=nd]
+            ),
+        ));
+    };
     let frames = super::pick_frame(Path::new(file), (frame_count, frame_axis(h)), opts)?;
     let sizes = [dim[1] as u64, dim[2] as u64, dim[3] as u64];
 

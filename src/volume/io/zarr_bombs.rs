@@ -75,8 +75,7 @@ fn decoded_up_to(mut r: impl Read, cap: u64) -> u64 {
 /// What a zstd chunk decodes to, counted up to `cap + 1`: the frame's declared content size
 /// when it gives one (RFC 8878 3.1.1.1.4; a frame of 1 GiB declares it, and needs a window
 /// that large, which the streaming decoder would refuse rather than count), else the stream
-/// decoded with a window no larger than the chunk (a frame that needs more is no chunk of
-/// this array).
+/// decoded and counted.
 fn zstd_decoded(mut f: impl std::io::BufRead, cap: u64) -> u64 {
     let declared = f
         .fill_buf()
@@ -90,7 +89,9 @@ fn zstd_decoded(mut f: impl std::io::BufRead, cap: u64) -> u64 {
     let Ok(mut z) = zstd::stream::read::Decoder::with_buffer(f) else {
         return 0;
     };
-    let log = (64 - cap.max(1 << 10).leading_zeros()).min(31);
+    // zstd's own default bound on the window (2^27) unless the chunk is larger: a frame that
+    // needs more fails here as it fails in zarrs' decoder, neither allocating it
+    let log = (64 - cap.max(1 << 10).leading_zeros()).clamp(27, 31);
     let _ = z.window_log_max(log);
     decoded_up_to(z, cap)
 }
