@@ -80,46 +80,13 @@ pub fn clean_up_on_interrupt() -> io::Result<()> {
     Ok(())
 }
 
-/// Writes `path` through `fill`, which writes the whole content into the writer it is given.
+/// Writes `path` through `fill`, which writes the whole content into the writer it is given:
+/// [`stage`] then [`commit`].
 pub fn write_with(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path.file_name().ok_or_else(|| {
-        io::Error::new(io::ErrorKind::InvalidInput, "output path has no file name")
-    })?;
-    // A device or a pipe (`-o /dev/stdout`, `/dev/null`, a FIFO) is written in place: a rename
-    // would replace the device node with a regular file.
-    if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
-        let mut out = BufWriter::new(std::fs::OpenOptions::new().write(true).open(path)?);
-        fill(&mut out)?;
-        return out.flush();
-    }
-    // Unique per process and call, so concurrent writers never share a temporary file.
-    static NEXT: AtomicU64 = AtomicU64::new(0);
-    let tmp = dir.join(format!(
-        ".{}.{}-{}.tmp",
-        name.to_string_lossy(),
-        std::process::id(),
-        NEXT.fetch_add(1, Ordering::Relaxed)
-    ));
-    let guard = Pending::new(&tmp);
-    let result = (|| {
-        let mut out = BufWriter::new(File::create(&tmp)?);
-        fill(&mut out)?;
-        out.flush()?;
-        out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    drop(guard);
-    result
+    commit(vec![stage(path, fill)?])
 }
 
 /// Writes `bytes` to `path` atomically.
@@ -158,6 +125,8 @@ pub fn stage(
     let name = path.file_name().ok_or_else(|| {
         io::Error::new(io::ErrorKind::InvalidInput, "output path has no file name")
     })?;
+    // A device or a pipe (`-o /dev/stdout`, `/dev/null`, a FIFO) is written in place: a rename
+    // would replace the device node with a regular file.
     if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
         let mut out = BufWriter::new(std::fs::OpenOptions::new().write(true).open(path)?);
         fill(&mut out)?;
@@ -169,9 +138,10 @@ pub fn stage(
             guard: None,
         });
     }
+    // Unique per process and call, so concurrent writers never share a temporary file.
     static NEXT: AtomicU64 = AtomicU64::new(0);
     let tmp = dir.join(format!(
-        ".{}.{}-s{}.tmp",
+        ".{}.{}-{}.tmp",
         name.to_string_lossy(),
         std::process::id(),
         NEXT.fetch_add(1, Ordering::Relaxed)

@@ -269,31 +269,6 @@ struct Meta {
     v3: bool,
 }
 
-/// Refuses a FIFO, socket or device anywhere below `dir` (chunk files, metadata): zarrs would
-/// block opening one. The walk is bounded in depth (a chunk key has one level per axis, at most
-/// [`MAX_DEPTH`]) and does not follow links to folders.
-fn refuse_special_files(dir: &Path) -> Result<(), IoError> {
-    const MAX_DEPTH: usize = 40;
-    let mut stack = vec![(dir.to_path_buf(), 0usize)];
-    while let Some((d, depth)) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            let Ok(t) = e.file_type() else { continue };
-            if t.is_dir() {
-                if depth < MAX_DEPTH {
-                    stack.push((p, depth + 1));
-                }
-            } else {
-                super::decode::regular(&p, &p.display().to_string())?;
-            }
-        }
-    }
-    Ok(())
-}
-
 /// Reads and parses a JSON metadata file; `None` when it does not exist.
 fn read_json(path: &Path) -> Result<Option<Value>, IoError> {
     super::decode::regular(path, &path.display().to_string())?;
@@ -981,9 +956,8 @@ impl Pyramid {
             self.root.join(&l.path)
         };
         let shown = array_dir.display().to_string();
-        // zarrs opens chunk files as it reads them: a FIFO among them would block it.
-        refuse_special_files(&array_dir)?;
-        // and decodes each whole before it checks its size: bombs are caught first
+        // zarrs opens chunk files as it reads them (a FIFO among them would block it) and
+        // decodes each whole before it checks its size: both are checked first
         let chunk_bytes = l.chunks.iter().product::<u64>() * l.elem.size() as u64;
         super::zarr_bombs::check_chunks(&array_dir, &l.codecs, chunk_bytes, opts.max_bytes)?;
         let store = FilesystemStore::new(&self.root).map_err(|e| IoError::Open {

@@ -96,13 +96,12 @@ fn zstd_decoded(mut f: impl std::io::BufRead, cap: u64) -> u64 {
     decoded_up_to(z, cap)
 }
 
-/// Checks every chunk file below `dir` (module documentation): `chunk_bytes` is what one chunk
+/// Checks every file below `dir`: none is a FIFO, socket or device (zarrs would block opening
+/// it; the walk is bounded in depth and does not follow links to folders), and no chunk decodes
+/// past its shape (module documentation): `chunk_bytes` is what one chunk
 /// of the level decodes to, `codecs` the level's codec description, `limit` the memory limit.
 pub fn check_chunks(dir: &Path, codecs: &str, chunk_bytes: u64, limit: u64) -> Result<(), IoError> {
     let stream = stream_of(codecs);
-    if stream == Stream::Other {
-        return Ok(());
-    }
     let mut stack = vec![(dir.to_path_buf(), 0usize)];
     while let Some((d, depth)) = stack.pop() {
         let Ok(entries) = std::fs::read_dir(&d) else {
@@ -117,8 +116,10 @@ pub fn check_chunks(dir: &Path, codecs: &str, chunk_bytes: u64, limit: u64) -> R
                 }
                 continue;
             }
+            // zarrs would block opening a FIFO
+            super::decode::regular(&p, &p.display().to_string())?;
             let name = e.file_name();
-            if METADATA.iter().any(|m| name == *m) {
+            if stream == Stream::Other || METADATA.iter().any(|m| name == *m) {
                 continue;
             }
             let len = e.metadata().map_or(0, |m| m.len());
