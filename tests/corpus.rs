@@ -36,8 +36,16 @@ const LIMIT_MIB: u64 = 64;
 /// and reasons as tests/hostile.rs).
 const SLACK_MIB: u64 = 150;
 
+/// Inputs that are empty folders: git keeps no empty folder, so a clone lacks them and
+/// [`corpus`] makes them.
+const EMPTY_FOLDERS: [&str; 1] = ["dicom/folder--empty"];
+
 fn corpus() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/corpus"))
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/corpus"));
+    for f in EMPTY_FOLDERS {
+        std::fs::create_dir_all(root.join(f)).expect("an empty corpus folder");
+    }
+    root
 }
 
 struct Row {
