@@ -3,7 +3,22 @@
 //! panics where bravais breaks a promise about bad input). docs/STABILITY.md has the record of
 //! what each one found and how it was fixed.
 
-use bravais::harness::{Target, run};
+use bravais::harness::{MAX_BYTES, Target, run};
+
+/// Resident memory allowed past the harness's limit ([`MAX_BYTES`]): the test process itself
+/// and the small renders (the same slack as tests/hostile.rs). libFuzzer flags an input whose
+/// allocations pass its RSS limit (an out-of-memory artifact); here the process's peak resident
+/// memory is read after each input instead, so such an input fails this test if the reader
+/// ever allocates what a file claims again (they reached 1.2 to 4.2 GB).
+const SLACK: u64 = 150 << 20;
+
+/// This process's peak resident memory so far (`VmHWM`), in bytes; `None` where /proc has none.
+fn peak_rss() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib << 10)
+}
 
 #[test]
 fn every_crash_input_now_passes() {
@@ -25,6 +40,16 @@ fn every_crash_input_now_passes() {
                     .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
                     .unwrap_or_default();
                 panic!("{}: {msg}", f.display());
+            }
+            if let Some(peak) = peak_rss() {
+                assert!(
+                    peak <= MAX_BYTES + SLACK,
+                    "{}: peak resident memory {} MiB, past the limit {} MiB + {} MiB",
+                    f.display(),
+                    peak >> 20,
+                    MAX_BYTES >> 20,
+                    SLACK >> 20
+                );
             }
             count += 1;
         }

@@ -67,10 +67,53 @@ fn u32_at(b: &[u8], i: usize, big: bool) -> Option<u32> {
     })
 }
 
-/// VRs whose explicit-VR header has two reserved bytes and a 32-bit length (PS3.5 7.1.2).
-const LONG_VRS: [&[u8; 2]; 13] = [
-    b"OB", b"OD", b"OF", b"OL", b"OV", b"OW", b"SQ", b"SV", b"UC", b"UN", b"UR", b"UT", b"UV",
+/// VRs whose explicit-VR header has a 16-bit length (PS3.5 7.1.2, Table 7.1-2). Every other
+/// VR, an unknown one included, has two reserved bytes and a 32-bit length: dicom-rs reads an
+/// unknown VR as UN, so the walk must too, or it would lose its place where the parser does not.
+const SHORT_VRS: [&[u8; 2]; 21] = [
+    b"AE", b"AS", b"AT", b"CS", b"DA", b"DS", b"DT", b"FL", b"FD", b"IS", b"LO", b"LT", b"PN",
+    b"SH", b"SL", b"SS", b"ST", b"TM", b"UI", b"UL", b"US",
 ];
+
+/// A stream that can only be read forward (an inflated data set) as `Read + Seek` for the
+/// walker: a forward seek reads and drops the bytes, so a value is checked to be there without
+/// being kept; a seek past the end is `UnexpectedEof`, with the position at the end.
+struct Forward<R> {
+    r: R,
+    pos: u64,
+}
+
+impl<R: std::io::Read> std::io::Read for Forward<R> {
+    fn read(&mut self, b: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.r.read(b)?;
+        self.pos += n as u64;
+        Ok(n)
+    }
+}
+
+impl<R: std::io::Read> std::io::Seek for Forward<R> {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        use std::io::{Error, ErrorKind, SeekFrom};
+        let target = match to {
+            SeekFrom::Start(p) => Some(p),
+            SeekFrom::Current(d) => self.pos.checked_add_signed(d),
+            SeekFrom::End(_) => None,
+        };
+        let Some(target) = target.filter(|&t| t >= self.pos) else {
+            return Err(Error::from(ErrorKind::Unsupported));
+        };
+        let want = target - self.pos;
+        let got = std::io::copy(
+            &mut std::io::Read::take(&mut self.r, want),
+            &mut std::io::sink(),
+        )?;
+        self.pos += got;
+        if got < want {
+            return Err(Error::from(ErrorKind::UnexpectedEof));
+        }
+        Ok(self.pos)
+    }
+}
 
 /// Reads data elements' headers from a data set, skipping their values (a seek, never an
 /// allocation): the structure PS3.5 7.1 and 7.5 define, enough to find where the top-level
@@ -133,11 +176,11 @@ impl<R: std::io::Read + std::io::Seek> Walker<R> {
             });
         }
         let vr = self.read::<2>()?;
-        let len = if LONG_VRS.iter().any(|v| **v == vr) {
+        let len = if SHORT_VRS.iter().any(|v| **v == vr) {
+            self.u16(big)? as u32
+        } else {
             self.read::<2>()?;
             self.u32(big)?
-        } else {
-            self.u16(big)? as u32
         };
         Ok(Head { tag, vr, len })
     }
@@ -153,8 +196,17 @@ impl<R: std::io::Read + std::io::Seek> Walker<R> {
                 left,
             }));
         }
-        self.r.seek(std::io::SeekFrom::Current(n as i64))?;
-        Ok(())
+        match self.r.seek(std::io::SeekFrom::Current(n as i64)) {
+            // a forward-only stream (inflated) ends inside the value: it claims what is not there
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+                Err(Stop::TooLong(TooLong {
+                    what: what(),
+                    claimed: n as u64,
+                    left: self.pos()?.saturating_sub(at),
+                }))
+            }
+            r => r.map(|_| ()).map_err(Stop::from),
+        }
     }
 
     /// Walks the items of a sequence up to its delimiter (FFFE,E0DD) or, for a sequence of
@@ -254,26 +306,64 @@ impl From<std::io::Error> for Stop {
     }
 }
 
+impl<R: std::io::Read + std::io::Seek> Walker<R> {
+    /// Walks the top-level data set from here to the end of PixelData: every element's value
+    /// is skipped or walked into, PixelData's own value or (encapsulated) items skipped.
+    fn data_set(&mut self) -> Result<(), Stop> {
+        loop {
+            let h = self.head()?;
+            if h.tag != 0x7FE0_0010 {
+                self.value(&h, 0)?;
+                continue;
+            }
+            if h.len != u32::MAX {
+                return self.skip(h.len, || "PixelData (7FE0,0010)".into());
+            }
+            // encapsulated: the offset table and the fragments, each an item
+            let mut k = 0usize;
+            loop {
+                let i = self.head()?;
+                match i.tag {
+                    DELIMITER => return Ok(()),
+                    ITEM => self.skip(i.len, || {
+                        if k == 0 {
+                            "PixelData's offset table item".into()
+                        } else {
+                            format!("PixelData fragment {k}")
+                        }
+                    })?,
+                    _ => return Err(Stop::Structure),
+                }
+                k += 1;
+            }
+        }
+    }
+}
+
 /// Walks the data set of `r` (a file of `len` bytes, positioned after the 128-byte preamble
-/// and `DICM`; positions and `len` both count from the file's start) and checks that every declared length up to and inside the top-level PixelData
-/// fits in the file (module documentation). The file meta group (group 0002) is always
-/// explicit VR little endian (PS3.10 7.1); the data set after it is in `enc`. Deflated data
-/// sets, and structures the walk does not follow, are left to the parser.
+/// and `DICM`; positions and `len` both count from the file's start) and checks that every
+/// declared length up to and inside the top-level PixelData fits in the file (module
+/// documentation). The file meta group (group 0002) is always explicit VR little endian
+/// (PS3.10 7.1); the data set after it is in `enc`. A deflated data set (PS3.5 A.5: raw
+/// deflate of an explicit VR little endian data set) is inflated as a stream and walked as it
+/// comes, each value read and dropped, so a length is checked against the inflated bytes that
+/// are really there, in constant memory (dicom-object would allocate it first: a fuzzed
+/// deflated file claiming 1.9 GB reached 1.9 GB of RSS).
 pub fn declared_lengths<R: std::io::Read + std::io::Seek>(r: R, len: u64) -> Result<(), TooLong> {
     let mut w = Walker {
         r,
         enc: Encoding::ExplicitLittle,
         len,
     };
-    let walk = (|| -> Result<(), Stop> {
-        // the meta group, explicit little endian, with the transfer syntax of the rest
+    // the meta group, explicit little endian, with the transfer syntax of the rest
+    let meta = (|| -> Result<Encoding, Stop> {
         let mut enc = Encoding::ExplicitLittle;
         loop {
             let at = w.pos()?;
             let h = w.head()?;
             if h.tag >> 16 != 0x0002 {
                 w.r.seek(std::io::SeekFrom::Start(at))?;
-                break;
+                return Ok(enc);
             }
             if h.tag == 0x0002_0010 && h.len <= 64 {
                 let mut uid = vec![0u8; h.len as usize];
@@ -283,38 +373,30 @@ pub fn declared_lengths<R: std::io::Read + std::io::Seek>(r: R, len: u64) -> Res
                 w.skip(h.len, || "the file meta information".into())?;
             }
         }
-        if enc == Encoding::Deflated {
-            return Ok(());
-        }
-        w.enc = enc;
-        loop {
-            let h = w.head()?;
-            let tag = h.tag;
-            if tag == 0x7FE0_0010 {
-                if h.len != u32::MAX {
-                    return w.skip(h.len, || "PixelData (7FE0,0010)".into());
-                }
-                // encapsulated: the offset table and the fragments, each an item
-                let mut k = 0usize;
-                loop {
-                    let i = w.head()?;
-                    match i.tag {
-                        DELIMITER => return Ok(()),
-                        ITEM => w.skip(i.len, || {
-                            if k == 0 {
-                                "PixelData's offset table item".into()
-                            } else {
-                                format!("PixelData fragment {k}")
-                            }
-                        })?,
-                        _ => return Err(Stop::Structure),
-                    }
-                    k += 1;
-                }
-            }
-            w.value(&h, 0)?;
-        }
     })();
+    let walk = match meta {
+        Ok(Encoding::Deflated) => Walker {
+            r: Forward {
+                r: flate2::read::DeflateDecoder::new(w.r),
+                pos: 0,
+            },
+            enc: Encoding::ExplicitLittle,
+            len: u64::MAX,
+        }
+        .data_set()
+        .map_err(|e| match e {
+            Stop::TooLong(t) if t.what != "a sequence" => Stop::TooLong(TooLong {
+                what: format!("{} (in the deflated data set)", t.what),
+                ..t
+            }),
+            e => e,
+        }),
+        Ok(enc) => {
+            w.enc = enc;
+            w.data_set()
+        }
+        Err(e) => Err(e),
+    };
     match walk {
         Err(Stop::TooLong(t)) => Err(t),
         _ => Ok(()),
@@ -467,7 +549,12 @@ mod tests {
     fn check(b: &[u8], enc: Encoding) -> Result<(), TooLong> {
         let mut b = b.to_vec();
         if enc == Encoding::Deflated {
-            // a meta group naming the deflated syntax first
+            // the data set deflated (raw deflate, PS3.5 A.5), a meta group naming it first
+            use std::io::Write;
+            let mut z = flate2::write::DeflateEncoder::new(Vec::new(), flate2::Compression::best());
+            z.write_all(&b[132..]).unwrap();
+            b.truncate(132);
+            b.extend(z.finish().unwrap());
             let uid = b"1.2.840.10008.1.2.1.99";
             let mut m = vec![0x02, 0x00, 0x10, 0x00, b'U', b'I', uid.len() as u8, 0];
             m.extend(uid);
@@ -510,8 +597,22 @@ mod tests {
         ]);
         m.extend(&tail(8, 8)[132..]);
         assert_eq!(check(&m, Encoding::ExplicitLittle), Ok(()));
-        // deflated data sets are not walked
-        assert_eq!(check(&tail(0xFFFF_FFF0, 1), Encoding::Deflated), Ok(()));
+        // deflated data sets are walked as they inflate: a length is checked against the
+        // inflated bytes (the deflated file is much shorter than what it holds)
+        assert_eq!(check(&tail(4000, 4000), Encoding::Deflated), Ok(()));
+        let e = check(&tail(0xFFFF_FFF0, 10), Encoding::Deflated).unwrap_err();
+        assert_eq!((e.claimed, e.left), (0xFFFF_FFF0, 10));
+        assert_eq!(e.what, "PixelData (7FE0,0010) (in the deflated data set)");
+        // an unknown VR has a 32-bit length, as dicom-rs reads it (UN)
+        let mut u = vec![0u8; 132];
+        u.extend([0x73, 0x73, 0x73, 0x73, b's', b's', 0, 0]);
+        u.extend(0x7000_0000u32.to_le_bytes());
+        u.extend(&tail(8, 8)[132..]);
+        let e = check(&u, Encoding::ExplicitLittle).unwrap_err();
+        assert_eq!(
+            (e.what.as_str(), e.claimed),
+            ("element (7373,7373)", 0x7000_0000)
+        );
     }
 
     #[test]

@@ -198,6 +198,24 @@ assert len(lying) == 800
 case("dicom-pixeldata-0xfffffff0", ["info", put("pixel-length/pixel-length.dcm", lying)], "exit2",
      needle="pixel-length.dcm")
 
+# Found by the dicom fuzz target: an element with an unknown VR ('ss': dicom-rs reads it as UN,
+# with a 32-bit length) claiming 0x73737373 bytes, in a deflated data set (PS3.5 A.5) and in a
+# plain one. dicom-object allocated the claim first: 1.9 GB of RSS.
+claim = struct.pack("<HH", 0x7373, 0x7373) + b"ss\0\0" + struct.pack("<I", 0x73737373) + bytes(64)
+meta_ts = lambda ts: (lambda m: elem(2, 0, "UL", struct.pack("<I", len(m))) + m)(
+    elem(2, 1, "OB", b"\0\1") + elem(2, 2, "UI", "1.2.840.10008.5.1.4.1.1.2")
+    + elem(2, 3, "UI", "1.2.826.0.1.3680043.10.30.9") + elem(2, 0x10, "UI", ts))
+z = zlib.compressobj(9, zlib.DEFLATED, -15)
+deflated = z.compress(body + claim) + z.flush()
+case("dicom-deflated-unknown-vr-claim",
+     ["info", put("deflated-claim/deflated-claim.dcm",
+                  bytes(128) + b"DICM" + meta_ts("1.2.840.10008.1.2.1.99") + deflated)],
+     "exit2", needle="deflated-claim.dcm")
+case("dicom-unknown-vr-claim",
+     ["info", put("unknown-vr/unknown-vr.dcm",
+                  bytes(128) + b"DICM" + meta_ts("1.2.840.10008.1.2.1") + body + claim)],
+     "exit2", needle="unknown-vr.dcm")
+
 # ---------------------------------------------------------------------------------------------
 # Extreme floats: DICOM slope 1e-320, NIfTI f64 at +-f64::MAX, NIfTI f64 subnormals. Through
 # render (first look, mip, slice), profile and convert; convert's NRRD must be finite.
