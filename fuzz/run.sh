@@ -4,7 +4,8 @@
 # fuzz/logs/record.txt. Crash inputs land in fuzz/artifacts/TARGET/; copy each one into
 # tests/data/fuzz/TARGET/ (tests/fuzz_regressions.rs runs them all) once it is fixed.
 #
-#   cargo +nightly fuzz build -O      # once (needs `cargo install cargo-fuzz`)
+#   cargo +nightly fuzz build -O      # once (needs `cargo install cargo-fuzz`), or
+#   fuzz/build.sh                     # the same build without cargo-fuzz
 #   fuzz/run.sh [SECS] [TARGET...]
 #
 # The binaries are run directly (not through `cargo fuzz run`), so editing bravais while a run

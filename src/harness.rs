@@ -321,6 +321,9 @@ fn render_small(volume: Volume) {
     }
     let mut scene = Scene::default_scene();
     scene.render.size = Some([6, 6]);
+    // the default scene's isovalue is a normalised one (a volume with units would read it in
+    // its own values: 0.5 HU, or 0.5 against a range of 10⁻³²¹)
+    scene.render.values = Some(crate::scene::Values::Normalized);
     match scene.plan_volume(volume, None) {
         Ok(plan) => check_frame(&pipeline::render_plan(&plan).image),
         Err(e) => panic!("a volume that loaded must plan with the default scene: {e}"),

@@ -608,6 +608,13 @@ impl Scene {
                 .then(|| FirstLook::of(&volume))
                 .flatten();
         let iso = match (r.iso, &first_look) {
+            // a raw isovalue far outside a tiny range (10⁻³²¹ wide) has no normalised value
+            (Some(v), _) if !to_norm(v).is_finite() => {
+                let (a, b) = volume.raw_range();
+                return Err(invalid(format!(
+                    "render.iso: {v} is too far outside the volume's values ({a:e} .. {b:e}) to be drawn; give an isovalue within them"
+                )));
+            }
             (Some(v), _) => to_norm(v),
             (None, Some(f)) => f.iso,
             (None, None) => 0.5,

@@ -368,7 +368,8 @@ fn by_vr(vr: VR, bytes: &[u8]) -> Option<PrimitiveValue> {
 
 /// The declared lengths and nesting of `path`'s data set, walked before dicom-object parses
 /// it: the parser allocates what an element claims and recurses into every sequence
-/// ([`bounds::declared_lengths`]).
+/// ([`bounds::declared_lengths`]). Every `OpenFileOptions::open_file` of this module comes
+/// after it (a fuzzed meta group claiming 2.4 GB went through the DICOMDIR test first).
 fn check_structure(path: &Path) -> Result<(), IoError> {
     let file = name(path);
     {
@@ -424,7 +425,10 @@ fn header(path: &Path) -> Result<Header, IoError> {
             malformed(
                 &file,
                 "DICOM data set",
-                format!("cannot be parsed ({e}); the file is truncated or corrupt"),
+                format!(
+                    "cannot be parsed ({}); the file is truncated or corrupt",
+                    crate::message::line(&e.to_string())
+                ),
             )
         })?;
     known_vrs(&mut obj);
@@ -954,6 +958,7 @@ fn list_below(folders: &[PathBuf]) -> Vec<String> {
 /// Storage class (PS3.4 Annex F, 1.2.840.10008.1.3.10).
 fn is_dicomdir(path: &Path) -> bool {
     has_marker(path)
+        && check_structure(path).is_ok()
         && OpenFileOptions::new()
             .read_until(Tag(0x0004, 0x1130))
             .open_file(path)
@@ -970,13 +975,19 @@ fn is_dicomdir(path: &Path) -> bool {
 /// folders that hold them are listed series by series, as for a study folder.
 fn dicomdir(path: &Path) -> IoError {
     let file = name(path);
+    if let Err(e) = check_structure(path) {
+        return e;
+    }
     let obj = match OpenFileOptions::new().open_file(path) {
         Ok(o) => o,
         Err(e) => {
             return malformed(
                 &file,
                 "DICOMDIR",
-                format!("cannot be parsed ({e}); the file is truncated or corrupt"),
+                format!(
+                    "cannot be parsed ({}); the file is truncated or corrupt",
+                    crate::message::line(&e.to_string())
+                ),
             );
         }
     };
@@ -1642,11 +1653,16 @@ fn pixels(
     (cols, rows): (usize, usize),
 ) -> Result<Vec<u8>, IoError> {
     let file = name(path);
+    // checked again here: the file may have changed since its header was read
+    check_structure(path)?;
     let mut obj = OpenFileOptions::new().open_file(path).map_err(|e| {
         malformed(
             &file,
             "DICOM data set",
-            format!("cannot be parsed ({e}); the file is truncated or corrupt"),
+            format!(
+                "cannot be parsed ({}); the file is truncated or corrupt",
+                crate::message::line(&e.to_string())
+            ),
         )
     })?;
     known_vrs(&mut obj);
@@ -1676,7 +1692,9 @@ fn pixels(
     let decode = || {
         obj.decode_pixel_data().map(|d| d.data().to_vec()).or_else(|e| {
             let jpeg = syntax == JPEG_BASELINE || syntax == JPEG_EXTENDED;
+            // a decoder's message may quote the file's bytes: one line, controls escaped
             let cannot = |why: String| {
+                let why = crate::message::line(&why);
                 malformed(
                     &file,
                     "PixelData (7FE0,0010)",
@@ -1705,8 +1723,9 @@ fn pixels(
             &file,
             "PixelData (7FE0,0010)",
             format!(
-                "cannot be decoded as {} (the decoder failed: {panic}); the file is corrupt",
-                syntax_name(&ts)
+                "cannot be decoded as {} (the decoder failed: {}); the file is corrupt",
+                syntax_name(&ts),
+                crate::message::line(&panic.to_string())
             ),
         )
     })??;

@@ -2,9 +2,9 @@
 //! file claims, so a hostile file gets one clear error instead of exhausting memory, hanging
 //! or making a decoder panic (the DICOM reader, [`super::dicom`], calls them):
 //!
-//! * **Declared lengths** ([`declared_lengths`]): every element up to the top-level PixelData
-//!   (7FE0,0010), the PixelData itself and, when it is encapsulated (undefined length, PS3.5
-//!   A.4), each of its items must fit in the bytes left in the file. A parser that trusts a
+//! * **Declared lengths** ([`declared_lengths`]): every element of the data set, the
+//!   top-level PixelData (7FE0,0010) and, when it is encapsulated (undefined length, PS3.5
+//!   A.4), each of its items included, must fit in the bytes left in the file. A parser that trusts a
 //!   length allocates it first (an 800-byte file claiming 0xFFFFFFF0 bytes made 4.2 GB). The
 //!   walk reads element headers only and seeks past the values (PS3.5 7.1, 7.5: sequences and
 //!   items of undefined length are followed to their delimiters), so it costs a few reads.
@@ -166,12 +166,20 @@ impl<R: std::io::Read + std::io::Seek> Walker<R> {
         let group = self.u16(big)?;
         let element = self.u16(big)?;
         let tag = (group as u32) << 16 | element as u32;
-        if group == 0xFFFE || self.enc == Encoding::ImplicitLittle {
+        if group == 0xFFFE {
             // items and delimiters are little-endian in little-endian syntaxes
             let len = self.u32(big)?;
             return Ok(Head {
                 tag,
                 vr: *b"  ",
+                len,
+            });
+        }
+        if self.enc == Encoding::ImplicitLittle {
+            let len = self.u32(big)?;
+            return Ok(Head {
+                tag,
+                vr: implicit_vr(tag),
                 len,
             });
         }
@@ -197,14 +205,14 @@ impl<R: std::io::Read + std::io::Seek> Walker<R> {
             }));
         }
         match self.r.seek(std::io::SeekFrom::Current(n as i64)) {
-            // a forward-only stream (inflated) ends inside the value: it claims what is not there
-            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
-                Err(Stop::TooLong(TooLong {
-                    what: what(),
-                    claimed: n as u64,
-                    left: self.pos()?.saturating_sub(at),
-                }))
-            }
+            // a forward-only stream (inflated) ends or breaks inside the value: it claims what
+            // is not there (dicom-object allocates the claim before it reads, so a corrupt
+            // deflate stream after the claim is no defence)
+            Err(_) if self.len == u64::MAX => Err(Stop::TooLong(TooLong {
+                what: what(),
+                claimed: n as u64,
+                left: self.pos()?.saturating_sub(at),
+            })),
             r => r.map(|_| ()).map_err(Stop::from),
         }
     }
@@ -282,10 +290,39 @@ impl<R: std::io::Read + std::io::Seek> Walker<R> {
             return Ok(());
         }
         let tag = h.tag;
-        self.skip(h.len, || {
+        self.skip(consumed(h), || {
             format!("element ({:04X},{:04X})", tag >> 16, tag & 0xFFFF)
         })
     }
+}
+
+/// The VR dicom-parser gives an implicit-VR element (PS3.5 7.1.3): OW for PixelData and
+/// overlay data, else the standard dictionary's (PS3.6), else UN. The walk needs it to walk a
+/// sequence of defined length as the parser does, and to read numbers as it does.
+fn implicit_vr(tag: u32) -> [u8; 2] {
+    use dicom_core::dictionary::{DataDictionary, DataDictionaryEntry};
+    if tag == 0x7FE0_0010 || (tag >> 24 == 0x60 && tag & 0xFFFF == 0x3000) {
+        return *b"OW";
+    }
+    let t = dicom_core::Tag((tag >> 16) as u16, tag as u16);
+    dicom_dictionary_std::StandardDataDictionary
+        .by_tag(t)
+        .map_or(*b"UN", |e| e.vr().relaxed().to_bytes())
+}
+
+/// The bytes dicom-parser reads for the value of `h`: a value of numbers (US, SS, UL, FL, FD,
+/// AT, OW, …) is read as `len / size` whole numbers, so a length that is not a multiple of the
+/// number's size leaves the rest unread, and the next header starts there (a fuzzed
+/// `(0020,000D) SL` of 42 bytes shifted the parser 2 bytes, into a length of 775 MB). The walk
+/// follows the parser, not the standard, so that it sees the lengths the parser will allocate.
+fn consumed(h: &Head) -> u32 {
+    let size = match &h.vr {
+        b"US" | b"OW" | b"SS" => 2,
+        b"AT" | b"FL" | b"OF" | b"SL" | b"OL" | b"UL" => 4,
+        b"FD" | b"OD" | b"SV" | b"OV" | b"UV" => 8,
+        _ => 1,
+    };
+    h.len - h.len % size
 }
 
 /// The deepest nesting of sequences read (items within items): dicom-object parses them by
@@ -307,8 +344,11 @@ impl From<std::io::Error> for Stop {
 }
 
 impl<R: std::io::Read + std::io::Seek> Walker<R> {
-    /// Walks the top-level data set from here to the end of PixelData: every element's value
-    /// is skipped or walked into, PixelData's own value or (encapsulated) items skipped.
+    /// Walks the top-level data set from here to the end of the file: every element's value
+    /// is skipped or walked into, PixelData's own value or (encapsulated) items skipped, and
+    /// the elements after PixelData too (dicom-object reads them when it reads the pixels: a
+    /// fuzzed element after PixelData claiming 4 GB was allocated). The end of the file ends
+    /// the walk.
     fn data_set(&mut self) -> Result<(), Stop> {
         loop {
             let h = self.head()?;
@@ -317,14 +357,15 @@ impl<R: std::io::Read + std::io::Seek> Walker<R> {
                 continue;
             }
             if h.len != u32::MAX {
-                return self.skip(h.len, || "PixelData (7FE0,0010)".into());
+                self.skip(consumed(&h), || "PixelData (7FE0,0010)".into())?;
+                continue;
             }
             // encapsulated: the offset table and the fragments, each an item
             let mut k = 0usize;
             loop {
                 let i = self.head()?;
                 match i.tag {
-                    DELIMITER => return Ok(()),
+                    DELIMITER => break,
                     ITEM => self.skip(i.len, || {
                         if k == 0 {
                             "PixelData's offset table item".into()
@@ -342,8 +383,8 @@ impl<R: std::io::Read + std::io::Seek> Walker<R> {
 
 /// Walks the data set of `r` (a file of `len` bytes, positioned after the 128-byte preamble
 /// and `DICM`; positions and `len` both count from the file's start) and checks that every
-/// declared length up to and inside the top-level PixelData fits in the file (module
-/// documentation). The file meta group (group 0002) is always explicit VR little endian
+/// declared length in the data set (PixelData's items and the elements after it included)
+/// fits in the file (module documentation). The file meta group (group 0002) is always explicit VR little endian
 /// (PS3.10 7.1); the data set after it is in `enc`. A deflated data set (PS3.5 A.5: raw
 /// deflate of an explicit VR little endian data set) is inflated as a stream and walked as it
 /// comes, each value read and dropped, so a length is checked against the inflated bytes that
@@ -603,6 +644,42 @@ mod tests {
         let e = check(&tail(0xFFFF_FFF0, 10), Encoding::Deflated).unwrap_err();
         assert_eq!((e.claimed, e.left), (0xFFFF_FFF0, 10));
         assert_eq!(e.what, "PixelData (7FE0,0010) (in the deflated data set)");
+        // an element after PixelData is walked too (dicom-object reads it with the pixels)
+        let mut after = tail(8, 8);
+        after.extend([0xA9, 0x05, 0x59, 0x05, b'O', b'B', 0, 0]);
+        after.extend(0xFFFC_FFFCu32.to_le_bytes());
+        after.extend([0u8; 16]);
+        let e = check(&after, Encoding::ExplicitLittle).unwrap_err();
+        assert_eq!((e.what.as_str(), e.left), ("element (05A9,0559)", 16));
+        // a numeric value whose length is not a multiple of its size: the parser reads whole
+        // numbers and the next header starts where it stopped, as here
+        let mut odd = vec![0u8; 132];
+        odd.extend([0x20, 0x00, 0x0D, 0x00, b'S', b'L', 6, 0, 1, 0, 0, 0]);
+        odd.extend([0x21, 0x00, 0x0D, 0x00, b'O', b'B', 0, 0]);
+        odd.extend(0x7000_0000u32.to_le_bytes());
+        odd.extend([0u8; 8]);
+        let e = check(&odd, Encoding::ExplicitLittle).unwrap_err();
+        assert_eq!(
+            (e.what.as_str(), e.claimed),
+            ("element (0021,000D)", 0x7000_0000)
+        );
+        // implicit VR: the VR comes from the dictionary, Rows (0028,0010) is US, so a length
+        // of 3 is read as one number and the next header starts a byte early
+        let mut imp = vec![0u8; 132];
+        let uid = b"1.2.840.10008.1.2\0";
+        imp.extend([0x02, 0x00, 0x10, 0x00, b'U', b'I', uid.len() as u8, 0]);
+        imp.extend(uid);
+        imp.extend([0x28, 0x00, 0x10, 0x00, 3, 0, 0, 0, 8, 0]);
+        imp.extend([0x28, 0x00, 0x11, 0x00]);
+        imp.extend(0x7000_0000u32.to_le_bytes());
+        imp.extend([0u8; 8]);
+        let mut c = std::io::Cursor::new(&imp[..]);
+        c.set_position(132);
+        let e = declared_lengths(c, imp.len() as u64).unwrap_err();
+        assert_eq!(
+            (e.what.as_str(), e.claimed),
+            ("element (0028,0011)", 0x7000_0000)
+        );
         // an unknown VR has a 32-bit length, as dicom-rs reads it (UN)
         let mut u = vec![0u8; 132];
         u.extend([0x73, 0x73, 0x73, 0x73, b's', b's', 0, 0]);

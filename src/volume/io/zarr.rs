@@ -286,7 +286,7 @@ fn read_json(path: &Path) -> Result<Option<Value>, IoError> {
         malformed(
             &path.display().to_string(),
             format!("line {} column {}", e.line(), e.column()),
-            format!("not valid JSON ({e})"),
+            format!("not valid JSON ({})", crate::message::line(&e.to_string())),
         )
     })
 }
@@ -968,7 +968,10 @@ impl Pyramid {
         let array = Array::open(Arc::new(store), &key).map_err(|e| {
             unsupported(
                 &shown,
-                format!("zarrs cannot open the array ({e})"),
+                format!(
+                    "zarrs cannot open the array ({})",
+                    crate::message::line(&e.to_string())
+                ),
                 REWRITE_HINT,
             )
         })?;
@@ -1049,7 +1052,10 @@ where
         file: shown.to_string(),
         source: std::io::Error::new(
             std::io::ErrorKind::InvalidData,
-            format!("{what} does not decode ({err})"),
+            format!(
+                "{what} does not decode ({})",
+                crate::message::line(&err.to_string())
+            ),
         ),
     }
 }
