@@ -396,15 +396,27 @@ pub fn declared_lengths<R: std::io::Read + std::io::Seek>(r: R, len: u64) -> Res
         enc: Encoding::ExplicitLittle,
         len,
     };
-    // the meta group, explicit little endian, with the transfer syntax of the rest
+    // the meta group, explicit little endian, with the transfer syntax of the rest. Where it
+    // starts with its group length (0002,0000), dicom-object reads whole elements until that
+    // many bytes are read, whatever their group, and the data set starts after them; without
+    // it, the first element of another group starts the data set.
     let meta = (|| -> Result<Encoding, Stop> {
         let mut enc = Encoding::ExplicitLittle;
+        let mut end: Option<u64> = None;
         loop {
             let at = w.pos()?;
+            if end.is_some_and(|e| at >= e) {
+                return Ok(enc);
+            }
             let h = w.head()?;
-            if h.tag >> 16 != 0x0002 {
+            if end.is_none() && h.tag >> 16 != 0x0002 {
                 w.r.seek(std::io::SeekFrom::Start(at))?;
                 return Ok(enc);
+            }
+            if h.tag == 0x0002_0000 && h.len == 4 && end.is_none() {
+                let n = u32::from_le_bytes(w.read::<4>()?);
+                end = Some(w.pos()? + n as u64);
+                continue;
             }
             if h.tag == 0x0002_0010 && h.len <= 64 {
                 let mut uid = vec![0u8; h.len as usize];
