@@ -2,12 +2,12 @@
 //! file claims, so a hostile file gets one clear error instead of exhausting memory, hanging
 //! or making a decoder panic (the DICOM reader, [`super::dicom`], calls them):
 //!
-//! * **Declared lengths** ([`declared_lengths`]): every element of the data set, the
-//!   top-level PixelData (7FE0,0010) and, when it is encapsulated (undefined length, PS3.5
-//!   A.4), each of its items included, must fit in the bytes left in the file. A parser that
-//!   trusts a length allocates it first (an 800-byte file claiming 0xFFFFFFF0 bytes made
-//!   4.2 GB). The walk reads element headers only and seeks past the values (PS3.5 7.1, 7.5:
-//!   sequences and items of undefined length are followed to their delimiters), so it costs a few reads.
+//! * **Declared lengths** ([`declared_lengths`]): every element of the data set, the top-level
+//!   PixelData (7FE0,0010) and, when it is encapsulated (undefined length, PS3.5 A.4), each of its
+//!   items included, must fit in the bytes left in the file. A parser that trusts a length
+//!   allocates it first (an 800-byte file claiming 0xFFFFFFF0 bytes made 4.2 GB). The walk reads
+//!   element headers only and seeks past the values (PS3.5 7.1, 7.5: sequences and items of
+//!   undefined length are followed to their delimiters), so it costs a few reads.
 //! * **Frame count** ([`frames_fit`]): NumberOfFrames frames of Rows × Columns samples must fit
 //!   in the file: uncompressed, exactly (`frames × frame bytes ≤ file length`); encapsulated,
 //!   at least one 8-byte item per frame; deflated, within deflate's largest ratio (1032:1).
@@ -381,15 +381,15 @@ impl<R: std::io::Read + std::io::Seek> Walker<R> {
     }
 }
 
-/// Walks the data set of `r` (a file of `len` bytes, positioned after the 128-byte preamble
-/// and `DICM`; positions and `len` both count from the file's start) and checks that every
-/// declared length in the data set (PixelData's items and the elements after it included)
-/// fits in the file (module documentation). The file meta group (group 0002) is always
-/// explicit VR little endian (PS3.10 7.1); the data set after it is in `enc`. A deflated data
-/// set (PS3.5 A.5: raw deflate of an explicit VR little endian data set) is inflated as a
-/// stream and walked as it comes, each value read and dropped, so a length is checked against the inflated bytes that
-/// are really there, in constant memory (dicom-object would allocate it first: a fuzzed
-/// deflated file claiming 1.9 GB reached 1.9 GB of RSS).
+/// Walks the data set of `r` (a file of `len` bytes, positioned after the 128-byte preamble and
+/// `DICM`; positions and `len` both count from the file's start) and checks that every declared
+/// length in the data set (PixelData's items and the elements after it included) fits in the file
+/// (module documentation). The file meta group (group 0002) is always explicit VR little endian
+/// (PS3.10 7.1); the data set after it is in `enc`. A deflated data set (PS3.5 A.5: raw deflate of
+/// an explicit VR little endian data set) is inflated as a stream and walked as it comes, each
+/// value read and dropped, so a length is checked against the inflated bytes that are really there,
+/// in constant memory (dicom-object would allocate it first: a fuzzed deflated file claiming 1.9 GB
+/// reached 1.9 GB of RSS).
 pub fn declared_lengths<R: std::io::Read + std::io::Seek>(r: R, len: u64) -> Result<(), TooLong> {
     let mut w = Walker {
         r,
