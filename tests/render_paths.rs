@@ -97,55 +97,88 @@ fn packet_kernels_draw_the_reference_image() {
     }
 }
 
+/// The image's bits: every channel of every pixel, before the 8-bit conversion.
+fn bits(f: &Frame) -> Vec<u32> {
+    f.image
+        .pixels
+        .iter()
+        .flat_map(|p| p.map(f32::to_bits))
+        .collect()
+}
+
+/// A transfer function of 13 points (enough for the classification table,
+/// `render::table::TABLE_MIN_POINTS`), transparent below 0.3.
+fn table_transfer() -> String {
+    let pts: Vec<String> = (0..13)
+        .map(|i| {
+            let v = i as f32 / 12.0;
+            let a = if v < 0.3 { 0.0 } else { 0.9 * (v - 0.3) / 0.7 };
+            format!("[{v}, {}, 0.6, {}, {a}]", 1.0 - v, v)
+        })
+        .collect();
+    format!("points = [{}]\n", pts.join(", "))
+}
+
+/// Empty-space skipping changes no bit of any image: for every filter of the table on every
+/// lattice and every mode, with and without early termination, with shading, and with the
+/// classification table. DVR composites only its opaque samples in groups of 8 that do not
+/// depend on how the ray was visited (`render::composite`), and skipping leaves out only
+/// samples of zero opacity (or, for iso, of known sign), so the two frames do the same
+/// arithmetic. Skipping also only replaces samples: on rays that do not terminate early, the
+/// samples it reconstructs and the ones it skips are exactly the plain frame's.
 #[test]
-fn skipping_and_termination_do_not_change_the_image() {
+fn skipping_changes_no_bit_of_the_image() {
+    let variants = [
+        "termination = 1.0",
+        "termination = 0.95",
+        "termination = 0.95\n[lighting]\nshading = \"phong\"",
+        "table",
+    ];
     for (lattice, filter) in filters() {
-        for mode in ["dvr", "iso"] {
+        for mode in MODES {
+            let skips = mode == "dvr" || mode == "iso";
             for signal in ["ml", "sphere"] {
-                // enough samples for several macrocells per axis on every lattice
-                let n = 200_000;
-                let plain = sized(
-                    lattice,
-                    filter,
-                    signal,
-                    mode,
-                    "skip = false\ntermination = 1.0",
-                    n,
-                );
-                let fast = sized(
-                    lattice,
-                    filter,
-                    signal,
-                    mode,
-                    "skip = true\ntermination = 1.0",
-                    n,
-                );
-                let (a, b) = (render(&plain), render(&fast));
-                let d = max_diff(&a, &b);
-                assert!(
-                    d <= 1,
-                    "{lattice} {filter} {mode} {signal}: skipping changes the image by {d}/255"
-                );
-                // Skipping replaces samples, never adds any: together they are the plain count
-                // (DVR visits every sample of every ray; a ray that reaches full opacity stops
-                // inside a packet, whose 8 evaluated lanes are counted, and packets start at
-                // other samples when skipping, so each such ray may differ by up to 7).
-                if mode == "dvr" {
-                    let with_skip = b.stats.samples + b.stats.skipped_samples;
-                    let slack = 7 * a.stats.early_terminated.max(b.stats.early_terminated);
-                    assert!(
-                        a.stats.samples.abs_diff(with_skip) <= slack,
-                        "{lattice} {filter} {signal}: {} plain vs {with_skip} with skipping",
-                        a.stats.samples
-                    );
-                    if signal == "sphere" {
-                        assert!(
-                            b.stats.skipped_samples > 0,
-                            "{lattice} {filter}: nothing skipped"
-                        );
+                for extra in if skips { &variants[..] } else { &variants[..1] } {
+                    // enough samples for several macrocells per axis on every lattice
+                    let n = 200_000;
+                    let text = |skip: bool| {
+                        let t = if *extra == "table" {
+                            let t = sized(lattice, filter, signal, mode, "", n);
+                            let from = t.find("points = ").unwrap();
+                            format!("{}{}", &t[..from], table_transfer())
+                        } else {
+                            sized(lattice, filter, signal, mode, extra, n)
+                        };
+                        t.replace("[render]\n", &format!("[render]\nskip = {skip}\n"))
+                    };
+                    let (a, b) = (render(&text(false)), render(&text(true)));
+                    let what = format!("{lattice} {filter} {mode} {signal} ({extra})");
+                    assert!(bits(&a) == bits(&b), "{what}: skipping changes the image");
+                    assert_eq!(a.stats.skipped_samples, 0, "{what}");
+                    if mode == "dvr" {
+                        // Rays that reach full opacity stop at the same sample either way; past
+                        // it, each frame has visited the rest of a packet (up to 7 samples,
+                        // aligned differently), and skipping's occupancy stage has looked ahead.
+                        let stopped = a.stats.early_terminated;
+                        assert_eq!(stopped, b.stats.early_terminated, "{what}");
+                        let visited = b.stats.samples + b.stats.skipped_samples;
+                        if stopped == 0 {
+                            assert_eq!(a.stats.samples, visited, "{what}: not one for one");
+                        } else {
+                            let lost = a.stats.samples.saturating_sub(visited);
+                            assert!(lost <= 7 * stopped, "{what}: samples lost");
+                            assert!(b.stats.samples <= a.stats.samples + 7 * stopped, "{what}");
+                        }
+                        if signal == "sphere" {
+                            assert!(b.stats.skipped_samples > 0, "{what}: nothing skipped");
+                        }
+                    }
+                    if *extra == "table" && mode == "dvr" {
+                        let plan = scene(&text(true)).plan().unwrap();
+                        let table = plan.effects().contains(Effect::TransferTable);
+                        assert!(table, "{what}: no table");
                     }
                 }
-                assert_eq!(a.stats.skipped_samples, 0);
             }
         }
     }
@@ -166,7 +199,7 @@ fn skipping_on_a_real_ct_scan_keeps_the_image() {
         )
     };
     let (a, b) = (render(&text(false)), render(&text(true)));
-    assert!(max_diff(&a, &b) <= 1);
+    assert!(bits(&a) == bits(&b), "skipping changes the engine's image");
     assert!(
         b.stats.skipped_samples * 2 > a.stats.samples,
         "the engine is mostly empty: {:?}",
@@ -272,7 +305,10 @@ fn macrocell_ranges_bound_every_filter() {
             .def()
             .prefilter
             .map(|p| bravais::recon::prefilter::coefficients(&vol, p).volume);
-        let grid = MacrocellGrid::build(coefficients.as_ref().unwrap_or(&vol));
+        let grid = MacrocellGrid::build(
+            coefficients.as_ref().unwrap_or(&vol),
+            f.def().footprint_on(l),
+        );
         let ranges = grid.ranges_for(f);
         let (lo, hi) = vol.bounds();
         let pts: Vec<Vec3> = (0..200_000)
@@ -290,7 +326,10 @@ fn macrocell_ranges_bound_every_filter() {
         };
         let values = dispatch(&inputs, f, GradientMethod::Filter, Values(&pts)).unwrap();
         for (p, v) in pts.iter().zip(values) {
-            let c = ((*p - grid.origin) / grid.cell).floor().as_ivec3();
+            // the cell of the point's ⌊u⌋, u computed as the samplers compute it
+            let u = (*p - grid.grid.origin) * grid.grid.inv_h;
+            let cell = bravais::prepare::macrocell::CELL as f32;
+            let c = (u * (1.0 / cell)).floor().as_ivec3();
             let c = c.clamp(
                 glam::IVec3::ZERO,
                 glam::UVec3::from(grid.dims).as_ivec3() - 1,

@@ -1,36 +1,44 @@
-//! Macrocell value ranges for empty-space skipping (after Open VKL's macrocell grid).
+//! Macrocell value ranges for empty-space skipping (after Open VKL's macrocell grid), cut to
+//! each filter's exact footprint.
 //!
-//! The coset-0 index space is cut into cubes of [`CELL`]³ index units. For each cube the grid
-//! stores the smallest and largest sample that *any* filter can read while reconstructing at a
-//! point inside it: every coset's samples whose index lies within the cube widened by
-//! [`MARGIN`] index units on every side, the largest support margin in the filter table
-//! ([`FilterDef::margin`](crate::recon::FilterDef), RECONSTRUCTION.md §2–§4: trilinear reads
-//! `⌊u⌋ … ⌊u⌋+1`, Catmull-Rom `⌊u⌋−1 … ⌊u⌋+2`, the BCC DC-spline `round(u) ± 1` on coset 0 and
-//! `round(u) − 1 ± 1` on coset 1). A convex filter (non-negative weights) stays within that
-//! range; one that overshoots declares by how much ([`Bound::Overshoot`], Catmull-Rom's ⅛ of
-//! the local spread per axis), and [`MacrocellGrid::ranges_for`] widens the range by it.
+//! The coset-0 index space is cut into cubes of [`CELL`]³ index units: cell `c` holds the points
+//! whose `⌊u⌋` lies in `[C·c, C·c + C − 1]` on every axis. A filter with footprint `lo ..= hi`
+//! ([`Footprint`], RECONSTRUCTION.md §2–§4; trilinear `0 ..= 1`) reads, from a point of the cell,
+//! only samples of any coset whose indices lie in `[C·c + lo, C·c + C − 1 + hi]` (clamped to the
+//! volume, as the filters clamp), so the smallest and largest of those samples bound every
+//! value a convex filter (non-negative weights) reconstructs there; one that overshoots
+//! declares by how much ([`Bound::Overshoot`], Catmull-Rom's ⅛ of the local spread per axis),
+//! and [`MacrocellGrid::ranges_for`] widens the range by it. Cells exactly as wide as the
+//! footprint skip every sample a wider cell would and more: on the engine CT, trilinear 8³ cells
+//! widened by 2 units on every side (issue 16) leave 13.8 M reconstructed samples of the
+//! engine-dvr frame; exact 8³ cells 11.7 M; exact 4³ cells under an 8³ distance field 8.8 M
+//! (BENCHMARKS.md §8).
 //!
-//! The grid depends on the volume alone; which cells are empty depends on the transfer function
-//! (or isovalue) and is derived from it in `render::skip`, so a new transfer function needs no
-//! pass over the volume.
+//! The ranges of a box are separable: the minimum over `[a_x, b_x] × [a_y, b_y] × [a_z, b_z]` is
+//! the minimum over z of the minima over y of the minima over x, so the grid is built in three
+//! passes, each over the previous one's output ([`MacrocellGrid::build`]).
+//!
+//! The grid depends on the volume and the footprint alone; which cells are empty depends on the
+//! transfer function (or isovalue) and is derived from it in `render::skip`, so a new transfer
+//! function needs no pass over the volume.
 
-use glam::Vec3;
-
-use crate::recon::{Bound, FilterKind, MAX_MARGIN};
+use crate::recon::footprint::Footprint;
+use crate::recon::grid::Grid;
+use crate::recon::{Bound, FilterKind};
 use crate::volume::Volume;
 
-/// Macrocell edge in coset index units.
-pub const CELL: usize = 8;
-/// Extra index units read around each macrocell (covers every filter's support).
-pub const MARGIN: i64 = MAX_MARGIN;
+/// Macrocell edge in coset index units (the fine level of `render::skip`; measured against 8
+/// and 2 on the engine scene, BENCHMARKS.md §8).
+pub const CELL: usize = 4;
 
-/// Per-macrocell `[min, max]` of the normalised samples, in world geometry.
+/// Per-macrocell `[min, max]` of the normalised samples a filter with one footprint reads.
 #[derive(Clone, Debug)]
 pub struct MacrocellGrid {
-    /// World position of the corner of cell (0,0,0).
-    pub origin: Vec3,
-    /// World size of one cell per axis.
-    pub cell: Vec3,
+    /// The volume's origin and spacing, as the samplers hold them: cells are found from the
+    /// same `u = (p − o)·(1/h)` the filters compute, so a point's cell is that of its `⌊u⌋`.
+    pub grid: Grid,
+    /// The footprint the ranges cover.
+    pub footprint: Footprint,
     /// Cells per axis.
     pub dims: [u32; 3],
     /// `[min, max]` per cell, x fastest, of the samples with data.
@@ -40,55 +48,113 @@ pub struct MacrocellGrid {
     pub holes: Vec<bool>,
 }
 
+/// A running `[min, max]` and whether a sample without data was seen.
+#[derive(Clone, Copy)]
+struct Acc {
+    lo: f32,
+    hi: f32,
+    hole: bool,
+}
+
+impl Acc {
+    const EMPTY: Acc = Acc {
+        lo: f32::INFINITY,
+        hi: f32::NEG_INFINITY,
+        hole: false,
+    };
+    #[inline]
+    fn add(&mut self, o: Acc) {
+        self.lo = self.lo.min(o.lo);
+        self.hi = self.hi.max(o.hi);
+        self.hole |= o.hole;
+    }
+    #[inline]
+    fn of(v: f32) -> Acc {
+        if v.is_nan() {
+            // No data (and, were a decode ever to give NaN where the volume counts none, the
+            // same: a cell that is never skipped, not an index out of range).
+            Acc {
+                hole: true,
+                ..Acc::EMPTY
+            }
+        } else {
+            Acc {
+                lo: v,
+                hi: v,
+                hole: false,
+            }
+        }
+    }
+}
+
+/// One separable pass: `out[c + cells·line]` is the union of `get(line, i)` over the indices
+/// `i` that cell `c` reads (`[C·c + lo, C·c + C − 1 + hi]` clamped to `0 .. n`), for each of `m`
+/// lines of `n` entries.
+fn pass(n: usize, m: usize, get: impl Fn(usize, usize) -> Acc, fp: Footprint) -> Vec<Acc> {
+    let cells = n.div_ceil(CELL).max(1);
+    let mut out = vec![Acc::EMPTY; cells * m];
+    for line in 0..m {
+        for c in 0..cells {
+            let a = (c as i64 * CELL as i64 + fp.lo).max(0) as usize;
+            let b = ((c as i64 * CELL as i64 + CELL as i64 - 1 + fp.hi).max(0) as usize).min(n - 1);
+            let acc = &mut out[c + cells * line];
+            for i in a..=b {
+                acc.add(get(line, i));
+            }
+        }
+    }
+    out
+}
+
 impl MacrocellGrid {
-    /// Builds the grid of `vol` (one pass over the samples).
-    pub fn build(vol: &Volume) -> MacrocellGrid {
+    /// Builds the grid of `vol` for a filter with footprint `fp`: per coset, a pass along x
+    /// over the samples, one along y over its output and one along z over that (each reads
+    /// its input once per cell that covers it).
+    pub fn build(vol: &Volume, fp: Footprint) -> MacrocellGrid {
         let d = vol.dims();
         let cd = d.map(|n| n.div_ceil(CELL).max(1));
-        let mut ranges = vec![[f32::INFINITY, f32::NEG_INFINITY]; cd[0] * cd[1] * cd[2]];
-        let mut holes = vec![false; if vol.no_data() > 0 { ranges.len() } else { 0 }];
-        // Each sample widens every cell whose widened footprint contains its index.
-        let cells_of = |i: usize, n_cells: usize| {
-            let lo = (i as i64 - MARGIN).div_euclid(CELL as i64).max(0) as usize;
-            let hi = ((i as i64 + MARGIN).div_euclid(CELL as i64) as usize).min(n_cells - 1);
-            lo..=hi
-        };
+        let mut cells = vec![Acc::EMPTY; cd[0] * cd[1] * cd[2]];
         for c in 0..vol.lattice().cosets() {
-            for k in 0..d[2] {
-                for j in 0..d[1] {
-                    for i in 0..d[0] {
-                        let v = vol.value(vol.index(c, i, j, k));
-                        for ck in cells_of(k, cd[2]) {
-                            for cj in cells_of(j, cd[1]) {
-                                for ci in cells_of(i, cd[0]) {
-                                    let cell = ci + cd[0] * (cj + cd[1] * ck);
-                                    if v.is_nan() {
-                                        // No data (and, were a decode ever to give NaN
-                                        // where the volume counts none, the same: a cell
-                                        // that is never skipped, not an index out of range).
-                                        if holes.is_empty() {
-                                            holes = vec![false; ranges.len()];
-                                        }
-                                        holes[cell] = true;
-                                        continue;
-                                    }
-                                    let r = &mut ranges[cell];
-                                    r[0] = r[0].min(v);
-                                    r[1] = r[1].max(v);
-                                }
-                            }
-                        }
+            // x: line (j, k) = j + d1·k → cx + cd0·(j + d1·k)
+            let x = pass(
+                d[0],
+                d[1] * d[2],
+                |l, i| Acc::of(vol.value(vol.index(c, i, l % d[1], l / d[1]))),
+                fp,
+            );
+            // y: line (cx, k) = cx + cd0·k → cy + cd1·(cx + cd0·k)
+            let y = pass(
+                d[1],
+                cd[0] * d[2],
+                |l, j| x[l % cd[0] + cd[0] * (j + d[1] * (l / cd[0]))],
+                fp,
+            );
+            // z: line (cx, cy) = cy + cd1·cx → cz + cd2·(cy + cd1·cx)
+            let z = pass(
+                d[2],
+                cd[0] * cd[1],
+                |l, k| y[l % cd[1] + cd[1] * (l / cd[1] + cd[0] * k)],
+                fp,
+            );
+            for cz in 0..cd[2] {
+                for cy in 0..cd[1] {
+                    for cx in 0..cd[0] {
+                        cells[cx + cd[0] * (cy + cd[1] * cz)]
+                            .add(z[cz + cd[2] * (cy + cd[1] * cx)]);
                     }
                 }
             }
         }
-        let h = vol.spacing();
-        let o = vol.origin();
+        let holes = if cells.iter().any(|a| a.hole) {
+            cells.iter().map(|a| a.hole).collect()
+        } else {
+            Vec::new()
+        };
         MacrocellGrid {
-            origin: Vec3::new(o[0] as f32, o[1] as f32, o[2] as f32),
-            cell: Vec3::new(h[0] as f32, h[1] as f32, h[2] as f32) * CELL as f32,
+            grid: Grid::of(vol),
+            footprint: fp,
             dims: cd.map(|n| n as u32),
-            ranges,
+            ranges: cells.iter().map(|a| [a.lo, a.hi]).collect(),
             holes,
         }
     }
@@ -122,33 +188,46 @@ mod tests {
     use crate::volume::Layout;
     use crate::volume::synth::{Signal, sample_box};
 
+    /// Each cell's range is the range of exactly the samples its footprint covers (clamped to
+    /// the volume), on every lattice and for several footprints: the separable passes against
+    /// the direct definition.
     #[test]
-    fn every_cell_bounds_the_samples_in_its_widened_footprint() {
+    fn every_cell_holds_the_range_of_its_footprint() {
         for l in Lattice::ALL {
-            let vol = sample_box(
-                Signal::ML,
-                l,
-                0.05,
-                [-1.0; 3],
-                [21, 19, 17],
-                Layout::Interleaved,
-            )
-            .unwrap();
-            let g = MacrocellGrid::build(&vol);
-            assert_eq!(g.dims, [3, 3, 3]);
-            for ck in 0..3i64 {
-                for cj in 0..3i64 {
-                    for ci in 0..3i64 {
-                        let r = g.ranges[(ci + 3 * (cj + 3 * ck)) as usize];
-                        for c in 0..l.cosets() {
-                            for dk in -MARGIN..CELL as i64 + MARGIN {
-                                for dj in -MARGIN..CELL as i64 + MARGIN {
-                                    for di in -MARGIN..CELL as i64 + MARGIN {
-                                        let v = vol.at(c, ci * 8 + di, cj * 8 + dj, ck * 8 + dk);
-                                        assert!(r[0] <= v && v <= r[1], "{l} cell {ci},{cj},{ck}");
+            let dims = [21, 19, 17];
+            let vol =
+                sample_box(Signal::ML, l, 0.05, [-1.0; 3], dims, Layout::Interleaved).unwrap();
+            for fp in [
+                Footprint::new(0, 1),
+                Footprint::new(-1, 2),
+                Footprint::new(-2, 2),
+            ] {
+                let g = MacrocellGrid::build(&vol, fp);
+                let cd = dims.map(|n| n.div_ceil(CELL));
+                assert_eq!(g.dims, cd.map(|n| n as u32));
+                for ck in 0..cd[2] {
+                    for cj in 0..cd[1] {
+                        for ci in 0..cd[0] {
+                            let span = |c: usize, n: usize| {
+                                let a = (c as i64 * CELL as i64 + fp.lo).max(0);
+                                let b = (c as i64 * CELL as i64 + CELL as i64 - 1 + fp.hi)
+                                    .min(n as i64 - 1);
+                                a..=b
+                            };
+                            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                            for c in 0..l.cosets() {
+                                for k in span(ck, dims[2]) {
+                                    for j in span(cj, dims[1]) {
+                                        for i in span(ci, dims[0]) {
+                                            let v = vol.at(c, i, j, k);
+                                            lo = lo.min(v);
+                                            hi = hi.max(v);
+                                        }
                                     }
                                 }
                             }
+                            let r = g.ranges[ci + cd[0] * (cj + cd[1] * ck)];
+                            assert_eq!(r, [lo, hi], "{l} {fp:?} cell {ci},{cj},{ck}");
                         }
                     }
                 }

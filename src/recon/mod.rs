@@ -2,10 +2,10 @@
 //! and **the filter table**, the one place where a filter is declared.
 //!
 //! A filter is one entry of [`FILTERS`] (a [`FilterDef`]: name, label, lattices, order,
-//! support margin, prefilter, derivative, GPU function) and one arm of [`dispatch`] naming the
+//! footprint, prefilter, derivative, GPU function) and one arm of [`dispatch`] naming the
 //! type that evaluates it (scalar reference and 8-lane kernel, through [`Field`]). Everything else
 //! reads the table: the command line and scene parser ([`crate::named`]), the study's rows and
-//! labels, the macrocell margin, the GPU codes and the WGSL dispatch (`gpu::codes`), and the test
+//! labels, the macrocell footprints, the GPU codes and the WGSL dispatch (`gpu::codes`), and the test
 //! matrices. docs/ARCHITECTURE.md has the recipe for adding one.
 //!
 //! Every filter is a plain scalar reference, tested against the mathematics (interpolation at
@@ -56,6 +56,7 @@ pub mod build;
 pub mod conformance;
 pub mod cubic;
 pub mod dc_spline;
+pub mod footprint;
 pub mod grid;
 pub mod local_poly;
 pub mod nearest;
@@ -134,6 +135,16 @@ pub struct OnLattice {
     /// Name of the WGSL function in `gpu/shaders/filters.wgsl` (`fn(base, u) -> vec4`: value and
     /// gradient in index units), or `None` when the GPU twin lacks it.
     pub wgsl: Option<&'static str>,
+    /// Its footprint on this lattice where it differs from [`FilterDef::footprint`].
+    pub footprint: Option<footprint::Footprint>,
+}
+
+impl OnLattice {
+    /// The entry reading `⌊u⌋ + lo … ⌊u⌋ + hi` on this lattice.
+    pub const fn reads(mut self, lo: i64, hi: i64) -> OnLattice {
+        self.footprint = Some(footprint::Footprint::new(lo, hi));
+        self
+    }
 }
 
 /// Everything bravais knows about a filter, declared once.
@@ -152,8 +163,10 @@ pub struct FilterDef {
     pub default_on: &'static [Lattice],
     /// Approximation order: the error falls as `h^order` (RECONSTRUCTION.md §6).
     pub order: u32,
-    /// How many coset index units beyond the cell `⌊u⌋` its support reads, on either side.
-    pub margin: i64,
+    /// The indices it reads relative to `⌊u⌋` on every axis and coset ([`footprint`]), on
+    /// every lattice but those whose [`OnLattice::footprint`] says otherwise: what a macrocell
+    /// must cover for skipping, held to each filter's own evaluations by `footprint::tests`.
+    pub footprint: footprint::Footprint,
     /// How the samples bound the field (empty-space skipping).
     pub bound: Bound,
     /// The system solved once for its coefficients (`recon::prefilter`), when it reads
@@ -169,6 +182,7 @@ const fn on(lattice: Lattice, wgsl: &'static str) -> OnLattice {
     OnLattice {
         lattice,
         wgsl: Some(wgsl),
+        footprint: None,
     }
 }
 
@@ -186,7 +200,8 @@ macro_rules! withs {
 }
 
 impl FilterDef {
-    /// An entry with the most common properties — order 2, a margin of 2, convex, no prefilter,
+    /// An entry with the most common properties — order 2, reading `⌊u⌋ − 1 … ⌊u⌋ + 2`, convex,
+    /// no prefilter,
     /// its own analytic derivative, from samples, no lattice's default — which the `with_`
     /// methods change.
     pub const fn new(
@@ -204,7 +219,7 @@ impl FilterDef {
             on,
             default_on: &[],
             order: 2,
-            margin: 2,
+            footprint: footprint::Footprint::new(-1, 2),
             bound: Bound::Convex,
             prefilter: None,
             derivative: Derivative::Analytic,
@@ -214,9 +229,18 @@ impl FilterDef {
     withs! {
         with_default_on(default_on: &'static [Lattice]);
         with_order(order: u32);
-        with_margin(margin: i64);
+        with_footprint(footprint: footprint::Footprint);
         with_bound(bound: Bound);
         with_derivative(derivative: Derivative);
+    }
+
+    /// Its footprint on `lattice`.
+    pub fn footprint_on(&self, lattice: Lattice) -> footprint::Footprint {
+        self.on
+            .iter()
+            .find(|o| o.lattice == lattice)
+            .and_then(|o| o.footprint)
+            .unwrap_or(self.footprint)
     }
 
     /// The entry of a filter that reads the coefficients of `prefilter`.
@@ -229,7 +253,7 @@ impl FilterDef {
     pub const fn from_signal(mut self) -> Self {
         self.needs_signal = true;
         self.bound = Bound::None;
-        self.margin = 0;
+        self.footprint = footprint::Footprint::new(0, 0);
         self.order = u32::MAX;
         self
     }
@@ -240,14 +264,17 @@ const ANY_LATTICE: &[OnLattice] = &[
     OnLattice {
         lattice: Lattice::Cc,
         wgsl: None,
+        footprint: None,
     },
     OnLattice {
         lattice: Lattice::Bcc,
         wgsl: None,
+        footprint: None,
     },
     OnLattice {
         lattice: Lattice::Fcc,
         wgsl: None,
+        footprint: None,
     },
 ];
 
@@ -261,11 +288,12 @@ pub const FILTERS: &[FilterDef] = &[
         &[
             on(Lattice::Cc, "cc_nearest"),
             on(Lattice::Bcc, "bcc_nearest"),
-            on(Lattice::Fcc, "fcc_nearest"),
+            // the FCC kernel compares the nearest candidates of ⌊u⌋ − 1 … ⌊u⌋ + 1
+            on(Lattice::Fcc, "fcc_nearest").reads(-1, 1),
         ],
     )
     .with_order(1)
-    .with_margin(1)
+    .with_footprint(footprint::Footprint::new(0, 1))
     .with_derivative(Derivative::Zero),
     FilterDef::new(
         FilterKind::Trilinear,
@@ -275,7 +303,7 @@ pub const FILTERS: &[FilterDef] = &[
         &[on(Lattice::Cc, "cc_trilinear")],
     )
     .with_default_on(&[Lattice::Cc])
-    .with_margin(1),
+    .with_footprint(footprint::Footprint::new(0, 1)),
     // Catmull-Rom's negative weights sum to −1/16 on each side: ⅛ of the spread per axis, and
     // (1 + 1/4)³ − 1 < 1 times the spread in 3D.
     FilterDef::new(
@@ -305,6 +333,8 @@ pub const FILTERS: &[FilterDef] = &[
         &[on(Lattice::Cc, "cc_triquadratic_bspline")],
     )
     .with_order(3)
+    // three weights per axis, read as four coefficients from ⌊u⌋ − 1 (a zero weight at one end)
+    .with_footprint(footprint::Footprint::new(-1, 3))
     .with_prefilter(Prefilter::QuadraticBSpline),
     FilterDef::new(
         FilterKind::DcSpline,
@@ -316,17 +346,19 @@ pub const FILTERS: &[FilterDef] = &[
             on(Lattice::Fcc, "fcc_dc_spline"),
         ],
     )
-    .with_default_on(&[Lattice::Bcc, Lattice::Fcc]),
+    .with_default_on(&[Lattice::Bcc, Lattice::Fcc])
+    .with_footprint(footprint::Footprint::new(-1, 1)),
     FilterDef::new(
         FilterKind::BoxSpline,
         "box-spline",
         "box spline",
         "BCC linear four-direction box spline (4 samples, order 2)",
         &[on(Lattice::Bcc, "bcc_box_spline")],
-    ),
+    )
+    .with_footprint(footprint::Footprint::new(-1, 2)),
     // The box splines' weights are non-negative: their macrocells bound the coefficients. The
-    // quintic reads half-units ⌊U⌋ − 3 … ⌊U⌋ + 4, coset indices ⌊u⌋ ± 2; the six-direction
-    // spline ⌊U⌋ − 1 … ⌊U⌋ + 2, ⌊u⌋ ± 1.
+    // quintic reads half-units ⌊U⌋ − 3 … ⌊U⌋ + 4, coset indices ⌊u⌋ − 2 … ⌊u⌋ + 3 (as its
+    // loads fall); the six-direction spline ⌊U⌋ − 1 … ⌊U⌋ + 2, ⌊u⌋ ± 1.
     FilterDef::new(
         FilterKind::QuinticBoxSpline,
         "quintic-box-spline",
@@ -335,6 +367,7 @@ pub const FILTERS: &[FilterDef] = &[
         &[on(Lattice::Bcc, "bcc_quintic_box_spline")],
     )
     .with_order(4)
+    .with_footprint(footprint::Footprint::new(-2, 3))
     .with_prefilter(Prefilter::BccQuintic),
     FilterDef::new(
         FilterKind::SixDirectionBoxSpline,
@@ -344,7 +377,7 @@ pub const FILTERS: &[FilterDef] = &[
         &[on(Lattice::Fcc, "fcc_six_direction_box_spline")],
     )
     .with_order(3)
-    .with_margin(1)
+    .with_footprint(footprint::Footprint::new(-1, 1))
     .with_prefilter(Prefilter::FccSix),
     FilterDef::new(
         FilterKind::Analytic,
@@ -367,20 +400,6 @@ const ALL_FILTERS: [FilterKind; FILTERS.len()] = {
         i += 1;
     }
     all
-};
-
-/// The largest support margin of any filter: what a macrocell must cover so that its range
-/// bounds every filter.
-pub const MAX_MARGIN: i64 = {
-    let mut m = 0;
-    let mut i = 0;
-    while i < FILTERS.len() {
-        if FILTERS[i].margin > m {
-            m = FILTERS[i].margin;
-        }
-        i += 1;
-    }
-    m
 };
 
 /// Builds the sampler for `filter` and `gradient` on `inputs` and runs `v` with it: the one

@@ -22,10 +22,11 @@ pub const DEF: FilterDef = FilterDef::new(
     &[OnLattice {
         lattice: Lattice::Cc,
         wgsl: None,
+        footprint: None,
     }],
 )
 .with_order(1)
-.with_margin(1)
+.with_footprint(super::footprint::Footprint::new(0, 1))
 .with_derivative(Derivative::Zero);
 
 /// CC nearest neighbour.

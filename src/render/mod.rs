@@ -53,6 +53,7 @@
 pub mod anatomy;
 pub mod camera;
 pub mod clip;
+pub mod composite;
 pub mod effects;
 pub mod film;
 pub mod integrate;

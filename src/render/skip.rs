@@ -1,23 +1,33 @@
-//! Empty-space skipping: which macrocells a ray may pass without sampling.
+//! Empty-space skipping: which samples a ray may pass without reconstructing them.
 //!
 //! A [`SkipGrid`] classifies each macrocell by the value range `[lo, hi]` that any reconstruction
-//! inside it can take (`prepare::macrocell`):
+//! inside it can take (`prepare::macrocell`: the range of exactly the samples the filter reads
+//! from a point of the cell, its [`Footprint`](crate::recon::footprint::Footprint)):
 //!
-//! * for DVR, a cell is [`EMPTY`] when the transfer function's opacity is zero on all of
-//!   `[lo, hi]` — a piecewise-linear opacity is zero on an interval exactly when it is zero at
-//!   both ends and at every control point inside, so the test is exact;
+//! * for DVR, a cell is [`EMPTY`] when the classification's opacity is zero on all of
+//!   `[lo, hi]` — a piecewise-linear opacity (the transfer function, or the table that stands
+//!   for it, `TransferTable::transparent_on`) is zero on an interval exactly when it is zero at
+//!   both ends and at every control point (or table entry) inside, so the test is exact;
 //! * for iso, a cell is [`BELOW`] (`hi < iso`) or [`ABOVE`] (`lo ≥ iso`) when the isosurface
 //!   cannot pass through it; the sign of `f − iso` is then known without sampling.
 //!
-//! The marcher looks up the cell of every sample of a packet and skips the packet when the
-//! class decides it: skipped DVR samples would contribute `a' = 0`, and skipped iso samples have
-//! a known sign, so the image is exactly the one without skipping. The classes depend only on
-//! the ranges and the transfer function (or isovalue): a new transfer function re-derives them
-//! from the same ranges without touching the volume.
+//! Two levels: the classes of the fine cells ([`CELL`]³ index units, the macrocells), looked up
+//! for the 8 samples of a packet at once, and for DVR a Chebyshev distance field over coarse
+//! cells of 2×2×2 fine ones (a coarse cell is empty when all its fine cells are), read once per
+//! packet to jump whole runs of empty space. A cell is found from the point's coset-0 index
+//! coordinates `u = (p − o)·(1/h)`, computed exactly as the samplers compute them
+//! (`recon::grid::Grid`), as `⌊u/C⌋` (the division by a power of two is exact), so a sample
+//! lies in the cell of the `⌊u⌋` its filter reads around.
+//!
+//! Skipped DVR samples would contribute `a' = 0`, and skipped iso samples have a known sign, so
+//! the image is exactly the one without skipping. The classes depend only on the ranges and the
+//! classification (or isovalue): a new transfer function re-derives them from the same ranges
+//! without touching the volume.
 
 use glam::Vec3;
 
 use super::transfer::TransferFunction;
+use crate::prepare::macrocell::{CELL, MacrocellGrid};
 use crate::recon::simd::{F8, I8, P8};
 
 /// The cell's samples matter (or the class is not known).
@@ -29,16 +39,20 @@ pub const BELOW: u8 = 2;
 /// Iso: every value in the cell is at or above the isovalue.
 pub const ABOVE: u8 = 3;
 
-/// Macrocell classes in world geometry.
+/// Macrocell classes (fine) and, for DVR, distances (coarse), in coset-0 index coordinates.
 #[derive(Clone, Debug)]
 pub struct SkipGrid {
     origin: Vec3,
-    cell: Vec3,
-    inv_cell: Vec3,
+    inv_h: Vec3,
+    /// World size of a coarse cell per axis.
+    coarse_cell: Vec3,
+    /// Fine cells per axis.
     dims: [i32; 3],
     class: Vec<u8>,
-    /// DVR: per cell, the Chebyshev distance in cells to the nearest cell that is not
-    /// [`EMPTY`] (0 for those cells themselves, at most [`MAX_DISTANCE`]); see
+    /// Coarse cells per axis (`⌈fine / 2⌉`).
+    coarse_dims: [i32; 3],
+    /// DVR: per coarse cell, the Chebyshev distance in coarse cells to the nearest one that is
+    /// not empty (0 for those cells themselves, at most [`MAX_DISTANCE`]); see
     /// [`SkipGrid::distance_at`]. All zero for iso grids.
     distance: Vec<u8>,
 }
@@ -47,32 +61,46 @@ pub struct SkipGrid {
 /// are jumped in several steps).
 pub const MAX_DISTANCE: u8 = 64;
 
+/// Relative margin on a jump ([`SkipGrid::reach`]) for the rounding of sample positions: a jump
+/// of `d − 1` coarse cells is shortened by `d − 1` thousandths of a cell (8 thousandths of an
+/// index unit per cell, far above the rounding of `u` for volumes up to 8 000 samples a side).
+pub const REACH_MARGIN: f32 = 1e-3;
+
 impl SkipGrid {
-    fn with(origin: Vec3, cell: Vec3, dims: [u32; 3], class: Vec<u8>) -> SkipGrid {
-        let n = class.len();
+    fn with(m: &MacrocellGrid, class: Vec<u8>) -> SkipGrid {
+        let dims = m.dims.map(|d| d as i32);
+        let coarse_dims = dims.map(|d| (d + 1) / 2);
         SkipGrid {
-            origin,
-            cell,
-            inv_cell: cell.recip(),
-            dims: dims.map(|d| d as i32),
+            origin: m.grid.origin,
+            inv_h: m.grid.inv_h,
+            coarse_cell: m.grid.h * (2 * CELL) as f32,
+            dims,
             class,
-            distance: vec![0; n],
+            coarse_dims,
+            distance: vec![0; (coarse_dims[0] * coarse_dims[1] * coarse_dims[2]) as usize],
         }
     }
 
-    /// Fills [`SkipGrid::distance`] from the classes: the chessboard distance transform by the
-    /// two-pass chamfer method with the 3×3×3 mask of unit weights (Rosenfeld & Pfaltz 1966;
-    /// exact for the L∞ metric). A forward raster pass takes `d(c) = min(d(c), 1 + d(n))` over
-    /// the 13 neighbours `n` that precede `c`, a backward pass over the 13 that follow; cells
-    /// outside the grid count as empty (no ray samples there).
+    /// Fills [`SkipGrid::distance`]: a coarse cell is empty when every fine cell in it is
+    /// [`EMPTY`]; then the chessboard distance transform by the two-pass chamfer method with the
+    /// 3×3×3 mask of unit weights (Rosenfeld & Pfaltz 1966; exact for the L∞ metric). A forward
+    /// raster pass takes `d(c) = min(d(c), 1 + d(n))` over the 13 neighbours `n` that precede
+    /// `c`, a backward pass over the 13 that follow; cells outside the grid count as empty (no
+    /// ray samples there).
     fn with_distances(mut self) -> SkipGrid {
-        let [nx, ny, nz] = self.dims;
+        let [nx, ny, nz] = self.coarse_dims;
         let at = |x: i32, y: i32, z: i32| (x + nx * (y + ny * z)) as usize;
-        let mut d: Vec<u8> = self
-            .class
-            .iter()
-            .map(|&c| if c == EMPTY { MAX_DISTANCE } else { 0 })
-            .collect();
+        let mut d = vec![MAX_DISTANCE; self.distance.len()];
+        let [fx, fy, fz] = self.dims;
+        for z in 0..fz {
+            for y in 0..fy {
+                for x in 0..fx {
+                    if self.class[(x + fx * (y + fy * z)) as usize] != EMPTY {
+                        d[at(x / 2, y / 2, z / 2)] = 0;
+                    }
+                }
+            }
+        }
         let offsets: Vec<(i32, i32, i32)> = (-1..=1)
             .flat_map(|z| (-1..=1).flat_map(move |y| (-1..=1).map(move |x| (x, y, z))))
             .filter(|&(x, y, z)| (z, y, x) < (0, 0, 0))
@@ -98,37 +126,31 @@ impl SkipGrid {
         self
     }
 
-    /// DVR classes: [`EMPTY`] where `transfer` has zero opacity over the cell's range.
+    /// DVR classes: [`EMPTY`] where `transparent(lo, hi)` holds for the cell's range (the
+    /// classification in use has zero opacity on it, [`transparent_on`] for the transfer
+    /// function).
     pub fn for_transfer(
-        origin: Vec3,
-        cell: Vec3,
-        dims: [u32; 3],
+        m: &MacrocellGrid,
         ranges: &[[f32; 2]],
-        transfer: &TransferFunction,
+        transparent: impl Fn(f32, f32) -> bool,
     ) -> SkipGrid {
         let class = ranges
             .iter()
             .map(|&[lo, hi]| {
                 // A cell with no sample with data (`MacrocellGrid::holes`; an empty range)
                 // reconstructs no data everywhere, which is transparent.
-                if lo > hi || transparent_on(transfer, lo, hi) {
+                if lo > hi || transparent(lo, hi) {
                     EMPTY
                 } else {
                     MIXED
                 }
             })
             .collect();
-        SkipGrid::with(origin, cell, dims, class).with_distances()
+        SkipGrid::with(m, class).with_distances()
     }
 
     /// Iso classes: [`BELOW`] / [`ABOVE`] where the isosurface cannot cross the cell.
-    pub fn for_iso(
-        origin: Vec3,
-        cell: Vec3,
-        dims: [u32; 3],
-        ranges: &[[f32; 2]],
-        iso: f32,
-    ) -> SkipGrid {
+    pub fn for_iso(m: &MacrocellGrid, ranges: &[[f32; 2]], iso: f32) -> SkipGrid {
         let class = ranges
             .iter()
             .map(|&[lo, hi]| {
@@ -141,7 +163,7 @@ impl SkipGrid {
                 }
             })
             .collect();
-        SkipGrid::with(origin, cell, dims, class)
+        SkipGrid::with(m, class)
     }
 
     /// Fraction of cells with a class other than [`MIXED`].
@@ -149,73 +171,71 @@ impl SkipGrid {
         self.class.iter().filter(|&&c| c != MIXED).count() as f64 / self.class.len().max(1) as f64
     }
 
-    /// The class of the cell containing each lane of `p` (lanes outside the grid clamp to it).
+    /// The class of the fine cell containing each lane of `p` (lanes outside the grid clamp to
+    /// it).
     #[inline(always)]
     pub fn classes(&self, p: &P8) -> [u8; 8] {
-        self.cells(p).to_array().map(|i| self.class[i as usize])
+        let i = self.cells(p).to_array();
+        // SAFETY: `cells` clamps every index into the grid.
+        i.map(|i| unsafe { *self.class.get_unchecked(i as usize) })
     }
 
-    /// The index of the cell containing each lane of `p` (clamped to the grid).
+    /// The bit mask of the lanes of `p` whose fine cell is not [`EMPTY`].
+    #[inline(always)]
+    pub fn occupied(&self, p: &P8) -> u32 {
+        let c = u64::from_le_bytes(self.classes(p)) ^ (EMPTY as u64 * 0x0101_0101_0101_0101);
+        // a byte is nonzero exactly when its class is not EMPTY; gather each byte's "any bit"
+        // into its top bit, then one bit per byte
+        let any =
+            (c | ((c & 0x7f7f_7f7f_7f7f_7f7f) + 0x7f7f_7f7f_7f7f_7f7f)) & 0x8080_8080_8080_8080;
+        ((any >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
+    }
+
+    /// The index of the fine cell containing each lane of `p` (clamped to the grid).
     #[inline(always)]
     fn cells(&self, p: &P8) -> I8 {
-        let cell = |v: F8, o: f32, inv: f32, n: i32| {
-            ((v - F8::splat(o)) * F8::splat(inv))
+        let inv = F8::splat(1.0 / CELL as f32);
+        let cell = |v: F8, o: f32, inv_h: f32, n: i32| {
+            ((v - F8::splat(o)) * F8::splat(inv_h) * inv)
                 .floor()
                 .trunc_int()
                 .max(I8::splat(0))
                 .min(I8::splat(n - 1))
         };
-        let cx = cell(p.x, self.origin.x, self.inv_cell.x, self.dims[0]);
-        let cy = cell(p.y, self.origin.y, self.inv_cell.y, self.dims[1]);
-        let cz = cell(p.z, self.origin.z, self.inv_cell.z, self.dims[2]);
+        let cx = cell(p.x, self.origin.x, self.inv_h.x, self.dims[0]);
+        let cy = cell(p.y, self.origin.y, self.inv_h.y, self.dims[1]);
+        let cz = cell(p.z, self.origin.z, self.inv_h.z, self.dims[2]);
         cx + I8::splat(self.dims[0]) * (cy + I8::splat(self.dims[1]) * cz)
     }
 
-    /// The distance (in cells, Chebyshev) from the cell containing lane 0 of `p` — the cell
-    /// [`SkipGrid::classes`] finds for it — to the nearest cell that is not [`EMPTY`]: every
-    /// cell whose index differs from this one's by less than the distance on every axis is
-    /// empty, and distance 0 means lane 0's own cell is not empty.
+    /// The distance (in coarse cells, Chebyshev) from the coarse cell containing `p` to the
+    /// nearest one that is not empty: every coarse cell whose index differs from this one's by
+    /// less than the distance on every axis is empty, and distance 0 means this one is not.
+    /// One scalar lookup (the integrator passes a packet's first sample).
     #[inline(always)]
-    pub fn distance_lane0(&self, p: &P8) -> u8 {
-        self.distance[self.cells(p).as_array()[0] as usize]
+    pub fn distance_at(&self, p: Vec3) -> u8 {
+        let u = (p - self.origin) * self.inv_h * (1.0 / (2 * CELL) as f32);
+        // `as` saturates and maps NaN to 0; the clamp keeps the index in the grid
+        let c = |v: f32, n: i32| (v.floor() as i32).clamp(0, n - 1);
+        let [nx, ny, nz] = self.coarse_dims;
+        let i = c(u.x, nx) + nx * (c(u.y, ny) + ny * c(u.z, nz));
+        // SAFETY: every coordinate is clamped into the grid.
+        unsafe { *self.distance.get_unchecked(i as usize) }
     }
 
     /// Samples a ray with unit direction `dir` and world step `step` can advance while moving
-    /// less than one cell along every axis: `min_a(cell_a / |dir_a|) / step`. From a sample in
-    /// a cell at distance `d ≥ 1`, the next `⌊(d − 1)·reach⌋` samples stay within `d − 1` cells
-    /// on every axis, so in empty cells.
+    /// less than one coarse cell along every axis: `min_a(cell_a / |dir_a|) / step`, shortened
+    /// by [`REACH_MARGIN`]. From a sample in a coarse cell at distance `d ≥ 1`, the next
+    /// `⌊(d − 1)·reach⌋` samples stay within `d − 1` coarse cells on every axis, so in empty
+    /// cells.
     #[inline]
     pub fn reach(&self, dir: Vec3, step: f32) -> f32 {
-        (self.cell / dir.abs()).min_element() / step
+        (self.coarse_cell / dir.abs()).min_element() / step * (1.0 - REACH_MARGIN)
     }
 
     /// The class of the cell containing `p`.
     pub fn class_at(&self, p: Vec3) -> u8 {
         self.classes(&P8::splat(p))[0]
-    }
-
-    /// The class of the cell containing `ray.at(t)`, and the ray parameter at which the ray
-    /// leaves that cell (the nearest far face of the cell's slabs; `+∞` along an axis the ray
-    /// does not move on). Points rounded just past the exit are still covered by the cell's
-    /// range: the ranges include a margin of 2 index units around every cell.
-    #[inline]
-    pub fn cell_exit(&self, ray: &super::Ray, inv_dir: Vec3, t: f32) -> (u8, f32) {
-        let p = ray.at(t);
-        let c = ((p - self.origin) * self.inv_cell)
-            .floor()
-            .as_ivec3()
-            .clamp(glam::IVec3::ZERO, glam::IVec3::from(self.dims) - 1);
-        let lin = c.x + self.dims[0] * (c.y + self.dims[1] * c.z);
-        let lo = self.origin + c.as_vec3() * self.cell;
-        let far = Vec3::select(ray.dir.cmpgt(Vec3::ZERO), lo + self.cell, lo);
-        // an axis the ray does not move along never ends the cell
-        let t_axis = Vec3::select(
-            ray.dir.cmpne(Vec3::ZERO),
-            (far - ray.origin) * inv_dir,
-            Vec3::INFINITY,
-        );
-        let exit = t_axis.x.min(t_axis.y).min(t_axis.z);
-        (self.class[lin as usize], exit)
     }
 }
 
@@ -274,14 +294,54 @@ mod tests {
         assert!(!has_transparent_range(&opaque, 0.0, 1.0));
     }
 
+    fn macrocells(dims: [u32; 3], ranges: Vec<[f32; 2]>) -> MacrocellGrid {
+        MacrocellGrid {
+            grid: crate::recon::grid::Grid {
+                origin: Vec3::ZERO,
+                h: Vec3::splat(0.5),
+                inv_h: Vec3::splat(2.0),
+            },
+            footprint: crate::recon::footprint::Footprint::new(0, 1),
+            dims,
+            ranges,
+            holes: Vec::new(),
+        }
+    }
+
     #[test]
     fn classes_follow_the_cells() {
-        let ranges = [[0.0, 0.1], [0.2, 0.9], [0.6, 0.8], [0.0, 1.0]];
-        let g = SkipGrid::for_iso(Vec3::ZERO, Vec3::splat(2.0), [2, 2, 1], &ranges, 0.5);
+        // cells of 4 index units of 0.5: 2 world units
+        let ranges = vec![[0.0, 0.1], [0.2, 0.9], [0.6, 0.8], [0.0, 1.0]];
+        let m = macrocells([2, 2, 1], ranges.clone());
+        let g = SkipGrid::for_iso(&m, &ranges, 0.5);
         assert_eq!(g.class_at(Vec3::new(1.0, 1.0, 0.5)), BELOW);
         assert_eq!(g.class_at(Vec3::new(3.0, 1.0, 0.5)), MIXED);
         assert_eq!(g.class_at(Vec3::new(1.0, 3.0, 0.5)), ABOVE);
         assert_eq!(g.class_at(Vec3::new(9.0, 9.0, 9.0)), MIXED); // clamped to the last cell
+        assert_eq!(g.class_at(Vec3::new(1.999_999, 1.0, 0.5)), BELOW);
+        assert_eq!(g.class_at(Vec3::new(2.0, 1.0, 0.5)), MIXED);
         assert_eq!(g.decided_fraction(), 0.5);
+    }
+
+    #[test]
+    fn occupancy_masks_and_distances_follow_the_classes() {
+        // 8 fine cells along x (4 coarse), only fine cell 5 holds content
+        let ranges: Vec<[f32; 2]> = (0..8)
+            .map(|i| if i == 5 { [0.5, 0.6] } else { [0.0, 0.1] })
+            .collect();
+        let m = macrocells([8, 1, 1], ranges.clone());
+        let g = SkipGrid::for_transfer(&m, &ranges, |_, hi| hi < 0.2);
+        // lane l at x = 2l + 1 (fine cell l)
+        let p = P8::from_points(&std::array::from_fn(|l| {
+            Vec3::new(2.0 * l as f32 + 1.0, 0.5, 0.5)
+        }));
+        assert_eq!(g.occupied(&p), 1 << 5);
+        // coarse cell 2 (fine 4, 5) holds content; distances 2, 1, 0, 1
+        let d: Vec<u8> = (0..4)
+            .map(|c| g.distance_at(Vec3::new(4.0 * c as f32 + 0.1, 0.5, 0.5)))
+            .collect();
+        assert_eq!(d, vec![2, 1, 0, 1]);
+        let all = SkipGrid::for_transfer(&m, &ranges, |_, _| false);
+        assert_eq!(all.occupied(&p), 0xff);
     }
 }

@@ -140,6 +140,18 @@ impl TransferTable {
         })
     }
 
+    /// Whether every value in `[lo, hi]` looks up `a' = 0` (what empty-space skipping needs of
+    /// the classification it stands in for, `render::skip`). [`TransferTable::locate`] is
+    /// monotone in `v`, so the values of the interval fall between entries `i(lo)` and
+    /// `i(hi) + 1`, and a blend of two zero entries is exactly zero.
+    pub fn transparent_on(&self, lo: f32, hi: f32) -> bool {
+        if lo.partial_cmp(&hi).is_none_or(|o| o.is_gt()) {
+            return false; // empty or NaN range
+        }
+        let (a, b) = (self.locate(lo).0 as usize, self.locate(hi).0 as usize + 1);
+        self.alpha[a..=b].iter().all(|&x| x == 0.0)
+    }
+
     /// [`TransferTable::locate`] on 8 lanes.
     #[inline(always)]
     fn locate8(&self, v: F8) -> (wide::i32x8, F8) {

@@ -13,6 +13,7 @@ use crate::prepare::macrocell::MacrocellGrid;
 use crate::recon::Sampler;
 use crate::recon::build::{self, ReconError};
 use crate::recon::build::{Inputs, SamplerVisitor, dispatch};
+use crate::recon::footprint::Footprint;
 use crate::recon::prefilter::{self, Coefficients, Prefilter};
 use crate::recon::{Bound, FilterKind, GradientMethod};
 use crate::render::effects::{Effect, Effects};
@@ -76,9 +77,9 @@ pub struct Plan {
     settings: RenderSettings,
     /// Whether the scene allows empty-space skipping (`render.skip`).
     skipping: bool,
-    macrocells: Option<MacrocellGrid>,
-    /// The coefficients the macrocells were built on (`None`: the samples).
-    macrocells_of: Option<Prefilter>,
+    /// The macrocell grids built so far, one per set of values (the samples, or a prefilter's
+    /// coefficients) and filter footprint; the last one is the current filter's.
+    macrocells: Vec<(Option<Prefilter>, Footprint, MacrocellGrid)>,
     skip: Option<SkipGrid>,
     /// The DVR classification table of the current transfer function and step.
     table: Option<TransferTable>,
@@ -134,8 +135,7 @@ impl Plan {
             domain,
             settings,
             skipping: allowed.skip,
-            macrocells: None,
-            macrocells_of: None,
+            macrocells: Vec::new(),
             skip: None,
             table: None,
             shadow_volumes: None,
@@ -210,18 +210,6 @@ impl Plan {
             && !s.reference
             && self.filter.def().bound != Bound::None
             && s.mode.skips();
-        // The macrocells bound the values the filter reads: the samples, or its coefficients.
-        if skips && (self.macrocells.is_none() || self.macrocells_of != solve) {
-            self.macrocells = Some(MacrocellGrid::build(self.sampled()));
-            self.macrocells_of = solve;
-        }
-        self.skip = if skips {
-            self.macrocells
-                .as_ref()
-                .and_then(|m| skip_grid(m, self.filter, s))
-        } else {
-            None
-        };
         // The table folds the step's opacity correction in, so it is rebuilt with every change
         // (a few thousand exact evaluations); a transfer function it cannot follow closely
         // enough (a step), or with so few points that scanning them is no slower, is
@@ -236,6 +224,23 @@ impl Plan {
                 TransferTable::build(p.transfer, &p.opacity)
             })
             .flatten();
+        // The macrocells bound the values the filter reads (the samples, or its coefficients)
+        // over exactly its footprint; one grid per footprint and set of values, built once.
+        self.skip = None;
+        if skips {
+            let fp = self.filter.def().footprint_on(self.volume.lattice());
+            let at = self
+                .macrocells
+                .iter()
+                .position(|(of, f, _)| *of == solve && *f == fp);
+            let grid = match at {
+                Some(i) => self.macrocells.remove(i),
+                None => (solve, fp, MacrocellGrid::build(self.sampled(), fp)),
+            };
+            self.macrocells.push(grid);
+            let m = &self.macrocells.last().expect("pushed").2;
+            self.skip = skip_grid(m, self.filter, s, self.table.as_ref());
+        }
         let lit = s.lit();
         self.build_light_volumes();
         let s = &self.settings;
@@ -470,7 +475,7 @@ impl Plan {
     }
     /// The macrocell value ranges, once a mode that skips has needed them.
     pub fn macrocells(&self) -> Option<&MacrocellGrid> {
-        self.macrocells.as_ref()
+        self.macrocells.last().map(|(_, _, m)| m)
     }
     /// The effects that run.
     pub fn effects(&self) -> Effects {
@@ -530,15 +535,19 @@ impl Plan {
     }
 }
 
-/// The skip grid for `settings`: iso classes for iso; empty cells for DVR when the transfer
-/// function has a transparent range over the data; none for the projection modes.
-fn skip_grid(m: &MacrocellGrid, filter: FilterKind, settings: &RenderSettings) -> Option<SkipGrid> {
+/// The skip grid for `settings`: iso classes for iso; empty cells for DVR when the
+/// classification (the table where the plan classifies by one, else the transfer function) has
+/// a transparent range over the data; none for the projection modes.
+fn skip_grid(
+    m: &MacrocellGrid,
+    filter: FilterKind,
+    settings: &RenderSettings,
+    table: Option<&TransferTable>,
+) -> Option<SkipGrid> {
     let mut ranges = m.ranges_for(filter);
     match settings.mode {
         Mode::Iso => Some(SkipGrid::for_iso(
-            m.origin,
-            m.cell,
-            m.dims,
+            m,
             &{
                 // a cell that holds no data is never skipped: the march must see it, so that
                 // no crossing is found across it (`render::iso`)
@@ -555,9 +564,12 @@ fn skip_grid(m: &MacrocellGrid, filter: FilterKind, settings: &RenderSettings) -
                 .iter()
                 .map(|r| r[1])
                 .fold(f32::NEG_INFINITY, f32::max);
-            skip::has_transparent_range(&settings.transfer, lo, hi).then(|| {
-                SkipGrid::for_transfer(m.origin, m.cell, m.dims, &ranges, &settings.transfer)
-            })
+            let transparent = |a: f32, b: f32| match table {
+                Some(t) => t.transparent_on(a, b),
+                None => skip::transparent_on(&settings.transfer, a, b),
+            };
+            skip::has_transparent_range(&settings.transfer, lo, hi)
+                .then(|| SkipGrid::for_transfer(m, &ranges, transparent))
         }
         _ => None,
     }
