@@ -149,6 +149,11 @@ impl Compositor {
         if opaque == 0 {
             return false;
         }
+        if opaque == 0xff && self.queued == 0 {
+            // a whole group in registers, in order: no queueing (the common case inside
+            // opaque matter)
+            return self.group(alpha, premult, LANES);
+        }
         let at = self.queued;
         for (q, x) in self
             .queue
