@@ -63,7 +63,8 @@ pub const MAX_DISTANCE: u8 = 64;
 
 /// Relative margin on a jump ([`SkipGrid::reach`]) for the rounding of sample positions: a jump
 /// of `d − 1` coarse cells is shortened by `d − 1` thousandths of a cell (8 thousandths of an
-/// index unit per cell, far above the rounding of `u` for volumes up to 8 000 samples a side).
+/// index unit per cell: 16 ulp of `u` in a volume of 8 192 samples a side, where an ulp of `u`
+/// is at most 2⁻¹¹).
 pub const REACH_MARGIN: f32 = 1e-3;
 
 impl SkipGrid {
