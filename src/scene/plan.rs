@@ -238,6 +238,9 @@ impl Plan {
                 None => (solve, fp, MacrocellGrid::build(self.sampled(), fp)),
             };
             self.macrocells.push(grid);
+            if self.macrocells.len() > MACROCELL_GRIDS {
+                self.macrocells.remove(0); // the least recently used
+            }
             let m = &self.macrocells.last().expect("pushed").2;
             self.skip = skip_grid(m, self.filter, s, self.table.as_ref());
         }
@@ -534,6 +537,10 @@ impl Plan {
         set_reference(reference: bool);
     }
 }
+
+/// The most macrocell grids a plan keeps (a viewer switching between filters of different
+/// footprints builds each once; on a 512³ volume a grid of 4³ cells takes 16 MB).
+const MACROCELL_GRIDS: usize = 4;
 
 /// The skip grid for `settings`: iso classes for iso; empty cells for DVR when the
 /// classification (the table where the plan classifies by one, else the transfer function) has
