@@ -13,7 +13,6 @@ use crate::prepare::macrocell::MacrocellGrid;
 use crate::recon::Sampler;
 use crate::recon::build::{self, ReconError};
 use crate::recon::build::{Inputs, SamplerVisitor, dispatch};
-use crate::recon::footprint::Footprint;
 use crate::recon::prefilter::{self, Coefficients, Prefilter};
 use crate::recon::{Bound, FilterKind, GradientMethod};
 use crate::render::effects::{Effect, Effects};
@@ -78,8 +77,9 @@ pub struct Plan {
     /// Whether the scene allows empty-space skipping (`render.skip`).
     skipping: bool,
     /// The macrocell grids built so far, one per set of values (the samples, or a prefilter's
-    /// coefficients) and filter footprint; the last one is the current filter's.
-    macrocells: Vec<(Option<Prefilter>, Footprint, MacrocellGrid)>,
+    /// coefficients) and filter footprint (`MacrocellGrid::footprint`); the last one is the
+    /// current filter's.
+    macrocells: Vec<(Option<Prefilter>, MacrocellGrid)>,
     skip: Option<SkipGrid>,
     /// The DVR classification table of the current transfer function and step.
     table: Option<TransferTable>,
@@ -232,16 +232,16 @@ impl Plan {
             let at = self
                 .macrocells
                 .iter()
-                .position(|(of, f, _)| *of == solve && *f == fp);
+                .position(|(of, m)| *of == solve && m.footprint == fp);
             let grid = match at {
                 Some(i) => self.macrocells.remove(i),
-                None => (solve, fp, MacrocellGrid::build(self.sampled(), fp)),
+                None => (solve, MacrocellGrid::build(self.sampled(), fp)),
             };
             self.macrocells.push(grid);
             if self.macrocells.len() > MACROCELL_GRIDS {
                 self.macrocells.remove(0); // the least recently used
             }
-            let m = &self.macrocells.last().expect("pushed").2;
+            let m = &self.macrocells.last().expect("pushed").1;
             self.skip = skip_grid(m, self.filter, s, self.table.as_ref());
         }
         let lit = s.lit();
@@ -478,7 +478,7 @@ impl Plan {
     }
     /// The macrocell value ranges, once a mode that skips has needed them.
     pub fn macrocells(&self) -> Option<&MacrocellGrid> {
-        self.macrocells.last().map(|(_, _, m)| m)
+        self.macrocells.last().map(|(_, m)| m)
     }
     /// The effects that run.
     pub fn effects(&self) -> Effects {
