@@ -14,7 +14,7 @@
 
 use glam::Vec3;
 
-use super::grid::{Grid, Grid8, trilinear_corners, trilinear_corners8};
+use super::grid::{Grid, Grid8, trilinear_corners};
 use super::simd::{F8, I8, P8, gather_pairs, gather_quads};
 use super::trilinear::Trilinear;
 use super::{Field, Sampler};
@@ -31,32 +31,79 @@ pub struct RecordTrilinear<'a> {
     q: [f32; 3],
 }
 
-/// The four channels of a record word (or word pair), as integer codes in `i32` lanes:
-/// `[value, g_x, g_y, g_z]`.
-#[inline(always)]
-fn channels4(w: I8) -> [I8; 4] {
-    [
-        w & I8::splat(0xff),
-        (w << 16) >> 24,
-        (w << 8) >> 24,
-        w >> 24,
-    ]
+/// A corner's record as loaded: one 32-bit word per lane (4-byte records, `[I8; 1]`) or the
+/// low and high words of an 8-byte record (`[I8; 2]`).
+trait Word: Copy {
+    /// Channel `K` (0 = value, 1–3 = `n_x`, `n_y`, `n_z`) as integer codes in `i32` lanes.
+    fn channel<const K: usize>(self) -> I8;
 }
 
-/// [`channels4`] for an 8-byte record split into its low word `lo` and high word `hi`.
-#[inline(always)]
-fn channels8(lo: I8, hi: I8) -> [I8; 4] {
-    [lo & I8::splat(0xffff), lo >> 16, (hi << 16) >> 16, hi >> 16]
+/// 4-byte records: `u8` value in the low byte, then three `i8` gradient codes.
+impl Word for [I8; 1] {
+    #[inline(always)]
+    fn channel<const K: usize>(self) -> I8 {
+        let w = self[0];
+        match K {
+            0 => w & I8::splat(0xff),
+            1 => (w << 16) >> 24,
+            2 => (w << 8) >> 24,
+            _ => w >> 24,
+        }
+    }
 }
 
-/// Scalar [`channels4`].
+/// 8-byte records: `u16` value, then three `i16` gradient codes.
+impl Word for [I8; 2] {
+    #[inline(always)]
+    fn channel<const K: usize>(self) -> I8 {
+        let [lo, hi] = self;
+        match K {
+            0 => lo & I8::splat(0xffff),
+            1 => lo >> 16,
+            2 => (hi << 16) >> 16,
+            _ => hi >> 16,
+        }
+    }
+}
+
+/// The record words of the 8 corners of each lane's cell, `[x, x + 1]` per row, the rows in
+/// the order `(y, z)`, `(y + 1, z)`, `(y, z + 1)`, `(y + 1, z + 1)`, with the local coordinates
+/// `t`: what [`RecordTrilinear::rows8`] loads, blended by [`Rows::blend`].
+struct Rows<W> {
+    rows: [[W; 2]; 4],
+    t: P8,
+}
+
+impl<W: Word> Rows<W> {
+    /// Channel `K` blended trilinearly from its integer codes, in [`trilinear_corners8`](super::grid::trilinear_corners8)'s
+    /// order (along x per row, then y, then z; each `lerp(a, b, s) = a + (b − a)·s`), so the
+    /// result is bit-identical to it on the corners' codes. Each channel is extracted from
+    /// the words in registers where it is used: no array of per-channel corners is built.
+    #[inline(always)]
+    fn blend<const K: usize>(&self) -> F8 {
+        let lerp = |a: F8, b: F8, s: F8| a + (b - a) * s;
+        let t = &self.t;
+        let x = |r: usize| {
+            let [a, b] = self.rows[r];
+            lerp(
+                a.channel::<K>().round_float(),
+                b.channel::<K>().round_float(),
+                t.x,
+            )
+        };
+        let (x00, x10, x01, x11) = (x(0), x(1), x(2), x(3));
+        lerp(lerp(x00, x10, t.y), lerp(x01, x11, t.y), t.z)
+    }
+}
+
+/// Scalar channels of a 4-byte record (as `Word for [I8; 1]`).
 #[inline(always)]
 fn scalar4(w: u32) -> [i32; 4] {
     let w = w as i32;
     [w & 0xff, (w << 16) >> 24, (w << 8) >> 24, w >> 24]
 }
 
-/// Scalar [`channels8`].
+/// Scalar channels of an 8-byte record (as `Word for [I8; 2]`).
 #[inline(always)]
 fn scalar8(r: u64) -> [i32; 4] {
     let (lo, hi) = (r as u32 as i32, (r >> 32) as u32 as i32);
@@ -81,64 +128,70 @@ impl<'a> RecordTrilinear<'a> {
         }
     }
 
-    /// The channels `[value code, n_x, n_y, n_z]` of the 8 corners `x + 2y + 4z` of each
-    /// lane's cell, and the lanes' local coordinates.
+    /// The record words of the 8 corners of each lane's cell ([`Rows`]): one load per lane
+    /// and row, a pair of words at `x`, `x + 1` ([`gather_pairs`] for 4-byte records,
+    /// [`gather_quads`] for 8-byte ones), resolved at the x-edges on the words.
     #[inline(always)]
-    fn corners8(&self, p: &P8) -> ([[F8; 8]; 4], P8) {
+    fn rows8<const N: usize>(
+        &self,
+        p: &P8,
+        load: impl Fn(I8) -> ([I8; N], [I8; N]),
+    ) -> Rows<[I8; N]> {
         let g = &self.g8;
         let (x, [y0, y1], [z0, z1], t) = g.cell8(p);
-        let mut c = [[F8::ZERO; 8]; 4];
-        for (row, (ys, zs)) in [(y0, z0), (y1, z0), (y0, z1), (y1, z1)]
-            .into_iter()
-            .enumerate()
-        {
-            let idx = g.x_pair_index(x, ys, zs);
-            // SAFETY: `x_pair_index` starts a pair of in-range samples of a contiguous row, and
-            // the records are in the volume's storage order (one record per sample).
-            let (lo, hi) = unsafe {
-                match self.rec.data() {
-                    RecordData::R4(d) => {
-                        // (Two hardware gathers, `vpgatherdd` at `idx` and `idx + 1`, measured
-                        // 7 % slower per frame on Zen 3: BENCHMARKS.md §8.)
-                        let (a, b) = gather_pairs(wide::bytemuck::cast_slice(d), idx);
-                        let w = |v: F8| channels4(wide::bytemuck::cast(v));
-                        (w(a), w(b))
-                    }
-                    RecordData::R8(d) => {
-                        let [a0, a1, b0, b1] =
-                            gather_quads(wide::bytemuck::cast_slice(d), idx << 1);
-                        let w = |l: F8, h: F8| {
-                            channels8(wide::bytemuck::cast(l), wide::bytemuck::cast(h))
-                        };
-                        (w(a0, a1), w(b0, b1))
-                    }
-                }
-            };
-            let (lo, hi) = g.x_pair_edges(x, lo, hi);
-            for k in 0..4 {
-                c[k][2 * row] = lo[k].round_float();
-                c[k][2 * row + 1] = hi[k].round_float();
+        let row = |ys, zs| {
+            let (a, b) = load(g.x_pair_index(x, ys, zs));
+            let (a, b) = g.x_pair_edges(x, a, b);
+            [a, b]
+        };
+        Rows {
+            rows: [row(y0, z0), row(y1, z0), row(y0, z1), row(y1, z1)],
+            t,
+        }
+    }
+
+    /// Runs `f` on the packet's [`Rows`] of whichever record size the volume has: one branch
+    /// per packet, on a constant of the frame.
+    #[inline(always)]
+    fn with_rows<R>(&self, p: &P8, f: impl RowsFn<R>) -> R {
+        // SAFETY: `x_pair_index` starts a pair of in-range samples of a contiguous row, and
+        // the records are in the volume's storage order (one record per sample), so the pair
+        // (4-byte records) or the four words of the pair (8-byte records) are in bounds.
+        match self.rec.data() {
+            RecordData::R4(d) => {
+                let d: &[f32] = wide::bytemuck::cast_slice(d);
+                // (Two hardware gathers, `vpgatherdd` at `idx` and `idx + 1`, measured 7 %
+                // slower per frame on Zen 3: BENCHMARKS.md §8.)
+                f.call(self.rows8(p, |idx| {
+                    let (a, b) = unsafe { gather_pairs(d, idx) };
+                    ([wide::bytemuck::cast(a)], [wide::bytemuck::cast(b)])
+                }))
+            }
+            RecordData::R8(d) => {
+                let d: &[f32] = wide::bytemuck::cast_slice(d);
+                f.call(self.rows8(p, |idx| {
+                    let [a0, a1, b0, b1] = unsafe { gather_quads(d, idx << 1) };
+                    let c = wide::bytemuck::cast::<F8, I8>;
+                    ([c(a0), c(a1)], [c(b0), c(b1)])
+                }))
             }
         }
-        (c, t)
     }
 
     /// The value from the value codes, in [`Trilinear`]'s packet order (blend, then decode).
     #[inline(always)]
-    fn value_of(&self, codes: &[F8; 8], t: &P8) -> F8 {
+    fn value_of<W: Word>(&self, rows: &Rows<W>) -> F8 {
         let d = self.rec.value_decode();
-        let (s, b) = (F8::splat(d.scale), F8::splat(d.bias));
-        trilinear_corners8::<false>(codes, t).0 * s + b
+        rows.blend::<0>() * F8::splat(d.scale) + F8::splat(d.bias)
     }
 
     /// The gradient from the gradient codes: blend, then scale by `q_k`.
     #[inline(always)]
-    fn gradient_of(&self, c: &[[F8; 8]; 4], t: &P8) -> P8 {
-        let g = |k: usize| trilinear_corners8::<false>(&c[k + 1], t).0 * F8::splat(self.q[k]);
+    fn gradient_of<W: Word>(&self, rows: &Rows<W>) -> P8 {
         P8 {
-            x: g(0),
-            y: g(1),
-            z: g(2),
+            x: rows.blend::<1>() * F8::splat(self.q[0]),
+            y: rows.blend::<2>() * F8::splat(self.q[1]),
+            z: rows.blend::<3>() * F8::splat(self.q[2]),
         }
     }
 
@@ -183,14 +236,12 @@ impl Sampler for RecordTrilinear<'_> {
 
     #[inline]
     fn value8(&self, p: &P8) -> F8 {
-        let (c, t) = self.corners8(p);
-        self.value_of(&c[0], &t)
+        self.with_rows(p, Value(self))
     }
 
     #[inline]
     fn gradient8(&self, p: &P8) -> P8 {
-        let (c, t) = self.corners8(p);
-        self.gradient_of(&c, &t)
+        self.with_rows(p, Gradient(self))
     }
 
     const FUSED: bool = true;
@@ -200,7 +251,37 @@ impl Sampler for RecordTrilinear<'_> {
     /// by the compiler into that branch.
     #[inline(always)]
     fn value_gradient8(&self, p: &P8) -> (F8, P8) {
-        let (c, t) = self.corners8(p);
-        (self.value_of(&c[0], &t), self.gradient_of(&c, &t))
+        self.with_rows(p, Both(self))
+    }
+}
+
+/// What [`RecordTrilinear::with_rows`] computes from a packet's [`Rows`], for either record
+/// size (a closure cannot be generic over the word type).
+trait RowsFn<R> {
+    fn call<W: Word>(self, rows: Rows<W>) -> R;
+}
+
+struct Value<'s, 'a>(&'s RecordTrilinear<'a>);
+struct Gradient<'s, 'a>(&'s RecordTrilinear<'a>);
+struct Both<'s, 'a>(&'s RecordTrilinear<'a>);
+
+impl RowsFn<F8> for Value<'_, '_> {
+    #[inline(always)]
+    fn call<W: Word>(self, rows: Rows<W>) -> F8 {
+        self.0.value_of(&rows)
+    }
+}
+
+impl RowsFn<P8> for Gradient<'_, '_> {
+    #[inline(always)]
+    fn call<W: Word>(self, rows: Rows<W>) -> P8 {
+        self.0.gradient_of(&rows)
+    }
+}
+
+impl RowsFn<(F8, P8)> for Both<'_, '_> {
+    #[inline(always)]
+    fn call<W: Word>(self, rows: Rows<W>) -> (F8, P8) {
+        (self.0.value_of(&rows), self.0.gradient_of(&rows))
     }
 }

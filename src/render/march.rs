@@ -20,6 +20,7 @@ use std::cmp::Ordering;
 
 use glam::Vec3;
 
+use super::composite::LANE_INDEX;
 use super::ray::Ray;
 use crate::recon::simd::{F8, P8};
 
@@ -126,9 +127,12 @@ impl Segment {
 
     /// Samples `i0 … i0 + 7`: their ray parameters and positions, computed exactly as
     /// [`Segment::t`] and [`Ray::at`] do (lanes past [`Segment::count`] lie beyond `t_far`).
+    /// The sample indices are `i0 as f32 + k`: exact, and so equal to `(i0 + k) as f32`, for
+    /// every live lane, whose index is below [`MAX_COUNT`] `= 2²⁴` (one broadcast and one add
+    /// instead of eight conversions).
     #[inline(always)]
     pub fn packet(&self, i0: u32) -> (F8, P8) {
-        let i = F8::new(std::array::from_fn(|k| (i0 + k as u32) as f32));
+        let i = F8::splat(i0 as f32) + F8::new(LANE_INDEX);
         let t = F8::splat(self.t_near) + (i + F8::splat(self.offset)) * F8::splat(self.step);
         (t, P8::along(self.ray.origin, self.ray.dir, t))
     }

@@ -18,6 +18,8 @@
 //! or out of a skipped packet is still bracketed and found by the same bisection. Skipped
 //! samples are counted in `Stats::skipped_samples`.
 
+use std::mem::MaybeUninit;
+
 use glam::Vec3;
 
 use super::Stats;
@@ -78,36 +80,78 @@ pub struct DvrPacket<'a, const FX: u32> {
 const KEPT: usize = 64;
 
 /// Positions of the samples the occupancy stage kept, packed, waiting for reconstruction.
+///
+/// The buffers are not initialised when a ray starts (zeroing them, 960 bytes per ray, cost
+/// more instructions than the rest of a short ray). Every push writes 8 whole lanes at `n`, so
+/// elements `0 … n − 1` are always written, and [`Kept::seal`] writes 8 more at `n` before the
+/// packets are read: every element a packet reads (`k … k + 7`, `k < n`) is then initialised.
 struct Kept {
-    x: [f32; KEPT + LANES],
-    y: [f32; KEPT + LANES],
-    z: [f32; KEPT + LANES],
+    x: MaybeUninit<[f32; KEPT + 2 * LANES]>,
+    y: MaybeUninit<[f32; KEPT + 2 * LANES]>,
+    z: MaybeUninit<[f32; KEPT + 2 * LANES]>,
     n: usize,
 }
 
 impl Kept {
-    /// Appends the lanes of `mask` of `p`, in lane order.
+    #[inline(always)]
+    fn new() -> Kept {
+        Kept {
+            x: MaybeUninit::uninit(),
+            y: MaybeUninit::uninit(),
+            z: MaybeUninit::uninit(),
+            n: 0,
+        }
+    }
+
+    /// Writes the 8 lanes of `v` at element `at` of `buf` (`at ≤ KEPT + LANES`).
+    #[inline(always)]
+    fn write(buf: &mut MaybeUninit<[f32; KEPT + 2 * LANES]>, at: usize, v: F8) {
+        assert!(at <= KEPT + LANES);
+        // SAFETY: `at + 8 ≤ KEPT + 2·LANES` (checked above), so the 8 elements are inside the
+        // buffer; writing initialises them.
+        unsafe {
+            let p = (buf.as_mut_ptr() as *mut f32).add(at) as *mut [f32; LANES];
+            p.write_unaligned(v.to_array());
+        }
+    }
+
+    /// Appends the lanes of `mask` of `p`, in lane order (`n < KEPT`).
     #[inline(always)]
     fn push(&mut self, p: &P8, mask: u32) {
         let at = self.n;
-        self.x[at..at + LANES].copy_from_slice(pack(p.x, mask).as_array());
-        self.y[at..at + LANES].copy_from_slice(pack(p.y, mask).as_array());
-        self.z[at..at + LANES].copy_from_slice(pack(p.z, mask).as_array());
+        Kept::write(&mut self.x, at, pack(p.x, mask));
+        Kept::write(&mut self.y, at, pack(p.y, mask));
+        Kept::write(&mut self.z, at, pack(p.z, mask));
         self.n += mask.count_ones() as usize;
     }
 
+    /// Initialises the 8 elements after the last kept sample, so that [`Kept::packet`] reads
+    /// written elements only (the values are never used: those lanes repeat sample `k`).
+    #[inline(always)]
+    fn seal(&mut self) {
+        let at = self.n;
+        Kept::write(&mut self.x, at, F8::ZERO);
+        Kept::write(&mut self.y, at, F8::ZERO);
+        Kept::write(&mut self.z, at, F8::ZERO);
+    }
+
     /// The packet of kept samples `k … k + 7` (`lanes` of them real; the rest repeat sample
-    /// `k`, a position inside the volume).
+    /// `k`, a position inside the volume). Only after [`Kept::seal`], with `k < n`.
     #[inline(always)]
     fn packet(&self, k: usize, lanes: usize) -> P8 {
-        let load = |a: &[f32; KEPT + LANES]| {
-            let v = F8::new(a[k..k + LANES].try_into().expect("8"));
+        assert!(k < self.n && self.n <= KEPT + LANES);
+        let load = |a: &MaybeUninit<[f32; KEPT + 2 * LANES]>| {
+            // SAFETY: `k + 8 ≤ n + 7 < KEPT + 2·LANES`, and elements `0 … n + 7` were written
+            // by the pushes (`0 … n − 1`) and by `seal` (`n … n + 7`).
+            let v = F8::new(unsafe {
+                ((a.as_ptr() as *const f32).add(k) as *const [f32; LANES]).read_unaligned()
+            });
             if lanes == LANES {
                 v
             } else {
                 F8::new(LANE_INDEX)
                     .simd_lt(F8::splat(lanes as f32))
-                    .select(v, F8::splat(a[k]))
+                    .select(v, F8::splat(v.as_array()[0]))
             }
         };
         P8 {
@@ -250,7 +294,7 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
     /// to reconstruct, a run of 8 consecutive samples at a time:
     ///
     /// * the distance field is read at the run's first sample ([`SkipGrid::distance_at`], one
-    ///   scalar lookup); at distance `d ≥ 2` the next `⌊(d − 1)·reach⌋` samples
+    ///   scalar lookup, from the run's fine cells: [`SkipGrid::locate`]); at distance `d ≥ 2` the next `⌊(d − 1)·reach⌋` samples
     ///   ([`SkipGrid::reach`]) all lie in empty cells, where `a' = 0` (a sample's value lies in
     ///   its cell's range, on which the opacity is zero), and are passed in one jump — a whole
     ///   run of empty coarse cells per lookup;
@@ -288,25 +332,20 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
             }
             Some(grid) => {
                 let reach = grid.reach(seg.ray.dir, seg.step);
-                let mut kept = Kept {
-                    x: [0.0; KEPT + LANES],
-                    y: [0.0; KEPT + LANES],
-                    z: [0.0; KEPT + LANES],
-                    n: 0,
-                };
+                let mut kept = Kept::new();
                 let mut i0 = 0;
                 'ray: while i0 < n {
                     while i0 < n && kept.n < KEPT {
                         let lanes = live(n, i0);
                         let (_, p) = seg.packet(i0);
-                        let d = grid.distance_at(p.lane(0));
+                        let (d, cells) = grid.locate(&p);
                         if d >= 2 {
                             let jump = (((d - 1) as f32 * reach) as u32).clamp(1, n - i0);
                             skipped += jump as u64;
                             i0 += jump;
                             continue;
                         }
-                        let mask = grid.occupied(&p) & ((1u32 << lanes) - 1);
+                        let mask = grid.occupied_cells(cells) & ((1u32 << lanes) - 1);
                         skipped += (lanes as u32 - mask.count_ones()) as u64;
                         i0 += LANES as u32;
                         if mask == 0xff && kept.n == 0 {
@@ -320,6 +359,7 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
                             kept.push(&p, mask);
                         }
                     }
+                    kept.seal();
                     let mut k = 0;
                     while k < kept.n {
                         let lanes = (kept.n - k).min(LANES);

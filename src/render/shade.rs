@@ -109,7 +109,11 @@ impl Phong {
     /// [`Phong::headlight8`] of a premultiplied colour `a·base` with opacity `a`: the lit colour
     /// times `a`, `(a·base)·lit + a·spec` (equal in exact arithmetic; the specular highlight is
     /// white, so it is weighted by the opacity alone).
-    #[inline]
+    ///
+    /// Inlined into the DVR loop: called for most packets, where its coefficients and the
+    /// choice of [`SpecularPower`] are loop-invariant (a call passed its 3 colours and 3
+    /// gradient components through memory and re-derived the power at every packet).
+    #[inline(always)]
     pub fn headlight8_premultiplied(
         &self,
         premult: [F8; 3],

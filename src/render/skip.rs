@@ -48,6 +48,8 @@ pub struct SkipGrid {
     coarse_cell: Vec3,
     /// Fine cells per axis.
     dims: [i32; 3],
+    /// Per fine cell, its class; followed by [`CLASS_PAD`] bytes that belong to no cell, so that
+    /// a 32-bit load at any cell stays in bounds ([`SkipGrid::occupied`]).
     class: Vec<u8>,
     /// Coarse cells per axis (`⌈fine / 2⌉`).
     coarse_dims: [i32; 3],
@@ -61,6 +63,9 @@ pub struct SkipGrid {
 /// are jumped in several steps).
 pub const MAX_DISTANCE: u8 = 64;
 
+/// Bytes after the last fine cell's class (see [`SkipGrid::occupied`]).
+const CLASS_PAD: usize = 3;
+
 /// Relative margin on a jump ([`SkipGrid::reach`]) for the rounding of sample positions: a jump
 /// of `d − 1` coarse cells is shortened by `d − 1` thousandths of a cell (8 thousandths of an
 /// index unit per cell: 16 ulp of `u` in a volume of 8 192 samples a side, where an ulp of `u`
@@ -68,7 +73,8 @@ pub const MAX_DISTANCE: u8 = 64;
 pub const REACH_MARGIN: f32 = 1e-3;
 
 impl SkipGrid {
-    fn with(m: &MacrocellGrid, class: Vec<u8>) -> SkipGrid {
+    fn with(m: &MacrocellGrid, mut class: Vec<u8>) -> SkipGrid {
+        class.extend([MIXED; CLASS_PAD]);
         let dims = m.dims.map(|d| d as i32);
         let coarse_dims = dims.map(|d| (d + 1) / 2);
         SkipGrid {
@@ -169,7 +175,8 @@ impl SkipGrid {
 
     /// Fraction of cells with a class other than [`MIXED`].
     pub fn decided_fraction(&self) -> f64 {
-        self.class.iter().filter(|&&c| c != MIXED).count() as f64 / self.class.len().max(1) as f64
+        let cells = &self.class[..self.class.len() - CLASS_PAD];
+        cells.iter().filter(|&&c| c != MIXED).count() as f64 / cells.len().max(1) as f64
     }
 
     /// The class of the fine cell containing each lane of `p` (lanes outside the grid clamp to
@@ -184,17 +191,70 @@ impl SkipGrid {
     /// The bit mask of the lanes of `p` whose fine cell is not [`EMPTY`].
     #[inline(always)]
     pub fn occupied(&self, p: &P8) -> u32 {
-        let c = u64::from_le_bytes(self.classes(p)) ^ (EMPTY as u64 * 0x0101_0101_0101_0101);
-        // a byte is nonzero exactly when its class is not EMPTY; gather each byte's "any bit"
-        // into its top bit, then one bit per byte
-        let any =
-            (c | ((c & 0x7f7f_7f7f_7f7f_7f7f) + 0x7f7f_7f7f_7f7f_7f7f)) & 0x8080_8080_8080_8080;
-        ((any >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
+        self.occupied_cells(self.cells(p))
+    }
+
+    /// [`SkipGrid::distance_at`] of lane 0 and the fine cells of all lanes ([`SkipGrid::cells`]),
+    /// from one vector computation of the fine cell coordinates: lane 0's coarse cell is its
+    /// fine cell halved per axis, `⌊⌊u/4⌋/2⌋ = ⌊u/8⌋` (the scalings by `1/4` and `1/8` are exact,
+    /// and clamping to the fine grid then halving clamps to the coarse grid, whose size is
+    /// `⌈fine/2⌉`), so the distance is [`SkipGrid::distance_at`]'s bit for bit (a test holds
+    /// them equal). Pass the cells to [`SkipGrid::occupied_cells`].
+    #[inline(always)]
+    pub fn locate(&self, p: &P8) -> (u8, I8) {
+        let [cx, cy, cz] = self.fine_coords(p);
+        let fine = cx + I8::splat(self.dims[0]) * (cy + I8::splat(self.dims[1]) * cz);
+        let [nx, ny, _] = self.coarse_dims;
+        let c = |v: I8| v.as_array()[0] >> 1;
+        let i = c(cx) + nx * (c(cy) + ny * c(cz));
+        // SAFETY: the fine coordinates are clamped into the fine grid, so their halves are
+        // inside the coarse grid.
+        (unsafe { *self.distance.get_unchecked(i as usize) }, fine)
+    }
+
+    /// The bit mask of the lanes whose fine cell (an index from [`SkipGrid::locate`]) is not
+    /// [`EMPTY`].
+    #[inline(always)]
+    pub fn occupied_cells(&self, cells: I8) -> u32 {
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+        {
+            use std::arch::x86_64::*;
+            let i: __m256i = wide::bytemuck::cast(cells);
+            // SAFETY: `cells` clamps every index into the grid, and `class` has `CLASS_PAD`
+            // bytes past its last cell, so the 4 bytes read at each index are in bounds; AVX2
+            // is enabled at compile time (the `cfg` above). One `vpgatherdd` of the 8 cells'
+            // bytes (and the 3 after each, masked off) instead of 8 scalar loads and a merge.
+            unsafe {
+                let w = _mm256_i32gather_epi32::<1>(self.class.as_ptr() as *const i32, i);
+                let c = _mm256_and_si256(w, _mm256_set1_epi32(0xff));
+                let empty = _mm256_cmpeq_epi32(c, _mm256_set1_epi32(EMPTY as i32));
+                !(_mm256_movemask_ps(_mm256_castsi256_ps(empty)) as u32) & 0xff
+            }
+        }
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+        {
+            let i = cells.to_array();
+            // SAFETY: the cells are indices into the grid (`cells`, `locate`).
+            let classes = i.map(|i| unsafe { *self.class.get_unchecked(i as usize) });
+            let c = u64::from_le_bytes(classes) ^ (EMPTY as u64 * 0x0101_0101_0101_0101);
+            // a byte is nonzero exactly when its class is not EMPTY; gather each byte's "any
+            // bit" into its top bit, then one bit per byte
+            let any =
+                (c | ((c & 0x7f7f_7f7f_7f7f_7f7f) + 0x7f7f_7f7f_7f7f_7f7f)) & 0x8080_8080_8080_8080;
+            ((any >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
+        }
     }
 
     /// The index of the fine cell containing each lane of `p` (clamped to the grid).
     #[inline(always)]
     fn cells(&self, p: &P8) -> I8 {
+        let [cx, cy, cz] = self.fine_coords(p);
+        cx + I8::splat(self.dims[0]) * (cy + I8::splat(self.dims[1]) * cz)
+    }
+
+    /// The fine cell coordinates of each lane of `p`, `⌊u/4⌋` per axis clamped to the grid.
+    #[inline(always)]
+    fn fine_coords(&self, p: &P8) -> [I8; 3] {
         let inv = F8::splat(1.0 / CELL as f32);
         let cell = |v: F8, o: f32, inv_h: f32, n: i32| {
             ((v - F8::splat(o)) * F8::splat(inv_h) * inv)
@@ -203,10 +263,11 @@ impl SkipGrid {
                 .max(I8::splat(0))
                 .min(I8::splat(n - 1))
         };
-        let cx = cell(p.x, self.origin.x, self.inv_h.x, self.dims[0]);
-        let cy = cell(p.y, self.origin.y, self.inv_h.y, self.dims[1]);
-        let cz = cell(p.z, self.origin.z, self.inv_h.z, self.dims[2]);
-        cx + I8::splat(self.dims[0]) * (cy + I8::splat(self.dims[1]) * cz)
+        [
+            cell(p.x, self.origin.x, self.inv_h.x, self.dims[0]),
+            cell(p.y, self.origin.y, self.inv_h.y, self.dims[1]),
+            cell(p.z, self.origin.z, self.inv_h.z, self.dims[2]),
+        ]
     }
 
     /// The distance (in coarse cells, Chebyshev) from the coarse cell containing `p` to the
@@ -344,5 +405,48 @@ mod tests {
         assert_eq!(d, vec![2, 1, 0, 1]);
         let all = SkipGrid::for_transfer(&m, &ranges, |_, _| false);
         assert_eq!(all.occupied(&p), 0xff);
+    }
+
+    /// `locate` is `distance_at` of lane 0 and `occupied` of the packet, bit for bit, at cell
+    /// boundaries, outside the grid and for NaN, on a grid whose sizes are odd (a last coarse
+    /// cell that holds one fine cell) and whose origin and spacing are not round.
+    #[test]
+    fn locate_equals_the_distance_and_occupancy_lookups() {
+        let dims = [7u32, 5, 3];
+        let n = (dims[0] * dims[1] * dims[2]) as usize;
+        let mut s = 11u32;
+        let mut r = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) as f32 / (1 << 24) as f32
+        };
+        let ranges: Vec<[f32; 2]> = (0..n)
+            .map(|_| if r() < 0.15 { [0.5, 0.6] } else { [0.0, 0.1] })
+            .collect();
+        let mut m = macrocells(dims, ranges.clone());
+        m.grid.origin = Vec3::new(-3.3, 0.7, 1.9);
+        m.grid.h = Vec3::new(0.37, 1.1, 2.3);
+        m.grid.inv_h = Vec3::ONE / m.grid.h;
+        let g = SkipGrid::for_transfer(&m, &ranges, |_, hi| hi < 0.2);
+        let extent = m.grid.h * Vec3::new(28.0, 20.0, 12.0);
+        for case in 0..20_000 {
+            let pts: [Vec3; 8] = std::array::from_fn(|l| {
+                let u = Vec3::new(r(), r(), r()) * 1.4 - 0.2;
+                let q = m.grid.origin + u * extent;
+                match (case + l) % 7 {
+                    // exactly on a fine-cell boundary
+                    0 => {
+                        let k = ((q - m.grid.origin) * m.grid.inv_h / 4.0).floor();
+                        m.grid.origin + k * 4.0 * m.grid.h
+                    }
+                    1 if case % 97 == 0 => Vec3::NAN,
+                    _ => q,
+                }
+            });
+            let p = P8::from_points(&pts);
+            let (d, cells) = g.locate(&p);
+            assert_eq!(d, g.distance_at(pts[0]), "{:?}", pts[0]);
+            assert_eq!(g.occupied_cells(cells), g.occupied(&p));
+            assert_eq!(cells.to_array(), g.cells(&p).to_array());
+        }
     }
 }
