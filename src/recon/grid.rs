@@ -228,6 +228,9 @@ pub struct Grid8<'a> {
     coset_stride: I8,
     coset_mask: I8,
     nx: i32,
+    /// The storage distance of the next row and the next slice (linear storage).
+    row_step: usize,
+    slice_step: usize,
     /// x-neighbours adjacent in memory (one coset, or separate storage) and at least 2 per row.
     pairs: bool,
     /// As `pairs`, with at least 4 samples per row.
@@ -282,6 +285,8 @@ impl<'a> Grid8<'a> {
             coset_stride: I8::splat(coset_stride),
             coset_mask: I8::splat(cosets - 1),
             nx,
+            row_step: (unit * nx) as usize,
+            slice_step: (unit * nx * ny) as usize,
             pairs: unit == 1 && nx >= 2 && b == 0,
             quads: unit == 1 && nx >= 4 && b == 0,
         }
@@ -469,6 +474,29 @@ impl<'a> Grid8<'a> {
     pub fn x_pair_index(&self, x: I8, y: Ax<1>, z: Ax<2>) -> I8 {
         assert!(self.pairs);
         (y.0 + z.0) + x.max(I8::ZERO).min(I8::splat(self.nx - 2))
+    }
+
+    /// For a packet whose cells all lie inside the grid (`0 ≤ x ≤ n_x − 2` and likewise for
+    /// `y` and `z`, in every lane), the storage index of each lane's corner `(x, y, z)` and the
+    /// offsets of its rows `(y, z)`, `(y + 1, z)`, `(y, z + 1)`, `(y + 1, z + 1)`: there no
+    /// index is clamped and no x-edge resolved, so the pairs at `index + offset` are exactly
+    /// [`Grid8::x_pair_index`]'s with [`Grid8::x_pair_edges`] a no-op. `None` when any lane's
+    /// cell touches the far faces or lies outside (the clamping path), or without pairs.
+    #[inline(always)]
+    pub fn interior_rows(&self, x: I8, y: I8, z: I8) -> Option<(I8, [usize; 4])> {
+        if !self.pairs {
+            return None;
+        }
+        // `0 ≤ v ≤ max − 1` as one signed comparison of the sign-flipped values (an unsigned
+        // `v < max`)
+        let flip = I8::splat(i32::MIN);
+        let below = |v: I8, max: I8| (max ^ flip).simd_gt(v ^ flip);
+        let inside = below(x, self.max[0]) & below(y, self.max[1]) & below(z, self.max[2]);
+        if inside.to_bitmask() != 0xff {
+            return None;
+        }
+        let (r, s) = (self.row_step, self.slice_step);
+        Some((x + y * self.y_stride + z * self.z_stride, [0, r, s, r + s]))
     }
 
     /// The corners at `x` and `x + 1` from the pair read at [`Grid8::x_pair_index`] (`lo`, `hi`,

@@ -15,7 +15,7 @@
 use glam::Vec3;
 
 use super::grid::{Grid, Grid8, trilinear_corners};
-use super::simd::{F8, I8, P8, gather_pairs, gather_quads};
+use super::simd::{F8, I8, P8, gather_pairs, gather_pairs_at, gather_quads};
 use super::trilinear::Trilinear;
 use super::{Field, Sampler};
 use crate::volume::Volume;
@@ -131,13 +131,40 @@ impl<'a> RecordTrilinear<'a> {
     /// The record words of the 8 corners of each lane's cell ([`Rows`]): one load per lane
     /// and row, a pair of words at `x`, `x + 1` ([`gather_pairs`] for 4-byte records,
     /// [`gather_quads`] for 8-byte ones), resolved at the x-edges on the words.
+    ///
+    /// A packet whose cells are all inside the grid ([`Grid8::interior_rows`], nearly every
+    /// packet) reads its 4 rows at constant offsets from one index vector (`load_at`), without
+    /// the per-row clamps and edge selects; the others take the clamping path (`load`). Both
+    /// read the same words.
     #[inline(always)]
     fn rows8<const N: usize>(
         &self,
         p: &P8,
         load: impl Fn(I8) -> ([I8; N], [I8; N]),
+        load_at: impl Fn(&[i32; 8], usize) -> ([I8; N], [I8; N]),
     ) -> Rows<[I8; N]> {
         let g = &self.g8;
+        let u = g.to_index(p);
+        let (fx, fy, fz) = (u.x.floor(), u.y.floor(), u.z.floor());
+        let (ix, iy, iz) = (Grid8::int(fx), Grid8::int(fy), Grid8::int(fz));
+        if let Some((idx, offsets)) = g.interior_rows(ix, iy, iz) {
+            let i = idx.to_array();
+            let row = |off| {
+                let (a, b) = load_at(&i, off);
+                [a, b]
+            };
+            let t = P8 {
+                x: u.x - fx,
+                y: u.y - fy,
+                z: u.z - fz,
+            };
+            let [o0, o1, o2, o3] = offsets;
+            // (each row by name: `offsets.map(row)` was left a call per row)
+            return Rows {
+                rows: [row(o0), row(o1), row(o2), row(o3)],
+                t,
+            };
+        }
         let (x, [y0, y1], [z0, z1], t) = g.cell8(p);
         let row = |ys, zs| {
             let (a, b) = load(g.x_pair_index(x, ys, zs));
@@ -162,17 +189,28 @@ impl<'a> RecordTrilinear<'a> {
                 let d: &[f32] = wide::bytemuck::cast_slice(d);
                 // (Two hardware gathers, `vpgatherdd` at `idx` and `idx + 1`, measured 7 %
                 // slower per frame on Zen 3: BENCHMARKS.md §8.)
-                f.call(self.rows8(p, |idx| {
-                    let (a, b) = unsafe { gather_pairs(d, idx) };
-                    ([wide::bytemuck::cast(a)], [wide::bytemuck::cast(b)])
-                }))
+                let c = wide::bytemuck::cast::<F8, I8>;
+                f.call(self.rows8(
+                    p,
+                    |idx| {
+                        let (a, b) = unsafe { gather_pairs(d, idx) };
+                        ([c(a)], [c(b)])
+                    },
+                    |i, off| {
+                        let (a, b) = unsafe { gather_pairs_at(d, i, off) };
+                        ([c(a)], [c(b)])
+                    },
+                ))
             }
             RecordData::R8(d) => {
                 let d: &[f32] = wide::bytemuck::cast_slice(d);
-                f.call(self.rows8(p, |idx| {
+                let c = wide::bytemuck::cast::<F8, I8>;
+                let quads = |idx: I8| {
                     let [a0, a1, b0, b1] = unsafe { gather_quads(d, idx << 1) };
-                    let c = wide::bytemuck::cast::<F8, I8>;
                     ([c(a0), c(a1)], [c(b0), c(b1)])
+                };
+                f.call(self.rows8(p, quads, |i, off| {
+                    quads(I8::new(*i) + I8::splat(off as i32))
                 }))
             }
         }

@@ -138,12 +138,23 @@ pub fn mask_i(m: F8) -> I8 {
 /// Every lane of `idx` must satisfy `idx + 1 < data.len()`.
 #[inline(always)]
 pub unsafe fn gather_pairs(data: &[f32], idx: I8) -> (F8, F8) {
-    let i = idx.to_array();
-    debug_assert!(i.iter().all(|&k| (k as usize) + 1 < data.len()));
+    // SAFETY: the caller's guarantee, with offset 0.
+    unsafe { gather_pairs_at(data, &idx.to_array(), 0) }
+}
+
+/// [`gather_pairs`] at `idx[i] + off` for each lane, with the indices already in memory: rows
+/// at constant offsets from one index vector are read with one extraction of the indices (the
+/// offset folds into each load's address).
+///
+/// # Safety
+/// Every lane must satisfy `idx + off + 1 < data.len()`.
+#[inline(always)]
+pub unsafe fn gather_pairs_at(data: &[f32], i: &[i32; LANES], off: usize) -> (F8, F8) {
+    debug_assert!(i.iter().all(|&k| (k as usize) + off + 1 < data.len()));
     let p = data.as_ptr();
     // SAFETY: the caller guarantees both elements of every pair are in bounds; the reads are
     // unaligned-tolerant.
-    let ld = |k: usize| unsafe { (p.add(i[k] as usize) as *const u64).read_unaligned() };
+    let ld = |k: usize| unsafe { (p.add(i[k] as usize + off) as *const u64).read_unaligned() };
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     {
         use std::arch::x86_64::{_mm256_castsi256_ps, _mm256_set_epi64x, _mm256_shuffle_ps};

@@ -81,8 +81,8 @@ const KEPT: usize = 64;
 
 /// Positions of the samples the occupancy stage kept, packed, waiting for reconstruction.
 ///
-/// The buffers are not initialised when a ray starts (zeroing them, 960 bytes per ray, cost
-/// more instructions than the rest of a short ray). Every push writes 8 whole lanes at `n`, so
+/// The buffers are not initialised when a ray starts: zeroing them for every ray was 4.5 % of
+/// the engine frame's instructions (BENCHMARKS.md §12). Every push writes 8 whole lanes at `n`, so
 /// elements `0 … n − 1` are always written, and [`Kept::seal`] writes 8 more at `n` before the
 /// packets are read: every element a packet reads (`k … k + 7`, `k < n`) is then initialised.
 struct Kept {
