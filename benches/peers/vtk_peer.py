@@ -14,6 +14,9 @@ every scene in benches/peers/scenes/. The scenes run one after the other, each t
 bravais, VTK, bravais, ... With one scene the JSON object is that scene's result and its images
 go to --out; with several the object holds the results in a list under "scenes" and each
 scene's images go to --out/<scene file stem>/. A short table of the main numbers goes to stderr.
+On engine-dvr.toml, where gcc and ../shared/probes/engine-dvr are present, each round also runs
+the straight-loop probe of the same frame (its best of 3 at 4³ occupancy): `probe_ms` and
+`bravais_over_probe` in the JSON, two more columns in the table.
 
 Needs: Python >= 3.11 (tomllib), `pip install vtk numpy nibabel`, and an off-screen OpenGL for
 VTK's window (the fixed-point mapper casts rays on the CPU, but VTK still draws its image through
@@ -59,6 +62,7 @@ import platform
 import re
 import shutil
 import statistics
+import struct
 import subprocess
 import sys
 import time
@@ -647,6 +651,49 @@ def machine() -> dict:
     return {"cpu": model, "nproc": os.cpu_count(), "system": platform.platform()}
 
 
+PROBE = REPO.parent / "shared/probes/engine-dvr"
+
+
+class Probe:
+    """The straight-loop engine-dvr probe (../shared/probes/engine-dvr/lean.c), built once with
+    gcc: the same frame as assets/scenes/engine-dvr.toml written as one AVX2 loop, timed beside
+    VTK and bravais so that the three frames of a round see the same machine. None of it runs
+    without gcc, the probe or the engine volume (`Probe.build` returns None)."""
+
+    def __init__(self, work: Path):
+        self.work = work
+
+    @staticmethod
+    def build(scene_path: Path) -> "Probe | None":
+        if scene_path.resolve() != DEFAULT_SCENE.resolve():
+            return None  # the probe renders the engine frame only
+        src, vol = PROBE / "lean.c", REPO.parent / "shared/data/engine/engine.nii.gz"
+        if not (src.exists() and vol.exists() and shutil.which("gcc")):
+            return None
+        import tempfile
+        work = Path(tempfile.mkdtemp(prefix="vtk_peer_probe_"))
+        b = gzip.open(vol).read()
+        off = int(struct.unpack("<f", b[108:112])[0])
+        (work / "engine.raw").write_bytes(b[off:off + 256 * 256 * 128])
+        subprocess.run(["gcc", "-O3", "-march=x86-64-v3", "-fopenmp", "-o", str(work / "lean"),
+                        str(src), "-lm"], check=True)
+        return Probe(work)
+
+    def frame_ms(self, threads: int) -> float:
+        """One run of the probe: its best of 3 frames with 4³ occupancy (bravais's level)."""
+        env = {**os.environ, "OMP_NUM_THREADS": str(threads), "ENGINE_RAW": "engine.raw",
+               "OUT_PPM": "lean.ppm"}
+        text = subprocess.run([str(self.work / "lean")], cwd=self.work, env=env, check=True,
+                              capture_output=True, text=True).stdout
+        m = re.search(r"^fine occupancy 4\^3 exact: frame ([0-9.]+) ms", text, re.M)
+        if not m:
+            sys.exit(f"vtk_peer: the probe printed no 4^3 frame:\n{text}")
+        return float(m.group(1))
+
+    def close(self) -> None:
+        shutil.rmtree(self.work, ignore_errors=True)
+
+
 def compare_scene(scene_path: Path, sc: dict, exe: Path, runs: int, threads: int,
                   out: Path) -> dict:
     """Times one scene on both sides, interleaved, writes the images to `out` and returns the
@@ -663,12 +710,17 @@ def compare_scene(scene_path: Path, sc: dict, exe: Path, runs: int, threads: int
     first_wall, _ = vs.render_ms()
     warm = run_bravais(exe, scene_path, threads, bravais_png)
 
-    vtk_wall, vtk_draw, bravais_ms = [], [], []
-    for _ in range(runs):  # interleaved, so both see the same machine load
+    probe = Probe.build(scene_path)
+    vtk_wall, vtk_draw, bravais_ms, probe_ms = [], [], [], []
+    for _ in range(runs):  # interleaved, so all see the same machine load
         wall, draw = vs.render_ms()
         vtk_wall.append(wall)
         vtk_draw.append(draw)
         bravais_ms.append(float(run_bravais(exe, scene_path, threads, bravais_png)["ms"]))
+        if probe:
+            probe_ms.append(probe.frame_ms(threads))
+    if probe:
+        probe.close()
 
     vtk_lin8 = vs.grab()
     vs.close()
@@ -711,15 +763,22 @@ def compare_scene(scene_path: Path, sc: dict, exe: Path, runs: int, threads: int
         "vtk_ms_all": [round(x, 2) for x in vtk_wall],
         "bravais_ms_all": [round(x, 2) for x in bravais_ms],
         "bravais_samples": warm.get("samples"),
+        # the straight-loop probe of the same frame (engine-dvr only, where gcc is present)
+        "probe_ms": round(statistics.median(probe_ms), 2) if probe_ms else None,
+        "bravais_over_probe": round(br_ms / statistics.median(probe_ms), 3) if probe_ms else None,
+        "probe_ms_all": [round(x, 2) for x in probe_ms],
         "out": str(out),
     }
 
 
 def print_table(results: list[dict]) -> None:
     """The scenes' main numbers, for a reader, on stderr (stdout holds the JSON)."""
-    rows = [("scene", "vtk ms", "bravais ms", "vtk/bravais", "PSNR dB", "fg PSNR dB")]
+    rows = [("scene", "vtk ms", "bravais ms", "vtk/bravais", "PSNR dB", "fg PSNR dB",
+             "probe ms", "bravais/probe")]
     rows += [(Path(r["scene"]).name, f"{r['vtk_ms']:.1f}", f"{r['bravais_ms']:.1f}",
-              f"{r['ratio']:.3f}", f"{r['psnr_db']:.2f}", f"{r['psnr_foreground_db']:.2f}")
+              f"{r['ratio']:.3f}", f"{r['psnr_db']:.2f}", f"{r['psnr_foreground_db']:.2f}",
+              f"{r['probe_ms']:.1f}" if r["probe_ms"] else "-",
+              f"{r['bravais_over_probe']:.3f}" if r["bravais_over_probe"] else "-")
              for r in results]
     widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
     for row in rows:
