@@ -75,9 +75,10 @@ struct Rows<W> {
 }
 
 impl<W: Word> Rows<W> {
-    /// Channel `K` blended trilinearly from its integer codes, in [`trilinear_corners8`](super::grid::trilinear_corners8)'s
-    /// order (along x per row, then y, then z; each `lerp(a, b, s) = a + (b − a)·s`), so the
-    /// result is bit-identical to it on the corners' codes. Each channel is extracted from
+    /// Channel `K` blended trilinearly from its integer codes, in the order of
+    /// [`trilinear_corners8`](super::grid::trilinear_corners8) (along x per row, then y, then
+    /// z; each `lerp(a, b, s) = a + (b − a)·s`), so the result is bit-identical to it on the
+    /// corners' codes. Each channel is extracted from
     /// the words in registers where it is used: no array of per-channel corners is built.
     #[inline(always)]
     fn blend<const K: usize>(&self) -> F8 {
@@ -182,8 +183,10 @@ impl<'a> RecordTrilinear<'a> {
     #[inline(always)]
     fn with_rows<R>(&self, p: &P8, f: impl RowsFn<R>) -> R {
         // SAFETY: `x_pair_index` starts a pair of in-range samples of a contiguous row, and
-        // the records are in the volume's storage order (one record per sample), so the pair
-        // (4-byte records) or the four words of the pair (8-byte records) are in bounds.
+        // so does `interior_rows`'s index plus any of its row offsets (every lane's cell is
+        // inside the grid, so its farthest pair ends at the last sample at most); the records
+        // are in the volume's storage order (one record per sample), so the pair (4-byte
+        // records) or the four words of the pair (8-byte records) are in bounds.
         match self.rec.data() {
             RecordData::R4(d) => {
                 let d: &[f32] = wide::bytemuck::cast_slice(d);

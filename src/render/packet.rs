@@ -82,9 +82,10 @@ const KEPT: usize = 64;
 /// Positions of the samples the occupancy stage kept, packed, waiting for reconstruction.
 ///
 /// The buffers are not initialised when a ray starts: zeroing them for every ray was 4.5 % of
-/// the engine frame's instructions (BENCHMARKS.md §12). Every push writes 8 whole lanes at `n`, so
-/// elements `0 … n − 1` are always written, and [`Kept::seal`] writes 8 more at `n` before the
-/// packets are read: every element a packet reads (`k … k + 7`, `k < n`) is then initialised.
+/// the engine frame's instructions (BENCHMARKS.md §12). Every push writes 8 whole lanes at
+/// `n`, so elements `0 … n − 1` are always written, and [`Kept::seal`] writes 8 more at `n`
+/// before the packets are read: every element a packet reads (`k … k + 7`, `k < n`) is then
+/// initialised.
 struct Kept {
     x: MaybeUninit<[f32; KEPT + 2 * LANES]>,
     y: MaybeUninit<[f32; KEPT + 2 * LANES]>,
@@ -294,10 +295,11 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
     /// to reconstruct, a run of 8 consecutive samples at a time:
     ///
     /// * the distance field is read at the run's first sample ([`SkipGrid::distance_at`], one
-    ///   scalar lookup, from the run's fine cells: [`SkipGrid::locate`]); at distance `d ≥ 2` the next `⌊(d − 1)·reach⌋` samples
-    ///   ([`SkipGrid::reach`]) all lie in empty cells, where `a' = 0` (a sample's value lies in
-    ///   its cell's range, on which the opacity is zero), and are passed in one jump — a whole
-    ///   run of empty coarse cells per lookup;
+    ///   scalar lookup, found from the run's fine cells by [`SkipGrid::locate`]); at distance
+    ///   `d ≥ 2` the next `⌊(d − 1)·reach⌋` samples ([`SkipGrid::reach`]) all lie in empty
+    ///   cells, where `a' = 0` (a sample's value lies in its cell's range, on which the
+    ///   opacity is zero), and are passed in one jump — a whole run of empty coarse cells per
+    ///   lookup;
     /// * otherwise the fine cells of the 8 samples are looked up ([`SkipGrid::occupied`]) and
     ///   the samples in cells that are not empty are kept, packed ([`pack`]) into a buffer of
     ///   positions, which is reconstructed in full packets once it holds [`KEPT`] (or the ray
