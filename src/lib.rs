@@ -42,5 +42,7 @@ pub mod render;
 pub mod render_job;
 pub mod scene;
 pub mod study;
+#[cfg(test)]
+mod test_rng;
 pub mod tui;
 pub mod volume;

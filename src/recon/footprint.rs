@@ -98,11 +98,7 @@ mod tests {
     }
 
     fn points() -> Vec<Vec3> {
-        let mut s = 12345u32;
-        let mut r = || {
-            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (s >> 8) as f32 / (1 << 24) as f32
-        };
+        let mut r = crate::test_rng::uniform(12345);
         let mut pts: Vec<Vec3> = (0..2048)
             .map(|_| Vec3::new(r(), r(), r()) + Vec3::splat(B as f32))
             .collect();

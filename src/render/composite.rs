@@ -269,11 +269,7 @@ mod tests {
     /// sample.
     #[test]
     fn groups_do_not_depend_on_the_packets_and_match_the_scalar_loop() {
-        let mut s = 7u32;
-        let mut r = || {
-            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (s >> 8) as f32 / (1 << 24) as f32
-        };
+        let mut r = crate::test_rng::uniform(7);
         for case in 0..300 {
             let n = 1 + (r() * 90.0) as usize;
             let termination = if case % 3 == 0 { 1.0 } else { 0.5 + 0.49 * r() };

@@ -97,11 +97,7 @@ mod tests {
     /// with zero, subnormal and negative-zero components, origins on faces and non-finite rays.
     #[test]
     fn the_vector_clip_equals_the_axis_loop() {
-        let mut s = 5u32;
-        let mut r = || {
-            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (s >> 8) as f32 / (1 << 24) as f32
-        };
+        let mut r = crate::test_rng::uniform(5);
         let specials = [0.0, -0.0, 1e-40, -1e-40, 1.0, -1.0, f32::NAN, f32::INFINITY];
         for case in 0..50_000 {
             let mut o = Vec3::new(r(), r(), r()) * 6.0 - 3.0;

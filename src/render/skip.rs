@@ -202,8 +202,9 @@ impl SkipGrid {
     /// them equal). Pass the cells to [`SkipGrid::occupied_cells`].
     #[inline(always)]
     pub fn locate(&self, p: &P8) -> (u8, I8) {
-        let [cx, cy, cz] = self.fine_coords(p);
-        let fine = cx + I8::splat(self.dims[0]) * (cy + I8::splat(self.dims[1]) * cz);
+        let coords = self.fine_coords(p);
+        let fine = self.fine_index(coords);
+        let [cx, cy, cz] = coords;
         let [nx, ny, _] = self.coarse_dims;
         let c = |v: I8| v.as_array()[0] >> 1;
         let i = c(cx) + nx * (c(cy) + ny * c(cz));
@@ -248,7 +249,12 @@ impl SkipGrid {
     /// The index of the fine cell containing each lane of `p` (clamped to the grid).
     #[inline(always)]
     fn cells(&self, p: &P8) -> I8 {
-        let [cx, cy, cz] = self.fine_coords(p);
+        self.fine_index(self.fine_coords(p))
+    }
+
+    /// The index into `class` of fine cell coordinates (x fastest).
+    #[inline(always)]
+    fn fine_index(&self, [cx, cy, cz]: [I8; 3]) -> I8 {
         cx + I8::splat(self.dims[0]) * (cy + I8::splat(self.dims[1]) * cz)
     }
 
@@ -414,11 +420,7 @@ mod tests {
     fn locate_equals_the_distance_and_occupancy_lookups() {
         let dims = [7u32, 5, 3];
         let n = (dims[0] * dims[1] * dims[2]) as usize;
-        let mut s = 11u32;
-        let mut r = || {
-            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (s >> 8) as f32 / (1 << 24) as f32
-        };
+        let mut r = crate::test_rng::uniform(11);
         let ranges: Vec<[f32; 2]> = (0..n)
             .map(|_| if r() < 0.15 { [0.5, 0.6] } else { [0.0, 0.1] })
             .collect();
