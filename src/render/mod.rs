@@ -65,6 +65,7 @@ pub mod march;
 pub mod packet;
 pub mod presets;
 pub mod ray;
+pub mod segments;
 pub mod shade;
 pub mod shadow;
 pub mod skip;
@@ -648,9 +649,12 @@ pub fn try_render_with<S: Sampler>(
     // lighting stages): no per-sample branch on any of them.
     let fx = settings.kernel_bits() | if skip.is_some() { effects::SKIP } else { 0 };
     Ok(match settings.mode {
-        Mode::Dvr => crate::with_kernel!(fx, FX => run(&DvrPacket::<FX> {
-            transfer, opacity, table, termination, phong, skip, lighting,
-        })),
+        Mode::Dvr => {
+            let segments = segments::Segments8::of(transfer);
+            crate::with_kernel!(fx, FX => run(&DvrPacket::<FX> {
+                transfer, opacity, table, segments, termination, phong, skip, lighting,
+            }))
+        }
         Mode::Iso => {
             crate::with_kernel!(fx, FX => run(&IsoPacket::<FX> { iso, color, phong, skip, lighting }))
         }

@@ -29,6 +29,7 @@ use super::integrate::{Integrator, OpacityCorrection, Project, Radiance, Reducti
 use super::iso::{Hit, bisect8, shade_hit};
 use super::lighting::Lighting;
 use super::march::Segment;
+use super::segments::Segments8;
 use super::shade::Phong;
 use super::skip::{ABOVE, BELOW, SkipGrid};
 use super::table::TransferTable;
@@ -67,6 +68,9 @@ pub struct DvrPacket<'a, const FX: u32> {
     /// Classification by table ([`super::table`]) instead of `transfer` and `opacity`: one
     /// branch per packet on a frame constant.
     pub table: Option<&'a TransferTable>,
+    /// Exact classification with the segments in registers ([`Segments8`], at most 8 points):
+    /// bit-identical to the scan of `transfer`, which is used when this is `None`.
+    pub segments: Option<Segments8>,
     pub termination: f32,
     pub phong: Phong,
     /// Required with the `SKIP` kernel bit.
@@ -204,6 +208,18 @@ impl<const FX: u32> DvrPacket<'_, FX> {
                 return false;
             }
             (alpha, table.premultiplied8(v))
+        } else if let Some(seg) = &self.segments {
+            let at = seg.locate(v);
+            let a = data.select(seg.channel(&at, 3), F8::ZERO);
+            if opaque(a) == 0 {
+                return false;
+            }
+            let alpha = self.opacity.apply8(a);
+            if opaque(alpha) == 0 {
+                return false;
+            }
+            let c = |k| alpha * seg.channel(&at, k);
+            (alpha, [c(0), c(1), c(2)])
         } else {
             let a = data.select(self.transfer.alpha8(v), F8::ZERO);
             if opaque(a) == 0 {

@@ -185,8 +185,8 @@ impl SpecularPower {
     pub fn pow8(self, x: F8) -> F8 {
         match self {
             SpecularPower::Integer(n) => {
-                let [lo, hi] = widen(x);
-                narrow([binary_pow(lo, n, F4d::ONE), binary_pow(hi, n, F4d::ONE)])
+                let one = Halves([F4d::ONE; 2]);
+                narrow(binary_pow(Halves(widen(x)), n, one).0)
             }
             SpecularPower::Real(n) => x.powf_simd(F8::splat(n)),
         }
@@ -196,21 +196,43 @@ impl SpecularPower {
 /// `x^n` by binary exponentiation (see [`SpecularPower`]): the squarings `x^(2^i)` in order,
 /// multiplied into the result at each set bit `b_i` of `n`, from the lowest (the first set bit
 /// starts the result, so no multiplication by 1). `x⁰ = one`, as `powf`.
+///
+/// Written as two loops without an optional result (the squarings below the lowest set bit,
+/// then the rest), so that the 8-lane form, both `f64` halves in one loop ([`Halves`]), runs
+/// one short loop of predictable branches per packet: the same products in the same order.
 #[inline(always)]
 fn binary_pow<T: Copy + Mul<Output = T>>(x: T, mut n: u32, one: T) -> T {
-    let mut result: Option<T> = None;
+    if n == 0 {
+        return one;
+    }
     let mut square = x;
+    while n & 1 == 0 {
+        square = square * square;
+        n >>= 1;
+    }
+    let mut result = square;
     loop {
-        if n & 1 == 1 {
-            result = Some(result.map_or(square, |r| r * square));
-        }
         n >>= 1;
         if n == 0 {
-            break;
+            return result;
         }
         square = square * square;
+        if n & 1 == 1 {
+            result = result * square;
+        }
     }
-    result.unwrap_or(one)
+}
+
+/// Lanes 0–3 and 4–7 as `f64`, multiplied half by half: one [`binary_pow`] loop for all 8.
+#[derive(Clone, Copy)]
+struct Halves([F4d; 2]);
+
+impl Mul for Halves {
+    type Output = Halves;
+    #[inline(always)]
+    fn mul(self, o: Halves) -> Halves {
+        Halves([self.0[0] * o.0[0], self.0[1] * o.0[1]])
+    }
 }
 
 /// The 8 lanes as `f64`, lanes 0–3 and 4–7 (exact).
