@@ -46,6 +46,13 @@ pub struct SkipGrid {
     inv_h: Vec3,
     /// World size of a coarse cell per axis.
     coarse_cell: Vec3,
+    /// Per axis, broadcast for the packet loop ([`SkipGrid::fine_coords`]): the origin, the
+    /// scale `(1/h)/CELL` from world to fine cells, and the last fine cell as `f32`.
+    fine_origin: [F8; 3],
+    fine_scale: [F8; 3],
+    fine_last: [F8; 3],
+    /// Fine cells along x and y, broadcast ([`SkipGrid::fine_index`]).
+    fine_strides: [I8; 2],
     /// Fine cells per axis.
     dims: [i32; 3],
     /// Per fine cell, its class; followed by [`CLASS_PAD`] bytes that belong to no cell, so that
@@ -77,10 +84,15 @@ impl SkipGrid {
         class.extend([MIXED; CLASS_PAD]);
         let dims = m.dims.map(|d| d as i32);
         let coarse_dims = dims.map(|d| (d + 1) / 2);
+        let axes = |v: [f32; 3]| v.map(F8::splat);
         SkipGrid {
             origin: m.grid.origin,
             inv_h: m.grid.inv_h,
             coarse_cell: m.grid.h * (2 * CELL) as f32,
+            fine_origin: axes(m.grid.origin.to_array()),
+            fine_scale: axes((m.grid.inv_h * (1.0 / CELL as f32)).to_array()),
+            fine_last: axes(dims.map(|d| (d - 1) as f32)),
+            fine_strides: [I8::splat(dims[0]), I8::splat(dims[1])],
             dims,
             class,
             coarse_dims,
@@ -255,25 +267,24 @@ impl SkipGrid {
     /// The index into `class` of fine cell coordinates (x fastest).
     #[inline(always)]
     fn fine_index(&self, [cx, cy, cz]: [I8; 3]) -> I8 {
-        cx + I8::splat(self.dims[0]) * (cy + I8::splat(self.dims[1]) * cz)
+        let [nx, ny] = self.fine_strides;
+        cx + nx * (cy + ny * cz)
     }
 
     /// The fine cell coordinates of each lane of `p`, `⌊u/4⌋` per axis clamped to the grid.
+    ///
+    /// `u/4 = (p − o)·((1/h)/4)`: a scaling by a power of two commutes with rounding, so this is
+    /// `((p − o)·(1/h))/4` bit for bit, the samplers' `u` divided exactly. The clamp is done on
+    /// the float, `min(max(u/4, 0), n − 1)` (a NaN lane becomes 0, as `max` returns its second
+    /// operand then), and the truncation of a value in `[0, n − 1]` is its floor: the same cell
+    /// as `⌊u/4⌋` converted and then clamped, for every input (±∞ and NaN included), in 5
+    /// operations per axis instead of 11 with the saturating conversion.
     #[inline(always)]
     fn fine_coords(&self, p: &P8) -> [I8; 3] {
-        let inv = F8::splat(1.0 / CELL as f32);
-        let cell = |v: F8, o: f32, inv_h: f32, n: i32| {
-            ((v - F8::splat(o)) * F8::splat(inv_h) * inv)
-                .floor()
-                .trunc_int()
-                .max(I8::splat(0))
-                .min(I8::splat(n - 1))
+        let cell = |v: F8, a: usize| {
+            clamped_trunc((v - self.fine_origin[a]) * self.fine_scale[a], self.fine_last[a])
         };
-        [
-            cell(p.x, self.origin.x, self.inv_h.x, self.dims[0]),
-            cell(p.y, self.origin.y, self.inv_h.y, self.dims[1]),
-            cell(p.z, self.origin.z, self.inv_h.z, self.dims[2]),
-        ]
+        [cell(p.x, 0), cell(p.y, 1), cell(p.z, 2)]
     }
 
     /// The distance (in coarse cells, Chebyshev) from the coarse cell containing `p` to the
@@ -304,6 +315,30 @@ impl SkipGrid {
     /// The class of the cell containing `p`.
     pub fn class_at(&self, p: Vec3) -> u8 {
         self.classes(&P8::splat(p))[0]
+    }
+}
+
+/// `⌊min(max(x, 0), last)⌋` as integers (`last` a whole number; NaN lanes give 0).
+#[inline(always)]
+fn clamped_trunc(x: F8, last: F8) -> I8 {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: register-only intrinsics; AVX2 is enabled at compile time (the `cfg` above).
+        // `vmaxps` returns its second operand (0) when the first is NaN.
+        unsafe {
+            let x = _mm256_max_ps(wide::bytemuck::cast(x), _mm256_setzero_ps());
+            let x = _mm256_min_ps(x, wide::bytemuck::cast(last));
+            wide::bytemuck::cast(_mm256_cvttps_epi32(x))
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    {
+        let (x, last) = (x.to_array(), last.to_array());
+        I8::new(std::array::from_fn(|l| {
+            let v = if x[l] > 0.0 { x[l] } else { 0.0 };
+            (if v < last[l] { v } else { last[l] }) as i32
+        }))
     }
 }
 
