@@ -156,9 +156,17 @@ fn pixel_hash(path: &Path) -> u64 {
     h
 }
 
+/// The binary under test: this build's, or `BRAVAIS_GOLDEN_BIN` (an older build, to keep its
+/// renders for `benches/golden_diff.sh`).
+fn binary() -> PathBuf {
+    std::env::var_os("BRAVAIS_GOLDEN_BIN")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_bravais")))
+}
+
 fn render(dir: &Path, name: &str, args: &[String]) -> u64 {
     let out = dir.join(format!("{name}.png"));
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_bravais"))
+    let run = std::process::Command::new(binary())
         .arg("render")
         .args(args)
         .arg("-o")
@@ -207,14 +215,24 @@ fn renders_match_the_recorded_hashes() {
         "the matrix shrank: {} cases",
         cases.len()
     );
-    let dir = tempfile::tempdir().unwrap();
+    // `BRAVAIS_GOLDEN_KEEP=DIR`: render every case into DIR and compare nothing (the renders of
+    // two builds side by side, `benches/golden_diff.sh`, show how far a re-record moves them).
+    let keep = std::env::var_os("BRAVAIS_GOLDEN_KEEP").map(PathBuf::from);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = match &keep {
+        Some(k) => {
+            std::fs::create_dir_all(k).unwrap();
+            k.clone()
+        }
+        None => tmp.path().to_path_buf(),
+    };
     // Two at a time: each render is one process that uses every core itself.
     let got: BTreeMap<String, u64> = std::thread::scope(|s| {
         let chunks: Vec<_> = cases.chunks(cases.len().div_ceil(2)).collect();
         let handles: Vec<_> = chunks
             .into_iter()
             .map(|chunk| {
-                let dir = dir.path();
+                let dir = dir.as_path();
                 s.spawn(move || {
                     chunk
                         .iter()
@@ -228,6 +246,10 @@ fn renders_match_the_recorded_hashes() {
             .flat_map(|h| h.join().unwrap())
             .collect()
     });
+    if let Some(k) = keep {
+        println!("kept {} renders in {}", got.len(), k.display());
+        return;
+    }
     if std::env::var("BRAVAIS_BLESS").as_deref() == Ok("1") {
         let text: String = got.iter().map(|(n, h)| format!("{n} {h:016x}\n")).collect();
         std::fs::write(GOLDEN, text).unwrap();

@@ -90,16 +90,42 @@ pub fn at_half_units(vol: &Volume, p: [i64; 3]) -> f32 {
     )
 }
 
+/// A number type with a fused multiply-add, `a·b + c` rounded once: `f32::mul_add` for scalars,
+/// `vfmadd` on 8 lanes (the crate's `x86-64-v3` baseline has FMA), so the two forms of a kernel
+/// written with [`lerp`] round alike and stay bit-identical lane by lane.
+pub trait Fma: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> {
+    fn fma(self, b: Self, c: Self) -> Self;
+}
+
+impl Fma for f32 {
+    #[inline(always)]
+    fn fma(self, b: f32, c: f32) -> f32 {
+        self.mul_add(b, c)
+    }
+}
+
+impl Fma for F8 {
+    #[inline(always)]
+    fn fma(self, b: F8, c: F8) -> F8 {
+        self.mul_add(b, c)
+    }
+}
+
+/// `a + (b − a)·s` with one rounding for the product and the sum (`fma(b − a, s, a)`): two
+/// operations instead of three, and within half an ulp of the exact `a + (b − a)·s` once
+/// `b − a` is formed (which is exact for integer codes, as in voxel records).
+#[inline(always)]
+pub fn lerp<T: Fma>(a: T, b: T, s: T) -> T {
+    (b - a).fma(s, a)
+}
+
 /// Trilinear interpolation of corner values `c[x + 2y + 4z]` at local coordinates `t ∈ [0,1]³`,
 /// and with `GRAD` its gradient with respect to `t`: `∂f/∂t_x` is the bilinear `(t_y, t_z)`
-/// interpolation of the x-differences, and likewise. One operation order for scalars and packets,
-/// so [`trilinear_corners`] and [`trilinear_corners8`] are bit-identical lane by lane.
+/// interpolation of the x-differences, and likewise. One operation order for scalars and packets
+/// (each blend a fused [`lerp`]), so [`trilinear_corners`] and [`trilinear_corners8`] are
+/// bit-identical lane by lane.
 #[inline(always)]
-fn trilinear<T, const GRAD: bool>(c: &[T; 8], t: [T; 3]) -> (T, Option<[T; 3]>)
-where
-    T: Copy + Add<Output = T> + Sub<Output = T> + Mul<Output = T>,
-{
-    let lerp = |a: T, b: T, s: T| a + (b - a) * s;
+fn trilinear<T: Fma, const GRAD: bool>(c: &[T; 8], t: [T; 3]) -> (T, Option<[T; 3]>) {
     // along x
     let x00 = lerp(c[0], c[1], t[0]);
     let x10 = lerp(c[2], c[3], t[0]);

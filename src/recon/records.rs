@@ -14,7 +14,7 @@
 
 use glam::Vec3;
 
-use super::grid::{Grid, Grid8, trilinear_corners};
+use super::grid::{Grid, Grid8, lerp, trilinear_corners};
 use super::simd::{F8, I8, P8, gather_pairs, gather_pairs_at, gather_quads};
 use super::trilinear::Trilinear;
 use super::{Field, Sampler};
@@ -77,12 +77,11 @@ struct Rows<W> {
 impl<W: Word> Rows<W> {
     /// Channel `K` blended trilinearly from its integer codes, in the order of
     /// [`trilinear_corners8`](super::grid::trilinear_corners8) (along x per row, then y, then
-    /// z; each `lerp(a, b, s) = a + (b − a)·s`), so the result is bit-identical to it on the
+    /// z; each a fused [`lerp`]), so the result is bit-identical to it on the
     /// corners' codes. Each channel is extracted from
     /// the words in registers where it is used: no array of per-channel corners is built.
     #[inline(always)]
     fn blend<const K: usize>(&self) -> F8 {
-        let lerp = |a: F8, b: F8, s: F8| a + (b - a) * s;
         let t = &self.t;
         let x = |r: usize| {
             let [a, b] = self.rows[r];

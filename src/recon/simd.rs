@@ -152,22 +152,21 @@ pub unsafe fn gather_pairs(data: &[f32], idx: I8) -> (F8, F8) {
 pub unsafe fn gather_pairs_at(data: &[f32], i: &[i32; LANES], off: usize) -> (F8, F8) {
     debug_assert!(i.iter().all(|&k| (k as usize) + off + 1 < data.len()));
     let p = data.as_ptr();
-    // SAFETY: the caller guarantees both elements of every pair are in bounds; the reads are
-    // unaligned-tolerant.
-    let ld = |k: usize| unsafe { (p.add(i[k] as usize + off) as *const u64).read_unaligned() };
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     {
-        use std::arch::x86_64::{_mm256_castsi256_ps, _mm256_set_epi64x, _mm256_shuffle_ps};
-        // a = [p0 p1 | p4 p5], b = [p2 p3 | p6 p7] (64-bit pairs), so the in-lane shuffle below
-        // yields the lanes in order 0..8.
-        let (a, b) = (
-            [ld(0), ld(1), ld(4), ld(5)].map(|v| v as i64),
-            [ld(2), ld(3), ld(6), ld(7)].map(|v| v as i64),
-        );
-        // SAFETY: register-only intrinsics; AVX2 is enabled at compile time (the `cfg` above).
+        use std::arch::x86_64::*;
+        // SAFETY: the caller guarantees both elements of every pair are in bounds (each load
+        // reads the 8 bytes of one pair, unaligned); the rest only touches registers, and AVX2
+        // is enabled at compile time (the `cfg` above).
         let (lo, hi) = unsafe {
-            let a = _mm256_castsi256_ps(_mm256_set_epi64x(a[3], a[2], a[1], a[0]));
-            let b = _mm256_castsi256_ps(_mm256_set_epi64x(b[3], b[2], b[1], b[0]));
+            let at = |k: usize| p.add(i[k] as usize + off) as *const f64;
+            // pairs k and l in one 128-bit half: a 64-bit load and a load into the high half
+            // (`vmovq` + `vmovhpd`: two instructions where building from integers took three)
+            let two = |k: usize, l: usize| _mm_loadh_pd(_mm_load_sd(at(k)), at(l));
+            // a = [p0 p1 | p4 p5], b = [p2 p3 | p6 p7] (64-bit pairs), so the in-lane shuffle
+            // below yields the lanes in order 0..8.
+            let a = _mm256_castpd_ps(_mm256_set_m128d(two(4, 5), two(0, 1)));
+            let b = _mm256_castpd_ps(_mm256_set_m128d(two(6, 7), two(2, 3)));
             (
                 _mm256_shuffle_ps::<0b10_00_10_00>(a, b),
                 _mm256_shuffle_ps::<0b11_01_11_01>(a, b),
@@ -177,6 +176,9 @@ pub unsafe fn gather_pairs_at(data: &[f32], i: &[i32; LANES], off: usize) -> (F8
     }
     #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
     {
+        // SAFETY: the caller guarantees both elements of every pair are in bounds; the reads
+        // are unaligned-tolerant.
+        let ld = |k: usize| unsafe { (p.add(i[k] as usize + off) as *const u64).read_unaligned() };
         let q: [u64; LANES] = std::array::from_fn(ld);
         (
             F8::new(q.map(|v| f32::from_bits(v as u32))),

@@ -366,16 +366,11 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
                         let mask = grid.occupied_cells(cells) & ((1u32 << lanes) - 1);
                         skipped += (lanes as u32 - mask.count_ones()) as u64;
                         i0 += LANES as u32;
-                        if mask == 0xff && kept.n == 0 {
-                            // a full run with nothing kept before it, in order: reconstructed
-                            // as it stands (the common case inside matter)
-                            samples += LANES as u64;
-                            if self.packet(sampler, &p, to_eye, LANES, &mut comp, stats) {
-                                break 'ray;
-                            }
-                        } else if mask != 0 {
-                            kept.push(&p, mask);
-                        }
+                        // (Full runs too go through the buffer: with a packet reconstructed
+                        // inside this loop, every pass of it reloaded the grid's and the
+                        // ray's constants after the packet had taken the registers,
+                        // BENCHMARKS.md §12.)
+                        kept.push(&p, mask);
                     }
                     kept.seal();
                     let mut k = 0;

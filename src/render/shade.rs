@@ -185,8 +185,15 @@ impl SpecularPower {
     pub fn pow8(self, x: F8) -> F8 {
         match self {
             SpecularPower::Integer(n) => {
-                let one = Halves([F4d::ONE; 2]);
-                narrow(binary_pow(Halves(widen(x)), n, one).0)
+                let (x, one) = (Halves(widen(x)), Halves([F4d::ONE; 2]));
+                // The default and the bundled scenes' exponents with the constant in place:
+                // their chains unrolled, no loop (the same products in the same order).
+                let r = match n {
+                    24 => binary_pow(x, 24, one),
+                    32 => binary_pow(x, 32, one),
+                    _ => binary_pow(x, n, one),
+                };
+                narrow(r.0)
             }
             SpecularPower::Real(n) => x.powf_simd(F8::splat(n)),
         }
