@@ -369,7 +369,7 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
                         // (Full runs too go through the buffer: with a packet reconstructed
                         // inside this loop, every pass of it reloaded the grid's and the
                         // ray's constants after the packet had taken the registers,
-                        // BENCHMARKS.md §12.)
+                        // BENCHMARKS.md §13.)
                         kept.push(&p, mask);
                     }
                     kept.seal();

@@ -22,8 +22,8 @@
 //! function, at the control points, between them and outside them.
 //!
 //! On the engine scene (6 points) this replaces about 170 instructions per packet of the scan
-//! (two scans: the opacity first, then the colour of packets with an opaque lane) by about 50
-//! (BENCHMARKS.md §12).
+//! (two scans: the opacity first, then the colour of packets with an opaque lane) by about 55
+//! (BENCHMARKS.md §13).
 
 use crate::recon::simd::{F8, I8};
 
@@ -174,7 +174,15 @@ mod tests {
 
     /// Values at, between, just beside and outside every control point, plus NaN and ±∞.
     fn sweep(t: &TransferFunction) -> Vec<f32> {
-        let mut v = vec![f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -1.0, 2.0, 0.0, 1.0];
+        let mut v = vec![
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -1.0,
+            2.0,
+            0.0,
+            1.0,
+        ];
         for p in &t.points {
             let x = p.value;
             v.extend([x, x.next_up(), x.next_down(), x - 0.01, x + 0.01]);
@@ -192,8 +200,8 @@ mod tests {
             let v = F8::new(lanes);
             let scan = t.eval8(v);
             let at = seg.locate(v);
-            for c in 0..4 {
-                let (a, b) = (seg.channel(&at, c).to_array(), scan[c].to_array());
+            for (c, scan_c) in scan.iter().enumerate() {
+                let (a, b) = (seg.channel(&at, c).to_array(), scan_c.to_array());
                 for l in 0..8 {
                     assert_eq!(
                         a[l].to_bits(),
@@ -252,13 +260,10 @@ mod tests {
 
     #[test]
     fn more_than_eight_points_or_none_are_not_held() {
-        let nine: Vec<[f32; 5]> = (0..9).map(|k| [k as f32 / 8.0, 0.0, 0.0, 0.0, 0.5]).collect();
+        let nine: Vec<[f32; 5]> = (0..9)
+            .map(|k| [k as f32 / 8.0, 0.0, 0.0, 0.0, 0.5])
+            .collect();
         assert!(Segments8::of(&tf(&nine)).is_none());
-        assert!(
-            Segments8::of(&TransferFunction {
-                points: Vec::new()
-            })
-            .is_none()
-        );
+        assert!(Segments8::of(&TransferFunction { points: Vec::new() }).is_none());
     }
 }

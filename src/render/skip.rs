@@ -282,7 +282,10 @@ impl SkipGrid {
     #[inline(always)]
     fn fine_coords(&self, p: &P8) -> [I8; 3] {
         let cell = |v: F8, a: usize| {
-            clamped_trunc((v - self.fine_origin[a]) * self.fine_scale[a], self.fine_last[a])
+            clamped_trunc(
+                (v - self.fine_origin[a]) * self.fine_scale[a],
+                self.fine_last[a],
+            )
         };
         [cell(p.x, 0), cell(p.y, 1), cell(p.z, 2)]
     }

@@ -23,7 +23,8 @@
 //! maxima lie) and keeps the table only when that difference is at most [`TABLE_TOLERANCE`];
 //! a transfer function with a step (two points at one value) or one too sharp for `N` cells
 //! is evaluated exactly instead, and so is one with fewer than [`TABLE_MIN_POINTS`] points,
-//! whose exact scan is no slower than the lookup (BENCHMARKS.md §8).
+//! whose exact scan is no slower than the lookup (BENCHMARKS.md §8; up to 8 points the exact
+//! path is cheaper still, its segments held in registers, `super::segments`, §13).
 
 use super::integrate::OpacityCorrection;
 use super::transfer::TransferFunction;
