@@ -48,8 +48,6 @@ pub struct Segments8 {
     last: [F8; 4],
     /// `n`.
     n: i32,
-    /// The control point values, for the count of `m` (`n` of them used).
-    points: [f32; MAX_POINTS],
 }
 
 /// Where each of 8 values lies: its segment `k` (clamped to `0 … n − 1`), its weight `s` and
@@ -73,10 +71,6 @@ impl Segments8 {
         }
         let lane = |f: &dyn Fn(usize) -> f32| F8::new(std::array::from_fn(|k| f(k.min(n - 1))));
         let channel = |c: usize, next: usize| lane(&|k| pts[(k + next).min(n - 1)].rgba[c]);
-        let mut points = [0.0; MAX_POINTS];
-        for (k, p) in pts.iter().enumerate() {
-            points[k] = p.value;
-        }
         Some(Segments8 {
             x: lane(&|k| pts[k].value),
             // the scan's reciprocal, computed in the same `f32` division
@@ -89,7 +83,6 @@ impl Segments8 {
             first: std::array::from_fn(|c| F8::splat(pts[0].rgba[c])),
             last: std::array::from_fn(|c| F8::splat(pts[n - 1].rgba[c])),
             n: n as i32,
-            points,
         })
     }
 
@@ -98,7 +91,7 @@ impl Segments8 {
     pub fn locate(&self, v: F8) -> Located {
         // m = Σ_k [x_k ≤ v]: each comparison's all-ones lane is −1 as an integer
         let mut neg_m = I8::ZERO;
-        for &x in &self.points[..self.n as usize] {
+        for &x in &self.x.as_array()[..self.n as usize] {
             neg_m += cast_i(v.simd_ge(F8::splat(x)));
         }
         let m = -neg_m;
@@ -157,20 +150,7 @@ fn permute(table: F8, k: I8) -> F8 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::transfer::ControlPoint;
-
-    fn tf(points: &[[f32; 5]]) -> TransferFunction {
-        TransferFunction::new(
-            points
-                .iter()
-                .map(|p| ControlPoint {
-                    value: p[0],
-                    rgba: [p[1], p[2], p[3], p[4]],
-                })
-                .collect(),
-        )
-        .unwrap()
-    }
+    use crate::render::transfer::fixtures::{engine, tf};
 
     /// Values at, between, just beside and outside every control point, plus NaN and ±∞.
     fn sweep(t: &TransferFunction) -> Vec<f32> {
@@ -219,15 +199,7 @@ mod tests {
 
     #[test]
     fn the_registers_equal_the_scan_bit_for_bit() {
-        // the engine scene's function
-        assert_equal_to_the_scan(&tf(&[
-            [0.0, 0.0, 0.0, 0.0, 0.0],
-            [0.25, 0.0, 0.0, 0.0, 0.0],
-            [0.45, 0.40, 0.55, 0.85, 0.01],
-            [0.57, 0.70, 0.80, 0.95, 0.04],
-            [0.75, 1.0, 0.70, 0.35, 0.30],
-            [1.0, 1.0, 0.95, 0.80, 0.80],
-        ]));
+        assert_equal_to_the_scan(&engine());
         // one point, two, a step (two points at one value), a ramp not starting at 0, eight
         assert_equal_to_the_scan(&tf(&[[0.3, 0.1, 0.2, 0.3, 0.4]]));
         assert_equal_to_the_scan(&TransferFunction::ramp(0.2, 0.7).unwrap());

@@ -194,31 +194,7 @@ impl TransferTable {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::transfer::ControlPoint;
-
-    fn tf(points: &[[f32; 5]]) -> TransferFunction {
-        TransferFunction::new(
-            points
-                .iter()
-                .map(|p| ControlPoint {
-                    value: p[0],
-                    rgba: [p[1], p[2], p[3], p[4]],
-                })
-                .collect(),
-        )
-        .unwrap()
-    }
-
-    fn engine() -> TransferFunction {
-        tf(&[
-            [0.0, 0.0, 0.0, 0.0, 0.0],
-            [0.25, 0.0, 0.0, 0.0, 0.0],
-            [0.45, 0.40, 0.55, 0.85, 0.01],
-            [0.57, 0.70, 0.80, 0.95, 0.04],
-            [0.75, 1.0, 0.70, 0.35, 0.30],
-            [1.0, 1.0, 0.95, 0.80, 0.80],
-        ])
-    }
+    use crate::render::transfer::fixtures::{engine, tf};
 
     #[test]
     fn the_measured_error_bounds_the_table_everywhere() {

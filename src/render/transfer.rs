@@ -191,6 +191,38 @@ impl TryFrom<Vec<ControlPoint>> for TransferFunction {
     }
 }
 
+/// Transfer functions for the tests of the modules that classify with them.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    use super::{ControlPoint, TransferFunction};
+
+    /// The function of rows `[value, r, g, b, a]`.
+    pub fn tf(points: &[[f32; 5]]) -> TransferFunction {
+        TransferFunction::new(
+            points
+                .iter()
+                .map(|p| ControlPoint {
+                    value: p[0],
+                    rgba: [p[1], p[2], p[3], p[4]],
+                })
+                .collect(),
+        )
+        .unwrap()
+    }
+
+    /// The engine scene's 6 points (`assets/scenes/engine-dvr.toml`).
+    pub fn engine() -> TransferFunction {
+        tf(&[
+            [0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.25, 0.0, 0.0, 0.0, 0.0],
+            [0.45, 0.40, 0.55, 0.85, 0.01],
+            [0.57, 0.70, 0.80, 0.95, 0.04],
+            [0.75, 1.0, 0.70, 0.35, 0.30],
+            [1.0, 1.0, 0.95, 0.80, 0.80],
+        ])
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
