@@ -27,18 +27,13 @@ for b in $BINS; do
   ir=$(count "$tmp/cg")
   python3 -c "print(f'$b: {$ir/1e6:.1f} M instructions, {$samples/1e6:.3f} M samples, {$ir/$samples:.1f} per sample')"
 done
-probe=../shared/probes/engine-dvr
+. benches/probe_env.sh
 if [ -f "$probe/lean.c" ] && command -v gcc > /dev/null; then
-  python3 - ../shared/data/engine/engine.nii.gz "$tmp/engine.raw" <<'PY'
-import gzip, struct, sys
-b = gzip.open(sys.argv[1]).read()
-off = int(struct.unpack('<f', b[108:112])[0])
-open(sys.argv[2], 'wb').write(b[off:off + 256 * 256 * 128])
-PY
+  probe_raw "$tmp"
   sed -e 's/int fines\[3\]={8,4,2};/int fines[3]={4,4,4};/' \
     -e 's/for(int fi=0;fi<3;fi++)/for(int fi=0;fi<1;fi++)/' \
     -e 's/for(int r=0;r<3;r++)/for(int r=0;r<1;r++)/' "$probe/lean.c" > "$tmp/lean1.c"
-  gcc -O3 -march=x86-64-v3 -fopenmp -o "$tmp/lean1" "$tmp/lean1.c" -lm
+  probe_build "$tmp/lean1" "$tmp/lean1.c"
   (cd "$tmp" && OMP_NUM_THREADS=1 ENGINE_RAW=engine.raw OUT_PPM=lean.ppm \
     valgrind --tool=callgrind --callgrind-out-file=cg.probe --toggle-collect='render*' ./lean1 \
     > probe.txt 2> /dev/null)

@@ -14,17 +14,12 @@ cd "$(dirname "$0")/.."
 NEW=${NEW:-target/release/bravais}
 N=${N:-7}
 THREADS=${THREADS:-1 2}
-probe=../shared/probes/engine-dvr
+. benches/probe_env.sh
 [ -f "$probe/lean.c" ] || { echo "no probe at $probe" >&2; exit 2; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-python3 - ../shared/data/engine/engine.nii.gz "$tmp/engine.raw" <<'PY'
-import gzip, struct, sys
-b = gzip.open(sys.argv[1]).read()
-off = int(struct.unpack('<f', b[108:112])[0])
-open(sys.argv[2], 'wb').write(b[off:off + 256 * 256 * 128])
-PY
-gcc -O3 -march=x86-64-v3 -fopenmp -o "$tmp/lean" "$probe/lean.c" -lm
+probe_raw "$tmp"
+probe_build "$tmp/lean"
 bins=("$NEW")
 [ -n "${OLD:-}" ] && bins=("$OLD" "$NEW")
 for t in $THREADS; do
