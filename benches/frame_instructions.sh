@@ -6,7 +6,7 @@
 #   BINS="/path/to/old/bravais target/release/bravais" benches/frame_instructions.sh
 #
 # For each binary: the instructions of the frame alone (callgrind collects inside
-# `render_tiles` only, so loading, gradients and PNG encoding are left out), the reconstructed
+# `render_tile_rows` only, so loading, gradients and PNG encoding are left out), the reconstructed
 # samples (`render --json`) and their ratio. The probe is built from lean.c reduced to one
 # frame at 4³ occupancy and counted inside its `render`. One thread each. Needs valgrind and,
 # for the probe, gcc and ../shared/data/engine. About a minute per binary.
@@ -22,7 +22,7 @@ count() { # callgrind output file -> collected instructions
 for b in $BINS; do
   samples=$("$b" render "$scene" --threads 1 -o "$tmp/b.png" --json |
     python3 -c 'import json,sys; print(json.load(sys.stdin)["samples"])')
-  valgrind --tool=callgrind --callgrind-out-file="$tmp/cg" --toggle-collect='*render_tiles*' \
+  valgrind --tool=callgrind --callgrind-out-file="$tmp/cg" --toggle-collect='*render_tile_rows*' \
     "$b" render "$scene" --threads 1 -o "$tmp/b.png" > /dev/null 2>&1
   ir=$(count "$tmp/cg")
   python3 -c "print(f'$b: {$ir/1e6:.1f} M instructions, {$samples/1e6:.3f} M samples, {$ir/$samples:.1f} per sample')"

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The engine-dvr frame of bravais beside the straight-loop probe (../shared/probes/engine-dvr),
 # interleaved round by round in one run (this VM's phases move a frame by up to 2x, so only
-# ratios measured side by side mean anything). Each round renders once with every binary and
-# runs the probe once (its frame: best of 3, 4³ exact occupancy); the script prints the median
+# ratios measured side by side mean anything). Each round renders with every binary (its frame:
+# the fastest of RUNS=3 in one process, `render --runs`) and runs the probe once (its frame:
+# best of 3, 4³ exact occupancy), so both sides time warm frames; the script prints the median
 # frame of each and the median, smallest and largest per-round ratio to the probe.
 #
 #   N=9 THREADS="1 2" OLD=/path/to/old/bravais benches/probe_side_by_side.sh
@@ -12,6 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 NEW=${NEW:-target/release/bravais}
+RUNS=${RUNS:-3}
 N=${N:-7}
 THREADS=${THREADS:-1 2}
 . benches/probe_env.sh
@@ -27,7 +29,7 @@ for t in $THREADS; do
   for _ in $(seq "$N"); do
     row=""
     for b in "${bins[@]}"; do
-      ms=$("$b" render assets/scenes/engine-dvr.toml --threads "$t" -o "$tmp/b.png" --json |
+      ms=$("$b" render assets/scenes/engine-dvr.toml --threads "$t" --runs "$RUNS" -o "$tmp/b.png" --json |
         python3 -c 'import json,sys; print(json.load(sys.stdin)["ms"])')
       row="$row $ms"
     done
@@ -46,6 +48,9 @@ for i, n in enumerate(names):
     q = sorted(r[i] / r[-1] for r in rows)
     print(f"  {n}: median {st.median(ms):.1f} ms, /probe median {st.median(q):.2f} "
           f"(per round {q[0]:.2f}-{q[-1]:.2f})")
+if len(names) == 2:
+    q = sorted(r[1] / r[0] for r in rows)
+    print(f"  new/old: median {st.median(q):.3f} (per round {q[0]:.3f}-{q[-1]:.3f})")
 PY
   echo "  the probe's last round, every occupancy level:"
   sed 's/^/    /' "$tmp/probe"

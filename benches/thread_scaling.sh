@@ -2,7 +2,8 @@
 # Two-thread scaling of the engine-dvr frame, bravais beside the straight-loop probe
 # (../shared/probes/engine-dvr), with 1 and 2 threads timed in the same rounds: the VM's
 # phases move a frame by up to 2x, so a speed-up taken from rounds of one thread followed by
-# rounds of two mixes the phases in. Each round renders with bravais on 1 and 2 threads and runs
+# rounds of two mixes the phases in. Each round renders with bravais on 1 and 2 threads (its
+# frame: the fastest of RUNS=3 in one process, `render --runs`, as the probe's) and runs
 # the probe on 1 and 2 (its frame: best of 3, 4³ exact occupancy), in that order; the script
 # prints each median and the median and range of the per-round speed-ups `t1/t2`.
 #
@@ -12,6 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-target/release/bravais}
+RUNS=${RUNS:-3}
 N=${N:-9}
 . benches/probe_env.sh
 [ -f "$probe/lean.c" ] || { echo "no probe at $probe" >&2; exit 2; }
@@ -23,7 +25,7 @@ probe_build "$tmp/lean"
 for _ in $(seq "$N"); do
   row=""
   for t in 1 2; do
-    ms=$("$BIN" render assets/scenes/engine-dvr.toml --threads "$t" -o "$tmp/b.png" --json |
+    ms=$("$BIN" render assets/scenes/engine-dvr.toml --threads "$t" --runs "$RUNS" -o "$tmp/b.png" --json |
       python3 -c 'import json,sys; print(json.load(sys.stdin)["ms"])')
     row="$row $ms"
   done

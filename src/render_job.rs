@@ -100,8 +100,10 @@ pub struct Rendered {
     pub backend: Backend,
     /// Worker threads of the CPU render.
     pub threads: usize,
-    /// The CPU frame, written to `output`.
+    /// The CPU frame, written to `output` (with several runs, the fastest run's).
     pub cpu: Option<Frame>,
+    /// The wall time of every CPU run, in order, milliseconds (empty without the CPU backend).
+    pub cpu_ms: Vec<f64>,
     /// The GPU frame, written to `gpu_output`.
     pub gpu: Option<GpuRendered>,
     /// `-o`: the CPU image (with the GPU alone, the GPU image).
@@ -162,18 +164,31 @@ impl RenderJob {
     }
 
     /// Renders on `backend`, writes the images next to `output` in its format, and with both
-    /// backends compares them with tolerance `max_abs` (writing the heatmap).
+    /// backends compares them with tolerance `max_abs` (writing the heatmap). The CPU frame is
+    /// rendered `runs` times (at least once) in this process; [`Rendered::cpu_ms`] has every
+    /// run's wall time and the frame kept is the fastest run's (every run renders the same
+    /// image: the renderer is deterministic).
     pub fn run(
         &self,
         backend: Backend,
         output: &Path,
         max_abs: u8,
+        runs: usize,
     ) -> Result<Rendered, RenderJobError> {
         let format = ImageFormat::from_path(output).map_err(RenderJobError::Format)?;
         let gpu = backend.gpu().then(Gpu::new).transpose()?;
-        let cpu = backend
-            .cpu()
-            .then(|| self.pool.install(|| pipeline::render_plan(&self.plan)));
+        let mut cpu_ms = Vec::new();
+        let cpu = backend.cpu().then(|| {
+            let mut best: Option<pipeline::Frame> = None;
+            for _ in 0..runs.max(1) {
+                let f = self.pool.install(|| pipeline::render_plan(&self.plan));
+                cpu_ms.push(f.ms);
+                if best.as_ref().is_none_or(|b| f.ms < b.ms) {
+                    best = Some(f);
+                }
+            }
+            best.expect("at least one run")
+        });
         let gpu_output = if backend.cpu() {
             with_suffix(output, "gpu")
         } else {
@@ -214,6 +229,7 @@ impl RenderJob {
             backend,
             threads: self.pool.current_num_threads(),
             cpu,
+            cpu_ms,
             gpu,
             output: output.to_path_buf(),
             gpu_output,

@@ -38,6 +38,37 @@ fn default_render_needs_no_file_and_reports_json() {
     assert!(v["gradient_evals"].as_u64() <= v["rays"].as_u64());
 }
 
+/// `--runs N` renders the frame N times in one process: `ms_runs` lists each run, `ms` is the
+/// fastest, and the image is the one a single run writes (the renderer is deterministic).
+#[test]
+fn runs_time_several_frames_and_report_the_fastest() {
+    let dir = tempfile::tempdir().unwrap();
+    let (one, three) = (dir.path().join("one.png"), dir.path().join("three.png"));
+    let base = ["render", "--size", "64x48", "--json", "-o"];
+    let v1 = json(&bravais(&[&base[..], &[one.to_str().unwrap()]].concat()));
+    let v3 = json(&bravais(
+        &[&base[..], &[three.to_str().unwrap(), "--runs", "3"]].concat(),
+    ));
+    assert_eq!(v1["ms_runs"].as_array().unwrap().len(), 1);
+    let runs: Vec<f64> = v3["ms_runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(runs.len(), 3);
+    let fastest = runs.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert_eq!(v3["ms"].as_f64().unwrap(), fastest);
+    assert_eq!(v1["samples"], v3["samples"]);
+    assert!(std::fs::read(&one).unwrap() == std::fs::read(&three).unwrap());
+    let png = dir.path().join("zero.png");
+    fails(
+        &["render", "--runs", "0", "-o", png.to_str().unwrap()],
+        &png,
+        "--runs",
+    );
+}
+
 #[test]
 fn every_bundled_scene_renders() {
     let dir = tempfile::tempdir().unwrap();

@@ -11,7 +11,8 @@ prints one JSON object with the timings and the PSNR between the two pictures.
 
 No --scene: assets/scenes/engine-dvr.toml; --scene may be repeated; --all: engine-dvr.toml and
 every scene in benches/peers/scenes/. The scenes run one after the other, each timed VTK,
-bravais, VTK, bravais, ... With one scene the JSON object is that scene's result and its images
+bravais, VTK, bravais, ... (each bravais time the fastest of 3 frames in one process, `render
+--runs 3`: warm, as VTK's repeated renders of one window are). With one scene the JSON object is that scene's result and its images
 go to --out; with several the object holds the results in a list under "scenes" and each
 scene's images go to --out/<scene file stem>/. A short table of the main numbers goes to stderr.
 On engine-dvr.toml, where gcc and ../shared/probes/engine-dvr are present, each round also runs
@@ -630,8 +631,12 @@ def compare(bravais_lin8, vtk_lin8, bg_lin8):
 # ---------------------------------------------------------------------------------------------
 
 
-def run_bravais(exe: Path, scene: Path, threads: int, out: Path) -> dict:
-    cmd = [str(exe), "render", str(scene), "--threads", str(threads), "--json", "-o", str(out)]
+def run_bravais(exe: Path, scene: Path, threads: int, out: Path, frames: int = 1) -> dict:
+    """One `bravais render --json`; with `frames` > 1 it renders that many frames in its process
+    and reports the fastest as `ms` (`render --runs`), warm as VTK's repeated renders of one
+    window and the probe's best of 3 are."""
+    cmd = [str(exe), "render", str(scene), "--threads", str(threads), "--runs", str(frames),
+           "--json", "-o", str(out)]
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode != 0:
         sys.exit(f"vtk_peer: bravais failed (exit {p.returncode}): {' '.join(cmd)}\n"
@@ -716,7 +721,7 @@ def compare_scene(scene_path: Path, sc: dict, exe: Path, runs: int, threads: int
         wall, draw = vs.render_ms()
         vtk_wall.append(wall)
         vtk_draw.append(draw)
-        bravais_ms.append(float(run_bravais(exe, scene_path, threads, bravais_png)["ms"]))
+        bravais_ms.append(float(run_bravais(exe, scene_path, threads, bravais_png, 3)["ms"]))
         if probe:
             probe_ms.append(probe.frame_ms(threads))
     if probe:

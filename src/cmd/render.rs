@@ -23,6 +23,11 @@ pub struct RenderCmd {
     /// With --backend both: the largest per-channel difference (0..255) that still passes.
     #[arg(long, value_name = "T", default_value_t = crate::compare::DEFAULT_TOLERANCE)]
     pub max_abs: u8,
+    /// Render the CPU frame N times in this process and report the fastest (`ms`; `--json`
+    /// also lists every run as `ms_runs`): warm caches and threads, as a frame of an
+    /// interactive view is, and the way to time a frame on a noisy machine.
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub runs: u32,
 }
 
 /// Renders and prints; exit 1 when both backends ran and differ beyond `--max-abs`.
@@ -36,7 +41,7 @@ pub fn run(a: RenderCmd) -> CmdResult<ExitCode> {
     let scene = a.render.scene()?;
     let job = RenderJob::new(&scene, a.render.threads())?;
     super::warn(&job.plan);
-    let r = job.run(backend, &a.render.output, a.max_abs)?;
+    let r = job.run(backend, &a.render.output, a.max_abs, a.runs as usize)?;
     if a.render.json {
         println!("{}", report_json(&job, &r)?);
     } else {
@@ -107,6 +112,7 @@ fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
     if let Some(f) = &r.cpu {
         let stats = f.stats;
         v["ms"] = json!(f.ms);
+        v["ms_runs"] = json!(r.cpu_ms);
         v["threads"] = json!(r.threads);
         v["rays"] = json!(stats.rays);
         v["samples"] = json!(stats.samples);
@@ -148,8 +154,12 @@ fn print_text(job: &RenderJob, r: &Rendered) {
         plan.volume().lattice()
     );
     if let Some(f) = &r.cpu {
+        let best = match r.cpu_ms.len() {
+            0 | 1 => String::new(),
+            n => format!(" (fastest of {n})"),
+        };
         println!(
-            "{}: {what} in {:.1} ms on the CPU ({} rays, {} samples, {} gradients)",
+            "{}: {what} in {:.1} ms{best} on the CPU ({} rays, {} samples, {} gradients)",
             r.output.display(),
             f.ms,
             f.stats.rays,

@@ -223,6 +223,7 @@ impl Camera {
             half_height: dist * tan_half,
             width: width.max(1) as f32,
             height: height.max(1) as f32,
+            aspect: width.max(1) as f32 / height.max(1) as f32,
         }
     }
 }
@@ -245,8 +246,10 @@ pub struct View {
     /// `2R` when the eye is farther than that from `c` (rays then start on the plane at depth
     /// `2R` in front of `c`, see the module documentation), else 0 (rays start at the eye).
     pub rebase: f32,
-    width: f32,
-    height: f32,
+    pub(super) width: f32,
+    pub(super) height: f32,
+    /// `width / height`, divided once per view rather than per ray (the same quotient).
+    pub(super) aspect: f32,
 }
 
 impl View {
@@ -257,8 +260,9 @@ impl View {
     }
 
     /// The ray through continuous image position `(sx, sy)` in pixels (`(0, 0)` = top-left corner).
+    #[inline]
     pub fn ray_through(&self, sx: f32, sy: f32) -> Ray {
-        let u = (2.0 * sx / self.width - 1.0) * (self.width / self.height);
+        let u = (2.0 * sx / self.width - 1.0) * self.aspect;
         let v = 1.0 - 2.0 * sy / self.height;
         let offset = self.right * u + self.up * v;
         let dir = match self.projection {

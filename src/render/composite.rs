@@ -9,8 +9,9 @@
 //!
 //! and stops after the first sample with `1 − T ≥ termination`. A sample with `a_l = 0` changes
 //! neither, so only the opaque samples need compositing: [`Compositor::push`] appends the opaque
-//! lanes of each packet to a short queue (a lane permutation packs them to the front), and every
-//! 8 queued samples are composited as one group ([`Compositor::group`]). With `T` the
+//! lanes of each packet to a short queue in registers (one lane permutation per channel packs
+//! them in after the queued ones), and every 8 queued samples are composited as one group
+//! ([`Compositor::group`]). With `T` the
 //! transmittance before the group and the inclusive prefix products
 //! `Q_l = Π_{j≤l} (1 − a_j)` (`Q_{−1} = 1`),
 //!
@@ -115,10 +116,50 @@ pub fn inclusive_product(x: F8) -> F8 {
     x * shift_in_ones::<4>(x)
 }
 
+/// The lanes of `x` set in `mask`, packed in lane order and then moved up by `at` lanes with
+/// wrap-around: lane `l` holds packed lane `(l − at) mod 8`. Placed after `at` queued lanes,
+/// the first `8 − at` packed lanes fill the queue's lanes `at … 7`, and the rest land, still in
+/// order, in lanes `0 …`: the start of the next queue ([`Compositor::push`]). One permutation
+/// per channel (the pack table's entry itself permuted by the rotation, once per packet).
+#[inline(always)]
+fn pack_after(x: [F8; 4], mask: u32, at: usize) -> [F8; 4] {
+    let idx = &PACK[(mask & 0xff) as usize];
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: register intrinsics and an unaligned load of 8 `i32`s from a static table;
+        // AVX2 is enabled at compile time (the `cfg` above).
+        unsafe {
+            let packed = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
+            let rot = _mm256_and_si256(
+                _mm256_sub_epi32(
+                    _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+                    _mm256_set1_epi32(at as i32),
+                ),
+                _mm256_set1_epi32(7),
+            );
+            let i = _mm256_permutevar8x32_epi32(packed, rot);
+            x.map(|v| wide::bytemuck::cast(_mm256_permutevar8x32_ps(wide::bytemuck::cast(v), i)))
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+    {
+        x.map(|v| {
+            let v = v.to_array();
+            F8::new(std::array::from_fn(|l| {
+                v[idx[(l + LANES - at) % LANES] as usize]
+            }))
+        })
+    }
+}
+
 /// One ray's compositing state (module documentation).
 pub struct Compositor {
-    /// Queued opaque samples: opacity and premultiplied colour, in ray order.
-    queue: [[f32; 2 * LANES]; 4],
+    /// Queued opaque samples in lanes `0 … queued − 1`, in ray order: opacity and premultiplied
+    /// colour (the other lanes are unspecified). Registers, not memory: queueing through a
+    /// buffer stored 8 lanes at `queued` and reloaded them at 0, a load that no single store
+    /// can forward (BENCHMARKS.md §13).
+    queue: [F8; 4],
     queued: usize,
     /// Lane-wise colour sums.
     color: [F8; 3],
@@ -132,7 +173,7 @@ impl Compositor {
     #[inline(always)]
     pub fn new(termination: f32) -> Compositor {
         Compositor {
-            queue: [[0.0; 2 * LANES]; 4],
+            queue: [F8::ZERO; 4],
             queued: 0,
             color: [F8::ZERO; 3],
             transmittance: 1.0,
@@ -144,6 +185,11 @@ impl Compositor {
     /// Queues the lanes of `opaque` (a bit mask, lane order) of a packet's opacity and
     /// premultiplied colour, and composites a group when 8 are queued; `true` when the ray
     /// terminated (then nothing more may be pushed).
+    ///
+    /// With `q` samples queued and `k` new ones, the new lanes are packed and moved up by `q`
+    /// ([`pack_after`]); lanes below `q` keep the queue. When `q + k ≥ 8` those 8 lanes are a
+    /// full group, and the moved lanes below `q + k − 8` are the samples left over, already at
+    /// the bottom: they are the new queue.
     #[inline(always)]
     pub fn push(&mut self, alpha: F8, premult: [F8; 3], opaque: u32) -> bool {
         if opaque == 0 {
@@ -154,27 +200,20 @@ impl Compositor {
             // opaque matter)
             return self.group(alpha, premult, LANES);
         }
-        let at = self.queued;
-        for (q, x) in self
-            .queue
-            .iter_mut()
-            .zip([alpha, premult[0], premult[1], premult[2]])
-        {
-            q[at..at + LANES].copy_from_slice(pack(x, opaque).as_array());
-        }
-        self.queued += opaque.count_ones() as usize;
-        if self.queued < LANES {
+        let q = self.queued;
+        let moved = pack_after([alpha, premult[0], premult[1], premult[2]], opaque, q);
+        let old = F8::new(LANE_INDEX).simd_lt(F8::splat(q as f32));
+        let joined: [F8; 4] = std::array::from_fn(|c| old.select(self.queue[c], moved[c]));
+        let total = q + opaque.count_ones() as usize;
+        if total < LANES {
+            self.queue = joined;
+            self.queued = total;
             return false;
         }
-        let [a, r, g, b] = self
-            .queue
-            .map(|q| F8::new(q[..LANES].try_into().expect("8")));
-        let stop = self.group(a, [r, g, b], LANES);
-        for q in &mut self.queue {
-            q.copy_within(LANES.., 0);
-        }
-        self.queued -= LANES;
-        stop
+        let [a, r, g, b] = joined;
+        self.queue = moved;
+        self.queued = total - LANES;
+        self.group(a, [r, g, b], LANES)
     }
 
     /// Composites the first `lanes` lanes as one group (module documentation); `true` when the
@@ -210,9 +249,7 @@ impl Compositor {
     #[inline(always)]
     pub fn finish(mut self) -> (Radiance, bool) {
         if !self.terminated && self.queued > 0 {
-            let [a, r, g, b] = self
-                .queue
-                .map(|q| F8::new(q[..LANES].try_into().expect("8")));
+            let [a, r, g, b] = self.queue;
             let live = F8::new(LANE_INDEX).simd_lt(F8::splat(self.queued as f32));
             let [a, r, g, b] = [a, r, g, b].map(|x| live.select(x, F8::ZERO));
             self.group(a, [r, g, b], self.queued);
@@ -261,6 +298,26 @@ mod tests {
                 .map(|l| l as f32)
                 .collect();
             assert_eq!(&p[..set.len()], &set[..], "mask {m:#010b}");
+        }
+    }
+
+    #[test]
+    fn packing_after_the_queue_rotates_the_packed_lanes() {
+        let x = F8::new(LANE_INDEX);
+        let y = x + F8::splat(10.0);
+        for m in 0..256u32 {
+            let packed = pack(x, m).to_array();
+            let k = m.count_ones() as usize;
+            for at in 0..LANES {
+                let [p, q, _, _] = pack_after([x, y, x, x], m, at).map(|v| v.to_array());
+                for l in 0..LANES {
+                    let j = (l + LANES - at) % LANES;
+                    if j < k {
+                        assert_eq!(p[l], packed[j], "mask {m:#010b}, at {at}, lane {l}");
+                        assert_eq!(q[l], packed[j] + 10.0, "mask {m:#010b}, at {at}");
+                    }
+                }
+            }
         }
     }
 

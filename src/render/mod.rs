@@ -65,6 +65,7 @@ pub mod march;
 pub mod packet;
 pub mod presets;
 pub mod ray;
+pub mod rays8;
 pub mod segments;
 pub mod shade;
 pub mod shadow;
@@ -93,6 +94,7 @@ pub use shade::Phong;
 pub use transfer::{ControlPoint, TfError, TransferFunction};
 
 use crate::recon::Sampler;
+use crate::recon::simd::LANES;
 use integrate::{Dvr, Integrator, Max, Mean, Min, OpacityCorrection, Project};
 use iso::Iso;
 use packet::{DvrPacket, IsoPacket, ProjectPacket};
@@ -758,6 +760,7 @@ pub fn pixel_segment(
 }
 
 /// [`pixel_segment`] with the clip region already in the volume frame, counting clipped rays.
+#[inline]
 pub fn pixel_segment_in(
     view: &View,
     domain: &Domain,
@@ -769,6 +772,21 @@ pub fn pixel_segment_in(
 ) -> Option<Segment> {
     let ray = view.pixel_ray(x, y);
     let (t_near, t_far) = ray::clip_box(&ray, domain.min, domain.max)?;
+    segment_of(ray, (t_near, t_far), domain, settings, clip, (x, y), stats)
+}
+
+/// The segment of pixel `(x, y)`'s `ray` from its box clip `[t_near, t_far]`: the clip region
+/// applied, the jitter offset and the step ([`pixel_segment_in`] after the box clip).
+#[inline]
+fn segment_of(
+    ray: ray::Ray,
+    (t_near, t_far): (f32, f32),
+    domain: &Domain,
+    settings: &RenderSettings,
+    clip: &clip::Clip,
+    (x, y): (u32, u32),
+    stats: &mut Stats,
+) -> Option<Segment> {
     let (t_near, t_far, cap) = if clip.is_empty() {
         (t_near, t_far, None)
     } else {
@@ -821,12 +839,31 @@ fn frame<S: Sampler, I: Integrator>(
         .camera
         .view(domain, settings.width, settings.height);
     let background = Vec3::from(settings.background);
-    tiles::render_tiles(settings.width, settings.height, |x, y, stats| {
-        stats.rays += 1;
-        let radiance = match pixel_segment_in(&view, domain, settings, clip, x, y, stats) {
-            Some(seg) => integrator.integrate(sampler, &seg, stats),
-            None => Radiance::EMPTY,
-        };
-        film::resolve(radiance, background)
+    tiles::render_tile_rows(settings.width, settings.height, |x0, y, out, stats| {
+        let x1 = x0 + out.len() as u32;
+        // The row's rays are set up first, 8 at a time on 8 lanes ([`rays8`]: the camera rays
+        // and their box clip, bit for bit the scalar ones), then integrated one by one.
+        let mut segments = [None; tiles::TILE as usize];
+        for (chunk, xs) in segments.chunks_mut(LANES).zip((x0..x1).step_by(LANES)) {
+            let rays = view.pixel_rays8(xs, y);
+            let (t_near, t_far, hit) = rays8::clip_box8(&rays, domain.min, domain.max);
+            for (l, seg) in chunk.iter_mut().enumerate().take((x1 - xs) as usize) {
+                stats.rays += 1;
+                *seg = (hit >> l & 1 == 1)
+                    .then(|| {
+                        let t = (t_near.as_array()[l], t_far.as_array()[l]);
+                        let pixel = (xs + l as u32, y);
+                        segment_of(rays.ray(l), t, domain, settings, clip, pixel, stats)
+                    })
+                    .flatten();
+            }
+        }
+        for (seg, pixel) in segments.iter().zip(out) {
+            let radiance = match seg {
+                Some(seg) => integrator.integrate(sampler, seg, stats),
+                None => Radiance::EMPTY,
+            };
+            *pixel = film::resolve(radiance, background);
+        }
     })
 }

@@ -90,11 +90,15 @@ const KEPT: usize = 64;
 /// `n`, so elements `0 … n − 1` are always written, and [`Kept::seal`] writes 8 more at `n`
 /// before the packets are read: every element a packet reads (`k … k + 7`, `k < n`) is then
 /// initialised.
+///
+/// The count `n` is the caller's local, passed in and returned: as a field beside buffers that
+/// are written through raw pointers it was stored and reloaded on every pass of the occupancy
+/// loop (the compiler cannot tell the writes from the count), a chain through memory
+/// (BENCHMARKS.md §13).
 struct Kept {
     x: MaybeUninit<[f32; KEPT + 2 * LANES]>,
     y: MaybeUninit<[f32; KEPT + 2 * LANES]>,
     z: MaybeUninit<[f32; KEPT + 2 * LANES]>,
-    n: usize,
 }
 
 impl Kept {
@@ -104,7 +108,6 @@ impl Kept {
             x: MaybeUninit::uninit(),
             y: MaybeUninit::uninit(),
             z: MaybeUninit::uninit(),
-            n: 0,
         }
     }
 
@@ -120,31 +123,35 @@ impl Kept {
         }
     }
 
-    /// Appends the lanes of `mask` of `p`, in lane order (`n < KEPT`).
+    /// Appends the lanes of `mask` of `p`, in lane order, after the `n < KEPT` kept so far;
+    /// returns the new count.
     #[inline(always)]
-    fn push(&mut self, p: &P8, mask: u32) {
-        let at = self.n;
-        Kept::write(&mut self.x, at, pack(p.x, mask));
-        Kept::write(&mut self.y, at, pack(p.y, mask));
-        Kept::write(&mut self.z, at, pack(p.z, mask));
-        self.n += mask.count_ones() as usize;
+    fn push(&mut self, n: usize, p: &P8, mask: u32) -> usize {
+        Kept::write(&mut self.x, n, pack(p.x, mask));
+        Kept::write(&mut self.y, n, pack(p.y, mask));
+        Kept::write(&mut self.z, n, pack(p.z, mask));
+        n + mask.count_ones() as usize
     }
 
     /// Initialises the 8 elements after the last kept sample, so that [`Kept::packet`] reads
     /// written elements only (the values are never used: those lanes repeat sample `k`).
+    /// `n` is the count of kept samples.
     #[inline(always)]
-    fn seal(&mut self) {
-        let at = self.n;
-        Kept::write(&mut self.x, at, F8::ZERO);
-        Kept::write(&mut self.y, at, F8::ZERO);
-        Kept::write(&mut self.z, at, F8::ZERO);
+    fn seal(&mut self, n: usize) {
+        Kept::write(&mut self.x, n, F8::ZERO);
+        Kept::write(&mut self.y, n, F8::ZERO);
+        Kept::write(&mut self.z, n, F8::ZERO);
     }
 
     /// The packet of kept samples `k … k + 7` (`lanes` of them real; the rest repeat sample
     /// `k`, a position inside the volume). Only after [`Kept::seal`], with `k < n`.
+    ///
+    /// # Safety
+    /// `n` must be the count the pushes since [`Kept::new`] returned, and [`Kept::seal`] must
+    /// have been called with it since the last push.
     #[inline(always)]
-    fn packet(&self, k: usize, lanes: usize) -> P8 {
-        assert!(k < self.n && self.n <= KEPT + LANES);
+    unsafe fn packet(&self, k: usize, lanes: usize, n: usize) -> P8 {
+        assert!(k < n && n <= KEPT + LANES);
         let load = |a: &MaybeUninit<[f32; KEPT + 2 * LANES]>| {
             // SAFETY: `k + 8 ≤ n + 7 < KEPT + 2·LANES`, and elements `0 … n + 7` were written
             // by the pushes (`0 … n − 1`) and by `seal` (`n … n + 7`).
@@ -351,9 +358,11 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
             Some(grid) => {
                 let reach = grid.reach(seg.ray.dir, seg.step);
                 let mut kept = Kept::new();
+                // the count of kept samples, a local (see `Kept`)
+                let mut m = 0;
                 let mut i0 = 0;
                 'ray: while i0 < n {
-                    while i0 < n && kept.n < KEPT {
+                    while i0 < n && m < KEPT {
                         let lanes = live(n, i0);
                         let (_, p) = seg.packet(i0);
                         let (d, cells) = grid.locate(&p);
@@ -370,20 +379,21 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
                         // inside this loop, every pass of it reloaded the grid's and the
                         // ray's constants after the packet had taken the registers,
                         // BENCHMARKS.md §13.)
-                        kept.push(&p, mask);
+                        m = kept.push(m, &p, mask);
                     }
-                    kept.seal();
+                    kept.seal(m);
                     let mut k = 0;
-                    while k < kept.n {
-                        let lanes = (kept.n - k).min(LANES);
-                        let p = kept.packet(k, lanes);
+                    while k < m {
+                        let lanes = (m - k).min(LANES);
+                        // SAFETY: `m` is what the pushes returned, sealed just above.
+                        let p = unsafe { kept.packet(k, lanes, m) };
                         k += LANES;
                         samples += lanes as u64;
                         if self.packet(sampler, &p, to_eye, lanes, &mut comp, stats) {
                             break 'ray;
                         }
                     }
-                    kept.n = 0;
+                    m = 0;
                 }
             }
         }

@@ -31,6 +31,7 @@ impl Ray {
 /// never through `0 · ∞ = NaN`. The bounds are computed by division, not by multiplying with
 /// `1/d_k`, so a subnormal `d_k` gives `±∞` or `0`, never NaN. The box is closed: a ray that grazes
 /// a face, edge or corner is kept (possibly with `t_near == t_far`). Non-finite rays miss.
+#[inline]
 pub fn clip_box(ray: &Ray, min: Vec3, max: Vec3) -> Option<(f32, f32)> {
     if !ray.origin.is_finite() || !ray.dir.is_finite() {
         return None;

@@ -312,7 +312,10 @@ impl SkipGrid {
     /// cells.
     #[inline]
     pub fn reach(&self, dir: Vec3, step: f32) -> f32 {
-        (self.coarse_cell / dir.abs()).min_element() / step * (1.0 - REACH_MARGIN)
+        // The three quotients in one vector division (the same IEEE quotients as three scalar
+        // ones, on the chain of divisions that sets up each ray).
+        let per_axis = glam::Vec3A::from(self.coarse_cell) / glam::Vec3A::from(dir).abs();
+        per_axis.min_element() / step * (1.0 - REACH_MARGIN)
     }
 
     /// The class of the cell containing `p`.

@@ -2,9 +2,11 @@
 //!
 //! The image is cut into [`TILE`]×[`TILE`] tiles (row-major; edge tiles are clipped). Tiles are
 //! rendered in parallel with rayon on the current pool (the caller installs one for `--threads`);
-//! each tile owns its pixels and its own [`Stats`]. The tiles are then copied into the framebuffer
-//! and their stats summed — integer sums only, no floating-point reduction across tiles — so the
-//! image is bit-identical for any number of threads.
+//! each tile writes its own pixels straight into the framebuffer and counts its own [`Stats`],
+//! and the stats are summed — integer sums only, no floating-point reduction across tiles — so
+//! the image is bit-identical for any number of threads. (Tiles rendered into their own buffers
+//! and copied into the framebuffer afterwards left a serial copy of the whole image, 4 MiB at
+//! 512², behind every parallel frame: BENCHMARKS.md §13.)
 
 use rayon::prelude::*;
 
@@ -19,36 +21,73 @@ pub fn render_tiles<F>(width: u32, height: u32, pixel: F) -> (Framebuffer, Stats
 where
     F: Fn(u32, u32, &mut Stats) -> [f32; 4] + Sync,
 {
+    render_tile_rows(width, height, |x0, y, out, stats| {
+        for (x, p) in (x0..).zip(out.iter_mut()) {
+            *p = pixel(x, y, stats);
+        }
+    })
+}
+
+/// The framebuffer's pixels, shared by the tiles that write them: each tile writes the pixels
+/// of its own rectangle only.
+struct Pixels {
+    ptr: *mut [f32; 4],
+    width: usize,
+    len: usize,
+}
+
+// SAFETY: the pointer is only used to write the disjoint row segments of distinct tiles
+// (`Pixels::row`), each tile visited once, while the framebuffer is borrowed by
+// `render_tile_rows` alone.
+unsafe impl Sync for Pixels {}
+
+impl Pixels {
+    /// Pixels `x0 … x0 + n − 1` of row `y`.
+    ///
+    /// # Safety
+    /// The segment must lie in the image, and no other live slice may overlap it.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn row(&self, x0: u32, y: u32, n: u32) -> &mut [[f32; 4]] {
+        let start = y as usize * self.width + x0 as usize;
+        assert!(
+            start + n as usize <= self.len,
+            "row segment inside the image"
+        );
+        // SAFETY: in bounds (checked above), and not aliased (the caller's guarantee).
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), n as usize) }
+    }
+}
+
+/// Renders `width × height` pixels a tile row at a time, tile-parallel: `row(x0, y, out,
+/// &mut stats)` writes pixels `x0 … x0 + out.len() − 1` of row `y` (at most [`TILE`] of them)
+/// into `out`, so that a caller can set up a row's rays before integrating any of them.
+pub fn render_tile_rows<F>(width: u32, height: u32, row: F) -> (Framebuffer, Stats)
+where
+    F: Fn(u32, u32, &mut [[f32; 4]], &mut Stats) + Sync,
+{
     let tiles_x = width.div_ceil(TILE);
     let tiles_y = height.div_ceil(TILE);
-    let tiles: Vec<(Vec<[f32; 4]>, Stats)> = (0..tiles_x * tiles_y)
+    let mut fb = Framebuffer::new(width, height);
+    let pixels = Pixels {
+        ptr: fb.pixels.as_mut_ptr(),
+        width: width as usize,
+        len: fb.pixels.len(),
+    };
+    let stats = (0..tiles_x * tiles_y)
         .into_par_iter()
         .map(|index| {
             let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
             let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
             let mut stats = Stats::default();
-            let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
             for y in y0..y1 {
-                for x in x0..x1 {
-                    pixels.push(pixel(x, y, &mut stats));
-                }
+                // SAFETY: tile `index` is visited once, and its row segments `[x0, x1) × {y}`
+                // for `y` in `[y0, y1)` lie in the image and in no other tile.
+                let out = unsafe { pixels.row(x0, y, x1 - x0) };
+                row(x0, y, out, &mut stats);
             }
-            (pixels, stats)
+            stats
         })
-        .collect();
-
-    let mut fb = Framebuffer::new(width, height);
-    let mut stats = Stats::default();
-    for (index, (pixels, tile_stats)) in tiles.into_iter().enumerate() {
-        let index = index as u32;
-        let (x0, y0) = ((index % tiles_x) * TILE, (index / tiles_x) * TILE);
-        let w = (x0 + TILE).min(width) - x0;
-        for (row, chunk) in pixels.chunks_exact(w as usize).enumerate() {
-            let start = (y0 as usize + row) * width as usize + x0 as usize;
-            fb.pixels[start..start + w as usize].copy_from_slice(chunk);
-        }
-        stats += tile_stats;
-    }
+        .reduce(Stats::default, |a, b| a + b);
     (fb, stats)
 }
 
