@@ -97,7 +97,7 @@ render window. Without a display, install one of (Debian):
 and, to force a backend, set VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow (or
 vtkOSOpenGLRenderWindow). Tried: {tried}"""
 
-PROBE = r"""
+WINDOW_PROBE = r"""
 import sys, vtk
 from vtkmodules.util.numpy_support import vtk_to_numpy
 rw = vtk.vtkRenderWindow()
@@ -135,7 +135,7 @@ def pick_offscreen_backend() -> str:
         if cand:
             env["VTK_DEFAULT_OPENGL_WINDOW"] = cand
         try:
-            p = subprocess.run([sys.executable, "-c", PROBE], env=env, capture_output=True,
+            p = subprocess.run([sys.executable, "-c", WINDOW_PROBE], env=env, capture_output=True,
                                text=True, timeout=120)
         except subprocess.TimeoutExpired:
             tried.append(f"{cand or 'default'}: timed out")
@@ -656,7 +656,7 @@ def machine() -> dict:
     return {"cpu": model, "nproc": os.cpu_count(), "system": platform.platform()}
 
 
-PROBE = REPO.parent / "shared/probes/engine-dvr"
+ENGINE_PROBE = REPO.parent / "shared/probes/engine-dvr"
 
 
 class Probe:
@@ -672,7 +672,7 @@ class Probe:
     def build(scene_path: Path) -> "Probe | None":
         if scene_path.resolve() != DEFAULT_SCENE.resolve():
             return None  # the probe renders the engine frame only
-        src, vol = PROBE / "lean.c", REPO.parent / "shared/data/engine/engine.nii.gz"
+        src, vol = ENGINE_PROBE / "lean.c", REPO.parent / "shared/data/engine/engine.nii.gz"
         if not (src.exists() and vol.exists() and shutil.which("gcc")):
             return None
         import tempfile
