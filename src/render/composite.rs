@@ -158,7 +158,7 @@ pub struct Compositor {
     /// Queued opaque samples in lanes `0 … queued − 1`, in ray order: opacity and premultiplied
     /// colour (the other lanes are unspecified). Registers, not memory: queueing through a
     /// buffer stored 8 lanes at `queued` and reloaded them at 0, a load that no single store
-    /// can forward (BENCHMARKS.md §13).
+    /// can forward (BENCHMARKS.md §14).
     queue: [F8; 4],
     queued: usize,
     /// Lane-wise colour sums.

@@ -94,7 +94,7 @@ const KEPT: usize = 64;
 /// The count `n` is the caller's local, passed in and returned: as a field beside buffers that
 /// are written through raw pointers it was stored and reloaded on every pass of the occupancy
 /// loop (the compiler cannot tell the writes from the count), a chain through memory
-/// (BENCHMARKS.md §13).
+/// (BENCHMARKS.md §14).
 struct Kept {
     x: MaybeUninit<[f32; KEPT + 2 * LANES]>,
     y: MaybeUninit<[f32; KEPT + 2 * LANES]>,
@@ -147,8 +147,9 @@ impl Kept {
     /// `k`, a position inside the volume). Only after [`Kept::seal`], with `k < n`.
     ///
     /// # Safety
-    /// `n` must be the count the pushes since [`Kept::new`] returned, and [`Kept::seal`] must
-    /// have been called with it since the last push.
+    /// `n` must be the count returned by the last of a run of pushes that started at 0 (so
+    /// every element below `n` is written), and [`Kept::seal`] must have been called with it
+    /// since that push.
     #[inline(always)]
     unsafe fn packet(&self, k: usize, lanes: usize, n: usize) -> P8 {
         assert!(k < n && n <= KEPT + LANES);

@@ -6,7 +6,7 @@
 //! and the stats are summed — integer sums only, no floating-point reduction across tiles — so
 //! the image is bit-identical for any number of threads. (Tiles rendered into their own buffers
 //! and copied into the framebuffer afterwards left a serial copy of the whole image, 4 MiB at
-//! 512², behind every parallel frame: BENCHMARKS.md §13.)
+//! 512², behind every parallel frame: BENCHMARKS.md §14.)
 
 use rayon::prelude::*;
 
