@@ -47,13 +47,34 @@ fn start(what: &str, cmd: &str, w: u32, h: u32) -> Option<Session> {
     }
     let name = format!("bravais-{what}-{}", std::process::id());
     let (w, h) = (w.to_string(), h.to_string());
-    tmux(&["new-session", "-d", "-s", &name, "-x", &w, "-y", &h, cmd]);
-    let session = Session(name);
-    wait(60, "the first frame", || {
-        tmux(&["capture-pane", "-t", &session.0, "-p"])
-            .contains("samples/ray")
-            .then_some(())
+    // Tests run in parallel, and two `new-session`s that both start the tmux server can race:
+    // the session is created again when tmux says it failed (its exit status).
+    let created = (0..3).any(|_| {
+        let ran = |args: &[&str]| {
+            Command::new("tmux")
+                .args(args)
+                .status()
+                .is_ok_and(|s| s.success())
+        };
+        let ok = ran(&["new-session", "-d", "-s", &name, "-x", &w, "-y", &h, cmd])
+            || ran(&["has-session", "-t", &name]);
+        if !ok {
+            std::thread::sleep(Duration::from_millis(300));
+        }
+        ok
     });
+    assert!(created, "{what}: tmux could not create session {name}");
+    let session = Session(name);
+    let mut last = String::new();
+    let start = Instant::now();
+    while !last.contains("samples/ray") {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{what}: timed out waiting for the first frame; the pane shows:\n{last}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+        last = tmux(&["capture-pane", "-t", &session.0, "-p"]);
+    }
     Some(session)
 }
 
