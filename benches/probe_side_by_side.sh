@@ -13,7 +13,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 NEW=${NEW:-target/release/bravais}
-RUNS=${RUNS:-3}
 N=${N:-7}
 THREADS=${THREADS:-1 2}
 . benches/probe_env.sh
@@ -29,13 +28,9 @@ for t in $THREADS; do
   for _ in $(seq "$N"); do
     row=""
     for b in "${bins[@]}"; do
-      ms=$("$b" render assets/scenes/engine-dvr.toml --threads "$t" --runs "$RUNS" -o "$tmp/b.png" --json |
-        python3 -c 'import json,sys; print(json.load(sys.stdin)["ms"])')
-      row="$row $ms"
+      row="$row $(bravais_frame_ms "$b" "$t" "$tmp")"
     done
-    (cd "$tmp" && OMP_NUM_THREADS=$t ENGINE_RAW=engine.raw OUT_PPM=lean.ppm ./lean) > "$tmp/probe"
-    p=$(sed -n 's/^fine occupancy 4^3 exact: frame \([0-9.]*\) ms.*/\1/p' "$tmp/probe")
-    echo "$row $p" >> "$tmp/rounds"
+    echo "$row $(probe_frame_ms "$tmp" "$t")" >> "$tmp/rounds"
   done
   python3 - "$t" "$tmp/rounds" "${bins[@]}" <<'PY'
 import statistics as st, sys

@@ -13,7 +13,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-target/release/bravais}
-RUNS=${RUNS:-3}
 N=${N:-9}
 . benches/probe_env.sh
 [ -f "$probe/lean.c" ] || { echo "no probe at $probe" >&2; exit 2; }
@@ -25,13 +24,10 @@ probe_build "$tmp/lean"
 for _ in $(seq "$N"); do
   row=""
   for t in 1 2; do
-    ms=$("$BIN" render assets/scenes/engine-dvr.toml --threads "$t" --runs "$RUNS" -o "$tmp/b.png" --json |
-      python3 -c 'import json,sys; print(json.load(sys.stdin)["ms"])')
-    row="$row $ms"
+    row="$row $(bravais_frame_ms "$BIN" "$t" "$tmp")"
   done
   for t in 1 2; do
-    (cd "$tmp" && OMP_NUM_THREADS=$t ENGINE_RAW=engine.raw OUT_PPM=lean.ppm ./lean) > "$tmp/probe"
-    row="$row $(sed -n 's/^fine occupancy 4^3 exact: frame \([0-9.]*\) ms.*/\1/p' "$tmp/probe")"
+    row="$row $(probe_frame_ms "$tmp" "$t")"
   done
   echo "$row" >> "$tmp/rounds"
 done
