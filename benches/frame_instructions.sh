@@ -6,10 +6,11 @@
 #   BINS="/path/to/old/bravais target/release/bravais" benches/frame_instructions.sh
 #
 # For each binary: the instructions of the frame alone (callgrind collects inside
-# `render_tile_rows` only, so loading, gradients and PNG encoding are left out), the reconstructed
-# samples (`render --json`) and their ratio. The probe is built from lean.c reduced to one
-# frame at 4³ occupancy and counted inside its `render`. One thread each. Needs valgrind and,
-# for the probe, gcc and ../shared/data/engine. About a minute per binary.
+# `render_tile_rows` only, so loading, gradients and PNG encoding are left out; the pattern
+# `*::render_tile_rows` matches the function and not its closure, which would toggle collection
+# off again where the closure is not inlined), the reconstructed samples (`render --json`) and
+# their ratio. The probe is built from lean.c reduced to one frame at 4³ occupancy and counted
+# inside its `render`. One thread each. Needs valgrind and, for the probe, gcc and ../shared/data/engine. About a minute per binary.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BINS=${BINS:-target/release/bravais}
@@ -22,7 +23,7 @@ count() { # callgrind output file -> collected instructions
 for b in $BINS; do
   samples=$("$b" render "$scene" --threads 1 -o "$tmp/b.png" --json |
     python3 -c 'import json,sys; print(json.load(sys.stdin)["samples"])')
-  valgrind --tool=callgrind --callgrind-out-file="$tmp/cg" --toggle-collect='*render_tile_rows*' \
+  valgrind --tool=callgrind --callgrind-out-file="$tmp/cg" --toggle-collect='*::render_tile_rows' \
     "$b" render "$scene" --threads 1 -o "$tmp/b.png" > /dev/null 2>&1
   ir=$(count "$tmp/cg")
   python3 -c "print(f'$b: {$ir/1e6:.1f} M instructions, {$samples/1e6:.3f} M samples, {$ir/$samples:.1f} per sample')"

@@ -102,7 +102,13 @@ fn quick_study_obeys_the_mathematics() {
         "dvr_rmse",
         "dvr_psnr_db",
         "iso_ms",
+        "iso_ms_lo",
+        "iso_ms_hi",
         "dvr_ms",
+        "dvr_ms_lo",
+        "dvr_ms_hi",
+        "iso_rounds",
+        "dvr_rounds",
     ];
     for r in &rows {
         for k in numeric {
@@ -113,7 +119,23 @@ fn quick_study_obeys_the_mathematics() {
             num(r, "ns_per_sample") > 0.0 && num(r, "iso_ms") > 0.0,
             "{r:?}"
         );
+        // Every median lies in its interval; the analytic rows are one frame, the others the
+        // quick study's 3 interleaved rounds.
+        for mode in ["iso", "dvr"] {
+            let (lo, ms, hi) = (
+                num(r, &format!("{mode}_ms_lo")),
+                num(r, &format!("{mode}_ms")),
+                num(r, &format!("{mode}_ms_hi")),
+            );
+            assert!(0.0 < lo && lo <= ms && ms <= hi, "{mode}: {r:?}");
+            let rounds = if r["filter"] == "analytic" { 1.0 } else { 3.0 };
+            assert_eq!(num(r, &format!("{mode}_rounds")), rounds, "{r:?}");
+        }
     }
+    counted_costs_follow_the_filters(
+        &rows,
+        &std::fs::read_to_string(dir.path().join("study.md")).expect("study.md"),
+    );
 
     // Series: (signal, lattice, filter) -> [(samples, h_cc, rmse)], by sample count.
     let mut series: HashMap<Key, Vec<(f64, f64, f64)>> = HashMap::new();
@@ -242,9 +264,11 @@ fn quick_study_obeys_the_mathematics() {
             .find(|l| l.starts_with(claim))
             .unwrap_or_else(|| panic!("study.md lacks the claim row {claim}"));
         let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        // The frame ratio carries its interval: `0.93 (0.88–0.97)`.
         for c in &cells[2..5] {
+            let first = c.split_whitespace().next().unwrap_or("");
             assert!(
-                c.parse::<f64>().is_ok(),
+                first.parse::<f64>().is_ok(),
                 "claim row without a measurement: {line}"
             );
         }
@@ -275,6 +299,129 @@ fn quick_study_obeys_the_mathematics() {
             "{name} left behind"
         );
     }
+}
+
+/// The counted columns (valgrind's callgrind on a reduced frame, at the quick study's 500 k
+/// samples of Marschner–Lobb): present on exactly those rows when valgrind is installed (CI
+/// installs it), and ordered as the filters' footprints are: on every lattice nearest neighbour
+/// executes the fewest instructions per sample, and the quintic box spline (125 BCC points per
+/// sample) more than the linear box spline and the DC-spline.
+fn counted_costs_follow_the_filters(rows: &[Record], md: &str) {
+    assert!(md.contains("## Counted frame costs (Marschner–Lobb, 500 k, 32×32)"));
+    let valgrind = std::process::Command::new("valgrind")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !common::available(
+        "counted_costs_follow_the_filters",
+        valgrind,
+        "valgrind is not installed",
+    ) {
+        assert!(md.contains("Not counted: valgrind was not found."));
+        return;
+    }
+    let counted = |r: &Record| !r["iso_instructions"].is_empty();
+    for r in rows {
+        let at = r["signal"] == "ml" && num(r, "target_samples") == 500_000.0;
+        assert_eq!(counted(r), at && r["filter"] != "analytic", "{r:?}");
+        if counted(r) {
+            for k in ["iso", "dvr"] {
+                let ir = num(r, &format!("{k}_instructions"));
+                let (d1, ll) = (
+                    num(r, &format!("{k}_d1_misses")),
+                    num(r, &format!("{k}_ll_misses")),
+                );
+                assert!(
+                    ir > 5.0 && (0.0..ir).contains(&d1) && (0.0..=d1).contains(&ll),
+                    "{r:?}"
+                );
+            }
+        }
+    }
+    let ir = |lattice: &str, filter: &str| {
+        rows.iter()
+            .find(|r| counted(r) && r["lattice"] == lattice && r["filter"] == filter)
+            .map(|r| num(r, "iso_instructions"))
+            .unwrap_or_else(|| panic!("no counted row for {lattice} {filter}"))
+    };
+    for lattice in ["cc", "bcc", "fcc"] {
+        let nearest = ir(lattice, "nearest");
+        for r in rows
+            .iter()
+            .filter(|r| counted(r) && r["lattice"] == lattice)
+        {
+            assert!(nearest <= num(r, "iso_instructions"), "{r:?} below nearest");
+        }
+    }
+    assert!(ir("bcc", "quintic-box-spline") > ir("bcc", "box-spline"));
+    assert!(ir("bcc", "quintic-box-spline") > ir("bcc", "dc-spline"));
+}
+
+/// The counts are deterministic: two runs of the same counted frames under callgrind agree in
+/// every event of every dump.
+#[test]
+fn counted_frames_agree_between_runs() {
+    let test = "counted_frames_agree_between_runs";
+    let valgrind = std::process::Command::new("valgrind")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !common::available(test, valgrind, "valgrind is not installed") {
+        return;
+    }
+    let summaries = || {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("cg");
+        let run = std::process::Command::new("valgrind")
+            .args([
+                "--tool=callgrind",
+                "--cache-sim=yes",
+                "--I1=32768,8,64",
+                "--D1=32768,8,64",
+            ])
+            .args(["--LL=8388608,16,64", "--toggle-collect=*::render_tile_rows"])
+            .arg("--dump-before=*counted_frame*")
+            .arg(format!("--callgrind-out-file={}", out.display()))
+            .arg(env!("CARGO_BIN_EXE_bravais"))
+            .args(["study", "--counted-frames", "ml:bcc:20000:12"])
+            .output()
+            .expect("run valgrind");
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let mut files: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.sort();
+        // 4 BCC filters (nearest, DC-spline, box spline, quintic box spline) × 2 modes × 2
+        // frames, each with a dump before it, and the final dump.
+        assert_eq!(files.len(), 4 * 2 * 2 + 1, "{files:?}");
+        files
+            .iter()
+            .map(|f| {
+                std::fs::read_to_string(f)
+                    .unwrap()
+                    .lines()
+                    .find(|l| l.starts_with("summary:"))
+                    .unwrap_or_else(|| panic!("{}: no summary", f.display()))
+                    .to_string()
+            })
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (summaries(), summaries());
+    assert_eq!(a, b);
+    // The frames were counted: each method's warm frame executed instructions.
+    assert!(
+        a[2].split_whitespace()
+            .nth(1)
+            .unwrap()
+            .parse::<u64>()
+            .unwrap()
+            > 1000
+    );
 }
 
 #[test]
@@ -336,15 +483,23 @@ fn frame_ratios_follow_from_the_csv(md: &str, rows: &[Record]) {
         .map(|r| (num(r, "rmse"), num(r, "samples")))
         .collect();
     by_err.reverse();
-    let frames: Vec<(f64, f64)> = bx
-        .iter()
-        .map(|r| (num(r, "samples"), num(r, "iso_ms")))
-        .collect();
+    let frames = |col: &str| -> Vec<(f64, f64)> {
+        bx.iter()
+            .map(|r| (num(r, "samples"), num(r, col)))
+            .collect()
+    };
+    let (mid, lo, hi) = (frames("iso_ms"), frames("iso_ms_lo"), frames("iso_ms_hi"));
     let mut checked = 0;
     for (r, cell) in cc.iter().zip(&cells) {
-        let want = loglog(&by_err, num(r, "rmse"))
-            .and_then(|n| loglog(&frames, n))
-            .map(|ms| format!("{:.2}", ms / num(r, "iso_ms")));
+        // The ratio of the medians, and the ends of the intervals divided crosswise.
+        let want = loglog(&by_err, num(r, "rmse")).and_then(|n| {
+            Some(format!(
+                "{:.2} ({:.2}–{:.2})",
+                loglog(&mid, n)? / num(r, "iso_ms"),
+                loglog(&lo, n)? / num(r, "iso_ms_hi"),
+                loglog(&hi, n)? / num(r, "iso_ms_lo")
+            ))
+        });
         match want {
             Some(w) => {
                 assert_eq!(

@@ -20,10 +20,19 @@ pub struct StudyArgs {
     /// Measure nothing: redraw the charts of the study in DIR from its study.csv.
     #[arg(long, value_name = "DIR", conflicts_with = "quick")]
     pub replot: Option<PathBuf>,
+    /// The study's child under callgrind (`study::counted`): renders the reduced frames of
+    /// SIGNAL:LATTICE:COUNT:SIZE and lists them on stdout.
+    #[arg(long, hide = true, value_name = "SPEC", conflicts_with_all = ["quick", "replot"])]
+    pub counted_frames: Option<String>,
 }
 
 /// Runs the study and lists the files it wrote.
 pub fn run(a: StudyArgs) -> CmdResult<()> {
+    if let Some(spec) = &a.counted_frames {
+        let spec = study::counted::Spec::parse(spec)?;
+        study::counted::frames(&spec, &mut std::io::stdout().lock())?;
+        return Ok(());
+    }
     if let Some(dir) = &a.replot {
         println!("charts of {} redrawn from its study.csv:", dir.display());
         for p in study::replot::replot(dir)? {

@@ -21,6 +21,11 @@ pub struct Config {
     pub grid_count: usize,
     /// Seed of the probe points.
     pub seed: u64,
+    /// How the frames are timed ([`super::timing`]).
+    pub rounds: Rounds,
+    /// The sample count and the frame side of the counted (callgrind) frames
+    /// ([`super::counted`]), on Marschner–Lobb.
+    pub counted: (usize, u32),
 }
 
 impl Config {
@@ -35,6 +40,12 @@ impl Config {
             packets: 100_000,
             grid_count: 2_000_000,
             seed: 1,
+            rounds: Rounds {
+                min: 5,
+                max: 11,
+                target: 0.05,
+            },
+            counted: (2_000_000, 64),
         }
     }
 
@@ -53,6 +64,23 @@ impl Config {
             packets: 20_000,
             grid_count: 2_000_000,
             seed: 1,
+            rounds: Rounds {
+                min: 3,
+                max: 3,
+                target: 1.0,
+            },
+            counted: (500_000, 32),
         }
     }
+}
+
+/// How many rounds of frame times ([`super::timing`]), and when to stop.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Rounds {
+    /// At least this many rounds.
+    pub min: usize,
+    /// At most this many.
+    pub max: usize,
+    /// Stop once every median's interval has a half-width at most this fraction of it.
+    pub target: f64,
 }

@@ -18,18 +18,22 @@
 //!   renderer's access pattern), and the bytes the volume occupies;
 //! * **image error**: a shaded isosurface and a shaded DVR render of one view, compared with the
 //!   same view rendered with the `analytic` filter on the same volume geometry and step (so only
-//!   the reconstruction differs): RMSE and PSNR of the 8-bit sRGB images, and ms per frame on
-//!   all cores (best of three renders).
+//!   the reconstruction differs): RMSE and PSNR of the 8-bit sRGB images;
+//! * **frame times**: ms per frame on all cores, every method of every lattice at a count timed
+//!   in the same interleaved rounds against a metronome frame, as medians with distribution-free
+//!   intervals ([`timing`], [`interval`]);
+//! * **counted costs**: instructions and simulated cache misses per sample of a reduced frame,
+//!   counted by valgrind's callgrind at one count, when valgrind is present ([`counted`]).
 //!
 //! [`report`] turns the rows into `study.md` and `study.csv`, [`plots`] into charts, and
 //! [`grid`] into the side-by-side image grid with error heatmaps.
 //!
 //! Layers, each using only those above it in this list:
 //!
-//! * data: [`config`], [`method`], [`error`], [`names`], [`files`], [`fit`],
+//! * data: [`config`], [`method`], [`error`], [`names`], [`files`], [`fit`], [`interval`],
 //!   [`grid_images`], [`results`] (rows, the finished study, the queries over rows);
-//! * measurements: [`measure`] (value and gradient errors), [`renders`] (image errors, frame
-//!   times);
+//! * measurements: [`measure`] (value and gradient errors), [`renders`] (image errors),
+//!   [`timing`] (frame times), [`counted`] (counted costs);
 //! * drawing: [`draw`] (font, plotters buffers, PNG);
 //! * outputs, independent of each other: [`report`], [`plots`], [`grid`];
 //! * this module: runs the measurements and calls the writers.
@@ -37,12 +41,14 @@
 //! [`profile::camera_packets`]: crate::profile::camera_packets
 
 pub mod config;
+pub mod counted;
 pub mod draw;
 pub mod error;
 pub mod files;
 pub mod fit;
 pub mod grid;
 pub mod grid_images;
+pub mod interval;
 pub mod measure;
 pub mod method;
 pub mod names;
@@ -51,6 +57,7 @@ pub mod renders;
 pub mod replot;
 pub mod report;
 pub mod results;
+pub mod timing;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -65,12 +72,18 @@ use crate::lattice::Lattice;
 use crate::profile::Probe;
 use crate::recon::FilterKind;
 use crate::recon::build::{Inputs, dispatch};
-use crate::scene;
-use crate::volume::Layout;
-use crate::volume::synth::{self, Signal};
+use crate::recon::prefilter::Coefficients;
+use crate::scene::Plan;
+use crate::volume::Volume;
+use crate::volume::synth::Signal;
 use files::Chart;
 use grid_images::GridImages;
-use renders::{Score, render_mode};
+use interval::Median;
+use renders::{ModeImages, render_images};
+use timing::{Entry, Metronome};
+
+/// An image's RMSE and PSNR against the ground truth, and the frame's ms.
+type Score = (f64, f64, f64);
 
 /// Timed passes over the camera packets per method (round-robin over a lattice's methods).
 const COST_PASSES: usize = 7;
@@ -80,12 +93,11 @@ const COST_PASSES: usize = 7;
 pub type OnProgress<'a> = &'a mut dyn FnMut(&str, u64);
 
 /// The work of a study in progress units: renders dominate, and a frame's cost grows with the
-/// steps per ray, `∝ N^(1/3)`.
+/// steps per ray, `∝ N^(1/3)`. Each method is rendered once for its images and at least
+/// `rounds.min` times for its frame times, in each of the two modes.
 pub fn work_total(config: &Config) -> u64 {
-    let per_count: u64 = Lattice::ALL
-        .into_iter()
-        .map(|l| 1 + Method::all().iter().filter(|m| m.lattice == l).count() as u64)
-        .sum();
+    let methods = Method::all().len() as u64;
+    let per_count = Lattice::ALL.len() as u64 + methods * (1 + config.rounds.min as u64);
     config
         .counts
         .iter()
@@ -101,44 +113,70 @@ fn work_unit(samples: usize) -> u64 {
 /// Runs the study (progress through `on`).
 pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
     let t0 = Instant::now();
-    let iso_scene = renders::scene("iso", config.size);
-    let dvr_scene = renders::scene("dvr", config.size);
+    let scenes = [
+        renders::scene("iso", config.size),
+        renders::scene("dvr", config.size),
+    ];
+    let mut metronome = Metronome::new(&scenes[0], config.grid_count);
     let points = crate::accuracy::probe_points(config.points, config.seed);
     let mut rows = Vec::new();
+    // Per row: its frame times in metronome units (iso, DVR), scaled to ms at the end.
+    let mut normalised: Vec<Option<[Median; 2]>> = Vec::new();
     let mut grid = GridImages::default();
     for &sname in &config.signals {
         let signal = Signal::parse(sname).expect("the study's signals exist");
         let exact = measure::Exact::at(signal, &points);
         for &count in &config.counts {
-            for lattice in Lattice::ALL {
-                let methods: Vec<Method> = Method::all()
+            let unit = work_unit(count) / 2;
+            let methods: Vec<Vec<Method>> = Lattice::ALL
+                .into_iter()
+                .map(|l| {
+                    Method::all()
+                        .into_iter()
+                        .filter(|m| m.lattice == l)
+                        .collect()
+                })
+                .collect();
+            let mut parts: Vec<(Volume, Vec<Coefficients>)> = Lattice::ALL
+                .into_iter()
+                .map(|l| (renders::volume(signal, l, count), Vec::new()))
+                .collect();
+            // Every method of every lattice at this count is timed in the same rounds.
+            let entries: Vec<Entry> = methods
+                .iter()
+                .enumerate()
+                .flat_map(|(p, ms)| ms.iter().map(move |m| (p, *m)))
+                .collect();
+            let mut images: Vec<Vec<ModeImages>> =
+                Lattice::ALL.iter().map(|_| Vec::new()).collect();
+            let mut times = Vec::new();
+            for (mode, scene) in scenes.iter().enumerate() {
+                let mut plans: Vec<Plan> = parts
                     .into_iter()
-                    .filter(|m| m.lattice == lattice)
+                    .map(|p| renders::plan(scene, p, signal))
                     .collect();
-                let vol = synth::sample_cube(signal, lattice, count, Layout::default_for(lattice))
-                    .expect("synthetic cube geometry is always valid");
-                let vol = match scene::default_bricks(&vol) {
-                    1 => vol,
-                    b => vol.with_bricks(b),
-                };
-                let unit = work_unit(count) / 2;
-                let iso = render_mode(
-                    &iso_scene,
-                    (vol, Vec::new()),
-                    signal,
-                    &methods,
-                    Some(config.packets),
+                for (l, plan) in plans.iter_mut().enumerate() {
+                    // The cost probe follows the iso view's rays.
+                    let packets = (mode == 0).then_some(config.packets);
+                    images[l].push(render_images(plan, &methods[l], packets, on, unit));
+                }
+                times.push(timing::interleaved(
+                    &mut plans,
+                    &entries,
+                    &mut metronome,
+                    config.rounds,
                     on,
                     unit,
-                );
-                let dvr = render_mode(&dvr_scene, iso.volume, signal, &methods, None, on, unit);
-                // The cost probe follows the iso view's rays.
-                let packets = iso.packets;
+                ));
+                parts = plans.into_iter().map(Plan::into_parts).collect();
+            }
+            for (l, lattice) in Lattice::ALL.into_iter().enumerate() {
+                let [iso, dvr] = [&images[l][0], &images[l][1]];
                 // The coefficients each prefilter solved once, for the renders, serve the cost
                 // and error probes too.
-                let (vol, solved) = dvr.volume;
+                let (vol, solved) = &parts[l];
                 let inputs_of = |m: &Method| Inputs {
-                    volume: &vol,
+                    volume: vol,
                     signal: Some(signal),
                     gradients: None,
                     records: None,
@@ -149,32 +187,38 @@ pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
                         .and_then(|p| solved.iter().find(|c| c.prefilter == p))
                         .map(|c| &c.volume),
                 };
-                let mut all: Vec<(Method, Score, Score)> = methods
+                let first = entries.iter().position(|e| e.0 == l).unwrap_or(0);
+                let mut all: Vec<(Method, Score, Score, Option<[Median; 2]>)> = methods[l]
                     .iter()
-                    .zip(iso.per_method.iter().zip(&dvr.per_method))
-                    .map(|(m, (i, d))| (*m, *i, *d))
+                    .enumerate()
+                    .map(|(k, m)| {
+                        let t = [&times[0], &times[1]].map(|t| t.per_entry[first + k]);
+                        let (i, d) = (iso.per_method[k], dvr.per_method[k]);
+                        (*m, (i.0, i.1, 0.0), (d.0, d.1, 0.0), Some(t))
+                    })
                     .collect();
                 all.push((
                     Method::new(lattice, FilterKind::Analytic),
                     iso.analytic,
                     dvr.analytic,
+                    None,
                 ));
                 // Costs in round-robin passes over the methods, the best pass of each kept: a
                 // burst of load on this shared machine then slows every method alike instead
                 // of one method's every pass.
+                let packets = &iso.packets;
                 let mut cost = vec![(f64::INFINITY, f64::INFINITY); all.len()];
                 for _ in 0..COST_PASSES {
-                    for ((m, _, _), c) in all.iter().zip(&mut cost) {
-                        let probe = Probe {
-                            packets: &packets,
-                            passes: 1,
-                        };
+                    for ((m, _, _, _), c) in all.iter().zip(&mut cost) {
+                        let probe = Probe { packets, passes: 1 };
                         let (v, g) = dispatch(&inputs_of(m), m.filter, m.gradient, probe)
                             .expect("the method exists on its lattice");
                         *c = (c.0.min(v), c.1.min(g));
                     }
                 }
-                for ((m, (ir, ip, ims), (dr, dp, dms)), (ns_v, ns_g)) in all.into_iter().zip(cost) {
+                for ((m, (ir, ip, ims), (dr, dp, dms), t), (ns_v, ns_g)) in
+                    all.into_iter().zip(cost)
+                {
                     let err = dispatch(
                         &inputs_of(&m),
                         m.filter,
@@ -210,22 +254,75 @@ pub fn run(config: &Config, on: OnProgress<'_>) -> Study {
                         dvr_rmse: dr,
                         dvr_psnr_db: dp,
                         iso_ms: ims,
+                        iso_ms_lo: ims,
+                        iso_ms_hi: ims,
                         dvr_ms: dms,
+                        dvr_ms_lo: dms,
+                        dvr_ms_hi: dms,
+                        iso_rounds: t.map_or(1, |_| times[0].rounds),
+                        dvr_rounds: t.map_or(1, |_| times[1].rounds),
+                        iso_instructions: None,
+                        iso_d1_misses: None,
+                        iso_ll_misses: None,
+                        dvr_instructions: None,
+                        dvr_d1_misses: None,
+                        dvr_ll_misses: None,
                     });
+                    normalised.push(t);
                 }
                 if signal == Signal::ML && count == config.grid_count {
+                    let [iso, dvr] = std::mem::take(&mut images[l])
+                        .try_into()
+                        .unwrap_or_else(|_| unreachable!("two modes"));
                     grid.add(
-                        lattice, &methods, iso.truth, iso.images, dvr.truth, dvr.images,
+                        lattice,
+                        &methods[l],
+                        iso.truth,
+                        iso.images,
+                        dvr.truth,
+                        dvr.images,
                     );
                 }
             }
         }
     }
+    // Frame times in ms at the metronome's median phase.
+    let metronome_ms = metronome.median();
+    for (r, t) in rows.iter_mut().zip(normalised) {
+        if let Some([i, d]) = t {
+            let (i, d) = (i.scaled(metronome_ms), d.scaled(metronome_ms));
+            (r.iso_ms, r.iso_ms_lo, r.iso_ms_hi) = (i.median, i.lo, i.hi);
+            (r.dvr_ms, r.dvr_ms_lo, r.dvr_ms_hi) = (d.median, d.lo, d.hi);
+        }
+    }
+    let (count, size) = config.counted;
+    let counted_skipped = match counted::measure(Signal::ML, count, size) {
+        Ok(counts) => {
+            for r in rows
+                .iter_mut()
+                .filter(|r| r.signal == Signal::ML.name() && r.target_samples == count)
+            {
+                if let Some(c) = counts.iter().find(|c| c.method == r.method()) {
+                    r.iso_instructions = Some(c.iso.instructions);
+                    r.iso_d1_misses = Some(c.iso.d1_misses);
+                    r.iso_ll_misses = Some(c.iso.ll_misses);
+                    r.dvr_instructions = Some(c.dvr.instructions);
+                    r.dvr_d1_misses = Some(c.dvr.d1_misses);
+                    r.dvr_ll_misses = Some(c.dvr.ll_misses);
+                }
+            }
+            None
+        }
+        Err(why) => Some(why),
+    };
+    on("counted frames", 0);
     Study {
         config: config.clone(),
         rows,
         seconds: t0.elapsed().as_secs_f64(),
         grid,
+        metronome_ms,
+        counted_skipped,
     }
 }
 

@@ -1,20 +1,21 @@
 //! The study's renders: one view of the cube, shaded, as an isosurface and as DVR; the
 //! `analytic` filter's render is the ground truth, and every method's render is scored against
-//! it (RMSE and PSNR of the 8-bit sRGB images) and timed (ms per frame on all cores, best of
-//! three).
+//! it (RMSE and PSNR of the 8-bit sRGB images). The frames are timed apart, in interleaved
+//! rounds ([`super::timing`]).
 
 use std::path::Path;
 
 use super::method::Method;
 use crate::compare::{self, Rgb8};
+use crate::lattice::Lattice;
 use crate::pipeline;
 use crate::profile;
 use crate::recon::prefilter::Coefficients;
 use crate::recon::simd::P8;
 use crate::recon::{FilterKind, GradientMethod};
-use crate::scene::{Plan, Scene};
-use crate::volume::Volume;
-use crate::volume::synth::Signal;
+use crate::scene::{self, Plan, Scene};
+use crate::volume::synth::{self, Signal};
+use crate::volume::{Layout, Volume};
 
 /// PSNR of a comparison; for identical images, the PSNR of the smallest possible difference
 /// (one level in one channel of one pixel): `10 log10(255² · 3N)`.
@@ -33,43 +34,53 @@ pub fn scene(mode: &str, size: u32) -> Scene {
     Scene::parse(&text).expect("the study's scene is valid")
 }
 
-/// An image's RMSE and PSNR against the ground truth, and the frame's ms.
-pub type Score = (f64, f64, f64);
+/// The study's volume of `signal` on `lattice` with about `count` samples: the lattice's
+/// default layout, bricked as a scene would brick it ([`scene::default_bricks`]).
+pub fn volume(signal: Signal, lattice: Lattice, count: usize) -> Volume {
+    let vol = synth::sample_cube(signal, lattice, count, Layout::default_for(lattice))
+        .expect("synthetic cube geometry is always valid");
+    match scene::default_bricks(&vol) {
+        1 => vol,
+        b => vol.with_bricks(b),
+    }
+}
+
+/// The plan of `scene` on `volume`, with the coefficients another plan `solved` for it.
+pub fn plan(scene: &Scene, (volume, solved): (Volume, Vec<Coefficients>), signal: Signal) -> Plan {
+    let mut plan: Plan = scene
+        .plan_volume(volume, Some(signal))
+        .expect("the study's scene plans on every lattice");
+    plan.add_solved(solved);
+    plan
+}
 
 /// One mode's renders on one volume: the analytic ground truth, then every method.
-pub struct ModeResult {
-    /// Per method (in order): image RMSE, PSNR, ms per frame.
-    pub per_method: Vec<Score>,
-    /// The analytic row: re-render vs ground truth, and its ms.
-    pub analytic: Score,
+pub struct ModeImages {
+    /// Per method (in order): image RMSE and PSNR against the truth.
+    pub per_method: Vec<(f64, f64)>,
+    /// The analytic row: re-render vs ground truth (the renderer's determinism), and the ms of
+    /// the truth's frame (one frame: the ground truth is not timed in rounds).
+    pub analytic: (f64, f64, f64),
     /// The analytic render (the ground truth).
     pub truth: Rgb8,
     /// Per method (in order): its render.
     pub images: Vec<Rgb8>,
     /// Camera-ray packets of this view, when asked for.
     pub packets: Vec<P8>,
-    /// The volume and the coefficients its plan solved, handed back for the next mode.
-    pub volume: (Volume, Vec<Coefficients>),
 }
 
-/// Renders `volume` in `scene` (with the coefficients another plan `solved` for it) with the
-/// analytic filter, then with every method (three renders
-/// each: the first image, the fastest time, the second image for the analytic determinism row),
-/// reporting each through `on` with `unit` of work; `packets`: how many camera-ray packets of
-/// the view to keep for the cost probe.
-pub fn render_mode(
-    scene: &Scene,
-    (volume, solved): (Volume, Vec<Coefficients>),
-    signal: Signal,
+/// Renders `plan` with the analytic filter (twice: the truth, and again for the determinism
+/// row), then once with every method, scoring each image against the truth and reporting
+/// each through `on` with `unit` of work; `packets`: how many camera-ray packets of the view
+/// to keep for the cost probe. Frame times are measured apart, in interleaved rounds
+/// ([`super::timing`]).
+pub fn render_images(
+    plan: &mut Plan,
     methods: &[Method],
     packets: Option<usize>,
     on: &mut dyn FnMut(&str, u64),
     unit: u64,
-) -> ModeResult {
-    let mut plan: Plan = scene
-        .plan_volume(volume, Some(signal))
-        .expect("the study's scene plans on every lattice");
-    plan.add_solved(solved);
+) -> ModeImages {
     let rgb = |plan: &Plan| {
         let f = pipeline::render_plan(plan);
         let img = Rgb8 {
@@ -79,13 +90,6 @@ pub fn render_mode(
         };
         (img, f.ms)
     };
-    // Three renders: the first image, the fastest time, and the second image.
-    let timed = |plan: &Plan| {
-        let (img, ms1) = rgb(plan);
-        let (again, ms2) = rgb(plan);
-        let (_, ms3) = rgb(plan);
-        (img, ms1.min(ms2).min(ms3), again)
-    };
     let cmp = |a: &Rgb8, b: &Rgb8| {
         let m = compare::compare(a, Path::new("study"), b, Path::new("study"), 0)
             .expect("the study's renders share one size");
@@ -93,8 +97,8 @@ pub fn render_mode(
     };
     plan.set_filter(FilterKind::Analytic, GradientMethod::Filter)
         .expect("analytic exists on every lattice");
-    // The analytic row compares the second render with the first: the renderer's determinism.
-    let (truth, ms_a, again) = timed(&plan);
+    let (truth, ms_a) = rgb(plan);
+    let (again, _) = rgb(plan);
     let (ra, pa) = cmp(&again, &truth);
     let packets = packets.map(|n| profile::camera_packets(plan.domain(), plan.settings(), n));
     on("analytic", unit);
@@ -103,18 +107,16 @@ pub fn render_mode(
     for m in methods {
         plan.set_filter(m.filter, m.gradient)
             .expect("the method exists on its lattice");
-        let (img, ms, _) = timed(&plan);
-        let (r, p) = cmp(&img, &truth);
-        per_method.push((r, p, ms));
+        let (img, _) = rgb(plan);
+        per_method.push(cmp(&img, &truth));
         images.push(img);
         on(&m.label(), unit);
     }
-    ModeResult {
+    ModeImages {
         per_method,
         analytic: (ra, pa, ms_a),
         truth,
         images,
         packets: packets.unwrap_or_default(),
-        volume: plan.into_parts(),
     }
 }

@@ -44,6 +44,31 @@ struct Record {
     dvr_psnr_db: f64,
     iso_ms: f64,
     dvr_ms: f64,
+    // Columns a study before the interleaved frame times did not write.
+    #[serde(default)]
+    iso_ms_lo: Option<f64>,
+    #[serde(default)]
+    iso_ms_hi: Option<f64>,
+    #[serde(default)]
+    dvr_ms_lo: Option<f64>,
+    #[serde(default)]
+    dvr_ms_hi: Option<f64>,
+    #[serde(default)]
+    iso_rounds: Option<usize>,
+    #[serde(default)]
+    dvr_rounds: Option<usize>,
+    #[serde(default)]
+    iso_instructions: Option<f64>,
+    #[serde(default)]
+    iso_d1_misses: Option<f64>,
+    #[serde(default)]
+    iso_ll_misses: Option<f64>,
+    #[serde(default)]
+    dvr_instructions: Option<f64>,
+    #[serde(default)]
+    dvr_d1_misses: Option<f64>,
+    #[serde(default)]
+    dvr_ll_misses: Option<f64>,
 }
 
 impl Record {
@@ -74,7 +99,19 @@ impl Record {
             dvr_rmse: self.dvr_rmse,
             dvr_psnr_db: self.dvr_psnr_db,
             iso_ms: self.iso_ms,
+            iso_ms_lo: self.iso_ms_lo.unwrap_or(self.iso_ms),
+            iso_ms_hi: self.iso_ms_hi.unwrap_or(self.iso_ms),
             dvr_ms: self.dvr_ms,
+            dvr_ms_lo: self.dvr_ms_lo.unwrap_or(self.dvr_ms),
+            dvr_ms_hi: self.dvr_ms_hi.unwrap_or(self.dvr_ms),
+            iso_rounds: self.iso_rounds.unwrap_or(1),
+            dvr_rounds: self.dvr_rounds.unwrap_or(1),
+            iso_instructions: self.iso_instructions,
+            iso_d1_misses: self.iso_d1_misses,
+            iso_ll_misses: self.iso_ll_misses,
+            dvr_instructions: self.dvr_instructions,
+            dvr_d1_misses: self.dvr_d1_misses,
+            dvr_ll_misses: self.dvr_ll_misses,
         })
     }
 }

@@ -109,8 +109,8 @@ pub fn markdown(study: &Study, command: &str) -> String {
          through the 8-lane kernels; cost on one thread (best of 7 passes, round-robin over the methods) over {} 8-sample packets of the iso view's \
          camera rays; renders {}×{} (shaded isosurface at 0.5 and shaded DVR, azimuth 30°, \
          elevation 30°, step 0.5 h_cc) compared with the `analytic` render of the same volume \
-         geometry, frame times on all cores (best of three). Nearest neighbour shades with central \
-         differences; every other filter with its analytic derivative.\n",
+         geometry. Nearest neighbour shades with central differences; every other filter with its \
+         analytic derivative.\n",
         counts
             .iter()
             .map(|n| count_label(*n as f64))
@@ -121,6 +121,31 @@ pub fn markdown(study: &Study, command: &str) -> String {
         c.packets,
         c.size,
         c.size
+    );
+
+    let r = &c.rounds;
+    let rounds = if r.min == r.max {
+        format!("{} rounds", r.min)
+    } else {
+        format!(
+            "{} to {} rounds, ending once every median's interval is within ±{:.0} % of it",
+            r.min,
+            r.max,
+            100.0 * r.target
+        )
+    };
+    let _ = writeln!(
+        s,
+        "Frame times, on all cores: at each count every method of every lattice is timed in the \
+         same interleaved rounds ({rounds}; the order reversed every other round), and every frame is divided by a \
+         metronome frame (CC trilinear, the iso view of Marschner–Lobb at {}) rendered between \
+         the rounds, interpolated to the frame's place in its round, so a phase of the machine \
+         that slows every frame alike cancels. Each time is the median of its rounds in ms at \
+         the metronome's median frame over the study ({:.2} ms), with its distribution-free \
+         interval in brackets (sign-test order statistics, at least 95 % from 6 rounds on; the \
+         range below that). The `analytic` rows, the ground truth, are one frame.\n",
+        count_label(c.grid_count as f64),
+        study.metronome_ms
     );
 
     // Orders.
@@ -167,6 +192,7 @@ pub fn markdown(study: &Study, command: &str) -> String {
         fastest(&mut s, rows, sg);
         equal_quality(&mut s, rows, sg);
     }
+    counted(&mut s, study);
     for sg in &signals {
         table(&mut s, rows, sg);
     }
@@ -246,13 +272,13 @@ fn claims(s: &mut String, rows: &[Row]) {
             continue;
         };
         let n = samples_for(rows, signal, &a, |r| r.rmse, base.rmse);
-        let t = frame_at_equal_error(rows, signal, &a, base);
+        let t = frame_ratio(rows, signal, &a, base);
         let _ = writeln!(
             s,
             "| {source} | {:.2e} | {} | {} |",
             base.rmse,
             opt(n, |n| format!("{:.2}", n / base.samples as f64)),
-            opt(t, |t| format!("{:.2}", t / base.iso_ms)),
+            t.unwrap_or_else(|| "–".into()),
         );
     }
     let _ = writeln!(
@@ -378,7 +404,8 @@ fn equal_quality(s: &mut String, rows: &[Row], signal: &str) {
     );
     for (mname, metric) in metrics {
         pair_table(s, rows, signal, mname, |a, cc| {
-            Some(samples_for(rows, signal, a, metric, metric(cc))? / cc.samples as f64)
+            let n = samples_for(rows, signal, a, metric, metric(cc))?;
+            Some(format!("{:.2}", n / cc.samples as f64))
         });
     }
     let _ = writeln!(
@@ -391,21 +418,45 @@ fn equal_quality(s: &mut String, rows: &[Row], signal: &str) {
         "What the sample saving buys in time: the iso frame time of a method at the samples it \
          needs for the value RMSE of its CC counterpart at each measured count (both interpolated \
          in log-log between its measured counts), as a fraction of the CC method's iso frame at \
-         that count (below 1: the same accuracy in less time).\n"
+         that count (below 1: the same accuracy in less time). In brackets, the ratio's \
+         interval: the ends of the two frames' intervals divided crosswise (see the frame \
+         times above the tables).\n"
     );
     pair_table(s, rows, signal, "iso frame at equal value RMSE", |a, cc| {
-        Some(frame_at_equal_error(rows, signal, a, cc)? / cc.iso_ms)
+        frame_ratio(rows, signal, a, cc)
     });
 }
 
 /// The iso frame time (ms) of method `a` at the samples it needs for the value RMSE of the
-/// measured row `cc`, interpolated in log-log; `None` outside `a`'s measured range.
-fn frame_at_equal_error(rows: &[Row], signal: &str, a: &Method, cc: &Row) -> Option<f64> {
+/// measured row `cc`, interpolated in log-log; `None` outside `a`'s measured range. `ms` picks
+/// the column: the median or one end of its interval.
+fn frame_at_equal_error(
+    rows: &[Row],
+    signal: &str,
+    a: &Method,
+    cc: &Row,
+    ms: fn(&Row) -> f64,
+) -> Option<f64> {
     let need = samples_for(rows, signal, a, |r| r.rmse, cc.rmse)?;
     let ser = series(rows, signal, a);
     let xs: Vec<f64> = ser.iter().map(|r| r.samples as f64).collect();
-    let ys: Vec<f64> = ser.iter().map(|r| r.iso_ms).collect();
+    let ys: Vec<f64> = ser.iter().map(|r| ms(r)).collect();
     loglog_at(&xs, &ys, need)
+}
+
+/// The iso frame ratio of `a` at `cc`'s value RMSE to `cc`'s frame, with an interval:
+/// `0.93 (0.88–0.97)`. The interval divides the ends of the two frames' intervals crosswise
+/// (`a`'s low end by `cc`'s high end, and the other way round), so it holds at least the
+/// coverage the two intervals hold together.
+fn frame_ratio(rows: &[Row], signal: &str, a: &Method, cc: &Row) -> Option<String> {
+    let f = |ms| frame_at_equal_error(rows, signal, a, cc, ms);
+    let (mid, lo, hi) = (f(|r| r.iso_ms)?, f(|r| r.iso_ms_lo)?, f(|r| r.iso_ms_hi)?);
+    Some(format!(
+        "{:.2} ({:.2}–{:.2})",
+        mid / cc.iso_ms,
+        lo / cc.iso_ms_hi,
+        hi / cc.iso_ms_lo
+    ))
 }
 
 /// A table of [`equal_quality_pairs`] against the CC counts: `cell(method, CC row)` per pair
@@ -415,7 +466,7 @@ fn pair_table(
     rows: &[Row],
     signal: &str,
     title: &str,
-    cell: impl Fn(&Method, &Row) -> Option<f64>,
+    cell: impl Fn(&Method, &Row) -> Option<String>,
 ) {
     let counts = counts_of(rows);
     let _ = write!(s, "| {title} | ");
@@ -435,11 +486,87 @@ fn pair_table(
                 .iter()
                 .find(|r| r.target_samples == *n)
                 .and_then(|r| cell(a, r))
-                .map(|v| format!("{v:.2}"))
                 .unwrap_or_else(|| "–".into());
             let _ = write!(s, "{text} | ");
         }
         let _ = writeln!(s);
+    }
+    let _ = writeln!(s);
+}
+
+/// A frame time and its interval: `12.3 (11.9–12.8)`, or the time alone when the interval is
+/// one frame.
+fn span_ms(ms: f64, lo: f64, hi: f64) -> String {
+    if lo == hi {
+        format!("{ms:.1}")
+    } else {
+        format!("{ms:.1} ({lo:.1}–{hi:.1})")
+    }
+}
+
+/// The counted frame costs ([`super::counted`]): per method, instructions and simulated cache
+/// misses per reconstructed sample, iso and DVR, beside the timed iso frame at that count.
+fn counted(s: &mut String, study: &Study) {
+    let (count, size) = study.config.counted;
+    let _ = writeln!(
+        s,
+        "## Counted frame costs (Marschner–Lobb, {}, {size}×{size})\n",
+        count_label(count as f64)
+    );
+    if let Some(why) = &study.counted_skipped {
+        let _ = writeln!(s, "Not counted: {why}.\n");
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "Deterministic costs beside the times: one frame of each method at {size}×{size} on one \
+         thread, counted by valgrind's callgrind inside the tile loop only (loading, prefilter \
+         solves and frame set-up left out), per reconstructed sample: instructions, and misses \
+         of a fixed simulated cache (first level 32 KiB 8-way for data, last level 8 MiB \
+         16-way; 64-byte lines), so two runs of the study, on any machine, agree on these \
+         columns to the count. The second of two frames is counted (warm caches). `Ir ×` is \
+         the instructions per sample as a multiple of CC trilinear's.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| method | iso Ir/sample | Ir × | iso D1 misses/sample | iso LL misses/sample | DVR Ir/sample | Ir × | DVR D1 misses/sample | DVR LL misses/sample | iso ms ({}, {}×{}) |",
+        count_label(count as f64),
+        study.config.size,
+        study.config.size
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let at: Vec<&Row> = study
+        .rows
+        .iter()
+        .filter(|r| r.signal == "ml" && r.target_samples == count && r.iso_instructions.is_some())
+        .collect();
+    let base = at
+        .iter()
+        .find(|r| r.lattice == crate::lattice::Lattice::Cc && r.filter == "trilinear");
+    let f = |v: Option<f64>| opt(v, |v| format!("{v:.1}"));
+    // Misses are often far below one per sample: three significant digits.
+    let f3 = |v: Option<f64>| opt(v, |v| format!("{v:.3}"));
+    let f3 = |v: Option<f64>| match v {
+        Some(x) if x != 0.0 && x.abs() < 0.01 => format!("{x:.2e}"),
+        _ => f3(v),
+    };
+    let times =
+        |v: Option<f64>, b: Option<f64>| opt(v.zip(b).map(|(v, b)| v / b), |x| format!("{x:.2}"));
+    for r in &at {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.method,
+            f(r.iso_instructions),
+            times(r.iso_instructions, base.and_then(|b| b.iso_instructions)),
+            f3(r.iso_d1_misses),
+            f3(r.iso_ll_misses),
+            f(r.dvr_instructions),
+            times(r.dvr_instructions, base.and_then(|b| b.dvr_instructions)),
+            f3(r.dvr_d1_misses),
+            f3(r.dvr_ll_misses),
+            span_ms(r.iso_ms, r.iso_ms_lo, r.iso_ms_hi),
+        );
     }
     let _ = writeln!(s);
 }
@@ -485,7 +612,7 @@ fn table(s: &mut String, rows: &[Row], signal: &str) {
                 .expect("in sig");
             let _ = writeln!(
                 s,
-                "| {} | {} | {:.1} MiB | {:.3e} | {:.3e} | {:.2}° | {:.4} | {:.2} | {:.2} | {:.1} dB | {:.1} dB | {:.1} | {:.1} | {} |",
+                "| {} | {} | {:.1} MiB | {:.3e} | {:.3e} | {:.2}° | {:.4} | {:.2} | {:.2} | {:.1} dB | {:.1} dB | {} | {} | {} |",
                 r.method,
                 count_label(r.samples as f64),
                 r.memory_bytes as f64 / (1 << 20) as f64,
@@ -497,8 +624,8 @@ fn table(s: &mut String, rows: &[Row], signal: &str) {
                 r.ns_per_gradient,
                 r.iso_psnr_db,
                 r.dvr_psnr_db,
-                r.iso_ms,
-                r.dvr_ms,
+                span_ms(r.iso_ms, r.iso_ms_lo, r.iso_ms_hi),
+                span_ms(r.dvr_ms, r.dvr_ms_lo, r.dvr_ms_hi),
                 if front.contains(&i) { "★" } else { "" }
             );
         }

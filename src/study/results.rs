@@ -47,9 +47,28 @@ pub struct Row {
     pub iso_psnr_db: f64,
     pub dvr_rmse: f64,
     pub dvr_psnr_db: f64,
-    /// Frame time, all cores, best of three renders.
+    /// Frame time on all cores, ms: the median of the interleaved rounds, phase-corrected by
+    /// the metronome ([`super::timing`]); for `analytic` (the ground truth, not timed in
+    /// rounds) its one frame.
     pub iso_ms: f64,
+    /// The interval of `iso_ms` ([`super::interval`]).
+    pub iso_ms_lo: f64,
+    pub iso_ms_hi: f64,
     pub dvr_ms: f64,
+    pub dvr_ms_lo: f64,
+    pub dvr_ms_hi: f64,
+    /// Rounds timed (iso, DVR).
+    pub iso_rounds: usize,
+    pub dvr_rounds: usize,
+    /// Counted per reconstructed sample on the reduced frame ([`super::counted`]), on the rows
+    /// of the counted sample count and signal: instructions, first-level data misses and
+    /// last-level misses, iso and DVR.
+    pub iso_instructions: Option<f64>,
+    pub iso_d1_misses: Option<f64>,
+    pub iso_ll_misses: Option<f64>,
+    pub dvr_instructions: Option<f64>,
+    pub dvr_d1_misses: Option<f64>,
+    pub dvr_ll_misses: Option<f64>,
 }
 
 impl Row {
@@ -67,6 +86,10 @@ pub struct Study {
     pub seconds: f64,
     /// The image grid's renders.
     pub grid: GridImages,
+    /// The metronome's median frame, ms: the unit the frame times were corrected to.
+    pub metronome_ms: f64,
+    /// Why no frame was counted, when none was ([`super::counted`]).
+    pub counted_skipped: Option<String>,
 }
 
 /// The methods of the rows, in study order ([`Method::all`]).
