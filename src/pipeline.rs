@@ -37,6 +37,20 @@ impl SamplerVisitor for Render<'_> {
 
 /// Renders `plan` on the current rayon pool.
 pub fn render_plan(plan: &Plan) -> Frame {
+    render_plan_as(plan, plan.settings())
+}
+
+/// [`render_plan`] with the adaptive step off: the fixed-step frame an adaptive one is measured
+/// against. The plan's skip grid serves it unchanged (its sparse cells count as occupied
+/// without the adaptive step), so it is the frame the plan would render had the step never
+/// been adaptive.
+pub fn render_plan_fixed_step(plan: &Plan) -> Frame {
+    let mut settings = plan.settings().clone();
+    settings.adaptive_step = false;
+    render_plan_as(plan, &settings)
+}
+
+fn render_plan_as(plan: &Plan, settings: &RenderSettings) -> Frame {
     let inputs = Inputs {
         volume: plan.volume(),
         signal: plan.signal(),
@@ -50,7 +64,7 @@ pub fn render_plan(plan: &Plan) -> Frame {
         plan.gradient(),
         Render {
             domain: plan.domain(),
-            settings: plan.settings(),
+            settings,
             prepared: plan.prepared(),
         },
     )

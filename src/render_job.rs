@@ -15,6 +15,7 @@ use crate::compare::{self, CompareError, Rgb8};
 use crate::gpu::{Gpu, GpuError, GpuFrame};
 use crate::pipeline::{self, Frame};
 use crate::render::Framebuffer;
+use crate::render::effects::Effect;
 use crate::render::film::ImageFormat;
 use crate::scene::{Plan, Scene, SceneError};
 
@@ -112,6 +113,21 @@ pub struct Rendered {
     pub gpu_output: PathBuf,
     /// With both backends: the heatmap's path (`OUT-diff.EXT`) and the comparison.
     pub comparison: Option<(PathBuf, compare::Report)>,
+    /// With the adaptive step on the CPU: the same frame at the fixed step, and the adaptive
+    /// image compared with it.
+    pub adaptive: Option<AdaptiveCheck>,
+}
+
+/// What the adaptive step costs in accuracy and saves in time: the fixed-step frame rendered
+/// beside the adaptive one (same plan, same grid), and the comparison of the two images.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct AdaptiveCheck {
+    /// The fixed-step frame's wall time, ms.
+    pub fixed_ms: f64,
+    /// Samples the fixed-step frame reconstructed.
+    pub fixed_samples: u64,
+    /// The adaptive image against the fixed-step one (8-bit sRGB).
+    pub error: compare::Metrics,
 }
 
 impl Rendered {
@@ -176,6 +192,10 @@ impl RenderJob {
         runs: usize,
     ) -> Result<Rendered, RenderJobError> {
         let format = ImageFormat::from_path(output).map_err(RenderJobError::Format)?;
+        // Refused before anything renders (the GPU would refuse after the CPU frame).
+        if backend.gpu() && self.plan.settings().adaptive_step {
+            return Err(GpuError::AdaptiveStep.into());
+        }
         let gpu = backend.gpu().then(Gpu::new).transpose()?;
         let mut cpu_ms = Vec::new();
         let cpu = backend.cpu().then(|| {
@@ -210,6 +230,31 @@ impl RenderJob {
             .as_ref()
             .map(|g| write(&g.frame.image, &gpu_output, format, labels.as_ref()))
             .transpose()?;
+        let adaptive = match &cpu {
+            Some(f) if self.plan.effects().contains(Effect::AdaptiveStep) => {
+                let fixed = self
+                    .pool
+                    .install(|| pipeline::render_plan_fixed_step(&self.plan));
+                let rgb = |image: &Framebuffer| Rgb8 {
+                    width: image.width,
+                    height: image.height,
+                    data: image.to_srgb8(),
+                };
+                let error = compare::compare(
+                    &rgb(&f.image),
+                    output,
+                    &rgb(&fixed.image),
+                    Path::new("the fixed step"),
+                    compare::DEFAULT_TOLERANCE,
+                )?;
+                Some(AdaptiveCheck {
+                    fixed_ms: fixed.ms,
+                    fixed_samples: fixed.stats.samples,
+                    error,
+                })
+            }
+            _ => None,
+        };
         let comparison = match (cpu_rgb, gpu_rgb) {
             (Some(a), Some(b)) => {
                 let diff = with_suffix(output, "diff");
@@ -234,6 +279,7 @@ impl RenderJob {
             output: output.to_path_buf(),
             gpu_output,
             comparison,
+            adaptive,
         })
     }
 }

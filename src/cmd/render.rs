@@ -128,6 +128,10 @@ fn report_json(job: &RenderJob, r: &Rendered) -> CmdResult<serde_json::Value> {
         v["ao_lookups"] = json!(stats.ao_lookups);
         v["ao_samples"] = json!(stats.ao_samples);
         v["tf2d_lookups"] = json!(stats.tf2d_lookups);
+        v["strided_samples"] = json!(stats.strided_samples);
+    }
+    if let Some(a) = &r.adaptive {
+        v["adaptive_step"] = serde_json::to_value(a)?;
     }
     if let Some(g) = &r.gpu {
         v["adapter"] = json!(g.adapter);
@@ -165,6 +169,16 @@ fn print_text(job: &RenderJob, r: &Rendered) {
             f.stats.rays,
             f.stats.samples,
             f.stats.gradient_evals
+        );
+    }
+    if let (Some(f), Some(a)) = (&r.cpu, &r.adaptive) {
+        println!(
+            "adaptive step: {} of {} samples strided; against the fixed step ({:.1} ms, {} samples): {}",
+            f.stats.strided_samples,
+            f.stats.samples + f.stats.strided_samples,
+            a.fixed_ms,
+            a.fixed_samples,
+            a.error.summary()
         );
     }
     if let Some(g) = &r.gpu {

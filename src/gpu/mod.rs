@@ -98,6 +98,11 @@ pub enum GpuError {
         max = codes::MAX_TF_POINTS
     )]
     TooManyPoints(usize),
+    #[error(
+        "the GPU twin marches the fixed step only; drop render.adaptive_step (--adaptive-step) \
+         or use --backend cpu"
+    )]
+    AdaptiveStep,
     #[error("GPU: {0}")]
     Other(String),
 }
@@ -271,6 +276,9 @@ impl Gpu {
     /// Renders `plan` with a deliberate `fault` (tests only: the cross-check must catch it).
     pub fn render_with_fault(&self, plan: &Plan, fault: Fault) -> Result<GpuFrame, GpuError> {
         let vol = plan.volume();
+        if plan.settings().adaptive_step {
+            return Err(GpuError::AdaptiveStep);
+        }
         if vol.no_data() > 0 {
             return Err(GpuError::NoData(vol.no_data()));
         }

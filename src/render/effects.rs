@@ -34,6 +34,8 @@ crate::named_enum! {
         Bisection = "bisection" => "isosurface crossings refined by bisection",
         /// Empty-space skipping over macrocells.
         EmptySpaceSkipping = "empty-space-skipping" => "empty space skipped over macrocells",
+        /// DVR: one sample in 4 in macrocells of low opacity (opt-in).
+        AdaptiveStep = "adaptive-step" => "one sample in 4 where a macrocell's opacity stays low",
         /// Classification through a per-frame table of corrected, premultiplied colour (DVR).
         TransferTable = "transfer-table" => "classification through a per-frame premultiplied table",
         /// Value and precomputed gradient read as one voxel record per corner.

@@ -221,6 +221,10 @@ pub struct RenderSettings {
     /// Gradient-aware opacity: a 2D transfer function over (value, gradient magnitude) that
     /// multiplies [`RenderSettings::transfer`] (DVR; [`tf2d`]).
     pub tf2d: Option<std::sync::Arc<tf2d::Tf2d>>,
+    /// DVR: the adaptive step (opt-in, off by default): in macrocells whose corrected opacity
+    /// stays at most [`skip::SPARSE_OPACITY`], one sample in [`skip::STRIDE`] stands for its
+    /// group ([`packet`]). Needs empty-space skipping's grid, which the plan marks.
+    pub adaptive_step: bool,
 }
 
 crate::named_enum! {
@@ -300,6 +304,7 @@ impl RenderSettings {
             shadows: None,
             occlusion: None,
             tf2d: None,
+            adaptive_step: false,
         }
     }
 
@@ -477,6 +482,9 @@ pub struct Stats {
     pub ao_samples: u64,
     /// 2D transfer-function lookups.
     pub tf2d_lookups: u64,
+    /// DVR with the adaptive step: samples of sparse cells not reconstructed because a sample
+    /// of their group stands for them ([`packet`]).
+    pub strided_samples: u64,
 }
 
 impl AddAssign for Stats {
@@ -495,6 +503,7 @@ impl AddAssign for Stats {
         self.ao_lookups += o.ao_lookups;
         self.ao_samples += o.ao_samples;
         self.tf2d_lookups += o.tf2d_lookups;
+        self.strided_samples += o.strided_samples;
     }
 }
 
@@ -653,8 +662,9 @@ pub fn try_render_with<S: Sampler>(
     Ok(match settings.mode {
         Mode::Dvr => {
             let segments = segments::Segments8::of(transfer);
+            let adaptive = settings.adaptive_step;
             crate::with_kernel!(fx, FX => run(&DvrPacket::<FX> {
-                transfer, opacity, table, segments, termination, phong, skip, lighting,
+                transfer, opacity, table, segments, termination, phong, skip, lighting, adaptive,
             }))
         }
         Mode::Iso => {

@@ -31,7 +31,7 @@ use super::lighting::Lighting;
 use super::march::Segment;
 use super::segments::Segments8;
 use super::shade::Phong;
-use super::skip::{ABOVE, BELOW, SkipGrid};
+use super::skip::{ABOVE, BELOW, STRIDE, SkipGrid};
 use super::table::TransferTable;
 use super::transfer::TransferFunction;
 use crate::recon::Sampler;
@@ -77,6 +77,51 @@ pub struct DvrPacket<'a, const FX: u32> {
     pub skip: Option<&'a SkipGrid>,
     /// Required with the `LIT` kernel bit.
     pub lighting: Option<&'a Lighting<'a>>,
+    /// The adaptive step (opt-in, `RenderSettings::adaptive_step`): in the skip grid's
+    /// [`SPARSE`](super::skip::SPARSE) cells only one sample per group of [`STRIDE`] is reconstructed, standing for
+    /// the group's sparse samples ([`stride_groups`]). Needs `skip`; without it the step is
+    /// fixed.
+    pub adaptive: bool,
+}
+
+/// The adaptive step's choice in one run of 8 samples starting at a multiple of [`STRIDE`]:
+/// of the occupied lanes `occupied`, those in [`SPARSE`](super::skip::SPARSE) cells (`sparse`) are grouped by
+/// `STRIDE` consecutive samples, and of each group's sparse lanes only the first is kept, with
+/// the weight `w` of how many sparse samples it stands for; every other occupied lane is kept
+/// with weight 1. Every non-empty sample is thus accounted for exactly once, and a kept
+/// sample's opacity becomes `1 − (1 − a')^w` ([`strided`]): the opacity of `w` steps of its
+/// value.
+#[inline(always)]
+fn stride_groups(occupied: u32, sparse: u32) -> (u32, F8) {
+    let s = occupied & sparse;
+    let mut keep = occupied & !s;
+    let mut w = [1.0f32; LANES];
+    let group = (1u32 << STRIDE) - 1;
+    for g in 0..(LANES as u32 / STRIDE) {
+        let sg = (s >> (STRIDE * g)) & group;
+        if sg != 0 {
+            let b = sg.trailing_zeros() + STRIDE * g;
+            keep |= 1 << b;
+            w[b as usize] = sg.count_ones() as f32;
+        }
+    }
+    (keep, F8::new(w))
+}
+
+/// A sample standing for `w` steps (`w` = 1 … [`STRIDE`] per lane) of the corrected opacity
+/// `α` and premultiplied colour `c`: `α_w = 1 − (1 − α)^w = α·r` and `c_w = c·r` with
+/// `r = Σ_{j<w} (1 − α)^j` (the colour of the `w` steps composited front to back, each
+/// `(1 − α)` behind the one before). Shading is linear in `(c, α)`, so scaling after it is
+/// scaling before. For `w = 1`, `r = 1` exactly.
+#[inline(always)]
+fn strided((alpha, premult): (F8, [F8; 3]), w: F8) -> (F8, [F8; 3]) {
+    let q = F8::ONE - alpha;
+    let (mut t, mut r) = (F8::ONE, F8::ONE);
+    for j in 1..STRIDE {
+        t *= q;
+        r += w.simd_gt(F8::splat(j as f32)).select(t, F8::ZERO);
+    }
+    (alpha * r, premult.map(|c| c * r))
 }
 
 /// Kept samples reconstructed at once: enough for 8 full packets, few enough that a ray which
@@ -99,6 +144,8 @@ struct Kept {
     x: MaybeUninit<[f32; KEPT + 2 * LANES]>,
     y: MaybeUninit<[f32; KEPT + 2 * LANES]>,
     z: MaybeUninit<[f32; KEPT + 2 * LANES]>,
+    /// The adaptive step's weights ([`stride_groups`]); written and read only by its loop.
+    w: MaybeUninit<[f32; KEPT + 2 * LANES]>,
 }
 
 impl Kept {
@@ -108,6 +155,7 @@ impl Kept {
             x: MaybeUninit::uninit(),
             y: MaybeUninit::uninit(),
             z: MaybeUninit::uninit(),
+            w: MaybeUninit::uninit(),
         }
     }
 
@@ -131,6 +179,34 @@ impl Kept {
         Kept::write(&mut self.y, n, pack(p.y, mask));
         Kept::write(&mut self.z, n, pack(p.z, mask));
         n + mask.count_ones() as usize
+    }
+
+    /// [`Kept::push`] with each lane's weight (the adaptive step).
+    #[inline(always)]
+    fn push_weighted(&mut self, n: usize, p: &P8, w: F8, mask: u32) -> usize {
+        Kept::write(&mut self.w, n, pack(w, mask));
+        self.push(n, p, mask)
+    }
+
+    /// [`Kept::seal`] of the weights too (the adaptive step).
+    #[inline(always)]
+    fn seal_weighted(&mut self, n: usize) {
+        Kept::write(&mut self.w, n, F8::ONE);
+        self.seal(n);
+    }
+
+    /// The weights of [`Kept::packet`]'s samples.
+    ///
+    /// # Safety
+    /// As [`Kept::packet`], with [`Kept::push_weighted`] and [`Kept::seal_weighted`] for the
+    /// pushes and the seal.
+    #[inline(always)]
+    unsafe fn weights(&self, k: usize, n: usize) -> F8 {
+        assert!(k < n && n <= KEPT + LANES);
+        // SAFETY: as in `packet`: elements `0 … n + 7` of `w` were written.
+        F8::new(unsafe {
+            ((self.w.as_ptr() as *const f32).add(k) as *const [f32; LANES]).read_unaligned()
+        })
     }
 
     /// Initialises the 8 elements after the last kept sample, so that [`Kept::packet`] reads
@@ -187,10 +263,12 @@ impl<const FX: u32> DvrPacket<'_, FX> {
     /// ([`TransferTable`]). A sampler whose value and gradient share their loads
     /// ([`Sampler::FUSED`], voxel records) is asked for both at once when the packet shades.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn packet<S: Sampler>(
         &self,
         sampler: &S,
         p: &P8,
+        w: Option<F8>,
         to_eye: Vec3,
         lanes: usize,
         comp: &mut Compositor,
@@ -268,6 +346,11 @@ impl<const FX: u32> DvrPacket<'_, FX> {
             };
             (alpha, premult)
         };
+        // The adaptive step's samples stand for `w` steps each.
+        let (alpha, premult) = match w {
+            Some(w) => strided((alpha, premult), w),
+            None => (alpha, premult),
+        };
         comp.push(alpha, premult, opaque(alpha))
     }
 
@@ -313,6 +396,71 @@ impl<const FX: u32> DvrPacket<'_, FX> {
     }
 }
 
+impl<const FX: u32> DvrPacket<'_, FX> {
+    /// [`Integrator::integrate`]'s skipping march with the adaptive step: the same occupancy
+    /// stage, on runs that start at multiples of [`STRIDE`] (a jump over empty space is
+    /// shortened to whole groups; the samples it leaves are tested as usual), keeping of the
+    /// sparse samples only those [`stride_groups`] picks, each with its weight. The samples are
+    /// those of the fixed step (`t_i` of the base grid), so the adaptive frame differs from the
+    /// fixed one only where sparse cells are. Returns the reconstructed, skipped and strided
+    /// (sparse, not reconstructed) samples.
+    #[inline(always)]
+    fn adaptive_march<S: Sampler>(
+        &self,
+        sampler: &S,
+        seg: &Segment,
+        grid: &SkipGrid,
+        comp: &mut Compositor,
+        stats: &mut Stats,
+    ) -> (u64, u64, u64) {
+        let n = seg.count();
+        let to_eye = seg.to_eye();
+        let (mut samples, mut skipped, mut strided) = (0u64, 0u64, 0u64);
+        let reach = grid.reach(seg.ray.dir, seg.step);
+        let mut kept = Kept::new();
+        let mut m = 0;
+        // always a multiple of STRIDE
+        let mut i0 = 0;
+        'ray: while i0 < n {
+            while i0 < n && m < KEPT {
+                let lanes = live(n, i0);
+                let (_, p) = seg.packet(i0);
+                let (d, cells) = grid.locate(&p);
+                if d >= 2 {
+                    let jump = (((d - 1) as f32 * reach) as u32).min(n - i0) & !(STRIDE - 1);
+                    if jump > 0 {
+                        skipped += jump as u64;
+                        i0 += jump;
+                        continue;
+                    }
+                }
+                let live_mask = (1u32 << lanes) - 1;
+                let (occupied, sparse) = grid.occupied_sparse_cells(cells);
+                let occupied = occupied & live_mask;
+                let (keep, w) = stride_groups(occupied, sparse);
+                skipped += (lanes as u32 - occupied.count_ones()) as u64;
+                strided += (occupied.count_ones() - keep.count_ones()) as u64;
+                i0 += LANES as u32;
+                m = kept.push_weighted(m, &p, w, keep);
+            }
+            kept.seal_weighted(m);
+            let mut k = 0;
+            while k < m {
+                let lanes = (m - k).min(LANES);
+                // SAFETY: `m` is what the weighted pushes returned, sealed just above.
+                let (p, w) = unsafe { (kept.packet(k, lanes, m), kept.weights(k, m)) };
+                k += LANES;
+                samples += lanes as u64;
+                if self.packet(sampler, &p, Some(w), to_eye, lanes, comp, stats) {
+                    break 'ray;
+                }
+            }
+            m = 0;
+        }
+        (samples, skipped, strided)
+    }
+}
+
 impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
     /// Every sample in ray order, 8 at a time. Without skipping, packets of 8 consecutive
     /// samples are reconstructed. With skipping, an occupancy stage first decides which samples
@@ -344,6 +492,11 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
         // counted per ray, added once
         let (mut samples, mut skipped) = (0u64, 0u64);
         match self.skip.filter(|_| FX & SKIP != 0) {
+            Some(grid) if self.adaptive => {
+                let strided = self.adaptive_march(sampler, seg, grid, &mut comp, stats);
+                (samples, skipped) = (strided.0, strided.1);
+                stats.strided_samples += strided.2;
+            }
             None => {
                 let mut i0 = 0;
                 while i0 < n {
@@ -351,7 +504,7 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
                     let (_, p) = seg.packet(i0);
                     i0 += LANES as u32;
                     samples += lanes as u64;
-                    if self.packet(sampler, &p, to_eye, lanes, &mut comp, stats) {
+                    if self.packet(sampler, &p, None, to_eye, lanes, &mut comp, stats) {
                         break;
                     }
                 }
@@ -390,7 +543,7 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
                         let p = unsafe { kept.packet(k, lanes, m) };
                         k += LANES;
                         samples += lanes as u64;
-                        if self.packet(sampler, &p, to_eye, lanes, &mut comp, stats) {
+                        if self.packet(sampler, &p, None, to_eye, lanes, &mut comp, stats) {
                             break 'ray;
                         }
                     }
@@ -527,5 +680,62 @@ impl<R: Reduction> Integrator for ProjectPacket<'_, R> {
         }
         let rgba = self.0.transfer.eval_vec(v);
         Radiance::straight(rgba.truncate(), rgba.w)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stride_groups_keep_one_sample_per_group_of_sparse_ones() {
+        // All sparse: lanes 0 and 4, each standing for its group of 4.
+        let (keep, w) = stride_groups(0xff, 0xff);
+        assert_eq!(keep, 0x11);
+        assert_eq!(w.to_array(), [4.0, 1.0, 1.0, 1.0, 4.0, 1.0, 1.0, 1.0]);
+        // Lanes 1, 2 and 5, 6 sparse, the others occupied: every non-sparse lane kept, and the
+        // first sparse lane of each group with weight 2.
+        let (keep, w) = stride_groups(0xff, 0b0110_0110);
+        assert_eq!(keep, 0b1011_1011);
+        assert_eq!(w.to_array()[1], 2.0);
+        assert_eq!(w.to_array()[5], 2.0);
+        // Empty lanes are neither kept nor counted, even in a sparse cell's mask.
+        let (keep, w) = stride_groups(0b0000_1100, 0b0000_1111);
+        assert_eq!(keep, 0b0000_0100);
+        assert_eq!(w.to_array()[2], 2.0);
+        // No sparse lane: the occupancy as it is.
+        assert_eq!(stride_groups(0b1010_0101, 0).0, 0b1010_0101);
+        // Every occupied lane is accounted for exactly once.
+        for occ in 0..=255u32 {
+            for sparse in [0u32, 0xff, 0x0f, 0x3c, 0b1001_0110] {
+                let (keep, w) = stride_groups(occ, sparse);
+                let total: f32 = (0..8)
+                    .filter(|l| keep >> l & 1 == 1)
+                    .map(|l| w.to_array()[l])
+                    .sum();
+                assert_eq!(total, occ.count_ones() as f32, "{occ:#x} {sparse:#x}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_strided_sample_composites_as_its_steps_would() {
+        let a = F8::new([0.0, 0.01, 0.1, 0.5, 0.9, 1.0, 0.25, 0.0025]);
+        let c = [a * F8::splat(0.7), a * F8::splat(0.2), a];
+        for w in 1..=STRIDE {
+            let (aw, cw) = strided((a, c), F8::splat(w as f32));
+            for l in 0..8 {
+                let (al, cl) = (a.to_array()[l], c[0].to_array()[l]);
+                // w equal steps front to back: opacity 1 − (1 − α)^w, colour Σ (1 − α)^j c.
+                let want_a = 1.0 - (1.0 - al).powi(w as i32);
+                let want_c: f32 = (0..w).map(|j| (1.0 - al).powi(j as i32) * cl).sum();
+                assert!((aw.to_array()[l] - want_a).abs() < 1e-6, "w {w} α {al}");
+                assert!((cw[0].to_array()[l] - want_c).abs() < 1e-6, "w {w} α {al}");
+            }
+        }
+        // w = 1 changes no bit.
+        let (a1, c1) = strided((a, c), F8::ONE);
+        assert_eq!(a1.to_array(), a.to_array());
+        assert_eq!(c1[2].to_array(), c[2].to_array());
     }
 }

@@ -38,6 +38,22 @@ pub const EMPTY: u8 = 1;
 pub const BELOW: u8 = 2;
 /// Iso: every value in the cell is at or above the isovalue.
 pub const ABOVE: u8 = 3;
+/// DVR with the adaptive step: not empty, but the corrected opacity stays at most
+/// [`SPARSE_OPACITY`] everywhere in the cell, so the march may take every
+/// [`STRIDE`]-th sample there ([`super::packet`]). Only a grid built with
+/// [`SkipGrid::with_sparse`] has such cells; to occupancy and distances they count as
+/// [`MIXED`].
+pub const SPARSE: u8 = 4;
+
+/// The adaptive step's threshold: a cell whose corrected opacity (per base step) is at most
+/// this everywhere is [`SPARSE`]. A sample there standing for [`STRIDE`] steps has an opacity
+/// of at most `1 − (1 − 1/64)⁴ ≈ 6 %`, so however its value varies within those steps, the
+/// colour it composites is off by at most that fraction of what the steps would add.
+pub const SPARSE_OPACITY: f32 = 1.0 / 64.0;
+
+/// The adaptive step's stride in [`SPARSE`] cells, in base steps (a power of two: the runs of
+/// 8 samples hold whole groups of it).
+pub const STRIDE: u32 = 4;
 
 /// Macrocell classes (fine) and, for DVR, distances (coarse), in coset-0 index coordinates.
 #[derive(Clone, Debug)]
@@ -168,6 +184,29 @@ impl SkipGrid {
         SkipGrid::with(m, class).with_distances()
     }
 
+    /// Marks the [`MIXED`] cells whose range `sparse(lo, hi)` accepts (the corrected opacity
+    /// stays at most [`SPARSE_OPACITY`] on it) as [`SPARSE`], for the adaptive step. `ranges`
+    /// are the ones the grid was built from. The distances do not change: a sparse cell is not
+    /// empty.
+    pub fn with_sparse(
+        mut self,
+        ranges: &[[f32; 2]],
+        sparse: impl Fn(f32, f32) -> bool,
+    ) -> SkipGrid {
+        for (c, &[lo, hi]) in self.class.iter_mut().zip(ranges) {
+            if *c == MIXED && sparse(lo, hi) {
+                *c = SPARSE;
+            }
+        }
+        self
+    }
+
+    /// Fraction of cells that are [`SPARSE`].
+    pub fn sparse_fraction(&self) -> f64 {
+        let cells = &self.class[..self.class.len() - CLASS_PAD];
+        cells.iter().filter(|&&c| c == SPARSE).count() as f64 / cells.len().max(1) as f64
+    }
+
     /// Iso classes: [`BELOW`] / [`ABOVE`] where the isosurface cannot cross the cell.
     pub fn for_iso(m: &MacrocellGrid, ranges: &[[f32; 2]], iso: f32) -> SkipGrid {
         let class = ranges
@@ -255,6 +294,41 @@ impl SkipGrid {
             let any =
                 (c | ((c & 0x7f7f_7f7f_7f7f_7f7f) + 0x7f7f_7f7f_7f7f_7f7f)) & 0x8080_8080_8080_8080;
             ((any >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
+        }
+    }
+
+    /// The bit masks of the lanes whose fine cell (an index from [`SkipGrid::locate`]) is not
+    /// [`EMPTY`], and of those whose cell is [`SPARSE`] (the adaptive step's loop).
+    #[inline(always)]
+    pub fn occupied_sparse_cells(&self, cells: I8) -> (u32, u32) {
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+        {
+            use std::arch::x86_64::*;
+            let i: __m256i = wide::bytemuck::cast(cells);
+            // SAFETY: as in `occupied_cells`: the indices are clamped into the grid, `class`
+            // has `CLASS_PAD` bytes past its last cell, and AVX2 is enabled at compile time.
+            unsafe {
+                let w = _mm256_i32gather_epi32::<1>(self.class.as_ptr() as *const i32, i);
+                let c = _mm256_and_si256(w, _mm256_set1_epi32(0xff));
+                let mask = |class: u8| {
+                    let eq = _mm256_cmpeq_epi32(c, _mm256_set1_epi32(class as i32));
+                    _mm256_movemask_ps(_mm256_castsi256_ps(eq)) as u32
+                };
+                (!mask(EMPTY) & 0xff, mask(SPARSE))
+            }
+        }
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+        {
+            let i = cells.to_array();
+            // SAFETY: the cells are indices into the grid (`cells`, `locate`).
+            let classes = i.map(|i| unsafe { *self.class.get_unchecked(i as usize) });
+            let mask = |class: u8| {
+                classes
+                    .iter()
+                    .enumerate()
+                    .fold(0u32, |m, (l, &c)| m | (((c == class) as u32) << l))
+            };
+            (!mask(EMPTY) & 0xff, mask(SPARSE))
         }
     }
 
@@ -362,6 +436,20 @@ pub fn transparent_on(tf: &TransferFunction, lo: f32, hi: f32) -> bool {
             .all(|p| p.rgba[3] == 0.0)
 }
 
+/// The largest opacity (alpha) of the piecewise-linear `tf` on `[lo, hi]`: at an end or at a
+/// control point inside (a piecewise-linear function takes its maximum at one of them). 1 for
+/// an empty or NaN range, so that such a cell is never sparse.
+pub fn max_alpha_on(tf: &TransferFunction, lo: f32, hi: f32) -> f32 {
+    if lo.partial_cmp(&hi).is_none_or(|o| o.is_gt()) {
+        return 1.0;
+    }
+    tf.points
+        .iter()
+        .filter(|p| p.value > lo && p.value < hi)
+        .map(|p| p.rgba[3])
+        .fold(tf.eval(lo)[3].max(tf.eval(hi)[3]), f32::max)
+}
+
 /// Whether `tf` has any interval of zero opacity within `[lo, hi]` worth a skip grid.
 pub fn has_transparent_range(tf: &TransferFunction, lo: f32, hi: f32) -> bool {
     // Zero at an end of the data range, or at any control point inside it.
@@ -452,6 +540,59 @@ mod tests {
         assert_eq!(d, vec![2, 1, 0, 1]);
         let all = SkipGrid::for_transfer(&m, &ranges, |_, _| false);
         assert_eq!(all.occupied(&p), 0xff);
+    }
+
+    /// The adaptive step's classes: [`SPARSE`] only where a cell is occupied and its range is
+    /// accepted; the occupancy and the distances are those of the grid without them; the
+    /// gathered masks are the classes lane by lane.
+    #[test]
+    fn sparse_cells_keep_occupancy_and_distances() {
+        // 8 fine cells along x: 0–1 empty, 2–4 faint, 5–7 dense
+        let ranges: Vec<[f32; 2]> = (0..8)
+            .map(|i| match i {
+                0 | 1 => [0.0, 0.1],
+                2..=4 => [0.3, 0.4],
+                _ => [0.7, 0.9],
+            })
+            .collect();
+        let m = macrocells([8, 1, 1], ranges.clone());
+        let plain = SkipGrid::for_transfer(&m, &ranges, |_, hi| hi < 0.2);
+        let g = plain.clone().with_sparse(&ranges, |_, hi| hi < 0.5);
+        assert_eq!(g.sparse_fraction(), 3.0 / 8.0);
+        let p = P8::from_points(&std::array::from_fn(|l| {
+            Vec3::new(2.0 * l as f32 + 1.0, 0.5, 0.5)
+        }));
+        let (_, cells) = g.locate(&p);
+        assert_eq!(g.occupied_sparse_cells(cells), (0b1111_1100, 0b0001_1100));
+        assert_eq!(g.occupied(&p), plain.occupied(&p));
+        for c in 0..4 {
+            let q = Vec3::new(4.0 * c as f32 + 0.1, 0.5, 0.5);
+            assert_eq!(g.distance_at(q), plain.distance_at(q));
+        }
+        // lane by lane, at random points of a random grid
+        let mut r = crate::test_rng::uniform(5);
+        let ranges: Vec<[f32; 2]> = (0..8)
+            .map(|_| {
+                let v = r();
+                [v, v + 0.1]
+            })
+            .collect();
+        let m = macrocells([8, 1, 1], ranges.clone());
+        let g = SkipGrid::for_transfer(&m, &ranges, |_, hi| hi < 0.3)
+            .with_sparse(&ranges, |lo, _| lo < 0.6);
+        for _ in 0..1000 {
+            let p = P8::from_points(&std::array::from_fn(|_| {
+                Vec3::new(20.0 * r() - 2.0, 0.5, 0.5)
+            }));
+            let classes = g.classes(&p);
+            let want =
+                |f: &dyn Fn(u8) -> bool| (0..8).fold(0, |m, l| m | ((f(classes[l]) as u32) << l));
+            let (_, cells) = g.locate(&p);
+            assert_eq!(
+                g.occupied_sparse_cells(cells),
+                (want(&|c| c != EMPTY), want(&|c| c == SPARSE))
+            );
+        }
     }
 
     /// `locate` is `distance_at` of lane 0 and `occupied` of the packet, bit for bit, at cell

@@ -153,6 +153,17 @@ impl TransferTable {
         self.alpha[a..=b].iter().all(|&x| x == 0.0)
     }
 
+    /// The largest corrected opacity the table gives any value of `[lo, hi]`: the largest of
+    /// the entries the interval's values blend (as [`TransferTable::transparent_on`]; a blend
+    /// of two entries lies between them). 1 for an empty or NaN range.
+    pub fn max_alpha_on(&self, lo: f32, hi: f32) -> f32 {
+        if lo.partial_cmp(&hi).is_none_or(|o| o.is_gt()) {
+            return 1.0;
+        }
+        let (a, b) = (self.locate(lo).0 as usize, self.locate(hi).0 as usize + 1);
+        self.alpha[a..=b].iter().copied().fold(0.0, f32::max)
+    }
+
     /// [`TransferTable::locate`] on 8 lanes.
     #[inline(always)]
     fn locate8(&self, v: F8) -> (wide::i32x8, F8) {

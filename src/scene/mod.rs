@@ -109,6 +109,10 @@ pub struct RenderSpec {
     pub termination: Option<f32>,
     /// Empty-space skipping over macrocells (default true).
     pub skip: Option<bool>,
+    /// DVR: the adaptive step (default false): one sample in 4 where the corrected opacity of
+    /// a macrocell stays at most 1/64 per step (`render::skip::SPARSE`); `render --json` then
+    /// reports its image error against the fixed step.
+    pub adaptive_step: Option<bool>,
     /// Render with the scalar reference integrators (default false).
     pub reference: Option<bool>,
     /// DVR classification through a per-frame table (default true; false evaluates the transfer
@@ -781,6 +785,29 @@ impl Scene {
             )));
         }
 
+        let adaptive_step = r.adaptive_step.unwrap_or(false);
+        if adaptive_step {
+            let why = if mode != Mode::Dvr {
+                Some(format!(
+                    "mode {mode} takes every sample; it applies to mode dvr"
+                ))
+            } else if r.reference.unwrap_or(false) {
+                Some("the scalar reference integrators march the fixed step; drop render.reference (--reference)".into())
+            } else if !r.skip.unwrap_or(true) {
+                Some(
+                    "it reads empty-space skipping's grid; drop render.skip = false (--no-skip)"
+                        .into(),
+                )
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                return Err(invalid(format!(
+                    "render.adaptive_step (--adaptive-step): {why}"
+                )));
+            }
+        }
+
         let clip = effects::clip(&self.clip).map_err(&invalid)?;
         let key = (self.key_light && self.lights.is_empty() && self.shadows.is_some())
             .then(|| key_light(&camera, &domain));
@@ -854,6 +881,7 @@ impl Scene {
             shadows,
             occlusion,
             tf2d,
+            adaptive_step,
         };
         // The renderer's own checks, so that a plan always renders (never a panic later).
         domain

@@ -221,6 +221,10 @@ pub struct Overrides {
     /// Turn empty-space skipping off.
     #[arg(long)]
     pub no_skip: bool,
+    /// DVR: sample every 4th step in macrocells whose opacity stays at most 1/64 per step
+    /// (off by default; `render --json` reports the image error against the fixed step).
+    #[arg(long)]
+    pub adaptive_step: bool,
     /// Evaluate the transfer function exactly at every DVR sample (no per-frame table).
     #[arg(long)]
     pub no_table: bool,
@@ -463,6 +467,9 @@ impl Overrides {
         set!(r.termination, self.termination);
         if self.no_skip {
             r.skip = Some(false);
+        }
+        if self.adaptive_step {
+            r.adaptive_step = Some(true);
         }
         if self.no_table {
             r.table = Some(false);

@@ -242,7 +242,7 @@ impl Plan {
                 self.macrocells.remove(0); // the least recently used
             }
             let m = &self.macrocells.last().expect("pushed").1;
-            self.skip = skip_grid(m, self.filter, s, self.table.as_ref());
+            self.skip = skip_grid(m, self.filter, &self.domain, s, self.table.as_ref());
         }
         let lit = s.lit();
         self.build_light_volumes();
@@ -264,6 +264,10 @@ impl Plan {
         );
         e.set(Effect::Bisection, s.mode == Mode::Iso);
         e.set(Effect::EmptySpaceSkipping, self.skip.is_some());
+        e.set(
+            Effect::AdaptiveStep,
+            s.adaptive_step && s.mode == Mode::Dvr && self.skip.is_some(),
+        );
         e.set(Effect::TransferTable, self.table.is_some());
         e.set(Effect::VoxelRecords, self.reads_records);
         e.set(Effect::Prefilter, self.reads_coefficients);
@@ -271,6 +275,13 @@ impl Plan {
         self.warnings = step_warnings(s, &self.domain);
         self.warnings.extend(volume_notes(&self.volume));
         self.warnings.extend(effect_warnings(s));
+        if s.adaptive_step && s.mode == Mode::Dvr && self.skip.is_none() {
+            self.warnings.push(format!(
+                "adaptive step: the {} filter does not bound its values, so there are no \
+                 macrocells to adapt in; rendered with the fixed step",
+                self.filter
+            ));
+        }
     }
 
     /// Builds the light volumes the settings' shadows and occlusion read (method `volume`),
@@ -548,6 +559,7 @@ const MACROCELL_GRIDS: usize = 4;
 fn skip_grid(
     m: &MacrocellGrid,
     filter: FilterKind,
+    domain: &Domain,
     settings: &RenderSettings,
     table: Option<&TransferTable>,
 ) -> Option<SkipGrid> {
@@ -575,8 +587,24 @@ fn skip_grid(
                 Some(t) => t.transparent_on(a, b),
                 None => skip::transparent_on(&settings.transfer, a, b),
             };
-            skip::has_transparent_range(&settings.transfer, lo, hi)
-                .then(|| SkipGrid::for_transfer(m, &ranges, transparent))
+            let grid = (skip::has_transparent_range(&settings.transfer, lo, hi)
+                || settings.adaptive_step)
+                .then(|| SkipGrid::for_transfer(m, &ranges, transparent))?;
+            if !settings.adaptive_step {
+                return Some(grid);
+            }
+            // The adaptive step: cells whose corrected opacity stays at most SPARSE_OPACITY,
+            // by the classification in use (the table's corrected entries, or the transfer
+            // function's largest alpha on the range, corrected: the correction is monotone).
+            let opacity = render::Params::of(domain, settings).opacity;
+            let sparse = |a: f32, b: f32| {
+                let max = match table {
+                    Some(t) => t.max_alpha_on(a, b),
+                    None => opacity.apply(skip::max_alpha_on(&settings.transfer, a, b)),
+                };
+                max <= skip::SPARSE_OPACITY
+            };
+            Some(grid.with_sparse(&ranges, sparse))
         }
         _ => None,
     }
