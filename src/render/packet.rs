@@ -84,8 +84,7 @@ pub struct DvrPacket<'a, const FX: u32> {
     pub adaptive: bool,
 }
 
-/// The adaptive step's choice in one run of 8 samples starting at a multiple of [`STRIDE`]:
-/// of the occupied lanes `occupied`, those in [`SPARSE`](super::skip::SPARSE) cells (`sparse`) are grouped by
+/// The adaptive step's choice in one run of 8 consecutive samples: of the occupied lanes `occupied`, those in [`SPARSE`](super::skip::SPARSE) cells (`sparse`) are grouped by
 /// `STRIDE` consecutive samples, and of each group's sparse lanes only the first is kept, with
 /// the weight `w` of how many sparse samples it stands for; every other occupied lane is kept
 /// with weight 1. Every non-empty sample is thus accounted for exactly once, and a kept
@@ -94,19 +93,43 @@ pub struct DvrPacket<'a, const FX: u32> {
 #[inline(always)]
 fn stride_groups(occupied: u32, sparse: u32) -> (u32, F8) {
     let s = occupied & sparse;
-    let mut keep = occupied & !s;
-    let mut w = [1.0f32; LANES];
-    let group = (1u32 << STRIDE) - 1;
-    for g in 0..(LANES as u32 / STRIDE) {
-        let sg = (s >> (STRIDE * g)) & group;
-        if sg != 0 {
-            let b = sg.trailing_zeros() + STRIDE * g;
-            keep |= 1 << b;
-            w[b as usize] = sg.count_ones() as f32;
-        }
+    if s == 0 {
+        return (occupied, F8::ONE);
     }
-    (keep, F8::new(w))
+    let (lo, hi) = ((s & 0xf) as usize, (s >> 4) as usize);
+    let keep = (occupied & !s) | GROUP_FIRST[lo] as u32 | (GROUP_FIRST[hi] as u32) << 4;
+    let [a, b] = [GROUP_WEIGHTS[lo], GROUP_WEIGHTS[hi]];
+    (
+        keep,
+        F8::new([a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]]),
+    )
 }
+
+// The tables of `stride_groups` are for groups of 4 in runs of 8.
+const _: () = assert!(STRIDE == 4 && LANES == 8);
+
+/// Per group mask `s` of sparse lanes (4 bits): the bit of its first lane (0 for none).
+const GROUP_FIRST: [u8; 16] = {
+    let mut t = [0u8; 16];
+    let mut s = 1;
+    while s < 16 {
+        t[s] = 1 << (s as u8).trailing_zeros();
+        s += 1;
+    }
+    t
+};
+
+/// Per group mask `s`: the weight of each of its 4 lanes, `|s|` at its first lane and 1 at
+/// the others (a lane that is not kept is never read).
+const GROUP_WEIGHTS: [[f32; 4]; 16] = {
+    let mut t = [[1.0f32; 4]; 16];
+    let mut s = 1;
+    while s < 16 {
+        t[s][(s as u8).trailing_zeros() as usize] = (s as u8).count_ones() as f32;
+        s += 1;
+    }
+    t
+};
 
 /// A sample standing for `w` steps (`w` = 1 … [`STRIDE`] per lane) of the corrected opacity
 /// `α` and premultiplied colour `c`: `α_w = 1 − (1 − α)^w = α·r` and `c_w = c·r` with
@@ -398,9 +421,11 @@ impl<const FX: u32> DvrPacket<'_, FX> {
 
 impl<const FX: u32> DvrPacket<'_, FX> {
     /// [`Integrator::integrate`]'s skipping march with the adaptive step: the same occupancy
-    /// stage, on runs that start at multiples of [`STRIDE`] (a jump over empty space is
-    /// shortened to whole groups; the samples it leaves are tested as usual), keeping of the
-    /// sparse samples only those [`stride_groups`] picks, each with its weight. The samples are
+    /// stage, jumps included, keeping of the sparse samples of each run of 8 only those
+    /// [`stride_groups`] picks, each with its weight. The groups are the run's lanes 0–3 and
+    /// 4–7, wherever the run starts (aligning runs to the groups' grid along the ray, an
+    /// earlier version, shortened the jumps over empty space, and the samples left then cost
+    /// more than the strided ones saved: BENCHMARKS.md §15). The samples are
     /// those of the fixed step (`t_i` of the base grid), so the adaptive frame differs from the
     /// fixed one only where sparse cells are. Returns the reconstructed, skipped and strided
     /// (sparse, not reconstructed) samples.
@@ -419,7 +444,6 @@ impl<const FX: u32> DvrPacket<'_, FX> {
         let reach = grid.reach(seg.ray.dir, seg.step);
         let mut kept = Kept::new();
         let mut m = 0;
-        // always a multiple of STRIDE
         let mut i0 = 0;
         'ray: while i0 < n {
             while i0 < n && m < KEPT {
@@ -427,12 +451,10 @@ impl<const FX: u32> DvrPacket<'_, FX> {
                 let (_, p) = seg.packet(i0);
                 let (d, cells) = grid.locate(&p);
                 if d >= 2 {
-                    let jump = (((d - 1) as f32 * reach) as u32).min(n - i0) & !(STRIDE - 1);
-                    if jump > 0 {
-                        skipped += jump as u64;
-                        i0 += jump;
-                        continue;
-                    }
+                    let jump = (((d - 1) as f32 * reach) as u32).clamp(1, n - i0);
+                    skipped += jump as u64;
+                    i0 += jump;
+                    continue;
                 }
                 let live_mask = (1u32 << lanes) - 1;
                 let (occupied, sparse) = grid.occupied_sparse_cells(cells);

@@ -51,8 +51,8 @@ pub const SPARSE: u8 = 4;
 /// colour it composites is off by at most that fraction of what the steps would add.
 pub const SPARSE_OPACITY: f32 = 1.0 / 64.0;
 
-/// The adaptive step's stride in [`SPARSE`] cells, in base steps (a power of two: the runs of
-/// 8 samples hold whole groups of it).
+/// The adaptive step's stride in [`SPARSE`] cells, in base steps (a divisor of 8: a run of 8
+/// samples holds whole groups of it).
 pub const STRIDE: u32 = 4;
 
 /// Macrocell classes (fine) and, for DVR, distances (coarse), in coset-0 index coordinates.
