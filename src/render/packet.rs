@@ -78,13 +78,14 @@ pub struct DvrPacket<'a, const FX: u32> {
     /// Required with the `LIT` kernel bit.
     pub lighting: Option<&'a Lighting<'a>>,
     /// The adaptive step (opt-in, `RenderSettings::adaptive_step`): in the skip grid's
-    /// [`SPARSE`](super::skip::SPARSE) cells only one sample per group of [`STRIDE`] is reconstructed, standing for
-    /// the group's sparse samples ([`stride_groups`]). Needs `skip`; without it the step is
-    /// fixed.
+    /// [`SPARSE`](super::skip::SPARSE) cells only one sample per group of [`STRIDE`] is
+    /// reconstructed, standing for the group's sparse samples ([`stride_groups`]). Needs
+    /// `skip`; without it the step is fixed.
     pub adaptive: bool,
 }
 
-/// The adaptive step's choice in one run of 8 consecutive samples: of the occupied lanes `occupied`, those in [`SPARSE`](super::skip::SPARSE) cells (`sparse`) are grouped by
+/// The adaptive step's choice in one run of 8 consecutive samples: of the occupied lanes
+/// `occupied`, those in [`SPARSE`](super::skip::SPARSE) cells (`sparse`) are grouped by
 /// `STRIDE` consecutive samples, and of each group's sparse lanes only the first is kept, with
 /// the weight `w` of how many sparse samples it stands for; every other occupied lane is kept
 /// with weight 1. Every non-empty sample is thus accounted for exactly once, and a kept
@@ -425,9 +426,9 @@ impl<const FX: u32> DvrPacket<'_, FX> {
     /// [`stride_groups`] picks, each with its weight. The groups are the run's lanes 0–3 and
     /// 4–7, wherever the run starts (aligning runs to the groups' grid along the ray, an
     /// earlier version, shortened the jumps over empty space, and the samples left then cost
-    /// more than the strided ones saved: BENCHMARKS.md §15). The samples are
-    /// those of the fixed step (`t_i` of the base grid), so the adaptive frame differs from the
-    /// fixed one only where sparse cells are. Returns the reconstructed, skipped and strided
+    /// more than the strided ones saved: BENCHMARKS.md §15). The samples are those of the
+    /// fixed step (`t_i` of the base grid), so the adaptive frame differs from the fixed one
+    /// only where sparse cells are. Returns the reconstructed, skipped and strided
     /// (sparse, not reconstructed) samples.
     #[inline(always)]
     fn adaptive_march<S: Sampler>(
