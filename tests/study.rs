@@ -301,6 +301,14 @@ fn quick_study_obeys_the_mathematics() {
     }
 }
 
+/// Whether `valgrind --version` runs.
+fn valgrind_installed() -> bool {
+    std::process::Command::new("valgrind")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
 /// The counted columns (valgrind's callgrind on a reduced frame, at the quick study's 500 k
 /// samples of Marschner–Lobb): present on exactly those rows when valgrind is installed (CI
 /// installs it), and ordered as the filters' footprints are: on every lattice nearest neighbour
@@ -308,10 +316,7 @@ fn quick_study_obeys_the_mathematics() {
 /// sample) more than the linear box spline and the DC-spline.
 fn counted_costs_follow_the_filters(rows: &[Record], md: &str) {
     assert!(md.contains("## Counted frame costs (Marschner–Lobb, 500 k, 32×32)"));
-    let valgrind = std::process::Command::new("valgrind")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
+    let valgrind = valgrind_installed();
     if !common::available(
         "counted_costs_follow_the_filters",
         valgrind,
@@ -362,10 +367,7 @@ fn counted_costs_follow_the_filters(rows: &[Record], md: &str) {
 #[test]
 fn counted_frames_agree_between_runs() {
     let test = "counted_frames_agree_between_runs";
-    let valgrind = std::process::Command::new("valgrind")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
+    let valgrind = valgrind_installed();
     if !common::available(test, valgrind, "valgrind is not installed") {
         return;
     }

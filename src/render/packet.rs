@@ -421,17 +421,18 @@ impl<const FX: u32> DvrPacket<'_, FX> {
 }
 
 impl<const FX: u32> DvrPacket<'_, FX> {
-    /// [`Integrator::integrate`]'s skipping march with the adaptive step: the same occupancy
-    /// stage, jumps included, keeping of the sparse samples of each run of 8 only those
-    /// [`stride_groups`] picks, each with its weight. The groups are the run's lanes 0–3 and
-    /// 4–7, wherever the run starts (aligning runs to the groups' grid along the ray, an
-    /// earlier version, shortened the jumps over empty space, and the samples left then cost
-    /// more than the strided ones saved: BENCHMARKS.md §15). The samples are those of the
+    /// [`Integrator::integrate`]'s march with a skip grid (the occupancy stage described
+    /// there); with `ADAPT`, the adaptive step: of the sparse samples of each run of 8 only
+    /// those [`stride_groups`] picks are kept, each with its weight. The groups are the run's
+    /// lanes 0–3 and 4–7, wherever the run starts (aligning runs to the groups' grid along the
+    /// ray, an earlier version, shortened the jumps over empty space, and the samples left then
+    /// cost more than the strided ones saved: BENCHMARKS.md §15). The samples are those of the
     /// fixed step (`t_i` of the base grid), so the adaptive frame differs from the fixed one
-    /// only where sparse cells are. Returns the reconstructed, skipped and strided
+    /// only where sparse cells are. Without `ADAPT` no weight is packed or read, and the frame
+    /// is exactly the one without skipping. Returns the reconstructed, skipped and strided
     /// (sparse, not reconstructed) samples.
     #[inline(always)]
-    fn adaptive_march<S: Sampler>(
+    fn skip_march<S: Sampler, const ADAPT: bool>(
         &self,
         sampler: &S,
         seg: &Segment,
@@ -444,6 +445,7 @@ impl<const FX: u32> DvrPacket<'_, FX> {
         let (mut samples, mut skipped, mut strided) = (0u64, 0u64, 0u64);
         let reach = grid.reach(seg.ray.dir, seg.step);
         let mut kept = Kept::new();
+        // the count of kept samples, a local (see `Kept`)
         let mut m = 0;
         let mut i0 = 0;
         'ray: while i0 < n {
@@ -458,23 +460,40 @@ impl<const FX: u32> DvrPacket<'_, FX> {
                     continue;
                 }
                 let live_mask = (1u32 << lanes) - 1;
-                let (occupied, sparse) = grid.occupied_sparse_cells(cells);
-                let occupied = occupied & live_mask;
-                let (keep, w) = stride_groups(occupied, sparse);
-                skipped += (lanes as u32 - occupied.count_ones()) as u64;
-                strided += (occupied.count_ones() - keep.count_ones()) as u64;
                 i0 += LANES as u32;
-                m = kept.push_weighted(m, &p, w, keep);
+                // (Full runs too go through the buffer: with a packet reconstructed inside
+                // this loop, every pass of it reloaded the grid's and the ray's constants after
+                // the packet had taken the registers, BENCHMARKS.md §13.)
+                if ADAPT {
+                    let (occupied, sparse) = grid.occupied_sparse_cells(cells);
+                    let occupied = occupied & live_mask;
+                    let (keep, w) = stride_groups(occupied, sparse);
+                    skipped += (lanes as u32 - occupied.count_ones()) as u64;
+                    strided += (occupied.count_ones() - keep.count_ones()) as u64;
+                    m = kept.push_weighted(m, &p, w, keep);
+                } else {
+                    let mask = grid.occupied_cells(cells) & live_mask;
+                    skipped += (lanes as u32 - mask.count_ones()) as u64;
+                    m = kept.push(m, &p, mask);
+                }
             }
-            kept.seal_weighted(m);
+            if ADAPT {
+                kept.seal_weighted(m);
+            } else {
+                kept.seal(m);
+            }
             let mut k = 0;
             while k < m {
                 let lanes = (m - k).min(LANES);
-                // SAFETY: `m` is what the weighted pushes returned, sealed just above.
-                let (p, w) = unsafe { (kept.packet(k, lanes, m), kept.weights(k, m)) };
+                // SAFETY: `m` is what the pushes returned (weighted ones with `ADAPT`), sealed
+                // just above.
+                let (p, w) = unsafe {
+                    let p = kept.packet(k, lanes, m);
+                    (p, ADAPT.then(|| kept.weights(k, m)))
+                };
                 k += LANES;
                 samples += lanes as u64;
-                if self.packet(sampler, &p, Some(w), to_eye, lanes, comp, stats) {
+                if self.packet(sampler, &p, w, to_eye, lanes, comp, stats) {
                     break 'ray;
                 }
             }
@@ -515,11 +534,6 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
         // counted per ray, added once
         let (mut samples, mut skipped) = (0u64, 0u64);
         match self.skip.filter(|_| FX & SKIP != 0) {
-            Some(grid) if self.adaptive => {
-                let strided = self.adaptive_march(sampler, seg, grid, &mut comp, stats);
-                (samples, skipped) = (strided.0, strided.1);
-                stats.strided_samples += strided.2;
-            }
             None => {
                 let mut i0 = 0;
                 while i0 < n {
@@ -533,45 +547,13 @@ impl<const FX: u32> Integrator for DvrPacket<'_, FX> {
                 }
             }
             Some(grid) => {
-                let reach = grid.reach(seg.ray.dir, seg.step);
-                let mut kept = Kept::new();
-                // the count of kept samples, a local (see `Kept`)
-                let mut m = 0;
-                let mut i0 = 0;
-                'ray: while i0 < n {
-                    while i0 < n && m < KEPT {
-                        let lanes = live(n, i0);
-                        let (_, p) = seg.packet(i0);
-                        let (d, cells) = grid.locate(&p);
-                        if d >= 2 {
-                            let jump = (((d - 1) as f32 * reach) as u32).clamp(1, n - i0);
-                            skipped += jump as u64;
-                            i0 += jump;
-                            continue;
-                        }
-                        let mask = grid.occupied_cells(cells) & ((1u32 << lanes) - 1);
-                        skipped += (lanes as u32 - mask.count_ones()) as u64;
-                        i0 += LANES as u32;
-                        // (Full runs too go through the buffer: with a packet reconstructed
-                        // inside this loop, every pass of it reloaded the grid's and the
-                        // ray's constants after the packet had taken the registers,
-                        // BENCHMARKS.md §13.)
-                        m = kept.push(m, &p, mask);
-                    }
-                    kept.seal(m);
-                    let mut k = 0;
-                    while k < m {
-                        let lanes = (m - k).min(LANES);
-                        // SAFETY: `m` is what the pushes returned, sealed just above.
-                        let p = unsafe { kept.packet(k, lanes, m) };
-                        k += LANES;
-                        samples += lanes as u64;
-                        if self.packet(sampler, &p, None, to_eye, lanes, &mut comp, stats) {
-                            break 'ray;
-                        }
-                    }
-                    m = 0;
-                }
+                let strided;
+                (samples, skipped, strided) = if self.adaptive {
+                    self.skip_march::<S, true>(sampler, seg, grid, &mut comp, stats)
+                } else {
+                    self.skip_march::<S, false>(sampler, seg, grid, &mut comp, stats)
+                };
+                stats.strided_samples += strided;
             }
         }
         stats.samples += samples;

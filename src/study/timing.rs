@@ -12,8 +12,8 @@
 //!   position `i` of the `k` frames of a round is divided by the metronome interpolated to its
 //!   place, `m₀ + (m₁ − m₀)·(i + ½)/k`, from the metronome frames `m₀` before and `m₁` after the
 //!   round. Methods measured at different counts, minutes apart, are then compared in the same
-//!   unit; [`Timings::ms`] turns that unit back into milliseconds at the metronome's median over
-//!   the whole study.
+//!   unit, turned back into milliseconds at the metronome's median over the whole study
+//!   ([`Median::scaled`]).
 //! * **Intervals.** The median of a method's normalised frames and its distribution-free
 //!   interval ([`super::interval`]).
 
@@ -70,13 +70,6 @@ pub struct Timings {
     pub per_entry: Vec<Median>,
     /// Rounds run.
     pub rounds: usize,
-}
-
-impl Timings {
-    /// Entry `i`'s median and interval in ms at the metronome's median `metronome_ms`.
-    pub fn ms(&self, i: usize, metronome_ms: f64) -> Median {
-        self.per_entry[i].scaled(metronome_ms)
-    }
 }
 
 /// Times `entries` on `plans` (each plan's mode and view already set) in interleaved rounds
