@@ -8,7 +8,7 @@
 //! non-negative, so the field stays within the range of the coefficients it reads.
 //!
 //! **Evaluation.** Its knot planes are those of the linear box spline (`x±y, x±z, y±z` even in
-//! half-units), so the point is located exactly as there ([`super::box_spline`]): in half-units
+//! half-units), so the point is located exactly as there ([`super::kuhn`]): in half-units
 //! `U = 2(p − o)/h`, generator coordinates `a = (U_x+U_y)/2`, `b = (U_x+U_z)/2`,
 //! `c = (U_y+U_z)/2`, `P₁ = ⌊a⌋g_a + ⌊b⌋g_b + ⌊c⌋g_c`, and the sorted fractions
 //! `t = (t_max, t_mid, t_min)` with the generators `g_max, g_mid, g_min`. Permuting the generators
@@ -30,12 +30,11 @@
 
 use glam::Vec3;
 
-use super::grid::{Grid8, at_half_units};
+use super::grid::at_half_units;
+use super::kuhn::{self, GEN, Kuhn, Kuhn8};
 use super::local_poly::{self, Terms};
-use super::simd::{F8, I8, P8, mask_f, mask_i};
+use super::simd::{F8, I8, P8};
 use super::tables::bcc_quintic as tab;
-
-const GEN: [[i64; 3]; 3] = [[1, 1, -1], [1, -1, 1], [-1, 1, 1]];
 
 const NZ: usize = local_poly::nonzero(&tab::COEFFS);
 static TERMS: Terms<NZ, 57> = local_poly::compact(&tab::COEFFS, tab::DENOM);
@@ -60,110 +59,44 @@ fn times(v: I8, n: i32) -> I8 {
 }
 
 impl<'a> BccQuinticBoxSpline<'a> {
-    /// The coefficient at half-unit BCC points `P` of each lane.
-    #[inline(always)]
-    fn at8<const K: u8>(&self, p: &[I8; 3]) -> F8 {
-        let g = &self.g8;
-        g.load::<K>(
-            g.coset(p[0] & I8::ONE),
-            g.ax::<0>(p[0] >> 1),
-            g.ax::<1>(p[1] >> 1),
-            g.ax::<2>(p[2] >> 1),
-        )
-    }
-
-    /// Packet kernel (see the module documentation). Not inlined: at a few hundred cycles per
-    /// packet a call costs nothing, and one copy per storage kind serves the value, the
-    /// central differences and the precomputed components alike.
+    /// Packet kernel (see the module documentation; the location is [`Kuhn8`]). Not inlined:
+    /// at a few hundred cycles per packet a call costs nothing, and one copy per storage kind
+    /// serves the value, the central differences and the precomputed components alike.
     #[inline(never)]
     fn eval8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {
         let g = &self.g8;
-        let u = g.to_index(p);
-        let two = F8::splat(2.0);
-        let half = F8::splat(0.5);
-        let uu = [u.x * two, u.y * two, u.z * two];
-        let abc = [
-            half * (uu[0] + uu[1]),
-            half * (uu[0] + uu[2]),
-            half * (uu[1] + uu[2]),
-        ];
-        let fl = abc.map(|v| v.floor());
-        let [ta, tb, tc] = [abc[0] - fl[0], abc[1] - fl[1], abc[2] - fl[2]];
-        let [fa, fb, fc] = fl.map(Grid8::int);
-        let p1 = [fa + fb - fc, fa - fb + fc, -fa + fb + fc];
-        // stable descending order of (a, b, c), as the linear box spline
-        let ab = mask_i(ta.simd_ge(tb));
-        let ac = mask_i(ta.simd_ge(tc));
-        let bc = mask_i(tb.simd_ge(tc));
-        let a_max = ab & ac;
-        let b_max = !ab & bc;
-        let c_max = !(ac | bc);
-        let c_min = ac & bc;
-        let b_min = ab & !bc;
-        let a_min = !(ab | ac);
-        let (a_mid, b_mid, c_mid) = (!(a_max | a_min), !(b_max | b_min), !(c_max | c_min));
-        let tmax = ta.max(tb).max(tc);
-        let tmin = ta.min(tb).min(tc);
-        let tmid = ta.min(tb).max(ta.max(tb).min(tc));
-        // g_a = (1,1,−1), g_b = (1,−1,1), g_c = (−1,1,1): −1 in x for c, in y for b, in z for a
-        let generator =
-            |ma: I8, mb: I8, mc: I8| [I8::ONE + mc + mc, I8::ONE + mb + mb, I8::ONE + ma + ma];
-        let gs = [
-            generator(a_max, b_max, c_max),
-            generator(a_mid, b_mid, c_mid),
-            generator(a_min, b_min, c_min),
-        ];
-        let f: [F8; 32] = std::array::from_fn(|j| {
-            let n = tab::OFFSETS[j];
-            let q: [I8; 3] = std::array::from_fn(|x| {
-                p1[x] + times(gs[0][x], n[0]) + times(gs[1][x], n[1]) + times(gs[2][x], n[2])
-            });
-            self.at8::<K>(&q)
-        });
+        let k = Kuhn8::locate(&g.to_index(p));
+        let gs = [k.generator(0), k.generator(1), k.generator(2)];
+        // A plain loop: built by `array::from_fn`, the loads went through a closure that was
+        // not inlined (BENCHMARKS.md §9).
+        let mut f = [F8::ZERO; 32];
+        for (fj, n) in f.iter_mut().zip(&tab::OFFSETS) {
+            let mut q = k.p1;
+            for (x, qx) in q.iter_mut().enumerate() {
+                *qx += times(gs[0][x], n[0]) + times(gs[1][x], n[1]) + times(gs[2][x], n[2]);
+            }
+            *fj = kuhn::at8::<K>(g, &q);
+        }
         let b: [F8; 56] = local_poly::coefficients8(&TERMS, &f);
-        let (v, dt) = local_poly::eval8::<56, 6, GRAD>(&b, &tab::EXPONENTS, [tmax, tmid, tmin]);
+        let (v, dt) = local_poly::eval8::<56, 6, GRAD>(&b, &tab::EXPONENTS, k.t);
         if !GRAD {
             return (v, P8::splat(Vec3::ZERO));
         }
-        let pick = |is_max: I8, is_min: I8| {
-            mask_f(is_max).select(dt[0], mask_f(is_min).select(dt[2], dt[1]))
-        };
-        let (da, db, dc) = (pick(a_max, a_min), pick(b_max, b_min), pick(c_max, c_min));
-        let s = g.inv_h();
-        (
-            v,
-            P8 {
-                x: half * (da + db) * two * s.x,
-                y: half * (da + dc) * two * s.y,
-                z: half * (db + dc) * two * s.z,
-            },
-        )
+        (v, k.gradient(dt, g.inv_h()))
     }
 
     /// Scalar reference (see the module documentation).
     #[inline(never)]
     fn eval(&self, p: Vec3) -> (f32, Vec3) {
-        let uu = self.grid.to_index(p) * 2.0;
-        let abc = Vec3::new(
-            0.5 * (uu.x + uu.y),
-            0.5 * (uu.x + uu.z),
-            0.5 * (uu.y + uu.z),
-        );
-        let fl = abc.floor();
-        let t = abc - fl;
-        let [fa, fb, fc] = fl.as_i64vec3().to_array();
-        let p1 = [fa + fb - fc, fa - fb + fc, -fa + fb + fc];
-        let mut order = [0usize, 1, 2];
-        let tv = t.to_array();
-        order.sort_by(|&i, &j| tv[j].total_cmp(&tv[i]));
-        let gens = order.map(|i| GEN[i]);
-        let ts = order.map(|i| tv[i] as f64);
+        let k = Kuhn::locate(self.grid.to_index(p));
+        let gens = k.order.map(|i| GEN[i]);
+        let ts = k.sorted().map(f64::from);
         let w = local_poly::weights(&tab::COEFFS, tab::DENOM, &tab::EXPONENTS, ts);
         let mut f = 0.0f64;
         let mut dt = [0.0f64; 3];
         for (n, (wj, gj)) in tab::OFFSETS.iter().zip(w) {
             let q: [i64; 3] = std::array::from_fn(|x| {
-                p1[x] + (0..3).map(|r| n[r] as i64 * gens[r][x]).sum::<i64>()
+                k.p1[x] + (0..3).map(|r| n[r] as i64 * gens[r][x]).sum::<i64>()
             });
             let c = at_half_units(self.vol, q) as f64;
             f += c * wj;
@@ -171,11 +104,7 @@ impl<'a> BccQuinticBoxSpline<'a> {
                 dt[i] += c * gj[i];
             }
         }
-        let mut dabc = [0.0f64; 3];
-        for r in 0..3 {
-            dabc[order[r]] = dt[r];
-        }
-        let [da, db, dc] = dabc;
+        let [da, db, dc] = k.unsort(dt);
         let du = Vec3::new(
             (0.5 * (da + db)) as f32,
             (0.5 * (da + dc)) as f32,

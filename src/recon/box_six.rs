@@ -91,16 +91,20 @@ impl<'a> FccSixBoxSpline<'a> {
             t[x] = mask_f(flip[x]).select(one - t[x], t[x]);
         }
         let in_a = mask_f(mask_i((t[0] + t[1] + t[2]).simd_le(one)));
-        let f: [F8; 19] = std::array::from_fn(|j| {
-            let m = tab::OFFSETS[j];
-            let q: [I8; 3] = std::array::from_fn(|x| match m[x] {
-                0 => base[x],
-                1 => base[x] + s[x],
-                -1 => base[x] - s[x],
-                n => base[x] + s[x] * I8::splat(n),
-            });
-            self.at8::<K>(&q)
-        });
+        // A plain loop, as the quintic's (BENCHMARKS.md §9).
+        let mut f = [F8::ZERO; 19];
+        for (fj, m) in f.iter_mut().zip(&tab::OFFSETS) {
+            let mut q = base;
+            for (x, qx) in q.iter_mut().enumerate() {
+                *qx += match m[x] {
+                    0 => I8::ZERO,
+                    1 => s[x],
+                    -1 => I8::ZERO - s[x],
+                    n => s[x] * I8::splat(n),
+                };
+            }
+            *fj = self.at8::<K>(&q);
+        }
         let ba: [F8; 20] = local_poly::coefficients8(&TERMS_A, &f);
         let bc: [F8; 20] = local_poly::coefficients8(&TERMS_C, &f);
         let b: [F8; 20] = std::array::from_fn(|k| in_a.select(ba[k], bc[k]));

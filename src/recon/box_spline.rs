@@ -30,10 +30,9 @@
 
 use glam::Vec3;
 
-use super::grid::{Grid8, at_half_units};
-use super::simd::{F8, I8, P8, mask_i};
-
-const GEN: [[i64; 3]; 3] = [[1, 1, -1], [1, -1, 1], [-1, 1, 1]];
+use super::grid::at_half_units;
+use super::kuhn::{self, GEN, Kuhn, Kuhn8};
+use super::simd::{F8, P8};
 
 super::grid::grid_filter! {
     /// Linear box spline on a BCC volume.
@@ -42,99 +41,37 @@ super::grid::grid_filter! {
 }
 
 impl<'a> BccBoxSpline<'a> {
-    /// The sample at half-unit BCC points `P` (all coordinates of one parity) of each lane.
-    #[inline(always)]
-    fn at8<const K: u8>(&self, p: &[I8; 3]) -> F8 {
-        let g = &self.g8;
-        g.load::<K>(
-            g.coset(p[0] & I8::ONE),
-            g.ax::<0>(p[0] >> 1),
-            g.ax::<1>(p[1] >> 1),
-            g.ax::<2>(p[2] >> 1),
-        )
-    }
-
-    /// Packet kernel (see the module documentation).
+    /// Packet kernel (see the module documentation; the location is [`Kuhn8`]).
     #[inline(always)]
     fn eval8<const GRAD: bool, const K: u8>(&self, p: &P8) -> (F8, P8) {
         let g = &self.g8;
-        let u = g.to_index(p);
-        let two = F8::splat(2.0);
-        let half = F8::splat(0.5);
-        let uu = [u.x * two, u.y * two, u.z * two];
-        let abc = [
-            half * (uu[0] + uu[1]),
-            half * (uu[0] + uu[2]),
-            half * (uu[1] + uu[2]),
-        ];
-        let fl = abc.map(|v| v.floor());
-        let [ta, tb, tc] = [abc[0] - fl[0], abc[1] - fl[1], abc[2] - fl[2]];
-        let [fa, fb, fc] = fl.map(Grid8::int);
-        let p1 = [fa + fb - fc, fa - fb + fc, -fa + fb + fc];
-        // stable descending order of (a, b, c): `ab` = a before b, etc.
-        let ab = mask_i(ta.simd_ge(tb));
-        let ac = mask_i(ta.simd_ge(tc));
-        let bc = mask_i(tb.simd_ge(tc));
-        let a_max = ab & ac;
-        let b_max = !ab & bc;
-        let c_max = !(ac | bc);
-        let c_min = ac & bc;
-        let b_min = ab & !bc;
-        let a_min = !(ab | ac);
-        let tmax = ta.max(tb).max(tc);
-        let tmin = ta.min(tb).min(tc);
-        let tmid = ta.min(tb).max(ta.max(tb).min(tc));
-        // g_a = (1,1,−1), g_b = (1,−1,1), g_c = (−1,1,1): −1 in x for c, in y for b, in z for a;
-        // with a mask m (−1/0) the component is 1 + 2m.
-        let generator =
-            |ma: I8, mb: I8, mc: I8| [I8::ONE + mc + mc, I8::ONE + mb + mb, I8::ONE + ma + ma];
-        let gmax = generator(a_max, b_max, c_max);
-        let gmin = generator(a_min, b_min, c_min);
+        let k = Kuhn8::locate(&g.to_index(p));
+        let [tmax, tmid, tmin] = k.t;
+        let (gmax, gmin) = (k.generator(0), k.generator(2));
+        let p1 = k.p1;
         let p3 = [p1[0] + gmax[0], p1[1] + gmax[1], p1[2] + gmax[2]];
-        let p2 = p1.map(|v| v + I8::ONE);
+        let p2 = p1.map(|v| v + super::simd::I8::ONE);
         let p4 = [p2[0] - gmin[0], p2[1] - gmin[1], p2[2] - gmin[2]];
         let (f1, f3, f4, f2) = (
-            self.at8::<K>(&p1),
-            self.at8::<K>(&p3),
-            self.at8::<K>(&p4),
-            self.at8::<K>(&p2),
+            kuhn::at8::<K>(g, &p1),
+            kuhn::at8::<K>(g, &p3),
+            kuhn::at8::<K>(g, &p4),
+            kuhn::at8::<K>(g, &p2),
         );
         let f = (F8::ONE - tmax) * f1 + (tmax - tmid) * f3 + (tmid - tmin) * f4 + tmin * f2;
         if !GRAD {
             return (f, P8::splat(Vec3::ZERO));
         }
-        let (dmax, dmid, dmin) = (f3 - f1, f4 - f3, f2 - f4);
-        let pick = |is_max: I8, is_min: I8| is_max.select(dmax, is_min.select(dmin, dmid));
-        let (da, db, dc) = (pick(a_max, a_min), pick(b_max, b_min), pick(c_max, c_min));
-        let s = g.inv_h();
-        (
-            f,
-            P8 {
-                x: half * (da + db) * two * s.x,
-                y: half * (da + dc) * two * s.y,
-                z: half * (db + dc) * two * s.z,
-            },
-        )
+        // the gradient is constant in the tetrahedron
+        (f, k.gradient([f3 - f1, f4 - f3, f2 - f4], g.inv_h()))
     }
 
     #[inline(always)]
     fn eval(&self, p: Vec3) -> (f32, Vec3) {
-        let uu = self.grid.to_index(p) * 2.0;
-        let abc = Vec3::new(
-            0.5 * (uu.x + uu.y),
-            0.5 * (uu.x + uu.z),
-            0.5 * (uu.y + uu.z),
-        );
-        let fl = abc.floor();
-        let t = abc - fl;
-        let [fa, fb, fc] = fl.as_i64vec3().to_array();
-        let p1 = [fa + fb - fc, fa - fb + fc, -fa + fb + fc];
-        // sort the three fractions, largest first, keeping their generator indices
-        let mut order = [0usize, 1, 2];
-        let tv = t.to_array();
-        order.sort_by(|&i, &j| tv[j].total_cmp(&tv[i]));
-        let [imax, imid, imin] = order;
+        let k = Kuhn::locate(self.grid.to_index(p));
+        let [imax, imid, _] = k.order;
         let add = |a: [i64; 3], g: [i64; 3]| [a[0] + g[0], a[1] + g[1], a[2] + g[2]];
+        let p1 = k.p1;
         let p3 = add(p1, GEN[imax]);
         let p4 = add(p3, GEN[imid]);
         let p2 = add(p1, [1, 1, 1]);
@@ -144,13 +81,9 @@ impl<'a> BccBoxSpline<'a> {
             at_half_units(self.vol, p4),
             at_half_units(self.vol, p2),
         );
-        let (tmax, tmid, tmin) = (tv[imax], tv[imid], tv[imin]);
+        let [tmax, tmid, tmin] = k.sorted();
         let f = (1.0 - tmax) * f1 + (tmax - tmid) * f3 + (tmid - tmin) * f4 + tmin * f2;
-        let mut dabc = [0.0f32; 3];
-        dabc[imax] = f3 - f1;
-        dabc[imid] = f4 - f3;
-        dabc[imin] = f2 - f4;
-        let [da, db, dc] = dabc;
+        let [da, db, dc] = k.unsort([f3 - f1, f4 - f3, f2 - f4]);
         let du = Vec3::new(0.5 * (da + db), 0.5 * (da + dc), 0.5 * (db + dc));
         (f, du * 2.0 * self.grid.inv_h)
     }

@@ -58,6 +58,7 @@ pub mod cubic;
 pub mod dc_spline;
 pub mod footprint;
 pub mod grid;
+pub mod kuhn;
 pub mod local_poly;
 pub mod nearest;
 pub mod prefilter;
