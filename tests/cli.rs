@@ -200,6 +200,21 @@ fn output_is_bit_identical_on_one_and_two_threads() {
             "100x100".into(),
         ],
     ];
+    // MinIP (skipping by the cells' bounds) and a slice (8 pixels per packet) too.
+    let mut cases = cases;
+    for mode in ["minip", "slice"] {
+        let args = [
+            "--signal",
+            "ml",
+            "--lattice",
+            "bcc",
+            "--filter",
+            "dc-spline",
+        ];
+        let mut case: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+        case.extend(["--mode", mode, "--samples", "100000", "--size", "90x70"].map(String::from));
+        cases.push(case);
+    }
     for (i, case) in cases.iter().enumerate() {
         let mut bytes = Vec::new();
         for threads in ["1", "2"] {

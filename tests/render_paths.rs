@@ -123,8 +123,8 @@ fn table_transfer() -> String {
 /// lattice and every mode, with and without early termination, with shading, and with the
 /// classification table. DVR composites only its opaque samples in groups of 8 that do not
 /// depend on how the ray was visited (`render::composite`), and skipping leaves out only
-/// samples of zero opacity (or, for iso, of known sign), so the two frames do the same
-/// arithmetic. Skipping also only replaces samples: on rays that do not terminate early, the
+/// samples of zero opacity (or, for iso, of known sign; for MIP and MinIP, samples that cannot
+/// change the ray's extremum), so the two frames do the same arithmetic. Skipping also only replaces samples: on rays that do not terminate early, the
 /// samples it reconstructs and the ones it skips are exactly the plain frame's.
 #[test]
 fn skipping_changes_no_bit_of_the_image() {
@@ -169,6 +169,14 @@ fn skipping_changes_no_bit_of_the_image() {
                             assert!(lost <= 7 * stopped, "{what}: samples lost");
                             assert!(b.stats.samples <= a.stats.samples + 7 * stopped, "{what}");
                         }
+                        if signal == "sphere" {
+                            assert!(b.stats.skipped_samples > 0, "{what}: nothing skipped");
+                        }
+                    }
+                    if mode == "mip" || mode == "minip" {
+                        // The extremum's skipping replaces samples one for one.
+                        let visited = b.stats.samples + b.stats.skipped_samples;
+                        assert_eq!(a.stats.samples, visited, "{what}: not one for one");
                         if signal == "sphere" {
                             assert!(b.stats.skipped_samples > 0, "{what}: nothing skipped");
                         }
@@ -221,8 +229,12 @@ fn only_the_effects_a_scene_calls_for_do_work() {
             );
             assert!(f.stats.samples > 0);
             if mode != "dvr" && mode != "iso" {
-                // projections never skip and never terminate early
-                assert_eq!(f.stats.skipped_samples + f.stats.early_terminated, 0);
+                // projections and slices never terminate early; the mean and slices read
+                // every sample (MIP and MinIP skip what cannot change the extremum)
+                assert_eq!(f.stats.early_terminated, 0);
+                if mode == "average" || mode == "slice" {
+                    assert_eq!(f.stats.skipped_samples, 0, "{lattice} {filter} {mode}");
+                }
             }
         }
         // Shading asked for but in MIP: still no gradients.
@@ -243,10 +255,18 @@ fn only_the_effects_a_scene_calls_for_do_work() {
     .plan()
     .unwrap();
     assert!(opaque.skip().is_none() && !opaque.effects().contains(Effect::EmptySpaceSkipping));
-    let mip = scene("[volume]\nsignal = \"ml\"\nsamples = 20000\n[render]\nmode = \"mip\"\n")
+    // MIP skips by the cells' bounds; the mean reads every sample, so it builds no grid.
+    let plan = |mode: &str| {
+        scene(&format!(
+            "[volume]\nsignal = \"ml\"\nsamples = 20000\n[render]\nmode = \"{mode}\"\n"
+        ))
         .plan()
-        .unwrap();
-    assert!(mip.macrocells().is_none());
+        .unwrap()
+    };
+    let mip = plan("mip");
+    assert!(mip.skip().is_some_and(|g| g.is_projection()));
+    assert!(mip.effects().contains(Effect::EmptySpaceSkipping));
+    assert!(plan("average").macrocells().is_none());
 }
 
 #[test]

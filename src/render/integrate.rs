@@ -56,10 +56,11 @@ impl Mode {
         self == Mode::Iso
     }
 
-    /// Whether the mode can skip empty space (DVR: transparent cells; iso: cells on one side of
-    /// the isovalue). The projections read every sample.
+    /// Whether the mode can skip samples (DVR: transparent cells; iso: cells on one side of
+    /// the isovalue; MIP and MinIP: cells that cannot change the ray's extremum). The mean
+    /// and slices read every sample they take.
     pub fn skips(self) -> bool {
-        matches!(self, Mode::Dvr | Mode::Iso)
+        matches!(self, Mode::Dvr | Mode::Iso | Mode::Mip | Mode::Minip)
     }
 }
 
@@ -92,6 +93,27 @@ pub trait Integrator: Sync {
     /// Integrates `seg`, adding its samples, gradient evaluations, … to `stats`
     /// (but not the ray itself; the caller counts rays).
     fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance;
+
+    /// Integrates the rays of one tile row (`None` for a ray that misses), handing each
+    /// pixel's radiance to `emit` with its index in `segments`. By default one ray after
+    /// another; an integrator that takes one sample per ray (slices) takes 8 rays' samples at
+    /// once.
+    #[inline(always)]
+    fn integrate_row<S: Sampler>(
+        &self,
+        sampler: &S,
+        segments: &[Option<Segment>],
+        stats: &mut Stats,
+        mut emit: impl FnMut(usize, Radiance),
+    ) {
+        for (i, seg) in segments.iter().enumerate() {
+            let radiance = match seg {
+                Some(seg) => self.integrate(sampler, seg, stats),
+                None => Radiance::EMPTY,
+            };
+            emit(i, radiance);
+        }
+    }
 }
 
 /// Opacity correction for the actual step length.
@@ -326,6 +348,10 @@ impl<const FX: u32> Integrator for Dvr<'_, FX> {
 /// (NaN) are left out; a ray with no other sample reduces to a non-finite value (the identity
 /// of max or min, or `0/0` for the mean), which the projection shows as nothing.
 pub trait Reduction: Sync {
+    /// For an extremum, `σ` with the reduction `σ · max_i σ f(t_i)`: 1 for the maximum, −1 for
+    /// the minimum; 0 for a reduction that needs every sample. A packet that cannot raise the
+    /// running `max σ f` is skipped ([`super::skip::SkipGrid::for_extremum`]).
+    const SIGN: f32 = 0.0;
     /// The reduced value of the finite `values`, as `f32` (non-finite when there are none).
     fn reduce(values: impl Iterator<Item = f32>) -> f32;
     /// The reduction of 8-lane packets (`lanes` live lanes in the last one): by default the
@@ -343,8 +369,9 @@ pub trait Reduction: Sync {
 /// Max and min are exact in any order (the samples are finite), so they reduce lane-wise in
 /// registers, with dead lanes set to the identity, and once across lanes at the end.
 macro_rules! lanewise_extremum {
-    ($ty:ty, $identity:expr, $op:ident) => {
+    ($ty:ty, $sign:expr, $identity:expr, $op:ident) => {
         impl Reduction for $ty {
+            const SIGN: f32 = $sign;
             #[inline]
             fn reduce(values: impl Iterator<Item = f32>) -> f32 {
                 values.fold($identity, f32::$op)
@@ -370,8 +397,8 @@ pub struct Min;
 /// Mean: `(1/n) Σ_i f(t_i)`, summed in `f64`.
 pub struct Mean;
 
-lanewise_extremum!(Max, f32::NEG_INFINITY, max);
-lanewise_extremum!(Min, f32::INFINITY, min);
+lanewise_extremum!(Max, 1.0, f32::NEG_INFINITY, max);
+lanewise_extremum!(Min, -1.0, f32::INFINITY, min);
 
 impl Reduction for Mean {
     #[inline]

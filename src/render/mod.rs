@@ -670,11 +670,24 @@ pub fn try_render_with<S: Sampler>(
         Mode::Iso => {
             crate::with_kernel!(fx, FX => run(&IsoPacket::<FX> { iso, color, phong, skip, lighting }))
         }
-        Mode::Mip => run(&ProjectPacket(Project::<Max>::new(transfer))),
-        Mode::Minip => run(&ProjectPacket(Project::<Min>::new(transfer))),
-        Mode::Average => run(&ProjectPacket(Project::<Mean>::new(transfer))),
-        // One evaluation per pixel: the scalar integrator is the fast path too.
-        Mode::Slice => run(&slice::Slice::new(transfer, settings.slice, domain)),
+        Mode::Mip => run(&ProjectPacket {
+            project: Project::<Max>::new(transfer),
+            skip: skip.filter(|g| g.is_projection()),
+        }),
+        Mode::Minip => run(&ProjectPacket {
+            project: Project::<Min>::new(transfer),
+            skip: skip.filter(|g| g.is_projection()),
+        }),
+        Mode::Average => run(&ProjectPacket {
+            project: Project::<Mean>::new(transfer),
+            skip: None,
+        }),
+        // One evaluation per pixel, 8 pixels' at once.
+        Mode::Slice => run(&packet::SlicePacket(slice::Slice::new(
+            transfer,
+            settings.slice,
+            domain,
+        ))),
     })
 }
 
@@ -868,12 +881,9 @@ fn frame<S: Sampler, I: Integrator>(
                     .flatten();
             }
         }
-        for (seg, pixel) in segments.iter().zip(out) {
-            let radiance = match seg {
-                Some(seg) => integrator.integrate(sampler, seg, stats),
-                None => Radiance::EMPTY,
-            };
-            *pixel = film::resolve(radiance, background);
-        }
+        let n = out.len();
+        integrator.integrate_row(sampler, &segments[..n], stats, |i, radiance| {
+            out[i] = film::resolve(radiance, background);
+        });
     })
 }

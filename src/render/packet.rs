@@ -32,6 +32,7 @@ use super::march::Segment;
 use super::segments::Segments8;
 use super::shade::Phong;
 use super::skip::{ABOVE, BELOW, STRIDE, SkipGrid};
+use super::slice::Slice;
 use super::table::TransferTable;
 use super::transfer::TransferFunction;
 use crate::recon::Sampler;
@@ -666,7 +667,69 @@ impl<const FX: u32> Integrator for IsoPacket<'_, FX> {
 }
 
 /// Packet MIP / MinIP / average: the same projection as [`Project`], 8 samples at a time.
-pub struct ProjectPacket<'a, R>(pub Project<'a, R>);
+pub struct ProjectPacket<'a, R> {
+    pub project: Project<'a, R>,
+    /// MIP and MinIP only ([`SkipGrid::for_extremum`]): the packets that cannot change the
+    /// extremum are passed without reconstructing them. Ignored by the mean.
+    pub skip: Option<&'a SkipGrid>,
+}
+
+impl<R: Reduction> ProjectPacket<'_, R> {
+    /// The extremum `σ · max_i σ f(t_i)` with the projection bounds of `grid`: lane-wise in
+    /// registers as [`Reduction::reduce_packets`] does (dead and no-data lanes at `−∞`). Before
+    /// a packet, the running `best = max σ f` so far is taken across the lanes: a packet whose
+    /// cells' bounds are all at most `best` cannot raise it and is passed, and once `best`
+    /// reaches the largest bound in the volume no sample can, so the ray stops. The result is
+    /// bit for bit the one without skipping, whichever packets are tested.
+    ///
+    /// Where the bounds do not stop a ray (a smooth signal whose maxima are everywhere), the
+    /// test is pure overhead, so after a test that fails the next one waits 1, 2, 4, then 8
+    /// packets, and a test that passes tests every packet again (BENCHMARKS.md §17).
+    #[inline(always)]
+    fn extremum<S: Sampler>(
+        &self,
+        sampler: &S,
+        seg: &Segment,
+        grid: &SkipGrid,
+        stats: &mut Stats,
+    ) -> f32 {
+        const MAX_WAIT: u32 = 8;
+        let n = seg.count();
+        let floor = F8::splat(f32::NEG_INFINITY);
+        let mut acc = floor;
+        let (mut wait, mut backoff) = (0u32, 1u32);
+        let mut skipped = 0u64;
+        for i0 in (0..n).step_by(LANES) {
+            let lanes = live(n, i0);
+            let p = seg.packet(i0).1;
+            if wait == 0 {
+                let best = lanes_max(acc);
+                if best >= grid.bound_max() {
+                    skipped += (n - i0) as u64;
+                    break;
+                }
+                if grid.cannot_exceed(&p, best) {
+                    skipped += lanes as u64;
+                    backoff = 1;
+                    continue;
+                }
+                wait = backoff;
+                backoff = (2 * backoff).min(MAX_WAIT);
+            } else {
+                wait -= 1;
+            }
+            let v = sampler.value8(&p);
+            let v = if R::SIGN < 0.0 { -v } else { v };
+            // live lanes with data (NaN is no data)
+            let keep = F8::new(LANE_INDEX).simd_lt(F8::splat(lanes as f32)) & v.simd_eq(v);
+            acc = acc.max(keep.select(v, floor));
+        }
+        stats.samples += n as u64 - skipped;
+        stats.skipped_samples += skipped;
+        let best = lanes_max(acc);
+        if R::SIGN < 0.0 { -best } else { best }
+    }
+}
 
 impl<R: Reduction> Integrator for ProjectPacket<'_, R> {
     #[inline]
@@ -675,16 +738,97 @@ impl<R: Reduction> Integrator for ProjectPacket<'_, R> {
         if n == 0 {
             return Radiance::EMPTY;
         }
-        stats.samples += n as u64;
-        let packets = (0..n)
-            .step_by(LANES)
-            .map(|i0| (sampler.value8(&seg.packet(i0).1), live(n, i0)));
-        let v = R::reduce_packets(packets);
+        let v = match self.skip {
+            Some(grid) if R::SIGN != 0.0 => self.extremum(sampler, seg, grid, stats),
+            _ => R::reduce_packets({
+                stats.samples += n as u64;
+                (0..n)
+                    .step_by(LANES)
+                    .map(|i0| (sampler.value8(&seg.packet(i0).1), live(n, i0)))
+            }),
+        };
         if !v.is_finite() {
             return Radiance::EMPTY; // every sample was no data
         }
-        let rgba = self.0.transfer.eval_vec(v);
+        let rgba = self.project.transfer.eval_vec(v);
         Radiance::straight(rgba.truncate(), rgba.w)
+    }
+}
+
+/// The largest of the 8 lanes of `v` (none NaN): three halvings in registers, the same value as
+/// a fold of the lanes (the maximum is exact in any order).
+#[inline(always)]
+fn lanes_max(v: F8) -> f32 {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    {
+        use std::arch::x86_64::*;
+        let v: __m256 = wide::bytemuck::cast(v);
+        // SAFETY: AVX is enabled at compile time (the `cfg` above).
+        unsafe {
+            let m = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+            let m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+            _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps::<1>(m, m)))
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        v.to_array().into_iter().fold(f32::NEG_INFINITY, f32::max)
+    }
+}
+
+/// Packet slices: the points where 8 rays of a row meet the plane ([`Slice::hit`], the
+/// scalar integrator's points bit for bit) are reconstructed as one packet by the sampler's
+/// 8-lane kernel, which its tests hold equal to the scalar one to rounding
+/// (`tests/simd.rs`). Lanes whose ray misses take the packet's first hit point and are not
+/// counted.
+pub struct SlicePacket<'a>(pub Slice<'a>);
+
+impl Integrator for SlicePacket<'_> {
+    #[inline]
+    fn integrate<S: Sampler>(&self, sampler: &S, seg: &Segment, stats: &mut Stats) -> Radiance {
+        self.0.integrate(sampler, seg, stats)
+    }
+
+    #[inline]
+    fn integrate_row<S: Sampler>(
+        &self,
+        sampler: &S,
+        segments: &[Option<Segment>],
+        stats: &mut Stats,
+        mut emit: impl FnMut(usize, Radiance),
+    ) {
+        for (c, chunk) in segments.chunks(LANES).enumerate() {
+            let mut points = [Vec3::ZERO; LANES];
+            let mut hit = 0u32;
+            for (l, seg) in chunk.iter().enumerate() {
+                if let Some(seg) = seg
+                    && let Some(t) = self.0.hit(seg)
+                {
+                    points[l] = seg.ray.at(t);
+                    hit |= 1 << l;
+                }
+            }
+            if hit == 0 {
+                (0..chunk.len()).for_each(|l| emit(c * LANES + l, Radiance::EMPTY));
+                continue;
+            }
+            let first = points[hit.trailing_zeros() as usize];
+            for (l, p) in points.iter_mut().enumerate() {
+                if hit >> l & 1 == 0 {
+                    *p = first;
+                }
+            }
+            stats.samples += hit.count_ones() as u64;
+            let v = sampler.value8(&P8::from_points(&points)).to_array();
+            for (l, &v) in v.iter().enumerate().take(chunk.len()) {
+                let r = if hit >> l & 1 == 1 {
+                    self.0.color(v)
+                } else {
+                    Radiance::EMPTY
+                };
+                emit(c * LANES + l, r);
+            }
+        }
     }
 }
 

@@ -80,6 +80,11 @@ pub struct SkipGrid {
     /// not empty (0 for those cells themselves, at most [`MAX_DISTANCE`]); see
     /// [`SkipGrid::distance_at`]. All zero for iso grids.
     distance: Vec<u8>,
+    /// MIP and MinIP ([`SkipGrid::for_extremum`]): per fine cell, `σ·hi` (MIP, `σ = 1`) or
+    /// `σ·lo` (MinIP, `σ = −1`) of its range, `−∞` for a cell without data; empty otherwise.
+    bound: Vec<f32>,
+    /// The largest of `bound` (`−∞` when it is empty).
+    bound_max: f32,
 }
 
 /// The largest distance [`SkipGrid::distance_at`] reports (runs of empty cells longer than this
@@ -113,6 +118,8 @@ impl SkipGrid {
             class,
             coarse_dims,
             distance: vec![0; (coarse_dims[0] * coarse_dims[1] * coarse_dims[2]) as usize],
+            bound: Vec::new(),
+            bound_max: f32::NEG_INFINITY,
         }
     }
 
@@ -222,6 +229,68 @@ impl SkipGrid {
             })
             .collect();
         SkipGrid::with(m, class)
+    }
+
+    /// Projection bounds (MIP with `sign = 1`, MinIP with `sign = −1`): per fine cell `σ·hi`
+    /// or `σ·lo` of its range, the largest value `σ·f` any reconstruction in the cell can
+    /// take. A packet whose cells' bounds are all at most the ray's running `max σ·f` cannot
+    /// change it, so it is passed unreconstructed ([`SkipGrid::cannot_exceed`]); the extremum,
+    /// and so the image, is exactly the one without skipping (max and min are exact in any
+    /// order). A cell without data (an empty range) reconstructs no data (NaN, left out of the
+    /// extremum), so its bound is `−∞`.
+    pub fn for_extremum(m: &MacrocellGrid, ranges: &[[f32; 2]], sign: f32) -> SkipGrid {
+        let bound: Vec<f32> = ranges
+            .iter()
+            .map(|&[lo, hi]| match () {
+                _ if lo > hi => f32::NEG_INFINITY,
+                _ if sign > 0.0 => hi,
+                _ => -lo,
+            })
+            .collect();
+        let mut grid = SkipGrid::with(m, vec![MIXED; ranges.len()]);
+        grid.bound_max = bound.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        grid.bound = bound;
+        grid
+    }
+
+    /// Whether the grid holds projection bounds ([`SkipGrid::for_extremum`]).
+    pub fn is_projection(&self) -> bool {
+        !self.bound.is_empty()
+    }
+
+    /// The largest projection bound of any cell: once a ray's running `max σ·f` reaches it, no
+    /// later sample can change the extremum.
+    #[inline(always)]
+    pub fn bound_max(&self) -> f32 {
+        self.bound_max
+    }
+
+    /// Whether the projection bound of every lane's fine cell is at most `best` (a grid from
+    /// [`SkipGrid::for_extremum`]).
+    #[inline(always)]
+    pub fn cannot_exceed(&self, p: &P8, best: f32) -> bool {
+        debug_assert!(!self.bound.is_empty(), "not a projection grid");
+        let cells = self.cells(p);
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+        {
+            use std::arch::x86_64::*;
+            let i: __m256i = wide::bytemuck::cast(cells);
+            // SAFETY: `cells` clamps every index into the grid, which has one bound per cell;
+            // AVX2 is enabled at compile time (the `cfg` above).
+            unsafe {
+                let b = _mm256_i32gather_ps::<4>(self.bound.as_ptr(), i);
+                let above = _mm256_cmp_ps::<_CMP_GT_OQ>(b, _mm256_set1_ps(best));
+                _mm256_movemask_ps(above) == 0
+            }
+        }
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+        {
+            // SAFETY: `cells` clamps every index into the grid.
+            cells
+                .to_array()
+                .iter()
+                .all(|&i| unsafe { *self.bound.get_unchecked(i as usize) } <= best)
+        }
     }
 
     /// Fraction of cells with a class other than [`MIXED`].

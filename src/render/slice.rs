@@ -93,7 +93,8 @@ impl SlicePlane {
     }
 }
 
-/// The slice integrator: one reconstruction where the ray meets the plane.
+/// The slice integrator: one reconstruction where the ray meets the plane (the scalar
+/// reference; the fast path takes 8 rays' points at once, `render::packet::SlicePacket`).
 pub struct Slice<'a> {
     transfer: &'a TransferFunction,
     normal: Vec3,
@@ -123,6 +124,16 @@ impl<'a> Slice<'a> {
         let slack = 1e-5 * seg.t_far.abs().max(1.0);
         (t >= seg.t_near - slack && t <= seg.t_far + slack).then_some(t)
     }
+
+    /// The pixel of a reconstructed value `v` (the background for no data).
+    #[inline]
+    pub fn color(&self, v: f32) -> Radiance {
+        if v.is_nan() {
+            return Radiance::EMPTY;
+        }
+        let c = self.transfer.eval_vec(v);
+        Radiance::straight(c.truncate(), c.w)
+    }
 }
 
 impl Integrator for Slice<'_> {
@@ -131,12 +142,7 @@ impl Integrator for Slice<'_> {
             return Radiance::EMPTY;
         };
         stats.samples += 1;
-        let v = sampler.value(seg.ray.at(t));
-        if v.is_nan() {
-            return Radiance::EMPTY;
-        }
-        let c = self.transfer.eval_vec(v);
-        Radiance::straight(c.truncate(), c.w)
+        self.color(sampler.value(seg.ray.at(t)))
     }
 }
 

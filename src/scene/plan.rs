@@ -555,7 +555,8 @@ const MACROCELL_GRIDS: usize = 4;
 
 /// The skip grid for `settings`: iso classes for iso; empty cells for DVR when the
 /// classification (the table where the plan classifies by one, else the transfer function) has
-/// a transparent range over the data; none for the projection modes.
+/// a transparent range over the data; the cells' bounds for MIP and MinIP; none for the mean
+/// and slices.
 fn skip_grid(
     m: &MacrocellGrid,
     filter: FilterKind,
@@ -606,7 +607,9 @@ fn skip_grid(
             };
             Some(grid.with_sparse(&ranges, sparse))
         }
-        _ => None,
+        Mode::Mip => Some(SkipGrid::for_extremum(m, &ranges, 1.0)),
+        Mode::Minip => Some(SkipGrid::for_extremum(m, &ranges, -1.0)),
+        Mode::Average | Mode::Slice => None,
     }
 }
 
