@@ -50,7 +50,7 @@ impl<'a> BccBoxSpline<'a> {
         let (gmax, gmin) = (k.generator(0), k.generator(2));
         let p1 = k.p1;
         let p3 = [p1[0] + gmax[0], p1[1] + gmax[1], p1[2] + gmax[2]];
-        let p2 = p1.map(|v| v + super::simd::I8::ONE);
+        let p2 = super::simd::map3(p1, |v| v + super::simd::I8::ONE);
         let p4 = [p2[0] - gmin[0], p2[1] - gmin[1], p2[2] - gmin[2]];
         let (f1, f3, f4, f2) = (
             kuhn::at8::<K>(g, &p1),

@@ -40,20 +40,20 @@ impl Octant8 {
         let u = g.to_index(p);
         let v0 = [simd::round(u.x), simd::round(u.y), simd::round(u.z)];
         let d = [u.x - v0[0], u.y - v0[1], u.z - v0[2]];
-        let neg = d.map(|d| d.simd_lt(F8::ZERO));
-        let s = neg.map(|n| n.select(-F8::ONE, F8::ONE));
+        let neg = simd::map3(d, |d| d.simd_lt(F8::ZERO));
+        let s = simd::map3(neg, |n| n.select(-F8::ONE, F8::ONE));
         let two = F8::splat(2.0);
         let t = P8 {
             x: (d[0] * two).abs(),
             y: (d[1] * two).abs(),
             z: (d[2] * two).abs(),
         };
-        let neg = neg.map(mask_i);
+        let neg = simd::map3(neg, mask_i);
         Octant8 {
-            v0: v0.map(Grid8::int),
+            v0: simd::map3(v0, Grid8::int),
             s,
             // 1 + 2·neg (neg = −1 where s < 0)
-            si: neg.map(|n| I8::ONE + n + n),
+            si: simd::map3(neg, |n| I8::ONE + n + n),
             neg,
             t,
         }
@@ -193,10 +193,10 @@ impl<'a> FccDcSpline<'a> {
             pk >> 1
         };
         let qs = [-1, 0, 1, 2];
-        let xs = qs.map(|q| g.ax::<0>(at(0, q)));
-        let ys = qs.map(|q| g.ax::<1>(at(1, q)));
-        let zs = qs.map(|q| g.ax::<2>(at(2, q)));
-        let cs = [0, 1, 2, 3].map(|c| g.coset_const(c));
+        let xs = simd::map4(qs, |q| g.ax::<0>(at(0, q)));
+        let ys = simd::map4(qs, |q| g.ax::<1>(at(1, q)));
+        let zs = simd::map4(qs, |q| g.ax::<2>(at(2, q)));
+        let cs = simd::map4([0, 1, 2, 3], |c| g.coset_const(c));
         // F(q) for an FCC point q (s-scaled half-units relative to v₀)
         let f = |c: usize, q: [i32; 3]| {
             let ix = |q: i32| (q + 1) as usize;

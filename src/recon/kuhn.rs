@@ -24,7 +24,7 @@
 use glam::Vec3;
 
 use super::grid::Grid8;
-use super::simd::{F8, I8, P8, mask_i};
+use super::simd::{self, F8, I8, P8, mask_i};
 
 /// The generators `g_a, g_b, g_c` in half-units.
 pub const GEN: [[i64; 3]; 3] = [[1, 1, -1], [1, -1, 1], [-1, 1, 1]];
@@ -53,9 +53,9 @@ impl Kuhn8 {
             half * (uu[0] + uu[2]),
             half * (uu[1] + uu[2]),
         ];
-        let fl = abc.map(|v| v.floor());
+        let fl = simd::map3(abc, |v| v.floor());
         let [ta, tb, tc] = [abc[0] - fl[0], abc[1] - fl[1], abc[2] - fl[2]];
-        let [fa, fb, fc] = fl.map(Grid8::int);
+        let [fa, fb, fc] = simd::map3(fl, Grid8::int);
         // stable descending order of (a, b, c): `ab` = a before b, etc.
         let ab = mask_i(ta.simd_ge(tb));
         let ac = mask_i(ta.simd_ge(tc));

@@ -118,6 +118,19 @@ pub fn round(x: F8) -> F8 {
     (x + half).trunc()
 }
 
+/// `[f(a₀), f(a₁), f(a₂)]`, written out: `<[T; 3]>::map` goes through a closure per element
+/// that the compiler does not always inline in the packet kernels (BENCHMARKS.md §17).
+#[inline(always)]
+pub fn map3<T, U>([a, b, c]: [T; 3], f: impl Fn(T) -> U) -> [U; 3] {
+    [f(a), f(b), f(c)]
+}
+
+/// `[f(a₀), …, f(a₃)]`, written out (see [`map3`]).
+#[inline(always)]
+pub fn map4<T, U>([a, b, c, d]: [T; 4], f: impl Fn(T) -> U) -> [U; 4] {
+    [f(a), f(b), f(c), f(d)]
+}
+
 /// An `I8` lane mask (all ones / all zeros) as an `F8` mask, for `F8::blend`.
 #[inline(always)]
 pub fn mask_f(m: I8) -> F8 {
