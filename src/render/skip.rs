@@ -55,6 +55,12 @@ pub const SPARSE_OPACITY: f32 = 1.0 / 64.0;
 /// samples holds whole groups of it).
 pub const STRIDE: u32 = 4;
 
+/// The projections' bounds are raised by this much of the range's magnitude
+/// ([`SkipGrid::for_extremum`]): `2⁻¹⁴`, far above the rounding of a weighted sum of at most 64
+/// samples (each product and sum within `2⁻²⁴` relative, about `64 · 2⁻²⁴ = 2⁻¹⁸` in all, for
+/// weights of absolute sum up to 2), and far below any difference a transfer function shows.
+pub const EXTREMUM_MARGIN: f32 = 1.0 / 16384.0;
+
 /// Macrocell classes (fine) and, for DVR, distances (coarse), in coset-0 index coordinates.
 #[derive(Clone, Debug)]
 pub struct SkipGrid {
@@ -238,13 +244,20 @@ impl SkipGrid {
     /// and so the image, is exactly the one without skipping (max and min are exact in any
     /// order). A cell without data (an empty range) reconstructs no data (NaN, left out of the
     /// extremum), so its bound is `−∞`.
+    ///
+    /// The bound is raised by [`EXTREMUM_MARGIN`] of the range's magnitude: a filter's weighted
+    /// sum is rounded, so a value it reconstructs from samples of at most `hi` can exceed `hi`
+    /// by a few ulp, and a ray whose maximum so far is exactly `hi` must still see it.
     pub fn for_extremum(m: &MacrocellGrid, ranges: &[[f32; 2]], sign: f32) -> SkipGrid {
         let bound: Vec<f32> = ranges
             .iter()
-            .map(|&[lo, hi]| match () {
-                _ if lo > hi => f32::NEG_INFINITY,
-                _ if sign > 0.0 => hi,
-                _ => -lo,
+            .map(|&[lo, hi]| {
+                let margin = lo.abs().max(hi.abs()) * EXTREMUM_MARGIN;
+                match () {
+                    _ if lo > hi => f32::NEG_INFINITY,
+                    _ if sign > 0.0 => hi + margin,
+                    _ => -lo + margin,
+                }
             })
             .collect();
         let mut grid = SkipGrid::with(m, vec![MIXED; ranges.len()]);
