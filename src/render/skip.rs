@@ -87,7 +87,8 @@ pub struct SkipGrid {
     /// [`SkipGrid::distance_at`]. All zero for iso grids.
     distance: Vec<u8>,
     /// MIP and MinIP ([`SkipGrid::for_extremum`]): per fine cell, `σ·hi` (MIP, `σ = 1`) or
-    /// `σ·lo` (MinIP, `σ = −1`) of its range, `−∞` for a cell without data; empty otherwise.
+    /// `σ·lo` (MinIP, `σ = −1`) of its range plus [`EXTREMUM_MARGIN`] of its magnitude, `−∞`
+    /// for a cell without data; empty otherwise.
     bound: Vec<f32>,
     /// The largest of `bound` (`−∞` when it is empty).
     bound_max: f32,
